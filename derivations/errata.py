@@ -1,0 +1,41 @@
+"""The errata found by the derivations, as data for the docs."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterable
+
+from derivations._report import Check, Erratum
+
+MODULES = (
+    "integrals",
+    "rodrigues",
+    "theorem43",
+    "v_inverse",
+    "invertibility",
+    "paper_series",
+    "paper_claims",
+    "kernel_series",
+    "kernels",
+)
+
+
+def all_checks() -> list[Check]:
+    """Every module's checks(), in MODULES order."""
+    out: list[Check] = []
+    for name in MODULES:
+        out.extend(importlib.import_module(f"derivations.{name}").checks())
+    return out
+
+
+def collect(checks: Iterable[Check] | None = None) -> list[Erratum]:
+    """Errata recorded by the checks, first occurrence of each key, in module order.
+
+    Pass ``checks`` (e.g. from a report run) to avoid re-running all derivations (~30 s).
+    """
+    seen: dict[str, Erratum] = {}
+    for check in all_checks() if checks is None else checks:
+        if check.status == "erratum":
+            assert check.erratum is not None, check.key
+            seen.setdefault(check.erratum.key, check.erratum)
+    return list(seen.values())

@@ -1,0 +1,244 @@
+"""Write ``src/simlie/_generated`` from the kernels of :mod:`derivations.kernels`.
+
+Usage::
+
+    python -m derivations.generate          # rewrite the generated files
+    python -m derivations.generate --check  # exit 1 with a diff if they would change
+
+Output is deterministic: SymPy is pinned (pyproject.toml), common subexpressions are
+eliminated in canonical order, and the result is passed through the pinned ruff formatter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import subprocess
+import sys
+from pathlib import Path
+
+import sympy as sp
+from sympy.printing.numpy import NumPyPrinter
+
+from derivations import kernels as K
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT_DIR = ROOT / "src" / "simlie" / "_generated"
+REGENERATE = "make generate"
+
+
+class KernelPrinter(NumPyPrinter):
+    """NumPy printer: numpy.hypot, float literals, generated helpers called by name."""
+
+    def __init__(self) -> None:
+        super().__init__({"allow_unknown_functions": True, "fully_qualified_modules": True})
+
+    def _print_hypot(self, expr: sp.Expr) -> str:
+        return f"numpy.hypot({self._print(expr.args[0])}, {self._print(expr.args[1])})"
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        # Correctly rounded: Python's int / int true division.
+        return repr(int(expr.p) / int(expr.q))
+
+    def _print_Half(self, expr: sp.Rational) -> str:
+        return "0.5"
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return f"{int(expr)}.0" if expr not in (0, 1, -1, 2) else str(int(expr))
+
+    def _print_Abs(self, expr: sp.Expr) -> str:
+        return f"numpy.abs({self._print(expr.args[0])})"
+
+
+def _print_assign(printer: KernelPrinter, target: sp.Symbol, expr: sp.Expr) -> str:
+    return f"    {target.name} = {printer.doprint(expr)}"
+
+
+def _emit_branch(printer: KernelPrinter, step: K.Branch, index: int, arrays: set) -> list[str]:
+    """Each side evaluated only on its own elements (masked), then merged."""
+    m = f"_mask{index}"
+    lines = [f"    {m} = {printer.doprint(step.cond)}", f"    _not{index} = ~{m}"]
+    sides = []
+    for tag, exprs, sel in (("t", step.then_exprs, m), ("f", step.else_exprs, f"_not{index}")):
+        used = sorted(set().union(*(e.free_symbols for e in exprs)) & arrays, key=str)
+        subs = {s: sp.Symbol(f"_{s.name}_{tag}{index}", **s.assumptions0) for s in used}
+        lines += [f"    {subs[s].name} = {s.name}[{sel}]" for s in used]
+        replacements, reduced = sp.cse(
+            [e.xreplace(subs) for e in exprs],
+            symbols=sp.numbered_symbols(f"_c{index}{tag}"),
+            order="canonical",
+        )
+        lines += [_print_assign(printer, s, e) for s, e in replacements]
+        vals = []
+        for k, e in enumerate(reduced):
+            name = f"_v{index}{tag}{k}"
+            lines.append(f"    {name} = {printer.doprint(e)}")
+            vals.append(name)
+        sides.append(vals)
+    shape = f"{m}.shape"
+    for k, target in enumerate(step.targets):
+        t, f = sides[0][k], sides[1][k]
+        lines += [
+            f"    {target.name} = numpy.empty({shape}, dtype=numpy.result_type({t}, {f}))",
+            f"    {target.name}[{m}] = {t}",
+            f"    {target.name}[_not{index}] = {f}",
+        ]
+    return lines
+
+
+def emit_kernel(kernel: K.Kernel) -> str:
+    """Python source of one kernel function."""
+    printer = KernelPrinter()
+    args = ", ".join(f"{s.name}: Any" for s in kernel.inputs)
+    outs = ", ".join(kernel.output_names)
+    single = len(kernel.outputs) == 1
+    returns = outs if single else f"({outs})"
+    lines = [
+        f"def {kernel.name}({args}) -> Any:",
+        f'    """{kernel.summary}',
+        "",
+        f"    From ``{kernel.source}``.",
+        "    Arguments are 1-D arrays of one length (complex where the math is complex);",
+        f"    returns ``{returns}``.",
+        '    """',
+    ]
+    arrays = set(kernel.inputs)
+    pending: list[tuple[sp.Symbol, sp.Expr]] = []
+
+    def flush(tag: int) -> None:
+        # Consecutive assignments share their common subexpressions.
+        if not pending:
+            return
+        replacements, reduced = sp.cse(
+            [e for _, e in pending], symbols=sp.numbered_symbols(f"_s{tag}_"), order="canonical"
+        )
+        lines.extend(_print_assign(printer, s, e) for s, e in replacements)
+        targets = [t for t, _ in pending]
+        lines.extend(_print_assign(printer, t, e) for t, e in zip(targets, reduced, strict=True))
+        pending.clear()
+
+    for i, step in enumerate(kernel.steps):
+        if isinstance(step, K.Branch):
+            flush(i)
+            lines += _emit_branch(printer, step, i, arrays)
+            arrays |= set(step.targets)
+        else:
+            pending.append(step)
+            arrays.add(step[0])
+    flush(len(kernel.steps))
+    replacements, reduced = sp.cse(
+        list(kernel.outputs), symbols=sp.numbered_symbols("_x"), order="canonical"
+    )
+    lines += [_print_assign(printer, s, e) for s, e in replacements]
+    values = ", ".join(printer.doprint(e) for e in reduced)
+    lines.append(f"    return {values}" if single else f"    return ({values},)")
+    return "\n".join(lines) + "\n"
+
+
+HEADER = '''"""{title}
+
+GENERATED FILE -- DO NOT EDIT.
+Generated by ``python -m derivations.generate`` from ``{source}``
+with SymPy {sympy}.  Regenerate with ``{regen}``;
+a test fails if this file differs from what the derivations produce.
+"""
+
+'''
+
+
+def render_sim3() -> str:
+    """The text of ``_generated/sim3.py``."""
+    body = [
+        HEADER.format(
+            title="SIM(3) kernels: exp, log, V, V^-1 and the scalar functions phi, psi.",
+            source="derivations.kernels",
+            sympy=sp.__version__,
+            regen=REGENERATE,
+        ),
+        "from typing import Any\n\nimport numpy\n\n",
+    ]
+    constants: dict[str, float] = {}
+    for kernel in K.all_kernels():
+        constants.update(kernel.constants)
+    for name, value in sorted(constants.items()):
+        body.append(f"#: derived in derivations.kernel_series\n{name} = {value!r}\n")
+    body.append("\n")
+    body += [emit_kernel(k) + "\n\n" for k in K.all_kernels()]
+    return "".join(body)
+
+
+def render_init() -> str:
+    return HEADER.format(
+        title="Kernels generated from the derivations.",
+        source="derivations.kernels",
+        sympy=sp.__version__,
+        regen=REGENERATE,
+    )
+
+
+def ruff_format(source: str, filename: str) -> str:
+    """Format with the pinned ruff (same result everywhere)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "ruff", "format", "--stdin-filename", filename, "-"],
+        input=source,
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
+    return proc.stdout
+
+
+def render_all() -> dict[str, str]:
+    """Every generated file: name -> formatted text."""
+    return {
+        "__init__.py": ruff_format(render_init(), "__init__.py"),
+        "sim3.py": ruff_format(render_sim3(), "sim3.py"),
+    }
+
+
+def write(out_dir: Path = OUT_DIR) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in render_all().items():
+        path = out_dir / name
+        path.write_text(text)
+        written.append(path)
+    return written
+
+
+def diff_against(out_dir: Path = OUT_DIR) -> str:
+    """Unified diff between the committed files and a fresh generation ('' if equal)."""
+    chunks = []
+    for name, text in render_all().items():
+        path = out_dir / name
+        old = path.read_text() if path.exists() else ""
+        if old != text:
+            chunks += difflib.unified_diff(
+                old.splitlines(keepends=True),
+                text.splitlines(keepends=True),
+                fromfile=f"committed/{name}",
+                tofile=f"regenerated/{name}",
+            )
+    return "".join(chunks)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="fail with a diff if stale")
+    args = parser.parse_args(argv)
+    if args.check:
+        diff = diff_against()
+        if diff:
+            sys.stdout.write(diff)
+            print(f"\nGenerated code is stale: run {REGENERATE}", file=sys.stderr)
+            return 1
+        print("generated code is up to date")
+        return 0
+    for path in write():
+        print(f"wrote {path.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,91 @@
+"""Eqs. (23)-(25): the integrals of e^{lam t} sin(theta t) and e^{lam t} cos(theta t).
+
+The paper obtains both from the complex primitive of e^{(lam + i theta) t}, eq. (23),
+by taking imaginary and real parts, eqs. (24) and (25).  We redo exactly that, and
+cross-check with SymPy's own real integration.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import sympy as sp
+
+from derivations._algebra import is_zero
+from derivations._report import Check
+from derivations.common import lam, t, theta
+
+
+@cache
+def complex_primitive() -> sp.Expr:
+    """Right side of eq. (23): int_0^1 e^{z t} dt for z = lam + i theta (z != 0)."""
+    # Integrate in a generic nonzero z so SymPy does not split off the z = 0 case;
+    # theta > 0 in common.py guarantees z = lam + i theta != 0.
+    z = sp.Symbol("z", nonzero=True)
+    prim = sp.integrate(sp.exp(z * t), (t, 0, 1))
+    return prim.subs(z, lam + sp.I * theta)
+
+
+@cache
+def sin_integral() -> sp.Expr:
+    """int_0^1 e^{lam t} sin(theta t) dt = Im of eq. (23), derived."""
+    return sp.im(sp.expand_complex(complex_primitive()))
+
+
+@cache
+def cos_integral() -> sp.Expr:
+    """int_0^1 e^{lam t} cos(theta t) dt = Re of eq. (23), derived."""
+    return sp.re(sp.expand_complex(complex_primitive()))
+
+
+def paper_sin_integral() -> sp.Expr:
+    """Eq. (24) as printed."""
+    el = sp.exp(lam)
+    return (theta * (1 - el * sp.cos(theta)) + el * lam * sp.sin(theta)) / (lam**2 + theta**2)
+
+
+def paper_cos_integral() -> sp.Expr:
+    """Eq. (25) as printed."""
+    el = sp.exp(lam)
+    return (lam * (el * sp.cos(theta) - 1) + el * theta * sp.sin(theta)) / (lam**2 + theta**2)
+
+
+def _direct(kernel: sp.Expr) -> sp.Expr:
+    # conds="none": theta > 0 already excludes lam^2 + theta^2 = 0.
+    return sp.integrate(sp.exp(lam * t) * kernel, (t, 0, 1), conds="none")
+
+
+def checks() -> list[Check]:
+    """Derive (23)-(25) and compare with the printed forms."""
+    z = lam + sp.I * theta
+    prim = complex_primitive()
+    assert is_zero(sp.expand_complex(prim - (sp.exp(z) - 1) / z))
+    for derived, printed, kernel in (
+        (sin_integral(), paper_sin_integral(), sp.sin(theta * t)),
+        (cos_integral(), paper_cos_integral(), sp.cos(theta * t)),
+    ):
+        assert is_zero(derived - printed), (derived, printed)
+        assert is_zero(_direct(kernel) - printed)
+    return [
+        Check(
+            "eq23-complex-primitive",
+            "Eq. (23): int_0^1 e^{(lam + i theta) t} dt = (e^{lam + i theta} - 1)/(lam + i theta)",
+            "verified",
+            "SymPy integration in a generic z != 0, then z = lam + i theta",
+            latex={"eq23": sp.latex(sp.Eq(sp.Integral(sp.exp(z * t), (t, 0, 1)), prim))},
+        ),
+        Check(
+            "eq24-sin-integral",
+            "Eq. (24): int_0^1 e^{lam t} sin(theta t) dt",
+            "verified",
+            "Im of (23) equals the printed form; direct real integration agrees",
+            latex={"eq24": sp.latex(paper_sin_integral())},
+        ),
+        Check(
+            "eq25-cos-integral",
+            "Eq. (25): int_0^1 e^{lam t} cos(theta t) dt",
+            "verified",
+            "Re of (23) equals the printed form; direct real integration agrees",
+            latex={"eq25": sp.latex(paper_cos_integral())},
+        ),
+    ]

@@ -1,0 +1,228 @@
+"""Prop. 5.1: the eigenvalues of V and when V is invertible.
+
+(i) sim(3): V = a I + b Omega + c Omega^2 acts on the eigenvectors of Omega (eigenvalues
+0, +-i theta) by a + b mu + c mu^2, i.e. phi(lam) and phi(lam +- i theta), phi(z) =
+(e^z - 1)/z; hence det V = phi(lam) |phi(lam + i theta)|^2, zero iff lam = 0 and
+theta in 2 pi Z \\ {0}.  (ii) any n: V = sum Gamma^k/(k+1)! has eigenvalues phi(z) at the
+eigenvalues z of Gamma.  (iii) Section V prints "the eigenvalues of V are 1 and
+lam +- i theta_j": an erratum (it lists eigenvalues of Gamma, not of V); the invertibility
+conclusion is unaffected.
+"""
+
+from __future__ import annotations
+
+import random
+from functools import cache
+
+import mpmath as mp
+import sympy as sp
+
+from derivations._algebra import is_zero
+from derivations._report import Check, Erratum
+from derivations.common import hat3, lam, omega_matrix, t, theta
+from derivations.theorem43 import paper_v_coefficients, phi, v_from_coefficients
+
+
+@cache
+def det_v() -> sp.Expr:
+    """det V = ((e^lam - 1)/lam) (e^{2 lam} - 2 e^lam cos theta + 1)/(lam^2 + theta^2)."""
+    el = sp.exp(lam)
+    return (el - 1) / lam * (el**2 - 2 * el * sp.cos(theta) + 1) / (lam**2 + theta**2)
+
+
+def _check_sim3_eigen() -> None:
+    mu = sp.Symbol("mu")
+    om = omega_matrix()
+    a, b, c = sp.symbols("a b c", real=True)
+    assert sp.expand(om.charpoly(mu).as_expr() - (mu**3 + (a**2 + b**2 + c**2) * mu)) == 0
+    coef_a, coef_b, coef_c = paper_v_coefficients()
+    z = lam + sp.I * theta
+    # V is a polynomial in Omega, so on Omega v = mu v it acts as a + b mu + c mu^2.
+    assert is_zero(coef_a - phi(lam))
+    for sign in (1, -1):
+        zz = lam + sign * sp.I * theta
+        val = coef_a + coef_b * sign * sp.I * theta - coef_c * theta**2
+        assert is_zero(sp.expand_complex(val - phi(zz)))
+    # Explicit eigenvectors for the axis e_z.
+    v_mat = v_from_coefficients(paper_v_coefficients(), theta * hat3((0, 0, 1)))
+    for vec, ev in (
+        (sp.Matrix([0, 0, 1]), phi(lam)),
+        (sp.Matrix([1, -sp.I, 0]), phi(z)),
+        (sp.Matrix([1, sp.I, 0]), phi(lam - sp.I * theta)),
+    ):
+        assert all(is_zero(sp.expand_complex(x)) for x in v_mat * vec - ev * vec)
+    # det V with a unit axis n.
+    n = sp.symbols("n1 n2 n3", real=True)
+    v_n = v_from_coefficients(paper_v_coefficients(), theta * hat3(n))
+    assert is_zero(v_n.det() - det_v(), axis=n)
+    assert is_zero(sp.expand_complex(det_v() - phi(z) * phi(lam - sp.I * theta) * phi(lam)))
+
+
+def _check_singular_set() -> None:
+    """det V = 0 iff lam = 0 and theta in 2 pi Z, theta > 0."""
+    el = sp.exp(lam)
+    # phi(lam) = int_0^1 e^{lam t} dt with a positive integrand, so phi(lam) > 0.
+    assert sp.exp(lam * t).is_positive
+    assert is_zero(sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none") - phi(lam))
+    # |e^z - 1|^2 as a sum of two non-negative terms.
+    assert is_zero(
+        el**2 - 2 * el * sp.cos(theta) + 1 - ((el - 1) ** 2 + 2 * el * (1 - sp.cos(theta)))
+    )
+    assert sp.solveset(sp.exp(lam) - 1, lam, sp.S.Reals) == sp.FiniteSet(0)
+    x = sp.Symbol("x", real=True)
+    sols = sp.solveset(sp.cos(x) - 1, x, sp.S.Reals)
+    assert isinstance(sols, sp.ImageSet) and sols.base_sets == (sp.S.Integers,)
+    (var,), expr = sols.lamda.variables, sols.lamda.expr
+    assert sp.simplify(expr - 2 * sp.pi * var) == 0  # cos theta = 1 iff theta in 2 pi Z
+
+
+def _check_general_n() -> None:
+    """Eigenvalues phi(z) for the 2x2 block, a 4x4 block-diagonal and a dense 4x4."""
+    th1, th2 = sp.symbols("theta1 theta2", positive=True)
+    jmat = sp.Matrix([[0, -1], [1, 0]])
+    gam2 = lam * sp.eye(2) + theta * jmat
+    v2 = (t * gam2).exp().applyfunc(lambda x: sp.integrate(x, (t, 0, 1), conds="none"))
+    for sign in (1, -1):
+        vec = sp.Matrix([1, -sign * sp.I])
+        zz = lam + sign * sp.I * theta
+        assert all(is_zero(sp.expand_complex(x)) for x in v2 * vec - phi(zz) * vec)
+    v4 = sp.diag(v2.subs(theta, th1), v2.subs(theta, th2))
+    for col, (th, sign) in enumerate(((th1, 1), (th1, -1), (th2, 1), (th2, -1))):
+        vec = sp.zeros(4, 1)
+        vec[2 * (col // 2)], vec[2 * (col // 2) + 1] = 1, -sign * sp.I
+        ev = phi(lam + sign * sp.I * th)
+        assert all(is_zero(sp.expand_complex(x), trig_arg=th) for x in v4 * vec - ev * vec)
+    # Dense 4x4: conjugate by a rational rotation (Cayley transform); truncated series.
+    k_skew = sp.Matrix([[0, 1, 2, 0], [-1, 0, 1, 3], [-2, -1, 0, 1], [0, -3, -1, 0]]) / 3
+    q = (sp.eye(4) - k_skew) * (sp.eye(4) + k_skew).inv()
+    assert q.T * q == sp.eye(4)
+    gam4 = lam * sp.eye(4) + q * sp.diag(th1 * jmat, th2 * jmat) * q.T
+    order = 6
+    v_trunc = sum((gam4**k / sp.factorial(k + 1) for k in range(order + 1)), sp.zeros(4, 4))
+    zsym = sp.Symbol("z")
+    phi_trunc = sum(zsym**k / sp.factorial(k + 1) for k in range(order + 1))
+    for th, sign, blk in ((th1, 1, 0), (th1, -1, 0), (th2, 1, 1), (th2, -1, 1)):
+        e = sp.zeros(4, 1)
+        e[2 * blk], e[2 * blk + 1] = 1, -sign * sp.I
+        vec = q * e
+        zz = lam + sign * sp.I * th
+        assert (gam4 * vec - zz * vec).expand() == sp.zeros(4, 1)
+        assert (v_trunc * vec - phi_trunc.subs(zsym, zz) * vec).expand() == sp.zeros(4, 1)
+
+
+def _numeric_general_n(n: int = 5, seed: int = 7) -> float:
+    """Max |eig(V) - phi(eig(Gamma))| for a random sim(5) element, 50 digits.
+
+    V is read off exp([[Gamma, I], [0, 0]]) (Prop. 4.1 with u = each basis vector), which
+    does not use the eigenvalue claim being tested.
+    """
+    rng = random.Random(seed)
+    with mp.workdps(50):
+        om = mp.zeros(n, n)
+        for i in range(n):
+            for j in range(i + 1, n):
+                om[i, j] = mp.mpf(rng.uniform(-2, 2))
+                om[j, i] = -om[i, j]
+        gam = om + mp.mpf("0.3") * mp.eye(n)
+        big = mp.zeros(2 * n, 2 * n)
+        for i in range(n):
+            big[i, n + i] = 1
+            for j in range(n):
+                big[i, j] = gam[i, j]
+        v = mp.expm(big)[0:n, n : 2 * n]
+        ev_v = list(mp.eig(v)[0])
+        want = [(mp.exp(z) - 1) / z if z != 0 else mp.mpf(1) for z in mp.eig(gam)[0]]
+        err = 0.0
+        for w in want:  # match greedily; the values are well separated
+            best = min(ev_v, key=lambda x: abs(x - w))
+            ev_v.remove(best)
+            err = max(err, float(abs(best - w)))
+        return err
+
+
+def erratum_figures(lam_val: str = "0.5", theta_val: str = "1") -> dict[str, list[complex]]:
+    """Printed vs derived eigenvalues of V at one point, and eig(V) computed from exp."""
+    with mp.workdps(50):
+        lv, tv = mp.mpf(lam_val), mp.mpf(theta_val)
+        printed = [mp.mpf(1), mp.mpc(lv, tv), mp.mpc(lv, -tv)]
+        ph = [(mp.exp(z) - 1) / z for z in (mp.mpc(lv, 0), mp.mpc(lv, tv), mp.mpc(lv, -tv))]
+        big = mp.zeros(6, 6)
+        for i in range(3):
+            big[i, i], big[i, 3 + i] = lv, 1
+        big[0, 1], big[1, 0] = -tv, tv  # Omega = theta hat(e_z)
+        v = mp.expm(big)[0:3, 3:6]
+        measured = sorted(mp.eig(v)[0], key=lambda x: (float(x.imag), float(x.real)))
+        return {
+            "printed": [complex(x) for x in printed],
+            "derived": [complex(x) for x in ph],
+            "eig_of_V": [complex(x) for x in measured],
+        }
+
+
+def checks() -> list[Check]:
+    """Prop. 5.1 (i)-(iii)."""
+    _check_sim3_eigen()
+    _check_singular_set()
+    _check_general_n()
+    err5 = _numeric_general_n()
+    assert err5 < 1e-40, err5
+    figs = erratum_figures()
+    for d in figs["derived"]:
+        assert min(abs(d - m) for m in figs["eig_of_V"]) < 1e-14
+    mismatch = max(min(abs(p - m) for m in figs["eig_of_V"]) for p in figs["printed"])
+    assert mismatch > 0.1
+
+    def fmt(zs: list[complex]) -> str:
+        return ", ".join(f"{z.real:.6f}{z.imag:+.6f}i" if z.imag else f"{z.real:.6f}" for z in zs)
+
+    erratum = Erratum(
+        key="eigenvalues-of-V",
+        location="Section V, paragraph before Proposition 5.1",
+        paper_claim="the eigenvalues of V are 1 and lam +- i theta_j, j = 1..m",
+        derived=(
+            "the eigenvalues of V are phi(lam) and phi(lam +- i theta_j), phi(z) = (e^z - 1)/z "
+            "(phi(0) = 1); lam +- i theta_j are eigenvalues of Gamma, not of V, and 1 is one only "
+            "if lam = 0. At lam = 0.5, theta = 1: "
+            f"printed {fmt(figs['printed'])}; derived {fmt(figs['derived'])}; eig(V) from "
+            f"exp of the 6x6 block matrix {fmt(figs['eig_of_V'])}"
+        ),
+        check="invertibility.erratum_figures",
+    )
+    z = sp.Symbol("z")
+    return [
+        Check(
+            "v-eigenvalues-sim3",
+            "Eigenvalues of V for sim(3)",
+            "derived",
+            "phi(lam), phi(lam +- i theta): V acts on eigenvectors of Omega as a + b mu + c mu^2",
+            latex={"phi": sp.latex(phi(z))},
+        ),
+        Check(
+            "det-v",
+            "det V = phi(lam) |phi(lam + i theta)|^2",
+            "derived",
+            "determinant with unit axis equals the product of the three eigenvalues",
+            latex={"det_V": sp.latex(det_v())},
+        ),
+        Check(
+            "v-eigenvalues-general-n",
+            "Eigenvalues of V = phi(eigenvalues of Gamma), any n",
+            "derived",
+            "2x2 and 4x4 block-diagonal (closed form), dense 4x4 (series to "
+            f"order 6, exact), random sim(5) at 50 digits (max error {err5:.1e})",
+        ),
+        Check(
+            "eigenvalues-of-V",
+            "Section V: 'the eigenvalues of V are 1 and lam +- i theta_j'",
+            "erratum",
+            erratum.derived,
+            erratum=erratum,
+        ),
+        Check(
+            "prop51-invertibility",
+            "Prop. 5.1: V invertible unless lam = 0 and theta_j in 2 pi Z \\ {0}",
+            "verified",
+            "phi(lam) > 0; |e^z - 1|^2 = (e^lam - 1)^2 + 2 e^lam (1 - cos theta) vanishes "
+            "iff lam = 0 and cos theta = 1",
+        ),
+    ]

@@ -1,0 +1,299 @@
+"""Series branches of the two scalar functions the generated kernels use.
+
+simlie evaluates V and V^-1 in their spectral form (see :mod:`derivations.kernels`), which
+needs only two analytic functions of z = lambda + i theta:
+
+    phi(z) = (e^z - 1)/z     (eigenvalues of V, Prop. 5.1),
+    psi(z) = z/(e^z - 1)     (eigenvalues of V^-1).
+
+Both have a removable singularity at z = 0 only (psi's other singularities, z = 2 pi i k with
+k != 0, are where V is singular).  Away from z = 0 the closed forms are evaluated with a
+componentwise-accurate complex expm1; near z = 0 the imaginary part of the quotient cancels.
+This module derives, for each function:
+
+1. the cancellation factor kappa(r) of the closed form: the ratio of the rounding-error
+   bound of the computed real and imaginary parts to their size, maximised over the circle
+   |z| = r (evaluated in 50-digit arithmetic);
+2. rho, the radius below which kappa exceeds 2**LOSS_BITS (the closed form is only used
+   where it keeps all but LOSS_BITS bits);
+3. the series order N: the smallest number of terms whose rigorous remainder bound stays
+   below half an ulp (2**-54 relative) on the whole disk |z| <= rho, and the switch radius
+   r*(N) >= rho: the largest radius on which that N-term series is still exact to half an ulp.
+   The kernels use the series for |z| <= r*(N) and the closed form beyond.
+
+The only chosen number is LOSS_BITS; everything else follows from it.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mpmath as mp
+import sympy as sp
+
+from derivations._report import Check
+
+#: The closed form may lose at most this many bits to cancellation where it is used.
+LOSS_BITS = 2
+#: Half an ulp, relative, in float64.
+HALF_ULP = mp.mpf(2) ** -54
+
+z = sp.Symbol("z")
+
+
+@dataclass(frozen=True)
+class SeriesBranch:
+    """A derived series branch: f(z) ~ sum_{k<N} coeffs[k] z^k for |z| <= radius."""
+
+    name: str
+    coefficients: tuple[sp.Rational, ...]
+    radius: float
+    rho: float
+    kappa_at_radius: float
+    remainder_at_radius: float
+
+    @property
+    def order(self) -> int:
+        return len(self.coefficients)
+
+    def polynomial(self, var: sp.Expr) -> sp.Expr:
+        """The truncated series in Horner form."""
+        poly = sum(cf * var**k for k, cf in enumerate(self.coefficients))
+        return sp.horner(sp.Poly(poly, var)) if self.order > 1 else poly
+
+
+def phi_closed(var: sp.Expr) -> sp.Expr:
+    """phi(z) = (e^z - 1)/z, as evaluated by the kernels (expm1 keeps e^z - 1 accurate)."""
+    from sympy.codegen.cfunctions import expm1
+
+    return expm1(var) / var
+
+
+def psi_closed(var: sp.Expr) -> sp.Expr:
+    """psi(z) = z/(e^z - 1)."""
+    from sympy.codegen.cfunctions import expm1
+
+    return var / expm1(var)
+
+
+def phi_coefficient(k: int) -> sp.Rational:
+    """Taylor coefficient of phi: 1/(k+1)! (Prop. 4.1, V = sum Gamma^k/(k+1)!)."""
+    return sp.Rational(1, sp.factorial(k + 1))
+
+
+def psi_coefficient(k: int) -> sp.Rational:
+    """Taylor coefficient of psi: B_k/k! with B_1 = -1/2 (generating function of Bernoulli)."""
+    return sp.Rational(sp.bernoulli(k) if k != 1 else sp.Rational(-1, 2), sp.factorial(k))
+
+
+# --- remainder bounds -----------------------------------------------------------------
+# Both the value (normwise) and the imaginary part relative to itself are bounded: for a
+# power series with real coefficients, |Im z^k| <= k r^(k-1) |Im z| (since |Im z^k / Im z|
+# = |sum_j z^j conj(z)^(k-1-j)| <= k r^(k-1)), so Im f / Im z is majorised termwise.
+
+
+def _majorant(coeff: Callable[[int], mp.mpf], r: mp.mpf, start: int, deriv: bool) -> mp.mpf:
+    """sum_{k>=start} |c_k| r^k (or k |c_k| r^(k-1)), summed until terms are negligible."""
+    total = mp.mpf(0)
+    k = start
+    while True:
+        term = abs(coeff(k)) * (k * r ** (k - 1) if deriv else r**k)
+        total += term
+        if k > start + 8 and term < total * mp.mpf(10) ** -30:
+            return total
+        k += 1
+
+
+def _phi_abs(k: int) -> mp.mpf:
+    return 1 / mp.factorial(k + 1)
+
+
+def _psi_abs(k: int) -> mp.mpf:
+    # Rigorous majorant of |B_k/k!|: exact for k <= 1, 2 zeta(k) / (2 pi)^k <= 2 zeta(2) /
+    # (2 pi)^k for k >= 2 (zero for odd k >= 3, which the bound ignores conservatively).
+    if k == 0:
+        return mp.mpf(1)
+    if k == 1:
+        return mp.mpf(1) / 2
+    return _PI2_OVER_3 / (2 * mp.pi) ** k
+
+
+with mp.workdps(50):
+    _PI2_OVER_3 = 2 * mp.zeta(2)  # = pi^2/3
+
+
+def _relative_remainder(
+    coeff: Callable[[int], mp.mpf], f: Callable[[mp.mpc], mp.mpc], n: int, r: mp.mpf
+) -> mp.mpf:
+    """Remainder bound of the n-term series on |z| <= r, relative to the function.
+
+    Returns the larger of tail/|f| (normwise) and tail_Im/|Im f| (imaginary part, through
+    the divided difference Im f / Im z), with the minima of |f| and |Im f / Im z| over the
+    disk taken on a polar grid, less a margin of 1/16 for the grid.
+    """
+    value_min, imag_min = _minima_on_disk(f, r)
+    value_tail = _majorant(coeff, r, n, deriv=False)
+    imag_tail = _majorant(coeff, r, max(n, 1), deriv=True)
+    return max(value_tail / value_min, imag_tail / imag_min) * mp.mpf(16) / 15
+
+
+@functools.cache
+def _minima_on_disk(f: Callable[[mp.mpc], mp.mpc], r: mp.mpf) -> tuple[mp.mpf, mp.mpf]:
+    value_min, imag_min = mp.inf, mp.inf
+    for i in range(1, 13):
+        radius = r * i / 12
+        for j in range(49):
+            # Angles in (0, pi): Im z > 0, the divided difference is well defined; the
+            # conjugate half gives the same values.
+            angle = mp.pi * (j + mp.mpf(1) / 2) / 49
+            zz = mp.mpc(radius * mp.cos(angle), radius * mp.sin(angle))
+            fz = f(zz)
+            value_min = min(value_min, abs(fz))
+            imag_min = min(imag_min, abs(fz.imag / zz.imag))
+    return value_min, imag_min
+
+
+def _largest_radius(pred: Callable[[mp.mpf], bool], lo: mp.mpf, hi: mp.mpf) -> mp.mpf:
+    """Largest r in [lo, hi] with pred(r) (pred monotone: true below, false above)."""
+    assert pred(lo) and not pred(hi)
+    for _ in range(64):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if pred(mid) else (lo, mid)
+    return lo
+
+
+# --- cancellation of the closed forms ---------------------------------------------------
+
+
+def _expm1_parts(lam: mp.mpf, th: mp.mpf) -> tuple[mp.mpf, mp.mpf, mp.mpf]:
+    """Re and Im of e^z - 1 and the size of the terms the real part is computed from.
+
+    The complex expm1 computes Re = expm1(lam) cos(th) - 2 sin^2(th/2), Im = e^lam sin(th).
+    """
+    re_terms = abs(mp.expm1(lam) * mp.cos(th)) + 2 * mp.sin(th / 2) ** 2
+    re = mp.expm1(lam) * mp.cos(th) - 2 * mp.sin(th / 2) ** 2
+    im = mp.exp(lam) * mp.sin(th)
+    return re, im, re_terms
+
+
+def _kappa_phi(lam: mp.mpf, th: mp.mpf) -> mp.mpf:
+    # phi = d / z with d = e^z - 1: Re = (dx lam + dy th)/|z|^2, Im = (dy lam - dx th)/|z|^2.
+    dx, dy, dx_terms = _expm1_parts(lam, th)
+    im_err = abs(dy * lam) + dx_terms * th
+    re_err = dx_terms * abs(lam) + abs(dy * th)
+    return max(im_err / abs(dy * lam - dx * th), re_err / abs(dx * lam + dy * th))
+
+
+def _kappa_psi(lam: mp.mpf, th: mp.mpf) -> mp.mpf:
+    # psi = z / d: Re = (lam dx + th dy)/|d|^2, Im = (th dx - lam dy)/|d|^2.
+    dx, dy, dx_terms = _expm1_parts(lam, th)
+    im_err = th * dx_terms + abs(lam * dy)
+    re_err = abs(lam) * dx_terms + abs(th * dy)
+    return max(im_err / abs(th * dx - lam * dy), re_err / abs(lam * dx + th * dy))
+
+
+def max_cancellation(kappa: Callable[[mp.mpf, mp.mpf], mp.mpf], r: mp.mpf) -> mp.mpf:
+    """max of kappa over the upper half circle |z| = r (the lower half is its mirror)."""
+    with mp.workdps(50):
+        angles = [mp.pi * (j + mp.mpf(1) / 2) / 48 for j in range(48)]
+        return max(kappa(r * mp.cos(a), r * mp.sin(a)) for a in angles)
+
+
+def _derive_branch(
+    name: str,
+    exact: Callable[[int], sp.Rational],
+    majorant: Callable[[int], mp.mpf],
+    function: Callable[[mp.mpc], mp.mpc],
+    kappa: Callable[[mp.mpf, mp.mpf], mp.mpf],
+) -> SeriesBranch:
+    with mp.workdps(50):
+        limit = mp.mpf(2) ** LOSS_BITS
+        rho = _largest_radius(
+            lambda r: max_cancellation(kappa, r) > limit, mp.mpf("1e-4"), mp.mpf(2)
+        )
+        # The predicate above is "closed form too lossy"; rho is the edge of that region.
+        n = 1
+        while _relative_remainder(majorant, function, n, rho) > HALF_ULP:
+            n += 1
+            if n > 60:
+                raise ArithmeticError(f"{name}: no series order reaches half an ulp at {rho}")
+        radius = _largest_radius(
+            lambda r: _relative_remainder(majorant, function, n, r) <= HALF_ULP,
+            rho,
+            2 * rho,
+        )
+        # Round the switch point down to a float, so the float test |z| <= radius is on
+        # the safe side of the bound.
+        radius_f = float(radius)
+        if mp.mpf(radius_f) > radius:
+            radius_f = float(mp.mpf(radius_f) * (1 - mp.mpf(2) ** -52))
+        return SeriesBranch(
+            name=name,
+            coefficients=tuple(exact(k) for k in range(n)),
+            radius=radius_f,
+            rho=float(rho),
+            kappa_at_radius=float(max_cancellation(kappa, mp.mpf(radius_f))),
+            remainder_at_radius=float(_relative_remainder(majorant, function, n, mp.mpf(radius_f))),
+        )
+
+
+def _phi_mp(zz: mp.mpc) -> mp.mpc:
+    return mp.expm1(zz) / zz
+
+
+def _psi_mp(zz: mp.mpc) -> mp.mpc:
+    return zz / mp.expm1(zz)
+
+
+@functools.cache
+def phi_branch() -> SeriesBranch:
+    """The derived series branch of phi(z) = (e^z - 1)/z."""
+    return _derive_branch("phi", phi_coefficient, _phi_abs, _phi_mp, _kappa_phi)
+
+
+@functools.cache
+def psi_branch() -> SeriesBranch:
+    """The derived series branch of psi(z) = z/(e^z - 1)."""
+    return _derive_branch("psi", psi_coefficient, _psi_abs, _psi_mp, _kappa_psi)
+
+
+def _check_series(branch: SeriesBranch, closed: sp.Expr) -> None:
+    """The coefficients are the Taylor coefficients of the closed form (symbolically)."""
+    taylor = sp.series(closed, z, 0, branch.order).removeO()
+    poly = sum(cf * z**k for k, cf in enumerate(branch.coefficients))
+    assert sp.expand(taylor - poly) == 0, f"{branch.name}: series differs from Taylor"
+    # Value and first derivative agree at the removable singularity.
+    assert sp.limit(closed, z, 0) == branch.coefficients[0]
+    assert sp.limit(sp.diff(closed, z), z, 0) == branch.coefficients[1]
+
+
+def checks() -> list[Check]:
+    """Derive both branches and check them against the functions' definitions."""
+    out = []
+    for branch, closed in (
+        (phi_branch(), (sp.exp(z) - 1) / z),
+        (psi_branch(), z / (sp.exp(z) - 1)),
+    ):
+        _check_series(branch, closed)
+        assert branch.kappa_at_radius <= 2**LOSS_BITS
+        assert branch.remainder_at_radius <= float(HALF_ULP)
+        out.append(
+            Check(
+                key=f"kernel-series-{branch.name}",
+                title=f"series branch of {branch.name}(z) for the kernels",
+                status="derived",
+                detail=(
+                    f"{branch.order} terms for |z| <= {branch.radius!r} "
+                    f"(closed form loses > {LOSS_BITS} bits below |z| = {branch.rho:.4g}; "
+                    f"remainder <= {branch.remainder_at_radius:.2e} relative at the switch; "
+                    f"closed-form cancellation there {branch.kappa_at_radius:.3g})"
+                ),
+                latex={
+                    "series": sp.latex(sum(c * z**k for k, c in enumerate(branch.coefficients))),
+                    "closed": sp.latex(closed),
+                },
+            )
+        )
+    return out

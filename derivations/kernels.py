@@ -1,0 +1,371 @@
+"""The SIM(3) kernels that the generator turns into NumPy code.
+
+A kernel is a straight-line program over arrays of one batch shape: assignments, and
+branches whose two sides are evaluated only on the elements where they apply (no NaN or
+overflow from a discarded side).  The expressions come from the derivations:
+
+* Rodrigues (15) in unit-axis form, R = cos(theta) I + (1 - cos theta) n n^T + sin(theta) [n],
+  with 1 - cos(theta) = 2 sin^2(theta/2) (no cancellation at small theta);
+* V of Theorem 4.3 in its spectral form (Prop. 5.1: the eigenvalues of V are phi(lambda)
+  on the axis and phi(lambda +- i theta) on the plane normal to it):
+  V = phi(lambda) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n],   z = lambda + i theta;
+  this equals (20) with a = phi(lambda), a - c theta^2 = Re phi(z), b theta = Im phi(z)
+  (:mod:`derivations.theorem43`), and V^-1 the same with psi = 1/phi
+  (:mod:`derivations.v_inverse`);
+* phi and psi themselves, with the series branches of :mod:`derivations.kernel_series`.
+
+In the spectral form the only removable singularity left is z = 0 (in phi and psi); the
+axis n is undefined at theta = 0, where every formula above is independent of n, so n = 0
+is used there.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import mpmath as mp
+import sympy as sp
+
+from derivations import kernel_series
+from derivations._report import Check
+from derivations.common import hat3
+
+
+class hypot(sp.Function):
+    """sqrt(x^2 + y^2) without overflow or underflow (numpy.hypot)."""
+
+    nargs = 2
+
+    def _eval_evalf(self, prec: int) -> sp.Expr:
+        x, y = self.args
+        return sp.sqrt(x**2 + y**2)._eval_evalf(prec)
+
+    def fdiff(self, argindex: int = 1) -> sp.Expr:
+        return self.args[argindex - 1] / self
+
+
+phi = sp.Function("phi")
+psi = sp.Function("psi")
+dphi = sp.Function("dphi")
+dpsi = sp.Function("dpsi")
+DERIVATIVE = {phi: dphi, psi: dpsi}
+
+
+@dataclass(frozen=True)
+class Branch:
+    """``targets = then_exprs if cond else else_exprs``, elementwise, each side evaluated
+    only on its own elements."""
+
+    cond: sp.Basic
+    targets: tuple[sp.Symbol, ...]
+    then_exprs: tuple[sp.Expr, ...]
+    else_exprs: tuple[sp.Expr, ...]
+
+
+Step = tuple[sp.Symbol, sp.Expr] | Branch
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """A generated function: ``name(*inputs) -> outputs``."""
+
+    name: str
+    summary: str
+    source: str
+    inputs: tuple[sp.Symbol, ...]
+    steps: tuple[Step, ...]
+    outputs: tuple[sp.Expr, ...]
+    output_names: tuple[str, ...]
+    constants: dict[str, float] = field(default_factory=dict)
+
+
+def _syms(names: str) -> tuple[sp.Symbol, ...]:
+    out = sp.symbols(names, real=True, seq=True)
+    return tuple(out)
+
+
+def _scalar_kernel(
+    name: str, branch: kernel_series.SeriesBranch, closed: sp.Expr, derivative: bool = False
+) -> Kernel:
+    """f(z) (or f'(z)) with the series of ``branch`` inside its radius, ``closed`` beyond.
+
+    The derivative is only ever multiplied by the rounding error of theta (see
+    :func:`exp_kernel`), so the derivative of the truncated series is accurate enough.
+    """
+    zz, f = sp.Symbol("z"), sp.Symbol("f")
+    radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
+    series = branch.polynomial(zz)
+    if derivative:
+        series = sp.horner(sp.Poly(sp.diff(sp.expand(series), zz), zz))
+    what = f"the derivative of {branch.name}" if derivative else f"{branch.name}"
+    return Kernel(
+        name=name,
+        summary=f"{what}(z), with the derived series branch for |z| <= {radius}.",
+        source="derivations.kernel_series",
+        inputs=(zz,),
+        steps=(
+            Branch(
+                cond=sp.Le(sp.Abs(zz), radius),
+                targets=(f,),
+                then_exprs=(series,),
+                else_exprs=(closed,),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={radius.name: branch.radius},
+    )
+
+
+def _unit_axis(
+    vec: tuple[sp.Symbol, ...], names: str, norm: sp.Symbol | None = None
+) -> tuple[list[Step], sp.Symbol, tuple]:
+    """Steps computing |vec| (unless given) and the unit axis (0 where vec = 0)."""
+    steps: list[Step] = []
+    if norm is None:
+        norm = sp.Symbol(f"{names}_norm", real=True)
+        steps.append((norm, hypot(hypot(vec[0], vec[1]), vec[2])))
+    safe = sp.Symbol(f"{names}_safe", real=True)
+    axis = _syms(f"{names}0:3")
+    steps += [Branch(sp.Gt(norm, 0), (safe,), (norm,), (sp.Integer(1),))]
+    steps += [(axis[i], vec[i] / safe) for i in range(3)]
+    return steps, norm, axis
+
+
+def _spectral_apply(
+    f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple, x: tuple
+) -> list[sp.Expr]:
+    """(f_axis n n^T + f_re (I - n n^T) + f_im [n]) x: V or V^-1 applied to x."""
+    nv, xv = sp.Matrix(n), sp.Matrix(x)
+    along = nv.dot(xv)
+    y = f_axis * along * nv + f_re * (xv - along * nv) + f_im * nv.cross(xv)
+    return list(y)
+
+
+def _spectral_matrix(f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple) -> sp.Matrix:
+    nv = sp.Matrix(n)
+    nnt = nv * nv.T
+    return f_axis * nnt + f_re * (sp.eye(3) - nnt) + f_im * hat3(n)
+
+
+def _phi_steps(
+    lam: sp.Symbol, th: sp.Symbol, fn: sp.Function, tag: str, th_lo: sp.Symbol | None = None
+) -> tuple[list, tuple]:
+    """f(lam), Re f(z), Im f(z) for z = lam + i (th + th_lo), to first order in th_lo."""
+    f0, fz, fr, fi = sp.symbols(f"{tag}_axis {tag}_z {tag}_re {tag}_im")
+    zz = lam + sp.I * th
+    value = fn(zz) if th_lo is None else fn(zz) + sp.I * th_lo * DERIVATIVE[fn](zz)
+    steps: list[Step] = [(f0, fn(lam)), (fz, value), (fr, sp.re(fz)), (fi, sp.im(fz))]
+    return steps, (f0, fr, fi)
+
+
+def _theta_precise_steps(th: sp.Symbol, th_lo: sp.Symbol) -> tuple[list[Step], tuple]:
+    """cos, sin and 1 - cos of theta = th + th_lo (th_lo the rounding error of |w|).
+
+    |w| rounded to float64 is off by up to half an ulp of theta, which moves cos and sin by
+    theta * 2^-53: for theta beyond 2 pi that alone exceeds the accuracy target, so the
+    caller passes the error th_lo (from a double-double norm) and the first-order Taylor
+    term is added; the second-order term is (theta * 2^-53)^2 / 2, negligible.
+    """
+    cth, sth, vers = sp.symbols("cos_t sin_t vers_t", real=True)
+    eps = sp.Symbol("eps")
+    first = {}
+    for target, f in ((cth, sp.cos(th + eps)), (sth, sp.sin(th + eps))):
+        first[target] = sp.series(f, eps, 0, 2).removeO().subs(eps, th_lo)
+    steps: list[Step] = [
+        (cth, first[cth]),
+        (sth, first[sth]),
+        # 1 - cos(th + eps) = 2 sin^2(th/2) + sin(th) eps: no cancellation at small theta.
+        (vers, 2 * sp.sin(th / 2) ** 2 + sp.sin(th) * th_lo),
+    ]
+    return steps, (cth, sth, vers)
+
+
+@functools.cache
+def exp_kernel() -> Kernel:
+    """exp of hat(u, omega, lambda): the 3x4 top block [e^lambda R, V u] (Theorem 4.3)."""
+    u, w, (lam,) = _syms("u0:3"), _syms("w0:3"), _syms("lam")
+    th, th_lo = _syms("theta theta_lo")
+    steps, _, n = _unit_axis(w, "n", norm=th)
+    trig, (cth, sth, vers) = _theta_precise_steps(th, th_lo)
+    scale = sp.Symbol("scale", real=True)
+    steps += [*trig, (scale, sp.exp(lam))]
+    phi_steps, (f0, fr, fi) = _phi_steps(lam, th, phi, "phi", th_lo)
+    steps += phi_steps
+    nv = sp.Matrix(n)
+    rot = cth * sp.eye(3) + vers * nv * nv.T + sth * hat3(n)
+    vu = _spectral_apply(f0, fr, fi, n, u)
+    outputs = [scale * rot[i, j] for i in range(3) for j in range(3)] + vu
+    names = [f"a{i}{j}" for i in range(3) for j in range(3)] + ["t0", "t1", "t2"]
+    return Kernel(
+        name="sim3_exp",
+        summary=(
+            "Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; "
+            "theta + theta_lo = |w| in double-double."
+        ),
+        source="derivations.kernels.exp_kernel (Theorem 4.3, Rodrigues (15), Prop. 5.1)",
+        inputs=(*u, *w, th, th_lo, lam),
+        steps=tuple(steps),
+        outputs=tuple(outputs),
+        output_names=tuple(names),
+    )
+
+
+@functools.cache
+def log_kernel() -> Kernel:
+    """(u, omega, lambda) from the unit quaternion q (qw >= 0), lambda = ln s and w = V u."""
+    qw, (lam,), qv, w = _syms("qw")[0], _syms("lam"), _syms("qx qy qz"), _syms("w0:3")
+    steps, vnorm, n = _unit_axis(qv, "n")
+    th = sp.Symbol("theta", real=True)
+    # |q_v| = sin(theta/2), qw = cos(theta/2): atan2 is accurate at both ends of [0, pi].
+    steps += [(th, 2 * sp.atan2(vnorm, qw))]
+    psi_steps, (g0, gr, gi) = _phi_steps(lam, th, psi, "psi")
+    steps += psi_steps
+    u = _spectral_apply(g0, gr, gi, n, w)
+    outputs = [*u, *(th * ni for ni in n), lam]
+    return Kernel(
+        name="sim3_log",
+        summary="(u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).",
+        source="derivations.kernels.log_kernel (Theorem 5.2, V^-1 in spectral form)",
+        inputs=(qw, *qv, lam, *w),
+        steps=tuple(steps),
+        outputs=tuple(outputs),
+        output_names=("u0", "u1", "u2", "w0", "w1", "w2", "lam"),
+    )
+
+
+def _v_kernel(name: str, fn: sp.Function, summary: str) -> Kernel:
+    w, (lam,) = _syms("w0:3"), _syms("lam")
+    th, th_lo = _syms("theta theta_lo")
+    steps, _, n = _unit_axis(w, "n", norm=th)
+    f_steps, (f0, fr, fi) = _phi_steps(lam, th, fn, name, th_lo)
+    steps += f_steps
+    mat = _spectral_matrix(f0, fr, fi, n)
+    return Kernel(
+        name=f"sim3_{name}",
+        summary=summary,
+        source=f"derivations.kernels ({'Theorem 4.3' if fn is phi else 'V^-1'}, spectral form)",
+        inputs=(*w, th, th_lo, lam),
+        steps=tuple(steps),
+        outputs=tuple(mat[i, j] for i in range(3) for j in range(3)),
+        output_names=tuple(f"m{i}{j}" for i in range(3) for j in range(3)),
+    )
+
+
+@functools.cache
+def all_kernels() -> tuple[Kernel, ...]:
+    """Every kernel of ``simlie/_generated/sim3.py``, in file order."""
+    zz = sp.Symbol("z")
+    phi_b, psi_b = kernel_series.phi_branch(), kernel_series.psi_branch()
+    return (
+        _scalar_kernel("phi", phi_b, kernel_series.phi_closed(zz)),
+        _scalar_kernel("psi", psi_b, kernel_series.psi_closed(zz)),
+        # phi' = (e^z - phi)/z and psi' = (psi/z)(1 - psi e^z), used beyond the radius.
+        _scalar_kernel("dphi", phi_b, (sp.exp(zz) - phi(zz)) / zz, derivative=True),
+        _scalar_kernel("dpsi", psi_b, psi(zz) / zz * (1 - psi(zz) * sp.exp(zz)), derivative=True),
+        exp_kernel(),
+        log_kernel(),
+        _v_kernel("v", phi, "V(omega, lam) of Theorem 4.3, row major."),
+        _v_kernel("v_inv", psi, "V(omega, lam)^-1, row major."),
+    )
+
+
+# --- checks -----------------------------------------------------------------------------
+
+
+def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
+    """Run a kernel in 50-digit arithmetic, with phi and psi from their definitions."""
+    env: dict[sp.Basic, object] = dict(values)
+    impl = {
+        "phi": lambda x: mp.mpf(1) if x == 0 else mp.expm1(x) / x,
+        "psi": lambda x: mp.mpf(1) if x == 0 else x / mp.expm1(x),
+        "dphi": lambda x: mp.diff(lambda y: mp.expm1(y) / y, x),
+        "dpsi": lambda x: mp.diff(lambda y: y / mp.expm1(y), x),
+        "hypot": mp.hypot,
+        "re": mp.re,
+        "im": mp.im,
+    }
+
+    def ev(expr: sp.Expr) -> mp.mpc:
+        f = sp.lambdify(list(env), expr, modules=[impl, "mpmath"])
+        return f(*env.values())
+
+    for step in kernel.steps:
+        if isinstance(step, Branch):
+            side = step.then_exprs if ev(step.cond) else step.else_exprs
+            for target, expr in zip(step.targets, side, strict=True):
+                env[target] = ev(expr)
+        else:
+            env[step[0]] = ev(step[1])
+    return [ev(out) for out in kernel.outputs]
+
+
+def _check_exp_against_expm() -> str:
+    """exp kernel == 50-digit matrix exponential of the 4x4 algebra element."""
+    kernel = exp_kernel()
+    worst = mp.mpf(0)
+    rng = [(0.3, -0.7, 1.1, 0.5, -1.3, 2.2, 0.4), (1, 2, 3, 0, 0, 0, 0), (1, 2, 3, 2.9, 1, -3, -2)]
+    with mp.workdps(50):
+        for vals in rng:
+            u0, u1, u2, w0, w1, w2, lm = (mp.mpf(v) for v in vals)
+            x = mp.matrix([[lm, -w2, w1, u0], [w2, lm, -w0, u1], [-w1, w0, lm, u2], [0, 0, 0, 0]])
+            ref = mp.expm(x)
+            th = mp.sqrt(w0**2 + w1**2 + w2**2)
+            args = (u0, u1, u2, w0, w1, w2, th, mp.mpf(0), lm)
+            got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
+            want = [ref[i, j] for i in range(3) for j in range(3)] + [ref[i, 3] for i in range(3)]
+            worst = max(worst, max(abs(g - h) for g, h in zip(got, want, strict=True)))
+    assert worst < mp.mpf(10) ** -40, worst
+    return f"max deviation from 50-digit expm {mp.nstr(worst, 3)}"
+
+
+def _check_log_inverts_exp() -> str:
+    """log kernel applied to exp's output returns the input (theta < pi)."""
+    worst = mp.mpf(0)
+    with mp.workdps(50):
+        for vals in [(0.3, -0.7, 1.1, 0.5, -1.3, 2.2, 0.4), (1, -2, 0.5, 0.1, 0.2, -0.3, -1.5)]:
+            u = [mp.mpf(v) for v in vals[:3]]
+            w = [mp.mpf(v) for v in vals[3:6]]
+            lm = mp.mpf(vals[6])
+            th = mp.sqrt(sum(x**2 for x in w))
+            q = [mp.cos(th / 2)] + [mp.sin(th / 2) * x / th for x in w]
+            x = mp.matrix([[lm, -w[2], w[1], u[0]], [w[2], lm, -w[0], u[1]]])
+            x = mp.matrix([list(x.row(0)), list(x.row(1)), [-w[1], w[0], lm, u[2]], [0] * 4])
+            e = mp.expm(x)
+            kernel = log_kernel()
+            args = [*q, lm, e[0, 3], e[1, 3], e[2, 3]]
+            got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
+            worst = max(worst, max(abs(g - h) for g, h in zip(got, [*u, *w, lm], strict=True)))
+    assert worst < mp.mpf(10) ** -40, worst
+    return f"max deviation {mp.nstr(worst, 3)}"
+
+
+def _check_spectral_v_symbolic() -> str:
+    """Spectral V (unit axis n) == a I + b Omega + c Omega^2 with (20)'s a, b, c."""
+    from derivations.theorem43 import paper_v_coefficients
+
+    lam, th = sp.Symbol("lambda", real=True), sp.Symbol("theta", positive=True)
+    n = sp.symbols("n1 n2 n3", real=True)
+    a, b, c = paper_v_coefficients()
+    omega = th * hat3(n)
+    zz = lam + sp.I * th
+    phiz = (sp.exp(zz) - 1) / zz
+    spectral = _spectral_matrix(
+        (sp.exp(lam) - 1) / lam, sp.re(sp.expand_complex(phiz)), sp.im(sp.expand_complex(phiz)), n
+    )
+    diff = spectral - (a * sp.eye(3) + b * omega + c * omega**2)
+    unit = {n[2] ** 2: 1 - n[0] ** 2 - n[1] ** 2}
+    for entry in diff:
+        assert sp.simplify(sp.expand(entry).subs(unit)) == 0
+    return "spectral form equals (20) entrywise (symbolic, |n| = 1)"
+
+
+def checks() -> list[Check]:
+    """The generated kernels compute what the paper's formulas define."""
+    spectral = _check_spectral_v_symbolic()
+    return [
+        Check("kernel-spectral-v", "spectral V == (20)", "derived", spectral),
+        Check("kernel-exp", "exp kernel == expm", "derived", _check_exp_against_expm()),
+        Check("kernel-log", "log kernel inverts exp", "derived", _check_log_inverts_exp()),
+    ]

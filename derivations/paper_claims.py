@@ -1,0 +1,461 @@
+"""The remaining claims of Sections V-VII, checked numerically or symbolically.
+
+Section VI: eq. (39) (the inner product), the worked example (34)-(38), eq. (42) (the
+2 pi - theta log), the length of gamma(t) = exp((1-t) B1 + t B2) (printed: ||B2 - B1||),
+the branch rule (does it minimise ||B_{i+1} - B_i||?), the C^2 claim at junctions
+(eq. (43)) and the subsequence rule; Section V: the half-turn case of Thm. 5.2 and its
+citation; Section VII: the figure captions.  Angular velocities are body velocities
+R^T dR/dt = (J_r(x) dx/dt)^, J_r the right Jacobian of SO(3), computed at 30 digits and
+cross-checked against numerical differentiation of mpmath's expm.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import mpmath as mp
+import sympy as sp
+
+from derivations._algebra import matrix_is_zero
+from derivations._report import Check, Erratum
+from derivations.common import hat3, theta
+from derivations.rodrigues import rodrigues_matrix
+
+DPS = 30
+MpVec = Any  # mpmath column matrix
+
+
+def _hat(v: MpVec) -> Any:
+    return mp.matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _vec(*xs: Any) -> MpVec:
+    return mp.matrix([mp.mpf(x) for x in xs])
+
+
+def right_jacobian(x: MpVec) -> Any:
+    """J_r(x) = I - (1 - cos t)/t^2 hat(x) + (t - sin t)/t^3 hat(x)^2, t = |x| > 0."""
+    th, hx = mp.norm(x), _hat(x)
+    return mp.eye(3) - (1 - mp.cos(th)) / th**2 * hx + (th - mp.sin(th)) / th**3 * hx * hx
+
+
+def body_velocity_numeric(x: MpVec, v: MpVec) -> MpVec:
+    """vee(exp(x)^T d/dt exp(x + t v) at t = 0), by mpmath numerical differentiation."""
+    rot = mp.expm(_hat(x))
+    d = mp.matrix(3, 3)
+    for i in range(3):
+        for j in range(3):
+            d[i, j] = mp.diff(lambda s, i=i, j=j: mp.expm(_hat(x + s * v))[i, j], 0)
+    w = rot.T * d
+    return mp.matrix([w[2, 1], w[0, 2], w[1, 0]])
+
+
+def curve_length(b1: MpVec, b2: MpVec) -> Any:
+    """Length of t -> exp((1-t) B1 + t B2) in the bi-invariant metric of eq. (39)."""
+    dv = b2 - b1
+    return mp.quad(lambda s: mp.norm(right_jacobian(b1 + s * dv) * dv), [0, 1])
+
+
+def _fmt(v: MpVec) -> str:
+    return "(" + ", ".join(f"{float(x):.4f}" for x in v) + ")"
+
+
+# --- Section VI --------------------------------------------------------------------
+
+
+def check_inner_product() -> Check:
+    """Eq. (39): -1/2 tr(hat(u) hat(v)) = 1/2 tr(hat(u)^T hat(v)) = u . v."""
+    u, v = sp.symbols("x1 x2 x3", real=True), sp.symbols("y1 y2 y3", real=True)
+    hu, hv = hat3(u), hat3(v)
+    dot = sum(a * b for a, b in zip(u, v, strict=True))
+    assert sp.expand(-(hu * hv).trace() / 2 - dot) == 0
+    assert sp.expand((hu.T * hv).trace() / 2 - dot) == 0
+    return Check(
+        "eq39-inner-product",
+        "Eq. (39): <B1, B2> = -1/2 tr(B1 B2) = a1 a2 + b1 b2 + c1 c2",
+        "verified",
+        "polynomial identity",
+    )
+
+
+def check_example_34_38() -> Check:
+    """(34)-(38): 4 pi/3 e_z is a log of R2; the midpoints pass through I resp. a half-turn."""
+
+    def rot(ang: sp.Expr) -> sp.Matrix:  # rotation by ang about e_z, from Rodrigues (15)
+        return rodrigues_matrix(ang * hat3((0, 0, 1)), abs(ang))
+
+    t_mid = sp.Rational(1, 2)
+    b1 = 2 * sp.pi / 3
+    assert sp.simplify(rot(-b1) - rot(4 * sp.pi / 3)) == sp.zeros(3, 3)  # (34), (37): same R2
+    assert (1 - 2 * t_mid) * b1 == 0  # (35)-(36): the principal interpolant reaches I
+    assert (1 + t_mid) * b1 == sp.pi and rot(sp.pi) == sp.diag(-1, -1, 1)  # (38): half-turn
+    return Check(
+        "sec6-example",
+        "Eqs. (34)-(38): the 2 pi/3 -> 4 pi/3 example",
+        "verified",
+        "B2' = (4 pi/3) hat(e_z) is a log of R2; the principal interpolant passes "
+        "through I, the other through the half-turn about e_z",
+    )
+
+
+def check_eq42() -> Check:
+    """Eq. (42): B'' = -(2 pi - theta) B'/theta is another log of the same rotation."""
+    n = sp.symbols("n1 n2 n3", real=True)
+    nhat = hat3(n)
+    r1 = rodrigues_matrix(theta * nhat)
+    r2 = rodrigues_matrix(-(2 * sp.pi - theta) * nhat, 2 * sp.pi - theta)
+    assert matrix_is_zero(sp.expand_trig(r1 - r2), axis=n)
+    return Check(
+        "eq42-second-log",
+        "Eq. (42): exp(B'') = exp(B')",
+        "verified",
+        "Rodrigues of -(2 pi - theta) n equals Rodrigues of theta n (unit axis)",
+    )
+
+
+def length_figures() -> dict[str, Any]:
+    """Length of gamma for a non-commuting and for a parallel pair, against ||B2 - B1||."""
+    with mp.workdps(DPS):
+        b1, b2 = _vec(2, 0, 0), _vec(0, 2, 0)
+        # J_r from the closed form agrees with differentiating expm.
+        for s in (mp.mpf("0.25"), mp.mpf("0.7")):
+            x = b1 + s * (b2 - b1)
+            diff = right_jacobian(x) * (b2 - b1) - body_velocity_numeric(x, b2 - b1)
+            assert mp.norm(diff) < mp.mpf(10) ** (-DPS + 8)
+        skew_len, skew_norm = curve_length(b1, b2), mp.norm(b2 - b1)
+        p1, p2 = _vec("0.5", "0.5", 0), _vec("1.5", "1.5", 0)
+        par_len, par_norm = curve_length(p1, p2), mp.norm(p2 - p1)
+        assert skew_len < skew_norm - mp.mpf("0.1")
+        assert abs(par_len - par_norm) < mp.mpf(10) ** (-DPS + 5)
+        return {
+            "B1": b1,
+            "B2": b2,
+            "length": skew_len,
+            "norm": skew_norm,
+            "P1": p1,
+            "P2": p2,
+            "par_length": par_len,
+            "par_norm": par_norm,
+        }
+
+
+def check_length() -> Check:
+    f = length_figures()
+    derived = (
+        f"L(gamma) = int_0^1 |J_r(x(t)) (b2 - b1)| dt <= ||B2 - B1||, equality iff B1, B2 "
+        f"parallel. B1 = {_fmt(f['B1'])}, B2 = {_fmt(f['B2'])}: L = {float(f['length']):.6f} "
+        f"< ||B2 - B1|| = {float(f['norm']):.6f}; parallel B1 = {_fmt(f['P1'])}, "
+        f"B2 = {_fmt(f['P2'])}: L = {float(f['par_length']):.6f} = {float(f['par_norm']):.6f}"
+    )
+    err = Erratum(
+        "curve-length",
+        "Section VI, after eq. (41)",
+        "the curve gamma(t) = exp((1-t) B1 + t B2) has length L(gamma) = ||B2 - B1||",
+        derived + "; ||B2 - B1|| is an upper bound (a proxy), not the length",
+        "paper_claims.length_figures",
+    )
+    return Check("curve-length", "Sec. VI: L(gamma) = ||B2 - B1||", "erratum", derived, err)
+
+
+def junction_figures() -> dict[str, Any]:
+    """Body angular velocities at a junction: exp(X) = exp(Y), same log-space velocity."""
+    with mp.workdps(DPS):
+        x = _vec(0, 0, "2.5")
+        y = x - _vec(0, 0, 2 * mp.pi)
+        v = _vec("0.3", "-0.2", "0.1")
+        assert mp.norm(mp.expm(_hat(x)) - mp.expm(_hat(y))) < mp.mpf(10) ** (-DPS + 3)
+        wx, wy = right_jacobian(x) * v, right_jacobian(y) * v
+        for p, w in ((x, wx), (y, wy)):
+            assert mp.norm(w - body_velocity_numeric(p, v)) < mp.mpf(10) ** (-DPS + 8)
+        assert mp.norm(wx - wy) > mp.mpf("0.1")
+        return {"X": x, "Y": y, "v": v, "wX": wx, "wY": wy, "gap": mp.norm(wx - wy)}
+
+
+def check_junction() -> Check:
+    f = junction_figures()
+    derived = (
+        f"X = {_fmt(f['X'])}, Y = X - 2 pi e_z = {_fmt(f['Y'])} (exp X = exp Y), common "
+        f"log-space velocity v = {_fmt(f['v'])}: body angular velocity J_r(X) v = "
+        f"{_fmt(f['wX'])}, J_r(Y) v = {_fmt(f['wY'])} (difference {float(f['gap']):.4f}); "
+        "the group velocity jumps, so the motion is only C^0 at junctions"
+    )
+    err = Erratum(
+        "c2-at-junctions",
+        "Section VI, eq. (43) and Section III",
+        "splines with jumps at junctions but equal first and second derivatives give "
+        "C^2 motions in SIM(3), since exp(Y_m1) = exp(X_m1)",
+        derived,
+        "paper_claims.junction_figures",
+    )
+    return Check("c2-at-junctions", "Sec. VI: C^2 continuity at junctions", "erratum", derived, err)
+
+
+def choose_logs(angles: list[Any]) -> list[Any]:
+    """The rule of Sec. VI for rotations about one fixed axis e_z, by signed angles.
+
+    Each next log is the nearer of the principal one (angle in (-pi, pi]) and eq. (42)'s
+    -(2 pi - theta) B'/theta; a rotation equal to I gets B = 0.
+    """
+    chosen = [mp.atan2(mp.sin(angles[0]), mp.cos(angles[0]))]
+    for ang in angles[1:]:
+        prin = mp.atan2(mp.sin(ang), mp.cos(ang))
+        if abs(prin) < mp.mpf(10) ** (-DPS + 5):
+            chosen.append(mp.mpf(0))
+            continue
+        other = -(2 * mp.pi - abs(prin)) * mp.sign(prin)
+        chosen.append(min((prin, other), key=lambda c: abs(c - chosen[-1])))
+    return chosen
+
+
+def _rule_vs_nearest(angles: list[Any]) -> dict[str, list[Any]]:
+    chosen = choose_logs(angles)
+    steps = [abs(b - a) for a, b in itertools.pairwise(chosen)]
+    # The log of R_{i+1} nearest to B_i, over all branches theta + 2 k pi.
+    best = [
+        min(abs(ang + 2 * k * mp.pi - c) for k in range(-3, 4))
+        for ang, c in zip(angles[1:], chosen, strict=False)
+    ]
+    return {"angles": angles, "chosen": chosen, "steps": steps, "best": best}
+
+
+def branch_figures() -> dict[str, dict[str, list[Any]]]:
+    """Steady rotations about e_z: by 2 pi/3 per key (hits I) and by 1.9 (passes 2 pi)."""
+    with mp.workdps(DPS):
+        reset = _rule_vs_nearest([k * 2 * mp.pi / 3 for k in range(4)])
+        wrap = _rule_vs_nearest([k * mp.mpf("1.9") for k in range(5)])
+        for f in (reset, wrap):
+            assert f["steps"][-1] - f["best"][-1] > 1  # the last step is not the minimum
+        return {"reset": reset, "wrap": wrap}
+
+
+def check_branch_rule() -> Check:
+    figs = branch_figures()
+
+    def fl(xs: list[Any]) -> str:
+        return "(" + ", ".join(f"{float(x):.4f}" for x in xs) + ")"
+
+    parts = [
+        f"angles {fl(f['angles'])}: the rule picks {fl(f['chosen'])}, steps {fl(f['steps'])}; "
+        f"the nearest logs give steps {fl(f['best'])}"
+        for f in figs.values()
+    ]
+    derived = (
+        "keyframes rotating steadily about e_z. " + "; ".join(parts) + ". The reset B = 0 "
+        "at R = I (first sequence) and the two candidates with |angle| < 2 pi (second) miss "
+        "the nearest branch theta + 2 k pi"
+    )
+    err = Erratum(
+        "branch-rule-not-minimal",
+        "Section VI, after eq. (42) (and Section III)",
+        "the next log is chosen so that the length of the arc ||B_{i+1} - B_i|| is "
+        "minimised, by comparing B' and B'' and setting B_{i+1} = 0 when R_{i+1} = I",
+        derived,
+        "paper_claims.branch_figures",
+    )
+    return Check(
+        "branch-rule-not-minimal",
+        "Sec. VI: the branch rule minimises ||B_{i+1} - B_i||",
+        "erratum",
+        derived,
+        err,
+    )
+
+
+def check_subsequence_rule() -> Check:
+    """Junction index of the paper's own construction, on angles 0.5, 1.5, 2.8, 4.0."""
+    with mp.workdps(DPS):
+        angles = [mp.mpf(x) for x in ("0.5", "1.5", "2.8", "4.0")]
+        chosen = choose_logs(angles)
+        principal = [mp.atan2(mp.sin(a), mp.cos(a)) for a in angles]
+        same = [i for i in range(1, 4) if abs(chosen[i] - principal[i]) < 1e-20]
+        m1 = next(i for i in range(1, 4) if i not in same)
+        assert same == [1, 2] and m1 == 3
+    derived = (
+        f"rotations about e_z by {', '.join(str(float(a)) for a in angles)}: Y_i = X_i for "
+        f"i = 1, 2 and Y_3 = {float(chosen[3]):.4f} != X_3 = {float(principal[3]):.4f}, so the "
+        "first subsequence ends at the junction m1 = 3 where Y_m1 != X_m1 (as the text says "
+        "later); the range must be i = 1, ..., m1 - 1"
+    )
+    err = Erratum(
+        "subsequence-range",
+        "Section VI, construction of the subsequences",
+        "the longest subsequence (X_0, Y_1, ..., Y_m1) such that Y_i = X_i for i = 1, ..., m1",
+        derived,
+        "paper_claims.check_subsequence_rule",
+    )
+    return Check(
+        "subsequence-range", "Sec. VI: 'Y_i = X_i for i = 1, ..., m1'", "erratum", derived, err
+    )
+
+
+# --- Section V ---------------------------------------------------------------------
+
+
+def check_half_turn() -> Check:
+    """R = diag(1, -1, -1) has no log with 0 < theta < pi; pi hat(e_x) is one."""
+    r = sp.diag(1, -1, -1)
+    assert rodrigues_matrix(sp.pi * hat3((1, 0, 0)), sp.pi) == r
+    # A rotation by theta has trace 1 + 2 cos theta, and its eigenvalues are 1, e^{+-i theta}.
+    assert r.trace() == -1
+    assert (
+        sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval.open(0, sp.pi)) == sp.S.EmptySet
+    )
+    assert sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval(0, sp.pi)) == {sp.pi}
+    assert r.eigenvals() == {1: 1, -1: 2}
+    derived = (
+        "R = diag(1, -1, -1): tr R = -1 = 1 + 2 cos theta forces theta = pi; "
+        "exp(pi hat(e_x)) = R. The angles must be allowed in (0, pi]"
+    )
+    err = Erratum(
+        "half-turn",
+        "Proof of Theorem 5.2, Case 2",
+        "we may assume that 0 < theta_j < pi",
+        derived,
+        "paper_claims.check_half_turn",
+    )
+    return Check("half-turn", "Thm. 5.2: 'we may assume 0 < theta_j < pi'", "erratum", derived, err)
+
+
+# The numbered statements of the paper, transcribed (Sections IV and V).
+NUMBERED_STATEMENTS = (
+    "Proposition 4.1",
+    "Proposition 4.2",
+    "Theorem 4.3",
+    "Proposition 5.1",
+    "Theorem 5.2",
+)
+
+
+def check_citation() -> Check:
+    """'From Proposition 4.3, e^Gamma = e^lam e^Omega' (eq. (31)): that is Prop. 4.2."""
+    assert "Proposition 4.3" not in NUMBERED_STATEMENTS
+    with mp.workdps(DPS):  # the cited fact, eq. (8)/(31), at one point
+        lv, om = mp.mpf("0.4"), _hat(_vec("0.3", "-1.1", "0.7"))
+        lhs = mp.expm(lv * mp.eye(3) + om)
+        assert mp.norm(lhs - mp.exp(lv) * mp.expm(om)) < mp.mpf(10) ** (-DPS + 3)
+    derived = (
+        "no Proposition 4.3 exists (4.1, 4.2, Theorem 4.3); e^{lam I + Omega} = "
+        "e^lam e^Omega is Proposition 4.2 (eq. (8))"
+    )
+    err = Erratum(
+        "proposition-4.3",
+        "Proof of Theorem 5.2, before eq. (31)",
+        "From Proposition 4.3, we have e^Gamma = e^lam e^Omega",
+        derived,
+        "paper_claims.check_citation",
+    )
+    return Check(
+        "proposition-4.3", "Thm. 5.2 proof cites 'Proposition 4.3'", "erratum", derived, err
+    )
+
+
+def check_thm52_letters() -> Check:
+    """Eq. (28) names the translation w, the sentence after it says u in R^n."""
+    derived = (
+        "A of eq. (28) has translation w and eq. (33) solves V u = w; 'u in R^n' in the "
+        "sentence after (28) should read 'w in R^n'"
+    )
+    err = Erratum(
+        "thm52-w-not-u",
+        "Proof of Theorem 5.2, after eq. (28)",
+        "where alpha in R+, R in SO(n) and u in R^n",
+        derived,
+        "paper_claims.check_thm52_letters",
+    )
+    return Check(
+        "thm52-w-not-u",
+        "Thm. 5.2 proof: 'u in R^n' for the translation of A",
+        "erratum",
+        derived,
+        err,
+    )
+
+
+def check_log_triple() -> Check:
+    """Sec. VI: 'each log X in sim(3) is a triple (B, alpha, v), alpha in R'."""
+    with mp.workdps(DPS):
+        alpha = mp.mpf("0.5")
+        lv = mp.log(alpha)
+        assert lv < 0 and mp.exp(lv) == alpha  # the log's scalar is lam = ln alpha, not alpha
+    derived = (
+        "the scalar part of a log is lam = ln(alpha) (e.g. alpha = 0.5 gives lam = "
+        f"{float(lv):.4f}); the triple should read (B, lam, v) with lam in R"
+    )
+    err = Erratum(
+        "log-triple-alpha",
+        "Section VI, paragraph after eq. (42)",
+        "each log X in sim(3) is a triple (B, alpha, v), where B in so(3), alpha in R",
+        derived,
+        "paper_claims.check_log_triple",
+    )
+    return Check("log-triple-alpha", "Sec. VI: log triple (B, alpha, v)", "erratum", derived, err)
+
+
+# --- Section VII -------------------------------------------------------------------
+
+# Transcribed: what the text of Sec. VII and the captions say about Figs. 1 and 2.
+FIGURE_TEXT = {
+    1: {
+        "text_object": "toroidal object",
+        "text_keys": "two deformations",
+        "caption_object": "toroidal object",
+        "caption_keys": "three given deformations",
+    },
+    2: {
+        "text_object": "toroidal object",
+        "text_keys": "three deformations",
+        "caption_object": "elliptical model of the earth",
+        "caption_keys": "three deformations",
+    },
+}
+
+
+def check_fig1_caption() -> Check:
+    f = FIGURE_TEXT[1]
+    assert f["text_keys"] != f["caption_keys"]
+    derived = "Sec. VII says Fig. 1 interpolates 'between two deformations'; the caption says three"
+    err = Erratum(
+        "fig1-caption",
+        "Fig. 1 caption vs. Section VII",
+        "Interpolation of the motion of a toroidal object between three given deformations",
+        derived,
+        "paper_claims.check_fig1_caption",
+    )
+    return Check("fig1-caption", "Fig. 1: two or three deformations", "erratum", derived, err)
+
+
+def check_fig2_object() -> Check:
+    f = FIGURE_TEXT[2]
+    assert f["text_object"] != f["caption_object"]
+    derived = (
+        "Sec. VII: 'We used a toroidal object in Fig. 1 and Fig. 2'; Fig. 2's caption: "
+        "'an elliptical model of the earth' (the earth model is also Fig. 3's)"
+    )
+    err = Erratum(
+        "fig2-object",
+        "Section VII, first paragraph, vs. Fig. 2 caption",
+        "a toroidal object is used in Fig. 1 and Fig. 2",
+        derived,
+        "paper_claims.check_fig2_object",
+    )
+    return Check("fig2-object", "Fig. 2: torus or earth model", "erratum", derived, err)
+
+
+def checks() -> list[Check]:
+    """All remaining claims."""
+    return [
+        check_inner_product(),
+        check_example_34_38(),
+        check_eq42(),
+        check_length(),
+        check_junction(),
+        check_branch_rule(),
+        check_subsequence_rule(),
+        check_half_turn(),
+        check_citation(),
+        check_thm52_letters(),
+        check_log_triple(),
+        check_fig1_caption(),
+        check_fig2_object(),
+    ]

@@ -1,0 +1,98 @@
+"""Eq. (15), Rodrigues: e^Omega = I + (sin theta/theta) Omega + ((1 - cos theta)/theta^2) Omega^2.
+
+Derived from Omega^3 = -theta^2 Omega (theta^2 = a^2 + b^2 + c^2, Omega of eq. (14)),
+which folds the exponential series onto {I, Omega, Omega^2}; then re-checked as the
+unique solution of dE/ds = Omega E, E(0) = I, and shown to lie in SO(3).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import sympy as sp
+
+from derivations._algebra import is_zero, matrix_is_zero
+from derivations._report import Check
+from derivations.common import a, b, c, hat3, omega_matrix, theta
+
+_m = sp.Symbol("m", integer=True, nonnegative=True)
+
+
+def cube_identity_holds() -> bool:
+    """Omega^3 = -(a^2 + b^2 + c^2) Omega, entrywise as polynomials in a, b, c."""
+    om = omega_matrix()
+    return bool((om**3 + (a**2 + b**2 + c**2) * om).expand() == sp.zeros(3, 3))
+
+
+@cache
+def rodrigues_coefficients() -> tuple[sp.Expr, sp.Expr]:
+    """(A, B) with e^Omega = I + A Omega + B Omega^2, summed from the series.
+
+    With Omega^{2m+1} = (-theta^2)^m Omega and Omega^{2m+2} = (-theta^2)^m Omega^2, the
+    odd terms of sum Omega^k/k! give A and the even ones (k >= 2) give B.
+    """
+    big_a = sp.summation((-1) ** _m * theta ** (2 * _m) / sp.factorial(2 * _m + 1), (_m, 0, sp.oo))
+    big_b = sp.summation((-1) ** _m * theta ** (2 * _m) / sp.factorial(2 * _m + 2), (_m, 0, sp.oo))
+    return sp.simplify(big_a), sp.simplify(big_b)
+
+
+def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
+    n = sp.symbols("n1 n2 n3", real=True)
+    return theta * hat3(n), n
+
+
+def rodrigues_matrix(om: sp.Matrix, ang: sp.Expr = theta) -> sp.Matrix:
+    """I + A(ang) om + B(ang) om^2 (eq. (15) with the angle of om given as ``ang``)."""
+    big_a, big_b = rodrigues_coefficients()
+    return sp.eye(3) + big_a.subs(theta, ang) * om + big_b.subs(theta, ang) * om**2
+
+
+def checks() -> list[Check]:
+    """Derive (15) and check it is the exponential and a rotation."""
+    assert cube_identity_holds()
+    big_a, big_b = rodrigues_coefficients()
+    assert sp.simplify(big_a - sp.sin(theta) / theta) == 0
+    assert sp.simplify(big_b - (1 - sp.cos(theta)) / theta**2) == 0
+    om, n = _unit_axis()
+    # Folding rule used above, checked explicitly on powers 3..6.
+    for k in range(3, 7):
+        j = (k - 1) // 2
+        folded = (-(theta**2)) ** j * (om if k % 2 else om**2)
+        assert matrix_is_zero(om**k - folded, axis=n)
+    # ODE characterisation: E(s) = e^{s Omega} iff E' = Omega E and E(0) = I.
+    s = sp.Symbol("s", real=True)
+    e_s = rodrigues_matrix(s * om, s * theta)
+    assert matrix_is_zero(e_s.diff(s) - om * e_s, axis=n, trig_arg=s * theta)
+    assert e_s.applyfunc(lambda x: sp.limit(x, s, 0)) == sp.eye(3)
+    rot = rodrigues_matrix(om)
+    assert matrix_is_zero(rot.T * rot - sp.eye(3), axis=n)
+    assert is_zero(rot.det() - 1, axis=n)
+    om_sym = sp.Symbol(r"\Omega")
+    return [
+        Check(
+            "omega-cube",
+            "Omega^3 = -theta^2 Omega for Omega of eq. (14)",
+            "verified",
+            "polynomial identity in a, b, c",
+        ),
+        Check(
+            "eq15-rodrigues",
+            "Eq. (15): Rodrigues' formula",
+            "verified",
+            "series folded by Omega^3 = -theta^2 Omega and summed: A = sin(theta)/theta, "
+            "B = (1 - cos theta)/theta^2; E(s) solves E' = Omega E, E(0) = I",
+            latex={
+                "A": sp.latex(big_a),
+                "B": sp.latex(big_b),
+                "eq15": sp.latex(
+                    sp.Eq(sp.exp(om_sym), sp.Symbol("I") + big_a * om_sym + big_b * om_sym**2)
+                ),
+            },
+        ),
+        Check(
+            "rodrigues-in-SO3",
+            "e^Omega of (15) is a rotation",
+            "verified",
+            "R^T R = I and det R = 1 modulo sin^2 + cos^2 = 1, |n| = 1",
+        ),
+    ]

@@ -1,0 +1,250 @@
+"""Theorem 4.3: exp of sim(3), V = int_0^1 e^{lam t} e^{t Omega} dt = a I + b Omega + c Omega^2.
+
+The coefficients are derived by integrating Rodrigues' formula (15) coefficientwise in t
+(the route of eq. (22)) and compared with the printed eq. (20), its four cases and
+eq. (19).  Eq. (17) is checked as the solution of the ODE dE/ds = B E, E(0) = I, and the
+series V = sum Gamma^k/(k+1)! of Props. 4.1/4.2 is checked to a few orders.  Finally the
+spectral form used by simlie's kernels is derived: with z = lam + i theta and
+phi(z) = (e^z - 1)/z,  V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import sympy as sp
+
+from derivations._algebra import is_zero, matrix_is_zero
+from derivations._report import Check
+from derivations.common import hat3, lam, t, theta
+from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
+
+Coefficients = tuple[sp.Expr, sp.Expr, sp.Expr]
+
+
+def phi(z: sp.Expr) -> sp.Expr:
+    """phi(z) = (e^z - 1)/z = int_0^1 e^{z t} dt, eq. (27)."""
+    return (sp.exp(z) - 1) / z
+
+
+@cache
+def derived_v_coefficients() -> Coefficients:
+    """(a, b, c) from int_0^1 e^{lam t} (I + A(theta t) t Omega + B(theta t) t^2 Omega^2) dt."""
+    big_a, big_b = rodrigues_coefficients()
+    kernels = (sp.Integer(1), big_a.subs(theta, theta * t) * t, big_b.subs(theta, theta * t) * t**2)
+    # conds="none": the generic case lam != 0, theta > 0 (clause 4); the other clauses
+    # are checked separately below.
+    return tuple(sp.integrate(sp.exp(lam * t) * k, (t, 0, 1), conds="none") for k in kernels)
+
+
+@cache
+def paper_v_coefficients() -> Coefficients:
+    """(a, b, c) exactly as printed in eq. (20) (clause 4 of Theorem 4.3)."""
+    el, s, co = sp.exp(lam), sp.sin(theta), sp.cos(theta)
+    d = lam**2 + theta**2
+    coef_a = (el - 1) / lam
+    coef_b = (theta * (1 - el * co) + el * lam * s) / (theta * d)
+    coef_c = (
+        (el - 1) / (lam * theta**2) - el * s / (theta * d) - lam * (el * co - 1) / (theta**2 * d)
+    )
+    return coef_a, coef_b, coef_c
+
+
+def paper_eq19_coefficients() -> Coefficients:
+    """(a, b, c) of eq. (19) (clause 3, lam = 0)."""
+    return sp.Integer(1), (1 - sp.cos(theta)) / theta**2, (theta - sp.sin(theta)) / theta**3
+
+
+def v_from_coefficients(coefs: Coefficients, om: sp.Matrix) -> sp.Matrix:
+    """a I + b Omega + c Omega^2."""
+    return coefs[0] * sp.eye(3) + coefs[1] * om + coefs[2] * om**2
+
+
+@cache
+def spectral_v_parts() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(phi(lam), Re phi(z), Im phi(z)), z = lam + i theta, in real form."""
+    pz = sp.expand_complex(phi(lam + sp.I * theta))
+    return phi(lam), sp.re(pz), sp.im(pz)
+
+
+def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
+    n = sp.symbols("n1 n2 n3", real=True)
+    return hat3(n), n
+
+
+def _check_cases() -> None:
+    """The four clauses of Theorem 4.3 from the definition of V, case by case."""
+    big_a, big_b = rodrigues_coefficients()
+    # Clauses 1, 2: theta = 0 means Omega = 0, so V = int e^{lam t} dt I.
+    assert sp.integrate(sp.Integer(1), (t, 0, 1)) == 1
+    assert is_zero(sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none") - (sp.exp(lam) - 1) / lam)
+    # Clause 3: lam = 0 in the integrand, eq. (19).
+    k3 = (1, big_a.subs(theta, theta * t) * t, big_b.subs(theta, theta * t) * t**2)
+    got = [sp.integrate(k, (t, 0, 1)) for k in k3]
+    assert all(is_zero(g - p) for g, p in zip(got, paper_eq19_coefficients(), strict=True))
+    # Clause 4, eq. (20).
+    pairs = zip(derived_v_coefficients(), paper_v_coefficients(), strict=True)
+    assert all(is_zero(d - p) for d, p in pairs)
+
+
+def clause3_limits() -> Coefficients:
+    """lam -> 0 limits of the printed clause-4 coefficients."""
+    return tuple(sp.limit(x, lam, 0) for x in paper_v_coefficients())
+
+
+def _check_ode() -> None:
+    """E(s) = [[e^{s lam} e^{s Omega}, s V(s) u], [0, 1]] solves E' = B E, E(0) = I.
+
+    V(s) is V with (lam, Omega) -> (s lam, s Omega), so E(1) is eq. (17); by uniqueness of
+    the solution of the linear ODE, E(s) = exp(s B).
+    """
+    s = sp.Symbol("s", positive=True)
+    nhat, n = _unit_axis()
+    om = theta * nhat
+    u = sp.Matrix(sp.symbols("u1 u2 u3", real=True))
+    coefs = [
+        x.subs({lam: s * lam, theta: s * theta}, simultaneous=True) for x in paper_v_coefficients()
+    ]
+    v_s = v_from_coefficients(tuple(coefs), s * om)
+    top = sp.exp(s * lam) * rodrigues_matrix(s * om, s * theta)
+    e_s = sp.Matrix(sp.BlockMatrix([[top, s * v_s * u], [sp.zeros(1, 3), sp.ones(1, 1)]]))
+    big = sp.Matrix(sp.BlockMatrix([[lam * sp.eye(3) + om, u], [sp.zeros(1, 3), sp.zeros(1, 1)]]))
+    resid = e_s.diff(s) - big * e_s
+    assert matrix_is_zero(resid, axis=n, exp_arg=s * lam, trig_arg=s * theta)
+    # E(0) = I: the only removable 0/0 is in s V(s) u = sum_k s c_k(s) (s Omega)^k u, and
+    # each scalar s^(k+1) c_k(s) tends to 0 (entrywise limits of the matrix are slow).
+    assert all(sp.limit(s ** (k + 1) * x, s, 0) == 0 for k, x in enumerate(coefs))
+    assert top.applyfunc(lambda x: sp.limit(x, s, 0)) == sp.eye(3)
+
+
+def _check_series(order: int = 5) -> None:
+    """V = sum_{k>=0} Gamma^k/(k+1)! (Prop. 4.1/4.2) against eq. (20), to eps^order.
+
+    In the basis {I, N, N^2}, N = hat(n), N^3 = -N, Gamma = lam I + theta N; V's
+    coordinates are (a, b theta, c theta^2).  Scaling (lam, theta) -> eps (lam, theta)
+    makes the eps-expansion of (20) comparable with the truncated series.
+    """
+    eps, nsym = sp.symbols("epsilon N")
+    trunc = sum(
+        sp.rem(sp.expand((lam + theta * nsym) ** k), nsym**3 + nsym, nsym)
+        * eps**k
+        / sp.factorial(k + 1)
+        for k in range(order + 1)
+    )
+    trunc = sp.Poly(sp.expand(trunc), nsym)
+    want = [trunc.coeff_monomial(nsym**j) for j in range(3)]
+    coef_a, coef_b, coef_c = paper_v_coefficients()
+    got = [coef_a, coef_b * theta, coef_c * theta**2]
+    for g, w in zip(got, want, strict=True):
+        ser = sp.series(g.subs({lam: eps * lam, theta: eps * theta}), eps, 0, order + 1).removeO()
+        assert sp.cancel(sp.expand(ser) - w) == 0
+
+
+def _check_spectral() -> None:
+    """a = phi(lam), a - c theta^2 = Re phi(z), b theta = Im phi(z), and the matrix form."""
+    ph_l, re_z, im_z = spectral_v_parts()
+    coef_a, coef_b, coef_c = paper_v_coefficients()
+    assert is_zero(coef_a - ph_l)
+    assert is_zero(coef_a - coef_c * theta**2 - re_z)
+    assert is_zero(coef_b * theta - im_z)
+    nhat, n = _unit_axis()
+    nn = sp.Matrix(n) * sp.Matrix(n).T
+    spectral = ph_l * nn + re_z * (sp.eye(3) - nn) + im_z * nhat
+    assert matrix_is_zero(
+        v_from_coefficients(paper_v_coefficients(), theta * nhat) - spectral, axis=n
+    )
+
+
+def _check_prop41_powers(kmax: int = 5) -> None:
+    """Eq. (6): B^k = [[Gamma^k, Gamma^{k-1} u], [0, 0]] for a generic 2x2 Gamma."""
+    g = sp.Matrix(2, 2, sp.symbols("g11 g12 g21 g22"))
+    u = sp.Matrix(sp.symbols("v1 v2"))
+    big = sp.Matrix(sp.BlockMatrix([[g, u], [sp.zeros(1, 2), sp.zeros(1, 1)]]))
+    for k in range(1, kmax + 1):
+        want = sp.Matrix(
+            sp.BlockMatrix([[g**k, g ** (k - 1) * u], [sp.zeros(1, 2), sp.zeros(1, 1)]])
+        )
+        assert (big**k - want).expand() == sp.zeros(3, 3)
+
+
+def checks() -> list[Check]:
+    """Theorem 4.3 and its companions."""
+    _check_prop41_powers()
+    _check_cases()
+    lims = clause3_limits()
+    assert all(is_zero(x - y) for x, y in zip(lims, paper_eq19_coefficients(), strict=True))
+    _check_ode()
+    _check_series()
+    _check_spectral()
+    coef_a, coef_b, coef_c = paper_v_coefficients()
+    om_sym, eye, z = sp.Symbol(r"\Omega"), sp.Symbol("I"), sp.Symbol("z")
+    ph_l, re_z, im_z = spectral_v_parts()
+    return [
+        Check(
+            "eq6-powers",
+            "Eq. (6): powers of B = [[Gamma, u], [0, 0]]",
+            "verified",
+            "generic 2x2 Gamma, k = 1..5",
+        ),
+        Check(
+            "thm43-eq20",
+            "Theorem 4.3, clause 4 / eq. (20) (= eq. (26)): V = a I + b Omega + c Omega^2",
+            "verified",
+            "Rodrigues (15) integrated coefficientwise in t equals the printed a, b, c",
+            latex={
+                "a": sp.latex(coef_a),
+                "b": sp.latex(coef_b),
+                "c": sp.latex(coef_c),
+                "eq20": sp.latex(
+                    sp.Eq(sp.Symbol("V"), coef_a * eye + coef_b * om_sym + coef_c * om_sym**2)
+                ),
+            },
+        ),
+        Check(
+            "thm43-cases",
+            "Theorem 4.3, clauses 1-3 (V = I; (e^lam - 1)/lam I; eq. (19))",
+            "verified",
+            "each clause integrated from the definition of V in its case",
+            latex={
+                "eq19": sp.latex(
+                    sp.Eq(
+                        sp.Symbol("V"),
+                        eye
+                        + paper_eq19_coefficients()[1] * om_sym
+                        + paper_eq19_coefficients()[2] * om_sym**2,
+                    )
+                )
+            },
+        ),
+        Check(
+            "thm43-clause3-subsumed",
+            "Clause 3 is the lam -> 0 limit of clause 4",
+            "verified",
+            "sp.limit(lam -> 0) of each coefficient of (20) equals (19)",
+        ),
+        Check(
+            "eq17-exp",
+            "Eq. (17): exp(B) = [[e^lam e^Omega, V u], [0, 1]]",
+            "verified",
+            "E(s) with V(s) solves dE/ds = B E, E(0) = I (exact, unit axis, symbolic u)",
+        ),
+        Check(
+            "prop42-series",
+            "Eqs. (9)/(12): V = I + sum Gamma^k/(k+1)!",
+            "verified",
+            "eps-expansion of (20) equals the truncated series to eps^5",
+        ),
+        Check(
+            "v-spectral",
+            "V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n), z = lam + i theta",
+            "derived",
+            "a = phi(lam), a - c theta^2 = Re phi(z), b theta = Im phi(z); matrix identity "
+            "with unit axis",
+            latex={
+                "phi": sp.latex(sp.Eq(sp.Function(r"\varphi")(z), phi(z))),
+                "re_phi": sp.latex(re_z),
+                "im_phi": sp.latex(im_z),
+                "phi_lam": sp.latex(ph_l),
+            },
+        ),
+    ]

@@ -1,0 +1,42 @@
+"""simlie: symbolically verified exp and log for the similarity group SIM(3).
+
+Public names::
+
+    exp, log            sim(3) <-> SIM(3), batched over leading dimensions
+    hat, vee            7-vectors (u, w, lam) <-> 4x4 sim(3) matrices
+    v_matrix, v_inverse V(omega, lam) of Theorem 4.3 and its inverse
+
+See ``simlie.sim3`` for the conventions.
+"""
+
+from simlie._errors import (
+    DTypeError,
+    NonFiniteError,
+    NotInAlgebraError,
+    NotInGroupError,
+    ResultOverflowError,
+    ShapeError,
+    SimlieError,
+    SingularVError,
+)
+from simlie.sim3 import DEFAULT_TOL, exp, hat, log, v_inverse, v_matrix, vee
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DEFAULT_TOL",
+    "DTypeError",
+    "NonFiniteError",
+    "NotInAlgebraError",
+    "NotInGroupError",
+    "ResultOverflowError",
+    "ShapeError",
+    "SimlieError",
+    "SingularVError",
+    "exp",
+    "hat",
+    "log",
+    "v_inverse",
+    "v_matrix",
+    "vee",
+]

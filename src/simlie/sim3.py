@@ -1,0 +1,383 @@
+"""SIM(3): exponential and logarithm, hat and vee, the V matrix and its inverse.
+
+Conventions
+-----------
+An element of sim(3) is the 4x4 matrix ``[[lam*I + hat3(w), u], [0, 0]]`` and its 7-vector
+is ``xi = (u0, u1, u2, w0, w1, w2, lam)``: translation part ``u``, rotation vector ``w``
+(``hat3(w) @ x == cross(w, x)``), log-scale ``lam``.  This is Sophus' order (upsilon, omega,
+sigma).  GTSAM's ``Similarity3`` orders its tangent as ``(w, u, lam)`` and represents the
+group element as ``[[R, t], [0, 1/s]]``; pypose's ``Sim3`` uses ``(t, rotation, s)``.
+An element of SIM(3) is ``[[alpha*R, w], [0, 1]]`` acting as ``x -> alpha R x + w``.
+
+The formulas are those of Theorem 4.3 of Leonardos, Allen-Blanchette and Gallier, "The
+exponential map for the group of similarity transformations", in the spectral form derived
+in ``derivations/kernels.py``; the arithmetic is generated into ``simlie._generated.sim3``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from simlie._errors import (
+    NotInAlgebraError,
+    NotInGroupError,
+    ResultOverflowError,
+    ShapeError,
+    SingularVError,
+)
+from simlie._generated import sim3 as _k
+from simlie._precise import log_mean_diag, norm3
+from simlie._rotation import (
+    nearest_rotation,
+    orthogonality_defect,
+    polar_iterations,
+    rotation_to_quaternion,
+)
+from simlie._validate import FloatArray, as_float_array, require
+
+__all__ = ["DEFAULT_TOL", "exp", "hat", "log", "v_inverse", "v_matrix", "vee"]
+
+#: Default tolerance for membership tests (relative; see :func:`exp` and :func:`log`).
+DEFAULT_TOL = 1e-6
+
+# e^lam is finite for lam <= this (float64).
+_LOG_MAX = float(np.log(np.finfo(np.float64).max))
+
+
+def hat(xi: Any) -> FloatArray:
+    """The sim(3) matrix of a 7-vector.
+
+    Parameters
+    ----------
+    xi : array_like, shape (..., 7)
+        ``(u0, u1, u2, w0, w1, w2, lam)``: translation part, rotation vector, log-scale.
+
+    Returns
+    -------
+    X : ndarray, shape (..., 4, 4)
+        ``[[lam*I + hat3(w), u], [0, 0]]``.
+
+    Examples
+    --------
+    >>> import simlie
+    >>> simlie.hat([1, 2, 3, 0, 0, 0.5, 0.1])
+    array([[ 0.1, -0.5,  0. ,  1. ],
+           [ 0.5,  0.1,  0. ,  2. ],
+           [ 0. ,  0. ,  0.1,  3. ],
+           [ 0. ,  0. ,  0. ,  0. ]])
+    """
+    v = as_float_array(xi, (7,), "xi")
+    u0, u1, u2, w0, w1, w2, lam = np.moveaxis(v, -1, 0)
+    zero = np.zeros_like(lam)
+    rows = [
+        [lam, -w2, w1, u0],
+        [w2, lam, -w0, u1],
+        [-w1, w0, lam, u2],
+        [zero, zero, zero, zero],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
+    """The 7-vector of a sim(3) matrix (inverse of :func:`hat`).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4, 4)
+        Elements of sim(3), checked as in :func:`exp`.
+    tol : float
+        Membership tolerance, as in :func:`exp`.
+
+    Returns
+    -------
+    xi : ndarray, shape (..., 7)
+        ``(u0, u1, u2, w0, w1, w2, lam)``.  Off the exact algebra, the nearest element's.
+
+    Examples
+    --------
+    >>> import simlie
+    >>> simlie.vee(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, -1.0]))
+    array([ 1. ,  2. ,  3. ,  0.1,  0.2,  0.3, -1. ])
+    """
+    return np.stack(_algebra_parts(as_float_array(x, (4, 4), "X"), tol), axis=-1)
+
+
+def _algebra_parts(x: FloatArray, tol: float) -> tuple[FloatArray, ...]:
+    """(u0, u1, u2, w0, w1, w2, lam) of the nearest sim(3) element, after checking that
+    the symmetric traceless part of the 3x3 block and the bottom row are within
+    ``tol * max|X|``."""
+    g = x[..., :3, :3]
+    d0, d1, d2 = g[..., 0, 0], g[..., 1, 1], g[..., 2, 2]
+    # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not).
+    lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
+    sym = (g + np.swapaxes(g, -1, -2)) / 2 - lam[..., None, None] * np.eye(3)
+    off = np.maximum(np.abs(sym).max(axis=(-2, -1)), np.abs(x[..., 3, :]).max(axis=-1))
+    size = np.abs(x).max(axis=(-2, -1))
+    require(
+        off <= tol * size,
+        NotInAlgebraError,
+        "X{where} is not in sim(3): the 3x3 block is not lam*I + skew or the bottom row is "
+        f"not zero (beyond tol={tol:g} relative)",
+    )
+    w0 = (g[..., 2, 1] - g[..., 1, 2]) / 2
+    w1 = (g[..., 0, 2] - g[..., 2, 0]) / 2
+    w2 = (g[..., 1, 0] - g[..., 0, 1]) / 2
+    return x[..., 0, 3], x[..., 1, 3], x[..., 2, 3], w0, w1, w2, lam
+
+
+def _flat(parts: tuple[FloatArray, ...]) -> list[FloatArray]:
+    return [np.ascontiguousarray(p).reshape(-1) for p in parts]
+
+
+def _group_matrix(top: tuple[FloatArray, ...], batch: tuple[int, ...]) -> FloatArray:
+    """[[a, t], [0, 0, 0, 1]] from the 12 kernel outputs (a row major, then t)."""
+    out = np.zeros((*batch, 4, 4))
+    a = np.stack(top[:9], axis=-1).reshape(*batch, 3, 3)
+    out[..., :3, :3] = a
+    out[..., :3, 3] = np.stack(top[9:], axis=-1).reshape(*batch, 3)
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _require_finite(result: FloatArray, batch: tuple[int, ...], what: str) -> None:
+    ok = np.isfinite(result.reshape(*batch, -1)).all(axis=-1)
+    require(ok, ResultOverflowError, what + "{where} overflows float64")
+
+
+def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
+    """Exponential map sim(3) -> SIM(3) (Theorem 4.3).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4, 4)
+        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(3).  A float matrix off the
+        algebra by at most ``tol * max|X|`` (symmetric traceless part of the 3x3 block,
+        bottom row) is replaced by its nearest element: ``lam`` the mean of the diagonal,
+        ``Omega`` the skew part, bottom row zero.
+    tol : float
+        Membership tolerance (relative to the largest entry of each matrix).
+
+    Returns
+    -------
+    A : ndarray, shape (..., 4, 4)
+        ``[[e^lam R, V u], [0, 1]]``, accurate to a few units in the last place normwise.
+
+    Raises
+    ------
+    NotInAlgebraError
+        If an element is not in sim(3) within ``tol``.
+    ResultOverflowError
+        If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero.
+    ShapeError, DTypeError, NonFiniteError
+        For malformed input.
+
+    Notes
+    -----
+    ``R = cos(t) I + (1 - cos t) n n^T + sin(t) [n]`` (Rodrigues (15), unit axis ``n``,
+    angle ``t = |w|``) and ``V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n]``
+    with ``phi(z) = (e^z - 1)/z``, ``z = lam + i t``: the paper's (20) in the eigenbasis of
+    Prop. 5.1, with series branches for ``|z|`` below the switch radius derived in
+    ``derivations/kernel_series.py``.
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> A = simlie.exp(simlie.hat([1, 0, 0, 0, 0, np.pi / 2, np.log(2)]))
+    >>> np.round(A, 12)
+    array([[ 0.      , -2.      ,  0.      ,  0.565...],
+           [ 2.      ,  0.      ,  0.      ,  0.805...],
+           [ 0.      ,  0.      ,  2.      ,  0.      ],
+           [ 0.      ,  0.      ,  0.      ,  1.      ]])
+    """
+    arr = as_float_array(x, (4, 4), "X")
+    batch = arr.shape[:-2]
+    parts = _algebra_parts(arr, tol)
+    lam = parts[6]
+    require(
+        lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
+    )
+    u0, u1, u2, w0, w1, w2, lm = _flat(parts)
+    th, th_lo = norm3(w0, w1, w2)
+    with np.errstate(over="ignore", invalid="ignore"):
+        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, th, th_lo, lm)
+        out = _group_matrix(top, batch)
+    _require_finite(out, batch, "exp(X)")
+    scale_zero = out[..., :3, :3].reshape(*batch, 9).any(axis=-1)
+    require(
+        scale_zero,
+        ResultOverflowError,
+        "exp(X){where} is not representable: e^lam underflows to 0",
+    )
+    return out
+
+
+def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
+    """Principal logarithm SIM(3) -> sim(3) (Theorem 5.2), rotation angle in [0, pi].
+
+    Parameters
+    ----------
+    a : array_like, shape (..., 4, 4)
+        Elements ``[[alpha*R, w], [0, 1]]`` of SIM(3).
+    tol : float
+        Membership tolerance: the bottom row may differ from ``(0, 0, 0, 1)`` by ``tol``
+        (absolute), and the 3x3 block ``M`` scaled to ``max|M| = 1`` may have orthogonality
+        defect ``max|M^T M / s^2 - I| <= tol``; its determinant must be positive.
+
+    Returns
+    -------
+    X : ndarray, shape (..., 4, 4)
+        ``[[lam*I + Omega, u], [0, 0]]`` with ``exp(X)`` the nearest similarity to ``A``.
+
+    Raises
+    ------
+    NotInGroupError
+        If an element is not in SIM(3) within ``tol``: a reflection (``det M < 0``), a
+        singular block, a shear or non-uniform scaling, or a wrong bottom row.
+    ResultOverflowError
+        If ``u = V^-1 w`` overflows float64.
+    ShapeError, DTypeError, NonFiniteError
+        For malformed input.
+
+    Notes
+    -----
+    A float matrix is almost never exactly a similarity.  ``log(A)`` is defined as the
+    exact principal logarithm of the *nearest* similarity ``[[s R, w], [0, 1]]``: ``R`` the
+    orthogonal polar factor of ``M`` (the rotation nearest to ``M`` in the Frobenius norm),
+    ``s = tr(R^T M)/3``, and ``w`` unchanged.  Then ``lam = ln s``, ``Omega`` is the
+    principal log of ``R`` (angle ``theta = 2 atan2(|q_v|, q_w)`` from the quaternion, which
+    is accurate up to and at ``theta = pi``), and ``u = V^-1 w`` with
+    ``V^-1 = psi(lam) n n^T + Re psi(z) (I - n n^T) + Im psi(z) [n]``,
+    ``psi(z) = z/(e^z - 1)``.  At ``theta = pi`` exactly the axis sign is ambiguous; the
+    sign making the largest-magnitude component of the axis positive (the first on ties)
+    is taken.  At ``theta = 0`` the rotation part is zero.
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> X = simlie.hat([1, 2, 3, 0.1, -0.2, 0.3, 0.5])
+    >>> bool(np.allclose(simlie.log(simlie.exp(X)), X, rtol=0, atol=1e-15))
+    True
+    """
+    arr = as_float_array(a, (4, 4), "A")
+    batch = arr.shape[:-2]
+    bottom = np.abs(arr[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
+    require(
+        bottom <= tol,
+        NotInGroupError,
+        f"A{{where}} is not in SIM(3): the bottom row is not (0, 0, 0, 1) (tol={tol:g})",
+    )
+    m = arr[..., :3, :3]
+    size = np.abs(m).max(axis=(-2, -1))
+    require(size > 0, NotInGroupError, "A{where} is not in SIM(3): its 3x3 block is zero")
+    # Scale by a power of two (exact) near 1/size, so that log-scales near 0 stay exact.
+    e = np.rint(np.log2(np.where(size > 0, size, 1.0)))
+    m1 = np.ldexp(m, -e.astype(int)[..., None, None])
+    defect, det, s1 = orthogonality_defect(m1)
+    require(
+        det > 0,
+        NotInGroupError,
+        "A{where} is not in SIM(3): det of the 3x3 block is not positive "
+        "(a reflection or a singular block)",
+    )
+    require(
+        defect <= tol,
+        NotInGroupError,
+        "A{where} is not in SIM(3): the 3x3 block is not a positive multiple of a rotation "
+        f"(orthogonality defect beyond tol={tol:g})",
+    )
+    r = nearest_rotation(m1, s1, polar_iterations(tol))
+    # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
+    lam = e * np.log(2.0) + log_mean_diag(r, m1)
+    q = rotation_to_quaternion(r)
+    parts = (*np.moveaxis(q, -1, 0), lam, *np.moveaxis(arr[..., :3, 3], -1, 0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        xi = np.stack(_k.sim3_log(*_flat(parts)), axis=-1).reshape(*batch, 7)
+    require(
+        np.isfinite(xi).all(axis=-1),
+        ResultOverflowError,
+        "log(A){where} overflows float64 (u = V^-1 w)",
+    )
+    return hat(xi)
+
+
+def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:
+    w = as_float_array(omega, (3,), "omega")
+    lm = as_float_array(lam, (), "lam")
+    try:
+        batch = np.broadcast_shapes(w.shape[:-1], lm.shape)
+    except ValueError:
+        raise ShapeError(
+            f"omega (..., 3) and lam (...) do not broadcast: {w.shape} and {lm.shape}"
+        ) from None
+    w = np.broadcast_to(w, (*batch, 3))
+    lm = np.broadcast_to(lm, batch)
+    w0, w1, w2, lm = _flat((*np.moveaxis(w, -1, 0), lm))
+    return [w0, w1, w2, *norm3(w0, w1, w2), lm], batch
+
+
+def v_matrix(omega: Any, lam: Any) -> FloatArray:
+    """The matrix V of Theorem 4.3: ``V = int_0^1 e^(lam t) e^(t hat3(omega)) dt``.
+
+    ``exp(hat(u, omega, lam))`` has translation part ``V @ u``.
+
+    Parameters
+    ----------
+    omega : array_like, shape (..., 3)
+        Rotation vectors.
+    lam : array_like, shape (...)
+        Log-scales; broadcast against ``omega[..., 0]``.
+
+    Returns
+    -------
+    V : ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> simlie.v_matrix([0.0, 0.0, 0.0], 0.0)
+    array([[1., 0., 0.],
+           [0., 1., 0.],
+           [0., 0., 1.]])
+    """
+    args, batch = _v_args(omega, lam)
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.stack(_k.sim3_v(*args), axis=-1).reshape(*batch, 3, 3)
+    _require_finite(out, batch, "V")
+    return out
+
+
+def v_inverse(omega: Any, lam: Any) -> FloatArray:
+    """The inverse of :func:`v_matrix`, in closed form (``derivations/v_inverse.py``).
+
+    Parameters
+    ----------
+    omega : array_like, shape (..., 3)
+        Rotation vectors.
+    lam : array_like, shape (...)
+        Log-scales; broadcast against ``omega[..., 0]``.
+
+    Returns
+    -------
+    Vinv : ndarray, shape (..., 3, 3)
+
+    Raises
+    ------
+    SingularVError
+        Where V is singular: ``lam = 0`` and ``|omega|`` a nonzero multiple of ``2 pi``
+        (Prop. 5.1), to float64 precision.
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> w, lam = [0.1, 0.2, 0.3], 0.5
+    >>> bool(np.allclose(simlie.v_inverse(w, lam) @ simlie.v_matrix(w, lam), np.eye(3)))
+    True
+    """
+    args, batch = _v_args(omega, lam)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        out = np.stack(_k.sim3_v_inv(*args), axis=-1).reshape(*batch, 3, 3)
+    ok = np.isfinite(out.reshape(*batch, 9)).all(axis=-1)
+    require(ok, SingularVError, "V{where} is singular (lam = 0, |omega| in 2 pi Z \\ {{0}})")
+    return out
