@@ -330,8 +330,14 @@ def _check_log_inverts_exp() -> str:
             lm = mp.mpf(vals[6])
             th = mp.sqrt(sum(x**2 for x in w))
             q = [mp.cos(th / 2)] + [mp.sin(th / 2) * x / th for x in w]
-            x = mp.matrix([[lm, -w[2], w[1], u[0]], [w[2], lm, -w[0], u[1]]])
-            x = mp.matrix([list(x.row(0)), list(x.row(1)), [-w[1], w[0], lm, u[2]], [0] * 4])
+            x = mp.matrix(
+                [
+                    [lm, -w[2], w[1], u[0]],
+                    [w[2], lm, -w[0], u[1]],
+                    [-w[1], w[0], lm, u[2]],
+                    [0, 0, 0, 0],
+                ]
+            )
             e = mp.expm(x)
             kernel = log_kernel()
             args = [*q, lm, e[0, 3], e[1, 3], e[2, 3]]
