@@ -85,6 +85,24 @@ def _syms(names: str) -> tuple[sp.Symbol, ...]:
     return tuple(out)
 
 
+#: The derivatives multiply theta's rounding error (<= 2^-53 theta), so this many correct
+#: bits put their contribution's error below 2^-60 relative.
+DERIVATIVE_BITS = 7
+
+
+def _derivative_polynomial(branch: kernel_series.SeriesBranch, zz: sp.Symbol) -> sp.Expr:
+    """The derivative of the branch's series, truncated where its tail, bounded termwise
+    on |z| <= radius, falls below 2^-DERIVATIVE_BITS of the termwise sum."""
+    r = sp.Rational(branch.radius)
+    terms = [(k + 1) * c * zz**k for k, c in enumerate(branch.coefficients[1:])]
+    sizes = [abs((k + 1) * c) * r**k for k, c in enumerate(branch.coefficients[1:])]
+    total = sum(sizes)
+    keep = next(
+        m for m in range(1, len(terms) + 1) if sum(sizes[m:]) <= total / 2**DERIVATIVE_BITS
+    )
+    return sp.horner(sp.Poly(sum(terms[:keep]), zz))
+
+
 def _scalar_kernel(
     name: str, branch: kernel_series.SeriesBranch, closed: sp.Expr, derivative: bool = False
 ) -> Kernel:
@@ -97,7 +115,7 @@ def _scalar_kernel(
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
     series = branch.polynomial(zz)
     if derivative:
-        series = sp.horner(sp.Poly(sp.diff(sp.expand(series), zz), zz))
+        series = _derivative_polynomial(branch, zz)
     what = f"the derivative of {branch.name}" if derivative else f"{branch.name}"
     return Kernel(
         name=name,

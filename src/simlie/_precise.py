@@ -66,12 +66,12 @@ def _two_product(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def _dd_sum_of_products(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """sum_k a_k b_k over the last axis, as a double-double (hi, lo)."""
+    """sum_k a_k b_k over the FIRST axis, as a double-double (hi, lo)."""
     p, e = _two_product(a, b)
-    hi, lo = p[..., 0], e[..., 0]
-    for k in range(1, a.shape[-1]):
-        hi, err = _two_sum(hi, p[..., k])
-        lo = lo + err + e[..., k]
+    hi, lo = p[0], e[0]
+    for k in range(1, a.shape[0]):
+        hi, err = _two_sum(hi, p[k])
+        lo = lo + err + e[k]
     return _two_sum(hi, lo)
 
 
@@ -85,8 +85,10 @@ def log_mean_diag(r: FloatArray, m: FloatArray) -> FloatArray:
     tr(R*^T M)/3 - 1 keeps its digits and ``log1p`` gives the log-scale to full relative
     accuracy even at 1e-17.
     """
-    flat_r = r.reshape(*r.shape[:-2], 9)
-    t_hi, t_lo = _dd_sum_of_products(flat_r, m.reshape(*m.shape[:-2], 9))
+    # Entries first (contiguous rows of the batch), so each step is one fast pass.
+    flat_r = np.moveaxis(r.reshape(*r.shape[:-2], 9), -1, 0).copy()
+    flat_m = np.moveaxis(m.reshape(*m.shape[:-2], 9), -1, 0).copy()
+    t_hi, t_lo = _dd_sum_of_products(flat_r, flat_m)
     q_hi, q_lo = _dd_sum_of_products(flat_r, flat_r)
     near = np.abs(t_hi - 3) < 1.5
     # t_hi - 3 and q_hi - 3 are exact (Sterbenz), so both differences keep their digits.

@@ -20,7 +20,7 @@ def polar_iterations(tol: float) -> int:
     E^2 (I + E)^-1 / 2; the defect ||X^T X - I|| is about 2 ||E||.  Count the steps until the
     bound is below a quarter of the unit roundoff, then one more to settle rounding.
     """
-    e = tol / 2
+    e = max(tol, _U) / 2
     steps = 1
     while e > _U / 4:
         e = e * e / (2 * (1 - e))

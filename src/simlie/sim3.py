@@ -287,7 +287,9 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         "A{where} is not in SIM(3): the 3x3 block is not a positive multiple of a rotation "
         f"(orthogonality defect beyond tol={tol:g})",
     )
-    r = nearest_rotation(m1, s1, polar_iterations(tol))
+    # The Newton step count follows from the largest defect actually present (<= tol).
+    worst = float(defect.max()) if defect.size else 0.0
+    r = nearest_rotation(m1, s1, polar_iterations(worst))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
     lam = e * np.log(2.0) + log_mean_diag(r, m1)
     q = rotation_to_quaternion(r)
