@@ -23,11 +23,11 @@ import sympy as sp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import simlie  # noqa: E402
-from derivations.common import lam as LAM  # noqa: E402
-from derivations.common import theta as THETA  # noqa: E402
-from derivations.rodrigues import rodrigues_coefficients  # noqa: E402
-from derivations.theorem43 import paper_v_coefficients  # noqa: E402
+import simlie
+from derivations.common import lam as LAM
+from derivations.common import theta as THETA
+from derivations.rodrigues import rodrigues_coefficients
+from derivations.theorem43 import paper_v_coefficients
 
 
 def _lambdify(expr: sp.Expr) -> Callable[..., np.ndarray]:
@@ -135,8 +135,7 @@ def main() -> None:
         ):
             t_ours, t_base = _time(ours, arg, args.repeat), _time(base, arg, args.repeat)
             print(
-                f"{name:4s} {n:8d} {t_ours * 1e9:13.0f} {t_base * 1e9:15.0f} "
-                f"{t_ours / t_base:6.2f}"
+                f"{name:4s} {n:8d} {t_ours * 1e9:13.0f} {t_base * 1e9:15.0f} {t_ours / t_base:6.2f}"
             )
 
 

@@ -97,9 +97,7 @@ def _derivative_polynomial(branch: kernel_series.SeriesBranch, zz: sp.Symbol) ->
     terms = [(k + 1) * c * zz**k for k, c in enumerate(branch.coefficients[1:])]
     sizes = [abs((k + 1) * c) * r**k for k, c in enumerate(branch.coefficients[1:])]
     total = sum(sizes)
-    keep = next(
-        m for m in range(1, len(terms) + 1) if sum(sizes[m:]) <= total / 2**DERIVATIVE_BITS
-    )
+    keep = next(m for m in range(1, len(terms) + 1) if sum(sizes[m:]) <= total / 2**DERIVATIVE_BITS)
     return sp.horner(sp.Poly(sum(terms[:keep]), zz))
 
 
