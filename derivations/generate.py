@@ -36,6 +36,9 @@ class KernelPrinter(NumPyPrinter):
     def _print_hypot(self, expr: sp.Expr) -> str:
         return f"numpy.hypot({self._print(expr.args[0])}, {self._print(expr.args[1])})"
 
+    def _print_quotient(self, expr: sp.Expr) -> str:
+        return f"({self._print(expr.args[0])}) / ({self._print(expr.args[1])})"
+
     def _print_Rational(self, expr: sp.Rational) -> str:
         # Correctly rounded: Python's int / int true division.
         return repr(int(expr.p) / int(expr.q))

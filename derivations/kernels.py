@@ -45,6 +45,16 @@ class hypot(sp.Function):
         return self.args[argindex - 1] / self
 
 
+class quotient(sp.Function):
+    """a / b kept as one division: SymPy would write a * b**-1, and the reciprocal of a
+    subnormal b overflows although a / b is fine."""
+
+    nargs = 2
+
+    def _eval_evalf(self, prec: int) -> sp.Expr:
+        return (self.args[0] / self.args[1])._eval_evalf(prec)
+
+
 phi = sp.Function("phi")
 psi = sp.Function("psi")
 dphi = sp.Function("dphi")
@@ -145,7 +155,7 @@ def _unit_axis(
     safe = sp.Symbol(f"{names}_safe", real=True)
     axis = _syms(f"{names}0:3")
     steps += [Branch(sp.Gt(norm, 0), (safe,), (norm,), (sp.Integer(1),))]
-    steps += [(axis[i], vec[i] / safe) for i in range(3)]
+    steps += [(axis[i], quotient(vec[i], safe)) for i in range(3)]
     return steps, norm, axis
 
 
@@ -299,6 +309,7 @@ def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
         "dphi": lambda x: mp.diff(lambda y: mp.expm1(y) / y, x),
         "dpsi": lambda x: mp.diff(lambda y: y / mp.expm1(y), x),
         "hypot": mp.hypot,
+        "quotient": lambda a, b: a / b,
         "re": mp.re,
         "im": mp.im,
     }

@@ -142,7 +142,7 @@ def _group_matrix(top: tuple[FloatArray, ...], batch: tuple[int, ...]) -> FloatA
 
 
 def _require_finite(result: FloatArray, batch: tuple[int, ...], what: str) -> None:
-    ok = np.isfinite(result.reshape(*batch, -1)).all(axis=-1)
+    ok = np.isfinite(result).all(axis=tuple(range(len(batch), result.ndim)))
     require(ok, ResultOverflowError, what + "{where} overflows float64")
 
 

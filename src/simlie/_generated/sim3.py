@@ -247,20 +247,19 @@ def sim3_exp(
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s12_0 = n_safe ** (-1.0)
-    _s12_1 = numpy.sin(theta)
-    _s12_2 = _s12_1 * theta_lo
-    _s12_3 = numpy.cos(theta)
-    _s12_4 = lam + 1j * theta
-    n0 = _s12_0 * w0
-    n1 = _s12_0 * w1
-    n2 = _s12_0 * w2
-    cos_t = -_s12_2 + _s12_3
-    sin_t = _s12_1 + _s12_3 * theta_lo
-    vers_t = _s12_2 + 2 * numpy.sin((0.5) * theta) ** 2
+    _s12_0 = numpy.sin(theta)
+    _s12_1 = _s12_0 * theta_lo
+    _s12_2 = numpy.cos(theta)
+    _s12_3 = lam + 1j * theta
+    n0 = (w0) / (n_safe)
+    n1 = (w1) / (n_safe)
+    n2 = (w2) / (n_safe)
+    cos_t = -_s12_1 + _s12_2
+    sin_t = _s12_0 + _s12_2 * theta_lo
+    vers_t = _s12_1 + 2 * numpy.sin((0.5) * theta) ** 2
     scale = numpy.exp(lam)
     phi_axis = phi(lam)
-    phi_z = 1j * theta_lo * dphi(_s12_4) + phi(_s12_4)
+    phi_z = 1j * theta_lo * dphi(_s12_3) + phi(_s12_3)
     phi_re = numpy.real(phi_z)
     phi_im = numpy.imag(phi_z)
     _x0 = n2 * sin_t
@@ -305,10 +304,9 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
     n_safe = numpy.empty(_mask1.shape, dtype=numpy.result_type(_v1t0, _v1f0))
     n_safe[_mask1] = _v1t0
     n_safe[_not1] = _v1f0
-    _s10_0 = n_safe ** (-1.0)
-    n0 = _s10_0 * qx
-    n1 = _s10_0 * qy
-    n2 = _s10_0 * qz
+    n0 = (qx) / (n_safe)
+    n1 = (qy) / (n_safe)
+    n2 = (qz) / (n_safe)
     theta = 2 * numpy.arctan2(n_norm, qw)
     psi_axis = psi(lam)
     psi_z = psi(lam + 1j * theta)
@@ -344,13 +342,12 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s8_0 = n_safe ** (-1.0)
-    _s8_1 = lam + 1j * theta
-    n0 = _s8_0 * w0
-    n1 = _s8_0 * w1
-    n2 = _s8_0 * w2
+    _s8_0 = lam + 1j * theta
+    n0 = (w0) / (n_safe)
+    n1 = (w1) / (n_safe)
+    n2 = (w2) / (n_safe)
     v_axis = phi(lam)
-    v_z = 1j * theta_lo * dphi(_s8_1) + phi(_s8_1)
+    v_z = 1j * theta_lo * dphi(_s8_0) + phi(_s8_0)
     v_re = numpy.real(v_z)
     v_im = numpy.imag(v_z)
     _x0 = n0**2
@@ -393,13 +390,12 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s8_0 = n_safe ** (-1.0)
-    _s8_1 = lam + 1j * theta
-    n0 = _s8_0 * w0
-    n1 = _s8_0 * w1
-    n2 = _s8_0 * w2
+    _s8_0 = lam + 1j * theta
+    n0 = (w0) / (n_safe)
+    n1 = (w1) / (n_safe)
+    n2 = (w2) / (n_safe)
     v_inv_axis = psi(lam)
-    v_inv_z = 1j * theta_lo * dpsi(_s8_1) + psi(_s8_1)
+    v_inv_z = 1j * theta_lo * dpsi(_s8_0) + psi(_s8_0)
     v_inv_re = numpy.real(v_inv_z)
     v_inv_im = numpy.imag(v_inv_z)
     _x0 = n0**2

@@ -1,0 +1,60 @@
+"""pytest configuration: hypothesis profiles, the ``slow`` marker, the error table.
+
+Profiles (select with the environment variable ``SIMLIE_PROFILE``):
+
+* ``default``: few examples per test, derandomized (a fixed seed per test) and
+  without shrinking, so the default suite is fast and gives the same result on
+  every run and in CI.
+* ``thorough``: ten times more examples, random seeds, shrinking, failures printed
+  with the reproduction blob. ``SIMLIE_PROFILE=thorough pytest -W error tests``.
+
+At the end of a session the largest relative error measured per quantity and
+regime (in units of 2^-52, see ``reference.record_error``) is printed.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+import reference
+from hypothesis import HealthCheck, Phase, settings
+
+DEFAULT_EXAMPLES = 20
+
+settings.register_profile(
+    "default",
+    max_examples=DEFAULT_EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    # No shrinking: each example costs tens of ms of mpmath, and hypothesis may
+    # shrink a failure for minutes. Failure messages print the full input and the
+    # regime; the thorough profile shrinks.
+    phases=[Phase.explicit, Phase.generate],
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "thorough",
+    max_examples=10 * DEFAULT_EXAMPLES,
+    deadline=None,
+    derandomize=False,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.load_profile(os.environ.get("SIMLIE_PROFILE", "default"))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "slow: long-running test (deselect with -m 'not slow')")
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
+    table = reference.ERROR_TABLE
+    if not table:
+        return
+    tr = terminalreporter
+    tr.section("measured relative errors (units of 2^-52)")
+    tr.write_line(f"{'quantity':<28} {'regime':<22} {'n':>5} {'max':>12}")
+    for (quantity, regime), vals in sorted(table.items()):
+        tr.write_line(f"{quantity:<28} {regime:<22} {len(vals):>5} {max(vals):>12.3g}")

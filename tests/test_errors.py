@@ -1,0 +1,275 @@
+"""Input validation and error reporting of the public API.
+
+Errors are subclasses of simlie.SimlieError (a ValueError); messages of per-element
+errors name the batch index of the offending element. Every call runs with all
+warnings turned into errors (``strict_call``): a rejected input must not leak a
+RuntimeWarning either.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import mpmath as mp
+import numpy as np
+import pytest
+from reference import DPS, ref_exp_mp, ref_log_mp, strict_call
+from strategies import group_matrix, hat_np
+
+import simlie
+
+FLOAT_MAX = np.finfo(np.float64).max
+BATCH = (3, 2)
+BAD_INDEX = (2, 1)
+
+ERRORS = (
+    "ShapeError",
+    "NonFiniteError",
+    "NotInAlgebraError",
+    "NotInGroupError",
+    "ResultOverflowError",
+)
+
+
+@pytest.mark.parametrize("name", ERRORS)
+def test_error_hierarchy(name: str) -> None:
+    cls = getattr(simlie, name)
+    assert issubclass(cls, simlie.SimlieError)
+    assert issubclass(simlie.SimlieError, ValueError)
+
+
+def names_index(message: str, idx: tuple[int, ...]) -> bool:
+    """Does the message name the batch index idx, as (2, 1), [2, 1], (2,1) or [2][1]?"""
+    inner = r"\s*,\s*".join(str(i) for i in idx)
+    pattern = rf"[\(\[]\s*{inner}\s*,?\s*[\)\]]|" + "".join(rf"\[{i}\]" for i in idx)
+    return re.search(pattern, message) is not None
+
+
+def _generic_algebra(shape: tuple[int, ...]) -> np.ndarray:
+    rng = np.random.default_rng(7)
+    xi = rng.uniform(-1.0, 1.0, size=(*shape, 7))
+    return hat_np(xi)
+
+
+def _generic_group(shape: tuple[int, ...]) -> np.ndarray:
+    out = np.empty((*shape, 4, 4))
+    for k, idx in enumerate(np.ndindex(shape)):
+        theta = 0.3 + 0.2 * k
+        out[idx] = group_matrix(
+            math.cos(theta / 2), (0.0, math.sin(theta / 2), 0.0), 0.1 * k, (1.0, -2.0, 0.5)
+        )
+    return out
+
+
+def _check_raises(cls: type, fn, *args, idx: tuple[int, ...] | None = BAD_INDEX) -> str:
+    with pytest.raises(cls) as info:
+        strict_call(fn, *args)
+    msg = str(info.value)
+    if idx is not None:
+        assert names_index(msg, idx), f"message does not name element {idx}: {msg!r}"
+    return msg
+
+
+# ---------------------------------------------------------------------------
+# shapes and dtypes
+
+FN_4X4 = {"exp": simlie.exp, "log": simlie.log, "vee": simlie.vee}
+
+
+@pytest.mark.parametrize("fname", sorted(FN_4X4))
+@pytest.mark.parametrize("shape", [(3, 3), (4, 5), (2, 4, 4, 1), (4,), (), (5, 5)])
+def test_wrong_shape_4x4(fname: str, shape: tuple[int, ...]) -> None:
+    x = np.zeros(shape)
+    _check_raises(simlie.ShapeError, FN_4X4[fname], x, idx=None)
+
+
+@pytest.mark.parametrize("shape", [(6,), (8,), (7, 1), (2, 6), ()])
+def test_wrong_shape_hat(shape: tuple[int, ...]) -> None:
+    _check_raises(simlie.ShapeError, simlie.hat, np.zeros(shape), idx=None)
+
+
+@pytest.mark.parametrize("fname", ["v_matrix", "v_inverse"])
+@pytest.mark.parametrize(("oshape", "lshape"), [((2,), ()), ((4,), ()), ((3, 1), ()), ((), ())])
+def test_wrong_shape_v(fname: str, oshape: tuple, lshape: tuple) -> None:
+    fn = getattr(simlie, fname)
+    _check_raises(simlie.ShapeError, fn, np.zeros(oshape), np.zeros(lshape), idx=None)
+
+
+BAD_DTYPES = {
+    "complex": lambda a: a.astype(complex),
+    "object": lambda a: a.astype(object),
+    "strings": lambda a: a.astype(str),
+}
+
+
+@pytest.mark.parametrize("fname", ["exp", "log", "vee", "hat"])
+@pytest.mark.parametrize("kind", sorted(BAD_DTYPES))
+def test_wrong_dtype(fname: str, kind: str) -> None:
+    """complex/object/str arrays are rejected with a SimlieError (ShapeError or a
+    dtype error), even when their values would be valid."""
+    good = np.zeros(7) if fname == "hat" else np.eye(4)
+    if fname in ("exp", "vee"):
+        good = np.zeros((4, 4))
+    _check_raises(simlie.SimlieError, getattr(simlie, fname), BAD_DTYPES[kind](good), idx=None)
+
+
+# ---------------------------------------------------------------------------
+# non-finite entries
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("fname", ["exp", "log", "vee"])
+@pytest.mark.parametrize("pos", [(0, 3), (1, 1), (3, 3)])
+def test_non_finite_4x4(value: float, fname: str, pos: tuple[int, int]) -> None:
+    a = _generic_group(BATCH) if fname == "log" else _generic_algebra(BATCH)
+    a[(*BAD_INDEX, *pos)] = value
+    _check_raises(simlie.NonFiniteError, FN_4X4[fname], a)
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("k", [0, 4, 6])
+def test_non_finite_hat(value: float, k: int) -> None:
+    xi = np.ones((*BATCH, 7))
+    xi[(*BAD_INDEX, k)] = value
+    _check_raises(simlie.NonFiniteError, simlie.hat, xi)
+
+
+@pytest.mark.parametrize("fname", ["v_matrix", "v_inverse"])
+@pytest.mark.parametrize("where", ["omega", "lam"])
+def test_non_finite_v(fname: str, where: str) -> None:
+    omega, lam = np.full((*BATCH, 3), 0.25), np.full(BATCH, 0.5)
+    if where == "omega":
+        omega[(*BAD_INDEX, 1)] = math.nan
+    else:
+        lam[BAD_INDEX] = math.inf
+    _check_raises(simlie.NonFiniteError, getattr(simlie, fname), omega, lam)
+
+
+# ---------------------------------------------------------------------------
+# not in the algebra / group
+
+
+def _bad_algebra_elements() -> dict[str, np.ndarray]:
+    x = _generic_algebra(())
+    cases = {}
+    y = x.copy()
+    y[:3, :3] = np.diag([1.0, 2.0, 3.0])
+    cases["diag(1,2,3)"] = y
+    y = x.copy()
+    y[0, 1] = y[1, 0] = 0.7
+    cases["symmetric off-diagonal"] = y
+    y = x.copy()
+    y[0, 1] += 1e-3
+    cases["skew part off by 1e-3"] = y
+    y = x.copy()
+    y[3, 0] = 1.0
+    cases["bottom row (1,0,0,0)"] = y
+    y = x.copy()
+    y[3, 3] = 1.0
+    cases["bottom row (0,0,0,1)"] = y
+    return cases
+
+
+@pytest.mark.parametrize("case", sorted(_bad_algebra_elements()))
+def test_exp_not_in_algebra(case: str) -> None:
+    x = _generic_algebra(BATCH)
+    x[BAD_INDEX] = _bad_algebra_elements()[case]
+    _check_raises(simlie.NotInAlgebraError, simlie.exp, x)
+
+
+def _bad_group_elements() -> dict[str, np.ndarray]:
+    base = np.eye(4)
+    base[:3, 3] = (1.0, 2.0, 3.0)
+    cases = {}
+    for name, blk in {
+        "reflection diag(-1,1,1)": np.diag([-1.0, 1.0, 1.0]),
+        "scaled reflection -2 I": -2.0 * np.eye(3),
+        "shear": np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        "anisotropic scale": np.diag([1.0, 2.0, 3.0]),
+        "zero block": np.zeros((3, 3)),
+        "rank one": np.outer([1.0, 2.0, 3.0], [1.0, 0.0, 1.0]),
+    }.items():
+        a = base.copy()
+        a[:3, :3] = blk
+        cases[name] = a
+    for name, row in {
+        "bottom (0,0,0,2)": [0.0, 0.0, 0.0, 2.0],
+        "bottom (1,0,0,1)": [1.0, 0.0, 0.0, 1.0],
+        "bottom (0,0,0,0)": [0.0, 0.0, 0.0, 0.0],
+    }.items():
+        a = base.copy()
+        a[3] = row
+        cases[name] = a
+    return cases
+
+
+@pytest.mark.parametrize("case", sorted(_bad_group_elements()))
+def test_log_not_in_group(case: str) -> None:
+    a = _generic_group(BATCH)
+    a[BAD_INDEX] = _bad_group_elements()[case]
+    _check_raises(simlie.NotInGroupError, simlie.log, a)
+
+
+# ---------------------------------------------------------------------------
+# results that do not fit in float64
+
+
+def _exceeds_float(ref: mp.matrix) -> bool:
+    with mp.workdps(DPS):
+        return any(abs(v) > FLOAT_MAX for v in ref)
+
+
+OVERFLOW_TANGENTS = {
+    "lam=800": [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 800.0],
+    "lam=709.9": [0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 709.9],
+    "lam=710, theta=0": [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 710.0],
+    "lam=700, u=1e300": [1e300, 0.0, 0.0, 0.0, 0.5, 0.0, 700.0],
+    "lam=50, u=1e300": [1e300, 1e300, 0.0, 0.0, 0.0, 0.0, 50.0],
+}
+
+
+@pytest.mark.parametrize("case", sorted(OVERFLOW_TANGENTS))
+def test_exp_overflow(case: str) -> None:
+    bad = hat_np(np.array(OVERFLOW_TANGENTS[case]))
+    assert _exceeds_float(ref_exp_mp(bad)), "test case is representable after all"
+    x = _generic_algebra(BATCH)
+    x[BAD_INDEX] = bad
+    _check_raises(simlie.ResultOverflowError, simlie.exp, x)
+
+
+def test_exp_near_overflow_edge_is_finite() -> None:
+    """lam = 709 still fits (e^709 = 8.2e307): a result, no error, no warning."""
+    x = hat_np(np.array([1.0, 1.0, 1.0, 0.0, 0.0, 2.0, 709.0]))
+    assert not _exceeds_float(ref_exp_mp(x))
+    e = strict_call(simlie.exp, x)
+    assert np.all(np.isfinite(e))
+
+
+def test_log_overflow() -> None:
+    """s = e^-700 and |w| = 1e308: u = V^-1 w ~ 700 w does not fit in float64."""
+    bad = group_matrix(1.0, (0.0, 0.0, 0.0), -700.0, (1e308, 0.0, 0.0))
+    assert _exceeds_float(ref_log_mp(bad)), "test case is representable after all"
+    a = _generic_group(BATCH)
+    a[BAD_INDEX] = bad
+    _check_raises(simlie.ResultOverflowError, simlie.log, a)
+
+
+# ---------------------------------------------------------------------------
+# empty batches
+
+
+@pytest.mark.parametrize("batch", [(0,), (2, 0)])
+def test_empty_batches(batch: tuple[int, ...]) -> None:
+    for fn, arg, out_shape in [
+        (simlie.exp, np.zeros((*batch, 4, 4)), (*batch, 4, 4)),
+        (simlie.log, np.zeros((*batch, 4, 4)), (*batch, 4, 4)),
+        (simlie.hat, np.zeros((*batch, 7)), (*batch, 4, 4)),
+        (simlie.vee, np.zeros((*batch, 4, 4)), (*batch, 7)),
+    ]:
+        out = strict_call(fn, arg)
+        assert isinstance(out, np.ndarray) and out.shape == out_shape, (fn, out.shape)
+        assert out.dtype == np.float64
+    for fn in (simlie.v_matrix, simlie.v_inverse):
+        out = strict_call(fn, np.zeros((*batch, 3)), np.zeros(batch))
+        assert out.shape == (*batch, 3, 3)

@@ -1,0 +1,176 @@
+"""hat/vee (exact, documented ordering) and V, V^-1 against mpmath.
+
+V reference: column j of V is the top-right column of mp.expm([[lam I + Omega,
+e_j], [0, 0]]) (the power series sum_k G^k e_j / (k+1)!, Prop. 4.2), at 50
+digits; V^-1 is mp.inverse of it. Bounds: 4 * 2^-52 normwise relative for both.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from reference import (
+    DPS,
+    EPS,
+    fro,
+    record_error,
+    ref_v_inverse_mp,
+    ref_v_matrix_mp,
+    rel_err,
+    strict_call,
+    to_mp,
+)
+from strategies import ALGEBRA_REGIMES, batch_shapes, hat_np, sim3_tangent
+from test_exp import switch_point_tangent
+
+import simlie
+
+BOUND = 4 * EPS
+
+
+# ---------------------------------------------------------------------------
+# hat / vee
+
+
+@pytest.mark.parametrize("regime", ALGEBRA_REGIMES)
+@given(data=st.data())
+def test_hat_vee_exact_round_trip(regime: str, data: st.DataObject) -> None:
+    xi = data.draw(sim3_tangent(regime), label="xi")
+    x = strict_call(simlie.hat, xi)
+    assert x.shape == (*xi.shape[:-1], 4, 4) and x.dtype == np.float64
+    assert np.array_equal(x, hat_np(xi)), f"hat(xi) differs from the documented layout: {xi!r}"
+    back = strict_call(simlie.vee, x)
+    assert back.shape == xi.shape and back.dtype == np.float64
+    assert np.array_equal(back, xi), f"vee(hat(xi)) != xi: {xi!r} -> {back!r}"
+    assert np.array_equal(strict_call(simlie.vee, hat_np(xi)), xi)
+
+
+# The documented layout, written out by hand (Sophus order u, omega, lam).
+HAT_BASIS = {
+    0: [[0, 0, 0, 1], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]],
+    1: [[0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0], [0, 0, 0, 0]],
+    2: [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 0]],
+    3: [[0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 0]],
+    4: [[0, 0, 1, 0], [0, 0, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 0]],
+    5: [[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]],
+    6: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 0]],
+}
+
+
+@pytest.mark.parametrize("k", sorted(HAT_BASIS))
+def test_hat_ordering(k: int) -> None:
+    xi = np.zeros(7)
+    xi[k] = 1.0
+    assert np.array_equal(strict_call(simlie.hat, xi), np.array(HAT_BASIS[k], dtype=float))
+    assert np.array_equal(strict_call(simlie.vee, np.array(HAT_BASIS[k], dtype=float)), xi)
+
+
+def test_hat_rotation_part_is_cross_product() -> None:
+    """hat3(w) x = w x x, checked on small integers (all products exact)."""
+    rng = np.random.default_rng(12345)
+    for _ in range(20):
+        w = rng.integers(-9, 10, size=3).astype(float)
+        v = rng.integers(-9, 10, size=3).astype(float)
+        xi = np.concatenate([[0.0, 0.0, 0.0], w, [0.0]])
+        x = strict_call(simlie.hat, xi)
+        assert np.array_equal(x[:3, :3] @ v, np.cross(w, v)), (w, v)
+
+
+@given(shape=batch_shapes())
+def test_hat_vee_batch_shapes(shape: tuple[int, ...]) -> None:
+    xi = np.arange(float(np.prod(shape, dtype=int) * 7)).reshape((*shape, 7))
+    x = strict_call(simlie.hat, xi)
+    assert x.shape == (*shape, 4, 4)
+    for idx in np.ndindex(shape):
+        assert np.array_equal(x[idx], strict_call(simlie.hat, xi[idx]))
+    assert np.array_equal(strict_call(simlie.vee, x), xi)
+
+
+# ---------------------------------------------------------------------------
+# V and V^-1
+
+
+def _split(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.array(xi[..., 3:6]), np.array(xi[..., 6])
+
+
+def _msg(what: str, regime: str, idx: tuple, xi: np.ndarray, err: float) -> str:
+    lam, w = float(xi[6]), xi[3:6]
+    theta = math.hypot(*(float(v) for v in w))
+    return (
+        f"{what}: regime {regime}, element {idx}: {err / EPS:.3g} ulps (bound "
+        f"{BOUND / EPS:g}); lam={lam!r}, theta={theta!r}, |z|={math.hypot(lam, theta)!r}; "
+        f"omega={w.tolist()!r}"
+    )
+
+
+@pytest.mark.parametrize("regime", ALGEBRA_REGIMES)
+@given(data=st.data())
+def test_v_matrix_accuracy(regime: str, data: st.DataObject) -> None:
+    xi = data.draw(sim3_tangent(regime), label="xi")
+    omega, lam = _split(xi)
+    v = strict_call(simlie.v_matrix, omega, lam)
+    assert v.shape == (*xi.shape[:-1], 3, 3) and v.dtype == np.float64
+    for idx in np.ndindex(xi.shape[:-1]):
+        err = rel_err(v[idx], ref_v_matrix_mp(omega[idx], lam[idx]))
+        record_error("v_matrix", regime, err)
+        assert err <= BOUND, _msg("v_matrix", regime, idx, xi[idx], err)
+
+
+# V^-1 is what log needs (theta <= pi); large_theta includes lam = 0, theta = 2 pi k,
+# where V is singular, so it is left out; large_lam is restricted to theta <= 3.
+V_INVERSE_REGIMES = tuple(r for r in ALGEBRA_REGIMES if r != "large_theta")
+
+
+@pytest.mark.parametrize("regime", V_INVERSE_REGIMES)
+@given(data=st.data())
+def test_v_inverse_accuracy(regime: str, data: st.DataObject) -> None:
+    """V^-1 within 4 ulps of mp.inverse(V_ref), and V^-1 V = I to the derived bound
+    ||W_hat V_hat - I||_F <= 8 eps (1 + 2 eps) ||W||_F ||V||_F (both factors 4-ulp
+    accurate; the product is formed exactly in mpmath)."""
+    xi = data.draw(sim3_tangent(regime, max_theta=math.pi), label="xi")
+    omega, lam = _split(xi)
+    w = strict_call(simlie.v_inverse, omega, lam)
+    v = strict_call(simlie.v_matrix, omega, lam)
+    assert w.shape == (*xi.shape[:-1], 3, 3) and w.dtype == np.float64
+    for idx in np.ndindex(xi.shape[:-1]):
+        v_ref = ref_v_matrix_mp(omega[idx], lam[idx])
+        w_ref = ref_v_inverse_mp(omega[idx], lam[idx])
+        err = rel_err(w[idx], w_ref)
+        record_error("v_inverse", regime, err)
+        assert err <= BOUND, _msg("v_inverse", regime, idx, xi[idx], err)
+        with mp.workdps(DPS):
+            prod = float(fro(to_mp(w[idx]) * to_mp(v[idx]) - mp.eye(3)))
+            allowed = float(8 * EPS * (1 + 2 * EPS) * fro(w_ref) * fro(v_ref))
+        assert prod <= allowed, (
+            _msg("v_inverse @ v_matrix - I", regime, idx, xi[idx], prod)
+            + f"; allowed {allowed / EPS:.3g} ulps"
+        )
+
+
+@pytest.mark.parametrize("name", ["PHI_SERIES_RADIUS", "PSI_SERIES_RADIUS"])
+@pytest.mark.parametrize("k", [-2, -1, 0, 1, 2])
+@pytest.mark.parametrize("direction", ["lam+", "lam-", "theta", "diag"])
+def test_v_at_switch_points(name: str, k: int, direction: str) -> None:
+    """Both sides of each series switch, a few ulps apart, in the four directions."""
+    xi = switch_point_tangent(name, k, direction)
+    omega, lam = _split(xi)
+    err = rel_err(strict_call(simlie.v_matrix, omega, lam), ref_v_matrix_mp(omega, lam))
+    record_error("v_matrix", f"switch {name[:3]}", err)
+    assert err <= BOUND, _msg("v_matrix", f"{name} {k:+d} {direction}", (), xi, err)
+    err = rel_err(strict_call(simlie.v_inverse, omega, lam), ref_v_inverse_mp(omega, lam))
+    record_error("v_inverse", f"switch {name[:3]}", err)
+    assert err <= BOUND, _msg("v_inverse", f"{name} {k:+d} {direction}", (), xi, err)
+
+
+def test_v_at_zero_is_identity() -> None:
+    for shape in [(), (1,), (3, 1, 2)]:
+        omega, lam = np.zeros((*shape, 3)), np.zeros(shape)
+        eye = np.broadcast_to(np.eye(3), (*shape, 3, 3))
+        assert np.array_equal(strict_call(simlie.v_matrix, omega, lam), eye)
+        assert np.array_equal(strict_call(simlie.v_inverse, omega, lam), eye)
