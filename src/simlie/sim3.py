@@ -62,7 +62,7 @@ def hat(xi: Any) -> FloatArray:
     Examples
     --------
     >>> import simlie
-    >>> simlie.hat([1, 2, 3, 0, 0, 0.5, 0.1])
+    >>> simlie.hat([1, 2, 3, 0, 0, 0.5, 0.1]) + 0.0  # + 0.0 prints -0. as 0.
     array([[ 0.1, -0.5,  0. ,  1. ],
            [ 0.5,  0.1,  0. ,  2. ],
            [ 0. ,  0. ,  0.1,  3. ],
@@ -185,11 +185,11 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     --------
     >>> import numpy as np, simlie
     >>> A = simlie.exp(simlie.hat([1, 0, 0, 0, 0, np.pi / 2, np.log(2)]))
-    >>> np.round(A, 12)
-    array([[ 0.      , -2.      ,  0.      ,  0.565...],
-           [ 2.      ,  0.      ,  0.      ,  0.805...],
-           [ 0.      ,  0.      ,  2.      ,  0.      ],
-           [ 0.      ,  0.      ,  0.      ,  1.      ]])
+    >>> np.round(A, 12) + 0.0  # a quarter turn about z, scale 2; V u as mpmath's expm gives
+    array([[ 0.        , -2.        ,  0.        ,  0.8305857 ],
+           [ 2.        ,  0.        ,  0.        ,  1.00313332],
+           [ 0.        ,  0.        ,  2.        ,  0.        ],
+           [ 0.        ,  0.        ,  0.        ,  1.        ]])
     """
     arr = as_float_array(x, (4, 4), "X")
     batch = arr.shape[:-2]

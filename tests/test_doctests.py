@@ -1,0 +1,16 @@
+"""The Examples sections of the public docstrings run and give what they show."""
+
+from __future__ import annotations
+
+import doctest
+
+import pytest
+
+import simlie.sim3
+
+
+@pytest.mark.parametrize("module", [simlie.sim3])
+def test_docstring_examples(module: object) -> None:
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0, "no examples found"
+    assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed"
