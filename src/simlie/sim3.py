@@ -105,26 +105,37 @@ def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
 
 
 def _algebra_parts(x: FloatArray, tol: float) -> tuple[FloatArray, ...]:
-    """(u0, u1, u2, w0, w1, w2, lam) of the nearest sim(3) element, after checking that
-    the symmetric traceless part of the 3x3 block and the bottom row are within
-    ``tol * max|X|``."""
-    g = x[..., :3, :3]
-    d0, d1, d2 = g[..., 0, 0], g[..., 1, 1], g[..., 2, 2]
+    """(u0, u1, u2, w0, w1, w2, lam), each of the batch shape, of the nearest sim(3)
+    element, after checking that the symmetric traceless part of the 3x3 block and the
+    bottom row are within ``tol * max|X|``."""
+    batch = x.shape[:-2]
+    # Entries first: sixteen contiguous rows, so every step below is one fast pass.
+    e = np.ascontiguousarray(x.reshape(-1, 16).T)
+    d0, d1, d2 = e[0], e[5], e[10]
     # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not).
     lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
-    sym = (g + np.swapaxes(g, -1, -2)) / 2 - lam[..., None, None] * np.eye(3)
-    off = np.maximum(np.abs(sym).max(axis=(-2, -1)), np.abs(x[..., 3, :]).max(axis=-1))
-    size = np.abs(x).max(axis=(-2, -1))
+    off = np.abs(d0 - lam)
+    for resid in (
+        d1 - lam,
+        d2 - lam,
+        (e[1] + e[4]) / 2,
+        (e[2] + e[8]) / 2,
+        (e[6] + e[9]) / 2,
+        e[12],
+        e[13],
+        e[14],
+        e[15],
+    ):
+        off = np.maximum(off, np.abs(resid))
+    size = np.abs(e).max(axis=0) if e.shape[1] else np.zeros(0)
     require(
-        off <= tol * size,
+        (off <= tol * size).reshape(batch),
         NotInAlgebraError,
         "X{where} is not in sim(3): the 3x3 block is not lam*I + skew or the bottom row is "
         f"not zero (beyond tol={tol:g} relative)",
     )
-    w0 = (g[..., 2, 1] - g[..., 1, 2]) / 2
-    w1 = (g[..., 0, 2] - g[..., 2, 0]) / 2
-    w2 = (g[..., 1, 0] - g[..., 0, 1]) / 2
-    return x[..., 0, 3], x[..., 1, 3], x[..., 2, 3], w0, w1, w2, lam
+    parts = (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
+    return tuple(p.reshape(batch) for p in parts)
 
 
 def _flat(parts: tuple[FloatArray, ...]) -> list[FloatArray]:
