@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import importlib
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -149,25 +151,46 @@ a test fails if this file differs from what the derivations produce.
 '''
 
 
-def render_sim3() -> str:
-    """The text of ``_generated/sim3.py``."""
+#: Generated files: name -> (title, derivation module).  The module defines
+#: ``generated_kernels() -> tuple[Kernel, ...]`` and may define ``GENERATED_IMPORTS`` (source
+#: lines, e.g. importing phi and psi from the sim3 file).  Modules not present yet are skipped.
+FILES: dict[str, tuple[str, str]] = {
+    "sim3.py": (
+        "SIM(3) kernels: exp, log, V, V^-1 and the scalar functions phi, psi.",
+        "derivations.kernels",
+    ),
+    "sim3_jacobians.py": ("SIM(3) Jacobians of exp and their inverses.", "derivations.jacobians"),
+    "sim2.py": ("SIM(2) and SIM(1) kernels: exp, log, V, V^-1.", "derivations.sim2"),
+}
+
+
+def _present(module: str) -> bool:
+    return importlib.util.find_spec(module) is not None
+
+
+def render_module(title: str, module_name: str) -> str:
+    """The text of one generated file."""
+    module = importlib.import_module(module_name)
+    kernels = module.generated_kernels()
     body = [
-        HEADER.format(
-            title="SIM(3) kernels: exp, log, V, V^-1 and the scalar functions phi, psi.",
-            source="derivations.kernels",
-            sympy=sp.__version__,
-            regen=REGENERATE,
-        ),
-        "from typing import Any\n\nimport numpy\n\n",
+        HEADER.format(title=title, source=module_name, sympy=sp.__version__, regen=REGENERATE),
+        "from typing import Any\n\nimport numpy\n",
+        getattr(module, "GENERATED_IMPORTS", ""),
+        "\n\n",
     ]
     constants: dict[str, float] = {}
-    for kernel in K.all_kernels():
+    for kernel in kernels:
         constants.update(kernel.constants)
     for name, value in sorted(constants.items()):
         body.append(f"#: derived in derivations.kernel_series\n{name} = {value!r}\n")
     body.append("\n")
-    body += [emit_kernel(k) + "\n\n" for k in K.all_kernels()]
+    body += [emit_kernel(k) + "\n\n" for k in kernels]
     return "".join(body)
+
+
+def render_sim3() -> str:
+    """The text of ``_generated/sim3.py``."""
+    return render_module(*FILES["sim3.py"])
 
 
 def render_init() -> str:
@@ -194,10 +217,11 @@ def ruff_format(source: str, filename: str) -> str:
 
 def render_all() -> dict[str, str]:
     """Every generated file: name -> formatted text."""
-    return {
-        "__init__.py": ruff_format(render_init(), "__init__.py"),
-        "sim3.py": ruff_format(render_sim3(), "sim3.py"),
-    }
+    out = {"__init__.py": ruff_format(render_init(), "__init__.py")}
+    for name, (title, module) in FILES.items():
+        if _present(module):
+            out[name] = ruff_format(render_module(title, module), name)
+    return out
 
 
 def write(out_dir: Path = OUT_DIR) -> list[Path]:

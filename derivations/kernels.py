@@ -279,6 +279,11 @@ def _v_kernel(name: str, fn: sp.Function, summary: str) -> Kernel:
     )
 
 
+def generated_kernels() -> tuple[Kernel, ...]:
+    """The kernels of ``simlie/_generated/sim3.py`` (the generator's entry point)."""
+    return all_kernels()
+
+
 @functools.cache
 def all_kernels() -> tuple[Kernel, ...]:
     """Every kernel of ``simlie/_generated/sim3.py``, in file order."""
