@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy
 
+
 #: derived in derivations.kernel_series
 PHI_SERIES_RADIUS = 1.1949162354279288
 #: derived in derivations.kernel_series
