@@ -27,6 +27,7 @@ from derivations import kernels as K
 ROOT = Path(__file__).resolve().parent.parent
 OUT_DIR = ROOT / "src" / "simlie" / "_generated"
 REGENERATE = "make generate"
+RUFF = (sys.executable, "-m", "ruff")
 
 
 class KernelPrinter(NumPyPrinter):
@@ -176,7 +177,7 @@ def render_module(title: str, module_name: str) -> str:
         HEADER.format(title=title, source=module_name, sympy=sp.__version__, regen=REGENERATE),
         "from typing import Any\n\nimport numpy\n",
         getattr(module, "GENERATED_IMPORTS", ""),
-        "\n\n",
+        "\n",
     ]
     constants: dict[str, float] = {}
     for kernel in kernels:
@@ -212,7 +213,17 @@ def ruff_format(source: str, filename: str) -> str:
         check=True,
         cwd=ROOT,
     )
-    return proc.stdout
+    # Import sorting is a lint rule, not a format rule: apply it too, so the output is
+    # exactly what `ruff check` accepts.
+    fixed = subprocess.run(
+        [*RUFF, "check", "--select", "I", "--fix", "--quiet", "--stdin-filename", filename, "-"],
+        input=proc.stdout,
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=ROOT,
+    )
+    return fixed.stdout
 
 
 def render_all() -> dict[str, str]:

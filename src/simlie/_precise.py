@@ -55,28 +55,37 @@ def norm3(x: FloatArray, y: FloatArray, z: FloatArray) -> tuple[FloatArray, Floa
     return np.ldexp(hi, e), np.ldexp(lo, e)
 
 
-def _two_product(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """a*b = p + e exactly (Dekker), for moderate |a|, |b|."""
-    p = a * b
-    ta, tb = _SPLIT * a, _SPLIT * b
-    a_hi, b_hi = ta - (ta - a), tb - (tb - b)
-    a_lo, b_lo = a - a_hi, b - b_hi
-    e = ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
-    return p, e
+def _split(a: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """a = hi + lo with hi of at most 26 significant bits (Dekker), for moderate |a|."""
+    t = _SPLIT * a
+    hi = t - (t - a)
+    return hi, a - hi
 
 
-def _dd_sum_of_products(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """sum_k a_k b_k over the FIRST axis, as a double-double (hi, lo)."""
-    p, e = _two_product(a, b)
-    hi, lo = p[0], e[0]
-    for k in range(1, a.shape[0]):
-        hi, err = _two_sum(hi, p[k])
-        lo = lo + err + e[k]
-    return _two_sum(hi, lo)
+def _dd_traces(
+    r: list[FloatArray], m: list[FloatArray]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """sum_k r[k] m[k] and sum_k r[k]^2 as double-doubles (each product exact, Dekker).
+
+    Entries are 1-D arrays, so every temporary is one cache-sized row; each entry is
+    split once for both sums.
+    """
+    t_hi = q_hi = t_lo = q_lo = np.zeros_like(r[0])
+    for rk, mk in zip(r, m, strict=True):
+        (rh, rl), (mh, ml) = _split(rk), _split(mk)
+        p = rk * mk
+        t_hi, err = _two_sum(t_hi, p)
+        t_lo = t_lo + err + (((rh * mh - p) + rh * ml + rl * mh) + rl * ml)
+        p = rk * rk
+        q_hi, err = _two_sum(q_hi, p)
+        q_lo = q_lo + err + (((rh * rh - p) + 2 * rh * rl) + rl * rl)
+    t_hi, t_lo = _two_sum(t_hi, t_lo)
+    q_hi, q_lo = _two_sum(q_hi, q_lo)
+    return t_hi, t_lo, q_hi, q_lo
 
 
-def log_mean_diag(r: FloatArray, m: FloatArray) -> FloatArray:
-    """log(tr(R*^T M) / 3) for batches (..., 3, 3), R* the exact polar factor of M.
+def log_mean_diag(r: list[FloatArray], m: list[FloatArray]) -> FloatArray:
+    """log(tr(R*^T M) / 3), R* the exact polar factor of M; matrices as nine entry arrays.
 
     ``r`` is R* rounded to float64 (plus the last Newton step's error).  The trace is
     stationary in R* along rotations, but not across: if r^T r = I + 2S (S symmetric), then
@@ -85,11 +94,7 @@ def log_mean_diag(r: FloatArray, m: FloatArray) -> FloatArray:
     tr(R*^T M)/3 - 1 keeps its digits and ``log1p`` gives the log-scale to full relative
     accuracy even at 1e-17.
     """
-    # Entries first (contiguous rows of the batch), so each step is one fast pass.
-    flat_r = np.moveaxis(r.reshape(*r.shape[:-2], 9), -1, 0).copy()
-    flat_m = np.moveaxis(m.reshape(*m.shape[:-2], 9), -1, 0).copy()
-    t_hi, t_lo = _dd_sum_of_products(flat_r, flat_m)
-    q_hi, q_lo = _dd_sum_of_products(flat_r, flat_r)
+    t_hi, t_lo, q_hi, q_lo = _dd_traces(r, m)
     near = np.abs(t_hi - 3) < 1.5
     # t_hi - 3 and q_hi - 3 are exact (Sterbenz), so both differences keep their digits.
     a = (t_hi - 3) + t_lo

@@ -1,7 +1,11 @@
 """Nearest rotation (polar factor) and rotation-to-quaternion, vectorized over batches.
 
 These are numerical algorithms, not formulas of the paper: they turn a float matrix into
-the data the generated log kernel takes (unit quaternion, scale).
+the data the generated log kernel takes (unit quaternion, log-scale).
+
+A 3x3 matrix is handled as its nine entries ``m[3*i + j]``, each a 1-D array over the
+batch: every operation is then one contiguous elementwise pass, which is several times
+faster in NumPy than reductions over small trailing axes.
 """
 
 from __future__ import annotations
@@ -12,15 +16,18 @@ from simlie._validate import FloatArray
 
 _U = np.finfo(np.float64).eps / 2  # unit roundoff
 
+Entries = list[FloatArray]
 
-def polar_iterations(tol: float) -> int:
-    """Newton steps that take a matrix with orthogonality defect <= tol to its polar factor.
+
+def polar_iterations(defect: float) -> int:
+    """Newton steps that take a matrix with orthogonality defect ``defect`` to its polar
+    factor.
 
     With X = R (I + E), E symmetric, one Newton step X <- (X + X^-T)/2 maps E to about
     E^2 (I + E)^-1 / 2; the defect ||X^T X - I|| is about 2 ||E||.  Count the steps until the
     bound is below a quarter of the unit roundoff, then one more to settle rounding.
     """
-    e = max(tol, _U) / 2
+    e = max(defect, _U) / 2
     steps = 1
     while e > _U / 4:
         e = e * e / (2 * (1 - e))
@@ -28,60 +35,73 @@ def polar_iterations(tol: float) -> int:
     return steps
 
 
-def _cofactor_over_det(x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """(X^-T, det X) for a batch (..., 3, 3), from the cross products of the columns."""
-    c0, c1, c2 = x[..., :, 0], x[..., :, 1], x[..., :, 2]
-    cof = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-1)
-    det = np.einsum("...i,...i->...", c0, cof[..., :, 0])
-    return cof / det[..., None, None], det
+def _cofactors(m: Entries) -> tuple[Entries, FloatArray]:
+    """Cofactor matrix (so that M^-T = cof / det) and det M."""
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = m
+    c00 = m11 * m22 - m12 * m21
+    c01 = m12 * m20 - m10 * m22
+    c02 = m10 * m21 - m11 * m20
+    c10 = m02 * m21 - m01 * m22
+    c11 = m00 * m22 - m02 * m20
+    c12 = m01 * m20 - m00 * m21
+    c20 = m01 * m12 - m02 * m11
+    c21 = m02 * m10 - m00 * m12
+    c22 = m00 * m11 - m01 * m10
+    det = m00 * c00 + m01 * c01 + m02 * c02
+    return [c00, c01, c02, c10, c11, c12, c20, c21, c22], det
 
 
-def orthogonality_defect(m: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """For M (..., 3, 3) scaled to max |entry| = 1: (defect, det M, s) with s^2 = tr(M^T M)/3.
+def orthogonality_defect(m: Entries) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(defect, det M, s) with s^2 = tr(M^T M)/3 and defect = max |M^T M / s^2 - I|.
 
-    defect = max |M^T M / s^2 - I|: zero exactly for a positive or negative multiple of an
-    orthogonal matrix.
+    The defect is zero exactly for a positive or negative multiple of an orthogonal matrix
+    (infinite for M = 0).  M should be scaled to max |entry| ~ 1.
     """
-    gram = np.einsum("...ki,...kj->...ij", m, m)
-    s2 = np.trace(gram, axis1=-2, axis2=-1) / 3
+    cols = [(m[j], m[3 + j], m[6 + j]) for j in range(3)]
+    gram = {}
+    for i in range(3):
+        for j in range(i, 3):
+            a, b = cols[i], cols[j]
+            gram[i, j] = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    s2 = (gram[0, 0] + gram[1, 1] + gram[2, 2]) / 3
     with np.errstate(divide="ignore", invalid="ignore"):
-        defect = np.abs(gram / s2[..., None, None] - np.eye(3)).max(axis=(-2, -1))
-    det = np.einsum("...i,...i->...", m[..., :, 0], np.cross(m[..., :, 1], m[..., :, 2]))
+        inv = 1 / s2
+        defect = np.abs(gram[0, 0] * inv - 1)
+        for key in ((1, 1), (2, 2)):
+            defect = np.maximum(defect, np.abs(gram[key] * inv - 1))
+        for key in ((0, 1), (0, 2), (1, 2)):
+            defect = np.maximum(defect, np.abs(gram[key] * inv))
+    _, det = _cofactors(m)
     return np.where(s2 > 0, defect, np.inf), det, np.sqrt(s2)
 
 
-def nearest_rotation(m: FloatArray, s: FloatArray, steps: int) -> FloatArray:
-    """Polar factor of M (det M > 0, defect within the tolerance), by Newton's iteration."""
-    x = m / s[..., None, None]
+def nearest_rotation(m: Entries, s: FloatArray, steps: int) -> Entries:
+    """Polar factor of M (det M > 0, small defect), by Newton's iteration from M / s."""
+    x = [entry / s for entry in m]
     for _ in range(steps):
-        inv_t, _det = _cofactor_over_det(x)
-        x = (x + inv_t) / 2
+        cof, det = _cofactors(x)
+        inv = 1 / det
+        x = [(xe + ce * inv) / 2 for xe, ce in zip(x, cof, strict=True)]
     return x
 
 
-def rotation_to_quaternion(r: FloatArray) -> FloatArray:
-    """Unit quaternions (..., 4) = (w, x, y, z) with w >= 0, by Shepperd's method.
+def rotation_to_quaternion(r: Entries) -> Entries:
+    """Unit quaternions [w, x, y, z] with w >= 0, by Shepperd's method.
 
-    Of the four expressions 4 q_i q (the rows below), the one with the largest diagonal
-    entry 4 q_i^2 is used, so the division is by at least 1/2: accurate for every angle,
-    including half-turns.  At w = 0 (angle exactly pi) the sign is the one that makes the
+    Of the four expressions 4 q_i q, the one with the largest diagonal entry 4 q_i^2 is
+    used, so the division is by at least 1/2: accurate for every angle, half-turns
+    included.  At w = 0 (angle exactly pi) the sign is the one that makes the
     largest-magnitude component positive (the first one on ties).
     """
-    r00, r01, r02 = r[..., 0, 0], r[..., 0, 1], r[..., 0, 2]
-    r10, r11, r12 = r[..., 1, 0], r[..., 1, 1], r[..., 1, 2]
-    r20, r21, r22 = r[..., 2, 0], r[..., 2, 1], r[..., 2, 2]
-    rows = np.stack(
-        [
-            np.stack([1 + r00 + r11 + r22, r21 - r12, r02 - r20, r10 - r01], axis=-1),
-            np.stack([r21 - r12, 1 + r00 - r11 - r22, r01 + r10, r02 + r20], axis=-1),
-            np.stack([r02 - r20, r01 + r10, 1 - r00 + r11 - r22, r12 + r21], axis=-1),
-            np.stack([r10 - r01, r02 + r20, r12 + r21, 1 - r00 - r11 + r22], axis=-1),
-        ],
-        axis=-2,
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    rows = (
+        (1 + r00 + r11 + r22, r21 - r12, r02 - r20, r10 - r01),
+        (r21 - r12, 1 + r00 - r11 - r22, r01 + r10, r02 + r20),
+        (r02 - r20, r01 + r10, 1 - r00 + r11 - r22, r12 + r21),
+        (r10 - r01, r02 + r20, r12 + r21, 1 - r00 - r11 + r22),
     )
-    diag = np.diagonal(rows, axis1=-2, axis2=-1)
-    k = np.argmax(diag, axis=-1)
-    q = np.take_along_axis(rows, k[..., None, None], axis=-2)[..., 0, :]
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    out: FloatArray = np.where(q[..., :1] < 0, -q, q)
-    return out
+    k = np.argmax(np.stack([rows[i][i] for i in range(4)]), axis=0)
+    q = [np.choose(k, [rows[i][c] for i in range(4)]) for c in range(4)]
+    norm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    sign = np.where(q[0] < 0, -1.0, 1.0) / norm
+    return [c * sign for c in q]

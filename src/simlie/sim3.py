@@ -273,27 +273,35 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     """
     arr = as_float_array(a, (4, 4), "A")
     batch = arr.shape[:-2]
-    bottom = np.abs(arr[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=-1)
+    e = _entry_rows(arr)
+    bottom = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.abs(e[14]))
+    bottom = np.maximum(bottom, np.abs(e[15] - 1))
     require(
-        bottom <= tol,
+        (bottom <= tol).reshape(batch),
         NotInGroupError,
         f"A{{where}} is not in SIM(3): the bottom row is not (0, 0, 0, 1) (tol={tol:g})",
     )
-    m = arr[..., :3, :3]
-    size = np.abs(m).max(axis=(-2, -1))
-    require(size > 0, NotInGroupError, "A{where} is not in SIM(3): its 3x3 block is zero")
+    m = [e[0], e[1], e[2], e[4], e[5], e[6], e[8], e[9], e[10]]
+    size = np.abs(m[0])
+    for entry in m[1:]:
+        size = np.maximum(size, np.abs(entry))
+    require(
+        (size > 0).reshape(batch),
+        NotInGroupError,
+        "A{where} is not in SIM(3): its 3x3 block is zero",
+    )
     # Scale by a power of two (exact) near 1/size, so that log-scales near 0 stay exact.
-    e = np.rint(np.log2(np.where(size > 0, size, 1.0)))
-    m1 = np.ldexp(m, -e.astype(int)[..., None, None])
+    expo = np.rint(np.log2(np.where(size > 0, size, 1.0)))
+    m1 = [np.ldexp(entry, -expo.astype(int)) for entry in m]
     defect, det, s1 = orthogonality_defect(m1)
     require(
-        det > 0,
+        (det > 0).reshape(batch),
         NotInGroupError,
         "A{where} is not in SIM(3): det of the 3x3 block is not positive "
         "(a reflection or a singular block)",
     )
     require(
-        defect <= tol,
+        (defect <= tol).reshape(batch),
         NotInGroupError,
         "A{where} is not in SIM(3): the 3x3 block is not a positive multiple of a rotation "
         f"(orthogonality defect beyond tol={tol:g})",
@@ -302,17 +310,37 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     worst = float(defect.max()) if defect.size else 0.0
     r = nearest_rotation(m1, s1, polar_iterations(worst))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
-    lam = e * np.log(2.0) + log_mean_diag(r, m1)
-    q = rotation_to_quaternion(r)
-    parts = (*np.moveaxis(q, -1, 0), lam, *np.moveaxis(arr[..., :3, 3], -1, 0))
+    lam = expo * np.log(2.0) + log_mean_diag(r, m1)
+    qw, qx, qy, qz = rotation_to_quaternion(r)
     with np.errstate(over="ignore", invalid="ignore"):
-        xi = np.stack(_k.sim3_log(*_flat(parts)), axis=-1).reshape(*batch, 7)
+        parts = _k.sim3_log(qw, qx, qy, qz, lam, e[3], e[7], e[11])
+    finite = np.isfinite(parts[0])
+    for part in parts[1:]:
+        finite &= np.isfinite(part)
     require(
-        np.isfinite(xi).all(axis=-1),
+        finite.reshape(batch),
         ResultOverflowError,
         "log(A){where} overflows float64 (u = V^-1 w)",
     )
-    return hat(xi)
+    return _algebra_matrix(parts, batch)
+
+
+def _entry_rows(x: FloatArray) -> FloatArray:
+    """The 16 entries of each 4x4 matrix as 16 contiguous rows over the flattened batch."""
+    return np.ascontiguousarray(x.reshape(-1, 16).T)
+
+
+def _algebra_matrix(parts: tuple[FloatArray, ...], batch: tuple[int, ...]) -> FloatArray:
+    """hat(u0, u1, u2, w0, w1, w2, lam) from seven 1-D arrays."""
+    u0, u1, u2, w0, w1, w2, lam = parts
+    out = np.zeros((u0.shape[0], 16))
+    for k, value in (
+        (0, lam), (1, -w2), (2, w1), (3, u0),
+        (4, w2), (5, lam), (6, -w0), (7, u1),
+        (8, -w1), (9, w0), (10, lam), (11, u2),
+    ):  # fmt: skip
+        out[:, k] = value
+    return out.reshape(*batch, 4, 4)
 
 
 def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:

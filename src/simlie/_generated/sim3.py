@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy
 
-
 #: derived in derivations.kernel_series
 PHI_SERIES_RADIUS = 1.1949162354279288
 #: derived in derivations.kernel_series
