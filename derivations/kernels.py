@@ -129,7 +129,7 @@ def _scalar_kernel(
         name=name,
         summary=f"{what}(z), with the derived series branch for |z| <= {radius}.",
         source="derivations.kernel_series",
-        inputs=(zz,),
+        inputs=(zz, sp.Symbol("f_z")) if derivative else (zz,),
         steps=(
             Branch(
                 cond=sp.Le(sp.Abs(zz), radius),
@@ -181,8 +181,13 @@ def _phi_steps(
     """f(lam), Re f(z), Im f(z) for z = lam + i (th + th_lo), to first order in th_lo."""
     f0, fz, fr, fi = sp.symbols(f"{tag}_axis {tag}_z {tag}_re {tag}_im")
     zz = lam + sp.I * th
-    value = fn(zz) if th_lo is None else fn(zz) + sp.I * th_lo * DERIVATIVE[fn](zz)
-    steps: list[Step] = [(f0, fn(lam)), (fz, value), (fr, sp.re(fz)), (fi, sp.im(fz))]
+    steps: list[Step] = [(f0, fn(lam))]
+    if th_lo is None:
+        steps.append((fz, fn(zz)))
+    else:
+        fz0 = sp.Symbol(f"{tag}_z0")
+        steps += [(fz0, fn(zz)), (fz, fz0 + sp.I * th_lo * DERIVATIVE[fn](zz, fz0))]
+    steps += [(fr, sp.re(fz)), (fi, sp.im(fz))]
     return steps, (f0, fr, fi)
 
 
@@ -287,14 +292,15 @@ def generated_kernels() -> tuple[Kernel, ...]:
 @functools.cache
 def all_kernels() -> tuple[Kernel, ...]:
     """Every kernel of ``simlie/_generated/sim3.py``, in file order."""
-    zz = sp.Symbol("z")
+    zz, fv = sp.Symbol("z"), sp.Symbol("f_z")
     phi_b, psi_b = kernel_series.phi_branch(), kernel_series.psi_branch()
     return (
         _scalar_kernel("phi", phi_b, kernel_series.phi_closed(zz)),
         _scalar_kernel("psi", psi_b, kernel_series.psi_closed(zz)),
-        # phi' = (e^z - phi)/z and psi' = (psi/z)(1 - psi e^z), used beyond the radius.
-        _scalar_kernel("dphi", phi_b, (sp.exp(zz) - phi(zz)) / zz, derivative=True),
-        _scalar_kernel("dpsi", psi_b, psi(zz) / zz * (1 - psi(zz) * sp.exp(zz)), derivative=True),
+        # Beyond the radius, from the value f already computed (e^z = 1 + z phi = 1 + z/psi):
+        # phi' = (e^z - phi)/z = phi + (1 - phi)/z and psi' = psi (1 - psi)/z - psi.
+        _scalar_kernel("dphi", phi_b, fv + (1 - fv) / zz, derivative=True),
+        _scalar_kernel("dpsi", psi_b, fv * (1 - fv) / zz - fv, derivative=True),
         exp_kernel(),
         log_kernel(),
         _v_kernel("v", phi, "V(omega, lam) of Theorem 4.3, row major."),
@@ -311,8 +317,8 @@ def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
     impl = {
         "phi": lambda x: mp.mpf(1) if x == 0 else mp.expm1(x) / x,
         "psi": lambda x: mp.mpf(1) if x == 0 else x / mp.expm1(x),
-        "dphi": lambda x: mp.diff(lambda y: mp.expm1(y) / y, x),
-        "dpsi": lambda x: mp.diff(lambda y: y / mp.expm1(y), x),
+        "dphi": lambda x, _f: mp.diff(lambda y: mp.expm1(y) / y, x),
+        "dpsi": lambda x, _f: mp.diff(lambda y: y / mp.expm1(y), x),
         "hypot": mp.hypot,
         "quotient": lambda a, b: a / b,
         "re": mp.re,

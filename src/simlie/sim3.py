@@ -44,6 +44,9 @@ DEFAULT_TOL = 1e-6
 
 # e^lam is finite for lam <= this (float64).
 _LOG_MAX = float(np.log(np.finfo(np.float64).max))
+# e^lam rounds to 0 below -1075 ln 2 (half the smallest subnormal); this bound is just
+# above it, so e^lam >= 2^-1074 for lam >= _LOG_UNDER.
+_LOG_UNDER = -745.13
 
 
 def hat(xi: Any) -> FloatArray:
@@ -143,13 +146,19 @@ def _flat(parts: tuple[FloatArray, ...]) -> list[FloatArray]:
 
 
 def _group_matrix(top: tuple[FloatArray, ...], batch: tuple[int, ...]) -> FloatArray:
-    """[[a, t], [0, 0, 0, 1]] from the 12 kernel outputs (a row major, then t)."""
-    out = np.zeros((*batch, 4, 4))
-    a = np.stack(top[:9], axis=-1).reshape(*batch, 3, 3)
-    out[..., :3, :3] = a
-    out[..., :3, 3] = np.stack(top[9:], axis=-1).reshape(*batch, 3)
-    out[..., 3, 3] = 1.0
-    return out
+    """[[a, t], [0, 0, 0, 1]] from the 12 kernel outputs (1-D; a row major, then t)."""
+    out = np.zeros((top[0].shape[0], 16))
+    for k, value in zip((0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11), top, strict=True):
+        out[:, k] = value
+    out[:, 15] = 1.0
+    return out.reshape(*batch, 4, 4)
+
+
+def _all_finite(parts: tuple[FloatArray, ...]) -> FloatArray:
+    ok = np.isfinite(parts[0])
+    for part in parts[1:]:
+        ok &= np.isfinite(part)
+    return ok
 
 
 def _require_finite(result: FloatArray, batch: tuple[int, ...], what: str) -> None:
@@ -209,19 +218,17 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     require(
         lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
+    require(
+        lam >= _LOG_UNDER,
+        ResultOverflowError,
+        "exp(X){where} is not representable: e^lam underflows to 0",
+    )
     u0, u1, u2, w0, w1, w2, lm = _flat(parts)
     th, th_lo = norm3(w0, w1, w2)
     with np.errstate(over="ignore", invalid="ignore"):
         top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, th, th_lo, lm)
-        out = _group_matrix(top, batch)
-    _require_finite(out, batch, "exp(X)")
-    scale_zero = out[..., :3, :3].reshape(*batch, 9).any(axis=-1)
-    require(
-        scale_zero,
-        ResultOverflowError,
-        "exp(X){where} is not representable: e^lam underflows to 0",
-    )
-    return out
+    require(_all_finite(top).reshape(batch), ResultOverflowError, "exp(X){where} overflows float64")
+    return _group_matrix(top, batch)
 
 
 def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:

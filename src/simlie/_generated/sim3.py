@@ -184,7 +184,7 @@ def psi(z: Any) -> Any:
     return f
 
 
-def dphi(z: Any) -> Any:
+def dphi(z: Any, f_z: Any) -> Any:
     """the derivative of phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
 
     From ``derivations.kernel_series``.
@@ -202,15 +202,16 @@ def dphi(z: Any) -> Any:
         )
         + 0.5
     )
+    _f_z_f0 = f_z[_not0]
     _z_f0 = z[_not0]
-    _v0f0 = (-phi(_z_f0) + numpy.exp(_z_f0)) / _z_f0
+    _v0f0 = _f_z_f0 + (1 - _f_z_f0) / _z_f0
     f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     f[_mask0] = _v0t0
     f[_not0] = _v0f0
     return f
 
 
-def dpsi(z: Any) -> Any:
+def dpsi(z: Any, f_z: Any) -> Any:
     """the derivative of psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
 
     From ``derivations.kernel_series``.
@@ -221,9 +222,9 @@ def dpsi(z: Any) -> Any:
     _not0 = ~_mask0
     _z_t0 = z[_mask0]
     _v0t0 = _z_t0 * (0.16666666666666666 - 0.005555555555555556 * _z_t0**2) - 0.5
+    _f_z_f0 = f_z[_not0]
     _z_f0 = z[_not0]
-    _c0f0 = psi(_z_f0)
-    _v0f0 = _c0f0 * (-_c0f0 * numpy.exp(_z_f0) + 1) / _z_f0
+    _v0f0 = -_f_z_f0 + _f_z_f0 * (1 - _f_z_f0) / _z_f0
     f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     f[_mask0] = _v0t0
     f[_not0] = _v0f0
@@ -247,19 +248,20 @@ def sim3_exp(
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s12_0 = numpy.sin(theta)
-    _s12_1 = _s12_0 * theta_lo
-    _s12_2 = numpy.cos(theta)
-    _s12_3 = lam + 1j * theta
+    _s13_0 = numpy.sin(theta)
+    _s13_1 = _s13_0 * theta_lo
+    _s13_2 = numpy.cos(theta)
+    _s13_3 = lam + 1j * theta
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
-    cos_t = -_s12_1 + _s12_2
-    sin_t = _s12_0 + _s12_2 * theta_lo
-    vers_t = _s12_1 + 2 * numpy.sin((0.5) * theta) ** 2
+    cos_t = -_s13_1 + _s13_2
+    sin_t = _s13_0 + _s13_2 * theta_lo
+    vers_t = _s13_1 + 2 * numpy.sin((0.5) * theta) ** 2
     scale = numpy.exp(lam)
     phi_axis = phi(lam)
-    phi_z = 1j * theta_lo * dphi(_s12_3) + phi(_s12_3)
+    phi_z0 = phi(_s13_3)
+    phi_z = phi_z0 + 1j * theta_lo * dphi(_s13_3, phi_z0)
     phi_re = numpy.real(phi_z)
     phi_im = numpy.imag(phi_z)
     _x0 = n2 * sin_t
@@ -342,12 +344,13 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s8_0 = lam + 1j * theta
+    _s9_0 = lam + 1j * theta
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     v_axis = phi(lam)
-    v_z = 1j * theta_lo * dphi(_s8_0) + phi(_s8_0)
+    v_z0 = phi(_s9_0)
+    v_z = 1j * theta_lo * dphi(_s9_0, v_z0) + v_z0
     v_re = numpy.real(v_z)
     v_im = numpy.imag(v_z)
     _x0 = n0**2
@@ -390,12 +393,13 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s8_0 = lam + 1j * theta
+    _s9_0 = lam + 1j * theta
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     v_inv_axis = psi(lam)
-    v_inv_z = 1j * theta_lo * dpsi(_s8_0) + psi(_s8_0)
+    v_inv_z0 = psi(_s9_0)
+    v_inv_z = 1j * theta_lo * dpsi(_s9_0, v_inv_z0) + v_inv_z0
     v_inv_re = numpy.real(v_inv_z)
     v_inv_im = numpy.imag(v_inv_z)
     _x0 = n0**2
