@@ -15,6 +15,7 @@ MODULES = (
     "invertibility",
     "paper_series",
     "paper_claims",
+    "interp_claims",
     "kernel_series",
     "kernels",
 )

@@ -6,10 +6,11 @@ import doctest
 
 import pytest
 
+import simlie.interpolate
 import simlie.sim3
 
 
-@pytest.mark.parametrize("module", [simlie.sim3])
+@pytest.mark.parametrize("module", [simlie.sim3, simlie.interpolate])
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0, "no examples found"

@@ -5,6 +5,8 @@ Public names::
     exp, log            sim(3) <-> SIM(3), batched over leading dimensions
     hat, vee            7-vectors (u, w, lam) <-> 4x4 sim(3) matrices
     v_matrix, v_inverse V(omega, lam) of Theorem 4.3 and its inverse
+    SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
+    diagnostics         what a spline really delivers (jumps at knots, length, ...)
 
 See ``simlie.sim3`` for the conventions.
 """
@@ -19,6 +21,13 @@ from simlie._errors import (
     SimlieError,
     SingularVError,
 )
+from simlie._errors_interp import (
+    HalfTurnWarning,
+    KnotError,
+    OutOfRangeError,
+    SplineConvergenceError,
+)
+from simlie.interpolate import SimSpline, SplineDiagnostics, diagnostics
 from simlie.sim3 import DEFAULT_TOL, exp, hat, log, v_inverse, v_matrix, vee
 
 __version__ = "0.1.0"
@@ -26,13 +35,20 @@ __version__ = "0.1.0"
 __all__ = [
     "DEFAULT_TOL",
     "DTypeError",
+    "HalfTurnWarning",
+    "KnotError",
     "NonFiniteError",
     "NotInAlgebraError",
     "NotInGroupError",
+    "OutOfRangeError",
     "ResultOverflowError",
     "ShapeError",
+    "SimSpline",
     "SimlieError",
     "SingularVError",
+    "SplineConvergenceError",
+    "SplineDiagnostics",
+    "diagnostics",
     "exp",
     "hat",
     "log",

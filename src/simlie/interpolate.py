@@ -1,0 +1,830 @@
+"""Motion interpolation in SIM(3): the paper's Section VI method, and a spline C^2 in the group.
+
+Three methods, all interpolating keyframes ``A_0, ..., A_m`` at times ``t_0 < ... < t_m``:
+
+``"c2"`` (default)
+    ``c(t) = A_i exp(p_i(t - t_i))`` on ``[t_i, t_{i+1}]``, ``p_i`` a cubic in the local
+    chart with ``p_i(0) = 0`` and ``p_i(h_i) = r_i = log(A_i^-1 A_{i+1})`` (principal: the
+    short way).  The knot body velocities are solved for so that body velocity *and* body
+    acceleration are continuous at every knot (the idea of scipy's ``RotationSpline``,
+    carried over to sim(3) through the right Jacobian of exp).  Left-invariant:
+    interpolating ``G A_i`` gives ``G c(t)``.
+``"paper"``
+    Section VI of Leonardos, Allen-Blanchette and Gallier exactly: principal logs ``X_i``;
+    for each next keyframe the rotation log nearest (eq. (39)) to that of ``X_i`` among the
+    principal one and the ``2 pi - theta`` one of eq. (42), its translation recomputed as
+    ``u = V^-1 w``; subsequences split where the non-principal log was chosen; a cubic
+    spline in sim(3) through the logs, from de Boor control points (Gallier's tridiagonal
+    system), with C^0 jumps at the junctions and equal first and second derivatives there;
+    then ``exp``.  The group motion is only C^0 at junctions (measured by
+    :func:`diagnostics`; the paper's eq. (43) claims C^2).
+``"principal"``
+    The same log-space spline through the principal logs only (the paper's strawman of
+    eqs. (34)-(38)).
+
+Velocities are *body* velocities, the 7-vector of ``c(t)^-1 dc/dt`` (in sim(3), order
+``(u, omega, lam)`` as in :func:`simlie.hat`); accelerations are their time derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from simlie._errors import ShapeError, SimlieError
+from simlie._errors_interp import (
+    HalfTurnWarning,
+    KnotError,
+    OutOfRangeError,
+    SplineConvergenceError,
+)
+from simlie._validate import FloatArray, as_float_array
+from simlie.sim3 import DEFAULT_TOL, exp, hat, log, v_inverse, vee
+
+__all__ = ["SimSpline", "SplineDiagnostics", "ad_matrix", "diagnostics", "right_jacobian"]
+
+Method = Literal["c2", "paper", "principal"]
+EndCondition = Literal["natural", "clamped", "acceleration"]
+
+_EPS = float(np.finfo(np.float64).eps)
+#: Taylor degree of phi on matrices of infinity norm <= 1/2: tail < 2^-1 / 20! ~ 1e-19.
+_PHI_DEGREE = 18
+
+
+# ---------------------------------------------------------------------------
+# The differential of exp on sim(3)
+
+
+def ad_matrix(xi: Any) -> FloatArray:
+    """The 7x7 matrix of ``ad_xi = [xi, .]`` on sim(3), in (u, omega, lam) coordinates.
+
+    From ``[(G, u), (G', u')] = ([G, G'], G u' - G' u)`` with ``G = lam I + hat3(omega)``:
+    ``ad = [[lam I + hat3(omega), hat3(u), -u], [0, hat3(omega), 0], [0, 0, 0]]``.
+
+    Parameters
+    ----------
+    xi : array_like, shape (..., 7)
+
+    Returns
+    -------
+    ad : ndarray, shape (..., 7, 7)
+
+    Examples
+    --------
+    >>> import numpy as np, simlie.interpolate as si
+    >>> x, y = np.arange(7.0), np.ones(7)
+    >>> X, Y = si.hat(x), si.hat(y)
+    >>> bool(np.allclose(si.hat(si.ad_matrix(x) @ y), X @ Y - Y @ X))
+    True
+    """
+    v = np.asarray(xi, dtype=np.float64)
+    u, w, lam = v[..., :3], v[..., 3:6], v[..., 6]
+    out = np.zeros((*v.shape[:-1], 7, 7))
+    hw = _hat3(w)
+    out[..., :3, :3] = hw + lam[..., None, None] * np.eye(3)
+    out[..., :3, 3:6] = _hat3(u)
+    out[..., :3, 6] = -u
+    out[..., 3:6, 3:6] = hw
+    return out
+
+
+def _hat3(w: FloatArray) -> FloatArray:
+    z = np.zeros(w.shape[:-1])
+    w0, w1, w2 = w[..., 0], w[..., 1], w[..., 2]
+    rows = [[z, -w2, w1], [w2, z, -w0], [-w1, w0, z]]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def _phi_dual(z: FloatArray, e: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``phi(Z)`` and its Frechet derivative ``Dphi(Z)[E]``, ``phi(x) = (e^x - 1)/x``.
+
+    Taylor series of degree ``_PHI_DEGREE`` on ``Z / 2^s`` (infinity norm <= 1/2), then
+    ``s`` doublings ``phi(2W) = phi(W) (I + e^W) / 2``, ``e^(2W) = (e^W)^2``, all on dual
+    matrices ``Z + eps E`` (so the derivative is exact to rounding, not a difference).
+    """
+    norm = np.abs(z).sum(axis=-1).max(axis=-1)
+    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(int)
+    smax = int(s.max()) if s.size else 0
+    scale = np.ldexp(1.0, -s)[..., None, None]
+    zs, es = z * scale, e * scale
+    eye = np.broadcast_to(np.eye(z.shape[-1]), z.shape)
+    pa = eye / math.factorial(_PHI_DEGREE + 1)
+    pb = np.zeros_like(z)
+    for k in range(_PHI_DEGREE - 1, -1, -1):
+        pa, pb = eye / math.factorial(k + 1) + zs @ pa, zs @ pb + es @ pa
+    ea, eb = eye + zs @ pa, zs @ pb + es @ pa
+    for level in range(smax, 0, -1):
+        # Only the elements scaled by at least 2^-level are doubled at this pass.
+        m = (s >= level)[..., None, None]
+        na = pa @ (eye + ea) / 2
+        nb = (pb @ (eye + ea) + pa @ eb) / 2
+        ea2, eb2 = ea @ ea, ea @ eb + eb @ ea
+        pa, pb = np.where(m, na, pa), np.where(m, nb, pb)
+        ea, eb = np.where(m, ea2, ea), np.where(m, eb2, eb)
+    return pa, pb
+
+
+def right_jacobian(xi: Any) -> FloatArray:
+    """The right Jacobian of exp on sim(3): ``J_r(xi) = sum_k (-ad_xi)^k / (k+1)!``.
+
+    ``exp(xi)^-1 d/dt exp(xi + t eta)|_0 = hat(J_r(xi) eta)`` (body frame).
+
+    Parameters
+    ----------
+    xi : array_like, shape (..., 7)
+
+    Returns
+    -------
+    J : ndarray, shape (..., 7, 7)
+
+    Examples
+    --------
+    >>> import numpy as np, simlie.interpolate as si
+    >>> x = np.array([1.0, 2, 3, 0.1, -0.2, 0.3, 0.5])
+    >>> bool(np.allclose(si.right_jacobian(x) @ x, x))  # ad_x x = 0
+    True
+    """
+    v = np.asarray(xi, dtype=np.float64)
+    return _jacobian_dual(v, np.zeros_like(v))[0]
+
+
+def _jacobian_dual(p: FloatArray, dp: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``J_r(p)`` and ``D J_r(p)[dp]``, (..., 7, 7).
+
+    ``ad(u/c, omega, lam) = D^-1 ad(u, omega, lam) D`` with ``D = diag(c I_3, I_3, 1)``, so
+    the translation is scaled by a power of two ``c ~ max(1, |u|)`` first: the Taylor
+    scaling then depends on ``|lam| + theta`` only, not on the size of the translation.
+    """
+    size = np.max(np.abs(p[..., :3]), axis=-1)
+    c = np.ldexp(1.0, np.maximum(0, np.ceil(np.log2(np.maximum(size, 1.0)))).astype(int))
+    d = np.ones((*p.shape[:-1], 7))
+    d[..., :3] = c[..., None]
+    ps, dps = p / d, dp / d
+    jac, djac = _phi_dual(-ad_matrix(ps), -ad_matrix(dps))
+    conj = d[..., :, None] / d[..., None, :]
+    return jac * conj, djac * conj
+
+
+def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Body velocity and acceleration of ``t -> exp(P(t))`` from ``P, P', P''`` (..., 7).
+
+    ``v = J_r(P) P'`` and ``a = J_r(P) P'' + (D J_r(P)[P']) P'``.
+    """
+    jac, djac = _jacobian_dual(p, dp)
+    v = np.einsum("...ij,...j->...i", jac, dp)
+    a = np.einsum("...ij,...j->...i", jac, ddp) + np.einsum("...ij,...j->...i", djac, dp)
+    return v, a
+
+
+def _nonlinear_term(r: FloatArray, q: FloatArray) -> FloatArray:
+    """``(D J_r(r)[q]) q``: the acceleration term of a chart velocity q at chart point r."""
+    _, djac = _jacobian_dual(r, q)
+    out: FloatArray = np.einsum("...ij,...j->...i", djac, q)
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Input checking
+
+
+def _check_keyframes(keyframes: Any, tol: float) -> tuple[FloatArray, FloatArray]:
+    """Keyframes (m+1, 4, 4) and their principal logs (m+1, 7); SIM(3) checked by log."""
+    arr = as_float_array(keyframes, (4, 4), "keyframes")
+    if arr.ndim != 3:
+        raise ShapeError(f"keyframes must have shape (m+1, 4, 4), got {arr.shape}")
+    if arr.shape[0] < 2:
+        raise ShapeError(f"at least 2 keyframes are needed, got {arr.shape[0]}")
+    return arr, vee(log(arr, tol=tol))
+
+
+def _check_times(times: Any, count: int) -> FloatArray:
+    if times is None:
+        return np.arange(count, dtype=np.float64)
+    t = as_float_array(times, (), "times")
+    if t.shape != (count,):
+        raise ShapeError(f"times must have shape ({count},) like the keyframes, got {t.shape}")
+    bad = np.flatnonzero(~(np.diff(t) > 0))
+    if bad.size:
+        i = int(bad[0])
+        raise KnotError(f"times must be strictly increasing: times[{i}] >= times[{i + 1}]")
+    if not np.isfinite(np.diff(t)).all():
+        raise KnotError("times are too far apart: t_m - t_0 overflows float64")
+    return t
+
+
+def _check_end_values(values: Any, bc: str, method: str) -> FloatArray:
+    if bc not in ("natural", "clamped", "acceleration"):
+        raise SimlieError(f"bc must be 'natural', 'clamped' or 'acceleration', got {bc!r}")
+    if bc == "natural":
+        if values is not None:
+            raise SimlieError("end_values are only used with bc='clamped' or 'acceleration'")
+        return np.zeros((2, 7))
+    if values is None:
+        raise SimlieError(f"bc={bc!r} needs end_values of shape (2, 7)")
+    v = as_float_array(values, (7,), "end_values")
+    if v.shape != (2, 7):
+        raise ShapeError(f"end_values must have shape (2, 7), got {v.shape}")
+    return v
+
+
+# ---------------------------------------------------------------------------
+# Section VI: branch choice, subsequences, de Boor control points
+
+
+def choose_logs(logs: FloatArray) -> tuple[FloatArray, Any, FloatArray]:
+    """The paper's branch rule (Section VI, eqs. (39), (42)).
+
+    Parameters
+    ----------
+    logs : ndarray, shape (m+1, 7)
+        Principal logs ``X_i`` (rotation angles in [0, pi]).
+
+    Returns
+    -------
+    arrival : ndarray, shape (m+1, 7)
+        ``Y_i``: the log of ``A_i`` picked from the rotation part of ``X_{i-1}``, either
+        ``X_i`` or the eq. (42) log ``-(2 pi - theta_i) w_i / theta_i`` with
+        ``u = V^-1(w, lam) w_translation`` recomputed for it (``Y_0 = X_0``).  Ties go to
+        the principal log.  ``theta_i = 0`` keeps ``X_i``.
+    junctions : ndarray of int, shape (k,)
+        Knots where ``Y_i != X_i`` (the subsequence boundaries).
+    offsets : ndarray, shape (m+1, 7)
+        ``C_i = sum_{junctions j <= i} (Y_j - X_j)``: ``X_i + C_i`` is continuous.
+
+    Examples
+    --------
+    >>> import numpy as np, simlie.interpolate as si
+    >>> x = np.zeros((2, 7)); x[0, 5], x[1, 5] = 2 * np.pi / 3, -2 * np.pi / 3
+    >>> arrival, junctions, _ = si.choose_logs(x)
+    >>> round(float(arrival[1, 5] / np.pi), 12), junctions.tolist()  # eq. (37): 4 pi / 3
+    (1.333333333333, [1])
+    """
+    arrival = logs.copy()
+    theta = np.linalg.norm(logs[:, 3:6], axis=-1)
+    nz = theta > 0
+    other = np.zeros_like(logs[:, 3:6])
+    other[nz] = -((2 * np.pi - theta[nz]) / theta[nz])[:, None] * logs[nz, 3:6]
+    prev = logs[:-1, 3:6]
+    d_prin = np.linalg.norm(logs[1:, 3:6] - prev, axis=-1)
+    d_other = np.linalg.norm(other[1:] - prev, axis=-1)
+    pick = np.flatnonzero(nz[1:] & (d_other < d_prin)) + 1
+    if pick.size:
+        lam = logs[pick, 6]
+        # w = V(w_principal) u_principal is the keyframe's translation (exact relation).
+        w = _translation(logs[pick])
+        arrival[pick, 3:6] = other[pick]
+        arrival[pick, :3] = np.einsum("...ij,...j->...i", v_inverse(other[pick], lam), w)
+    offsets = np.cumsum(arrival - logs, axis=0)
+    return arrival, pick, offsets
+
+
+def _translation(logs: FloatArray) -> FloatArray:
+    return exp(hat(logs))[..., :3, 3]
+
+
+def _thomas(lower: list[float], diag: list[float], upper: list[float], rhs: FloatArray) -> Any:
+    """Solve a tridiagonal system (scalar coefficients, rows of ``rhs`` (n, 7)), O(n)."""
+    n = len(diag)
+    c = [0.0] * n
+    d = np.empty_like(rhs)
+    c[0] = upper[0] / diag[0]
+    d[0] = rhs[0] / diag[0]
+    for i in range(1, n):
+        den = diag[i] - lower[i] * c[i - 1]
+        c[i] = upper[i] / den if i < n - 1 else 0.0
+        d[i] = (rhs[i] - lower[i] * d[i - 1]) / den
+    for i in range(n - 2, -1, -1):
+        d[i] -= c[i] * d[i + 1]
+    return d
+
+
+def de_boor_points(
+    data: FloatArray, times: FloatArray, bc: str, end_values: FloatArray
+) -> FloatArray:
+    """De Boor control points of the C^2 cubic spline through ``data`` at ``times``.
+
+    Gallier (Geometric Methods and Applications, Section 6.8; Farin's form for non-uniform
+    knots): with ``Delta_i = t_{i+1} - t_i`` (``Delta_-1 = Delta_N = 0``), ``d_-1 = x_0``,
+    ``d_{N+1} = x_N`` and, for ``1 <= i <= N-1``,
+    ``alpha_i d_{i-1} + beta_i d_i + gamma_i d_{i+1} = (Delta_{i-1} + Delta_i) x_i``,
+    ``alpha_i = Delta_i^2 / (Delta_{i-2} + Delta_{i-1} + Delta_i)``,
+    ``gamma_i = Delta_{i-1}^2 / (Delta_{i-1} + Delta_i + Delta_{i+1})``,
+    ``beta_i = Delta_i (Delta_{i-2} + Delta_{i-1}) / (Delta_{i-2} + Delta_{i-1} + Delta_i)
+    + Delta_{i-1} (Delta_i + Delta_{i+1}) / (Delta_{i-1} + Delta_i + Delta_{i+1})``;
+    the first and last rows are the end conditions (clamped: ``d_0 = x_0 + Delta_0 x'_0/3``;
+    second derivative ``a``: ``x_0 - 2 b_1 + b_2 = Delta_0^2 a / 6`` on the first Bezier
+    segment, natural for ``a = 0``).
+
+    Parameters
+    ----------
+    data : ndarray, shape (N+1, 7)
+    times : ndarray, shape (N+1,)
+    bc : {"natural", "clamped", "acceleration"}
+    end_values : ndarray, shape (2, 7)
+        First (clamped) or second (acceleration) derivatives at ``t_0`` and ``t_N``.
+
+    Returns
+    -------
+    d : ndarray, shape (N+3, 7)
+        ``d_-1, d_0, ..., d_N, d_{N+1}``.
+    """
+    n = len(times) - 1
+    dl = [float(x) for x in np.diff(times)]
+    delta = [0.0, *dl, 0.0]  # delta[i + 1] = Delta_i, with Delta_-1 = Delta_N = 0
+
+    def dd(i: int) -> float:
+        return delta[i + 1] if -1 <= i <= n else 0.0
+
+    lower, diag, upper = [0.0] * (n + 1), [0.0] * (n + 1), [0.0] * (n + 1)
+    rhs = np.zeros((n + 1, data.shape[1]))
+    for i in range(1, n):
+        s1 = dd(i - 2) + dd(i - 1) + dd(i)
+        s2 = dd(i - 1) + dd(i) + dd(i + 1)
+        lower[i] = dd(i) ** 2 / s1
+        diag[i] = dd(i) * (dd(i - 2) + dd(i - 1)) / s1 + dd(i - 1) * (dd(i) + dd(i + 1)) / s2
+        upper[i] = dd(i - 1) ** 2 / s2
+        rhs[i] = (dd(i - 1) + dd(i)) * data[i]
+    d0, d_end = dl[0], dl[-1]
+    if bc == "clamped":
+        diag[0], rhs[0] = 1.0, data[0] + d0 * end_values[0] / 3
+        diag[n], rhs[n] = 1.0, data[n] - d_end * end_values[1] / 3
+    else:  # b2 = (Delta_1 d_0 + Delta_0 d_1)/(Delta_0 + Delta_1) on the first segment
+        s = d0 + dd(1)
+        diag[0], upper[0] = -2.0 + dd(1) / s, d0 / s
+        rhs[0] = d0**2 * end_values[0] / 6 - data[0]
+        s = d_end + dd(n - 2)
+        diag[n], lower[n] = -2.0 + dd(n - 2) / s, d_end / s
+        rhs[n] = d_end**2 * end_values[1] / 6 - data[n]
+        if n == 1:
+            # The first segment's b_2 is d_1 and the last one's b_1 is d_0.
+            diag[0], upper[0] = -2.0, 1.0
+            diag[1], lower[1] = -2.0, 1.0
+    if n == 1 and bc == "clamped":
+        lower[1] = upper[0] = 0.0
+    pts = _thomas(lower, diag, upper, rhs)
+    return np.concatenate([data[:1], pts, data[-1:]])
+
+
+def _bezier_from_de_boor(data: FloatArray, d: FloatArray, times: FloatArray) -> FloatArray:
+    """Bezier points (N, 4, 7) of each segment from the de Boor points (N+3, 7)."""
+    n = len(times) - 1
+    delta = np.concatenate([[0.0], np.diff(times), [0.0]])  # delta[i + 1] = Delta_i
+    i = np.arange(n)
+    dm, d0, dp = delta[i][:, None], delta[i + 1][:, None], delta[i + 2][:, None]
+    tot = dm + d0 + dp
+    left, right = d[i + 1], d[i + 2]  # d_i and d_{i+1}
+    b1 = ((d0 + dp) * left + dm * right) / tot
+    b2 = (dp * left + (dm + d0) * right) / tot
+    return np.stack([data[:-1], b1, b2, data[1:]], axis=1)
+
+
+def _power_from_bezier(b: FloatArray, h: FloatArray) -> FloatArray:
+    """Coefficients (N, 4, 7) of c0 + c1 tau + c2 tau^2 + c3 tau^3, tau = t - t_i."""
+    b0, b1, b2, b3 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    hh = h[:, None]
+    return np.stack(
+        [
+            b0,
+            3 * (b1 - b0) / hh,
+            3 * (b2 - 2 * b1 + b0) / hh**2,
+            (b3 - 3 * b2 + 3 * b1 - b0) / hh**3,
+        ],
+        axis=1,
+    )
+
+
+# ---------------------------------------------------------------------------
+# method="c2": knot velocities from a block-tridiagonal system
+
+
+def _block_thomas_factor(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Factor a block-tridiagonal matrix (blocks (n, 7, 7)); O(n)."""
+    n = diag.shape[0]
+    inv = np.empty_like(diag)
+    w = np.zeros_like(diag)
+    inv[0] = np.linalg.inv(diag[0])
+    for k in range(1, n):
+        w[k] = lower[k] @ inv[k - 1]
+        inv[k] = np.linalg.inv(diag[k] - w[k] @ upper[k - 1])
+    return w, inv
+
+
+def _block_thomas_solve(
+    factors: tuple[FloatArray, FloatArray], upper: FloatArray, rhs: FloatArray
+) -> FloatArray:
+    w, inv = factors
+    n = rhs.shape[0]
+    b = rhs.copy()
+    for k in range(1, n):
+        b[k] -= w[k] @ b[k - 1]
+    x = np.empty_like(b)
+    x[n - 1] = inv[n - 1] @ b[n - 1]
+    for k in range(n - 2, -1, -1):
+        x[k] = inv[k] @ (b[k] - upper[k] @ x[k + 1])
+    return x
+
+
+def _c2_velocities(
+    rel: FloatArray,
+    h: FloatArray,
+    jac: FloatArray,
+    jinv: FloatArray,
+    bc: str,
+    end_values: FloatArray,
+    max_iter: int,
+) -> tuple[FloatArray, int]:
+    """Knot body velocities (m+1, 7) making the body acceleration continuous.
+
+    Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
+    ``p_i(h_i) = r_i``, ``p_i'(h_i) = J_i^-1 v_{i+1}`` (so the body velocity is continuous).
+    Body acceleration: ``p_i''(0)`` at the start, ``J_i p_i''(h_i) + N_i`` at the end, with
+    ``N_i = (D J_r(r_i)[q_i]) q_i``.  Equating them gives, at interior knot k,
+    ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
+    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``); N is updated by fixed
+    point iteration until the update is at rounding level.
+    """
+    m = rel.shape[0]
+    eye = np.eye(7)
+    lower = np.zeros((m + 1, 7, 7))
+    diag = np.zeros((m + 1, 7, 7))
+    upper = np.zeros((m + 1, 7, 7))
+    rhs0 = np.zeros((m + 1, 7))
+    hh = h[:, None, None]
+    lower[1:] = 2 / hh * jac
+    upper[:-1] = 2 / hh * jinv
+    diag[1:-1] = (4 / h[:-1] + 4 / h[1:])[:, None, None] * eye
+    rhs0[1:-1] = 6 * rel[:-1] / h[:-1, None] ** 2 + 6 * rel[1:] / h[1:, None] ** 2
+    if bc == "clamped":
+        diag[0] = diag[-1] = eye
+        upper[0] = lower[-1] = 0.0
+        rhs0[0], rhs0[-1] = end_values[0], end_values[1]
+    else:
+        diag[0] = 4 / h[0] * eye
+        diag[-1] = 4 / h[-1] * eye
+        rhs0[0] = 6 * rel[0] / h[0] ** 2 - end_values[0]
+        rhs0[-1] = 6 * rel[-1] / h[-1] ** 2 + end_values[1]
+    factors = _block_thomas_factor(lower, diag, upper)
+    # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
+    rows = slice(1, m) if bc == "clamped" else slice(1, m + 1)
+    scale = float(np.max(np.abs(rel) / h[:, None]))
+    vel = _block_thomas_solve(factors, upper, rhs0)
+    for iteration in range(1, max_iter + 1):
+        q = np.einsum("kij,kj->ki", jinv, vel[1:])
+        rhs = rhs0.copy()
+        rhs[rows] -= _nonlinear_term(rel, q)[rows.start - 1 : rows.stop - 1]
+        new = _block_thomas_solve(factors, upper, rhs)
+        change = float(np.max(np.abs(new - vel)))
+        vel = new
+        if change <= 64 * _EPS * max(scale, float(np.max(np.abs(vel)))):
+            return vel, iteration
+    raise SplineConvergenceError(
+        f"the knot velocities did not converge in {max_iter} iterations (last update "
+        f"{change:.3g}); the keyframes are too far apart for the fixed-point iteration: "
+        "insert keyframes or use smaller relative motions"
+    )
+
+
+def _hermite_coefficients(rel: FloatArray, vel: FloatArray, jinv: FloatArray, h: FloatArray) -> Any:
+    """Coefficients (m, 4, 7) of p_i(tau) = v tau + c2 tau^2 + c3 tau^3."""
+    q = np.einsum("kij,kj->ki", jinv, vel[1:])
+    v0 = vel[:-1]
+    hh = h[:, None]
+    c2 = 3 * rel / hh**2 - (2 * v0 + q) / hh
+    c3 = -2 * rel / hh**3 + (v0 + q) / hh**2
+    return np.stack([np.zeros_like(v0), v0, c2, c3], axis=1)
+
+
+def _inverse_similarity(a: FloatArray) -> FloatArray:
+    """A^-1 for A = [[M, w], [0, 1]] (M^-1 by LU; the log projects onto SIM(3) anyway)."""
+    out = np.zeros_like(a)
+    minv = np.linalg.inv(a[..., :3, :3])
+    out[..., :3, :3] = minv
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", minv, a[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
+# ---------------------------------------------------------------------------
+# The spline
+
+
+class SimSpline:
+    """Interpolating cubic spline in SIM(3).
+
+    Parameters
+    ----------
+    keyframes : array_like, shape (m+1, 4, 4)
+        Elements ``[[alpha R, w], [0, 1]]`` of SIM(3), ``m >= 1`` (checked as in
+        :func:`simlie.log`, within ``tol``).
+    times : array_like, shape (m+1,), optional
+        Strictly increasing finite knot times; default ``0, 1, ..., m`` (the paper's).
+    method : {"c2", "paper", "principal"}
+        See :mod:`simlie.interpolate`.  ``"c2"``: C^2 in the group, left-invariant, short
+        way between consecutive keyframes.  ``"paper"``: Section VI as published.
+        ``"principal"``: principal logs only (eqs. (34)-(38)).
+    bc : {"natural", "clamped", "acceleration"}
+        End conditions.  ``"natural"``: zero acceleration at ``t_0`` and ``t_m``;
+        ``"clamped"``: given velocities; ``"acceleration"``: given accelerations.  For
+        ``"c2"`` these are body velocities/accelerations; for ``"paper"`` and
+        ``"principal"`` first/second derivatives of the log-space curve, as in the paper.
+    end_values : array_like, shape (2, 7), optional
+        The velocities or accelerations at ``t_0`` and ``t_m`` (required for
+        ``"clamped"``/``"acceleration"``).
+    extrapolate : bool
+        Outside ``[t_0, t_m]``: ``False`` (default) raises :class:`OutOfRangeError`;
+        ``True`` continues the first/last cubic piece in its chart.
+    tol : float
+        Membership tolerance for the keyframes (as :func:`simlie.log`).
+    max_iter : int
+        Cap of the ``"c2"`` fixed-point iteration; reaching it raises
+        :class:`SplineConvergenceError` (never a silent stop).
+
+    Attributes
+    ----------
+    times : ndarray, shape (m+1,)
+    keyframes : ndarray, shape (m+1, 4, 4)
+    logs : ndarray, shape (m+1, 7) or (m, 7)
+        ``"paper"``/``"principal"``: the principal logs ``X_i``.  ``"c2"``: the relative
+        logs ``r_i = log(A_i^-1 A_{i+1})``.
+    arrival_logs : ndarray, shape (m+1, 7)
+        ``"paper"``: ``Y_i``, the log each segment arrives with (``X_i`` off junctions);
+        ``"principal"``: ``X_i``; ``"c2"``: ``logs`` of the keyframes (unused).
+    junctions : ndarray of int
+        Knots where the paper's method switched subsequence (empty for other methods).
+    knot_velocities : ndarray, shape (m+1, 7)
+        Body velocities at the knots (``"c2"``: solved for; others: right limits).
+    iterations : int
+        Fixed-point iterations used by ``"c2"`` (0 for the others).
+
+    Warns
+    -----
+    HalfTurnWarning
+        ``"c2"`` only: two consecutive keyframes differ by a rotation of exactly pi (to
+        rounding); the axis of :func:`simlie.log` at a half-turn is followed.
+
+    Raises
+    ------
+    ShapeError, KnotError, NotInGroupError, NonFiniteError, DTypeError
+        For bad input; :class:`SplineConvergenceError` if ``"c2"`` does not converge.
+
+    Notes
+    -----
+    Every method stores, per segment ``i``, a cubic ``P_i(tau)`` (``tau = t - t_i``) and a
+    base ``B_i``: ``c(t) = B_i exp(hat(P_i(t - t_i)))`` with ``B_i = I`` for the log-space
+    methods and ``B_i = A_i`` for ``"c2"``.  At a knot the right piece is used.  Body
+    velocity and acceleration are computed exactly (right Jacobian ``J_r = phi(-ad)`` and
+    its Frechet derivative, :func:`right_jacobian`), not by differences.  Fitting is O(m)
+    (tridiagonal / block-tridiagonal eliminations); evaluation is vectorized.
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> from simlie.interpolate import SimSpline
+    >>> xi = np.array([[0, 0, 0, 0, 0, 0, 0], [1, 0, 0, 0, 0, 2.0, 0.3], [2, 1, 0, 0.5, 0, 3.5, 0]])
+    >>> keys = simlie.exp(simlie.hat(xi))
+    >>> c = SimSpline(keys)
+    >>> bool(np.allclose(c([0.0, 1.0, 2.0]), keys, atol=1e-13))
+    True
+    >>> c(np.zeros((2, 3))).shape, c.velocity(0.5).shape
+    ((2, 3, 4, 4), (7,))
+    """
+
+    def __init__(
+        self,
+        keyframes: Any,
+        times: Any = None,
+        *,
+        method: Method = "c2",
+        bc: EndCondition = "natural",
+        end_values: Any = None,
+        extrapolate: bool = False,
+        tol: float = DEFAULT_TOL,
+        max_iter: int = 100,
+    ) -> None:
+        if method not in ("c2", "paper", "principal"):
+            raise SimlieError(f"method must be 'c2', 'paper' or 'principal', got {method!r}")
+        keys, logs = _check_keyframes(keyframes, tol)
+        self.times = _check_times(times, keys.shape[0])
+        ends = _check_end_values(end_values, bc, method)
+        self.keyframes, self.method, self.bc, self.extrapolate = keys, method, bc, extrapolate
+        self.junctions = np.zeros(0, dtype=int)
+        self.iterations = 0
+        h = np.diff(self.times)
+        if method == "c2":
+            self._fit_c2(keys, h, ends, max_iter, tol)
+            self.arrival_logs = logs
+        else:
+            self._fit_log_space(logs, h, ends)
+        right = self._one_sided(np.arange(keys.shape[0] - 1), np.zeros(keys.shape[0] - 1))
+        last = self._one_sided(np.array([keys.shape[0] - 2]), h[-1:])
+        self.knot_velocities = np.concatenate([right[1], last[1]])
+
+    def _fit_log_space(self, logs: FloatArray, h: FloatArray, ends: FloatArray) -> None:
+        if self.method == "paper":
+            arrival, self.junctions, offsets = choose_logs(logs)
+        else:
+            arrival, offsets = logs, np.zeros_like(logs)
+        self.logs, self.arrival_logs = logs, arrival
+        data = logs + offsets  # continuous ("unwrapped") data through Y_j = X_j + jump
+        d = de_boor_points(data, self.times, self.bc, ends)
+        coef = _power_from_bezier(_bezier_from_de_boor(data, d, self.times), h)
+        # Segment i starts at X_i: remove the offset accumulated up to knot i.
+        coef[:, 0] -= offsets[:-1]
+        self._coef = coef
+        self._base: FloatArray | None = None
+
+    def _fit_c2(
+        self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int, tol: float
+    ) -> None:
+        rel = vee(log(_inverse_similarity(keys[:-1]) @ keys[1:], tol=tol))
+        theta = np.linalg.norm(rel[:, 3:6], axis=-1)
+        half = np.flatnonzero(np.pi - theta <= 8 * _EPS * np.pi)
+        if half.size:
+            warnings.warn(
+                f"keyframes {int(half[0])} and {int(half[0]) + 1} differ by a rotation of "
+                "exactly pi: the short way is ambiguous; following simlie.log's axis",
+                HalfTurnWarning,
+                stacklevel=3,
+            )
+        jac = right_jacobian(rel)
+        jinv = np.asarray(np.linalg.inv(jac), dtype=np.float64)
+        vel, self.iterations = _c2_velocities(rel, h, jac, jinv, self.bc, ends, max_iter)
+        self.logs = rel
+        self._coef = _hermite_coefficients(rel, vel, jinv, h)
+        self._base = keys[:-1]
+
+    # -- evaluation -------------------------------------------------------------------
+
+    def _locate(self, t: Any) -> tuple[FloatArray, Any, FloatArray]:
+        tt = as_float_array(t, (), "t")
+        lo, hi = self.times[0], self.times[-1]
+        if not self.extrapolate and ((tt < lo) | (tt > hi)).any():
+            raise OutOfRangeError(
+                f"t outside [{lo:g}, {hi:g}] (pass extrapolate=True to continue the end pieces)"
+            )
+        idx = np.clip(np.searchsorted(self.times, tt, side="right") - 1, 0, len(self.times) - 2)
+        return tt, idx, tt - self.times[idx]
+
+    def _chart(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """P, P', P'' (..., 7) of the segments ``idx`` at local times ``tau``."""
+        c = self._coef[idx]
+        ta = tau[..., None]
+        p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
+        dp = c[..., 1, :] + ta * (2 * c[..., 2, :] + 3 * ta * c[..., 3, :])
+        ddp = 2 * c[..., 2, :] + 6 * ta * c[..., 3, :]
+        return p, dp, ddp
+
+    def _group(self, idx: Any, tau: FloatArray) -> FloatArray:
+        c = self._coef[idx]
+        ta = tau[..., None]
+        p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
+        g = exp(hat(p))
+        return g if self._base is None else self._base[idx] @ g
+
+    def _one_sided(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Value (..., 4, 4), body velocity and acceleration (..., 7) on segment ``idx``."""
+        p, dp, ddp = self._chart(idx, tau)
+        v, a = _body_jet(p, dp, ddp)
+        return self._group(idx, tau), v, a
+
+    def __call__(self, t: Any) -> FloatArray:
+        """The motion at ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like, any shape S
+
+        Returns
+        -------
+        A : ndarray, shape S + (4, 4)
+        """
+        _, idx, tau = self._locate(t)
+        return self._group(idx, tau)
+
+    def velocity(self, t: Any) -> FloatArray:
+        """Body velocity ``vee(c(t)^-1 dc/dt)``, shape ``S + (7,)`` for ``t`` of shape S."""
+        _, idx, tau = self._locate(t)
+        return _body_jet(*self._chart(idx, tau))[0]
+
+    def acceleration(self, t: Any) -> FloatArray:
+        """Body acceleration ``d/dt vee(c(t)^-1 dc/dt)``, shape ``S + (7,)``."""
+        _, idx, tau = self._locate(t)
+        return _body_jet(*self._chart(idx, tau))[1]
+
+
+# ---------------------------------------------------------------------------
+# Diagnostics
+
+
+@dataclass(frozen=True)
+class SplineDiagnostics:
+    """What :func:`diagnostics` measures (arrays indexed by knot or segment).
+
+    Attributes
+    ----------
+    keyframe_error : ndarray, shape (m+1,)
+        ``max ||c(t_i^+-) - A_i||_F / ||A_i||_F`` over both one-sided limits.
+    velocity_jump, acceleration_jump : ndarray, shape (m-1,)
+        ``||v(t_k^+) - v(t_k^-)||`` and the same for the body acceleration, at the
+        interior knots (absolute, 2-norm of the 7-vector).
+    velocity_scale, acceleration_scale : float
+        The largest knot velocity/acceleration norm (to read the jumps relatively).
+    rotation_length : ndarray, shape (m,)
+        Bi-invariant length ``int |omega_body| dt`` of the rotation part per segment
+        (metric of eq. (39)).
+    length : ndarray, shape (m,)
+        ``int ||v_body||_2 dt`` per segment (left-invariant metric, standard inner product on
+        the 7-vector; SIM(3) has no bi-invariant metric).
+    rotation_stray : ndarray, shape (m,)
+        Per segment, the largest rotation angle between ``c(t)`` and the nearer of its two
+        end keyframes: how far the path strays (``pi/2`` on a short half-turn).
+    """
+
+    keyframe_error: FloatArray
+    velocity_jump: FloatArray
+    acceleration_jump: FloatArray
+    velocity_scale: float
+    acceleration_scale: float
+    rotation_length: FloatArray
+    length: FloatArray
+    rotation_stray: FloatArray
+
+
+def _gauss(nodes: int) -> tuple[FloatArray, FloatArray]:
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    return (x + 1) / 2, w / 2
+
+
+def _rotation_angle(r: FloatArray) -> FloatArray:
+    """Angle of the rotation part of similarities (..., 4, 4), via atan2 (accurate near pi)."""
+    m = r[..., :3, :3]
+    s = np.cbrt(np.linalg.det(m))[..., None, None]
+    q = m / s
+    cos = (np.trace(q, axis1=-2, axis2=-1) - 1) / 2
+    sk = np.stack(
+        [q[..., 2, 1] - q[..., 1, 2], q[..., 0, 2] - q[..., 2, 0], q[..., 1, 0] - q[..., 0, 1]], -1
+    )
+    angle: FloatArray = np.arctan2(np.linalg.norm(sk, axis=-1) / 2, cos)
+    return angle
+
+
+def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
+    """Measure a spline: keyframe errors, velocity/acceleration jumps, length, stray.
+
+    Parameters
+    ----------
+    spline : SimSpline
+    nodes : int
+        Gauss-Legendre nodes per segment for the lengths and the stray maximum (the stray
+        is the maximum over the nodes and the segment ends).
+
+    Returns
+    -------
+    SplineDiagnostics
+
+    Notes
+    -----
+    The one-sided limits are the two neighbouring pieces evaluated at the knot, with body
+    velocity ``J_r(P) P'`` and acceleration ``J_r(P) P'' + (D J_r(P)[P']) P'`` in closed
+    (Taylor + doubling) form; no finite differences.
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> from simlie.interpolate import SimSpline, diagnostics
+    >>> keys = simlie.exp(simlie.hat(np.outer(np.arange(4.0), [1, 0, 0, 0, 0, 1.5, 0.1])))
+    >>> d = diagnostics(SimSpline(keys, method="paper"))
+    >>> d.velocity_jump.shape, bool(d.keyframe_error.max() < 1e-13)
+    ((2,), True)
+    """
+    times, keys = spline.times, spline.keyframes
+    m = len(times) - 1
+    h = np.diff(times)
+    seg = np.arange(m)
+    g0, v0, a0 = spline._one_sided(seg, np.zeros(m))
+    g1, v1, a1 = spline._one_sided(seg, h)
+    nk = np.linalg.norm(keys, axis=(-2, -1))
+    err = np.zeros(m + 1)
+    err[:-1] = np.linalg.norm(g0 - keys[:-1], axis=(-2, -1)) / nk[:-1]
+    err[1:] = np.maximum(err[1:], np.linalg.norm(g1 - keys[1:], axis=(-2, -1)) / nk[1:])
+    vj = np.linalg.norm(v0[1:] - v1[:-1], axis=-1)
+    aj = np.linalg.norm(a0[1:] - a1[:-1], axis=-1)
+    x, w = _gauss(nodes)
+    tau = h[:, None] * x[None, :]
+    idx = np.broadcast_to(seg[:, None], tau.shape)
+    g, v, _ = spline._one_sided(idx, tau)
+    rot_len = h * (np.linalg.norm(v[..., 3:6], axis=-1) @ w)
+    length = h * (np.linalg.norm(v, axis=-1) @ w)
+    allg = np.concatenate([g0[:, None], g, g1[:, None]], axis=1)
+    inv0 = _inverse_similarity(keys[:-1])[:, None]
+    inv1 = _inverse_similarity(keys[1:])[:, None]
+    stray = np.minimum(_rotation_angle(inv0 @ allg), _rotation_angle(inv1 @ allg)).max(axis=1)
+    vs = float(np.linalg.norm(np.concatenate([v0, v1]), axis=-1).max())
+    acs = float(np.linalg.norm(np.concatenate([a0, a1]), axis=-1).max())
+    return SplineDiagnostics(err, vj, aj, vs, acs, rot_len, length, stray)
