@@ -37,6 +37,7 @@ generate: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_sim3.py
+	$(PY) benchmarks/bench_simn.py
 	$(PY) benchmarks/bench_interpolate.py
 
 clean-venv:

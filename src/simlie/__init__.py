@@ -1,8 +1,10 @@
-"""simlie: symbolically verified exp and log for the similarity group SIM(3).
+"""simlie: symbolically verified exp and log for the similarity groups SIM(n).
 
 Public names::
 
-    exp, log            sim(3) <-> SIM(3), batched over leading dimensions
+    exp, log            sim(n) <-> SIM(n) for every n (n = 3 and 2 in closed form)
+    log_branch          every logarithm of SIM(3): angle theta + 2 k pi
+    v_condition, ...    invertibility of V from its derived eigenvalues (Prop. 5.1)
     hat, vee            7-vectors (u, w, lam) <-> 4x4 sim(3) matrices
     v_matrix, v_inverse V(omega, lam) of Theorem 4.3 and its inverse
     SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
@@ -28,7 +30,8 @@ from simlie._errors_interp import (
     SplineConvergenceError,
 )
 from simlie.interpolate import SimSpline, SplineDiagnostics, diagnostics
-from simlie.sim3 import DEFAULT_TOL, exp, hat, log, v_inverse, v_matrix, vee
+from simlie.sim3 import DEFAULT_TOL, hat, v_inverse, v_matrix, vee
+from simlie.simn import exp, is_v_invertible, log, log_branch, v_condition, v_eigenvalues
 
 __version__ = "0.1.0"
 
@@ -51,7 +54,11 @@ __all__ = [
     "diagnostics",
     "exp",
     "hat",
+    "is_v_invertible",
     "log",
+    "log_branch",
+    "v_condition",
+    "v_eigenvalues",
     "v_inverse",
     "v_matrix",
     "vee",

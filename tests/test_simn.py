@@ -1,0 +1,236 @@
+"""simlie.simn: exp and the principal log on SIM(n), n = 1 ... 6, against mpmath.
+
+Bounds (normwise relative, ||.||_F):
+
+* exp, every n: ``BOUND[n]``: 4 * 2^-52 for n <= 3 (the foundation's contract), 16 * 2^-52
+  for n >= 4 (angles up to 3 and pi, measured maxima in the module-level table of the
+  closing note).
+* log, forward (against the verified reference) where the principal log is defined
+  robustly (``has_ambiguous_half_turns`` false): the same bounds, for n >= 4 times the
+  log's condition number ``kappa = max |log z_i - log z_j| / |z_i - z_j|`` over the
+  eigenvalues of R (two planes at pi - delta: kappa ~ pi / delta, inherent: rounding the
+  input's entries moves the exact log by that much), and times ``max(1, 1/||L||_F)``: the
+  real Schur route reaches absolute, not relative, accuracy for logs smaller than 1 (the
+  angles come from the Schur blocks, whose entries carry absolute errors of ~2^-52).
+* log, backward, in every regime including exact and several half-turns: exp (in mpmath)
+  of the float log reproduces the nearest similarity to ``BOUND[n] * (1 + ||L||_F)``, the
+  factor being exp's amplification of the rounding of the entries of L; and every rotation
+  angle of the returned Omega is <= pi up to that rounding.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+import simn_helpers as H
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from reference import record_error
+
+from simlie import simn
+from simlie._errors import (
+    DTypeError,
+    NonFiniteError,
+    NotInAlgebraError,
+    NotInGroupError,
+    ResultOverflowError,
+    ShapeError,
+)
+
+EPS = H.EPS
+BOUND = {1: 4 * EPS, 2: 4 * EPS, 3: 4 * EPS, 4: 16 * EPS, 5: 16 * EPS, 6: 16 * EPS}
+NS = (1, 2, 3, 4, 5, 6)
+FEW = settings(max_examples=6)
+
+
+def _regimes() -> list[tuple[int, str, str]]:
+    out = []
+    for n in NS:
+        angle_regimes = ("generic",) if n == 1 else H.ANGLE_REGIMES
+        out += [(n, ar, lr) for ar in angle_regimes for lr in H.LAM_REGIMES]
+    return out
+
+
+REGIMES = _regimes()
+
+
+@pytest.mark.parametrize(("n", "angle_regime", "lam_regime"), REGIMES)
+@FEW
+@given(data=st.data())
+def test_exp_against_mpmath(
+    n: int, angle_regime: str, lam_regime: str, data: st.DataObject
+) -> None:
+    x = data.draw(H.algebra_element(n, angle_regime, lam_regime))
+    err = H.rel_err(simn.exp(x), H.ref_exp(x))
+    record_error(f"simn exp n={n}", f"{angle_regime}/{lam_regime}", err)
+    assert err <= BOUND[n], (
+        f"n={n} {angle_regime}/{lam_regime}: {err / EPS:.3g} ulps, X={x.tolist()}"
+    )
+
+
+def _max_angle(lg: np.ndarray) -> float:
+    n = lg.shape[0] - 1
+    om = (lg[:n, :n] - lg[:n, :n].T) / 2
+    return float(np.abs(np.linalg.eigvalsh(1j * om)).max()) if n > 1 else 0.0
+
+
+@pytest.mark.parametrize(("n", "angle_regime", "lam_regime"), REGIMES)
+@FEW
+@given(data=st.data())
+def test_log_against_mpmath(
+    n: int, angle_regime: str, lam_regime: str, data: st.DataObject
+) -> None:
+    a = data.draw(H.group_element(n, angle_regime, lam_regime))
+    lg = simn.log(a)
+    where = f"n={n} {angle_regime}/{lam_regime}, A={a.tolist()}"
+    assert np.array_equal(lg[n], np.zeros(n + 1)), where
+    with mp.workdps(H.DPS):
+        sim, _, _ = H.nearest_similarity(a)
+        back = float(H.fro(H.expm_mp(H.to_mp(lg)) - sim) / H.fro(sim))
+    size = float(np.linalg.norm(lg))
+    record_error(f"simn log-backward n={n}", f"{angle_regime}/{lam_regime}", back / (1 + size))
+    assert back <= BOUND[n] * (1 + size), f"backward {back / EPS:.3g} ulps; {where}"
+    assert _max_angle(lg) <= math.pi * (1 + 8 * n * EPS), where
+    if not H.has_ambiguous_half_turns(a):
+        ref = H.ref_log(a)
+        err = H.rel_err(lg, ref)
+        kappa = 1.0
+        if n >= 4:
+            # n >= 4 (Schur route): absolute, not relative, accuracy for logs below 1.
+            kappa = H.log_condition(a) * max(1.0, 1.0 / float(H.fro(ref)))
+        record_error(f"simn log n={n}", f"{angle_regime}/{lam_regime}", err / kappa)
+        assert err <= BOUND[n] * kappa, f"forward {err / EPS:.3g} ulps, kappa {kappa:.3g}; {where}"
+
+
+@pytest.mark.parametrize("n", NS)
+@FEW
+@given(seed=st.integers(0, 2**32 - 1))
+def test_surjectivity(n: int, seed: int) -> None:
+    """Theorem 5.2: a random A in SIM(n) has a log, and exp(log(A)) = A."""
+    rng = np.random.default_rng(seed)
+    q, r = np.linalg.qr(rng.normal(size=(n, n)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    a = np.eye(n + 1)
+    a[:n, :n] = math.exp(rng.uniform(-3, 3)) * q
+    a[:n, n] = rng.normal(size=n)
+    lg = simn.log(a)
+    err = H.rel_err(simn.exp(lg), H.to_mp(a))
+    record_error(f"simn exp(log) n={n}", "haar", err)
+    assert err <= BOUND[n] * (1 + np.linalg.norm(lg)), f"{err / EPS:.3g} ulps, A={a.tolist()}"
+
+
+@pytest.mark.parametrize("n", NS)
+def test_batches_and_empty(n: int) -> None:
+    rng = np.random.default_rng(n)
+    xs = np.zeros((3, 1, 2, n + 1, n + 1))
+    g = rng.normal(size=(3, 1, 2, n, n))
+    xs[..., :n, :n] = (g - np.swapaxes(g, -1, -2)) / 2 + 0.1 * np.eye(n)
+    xs[..., :n, n] = rng.normal(size=(3, 1, 2, n))
+    a = simn.exp(xs)
+    assert a.shape == xs.shape
+    for idx in np.ndindex(3, 1, 2):
+        np.testing.assert_array_equal(a[idx], simn.exp(xs[idx]))
+    lg = simn.log(a)
+    assert lg.shape == xs.shape
+    np.testing.assert_array_equal(lg[1, 0, 1], simn.log(a[1, 0, 1]))
+    empty = np.zeros((0, n + 1, n + 1))
+    assert simn.exp(empty).shape == empty.shape
+    assert simn.log(np.broadcast_to(np.eye(n + 1), (0, n + 1, n + 1))).shape == empty.shape
+
+
+@pytest.mark.parametrize("n", NS)
+def test_reflections_refused(n: int) -> None:
+    a = np.eye(n + 1)
+    a[0, 0] = -1.0
+    with pytest.raises(NotInGroupError, match=r"det|reflection"):
+        simn.log(a)
+    batch = np.stack([np.eye(n + 1), a])
+    with pytest.raises(NotInGroupError, match=r"batch element \(1,\)"):
+        simn.log(batch)
+
+
+@pytest.mark.parametrize("n", NS)
+def test_not_in_algebra_or_group(n: int) -> None:
+    x = np.zeros((n + 1, n + 1))
+    x[n, 0] = 1.0  # bottom row
+    with pytest.raises(NotInAlgebraError):
+        simn.exp(x)
+    a = np.eye(n + 1)
+    a[n, n] = 2.0
+    with pytest.raises(NotInGroupError):
+        simn.log(a)
+    if n >= 2:
+        x = np.zeros((n + 1, n + 1))
+        x[0, 0] = 1.0  # not lam * I
+        with pytest.raises(NotInAlgebraError):
+            simn.exp(x)
+        shear = np.eye(n + 1)
+        shear[0, 1] = 0.5
+        with pytest.raises(NotInGroupError, match="orthogonality"):
+            simn.log(shear)
+    zero = np.eye(n + 1)
+    zero[:n, :n] = 0.0
+    with pytest.raises(NotInGroupError):
+        simn.log(zero)
+
+
+@pytest.mark.parametrize("fn", [simn.exp, simn.log])
+def test_bad_shapes_and_values(fn) -> None:
+    for shape in [(3,), (2, 3), (1, 1), (4, 5)]:
+        with pytest.raises(ShapeError):
+            fn(np.zeros(shape))
+    bad = np.eye(5)
+    bad[0, 4] = np.nan
+    with pytest.raises(NonFiniteError):
+        fn(bad)
+    with pytest.raises(DTypeError):
+        fn(np.eye(5, dtype=complex))
+
+
+def test_exp_overflow() -> None:
+    x = np.zeros((6, 6))
+    x[:5, :5] = 710.0 * np.eye(5)
+    with pytest.raises(ResultOverflowError):
+        simn.exp(x)
+    x[:5, :5] = -800.0 * np.eye(5)
+    with pytest.raises(ResultOverflowError, match="underflow"):
+        simn.exp(x)
+
+
+@pytest.mark.parametrize("n", (2, 3, 4, 5, 6))
+@FEW
+@given(data=st.data())
+def test_v_condition_against_mpmath(n: int, data: st.DataObject) -> None:
+    """cond_2(V) from the derived eigenvalues == the 50-digit singular values of V."""
+    x = data.draw(H.algebra_element(n, "mixed", "generic"))
+    lam, om = x[0, 0], x[:n, :n] - x[0, 0] * np.eye(n)
+    om = (om - om.T) / 2
+    got = float(simn.v_condition(om, lam))
+    with mp.workdps(H.DPS):
+        big = mp.matrix(2 * n, 2 * n)
+        for i in range(n):
+            for j in range(n):
+                big[i, j] = mp.mpf(float(om[i, j])) + (mp.mpf(float(lam)) if i == j else 0)
+            big[i, n + i] = 1
+        sv = mp.svd_r(mp.expm(big)[0:n, n : 2 * n], compute_uv=False)
+        want = max(sv) / min(sv)
+    assert abs(got - float(want)) <= 1e-12 * float(want)
+
+
+def test_v_invertibility_prop_5_1() -> None:
+    """V is singular for lam = 0 and an angle in 2 pi Z \\ {0}, in every n >= 2."""
+    for n in (2, 3, 4, 6):
+        om = np.zeros((n, n))
+        om[0, 1], om[1, 0] = -2 * np.pi, 2 * np.pi
+        assert not simn.is_v_invertible(om, 0.0)
+        assert simn.is_v_invertible(om, 1e-3)
+        om[0, 1], om[1, 0] = -np.pi, np.pi
+        assert simn.is_v_invertible(om, 0.0)
+    assert simn.v_condition(np.zeros((1, 1)), 0.0) == 1.0
+    with pytest.raises(NotInAlgebraError):
+        simn.v_condition(np.ones((3, 3)), 0.0)
