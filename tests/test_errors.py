@@ -78,10 +78,17 @@ FN_4X4 = {"exp": simlie.exp, "log": simlie.log, "vee": simlie.vee}
 
 
 @pytest.mark.parametrize("fname", sorted(FN_4X4))
-@pytest.mark.parametrize("shape", [(3, 3), (4, 5), (2, 4, 4, 1), (4,), (), (5, 5)])
+@pytest.mark.parametrize("shape", [(4, 5), (2, 4, 4, 1), (4,), (), (1, 1)])
 def test_wrong_shape_4x4(fname: str, shape: tuple[int, ...]) -> None:
+    # Not square, or smaller than 2x2: wrong for every n (exp and log take any SIM(n)).
     x = np.zeros(shape)
     _check_raises(simlie.ShapeError, FN_4X4[fname], x, idx=None)
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (5, 5)])
+def test_wrong_shape_vee(shape: tuple[int, ...]) -> None:
+    # vee is the 7-vector of sim(3) only.
+    _check_raises(simlie.ShapeError, simlie.vee, np.zeros(shape), idx=None)
 
 
 @pytest.mark.parametrize("shape", [(6,), (8,), (7, 1), (2, 6), ()])
