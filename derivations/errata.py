@@ -17,6 +17,7 @@ MODULES = (
     "paper_claims",
     "interp_claims",
     "kernel_series",
+    "jacobians",
     "sim2",
     "kernels",
 )

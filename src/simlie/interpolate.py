@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -42,10 +43,19 @@ from simlie._errors_interp import (
     OutOfRangeError,
     SplineConvergenceError,
 )
+from simlie._generated import sim3_jacobians as _kj
+from simlie._precise import norm3
 from simlie._validate import FloatArray, as_float_array
 from simlie.sim3 import DEFAULT_TOL, exp, hat, log, v_inverse, vee
 
-__all__ = ["SimSpline", "SplineDiagnostics", "ad_matrix", "diagnostics", "right_jacobian"]
+__all__ = [
+    "SimSpline",
+    "SplineDiagnostics",
+    "ad_matrix",
+    "diagnostics",
+    "right_jacobian",
+    "right_jacobian_inverse",
+]
 
 Method = Literal["c2", "paper", "principal"]
 EndCondition = Literal["natural", "clamped", "acceleration"]
@@ -128,10 +138,26 @@ def _phi_dual(z: FloatArray, e: FloatArray) -> tuple[FloatArray, FloatArray]:
     return pa, pb
 
 
+def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
+    v = np.asarray(xi, dtype=np.float64)
+    flat = np.ascontiguousarray(v.reshape(-1, 7).T)
+    theta, _ = norm3(flat[3], flat[4], flat[5])
+    kernel: Callable[..., Any] = (
+        _kj.sim3_right_jacobian_inverse if inverse else _kj.sim3_right_jacobian
+    )
+    with np.errstate(over="ignore", invalid="ignore"):
+        entries = kernel(*flat[:6], theta, flat[6])
+    out = np.empty((flat.shape[1], 49))
+    for k, e in enumerate(entries):
+        out[:, k] = np.real(e)
+    return out.reshape(*v.shape[:-1], 7, 7)
+
+
 def right_jacobian(xi: Any) -> FloatArray:
     """The right Jacobian of exp on sim(3): ``J_r(xi) = sum_k (-ad_xi)^k / (k+1)!``.
 
-    ``exp(xi)^-1 d/dt exp(xi + t eta)|_0 = hat(J_r(xi) eta)`` (body frame).
+    ``exp(xi)^-1 d/dt exp(xi + t eta)|_0 = hat(J_r(xi) eta)`` (body frame).  Closed
+    block-triangular spectral form generated from ``derivations/jacobians.py``.
 
     Parameters
     ----------
@@ -148,8 +174,20 @@ def right_jacobian(xi: Any) -> FloatArray:
     >>> bool(np.allclose(si.right_jacobian(x) @ x, x))  # ad_x x = 0
     True
     """
-    v = np.asarray(xi, dtype=np.float64)
-    return _jacobian_dual(v, np.zeros_like(v))[0]
+    return _generated_jacobian(xi, inverse=False)
+
+
+def right_jacobian_inverse(xi: Any) -> FloatArray:
+    """``J_r(xi)^-1 = psi(-ad_xi)``, shape (..., 7, 7), in closed form (generated).
+
+    Examples
+    --------
+    >>> import numpy as np, simlie.interpolate as si
+    >>> x = np.array([1.0, 2, 3, 0.1, -0.2, 0.3, 0.5])
+    >>> bool(np.allclose(si.right_jacobian_inverse(x) @ si.right_jacobian(x), np.eye(7)))
+    True
+    """
+    return _generated_jacobian(xi, inverse=True)
 
 
 def _jacobian_dual(p: FloatArray, dp: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -174,7 +212,8 @@ def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArra
 
     ``v = J_r(P) P'`` and ``a = J_r(P) P'' + (D J_r(P)[P']) P'``.
     """
-    jac, djac = _jacobian_dual(p, dp)
+    jac = right_jacobian(p)
+    _, djac = _jacobian_dual(p, dp)
     v = np.einsum("...ij,...j->...i", jac, dp)
     a = np.einsum("...ij,...j->...i", jac, ddp) + np.einsum("...ij,...j->...i", djac, dp)
     return v, a
@@ -401,33 +440,71 @@ def _power_from_bezier(b: FloatArray, h: FloatArray) -> FloatArray:
 # method="c2": knot velocities from a block-tridiagonal system
 
 
-def _block_thomas_factor(
-    lower: FloatArray, diag: FloatArray, upper: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """Factor a block-tridiagonal matrix (blocks (n, 7, 7)); O(n)."""
-    n = diag.shape[0]
-    inv = np.empty_like(diag)
-    w = np.zeros_like(diag)
-    inv[0] = np.linalg.inv(diag[0])
-    for k in range(1, n):
-        w[k] = lower[k] @ inv[k - 1]
-        inv[k] = np.linalg.inv(diag[k] - w[k] @ upper[k - 1])
-    return w, inv
+_Level = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 
-def _block_thomas_solve(
-    factors: tuple[FloatArray, FloatArray], upper: FloatArray, rhs: FloatArray
-) -> FloatArray:
-    w, inv = factors
-    n = rhs.shape[0]
-    b = rhs.copy()
-    for k in range(1, n):
-        b[k] -= w[k] @ b[k - 1]
-    x = np.empty_like(b)
-    x[n - 1] = inv[n - 1] @ b[n - 1]
-    for k in range(n - 2, -1, -1):
-        x[k] = inv[k] @ (b[k] - upper[k] @ x[k + 1])
+def _pad(blocks: FloatArray, fill: FloatArray) -> FloatArray:
+    return np.concatenate([fill[None], blocks, fill[None]])
+
+
+def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> list[_Level]:
+    """Block cyclic reduction of a block-tridiagonal matrix (blocks (n, 7, 7)).
+
+    Each level eliminates the odd rows with batched 7x7 products: log2(n) levels, O(n)
+    work in all, no Python loop over the blocks.  Returns, per level, the odd rows'
+    inverse diagonals and couplings and the multipliers of the even rows.
+    """
+    levels: list[_Level] = []
+    zero = np.zeros((7, 7))
+    while True:
+        n = diag.shape[0]
+        if n == 1:
+            last = np.asarray(np.linalg.inv(diag), dtype=np.float64)
+            levels.append((last, zero[None], zero[None], zero[None], zero[None]))
+            return levels
+        dinv = np.asarray(np.linalg.inv(diag[1::2]), dtype=np.float64)
+        lo_odd, up_odd = lower[1::2], upper[1::2]
+        ev = np.arange(0, n, 2)
+        # Multipliers of the even rows by their odd neighbours (zero past the ends).
+        dinv_p = _pad(dinv, zero)  # dinv_p[j + 1] = inverse diagonal of row 2j + 1
+        alpha = lower[ev] @ dinv_p[ev // 2]  # neighbour ev - 1 = 2 (ev//2 - 1) + 1
+        gamma = upper[ev] @ dinv_p[ev // 2 + 1]
+        lo_p, up_p = _pad(lo_odd, zero), _pad(up_odd, zero)
+        new_diag = diag[ev] - alpha @ up_p[ev // 2] - gamma @ lo_p[ev // 2 + 1]
+        new_lower = -alpha @ lo_p[ev // 2]
+        new_upper = -gamma @ up_p[ev // 2 + 1]
+        levels.append((dinv, lo_odd, up_odd, alpha, gamma))
+        lower, diag, upper = new_lower, new_diag, new_upper
+
+
+def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
+    """Solve with the factors of :func:`_block_cr_factor`, rhs (n, 7)."""
+    stack = []
+    b = rhs
+    zero = np.zeros(7)
+    for _, _, _, alpha, gamma in levels[:-1]:
+        n = b.shape[0]
+        ev = np.arange(0, n, 2)
+        bo = _pad(b[1::2], zero)
+        stack.append(b)
+        b = b[ev] - _mv(alpha, bo[ev // 2]) - _mv(gamma, bo[ev // 2 + 1])
+    x = _mv(levels[-1][0], b)
+    for (dinv, lo_odd, up_odd, _, _), bfull in zip(levels[-2::-1], stack[::-1], strict=True):
+        n = bfull.shape[0]
+        full = np.empty_like(bfull)
+        full[0::2] = x
+        xp = np.concatenate([x, zero[None]])  # x of even row 2j at xp[j]
+        odd = np.arange(1, n, 2)
+        full[1::2] = _mv(
+            dinv, bfull[odd] - _mv(lo_odd, xp[odd // 2]) - _mv(up_odd, xp[odd // 2 + 1])
+        )
+        x = full
     return x
+
+
+def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
+    out: FloatArray = np.einsum("kij,kj->ki", a, v)
+    return out
 
 
 def _c2_velocities(
@@ -469,16 +546,16 @@ def _c2_velocities(
         diag[-1] = 4 / h[-1] * eye
         rhs0[0] = 6 * rel[0] / h[0] ** 2 - end_values[0]
         rhs0[-1] = 6 * rel[-1] / h[-1] ** 2 + end_values[1]
-    factors = _block_thomas_factor(lower, diag, upper)
+    factors = _block_cr_factor(lower, diag, upper)
     # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
     rows = slice(1, m) if bc == "clamped" else slice(1, m + 1)
     scale = float(np.max(np.abs(rel) / h[:, None]))
-    vel = _block_thomas_solve(factors, upper, rhs0)
+    vel = _block_cr_solve(factors, rhs0)
     for iteration in range(1, max_iter + 1):
         q = np.einsum("kij,kj->ki", jinv, vel[1:])
         rhs = rhs0.copy()
         rhs[rows] -= _nonlinear_term(rel, q)[rows.start - 1 : rows.stop - 1]
-        new = _block_thomas_solve(factors, upper, rhs)
+        new = _block_cr_solve(factors, rhs)
         change = float(np.max(np.abs(new - vel)))
         vel = new
         if change <= 64 * _EPS * max(scale, float(np.max(np.abs(vel)))):
@@ -653,7 +730,7 @@ class SimSpline:
                 stacklevel=3,
             )
         jac = right_jacobian(rel)
-        jinv = np.asarray(np.linalg.inv(jac), dtype=np.float64)
+        jinv = right_jacobian_inverse(rel)
         vel, self.iterations = _c2_velocities(rel, h, jac, jinv, self.bc, ends, max_iter)
         self.logs = rel
         self._coef = _hermite_coefficients(rel, vel, jinv, h)
