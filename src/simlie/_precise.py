@@ -7,6 +7,8 @@ as ``hi + lo`` and add the first-order correction (see ``derivations/kernels.py`
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from simlie._validate import FloatArray
@@ -22,6 +24,18 @@ def _two_square(a: FloatArray) -> tuple[FloatArray, FloatArray]:
     a_lo = a - a_hi
     e = ((a_hi * a_hi - p) + 2 * a_hi * a_lo) + a_lo * a_lo
     return p, e
+
+
+def two_product(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """a*b = p + e exactly (Dekker), for moderate |a|, |b|."""
+    p = a * b
+    (ah, al), (bh, bl) = _split(a), _split(b)
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def two_sum(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """a + b = s + e exactly (Knuth)."""
+    return _two_sum(a, b)
 
 
 def _two_sum(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -85,22 +99,24 @@ def _dd_traces(
 
 
 def log_mean_diag(r: list[FloatArray], m: list[FloatArray]) -> FloatArray:
-    """log(tr(R*^T M) / 3), R* the exact polar factor of M; matrices as nine entry arrays.
+    """log(tr(R*^T M) / n), R* the exact polar factor of the n x n matrix M; matrices as
+    their n^2 entry arrays (any n).
 
     ``r`` is R* rounded to float64 (plus the last Newton step's error).  The trace is
     stationary in R* along rotations, but not across: if r^T r = I + 2S (S symmetric), then
     R* = r (I - S) to first order and tr(R*^T M) = tr(r^T M) - (s/2) tr(r^T r - I) with
-    s ~ tr(r^T M)/3.  Both traces are summed in double-double (the products exactly), so
-    tr(R*^T M)/3 - 1 keeps its digits and ``log1p`` gives the log-scale to full relative
+    s ~ tr(r^T M)/n.  Both traces are summed in double-double (the products exactly), so
+    tr(R*^T M)/n - 1 keeps its digits and ``log1p`` gives the log-scale to full relative
     accuracy even at 1e-17.
     """
+    n = math.isqrt(len(r))
     t_hi, t_lo, q_hi, q_lo = _dd_traces(r, m)
-    near = np.abs(t_hi - 3) < 1.5
-    # t_hi - 3 and q_hi - 3 are exact (Sterbenz), so both differences keep their digits.
-    a = (t_hi - 3) + t_lo
-    b = (q_hi - 3) + q_lo
-    rho = np.where(near, a / 3 - (1 + a / 3) * b / 6, 0.0)
-    far = np.where(near, 1.0, (t_hi - t_hi * b / 6) / 3)
+    near = np.abs(t_hi - n) < n / 2
+    # t_hi - n and q_hi - n are exact (Sterbenz), so both differences keep their digits.
+    a = (t_hi - n) + t_lo
+    b = (q_hi - n) + q_lo
+    rho = np.where(near, a / n - (1 + a / n) * b / (2 * n), 0.0)
+    far = np.where(near, 1.0, (t_hi - t_hi * b / (2 * n)) / n)
     with np.errstate(divide="ignore"):
         out: FloatArray = np.where(near, np.log1p(rho), np.log(far))
     return out

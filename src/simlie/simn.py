@@ -45,7 +45,7 @@ from simlie._errors import (
 )
 from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
-from simlie._precise import norm3
+from simlie._precise import log_mean_diag, norm3, two_product, two_sum
 from simlie._validate import FloatArray, as_float_array, first_index, require
 
 __all__ = [
@@ -62,37 +62,6 @@ DEFAULT_TOL = sim3.DEFAULT_TOL
 _LOG_MAX = float(np.log(np.finfo(np.float64).max))
 _LN2 = math.log(2.0)
 _EPS = float(np.finfo(np.float64).eps)
-
-
-# --- double-double helpers (Dekker, Knuth), for moderate |a|, |b| -------------------------
-
-_SPLIT = 134217729.0  # 2^27 + 1
-
-
-def _two_sum(a: Any, b: Any) -> tuple[Any, Any]:
-    """a + b = s + e exactly."""
-    s = a + b
-    bb = s - a
-    return s, (a - (s - bb)) + (b - bb)
-
-
-def _two_product(a: Any, b: Any) -> tuple[Any, Any]:
-    """a * b = p + e exactly."""
-    p = a * b
-    ta, tb = _SPLIT * a, _SPLIT * b
-    ah, bh = ta - (ta - a), tb - (tb - b)
-    al, bl = a - ah, b - bh
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
-
-def _dd_dot(a: Any, b: Any) -> tuple[Any, Any]:
-    """sum_k a[k] b[k] over the first axis as a double-double (hi, lo)."""
-    hi = lo = np.zeros(a.shape[1:])
-    for ak, bk in zip(a, b, strict=True):
-        p, e = _two_product(ak, bk)
-        hi, err = _two_sum(hi, p)
-        lo = lo + err + e
-    return _two_sum(hi, lo)
 
 
 # --- input ------------------------------------------------------------------------------
@@ -272,9 +241,9 @@ def _log_scale_2(p: FloatArray, q: FloatArray, pl: FloatArray, ql: FloatArray) -
     (the squares exactly, the subtraction of 4 exact by Sterbenz), so that a log-scale of
     1e-17 keeps its digits.
     """
-    pp, ppe = _two_product(p, p)
-    qq, qqe = _two_product(q, q)
-    s, se = _two_sum(pp, qq)
+    pp, ppe = two_product(p, p)
+    qq, qqe = two_product(q, q)
+    s, se = two_sum(pp, qq)
     near = np.abs(s - 4) < 2
     x = ((s - 4) + (se + ppe + qqe + 2 * p * pl + 2 * q * ql)) / 4
     with np.errstate(divide="ignore"):
@@ -284,23 +253,10 @@ def _log_scale_2(p: FloatArray, q: FloatArray, pl: FloatArray, ql: FloatArray) -
 
 
 def _log_scale_n(r: FloatArray, m: FloatArray, n: int) -> FloatArray:
-    """ln(tr(R*^T M) / n), R* the exact polar factor; generalises sim3's log_mean_diag.
-
-    With ``r^T r = I + 2S``: ``R* = r (I - S)`` to first order, so
-    ``tr(R*^T M)/n = (t/n)(1 - b/(2n))`` with ``t = tr(r^T M)``, ``b = tr(r^T r) - n``,
-    both traces in double-double.
-    """
-    flat_r = np.moveaxis(r.reshape(*r.shape[:-2], n * n), -1, 0).copy()
-    flat_m = np.moveaxis(m.reshape(*m.shape[:-2], n * n), -1, 0).copy()
-    t_hi, t_lo = _dd_dot(flat_r, flat_m)
-    q_hi, q_lo = _dd_dot(flat_r, flat_r)
-    near = np.abs(t_hi - n) < n / 2
-    a = (t_hi - n) + t_lo
-    b = (q_hi - n) + q_lo
-    rho = np.where(near, a / n - (1 + a / n) * b / (2 * n), 0.0)
-    far = np.where(near, 1.0, (t_hi - t_hi * b / (2 * n)) / n)
-    out: FloatArray = np.where(near, np.log1p(rho), np.log(far))
-    return out
+    """ln(tr(R*^T M) / n), R* the exact polar factor (``_precise.log_mean_diag``)."""
+    flat_r = np.moveaxis(r.reshape(*r.shape[:-2], n * n), -1, 0)
+    flat_m = np.moveaxis(m.reshape(*m.shape[:-2], n * n), -1, 0)
+    return log_mean_diag(list(flat_r), list(flat_m))
 
 
 def _schur_planes(r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -443,8 +399,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
             out[..., 0, 1] = _k2.sim1_log(_flat(lam), _flat(w[..., 0])).reshape(batch)
             out[..., 0, 0] = lam
         elif n == 2:
-            p, pl = _two_sum(m1[..., 0, 0], m1[..., 1, 1])
-            q, ql = _two_sum(m1[..., 1, 0], -m1[..., 0, 1])
+            p, pl = two_sum(m1[..., 0, 0], m1[..., 1, 1])
+            q, ql = two_sum(m1[..., 1, 0], -m1[..., 0, 1])
             theta = np.arctan2(q, p)
             theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
             lam = e * _LN2 + _log_scale_2(p, q, pl, ql)
