@@ -115,13 +115,36 @@ def emit_kernel(kernel: K.Kernel) -> str:
         # Consecutive assignments share their common subexpressions.
         if not pending:
             return
+        # Inline the block's own targets first: otherwise a common subexpression that uses
+        # an earlier target of the block would be hoisted above that target's definition.
+        inlined: dict[sp.Symbol, sp.Expr] = {}
+        for target, expr in pending:
+            inlined[target] = expr.xreplace(inlined)
         replacements, reduced = sp.cse(
-            [e for _, e in pending], symbols=sp.numbered_symbols(f"_s{tag}_"), order="canonical"
+            list(inlined.values()), symbols=sp.numbered_symbols(f"_s{tag}_"), order="canonical"
         )
         lines.extend(_print_assign(printer, s, e) for s, e in replacements)
-        targets = [t for t, _ in pending]
-        lines.extend(_print_assign(printer, t, e) for t, e in zip(targets, reduced, strict=True))
+        # Targets that only fed later steps of this block are inlined away.
+        needed = used_after[tag]
+        lines.extend(
+            _print_assign(printer, t, e)
+            for t, e in zip(inlined, reduced, strict=True)
+            if t in needed
+        )
         pending.clear()
+
+    # used_after[i]: symbols read by steps i, i+1, ... and by the outputs.
+    used_after: dict[int, set[sp.Basic]] = {len(kernel.steps): set()}
+    for out in kernel.outputs:
+        used_after[len(kernel.steps)] |= out.free_symbols
+    for i in range(len(kernel.steps) - 1, -1, -1):
+        step = kernel.steps[i]
+        exprs = (
+            [step.cond, *step.then_exprs, *step.else_exprs]
+            if isinstance(step, K.Branch)
+            else [step[1]]
+        )
+        used_after[i] = used_after[i + 1].union(*(e.free_symbols for e in exprs))
 
     for i, step in enumerate(kernel.steps):
         if isinstance(step, K.Branch):

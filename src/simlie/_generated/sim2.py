@@ -20,12 +20,13 @@ def sim2_exp(u0: Any, u1: Any, theta: Any, lam: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(a00, a01, a10, a11, t0, t1)``.
     """
+    _s6_0 = phi(lam + 1j * theta)
     cos_t = numpy.cos(theta)
     sin_t = numpy.sin(theta)
     scale = numpy.exp(lam)
-    phi_z = phi(lam + 1j * theta)
-    phi_re = numpy.real(phi_z)
-    phi_im = numpy.imag(phi_z)
+    phi_z = _s6_0
+    phi_re = numpy.real(_s6_0)
+    phi_im = numpy.imag(_s6_0)
     _x0 = cos_t * scale
     _x1 = scale * sin_t
     return (
@@ -45,9 +46,10 @@ def sim2_log(theta: Any, lam: Any, w0: Any, w1: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(u0, u1)``.
     """
-    psi_z = psi(lam + 1j * theta)
-    psi_re = numpy.real(psi_z)
-    psi_im = numpy.imag(psi_z)
+    _s3_0 = psi(lam + 1j * theta)
+    psi_z = _s3_0
+    psi_re = numpy.real(_s3_0)
+    psi_im = numpy.imag(_s3_0)
     return (
         -psi_im * w1 + psi_re * w0,
         psi_im * w0 + psi_re * w1,
@@ -61,9 +63,10 @@ def sim2_v(theta: Any, lam: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(m00, m01, m10, m11)``.
     """
-    v_z = phi(lam + 1j * theta)
-    v_re = numpy.real(v_z)
-    v_im = numpy.imag(v_z)
+    _s3_0 = phi(lam + 1j * theta)
+    v_z = _s3_0
+    v_re = numpy.real(_s3_0)
+    v_im = numpy.imag(_s3_0)
     return (
         v_re,
         -v_im,
@@ -79,9 +82,10 @@ def sim2_v_inv(theta: Any, lam: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(m00, m01, m10, m11)``.
     """
-    v_inv_z = psi(lam + 1j * theta)
-    v_inv_re = numpy.real(v_inv_z)
-    v_inv_im = numpy.imag(v_inv_z)
+    _s3_0 = psi(lam + 1j * theta)
+    v_inv_z = _s3_0
+    v_inv_re = numpy.real(_s3_0)
+    v_inv_im = numpy.imag(_s3_0)
     return (
         v_inv_re,
         -v_inv_im,
