@@ -24,7 +24,6 @@ def sim2_exp(u0: Any, u1: Any, theta: Any, lam: Any) -> Any:
     cos_t = numpy.cos(theta)
     sin_t = numpy.sin(theta)
     scale = numpy.exp(lam)
-    phi_z = _s6_0
     phi_re = numpy.real(_s6_0)
     phi_im = numpy.imag(_s6_0)
     _x0 = cos_t * scale
@@ -47,7 +46,6 @@ def sim2_log(theta: Any, lam: Any, w0: Any, w1: Any) -> Any:
     returns ``(u0, u1)``.
     """
     _s3_0 = psi(lam + 1j * theta)
-    psi_z = _s3_0
     psi_re = numpy.real(_s3_0)
     psi_im = numpy.imag(_s3_0)
     return (
@@ -64,7 +62,6 @@ def sim2_v(theta: Any, lam: Any) -> Any:
     returns ``(m00, m01, m10, m11)``.
     """
     _s3_0 = phi(lam + 1j * theta)
-    v_z = _s3_0
     v_re = numpy.real(_s3_0)
     v_im = numpy.imag(_s3_0)
     return (
@@ -83,7 +80,6 @@ def sim2_v_inv(theta: Any, lam: Any) -> Any:
     returns ``(m00, m01, m10, m11)``.
     """
     _s3_0 = psi(lam + 1j * theta)
-    v_inv_z = _s3_0
     v_inv_re = numpy.real(_s3_0)
     v_inv_im = numpy.imag(_s3_0)
     return (

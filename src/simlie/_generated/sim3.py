@@ -262,8 +262,6 @@ def sim3_exp(
     vers_t = _s13_1 + 2 * numpy.sin((0.5) * theta) ** 2
     scale = numpy.exp(lam)
     phi_axis = phi(lam)
-    phi_z0 = _s13_4
-    phi_z = _s13_4 + 1j * _s13_5 * theta_lo
     phi_re = -theta_lo * numpy.imag(_s13_5) + numpy.real(_s13_4)
     phi_im = theta_lo * numpy.real(_s13_5) + numpy.imag(_s13_4)
     _x0 = n2 * sin_t
@@ -315,7 +313,6 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
     n2 = (qz) / (n_safe)
     theta = _s10_0
     psi_axis = psi(lam)
-    psi_z = _s10_1
     psi_re = numpy.real(_s10_1)
     psi_im = numpy.imag(_s10_1)
     _x0 = n0 * w0 + n1 * w1 + n2 * w2
@@ -355,8 +352,6 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     v_axis = phi(lam)
-    v_z0 = _s9_1
-    v_z = _s9_1 + 1j * _s9_2 * theta_lo
     v_re = -theta_lo * numpy.imag(_s9_2) + numpy.real(_s9_1)
     v_im = theta_lo * numpy.real(_s9_2) + numpy.imag(_s9_1)
     _x0 = n0**2
@@ -406,8 +401,6 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     v_inv_axis = psi(lam)
-    v_inv_z0 = _s9_1
-    v_inv_z = _s9_1 + 1j * _s9_2 * theta_lo
     v_inv_re = -theta_lo * numpy.imag(_s9_2) + numpy.real(_s9_1)
     v_inv_im = theta_lo * numpy.real(_s9_2) + numpy.imag(_s9_1)
     _x0 = n0**2
