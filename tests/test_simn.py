@@ -9,9 +9,8 @@ Bounds (normwise relative, ||.||_F):
   robustly (``has_ambiguous_half_turns`` false): the same bounds, for n >= 4 times the
   log's condition number ``kappa = max |log z_i - log z_j| / |z_i - z_j|`` over the
   eigenvalues of R (two planes at pi - delta: kappa ~ pi / delta, inherent: rounding the
-  input's entries moves the exact log by that much), and times ``max(1, 1/||L||_F)``: the
-  real Schur route reaches absolute, not relative, accuracy for logs smaller than 1 (the
-  angles come from the Schur blocks, whose entries carry absolute errors of ~2^-52).
+  input's entries moves the exact log by that much).  The angles' sines come from the skew
+  part of R projected on the Schur planes, so small logs keep relative accuracy.
 * log, backward, in every regime including exact and several half-turns: exp (in mpmath)
   of the float log reproduces the nearest similarity to ``BOUND[n] * (1 + ||L||_F)``, the
   factor being exp's amplification of the rounding of the entries of L; and every rotation
@@ -99,8 +98,8 @@ def test_log_against_mpmath(
         err = H.rel_err(lg, ref)
         kappa = 1.0
         if n >= 4:
-            # n >= 4 (Schur route): absolute, not relative, accuracy for logs below 1.
-            kappa = H.log_condition(a) * max(1.0, 1.0 / float(H.fro(ref)))
+            # n >= 4 (Schur route): the principal log's own sensitivity to R.
+            kappa = H.log_condition(a)
         record_error(f"simn log n={n}", f"{angle_regime}/{lam_regime}", err / kappa)
         assert err <= BOUND[n] * kappa, f"forward {err / EPS:.3g} ulps, kappa {kappa:.3g}; {where}"
 

@@ -46,6 +46,7 @@ from simlie._errors import (
 from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._precise import log_mean_diag, norm3, two_product, two_sum
+from simlie._rotation import polar_iterations
 from simlie._validate import FloatArray, as_float_array, first_index, require
 
 __all__ = [
@@ -303,20 +304,46 @@ def _schur_planes(r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     return zs.reshape(r.shape), angles.reshape(shape), pairs.reshape(*shape, 2)
 
 
+def _polar_newton(m: FloatArray) -> FloatArray:
+    """Orthogonal polar factor of each M (det > 0, small defect) by Newton's iteration.
+
+    Unlike R = U V^T from an SVD, the iteration X <- (X + X^-T)/2 keeps a symmetric M
+    symmetric to rounding, so the skew part of R (which carries the small angles) keeps
+    the digits of M's skew part.  Step count as in ``_rotation.polar_iterations``.
+    """
+    n = m.shape[-1]
+    gram = np.swapaxes(m, -1, -2) @ m
+    s = np.sqrt(np.trace(gram, axis1=-2, axis2=-1) / n)
+    x = m / s[..., None, None]
+    defect = np.abs(np.swapaxes(x, -1, -2) @ x - np.eye(n)).max(initial=0.0)
+    for _ in range(polar_iterations(float(defect))):
+        x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+    out: FloatArray = x
+    return out
+
+
 def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
     """(lam, Omega, u) for n >= 4: polar factor by SVD, planes by real Schur, u = V^-1 w."""
-    uu, _, vt = np.linalg.svd(m1)
-    r = uu @ vt
+    r = _polar_newton(m1)
     lam = e * _LN2 + _log_scale_n(r, m1, n)
     z, angles, pairs = _schur_planes(r)
     # Only the planes actually found (angle > 0) are written: unused slots hold index 0.
     used = angles > 0
     bi = tuple(ix[used] for ix in np.indices(angles.shape)[:-1])
     i_, j_, th = pairs[..., 0][used], pairs[..., 1][used], angles[used]
+    # The Schur block gives sin(theta) with an absolute error of an ulp of R, which is
+    # all the relative accuracy lost for small angles.  The skew part (R - R^T)/2 holds
+    # sin(theta) z_j z_i^T - ... with the digits of the small entries of R, so take the
+    # sine from its projection on each plane (cos from the Schur angle: its error is
+    # second order where the angle is small); the orientation of a half-turn pair follows.
+    zt = np.swapaxes(z, -1, -2)
+    skew = zt @ ((r - np.swapaxes(r, -1, -2)) / 2) @ z
+    th = np.arctan2(skew[(*bi, j_, i_)], np.cos(th))
+    flip = th < 0
+    i_, j_, th = np.where(flip, j_, i_), np.where(flip, i_, j_), np.abs(th)
     d = np.zeros((*angles.shape[:-1], n, n))
     d[(*bi, j_, i_)] = th
     d[(*bi, i_, j_)] = -th
-    zt = np.swapaxes(z, -1, -2)
     omega = z @ d @ zt
     omega = (omega - np.swapaxes(omega, -1, -2)) / 2
     # V^-1 in the Schur basis: psi(lam) on the kernel, Re psi(z) I + Im psi(z) J per plane.
