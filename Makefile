@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: verify test test-thorough lint generate bench clean-venv
+.PHONY: verify test test-thorough lint generate bench docs clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,10 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sim3.py
 	$(PY) benchmarks/bench_simn.py
 	$(PY) benchmarks/bench_interpolate.py
+
+## docs: build the site into docs/_build/html (warnings are errors, nitpicky, offline).
+docs: $(STAMP)
+	$(PY) -m sphinx -W -n --keep-going -E -b html -d docs/_build/doctrees docs docs/_build/html
 
 clean-venv:
 	rm -rf $(VENV)

@@ -1,0 +1,51 @@
+"""Sphinx configuration of the simlie site (``make docs``).
+
+Built offline: math is rendered by MathJax served from the site itself
+(``_ext/mathjax_local.py``), the derivation, errata and accuracy pages are generated
+during the build (``_ext/simlie_docs.py``), and there is no intersphinx.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+sys.path[:0] = [str(DOCS.parent), str(DOCS / "_ext")]
+
+import simlie  # noqa: E402
+
+project = "simlie"
+author = "the simlie developers"
+copyright = "the simlie developers"
+release = version = simlie.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "mathjax_local",
+    "simlie_docs",
+]
+
+exclude_patterns = ["_build", "README.md", "accuracy.py"]
+nitpicky = True
+# Numpydoc fields are rendered as text: their types ("array_like, shape (..., 7)") are
+# descriptions, not cross-reference targets.
+napoleon_google_docstring = False
+napoleon_numpy_docstring = True
+napoleon_use_param = False
+napoleon_use_rtype = False
+napoleon_use_ivar = True
+# Attributes like Parameters: plain text types. Module docstrings may have a Conventions
+# section (simlie.sim3).
+napoleon_custom_sections = [("Attributes", "params_style"), "Conventions"]
+# Signatures without annotations: the docstrings say the shapes, which the type aliases
+# (FloatArray, Any) do not.
+autodoc_typehints = "none"
+autodoc_member_order = "groupwise"
+autodoc_default_options = {"members": True, "undoc-members": True}
+
+html_theme = "furo"
+html_title = f"simlie {release}"
+html_static_path: list[str] = []
+html_show_sourcelink = False

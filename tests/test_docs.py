@@ -1,0 +1,123 @@
+"""The Sphinx site builds offline with no warnings, and the built pages hold what they must.
+
+One build per session (``make docs``'s command into a temporary folder, ~1.5 min: the
+derivations and ``docs/accuracy.py`` run during the build), then checks on the HTML:
+every derivation page shows the LaTeX of each of its checks as math, the errata page
+lists every erratum key, the accuracy page shows its figure, the API page every public
+name, and no output file names a remote host (math is served by the site's own MathJax).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+from docutils.nodes import make_id
+
+import simlie
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+REMOTE = re.compile(rb"cdn|jsdelivr|unpkg|mathjax\.org|googleapis", re.IGNORECASE)
+MATH = 'class="math notranslate nohighlight"'
+
+pytest.importorskip("sphinx")
+pytest.importorskip("furo")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The site built exactly as ``make docs`` builds it, into a temporary folder."""
+    out = tmp_path_factory.mktemp("docs")
+    cmd = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-E", "-b", "html"]
+    cmd += ["-d", str(out / "doctrees"), str(DOCS), str(out / "html")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert proc.returncode == 0, f"sphinx-build failed:\n{proc.stdout[-4000:]}\n{proc.stderr}"
+    return out / "html"
+
+
+@pytest.fixture(scope="module")
+def manifest(site: Path) -> dict[str, Any]:
+    """What the build rendered: every check's key, page and LaTeX, the errata keys."""
+    data: dict[str, Any] = json.loads((site / "_simlie" / "checks.json").read_text())
+    return data
+
+
+def _page(site: Path, docname: str) -> str:
+    return (site / f"{docname}.html").read_text(encoding="utf-8")
+
+
+def test_every_check_is_on_a_derivation_page(manifest: dict[str, Any]) -> None:
+    from derivations.errata import MODULES
+
+    assert {c["module"] for c in manifest["checks"]} == set(MODULES)
+    for check in manifest["checks"]:
+        assert check["page"] is not None, check["key"]
+        assert check["page"].startswith("derivations/"), check
+
+
+def test_derivation_pages_show_their_equations(site: Path, manifest: dict[str, Any]) -> None:
+    assert len(list((site / "derivations").glob("*.html"))) >= 8
+    # Pages whose checks carry LaTeX (some, e.g. the numerical claims, carry none).
+    for page in {c["page"] for c in manifest["checks"] if c["latex"]}:
+        assert MATH in _page(site, page), f"{page}: no rendered math"
+    for check in manifest["checks"]:
+        text = _page(site, check["page"])
+        assert f'id="{make_id("check-" + check["key"])}"' in text, check["key"]
+        for name, latex in check["latex"].items():
+            # Sphinx writes the LaTeX, HTML-escaped, inside a math block for MathJax.
+            block = re.search(
+                rf"<div {MATH}[^>]*>\s*\\\[\s*{re.escape(html.escape(latex, quote=False))}",
+                text,
+            )
+            assert block, f"{check['page']}: LaTeX {name!r} of {check['key']} not rendered"
+
+
+def test_errata_page_lists_every_erratum(site: Path, manifest: dict[str, Any]) -> None:
+    from derivations import paper_claims
+
+    text = _page(site, "errata")
+    # Independently of the manifest, the errata of one module recomputed here.
+    direct = {c.erratum.key for c in paper_claims.checks() if c.erratum is not None}
+    keys = set(manifest["errata"]) | direct
+    assert direct <= set(manifest["errata"])
+    for key in keys:
+        assert f'id="{make_id("erratum-" + key)}"' in text, key
+        assert f'<code class="docutils literal notranslate"><span class="pre">{key}' in text
+
+
+def test_accuracy_page_has_its_figure_and_tables(site: Path) -> None:
+    text = _page(site, "accuracy")
+    images = re.findall(r'<img[^>]*src="([^"]+\.png)"', text)
+    assert images, "no image on the accuracy page"
+    for src in images:
+        data = (site / src).read_bytes()
+        assert data.startswith(b"\x89PNG"), src
+    for regime in ("generic", "tiny", "near_pi", "extreme_translation"):
+        assert f'<span class="pre">{regime}</span>' in text, regime
+
+
+def test_api_page_documents_every_public_name(site: Path) -> None:
+    text = _page(site, "api")
+    for name in simlie.__all__:
+        assert f'id="simlie.{name}"' in text, name
+
+
+def test_no_output_file_names_a_remote_host(site: Path) -> None:
+    files = [p for p in site.rglob("*") if p.is_file()]
+    assert len(files) > 20
+    offending = [str(p.relative_to(site)) for p in files if REMOTE.search(p.read_bytes())]
+    assert not offending, offending
+    # Math is typeset by the MathJax copied into the site, referenced relatively.
+    start = site / "_static" / "mathjax" / "startup.js"
+    assert start.is_file()
+    for page in site.rglob("*.html"):
+        text = page.read_text(encoding="utf-8")
+        if MATH in text:
+            assert re.search(r'<script[^>]*src="(\.\./)*_static/mathjax/startup\.js', text), page
