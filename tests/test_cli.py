@@ -590,6 +590,9 @@ def test_verify_runs_the_report(status: int, monkeypatch: pytest.MonkeyPatch, ca
 
 
 def test_derivations_not_importable(monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
+    # Submodules imported by earlier tests would still be found: drop them too.
+    for name in [m for m in sys.modules if m.startswith("derivations.")]:
+        monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "derivations", None)  # import fails
     monkeypatch.setattr(cli, "find_root", lambda marker: None)  # and no checkout is found
     for command in (["verify"], ["generate", "--check"]):
