@@ -43,9 +43,12 @@ The inverse needs no new function: ``J_r^-1 = psi(M)``, and in the same spectral
 from __future__ import annotations
 
 import functools
+import itertools
+import math
 from collections.abc import Callable
 
 import mpmath as mp
+import numpy as np
 import sympy as sp
 
 from derivations import kernel_series as KS
@@ -378,6 +381,324 @@ def _jacobian_kernel(inverse: bool) -> K.Kernel:
     )
 
 
+# --- the directional derivative of J_r: second divided differences -----------------------
+#
+# N(xi, eta) = (D J_r(xi)[eta]) eta, the term of the body acceleration of exp(p(t)) that is
+# quadratic in p' (a = J_r(p) p'' + N(p, p')).  With M = -ad_xi and E = -ad_eta, D phi(M)[E]
+# is the upper-right 7x7 block of phi([[M, E], [0, M]]); that 14x14 matrix is block upper
+# triangular with diagonal blocks A, D, 0, A, D, 0 (eigenvalues a_s, d_t, 0), so its blocks are
+# sums over block paths of divided differences times P_s T P_t T' P_r (the resolvent
+# expansion).  With A' = -(lam' I + [w']), D' = -[w'], B' = -[u'] the nonzero paths give
+#
+#   N_u = sum phi[a_s, a_t] P_s A' P_t u'
+#       + sum (phi[a_s, d_t] P_s B' P_t + phi[a_s, d_t, d_r] P_s B P_t D' P_r
+#              + phi[a_s, a_t, d_r] P_s A' P_t B P_r) w'
+#       + (sum phi[a_s, 0] P_s u' + sum phi[a_s, a_t, 0] P_s A' P_t u) lam',
+#   N_w = sum phi[d_s, d_t] P_s D' P_t w',          N_lam = 0.
+#
+# The second divided difference phi[x, y, w] = exp[x, y, w, 0] is evaluated, with |x| the
+# largest of the three, through
+#
+#   phi[x, y, w] = (e^w phi[x - w, y - w] - phi[y, w]) / x
+#
+# (exp[x, y, w] = e^w exp[x - w, y - w, 0]), whose only removable singularity is x = 0, i.e.
+# all three points near 0: confluent points elsewhere (lam -> 0 at any theta makes a_s = d_s)
+# only reach the first divided difference, whose own kernel has its only singularity at 0
+# too.  Near 0 the three-variable series sum_k h_k(x, y, w)/(k+3)! (h_k the complete
+# symmetric polynomials, |h_k| <= C(k+2, 2) r^k) is used, order and switch derived like
+# divided_branch: the closed form only where it loses <= LOSS_BITS bits on the triples the
+# kernel evaluates, the series where its remainder bound is below half an ulp.
+
+phi_divided2 = sp.Function("phi_divided2")
+RADIUS2 = sp.Symbol("PHI_DIVIDED2_SERIES_RADIUS")
+_S = (-1, 0, 1)
+
+
+def _triple_families() -> list[tuple[str, int, int, int]]:
+    """The triples the curvature kernel evaluates: ("add", s, t, r) is (a_s, d_t, d_r),
+    ("aad", s, t, r) is (a_s, a_t, d_r); conjugates (-s, -t, -r) left out."""
+    out = []
+    for kind in ("add", "aad"):
+        for s in _S:
+            for t in _S:
+                for r in _S:
+                    if (s, t, r) >= (0, 0, 0):
+                        out.append((kind, s, t, r))
+    return out
+
+
+def _triples_np(lam: np.ndarray, th: np.ndarray) -> np.ndarray:
+    """(3, F, n) complex points of every family at the given (lam, theta) arrays."""
+    pts = []
+    for kind, s, t, r in _triple_families():
+        a = lambda k: -lam - 1j * k * th  # noqa: E731
+        d = lambda k: -1j * k * th + 0 * lam  # noqa: E731
+        first, second = a(s), (d(t) if kind == "add" else a(t))
+        pts.append((first, second, d(r)))
+    return np.moveaxis(np.array(pts), 1, 0)
+
+
+def _h_series_np(pts: np.ndarray, order: int, shift: int) -> np.ndarray:
+    """sum_{k < order} h_k(points)/(k + shift)! (float64; the points have |.| <= 3)."""
+    h = [np.ones_like(pts[0])]
+    for _ in range(1, order):
+        h.append(np.zeros_like(pts[0]))
+    for x in pts:  # h_k(x_1..x_j) = h_k(x_1..x_{j-1}) + x_j h_{k-1}(x_1..x_j)
+        for k in range(1, order):
+            h[k] = h[k] + x * h[k - 1]
+    return sum(h[k] / math.factorial(k + shift) for k in range(order))
+
+
+def _second_divided_np(pts: np.ndarray) -> np.ndarray:
+    """phi[x, y, w] by its (converging) series, 80 terms: exact to rounding for |.| <= 4."""
+    return _h_series_np(pts, 80, 3)
+
+
+def _kappa2_np(pts: np.ndarray) -> np.ndarray:
+    """Cancellation of (e^w phi[x - w, y - w] - phi[y, w])/x, |x| the largest point."""
+    order = np.argsort(-np.abs(pts), axis=0, kind="stable")
+    x, y, w = np.take_along_axis(pts, order, axis=0)
+    first = np.abs(np.exp(w) * _h_series_np(np.stack([x - w, y - w]), 80, 2))
+    second = np.abs(_h_series_np(np.stack([y, w]), 80, 2))
+    return (first + second) / np.abs(x * _second_divided_np(pts))
+
+
+def _triples_at(r: float) -> np.ndarray:
+    """Triples of every family with max |point| = r, on a grid of directions (lam, theta)."""
+    a = np.pi * (np.arange(25) + 0.5) / 25
+    lam = np.concatenate([r * np.cos(a), r * np.cos(a)])
+    th = np.concatenate([r * np.sin(a), np.full(25, r)])
+    pts = _triples_np(lam, th).reshape(3, -1)
+    scale = r / np.abs(pts).max(axis=0)
+    return pts * scale
+
+
+def _max_kappa2(r: float) -> float:
+    return float(_kappa2_np(_triples_at(r)).max())
+
+
+def _min_divided2(r: float) -> float:
+    return min(
+        float(np.abs(_second_divided_np(_triples_at(r * i / 12))).min()) for i in range(1, 13)
+    )
+
+
+def _remainder2(order: int, r: float) -> float:
+    """Tail sum_{k >= order} C(k+2, 2) r^k/(k+3)! relative to min |phi[x, y, w]|."""
+    tail = mp.mpf(0)
+    for k in range(order, order + 80):
+        tail += mp.binomial(k + 2, 2) * mp.mpf(r) ** k / mp.factorial(k + 3)
+    return float(tail / (mp.mpf(_min_divided2(r)) * 15 / 16))
+
+
+def _largest_float(pred: Callable[[float], bool], lo: float, hi: float) -> float:
+    assert pred(lo) and not pred(hi)
+    for _ in range(30):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if pred(mid) else (lo, mid)
+    return lo
+
+
+@functools.cache
+def divided2_branch() -> KS.SeriesBranch:
+    """Series order and switch radius of phi[x, y, w] (same two criteria as divided_branch;
+    kappa and the minimum of |phi[x, y, w]| in float64, which is ample for a ratio)."""
+    limit = 2.0**KS.LOSS_BITS
+    half = float(KS.HALF_ULP)
+    rho = _largest_float(lambda r: _max_kappa2(r) > limit, 1e-3, 4.0)
+    order = 1
+    while _remainder2(order, rho) > half:
+        order += 1
+    radius = _largest_float(lambda r: _remainder2(order, r) <= half, rho, 2 * rho)
+    return KS.SeriesBranch(
+        name="phi_divided2",
+        coefficients=tuple(sp.Rational(1, sp.factorial(k + 3)) for k in range(order)),
+        radius=radius,
+        rho=rho,
+        kappa_at_radius=_max_kappa2(radius),
+        remainder_at_radius=_remainder2(order, radius),
+    )
+
+
+def _h_series_sym(points: tuple, order: int) -> sp.Expr:
+    """sum_{k < order} h_k(points)/(k+3)!, h_k by the recurrence over the points."""
+    h: list[sp.Expr] = [sp.Integer(1)] + [sp.Integer(0)] * (order - 1)
+    for x in points:
+        for k in range(1, order):
+            h[k] = h[k] + x * h[k - 1]
+    return sum(h[k] * sp.Rational(1, sp.factorial(k + 3)) for k in range(order))
+
+
+def _divided2_kernel(branch: KS.SeriesBranch) -> K.Kernel:
+    """phi[x, y, w]: the series for max |.| <= radius, the identity about the largest else."""
+    x, y, w, f = sp.symbols("x y w f")
+    b1, o1, big, m1, m2 = sp.symbols("b1 o1 big m1 m2")
+    ax, ay, aw, ab = sp.symbols("abs_x abs_y abs_w abs_b", real=True)
+    closed = K.quotient(sp.exp(m2) * phi_divided(big - m2, m1 - m2) - phi_divided(m1, m2), big)
+    return K.Kernel(
+        name="phi_divided2",
+        summary=f"phi[x, y, w], series for max(|x|, |y|, |w|) <= {RADIUS2}.",
+        source="derivations.jacobians.divided2_branch",
+        inputs=(x, y, w),
+        steps=(
+            (ax, sp.Abs(x)),
+            (ay, sp.Abs(y)),
+            (aw, sp.Abs(w)),
+            K.Branch(sp.Ge(ax, ay), (b1, o1, ab), (x, y, ax), (y, x, ay)),
+            K.Branch(sp.Ge(ab, aw), (big, m1, m2), (b1, o1, w), (w, b1, o1)),
+            K.Branch(
+                sp.And(sp.Le(ab, RADIUS2), sp.Le(aw, RADIUS2)),
+                (f,),
+                (_h_series_sym((big, m1, m2), branch.order),),
+                (closed,),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={RADIUS2.name: branch.radius},
+    )
+
+
+class _Coefficients:
+    """Steps computing each divided difference once; a conjugate key reuses (re, -im)."""
+
+    def __init__(self, lam: sp.Symbol, th: sp.Symbol) -> None:
+        self.lam, self.th = lam, th
+        # d_0 = 0 must reach the scalar kernels as an array (they index by masks): a
+        # branch with equal sides is the generator's way to allocate it.
+        self.zero = sp.Symbol("zero", real=True)
+        self.steps: list[K.Step] = [
+            K.Branch(sp.Ge(th, 0), (self.zero,), (sp.Integer(0),), (sp.Integer(0),))
+        ]
+        self.parts: dict[tuple, tuple] = {}
+
+    def point(self, kind: str, s: int) -> sp.Expr:
+        if kind == "d" and s == 0:
+            return self.zero
+        return (-self.lam if kind == "a" else 0) - sp.I * s * self.th
+
+    def get(self, key: tuple) -> tuple:
+        """key = tuple of (kind, s) points, kind 'a' (a_s) or 'd' (d_s)."""
+        key = tuple(sorted(key))
+        conj = tuple(sorted((k, -s) for k, s in key))
+        if key in self.parts:
+            return self.parts[key]
+        if conj in self.parts:
+            re_, im_ = self.parts[conj]
+            return (re_, -im_)
+        name = "c_" + "".join(f"{k}{'m0p'[s + 1]}" for k, s in key)
+        pts = [self.point(k, s) for k, s in key]
+        fn = phi_divided if len(pts) == 2 else phi_divided2
+        c = sp.Symbol(name)
+        re_, im_ = sp.symbols(f"{name}_re {name}_im", real=True)
+        self.steps += [(c, fn(*pts)), (re_, sp.re(c)), (im_, sp.im(c))]
+        self.parts[key] = (re_, im_)
+        return self.parts[key]
+
+
+class _Vectors:
+    """Intermediate complex 3-vectors of the contraction, each assigned once (shared)."""
+
+    def __init__(self, n: tuple) -> None:
+        self.n = sp.Matrix(n)
+        self.steps: list[K.Step] = []
+        self.cache: dict[tuple, sp.Matrix] = {}
+
+    def _store(self, key: tuple, expr: sp.Matrix) -> sp.Matrix:
+        syms = sp.symbols(f"v{len(self.cache)}_0:3")
+        self.steps += [(sym, e) for sym, e in zip(syms, expr, strict=True)]
+        self.cache[key] = sp.Matrix(syms)
+        return self.cache[key]
+
+    def proj(self, s: int, key: tuple, v: sp.Matrix) -> sp.Matrix:
+        """P_s v: P_0 = n n^T, P_+- = (I - n n^T -+ i [n])/2."""
+        k = ("P", s, key)
+        if k not in self.cache:
+            along = self.n * self.n.dot(v)
+            expr = along if s == 0 else ((v - along) - s * sp.I * self.n.cross(v)) / 2
+            self._store(k, expr)
+        return self.cache[k]
+
+    def apply(self, name: str, mat: sp.Matrix, key: tuple, v: sp.Matrix) -> sp.Matrix:
+        k = (name, key)
+        if k not in self.cache:
+            self._store(k, mat * v)
+        return self.cache[k]
+
+
+def _chain(coef: _Coefficients, vecs: _Vectors, keys: Callable, mats: tuple, v: tuple) -> sp.Matrix:
+    """sum over (s, t[, r]) of c P_s T1 P_t [T2 P_r] v, conjugate pairs as 2 Re; mats and v
+    are (name, matrix) pairs so shared partial products are computed once."""
+    depth = len(mats) + 1
+    total = sp.zeros(3, 1)
+    for idx in itertools.product(_S, repeat=depth):
+        neg = tuple(-i for i in idx)
+        if neg < idx:
+            continue  # the conjugate partner, counted as 2 Re of this term
+        key: tuple = (v[0],)
+        vec = vecs.proj(idx[-1], key, v[1])
+        key = (idx[-1], *key)
+        for (name, mat), s in zip(mats[::-1], idx[-2::-1], strict=True):
+            vec = vecs.apply(name, mat, key, vec)
+            key = (name, *key)
+            vec = vecs.proj(s, key, vec)
+            key = (s, *key)
+        re_, im_ = coef.get(keys(*idx))
+        weight = 1 if neg == idx else 2
+        total += weight * vec.applyfunc(lambda e, re_=re_, im_=im_: (re_ + sp.I * im_) * e)
+    return total
+
+
+@functools.cache
+def curvature_kernels() -> tuple[K.Kernel, K.Kernel]:
+    """(coefficients, contraction): the divided differences N needs depend on (lam, theta)
+    only, so they are one kernel (computed once per chart point) and the contraction with
+    the axis, u and eta another (cheap; called for each eta)."""
+    u, w, (lam,) = K._syms("u0:3"), K._syms("w0:3"), K._syms("lam")
+    (th,) = K._syms("theta")
+    e = K._syms("e0:7")
+    steps, _, n = K._unit_axis(w, "n", norm=th)
+    coef = _Coefficients(lam, th)
+    du, dw, dl = sp.Matrix(e[:3]), sp.Matrix(e[3:6]), e[6]
+    a_p = -(dl * sp.eye(3) + hat3(e[3:6]))
+    d_p, b_p, b = -hat3(e[3:6]), -hat3(e[:3]), -hat3(u)
+    uv = sp.Matrix(u)
+    vecs = _Vectors(n)
+    ap, dp, bp, bb = ("Ap", a_p), ("Dp", d_p), ("Bp", b_p), ("B", b)
+    vdu, vdw, vu = ("du", du), ("dw", dw), ("u", uv)
+    top = _chain(coef, vecs, lambda s, t: (("a", s), ("a", t)), (ap,), vdu)
+    top += _chain(coef, vecs, lambda s, t: (("a", s), ("d", t)), (bp,), vdw)
+    top += _chain(coef, vecs, lambda s, t, r: (("a", s), ("d", t), ("d", r)), (bb, dp), vdw)
+    top += _chain(coef, vecs, lambda s, t, r: (("a", s), ("a", t), ("d", r)), (ap, bb), vdw)
+    top += dl * _chain(coef, vecs, lambda s: (("a", s), ("d", 0)), (), vdu)
+    top += dl * _chain(coef, vecs, lambda s, t: (("a", s), ("a", t), ("d", 0)), (ap,), vu)
+    mid = _chain(coef, vecs, lambda s, t: (("d", s), ("d", t)), (dp,), vdw)
+    steps += vecs.steps
+    parts = tuple(p for pair in coef.parts.values() for p in pair)
+    coefficients = K.Kernel(
+        name="sim3_curvature_coefficients",
+        summary="The divided differences of phi that (D J_r(xi)[eta]) eta needs (re, im).",
+        source="derivations.jacobians.curvature_kernels",
+        inputs=(th, lam),
+        steps=tuple(coef.steps),
+        outputs=parts,
+        output_names=tuple(p.name for p in parts),
+    )
+    contraction = K.Kernel(
+        name="sim3_right_jacobian_curvature",
+        summary=(
+            "(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, "
+            "from the outputs of sim3_curvature_coefficients(theta, lam)."
+        ),
+        source="derivations.jacobians.curvature_kernels (second divided differences)",
+        inputs=(*u, *w, th, *parts, *e),
+        steps=tuple(steps),
+        outputs=tuple(sp.re(v) for v in [*top, *mid]),
+        output_names=("n0", "n1", "n2", "n3", "n4", "n5"),
+    )
+    return coefficients, contraction
+
+
 @functools.cache
 def generated_kernels() -> tuple[K.Kernel, ...]:
     """The kernels of ``simlie/_generated/sim3_jacobians.py``, in file order."""
@@ -387,6 +708,8 @@ def generated_kernels() -> tuple[K.Kernel, ...]:
         _divided_kernel(branch),
         _jacobian_kernel(inverse=False),
         _jacobian_kernel(inverse=True),
+        _divided2_kernel(divided2_branch()),
+        *curvature_kernels(),
     )
 
 
@@ -402,6 +725,7 @@ def _mp_impl() -> dict:
         "psi": lambda v: mp.mpf(1) if v == 0 else v / mp.expm1(v),
         "g_phi": lambda v: mp.mpf(1) / 2 if v == 0 else (ph(v) - 1) / v,
         "phi_divided": _dd_mp,
+        "phi_divided2": divided2_mp,
         "hypot": mp.hypot,
         "quotient": lambda a, b: a / b,
         "re": mp.re,
@@ -531,10 +855,85 @@ def _check_velocity_against_expm() -> str:
     return f"J_r eta vs numerical derivative of mp.expm: max {mp.nstr(worst, 3)}"
 
 
+def divided2_mp(x: mp.mpc, y: mp.mpc, w: mp.mpc) -> mp.mpc:
+    """phi[x, y, w] = sum_k h_k(x, y, w)/(k+3)! (entire; summed to the working precision)."""
+    total, k = mp.mpf(1) / 6, 0
+    big = max(abs(x), abs(y), abs(w), 1)
+    h1, h2, h3 = mp.mpf(1), mp.mpf(1), mp.mpf(1)  # h_k(x), h_k(x, y), h_k(x, y, w)
+    while True:
+        k += 1
+        h1 = x * h1
+        h2 = h1 + y * h2
+        h3 = h2 + w * h3
+        total += h3 / mp.factorial(k + 3)
+        bound = mp.binomial(k + 2, 2) * big**k / mp.factorial(k + 3)
+        if k > 8 and bound < abs(total) * mp.mpf(10) ** (-mp.mp.dps - 5):
+            return total
+
+
+def series_curvature_mp(xi: list, eta: list, terms: int = 150) -> list:
+    """(D J_r(xi)[eta]) eta = sum_k y_k/(k+1)!, y_1 = E eta, y_{k+1} = M y_k + E M^k eta
+    (M = -ad_xi, E = -ad_eta; the derivative of the defining series, mpmath)."""
+    m, e = ad_mp(xi), ad_mp(eta)
+    eta_v = mp.matrix(eta)
+    v = m * eta_v
+    y = e * eta_v
+    total = y / 2
+    for k in range(1, terms):
+        y = m * y + e * v
+        v = m * v
+        total += y / mp.factorial(k + 2)
+    return [total[i] for i in range(7)]
+
+
+CURVATURE_ETA = (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)
+
+
+def _curvature_mp(xi: list, eta: list) -> list:
+    """The generated pair of kernels, run in mpmath."""
+    kc, kn = curvature_kernels()
+    th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
+    coefs = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
+    return [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
+
+
+def _check_curvature_against_series() -> str:
+    """The curvature kernels == the differentiated series of -ad (50 digits), at the check
+    points and on both sides of the phi[x, y, w] switch."""
+    r2 = divided2_branch().radius
+    extra = [
+        (
+            0.5,
+            -1.0,
+            0.25,
+            r2 * f * 0.6 * mp.sin(a),
+            0.0,
+            r2 * f * 0.8 * mp.sin(a),
+            r2 * f * mp.cos(a),
+        )
+        for f in (1 - 1e-9, 1 + 1e-9)
+        for a in (0.4, 1.5)
+    ]
+    worst = mp.mpf(0)
+    with mp.workdps(50):
+        eta = [mp.mpf(v) for v in CURVATURE_ETA]
+        for vals in (*CHECK_POINTS[::2], *extra[::2]):
+            xi = [mp.mpf(v) for v in vals]
+            ref = series_curvature_mp(xi, eta)
+            got = _curvature_mp(xi, eta)
+            scale = max(abs(r) for r in ref)
+            worst = max(worst, max(abs(g - r) for g, r in zip(got, ref[:6], strict=True)) / scale)
+            assert abs(ref[6]) < mp.mpf(10) ** -45
+    assert worst < mp.mpf(10) ** -35, worst
+    return f"(D J_r[eta]) eta vs the differentiated 50-digit series: max {mp.nstr(worst, 3)}"
+
+
 def checks() -> list[Check]:
     """Derive the series branch and check the Jacobian kernels against their definition."""
-    b = divided_branch()
+    b, b2 = divided_branch(), divided2_branch()
     assert b.kappa_at_radius <= 2**KS.LOSS_BITS and b.remainder_at_radius <= float(KS.HALF_ULP)
+    assert b2.kappa_at_radius <= 2**KS.LOSS_BITS
+    assert b2.remainder_at_radius <= float(KS.HALF_ULP)
     return [
         Check(
             "jacobian-divided-identity", "divided difference of phi", "derived", _check_identity()
@@ -552,4 +951,18 @@ def checks() -> list[Check]:
             "jacobian-series", "J_r, J_r^-1 == series of -ad", "derived", _check_against_series()
         ),
         Check("jacobian-expm", "J_r == d exp", "derived", _check_velocity_against_expm()),
+        Check(
+            "jacobian-divided2-series",
+            "series branch of phi[x, y, w]",
+            "derived",
+            f"{b2.order} total degrees for max |.| <= {b2.radius!r} (closed form loses > "
+            f"{KS.LOSS_BITS} bits below {b2.rho:.4g}; remainder {b2.remainder_at_radius:.2e}, "
+            f"cancellation {b2.kappa_at_radius:.3g} at the switch)",
+        ),
+        Check(
+            "jacobian-curvature",
+            "(D J_r[eta]) eta == derivative of the series",
+            "derived",
+            _check_curvature_against_series(),
+        ),
     ]

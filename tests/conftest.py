@@ -8,8 +8,9 @@ Profiles (select with the environment variable ``SIMLIE_PROFILE``):
 * ``thorough``: ten times more examples, random seeds, shrinking, failures printed
   with the reproduction blob. ``SIMLIE_PROFILE=thorough pytest -W error tests``.
 
-At the end of a session the largest relative error measured per quantity and
-regime (in units of 2^-52, see ``reference.record_error``) is printed.
+At the end of a session the largest error measured per quantity and regime is
+printed: in units of 2^-52 for the 4-ulp bounds (``reference.record_error``), as a
+fraction of the bound for the derived round-trip bounds (``record_ratio``).
 """
 
 from __future__ import annotations
@@ -54,7 +55,10 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
     if not table:
         return
     tr = terminalreporter
-    tr.section("measured relative errors (units of 2^-52)")
+    tr.section(
+        "measured errors: ulps of the 4-ulp bounds (beyond UNDERFLOW); '/bound' rows: "
+        "error / derived bound"
+    )
     tr.write_line(f"{'quantity':<28} {'regime':<22} {'n':>5} {'max':>12}")
     for (quantity, regime), vals in sorted(table.items()):
         tr.write_line(f"{quantity:<28} {regime:<22} {len(vals):>5} {max(vals):>12.3g}")

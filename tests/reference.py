@@ -43,6 +43,12 @@ import numpy as np
 DPS = 50
 EPS = 2.0**-52
 VERIFY_TOL = mp.mpf(10) ** -40
+# Absolute allowance added to every "4 ulps" bound: where the true value of an
+# entry is subnormal its float64 spacing is 2^-1074, not 2^-52 |x|, so no float64
+# result can be 4 * 2^-52 accurate relative to it. 16 * 2^-1074 is the Frobenius
+# norm of 4 subnormal spacings in each of 16 entries; it matters only for results
+# whose norm is below ~1e-307.
+UNDERFLOW = 16 * 2.0**-1074
 
 
 class ReferenceDomainError(ValueError):
@@ -86,6 +92,24 @@ def fro(m: mp.matrix) -> mp.mpf:
     return mp.sqrt(mp.fsum(abs(x) ** 2 for x in m))
 
 
+def fro_diff(approx: Any, ref_mp: mp.matrix) -> mp.mpf:
+    """||approx - ref||_F with entrywise *exact* differences (``mp.fsub(exact=True)``).
+
+    A plain ``mp.matrix`` subtraction rounds its operands to the working precision
+    first, so 1 - (1 + 1e-149) would give 0 at 50 digits; references near the
+    identity carry more digits than that and need the exact difference.
+    """
+    arr = np.asarray(approx, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    diffs = [
+        mp.fsub(mp.mpf(float(arr[i, j])), ref_mp[i, j], exact=True)
+        for i in range(ref_mp.rows)
+        for j in range(ref_mp.cols)
+    ]
+    return mp.sqrt(mp.fsum(d * d for d in diffs))
+
+
 def rel_err(approx: Any, ref_mp: mp.matrix) -> float:
     """``||approx - ref||_F / ||ref||_F`` computed in mpmath, returned as a float.
 
@@ -101,11 +125,33 @@ def rel_err(approx: Any, ref_mp: mp.matrix) -> float:
     if not np.all(np.isfinite(arr)):
         return math.inf
     with mp.workdps(DPS):
-        diff = fro(to_mp(arr) - ref_mp)
+        diff = fro_diff(arr, ref_mp)
         den = fro(ref_mp)
         if den == 0:
             return 0.0 if diff == 0 else math.inf
         return float(diff / den)
+
+
+def check_close(
+    approx: Any, ref_mp: mp.matrix, scale: Any = None, ulps: float = 4.0
+) -> tuple[bool, float]:
+    """Is ||approx - ref||_F <= ulps * 2^-52 * scale + UNDERFLOW?
+
+    Returns (ok, err) with err = max(||approx - ref||_F - UNDERFLOW, 0) / scale, the
+    relative error that counts against the ulps bound. ``scale`` defaults to
+    ||ref||_F (a normwise relative bound); the blockwise tests pass their own scale.
+    Non-finite ``approx`` fails with error inf.
+    """
+    arr = np.asarray(approx, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        return False, math.inf
+    with mp.workdps(DPS):
+        diff = fro_diff(arr, ref_mp)
+        sc = fro(ref_mp) if scale is None else mp.mpf(scale)
+        ok = diff <= ulps * EPS * sc + UNDERFLOW
+        excess = max(diff - UNDERFLOW, mp.mpf(0))
+        rel = float(excess / sc) if sc > 0 else (0.0 if excess == 0 else math.inf)
+    return bool(ok), rel
 
 
 def rel_err_batch(approx: np.ndarray, refs: np.ndarray) -> np.ndarray:
@@ -157,10 +203,24 @@ def _as_4x4(x: Any) -> np.ndarray:
     return arr
 
 
+def _exp_working_digits(x: np.ndarray) -> int:
+    """50 digits, plus -log10 ||X||_F for tiny X.
+
+    exp(X) = I + X + ...: 50 digits give it to 1e-50 relative to ||exp(X)|| >= 1,
+    which is all the normwise tests need; differences such as exp(X) - fl(exp(X))
+    (used by round-trip bounds) are of the size of X and need the extra digits.
+    """
+    with mp.workdps(20):
+        d = fro(to_mp(x))
+    if d == 0 or d > mp.mpf("1e-3"):
+        return DPS
+    return DPS + int(mp.ceil(-mp.log10(d))) + 5
+
+
 def ref_exp_mp(x: Any) -> mp.matrix:
-    """exp of one float 4x4 matrix, as an mp matrix (50 digits)."""
+    """exp of one float 4x4 matrix, as an mp matrix (50 digits, more for tiny X)."""
     arr = _as_4x4(x)
-    with mp.workdps(DPS):
+    with mp.workdps(_exp_working_digits(arr)):
         return expm_4x4_mp(to_mp(arr))
 
 
@@ -242,14 +302,15 @@ class LogReference:
 
 
 def _working_digits(a: np.ndarray) -> int:
-    """50 digits, plus the digits lost when A is close to the identity.
+    """50 digits, plus the digits lost when the 3x3 block is close to the identity.
 
     The polar factor and the rotation log are computed with an absolute error of
-    ~10^-dps; the test metric is relative to ||L||_F ~ ||A - I||_F when that is
-    small, so a tiny ||A - I|| needs that many more digits.
+    ~10^-dps; the blockwise tests compare the log's 3x3 block relative to its own
+    norm, ~ ||M - I||_F when that is small, so a tiny ||M - I|| needs that many more
+    digits (the translation part is relatively accurate at any size).
     """
     with mp.workdps(20):
-        d = fro(to_mp(a) - mp.eye(4))
+        d = fro(to_mp(a[:3, :3]) - mp.eye(3))
     if d == 0 or d > mp.mpf("1e-3"):
         return DPS
     return DPS + int(mp.ceil(-mp.log10(d))) + 5
@@ -402,7 +463,7 @@ def ref_log_batch(a: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------
-# Conditioning of exp (for the round-trip bounds)
+# Conditioning of G -> e^G (for the round-trip bounds)
 
 _BASIS_NORMS = (1.0, 1.0, 1.0, math.sqrt(2), math.sqrt(2), math.sqrt(2), math.sqrt(3))
 
@@ -425,44 +486,41 @@ def _basis_mp(k: int) -> mp.matrix:
     return e / mp.mpf(_BASIS_NORMS[k])
 
 
-def exp_jacobian_mp(x_mp: mp.matrix, dps: int = 25) -> mp.matrix:
-    """12x7 Jacobian of exp at X in sim(3) (orthonormal basis -> top 3 rows, Frobenius).
+def gamma_of(x: np.ndarray) -> mp.matrix:
+    """The exact 3x3 block of a float 4x4 matrix, as an mp matrix."""
+    return to_mp(np.asarray(x, dtype=np.float64)[:3, :3])
 
-    Column k is the top 3x4 part of Dexp(X)[E_k], the top-right block of
-    expm([[X, E_k], [0, X]]) (Van Loan's block identity). The translation scaling
-    identity is applied to X and E_k, and the scaled E_k is normalised (Dexp is
-    linear in E), so that mp.expm sees a matrix of moderate norm.
+
+def spectral_norm(m: mp.matrix) -> float:
+    """Largest singular value (25 digits)."""
+    with mp.workdps(25):
+        return float(max(mp.svd_r(m, compute_uv=False)))
+
+
+def block_exp_singular_values(g: mp.matrix) -> tuple[float, float]:
+    """(sigma_min, sigma_max) of the 9x4 Jacobian of G -> e^G on {lam I + Omega}.
+
+    Orthonormal basis hat3(e_i)/sqrt(2), I/sqrt(3) -> Frobenius; column k is the
+    top-right block of expm([[G, E_k], [0, G]]) (Van Loan). This is the part of
+    exp's Jacobian that does not involve the translation (the 3x3 block of exp(X)
+    depends on the 3x3 block of X only).
     """
-    with mp.workdps(dps):
-        c = _translation_scale(x_mp)
-        xs = x_mp.copy()
-        for i in range(3):
-            xs[i, 3] = xs[i, 3] / c
-        jac = mp.matrix(12, 7)
-        for k in range(7):
-            ek = _basis_mp(k)
+    with mp.workdps(25):
+        jac = mp.matrix(9, 4)
+        for k in range(4):
+            ek = _basis_mp(k + 3)
+            big = mp.matrix(6, 6)
             for i in range(3):
-                ek[i, 3] = ek[i, 3] / c
-            nrm = fro(ek)
-            big = mp.matrix(8, 8)
-            for i in range(4):
-                for j in range(4):
-                    big[i, j] = xs[i, j]
-                    big[i + 4, j + 4] = xs[i, j]
-                    big[i, j + 4] = ek[i, j] / nrm
+                for j in range(3):
+                    big[i, j] = g[i, j]
+                    big[i + 3, j + 3] = g[i, j]
+                    big[i, j + 3] = ek[i, j]
             d = mp.expm(big)
             for i in range(3):
-                for j in range(4):
-                    jac[4 * i + j, k] = d[i, j + 4] * nrm * (c if j == 3 else 1)
-        return jac
-
-
-def exp_singular_values(x_mp: mp.matrix) -> tuple[float, float]:
-    """(sigma_min, sigma_max) of ``exp_jacobian_mp(x_mp)``: exp's local stretch."""
-    with mp.workdps(25):
-        sv = mp.svd_r(exp_jacobian_mp(x_mp), compute_uv=False)
-        vals = [float(v) for v in sv]
-    return min(vals), max(vals)
+                for j in range(3):
+                    jac[3 * i + j, k] = d[i, j + 3]
+        sv = [float(v) for v in mp.svd_r(jac, compute_uv=False)]
+    return min(sv), max(sv)
 
 
 # ---------------------------------------------------------------------------
@@ -476,6 +534,13 @@ def record_error(quantity: str, regime: str, err: float) -> float:
     ulps = err / EPS
     ERROR_TABLE[(quantity, regime)].append(ulps)
     return ulps
+
+
+def record_ratio(quantity: str, regime: str, err: float, allowed: float) -> float:
+    """Remember err / allowed for a derived bound (<= 1 passes), as quantity + " /bound"."""
+    ratio = err / allowed if allowed > 0 else (0.0 if err == 0 else math.inf)
+    ERROR_TABLE[(quantity + " /bound", regime)].append(ratio)
+    return ratio
 
 
 # ---------------------------------------------------------------------------

@@ -18,24 +18,22 @@ from hypothesis import strategies as st
 from reference import (
     DPS,
     EPS,
+    check_close,
     describe_algebra,
     expm_4x4_mp,
     fro,
+    gamma_of,
     record_error,
     ref_exp_mp,
-    ref_v_matrix_mp,
-    rel_err,
     strict_call,
     to_mp,
+    v_from_gamma_mp,
 )
 from strategies import ALGEBRA_REGIMES, batch_shapes, hat_np, series_radius, sim3_algebra
 
 import simlie
 
 BOUND = 4 * EPS
-# Below this scale a block's entries are subnormal or close to it: float64 cannot
-# hold them to relative precision 2^-52, so the blockwise checks skip them.
-NORMAL_SCALE = 1e-290
 
 
 def _fail_msg(regime: str, idx: tuple, x: np.ndarray, err: float, what: str = "exp") -> str:
@@ -53,9 +51,9 @@ def test_exp_accuracy(regime: str, data: st.DataObject) -> None:
     assert isinstance(e, np.ndarray) and e.dtype == np.float64, type(e)
     assert e.shape == x.shape, (e.shape, x.shape)
     for idx in np.ndindex(x.shape[:-2]):
-        err = rel_err(e[idx], ref_exp_mp(x[idx]))
+        ok, err = check_close(e[idx], ref_exp_mp(x[idx]))
         record_error("exp normwise", regime, err)
-        assert err <= BOUND, _fail_msg(regime, idx, x[idx], err)
+        assert ok, _fail_msg(regime, idx, x[idx], err)
 
 
 @pytest.mark.parametrize("regime", ALGEBRA_REGIMES)
@@ -67,23 +65,20 @@ def test_exp_blocks(regime: str, data: st.DataObject) -> None:
     Rotation-scale block: ||E - e^G||_F <= 4 eps ||e^G||_F. Translation: t = V u, and
     ||t_hat - t|| <= 4 eps ||V||_F ||u||, the error of a V accurate to 4 ulps applied
     to u (||V||_F ||u|| >= ||V u||; the product itself may cancel, e.g. near
-    lam = 0, theta = 2 pi k where V is nearly singular).
+    lam = 0, theta = 2 pi k where V is nearly singular). Both + UNDERFLOW (subnormal
+    entries, e.g. e^-740 R).
     """
     x = data.draw(sim3_algebra(regime, shape=()), label="X")
     e = strict_call(simlie.exp, x)
     ref = ref_exp_mp(x)
+    ok, err = check_close(e[:3, :3], ref[0:3, 0:3])
+    record_error("exp block e^Gamma", regime, err)
+    assert ok, _fail_msg(regime, (), x, err, "exp 3x3 block")
     with mp.workdps(DPS):
-        blk_ref = ref[0:3, 0:3]
-        if fro(blk_ref) >= NORMAL_SCALE:
-            err = float(fro(to_mp(e[:3, :3]) - blk_ref) / fro(blk_ref))
-            record_error("exp block e^Gamma", regime, err)
-            assert err <= BOUND, _fail_msg(regime, (), x, err, "exp 3x3 block")
-        lam, w = x[0, 0], (x[2, 1], x[0, 2], x[1, 0])
-        scale = fro(ref_v_matrix_mp(w, lam)) * fro(to_mp(x[:3, 3]))
-        if scale >= NORMAL_SCALE:
-            err = float(fro(to_mp(e[:3, 3]) - ref[0:3, 3]) / scale)
-            record_error("exp translation", regime, err)
-            assert err <= BOUND, _fail_msg(regime, (), x, err, "exp translation (/|V||u|)")
+        scale = fro(v_from_gamma_mp(gamma_of(x))) * fro(to_mp(x[:3, 3]))
+    ok, err = check_close(e[:3, 3], ref[0:3, 3], scale=scale)
+    record_error("exp translation", regime, err)
+    assert ok, _fail_msg(regime, (), x, err, "exp translation (/|V||u|)")
     assert np.array_equal(e[3], [0.0, 0.0, 0.0, 1.0]), e[3]
 
 
@@ -147,9 +142,9 @@ def test_exp_rigid_motion(regime: str, data: st.DataObject) -> None:
     for i in range(3):
         x[i, i] = 0.0
     e = strict_call(simlie.exp, x)
-    err = rel_err(e, _se3_exp_mp(x))
+    ok, err = check_close(e, _se3_exp_mp(x))
     record_error("exp SE(3) vs Rodrigues", regime, err)
-    assert err <= BOUND, _fail_msg(regime, (), x, err, "exp (lam = 0) vs SE(3) formula")
+    assert ok, _fail_msg(regime, (), x, err, "exp (lam = 0) vs SE(3) formula")
     with mp.workdps(DPS):
         r = to_mp(e[:3, :3])
         orth = float(fro(r.T * r - mp.eye(3)))
@@ -219,9 +214,9 @@ def switch_point_tangent(name: str, k: int, direction: str) -> np.ndarray:
 @pytest.mark.parametrize(("name", "k", "direction"), _switch_cases())
 def test_exp_at_switch_points(name: str, k: int, direction: str) -> None:
     x = hat_np(switch_point_tangent(name, k, direction))
-    err = rel_err(strict_call(simlie.exp, x), ref_exp_mp(x))
+    ok, err = check_close(strict_call(simlie.exp, x), ref_exp_mp(x))
     record_error("exp normwise", f"switch {name[:3]}", err)
-    assert err <= BOUND, _fail_msg(f"{name} {k:+d} ulps {direction}", (), x, err)
+    assert ok, _fail_msg(f"{name} {k:+d} ulps {direction}", (), x, err)
 
 
 EDGE_TANGENTS = {
@@ -242,8 +237,8 @@ EDGE_TANGENTS = {
 @pytest.mark.parametrize("name", list(EDGE_TANGENTS))
 def test_exp_edge_cases(name: str) -> None:
     x = hat_np(np.array(EDGE_TANGENTS[name]))
-    err = rel_err(strict_call(simlie.exp, x), ref_exp_mp(x))
-    assert err <= BOUND, _fail_msg(name, (), x, err)
+    ok, err = check_close(strict_call(simlie.exp, x), ref_exp_mp(x))
+    assert ok, _fail_msg(name, (), x, err)
 
 
 @pytest.mark.parametrize(

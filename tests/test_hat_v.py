@@ -17,11 +17,12 @@ from hypothesis import strategies as st
 from reference import (
     DPS,
     EPS,
+    UNDERFLOW,
+    check_close,
     fro,
     record_error,
     ref_v_inverse_mp,
     ref_v_matrix_mp,
-    rel_err,
     strict_call,
     to_mp,
 )
@@ -117,9 +118,9 @@ def test_v_matrix_accuracy(regime: str, data: st.DataObject) -> None:
     v = strict_call(simlie.v_matrix, omega, lam)
     assert v.shape == (*xi.shape[:-1], 3, 3) and v.dtype == np.float64
     for idx in np.ndindex(xi.shape[:-1]):
-        err = rel_err(v[idx], ref_v_matrix_mp(omega[idx], lam[idx]))
+        ok, err = check_close(v[idx], ref_v_matrix_mp(omega[idx], lam[idx]))
         record_error("v_matrix", regime, err)
-        assert err <= BOUND, _msg("v_matrix", regime, idx, xi[idx], err)
+        assert ok, _msg("v_matrix", regime, idx, xi[idx], err)
 
 
 # V^-1 is what log needs (theta <= pi); large_theta includes lam = 0, theta = 2 pi k,
@@ -132,7 +133,8 @@ V_INVERSE_REGIMES = tuple(r for r in ALGEBRA_REGIMES if r != "large_theta")
 def test_v_inverse_accuracy(regime: str, data: st.DataObject) -> None:
     """V^-1 within 4 ulps of mp.inverse(V_ref), and V^-1 V = I to the derived bound
     ||W_hat V_hat - I||_F <= 8 eps (1 + 2 eps) ||W||_F ||V||_F (both factors 4-ulp
-    accurate; the product is formed exactly in mpmath)."""
+    accurate; the product is formed exactly in mpmath) + the UNDERFLOW terms
+    UNDERFLOW (||W||_F + ||V||_F), each doubled for the cross term bound."""
     xi = data.draw(sim3_tangent(regime, max_theta=math.pi), label="xi")
     omega, lam = _split(xi)
     w = strict_call(simlie.v_inverse, omega, lam)
@@ -141,12 +143,14 @@ def test_v_inverse_accuracy(regime: str, data: st.DataObject) -> None:
     for idx in np.ndindex(xi.shape[:-1]):
         v_ref = ref_v_matrix_mp(omega[idx], lam[idx])
         w_ref = ref_v_inverse_mp(omega[idx], lam[idx])
-        err = rel_err(w[idx], w_ref)
+        ok, err = check_close(w[idx], w_ref)
         record_error("v_inverse", regime, err)
-        assert err <= BOUND, _msg("v_inverse", regime, idx, xi[idx], err)
+        assert ok, _msg("v_inverse", regime, idx, xi[idx], err)
         with mp.workdps(DPS):
             prod = float(fro(to_mp(w[idx]) * to_mp(v[idx]) - mp.eye(3)))
-            allowed = float(8 * EPS * (1 + 2 * EPS) * fro(w_ref) * fro(v_ref))
+            allowed = float(8 * EPS * (1 + 2 * EPS) * fro(w_ref) * fro(v_ref)) + 2 * UNDERFLOW * (
+                float(fro(w_ref) + fro(v_ref))
+            )
         assert prod <= allowed, (
             _msg("v_inverse @ v_matrix - I", regime, idx, xi[idx], prod)
             + f"; allowed {allowed / EPS:.3g} ulps"
@@ -160,12 +164,12 @@ def test_v_at_switch_points(name: str, k: int, direction: str) -> None:
     """Both sides of each series switch, a few ulps apart, in the four directions."""
     xi = switch_point_tangent(name, k, direction)
     omega, lam = _split(xi)
-    err = rel_err(strict_call(simlie.v_matrix, omega, lam), ref_v_matrix_mp(omega, lam))
+    ok, err = check_close(strict_call(simlie.v_matrix, omega, lam), ref_v_matrix_mp(omega, lam))
     record_error("v_matrix", f"switch {name[:3]}", err)
-    assert err <= BOUND, _msg("v_matrix", f"{name} {k:+d} {direction}", (), xi, err)
-    err = rel_err(strict_call(simlie.v_inverse, omega, lam), ref_v_inverse_mp(omega, lam))
+    assert ok, _msg("v_matrix", f"{name} {k:+d} {direction}", (), xi, err)
+    ok, err = check_close(strict_call(simlie.v_inverse, omega, lam), ref_v_inverse_mp(omega, lam))
     record_error("v_inverse", f"switch {name[:3]}", err)
-    assert err <= BOUND, _msg("v_inverse", f"{name} {k:+d} {direction}", (), xi, err)
+    assert ok, _msg("v_inverse", f"{name} {k:+d} {direction}", (), xi, err)
 
 
 def test_v_at_zero_is_identity() -> None:

@@ -103,3 +103,53 @@ def test_inverse_times_jacobian_is_identity(shape: tuple[int, ...]) -> None:
     prod = right_jacobian_inverse(xi) @ right_jacobian(xi)
     assert prod.shape == (*shape, 7, 7)
     assert np.abs(prod - np.eye(7)).max() < 64 * EPS
+
+
+def _curvature_ref(xi: np.ndarray, eta: np.ndarray) -> list:
+    """(D J_r(xi)[eta]) eta from the derivative of sum (-ad)^k/(k+1)! (mpmath, 40 digits)."""
+
+    def minus_ad(v: np.ndarray) -> mp.matrix:
+        # -ad_v from the bracket of 4x4 matrices (as _series_mp).
+        def hat(a: list) -> mp.matrix:
+            u0, u1, u2, w0, w1, w2, lm = a
+            return mp.matrix(
+                [[lm, -w2, w1, u0], [w2, lm, -w0, u1], [-w1, w0, lm, u2], [0, 0, 0, 0]]
+            )
+
+        x = hat([mp.mpf(float(c)) for c in v])
+        cols = []
+        for k in range(7):
+            e = hat([mp.mpf(int(i == k)) for i in range(7)])
+            b = x * e - e * x
+            cols.append([b[0, 3], b[1, 3], b[2, 3], b[2, 1], b[0, 2], b[1, 0], b[0, 0]])
+        return mp.matrix([[-cols[j][i] for j in range(7)] for i in range(7)])
+
+    m, e = minus_ad(xi), minus_ad(eta)
+    ev = mp.matrix([mp.mpf(float(c)) for c in eta])
+    v, y = m * ev, e * ev
+    total = y / 2
+    for k in range(1, 200):
+        y = m * y + e * v
+        v = m * v
+        total += y / mp.factorial(k + 2)
+    return [total[i] for i in range(7)]
+
+
+@pytest.mark.parametrize("regime", REGIMES)
+def test_curvature_against_series(regime: str) -> None:
+    """The generated (D J_r[eta]) eta (second divided differences) vs the series; error
+    relative to |D J_r| |eta|^2 (the term can vanish, e.g. at eta = xi)."""
+    from simlie.interpolate import _curvature
+
+    rng = np.random.default_rng(100 + REGIMES.index(regime))
+    worst = 0.0
+    for _ in range(4):
+        xi, eta = _regime(regime, rng), rng.normal(size=7)
+        with mp.workdps(40):
+            ref = _curvature_ref(xi, eta)
+        got = _curvature(xi, eta)
+        scale = float(np.linalg.norm(eta) ** 2 * (1 + np.linalg.norm(xi[:3])))
+        err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True)) / scale
+        worst = max(worst, err / EPS)
+    print(f"{regime}: curvature {worst:.2f} (units of 2^-52 |eta|^2 (1 + |u|))")
+    assert worst <= 64, (regime, worst)

@@ -1,7 +1,17 @@
 """simlie.log against the mpmath reference (principal log of the nearest similarity).
 
-Away from theta = pi the bound is the package contract, ||log(A) - ref||_F /
-||ref||_F <= 4 * 2^-52, in every regime of ``strategies.GROUP_REGIMES``.
+Contract (normwise): ||log(A) - ref||_F <= 4 * 2^-52 ||ref||_F + UNDERFLOW in every
+regime of ``strategies.GROUP_REGIMES`` (UNDERFLOW = 16 * 2^-1074, see reference.py:
+subnormal entries cannot be relatively accurate).
+
+Blockwise claims (``test_log_blocks``; the normwise bound cannot see a block that is
+small next to the other one, e.g. a tiny Omega next to |u| = 1e300):
+* the 3x3 block G_hat = lam I + Omega within 4 ulps of ||G_ref||_F;
+* u_hat = V(G_hat)^-1 w to 4 ulps of ||V(G_hat)^-1||_F ||w||, i.e. the translation
+  consistent with the returned block. (Against u_ref it can differ by hundreds of
+  ulps of |u| when |lam| ~ 690: the rounding of lam itself, 0.5 ulp(690) ~ 6e-14,
+  enters V^-1 ~ e^-lam; normwise this is invisible next to |lam|.)
+The round trips are derived from these claims and exp's (test_exp_blocks).
 
 Near theta = pi (``test_log_near_pi``) the principal log is discontinuous: the
 rotations of angle pi - delta about n and about -n are 2 delta apart, their logs
@@ -26,17 +36,21 @@ from hypothesis import strategies as st
 from reference import (
     DPS,
     EPS,
+    UNDERFLOW,
+    block_exp_singular_values,
+    check_close,
     describe_algebra,
     describe_group,
-    exp_singular_values,
-    expm_4x4_mp,
     fro,
+    fro_diff,
+    gamma_of,
     record_error,
-    ref_exp_mp,
+    record_ratio,
     ref_log_details,
-    rel_err,
+    spectral_norm,
     strict_call,
     to_mp,
+    v_from_gamma_mp,
 )
 from strategies import (
     GROUP_REGIMES,
@@ -52,6 +66,9 @@ import simlie
 
 BOUND = 4 * EPS
 FLIP_WINDOW = 32 * EPS
+# First-order bounds (through a Jacobian) get this relative margin for the
+# neglected second-order term, which is O(eps) relative for these inputs.
+LINEARISATION = 1 + 1e-6
 NEAR_PI_REGIMES = ("near_pi", "exact_pi", "noisy_near_pi")
 FORWARD_REGIMES = tuple(r for r in GROUP_REGIMES if r not in NEAR_PI_REGIMES)
 
@@ -63,10 +80,14 @@ def _msg(regime: str, idx: tuple, a: np.ndarray, err: float, what: str = "log") 
     )
 
 
+def _omega(lg: np.ndarray) -> np.ndarray:
+    return np.array([lg[2, 1], lg[0, 2], lg[1, 0]])
+
+
 def _theta_mp(lg: np.ndarray) -> mp.mpf:
     """|omega| of a float log, exactly (mpmath)."""
     with mp.workdps(DPS):
-        return mp.sqrt(mp.fsum(mp.mpf(float(v)) ** 2 for v in (lg[2, 1], lg[0, 2], lg[1, 0])))
+        return mp.sqrt(mp.fsum(mp.mpf(float(v)) ** 2 for v in _omega(lg)))
 
 
 def _assert_log_structure(lg: np.ndarray, where: str) -> None:
@@ -77,12 +98,28 @@ def _assert_log_structure(lg: np.ndarray, where: str) -> None:
     """
     assert np.array_equal(lg[3], np.zeros(4)), f"{where}: bottom row {lg[3]}"
     assert lg[0, 0] == lg[1, 1] == lg[2, 2], f"{where}: diagonal {np.diag(lg)}"
-    blk = lg[:3, :3]
-    assert np.array_equal(blk - np.diag(np.diag(blk)), -(blk - np.diag(np.diag(blk))).T), (
-        f"{where}: off-diagonal part not skew: {blk.tolist()}"
-    )
+    off = lg[:3, :3] - np.diag(np.diag(lg[:3, :3]))
+    assert np.array_equal(off, -off.T), f"{where}: off-diagonal part not skew: {off.tolist()}"
     theta = _theta_mp(lg)
     assert theta <= mp.pi * (1 + 4 * EPS), f"{where}: theta = {theta} > pi"
+
+
+def _v_pair(lg: np.ndarray) -> tuple[mp.matrix, mp.matrix]:
+    """V(G_hat) and V(G_hat)^-1 at the exact float block of a returned log (50 digits)."""
+    with mp.workdps(DPS):
+        v = v_from_gamma_mp(gamma_of(lg))
+        return v, mp.inverse(v)
+
+
+def _assert_translation_consistent(lg: np.ndarray, a: np.ndarray, regime: str) -> None:
+    """u_hat = V(G_hat)^-1 w within 4 eps ||V(G_hat)^-1||_F ||w|| + UNDERFLOW."""
+    _, v_inv = _v_pair(lg)
+    with mp.workdps(DPS):
+        w = to_mp(a[:3, 3])
+        scale = fro(v_inv) * fro(w)
+        ok, err = check_close(lg[:3, 3], v_inv * w, scale=scale)
+    record_error("log translation (self)", regime, err)
+    assert ok, _msg(regime, (), a, err, "log translation vs V(G_hat)^-1 w")
 
 
 @pytest.mark.parametrize("regime", FORWARD_REGIMES)
@@ -94,17 +131,29 @@ def test_log_accuracy(regime: str, data: st.DataObject) -> None:
     assert lg.shape == a.shape, (lg.shape, a.shape)
     for idx in np.ndindex(a.shape[:-2]):
         _assert_log_structure(lg[idx], f"{regime} element {idx}")
-        ref = ref_log_details(a[idx])
-        err = rel_err(lg[idx], ref.L)
+        ok, err = check_close(lg[idx], ref_log_details(a[idx]).L)
         record_error("log normwise", regime, err)
-        assert err <= BOUND, _msg(regime, idx, a[idx], err)
+        assert ok, _msg(regime, idx, a[idx], err)
 
 
-def _backward_error(lg: np.ndarray, sim: mp.matrix) -> tuple[float, float]:
-    """(||expm(L_hat) - S||_F, ||S||_F) in mpmath; expm of the exact float L_hat."""
+@pytest.mark.parametrize("regime", [*FORWARD_REGIMES, "exact_pi"])
+@given(data=st.data())
+def test_log_blocks(regime: str, data: st.DataObject) -> None:
+    """The blockwise claims of the module docstring (exact_pi: sign of the result)."""
+    a = data.draw(sim3_group(regime, shape=()), label="A")
+    lg = strict_call(simlie.log, a)
+    ref = ref_log_details(a, axis_hint=_omega(lg))
+    ok, err = check_close(lg[:3, :3], ref.L[0:3, 0:3])
+    record_error("log block lam I + Omega", regime, err)
+    assert ok, _msg(regime, (), a, err, "log 3x3 block")
+    _assert_translation_consistent(lg, a, regime)
+
+
+def _block_backward(lg: np.ndarray, sim: mp.matrix) -> tuple[float, float]:
+    """(||expm(G_hat) - S_blk||_F, ||S_blk||_F) in mpmath."""
     with mp.workdps(DPS):
-        e = expm_4x4_mp(to_mp(lg))
-        return float(fro(e - sim)), float(fro(sim))
+        e = mp.expm(gamma_of(lg))
+        return float(fro(e - sim[0:3, 0:3])), float(fro(sim[0:3, 0:3]))
 
 
 @pytest.mark.parametrize("regime", ["near_pi", "noisy_near_pi"])
@@ -115,46 +164,42 @@ def test_log_near_pi(regime: str, data: st.DataObject) -> None:
     delta_ref = pi - theta_ref is that of the nearest similarity (mpmath). If
     delta_ref > FLIP_WINDOW: the 4-ulp forward bound. Otherwise the result must be
     either within 4 ulps of the reference, or the other branch: omega_hat . omega_ref
-    < 0 and backward error
-        ||exp(L_hat) - S||_F <= 4 eps (sigma_max ||L_hat||_F + ||S||_F)
-                                + sqrt(2) s (delta_ref + FLIP_WINDOW),
-    i.e. L_hat is a 4-ulp-accurate log of a similarity whose rotation differs from
-    S's by an angle of at most delta_ref + FLIP_WINDOW (each side of pi), where
-    ||R_eps - I||_F = 2 sqrt(2) sin(eps/2) <= sqrt(2) eps for a rotation by eps.
-    sigma_max is the largest singular value of exp's Jacobian at L_hat.
+    < 0 and the block a 4-ulp-accurate log of a similarity whose rotation differs
+    from S's by an angle of at most delta_ref + FLIP_WINDOW:
+        ||e^G_hat - S_blk||_F <= 4 eps sigma_max ||G_hat||_F + sqrt(2) s (delta_ref
+                                 + FLIP_WINDOW) + UNDERFLOW,
+    with ||R_eps - I||_F = 2 sqrt(2) sin(eps/2) <= sqrt(2) eps for a rotation by eps
+    and sigma_max the largest singular value of G -> e^G at G_hat. In every case the
+    translation is consistent with the returned block.
     """
     a = data.draw(sim3_group(regime, shape=()), label="A")
     lg = strict_call(simlie.log, a)
     _assert_log_structure(lg, regime)
+    _assert_translation_consistent(lg, a, regime)
     ref = ref_log_details(a, axis_hint=_omega(lg))
     with mp.workdps(DPS):
         delta_ref = float(mp.pi - ref.theta)
-    err = rel_err(lg, ref.L)
+        s = float(mp.exp(ref.lam))
+    ok, err = check_close(lg, ref.L)
     in_window = delta_ref <= FLIP_WINDOW
     record_error("log normwise", regime + (" window" if in_window else ""), err)
-    if not in_window or err <= BOUND:
-        assert err <= BOUND, _msg(f"{regime} (delta_ref = {delta_ref:.3g})", (), a, err)
+    if not in_window or ok:
+        assert ok, _msg(f"{regime} (delta_ref = {delta_ref:.3g})", (), a, err)
         return
     with mp.workdps(DPS):
-        w_hat = to_mp(_omega(lg))
-        dot = mp.fsum(w_hat[i] * ref.omega[i] for i in range(3))
-        s = float(mp.exp(ref.lam))
-    assert dot < 0, _msg(
-        f"{regime} window, not a branch flip (delta_ref={delta_ref:.3g})", (), a, err
-    )
-    back, s_norm = _backward_error(lg, ref.S)
-    _, smax = exp_singular_values(to_mp(lg))
-    l_norm = float(fro(to_mp(lg)))
-    allowed = 4 * EPS * (smax * l_norm + s_norm) + math.sqrt(2) * s * (delta_ref + FLIP_WINDOW)
-    record_error("log backward (flip)", regime + " window", back / s_norm)
+        dot = mp.fsum(mp.mpf(float(c)) * ref.omega[i] for i, c in enumerate(_omega(lg)))
+    assert dot < 0, _msg(f"{regime} window, not a branch flip (delta={delta_ref:.3g})", (), a, err)
+    back, s_norm = _block_backward(lg, ref.S)
+    _, smax = block_exp_singular_values(gamma_of(lg))
+    with mp.workdps(DPS):
+        g_norm = float(fro(gamma_of(lg)))
+    flip = math.sqrt(2) * s * (delta_ref + FLIP_WINDOW)
+    allowed = LINEARISATION * 4 * EPS * smax * g_norm + flip + UNDERFLOW
+    record_ratio("log block backward (flip)", regime + " window", back, allowed)
     assert back <= allowed, (
-        f"near_pi flip: backward error {back / s_norm / EPS:.3g} ulps of ||S|| > allowed "
-        f"{allowed / s_norm / EPS:.3g}; delta_ref = {delta_ref:.3g}; A = {a.tolist()!r}"
+        f"{regime} flip: block backward error {back / s_norm / EPS:.3g} ulps of ||S_blk|| > "
+        f"allowed {allowed / s_norm / EPS:.3g}; delta_ref = {delta_ref:.3g}; A = {a.tolist()!r}"
     )
-
-
-def _omega(lg: np.ndarray) -> np.ndarray:
-    return np.array([lg[2, 1], lg[0, 2], lg[1, 0]])
 
 
 @given(data=st.data())
@@ -162,68 +207,68 @@ def test_log_exact_pi(data: st.DataObject) -> None:
     """A half-turn (quaternion scalar part exactly 0, so the float block is exactly
     symmetric and its polar factor a rotation by exactly pi): both axis signs give
     valid principal logs. The reference takes the sign of the returned axis, and the
-    4-ulp bound applies to that log; the returned angle is pi to rounding."""
+    4-ulp bound applies to that log."""
     a = data.draw(sim3_group("exact_pi", shape=()), label="A")
     lg = strict_call(simlie.log, a)
     _assert_log_structure(lg, "exact_pi")
-    ref = ref_log_details(a, axis_hint=_omega(lg))
-    err = rel_err(lg, ref.L)
+    ok, err = check_close(lg, ref_log_details(a, axis_hint=_omega(lg)).L)
     record_error("log normwise", "exact_pi", err)
-    assert err <= BOUND, _msg("exact_pi", (), a, err)
+    assert ok, _msg("exact_pi", (), a, err)
 
 
-def _assert_roundtrip_group(a, lg, back, sim, regime, extra: float = 0.0) -> None:
-    """||exp(log A) - A||_F <= ||A - S|| + 4 eps (sigma_max ||L|| + ||S||) + extra."""
-    _, smax = exp_singular_values(to_mp(lg))
-    with mp.workdps(DPS):
-        am = to_mp(a)
-        dist = float(fro(am - sim))
-        err = float(fro(to_mp(back) - am))
-        a_norm = float(fro(am))
-        l_norm = float(fro(to_mp(lg)))
-    allowed = dist + 4 * EPS * (smax * l_norm + float(fro(sim))) + extra
-    record_error("exp(log A) vs A", regime, err / a_norm)
-    assert err <= allowed, (
-        f"exp(log A): regime {regime}: error {err / a_norm / EPS:.3g} ulps of ||A||, allowed "
-        f"{allowed / a_norm / EPS:.3g} (sigma_max = {smax:.3g}, ||A - S|| = {dist:.3g}); "
-        f"{describe_group(a)}; A = {a.tolist()!r}"
-    )
+# ---------------------------------------------------------------------------
+# round trips
 
 
-def _assert_roundtrip_group(a, lg, back, sim, regime, extra: float = 0.0) -> None:
-    """||exp(log A) - A||_F <= ||A - S||_F + 4 eps (sigma_max ||L_hat||_F + ||S||_F) + extra.
+def _assert_exp_of_log(
+    a: np.ndarray, lg: np.ndarray, back: np.ndarray, ref, regime: str, flip: float = 0.0
+) -> None:
+    """exp(log A) ~ A, blockwise, from the component claims (A_hat = exp(L_hat)):
 
-    exp(L_hat) - A = [fl(exp(L_hat)) - exp(L_hat)] + [exp(L_hat) - exp(L*)] + [S - A]
-    with L* = log S: the float exp adds 4 eps ||exp L_hat|| (~ ||S||), a 4-ulp
-    accurate log moves exp by at most sigma_max 4 eps ||L*|| (first order; sigma_max
-    of exp's Jacobian, taken at L_hat), and A differs from its nearest similarity S.
+    block:  ||A_hat_blk - A_blk|| <= ||A_blk - S_blk|| + 4 eps sigma_max ||G|| (log's
+            block claim through G -> e^G, first order) + 4 eps ||e^G_hat|| (exp's
+            block claim) + flip + 2 UNDERFLOW, ||G|| = max(||G_ref||, ||G_hat||);
+    translation (exact): A_hat_t - w = e_exp + V(G_hat) e_log with ||e_exp|| <=
+            4 eps ||V(G_hat)||_F ||u_hat|| + UNDERFLOW and ||e_log|| <= 4 eps
+            ||V(G_hat)^-1||_F ||w|| + UNDERFLOW (exp's and log's translation claims).
+    ``flip``: sqrt(2) s (delta_ref + FLIP_WINDOW) inside the flip window near pi.
     """
-    _, smax = exp_singular_values(to_mp(lg))
+    g_hat = gamma_of(lg)
+    _, smax = block_exp_singular_values(g_hat)
+    v, v_inv = _v_pair(lg)
     with mp.workdps(DPS):
         am = to_mp(a)
-        dist = float(fro(am - sim))
-        err = float(fro(to_mp(back) - am))
-        a_norm = float(fro(am))
-        l_norm = float(fro(to_mp(lg)))
-        s_norm = float(fro(sim))
-    allowed = dist + 4 * EPS * (smax * l_norm + s_norm) + extra
-    record_error("exp(log A) vs A", regime, err / a_norm)
-    assert err <= allowed, (
-        f"exp(log A): regime {regime}: error {err / a_norm / EPS:.3g} ulps of ||A||, allowed "
-        f"{allowed / a_norm / EPS:.3g} (sigma_max = {smax:.3g}, ||A - S|| = {dist:.3g}); "
-        f"{describe_group(a)}; A = {a.tolist()!r}"
+        dist = float(fro(am[0:3, 0:3] - ref.S[0:3, 0:3]))
+        g_norm = float(max(fro(g_hat), fro(ref.L[0:3, 0:3])))
+        e_norm = float(fro(mp.expm(g_hat)))
+        err_b = float(fro_diff(back[:3, :3], am[0:3, 0:3]))
+        err_t = float(fro_diff(back[:3, 3], am[0:3, 3]))
+        blk_norm = float(fro(am[0:3, 0:3]))
+        w_norm = float(fro(am[0:3, 3]))
+        u_norm = float(fro(to_mp(lg[:3, 3])))
+        v_fro, v_inv_fro = float(fro(v)), float(fro(v_inv))
+    v_2 = spectral_norm(v)
+    allowed_b = (
+        dist + LINEARISATION * 4 * EPS * smax * g_norm + 4 * EPS * e_norm + flip + 2 * UNDERFLOW
+    )
+    allowed_t = 4 * EPS * (v_fro * u_norm + v_2 * v_inv_fro * w_norm) + UNDERFLOW * (1 + v_2)
+    record_ratio("exp(log A) block", regime, err_b, allowed_b)
+    record_ratio("exp(log A) translation", regime, err_t, allowed_t)
+    detail = f"{describe_group(a)}; A = {a.tolist()!r}"
+    assert err_b <= allowed_b, (
+        f"exp(log A) block: regime {regime}: {err_b / blk_norm / EPS:.3g} ulps of ||A_blk||, "
+        f"allowed {allowed_b / blk_norm / EPS:.3g} (sigma_max = {smax:.3g}); {detail}"
+    )
+    assert err_t <= allowed_t, (
+        f"exp(log A) translation: regime {regime}: error {err_t:.3g}, allowed {allowed_t:.3g} "
+        f"(|w| = {w_norm:.3g}, |V| = {v_2:.3g}); {detail}"
     )
 
 
 @pytest.mark.parametrize("regime", GROUP_REGIMES)
 @given(data=st.data())
 def test_exp_of_log(regime: str, data: st.DataObject) -> None:
-    """exp(log(A)) ~ A, with the derived bound of ``_assert_roundtrip_group``.
-
-    Near pi, inside the flip window, the other branch is a log of a rotation up to
-    delta_ref + FLIP_WINDOW away (see test_log_near_pi): sqrt(2) s (delta_ref +
-    FLIP_WINDOW) is added there. At an exact half-turn any sign is valid (no term).
-    """
+    """exp(log(A)) ~ A, with the derived bound of ``_assert_exp_of_log``."""
     a = data.draw(sim3_group(regime, shape=()), label="A")
     lg = strict_call(simlie.log, a)
     back = strict_call(simlie.exp, lg)
@@ -231,10 +276,8 @@ def test_exp_of_log(regime: str, data: st.DataObject) -> None:
     with mp.workdps(DPS):
         delta_ref = float(mp.pi - ref.theta)
         s = float(mp.exp(ref.lam))
-    extra = 0.0
-    if delta_ref <= FLIP_WINDOW:
-        extra = math.sqrt(2) * s * (delta_ref + FLIP_WINDOW)
-    _assert_roundtrip_group(a, lg, back, ref.S, regime, extra)
+    flip = math.sqrt(2) * s * (delta_ref + FLIP_WINDOW) if delta_ref <= FLIP_WINDOW else 0.0
+    _assert_exp_of_log(a, lg, back, ref, regime, flip)
 
 
 ROUNDTRIP_ALGEBRA = (
@@ -255,31 +298,49 @@ ROUNDTRIP_ALGEBRA = (
 def test_log_of_exp(regime: str, data: st.DataObject) -> None:
     """log(exp(X)) ~ X for theta < pi (theta <= 3, or pi - theta >= 1e-10 near pi).
 
-    Derived bound: A_hat = exp(X) in float64 differs from exp(X) by dA (measured in
-    mpmath). The log of the nearest similarity has derivative J^+ (J = exp's
-    Jacobian at X; the nearest-point projection is orthogonal to first order), so
-    ||log(A_hat) - X||_F <= ||dA||_F / sigma_min, and log adds its own 4 ulps:
-        ||L_hat - X||_F <= ||dA||_F / sigma_min + 4 eps (||X||_F + ||dA||_F / sigma_min).
+    From the component claims (A_hat = exp(X) in float64, L_hat = log(A_hat)):
+    block (first order): the 3x3 block of A_hat is within d = 4 eps ||e^G||_F +
+        UNDERFLOW of e^G (exp's block claim); log's block moves by at most
+        d / sigma_min (sigma_min of G -> e^G at G = G_X), and log adds 4 ulps:
+        ||G_hat - G_X|| <= d / sigma_min + 4 eps (||G_X|| + d / sigma_min) + UNDERFLOW;
+    translation (exact): u_hat - u_X = V(G_hat)^-1 [e_exp + (V(G_X) - V(G_hat)) u_X]
+        + e_log, with e_exp, e_log as in ``_assert_exp_of_log`` and the middle term
+        computed in mpmath at the returned G_hat.
+    lam < -708 is left out: e^lam R is then subnormal, not a similarity to float64
+    precision, and log rightly rejects it.
     """
     max_theta = math.pi - 1e-10 if regime == "near_pi" else 3.0
     xi = data.draw(sim3_tangent(regime, shape=(), max_theta=max_theta), label="xi")
+    assume(xi[6] >= -708.0)
     x = hat_np(xi)
     a_hat = strict_call(simlie.exp, x)
     lg = strict_call(simlie.log, a_hat)
-    xm = to_mp(x)
-    smin, _ = exp_singular_values(xm)
-    ref_a = ref_exp_mp(x)
+    g_x = gamma_of(x)
+    smin, _ = block_exp_singular_values(g_x)
+    v_hat, v_hat_inv = _v_pair(lg)
     with mp.workdps(DPS):
-        da = float(fro(to_mp(a_hat) - ref_a))
-        x_norm = float(fro(xm))
-        err = float(fro(to_mp(lg) - xm))
-    allowed = da / smin + 4 * EPS * (x_norm + da / smin)
-    rel = err / x_norm if x_norm > 0 else (0.0 if err == 0 else math.inf)
-    record_error("log(exp X) vs X", regime, rel)
-    assert err <= allowed, (
-        f"log(exp X): regime {regime}: |L - X| = {err:.3g} > allowed {allowed:.3g} "
-        f"(|X| = {x_norm:.3g}, |dA| = {da:.3g}, sigma_min = {smin:.3g}); "
-        f"{describe_algebra(x)}; X = {x.tolist()!r}"
+        v_x = v_from_gamma_mp(g_x)
+        u_x = to_mp(x[:3, 3])
+        d = 4 * EPS * float(fro(mp.expm(g_x))) + UNDERFLOW
+        g_norm = float(fro(g_x))
+        err_b = float(fro_diff(lg[:3, :3], g_x))
+        err_t = float(fro_diff(lg[:3, 3], u_x))
+        coupling = float(fro((v_x - v_hat) * u_x))
+        e_exp = 4 * EPS * float(fro(v_x) * fro(u_x)) + UNDERFLOW
+        e_log = 4 * EPS * float(fro(v_hat_inv) * fro(to_mp(a_hat[:3, 3]))) + UNDERFLOW
+    moved = LINEARISATION * d / smin
+    allowed_b = moved + 4 * EPS * (g_norm + moved) + UNDERFLOW
+    allowed_t = spectral_norm(v_hat_inv) * (e_exp + coupling) + e_log
+    record_ratio("log(exp X) block", regime, err_b, allowed_b)
+    record_ratio("log(exp X) translation", regime, err_t, allowed_t)
+    detail = f"{describe_algebra(x)}; X = {x.tolist()!r}"
+    assert err_b <= allowed_b, (
+        f"log(exp X) block: regime {regime}: |G_hat - G| = {err_b:.3g} > allowed "
+        f"{allowed_b:.3g} (|G| = {g_norm:.3g}, sigma_min = {smin:.3g}); {detail}"
+    )
+    assert err_t <= allowed_t, (
+        f"log(exp X) translation: regime {regime}: |u_hat - u| = {err_t:.3g} > allowed "
+        f"{allowed_t:.3g} (coupling {coupling:.3g}); {detail}"
     )
 
 
@@ -296,11 +357,9 @@ def test_log_batch_matches_elementwise(shape: tuple[int, ...], data: st.DataObje
     for idx in np.ndindex(shape):
         single = strict_call(simlie.log, a[idx])
         assert single.shape == (4, 4)
-        with mp.workdps(DPS):
-            ref = to_mp(single)
-            den = fro(ref)
-            diff = float(fro(to_mp(lg[idx]) - ref) / den) if den > 0 else float(fro(to_mp(lg[idx])))
-        assert diff <= 2 * BOUND, f"{regime} element {idx}: batch vs single {diff / EPS:.3g} ulps"
+        # both within 4 ulps (+ UNDERFLOW) of the same reference: 8 ulps apart at most
+        ok, diff = check_close(lg[idx], to_mp(single), ulps=8)
+        assert ok, f"{regime} element {idx}: batch vs single {diff / EPS:.3g} ulps"
 
 
 def test_log_of_identity_is_zero() -> None:
@@ -323,9 +382,9 @@ def test_log_at_switch_points(name: str, k: int, direction: str) -> None:
     q0, sv = math.cos(theta / 2), math.sin(theta / 2)
     a = group_matrix(q0, tuple(sv * axis), float(xi[6]), tuple(xi[:3]))
     lg = strict_call(simlie.log, a)
-    err = rel_err(lg, ref_log_details(a).L)
+    ok, err = check_close(lg, ref_log_details(a).L)
     record_error("log normwise", f"switch {name[:3]}", err)
-    assert err <= BOUND, _msg(f"{name} {k:+d} ulps {direction}", (), a, err)
+    assert ok, _msg(f"{name} {k:+d} ulps {direction}", (), a, err)
 
 
 LOG_EDGE_CASES = {
@@ -349,9 +408,13 @@ def test_log_edge_cases(name: str) -> None:
     a = group_matrix(math.cos(theta / 2), qv, lam, w)
     lg = strict_call(simlie.log, a)
     _assert_log_structure(lg, name)
-    err = rel_err(lg, ref_log_details(a).L)
+    ref = ref_log_details(a)
+    ok, err = check_close(lg, ref.L)
     record_error("log normwise", "edge cases", err)
-    assert err <= BOUND, _msg(name, (), a, err)
+    assert ok, _msg(name, (), a, err)
+    ok, err = check_close(lg[:3, :3], ref.L[0:3, 0:3])
+    assert ok, _msg(name, (), a, err, "log 3x3 block")
+    _assert_translation_consistent(lg, a, "edge cases")
 
 
 @given(data=st.data())
@@ -382,7 +445,7 @@ def test_log_of_coordinate_half_turns(i: int, lam: float) -> None:
     a[:3, 3] = [0.5, -2.0, 1.0]
     lg = strict_call(simlie.log, a)
     _assert_log_structure(lg, f"half-turn about e_{i}")
-    err = rel_err(lg, ref_log_details(a, axis_hint=_omega(lg)).L)
-    assert err <= BOUND, _msg(f"half-turn e_{i}", (), a, err)
-    back = strict_call(simlie.exp, lg)
-    _assert_roundtrip_group(a, lg, back, to_mp(a), "coordinate half-turn")
+    ref = ref_log_details(a, axis_hint=_omega(lg))
+    ok, err = check_close(lg, ref.L)
+    assert ok, _msg(f"half-turn e_{i}", (), a, err)
+    _assert_exp_of_log(a, lg, strict_call(simlie.exp, lg), ref, "coordinate half-turn")

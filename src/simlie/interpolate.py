@@ -28,7 +28,6 @@ Velocities are *body* velocities, the 7-vector of ``c(t)^-1 dc/dt`` (in sim(3), 
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -61,8 +60,6 @@ Method = Literal["c2", "paper", "principal"]
 EndCondition = Literal["natural", "clamped", "acceleration"]
 
 _EPS = float(np.finfo(np.float64).eps)
-#: Taylor degree of phi on matrices of infinity norm <= 1/2: tail < 2^-1 / 20! ~ 1e-19.
-_PHI_DEGREE = 18
 
 
 # ---------------------------------------------------------------------------
@@ -107,35 +104,6 @@ def _hat3(w: FloatArray) -> FloatArray:
     w0, w1, w2 = w[..., 0], w[..., 1], w[..., 2]
     rows = [[z, -w2, w1], [w2, z, -w0], [-w1, w0, z]]
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
-
-
-def _phi_dual(z: FloatArray, e: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``phi(Z)`` and its Frechet derivative ``Dphi(Z)[E]``, ``phi(x) = (e^x - 1)/x``.
-
-    Taylor series of degree ``_PHI_DEGREE`` on ``Z / 2^s`` (infinity norm <= 1/2), then
-    ``s`` doublings ``phi(2W) = phi(W) (I + e^W) / 2``, ``e^(2W) = (e^W)^2``, all on dual
-    matrices ``Z + eps E`` (so the derivative is exact to rounding, not a difference).
-    """
-    norm = np.abs(z).sum(axis=-1).max(axis=-1)
-    s = np.maximum(0, np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.5))).astype(int)
-    smax = int(s.max()) if s.size else 0
-    scale = np.ldexp(1.0, -s)[..., None, None]
-    zs, es = z * scale, e * scale
-    eye = np.broadcast_to(np.eye(z.shape[-1]), z.shape)
-    pa = eye / math.factorial(_PHI_DEGREE + 1)
-    pb = np.zeros_like(z)
-    for k in range(_PHI_DEGREE - 1, -1, -1):
-        pa, pb = eye / math.factorial(k + 1) + zs @ pa, zs @ pb + es @ pa
-    ea, eb = eye + zs @ pa, zs @ pb + es @ pa
-    for level in range(smax, 0, -1):
-        # Only the elements scaled by at least 2^-level are doubled at this pass.
-        m = (s >= level)[..., None, None]
-        na = pa @ (eye + ea) / 2
-        nb = (pb @ (eye + ea) + pa @ eb) / 2
-        ea2, eb2 = ea @ ea, ea @ eb + eb @ ea
-        pa, pb = np.where(m, na, pa), np.where(m, nb, pb)
-        ea, eb = np.where(m, ea2, ea), np.where(m, eb2, eb)
-    return pa, pb
 
 
 def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
@@ -190,21 +158,20 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
     return _generated_jacobian(xi, inverse=True)
 
 
-def _jacobian_dual(p: FloatArray, dp: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``J_r(p)`` and ``D J_r(p)[dp]``, (..., 7, 7).
-
-    ``ad(u/c, omega, lam) = D^-1 ad(u, omega, lam) D`` with ``D = diag(c I_3, I_3, 1)``, so
-    the translation is scaled by a power of two ``c ~ max(1, |u|)`` first: the Taylor
-    scaling then depends on ``|lam| + theta`` only, not on the size of the translation.
-    """
-    size = np.max(np.abs(p[..., :3]), axis=-1)
-    c = np.ldexp(1.0, np.maximum(0, np.ceil(np.log2(np.maximum(size, 1.0)))).astype(int))
-    d = np.ones((*p.shape[:-1], 7))
-    d[..., :3] = c[..., None]
-    ps, dps = p / d, dp / d
-    jac, djac = _phi_dual(-ad_matrix(ps), -ad_matrix(dps))
-    conj = d[..., :, None] / d[..., None, :]
-    return jac * conj, djac * conj
+def _curvature(p: FloatArray, dp: FloatArray) -> FloatArray:
+    """``(D J_r(p)[dp]) dp``, (..., 7): generated closed form (second divided differences of
+    phi in the spectral basis, ``derivations/jacobians.py``, ``curvature_kernels``)."""
+    flat = np.ascontiguousarray(p.reshape(-1, 7).T)
+    eta = np.ascontiguousarray(np.broadcast_to(dp, p.shape).reshape(-1, 7).T)
+    theta, _ = norm3(flat[3], flat[4], flat[5])
+    with np.errstate(over="ignore", invalid="ignore"):
+        coefs = _kj.sim3_curvature_coefficients(theta, flat[6])
+        args = [*flat[:6], theta, *coefs, *eta]
+        parts = _kj.sim3_right_jacobian_curvature(*args)
+    out = np.zeros((flat.shape[1], 7))
+    for k, e in enumerate(parts):
+        out[:, k] = e
+    return out.reshape(p.shape)
 
 
 def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -212,18 +179,16 @@ def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArra
 
     ``v = J_r(P) P'`` and ``a = J_r(P) P'' + (D J_r(P)[P']) P'``.
     """
+    p, dp, ddp = np.broadcast_arrays(p, dp, ddp)
     jac = right_jacobian(p)
-    _, djac = _jacobian_dual(p, dp)
     v = np.einsum("...ij,...j->...i", jac, dp)
-    a = np.einsum("...ij,...j->...i", jac, ddp) + np.einsum("...ij,...j->...i", djac, dp)
+    a = np.einsum("...ij,...j->...i", jac, ddp) + _curvature(p, dp)
     return v, a
 
 
 def _nonlinear_term(r: FloatArray, q: FloatArray) -> FloatArray:
     """``(D J_r(r)[q]) q``: the acceleration term of a chart velocity q at chart point r."""
-    _, djac = _jacobian_dual(r, q)
-    out: FloatArray = np.einsum("...ij,...j->...i", djac, q)
-    return out
+    return _curvature(r, q)
 
 
 # ---------------------------------------------------------------------------
@@ -869,7 +834,7 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     -----
     The one-sided limits are the two neighbouring pieces evaluated at the knot, with body
     velocity ``J_r(P) P'`` and acceleration ``J_r(P) P'' + (D J_r(P)[P']) P'`` in closed
-    (Taylor + doubling) form; no finite differences.
+    (generated spectral) form; no finite differences.
 
     Examples
     --------
