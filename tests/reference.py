@@ -492,9 +492,12 @@ def gamma_of(x: np.ndarray) -> mp.matrix:
 
 
 def spectral_norm(m: mp.matrix) -> float:
-    """Largest singular value (25 digits)."""
+    """Largest singular value (25 digits), as the square root of the largest eigenvalue of
+    m^T m: mpmath's symmetric eigensolver, unlike its ``svd_r``, has not been seen to fail
+    to converge (``svd_r`` did, on a noisy near-identity block)."""
     with mp.workdps(25):
-        return float(max(mp.svd_r(m, compute_uv=False)))
+        eig = mp.eigsy(m.T * m, eigvals_only=True)
+        return float(mp.sqrt(max(max(eig), 0)))
 
 
 def block_exp_singular_values(g: mp.matrix) -> tuple[float, float]:
@@ -519,7 +522,8 @@ def block_exp_singular_values(g: mp.matrix) -> tuple[float, float]:
             for i in range(3):
                 for j in range(3):
                     jac[3 * i + j, k] = d[i, j + 3]
-        sv = [float(v) for v in mp.svd_r(jac, compute_uv=False)]
+        eig = mp.eigsy(jac.T * jac, eigvals_only=True)  # see spectral_norm: not svd_r
+        sv = [float(mp.sqrt(max(v, 0))) for v in eig]
     return min(sv), max(sv)
 
 
