@@ -28,6 +28,7 @@ from derivations.common import lam as LAM
 from derivations.common import theta as THETA
 from derivations.rodrigues import rodrigues_coefficients
 from derivations.theorem43 import paper_v_coefficients
+from simlie.sim3 import hat3
 
 
 def _lambdify(expr: sp.Expr) -> Callable[..., np.ndarray]:
@@ -36,18 +37,6 @@ def _lambdify(expr: sp.Expr) -> Callable[..., np.ndarray]:
 
 _A, _B = (_lambdify(e) for e in rodrigues_coefficients())
 _VA, _VB, _VC = (_lambdify(e) for e in paper_v_coefficients())
-
-
-def _hat3(w: np.ndarray) -> np.ndarray:
-    z = np.zeros(w.shape[:-1])
-    return np.stack(
-        [
-            np.stack([z, -w[..., 2], w[..., 1]], -1),
-            np.stack([w[..., 2], z, -w[..., 0]], -1),
-            np.stack([-w[..., 1], w[..., 0], z], -1),
-        ],
-        -2,
-    )
 
 
 def _paper_coefficients(lam: np.ndarray, th: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -67,7 +56,7 @@ def baseline_exp(x: np.ndarray) -> np.ndarray:
     lam, u = x[..., 0, 0], x[..., :3, 3]
     th = np.linalg.norm(w, axis=-1)
     rod_a, rod_b, a, b, c = _paper_coefficients(lam, th)
-    om = _hat3(w)
+    om = hat3(w)
     om2 = om @ om
     eye = np.eye(3)
     r = eye + rod_a[..., None, None] * om + rod_b[..., None, None] * om2

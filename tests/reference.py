@@ -234,13 +234,17 @@ def ref_exp_mp_batch(x: np.ndarray) -> np.ndarray:
     return _map_batch(ref_exp_mp, np.asarray(x, dtype=np.float64), 2)
 
 
-def ref_exp_batch(x: np.ndarray) -> np.ndarray:
-    """``ref_exp`` over the leading dims of ``x (..., 4, 4)``."""
-    refs = ref_exp_mp_batch(x)
-    out = np.empty(np.shape(x), dtype=np.float64)
+def _rounded(refs: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """An object array of mp matrices, rounded to float64 into ``shape``."""
+    out = np.empty(shape, dtype=np.float64)
     for idx in np.ndindex(refs.shape):
         out[idx] = to_float(refs[idx])
     return out
+
+
+def ref_exp_batch(x: np.ndarray) -> np.ndarray:
+    """``ref_exp`` over the leading dims of ``x (..., 4, 4)``."""
+    return _rounded(ref_exp_mp_batch(x), np.shape(x))
 
 
 # ---------------------------------------------------------------------------
@@ -455,11 +459,7 @@ def ref_log_mp_batch(a: np.ndarray) -> np.ndarray:
 
 def ref_log_batch(a: np.ndarray) -> np.ndarray:
     """``ref_log`` over the leading dims of ``a (..., 4, 4)``."""
-    refs = ref_log_mp_batch(a)
-    out = np.empty(np.shape(a), dtype=np.float64)
-    for idx in np.ndindex(refs.shape):
-        out[idx] = to_float(refs[idx])
-    return out
+    return _rounded(ref_log_mp_batch(a), np.shape(a))
 
 
 # ---------------------------------------------------------------------------

@@ -45,7 +45,7 @@ from simlie._errors_interp import (
 from simlie._generated import sim3_jacobians as _kj
 from simlie._precise import norm3
 from simlie._validate import FloatArray, as_float_array
-from simlie.sim3 import DEFAULT_TOL, exp, hat, log, v_inverse, vee
+from simlie.sim3 import DEFAULT_TOL, exp, hat, hat3, log, v_inverse, vee
 
 __all__ = [
     "SimSpline",
@@ -91,19 +91,12 @@ def ad_matrix(xi: Any) -> FloatArray:
     v = np.asarray(xi, dtype=np.float64)
     u, w, lam = v[..., :3], v[..., 3:6], v[..., 6]
     out = np.zeros((*v.shape[:-1], 7, 7))
-    hw = _hat3(w)
+    hw = hat3(w)
     out[..., :3, :3] = hw + lam[..., None, None] * np.eye(3)
-    out[..., :3, 3:6] = _hat3(u)
+    out[..., :3, 3:6] = hat3(u)
     out[..., :3, 6] = -u
     out[..., 3:6, 3:6] = hw
     return out
-
-
-def _hat3(w: FloatArray) -> FloatArray:
-    z = np.zeros(w.shape[:-1])
-    w0, w1, w2 = w[..., 0], w[..., 1], w[..., 2]
-    rows = [[z, -w2, w1], [w2, z, -w0], [-w1, w0, z]]
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
 def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:

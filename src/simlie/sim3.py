@@ -72,14 +72,17 @@ def hat(xi: Any) -> FloatArray:
            [ 0. ,  0. ,  0. ,  0. ]])
     """
     v = as_float_array(xi, (7,), "xi")
-    u0, u1, u2, w0, w1, w2, lam = np.moveaxis(v, -1, 0)
-    zero = np.zeros_like(lam)
-    rows = [
-        [lam, -w2, w1, u0],
-        [w2, lam, -w0, u1],
-        [-w1, w0, lam, u2],
-        [zero, zero, zero, zero],
-    ]
+    out = np.zeros((*v.shape[:-1], 4, 4))
+    out[..., :3, :3] = hat3(v[..., 3:6]) + v[..., 6, None, None] * np.eye(3)
+    out[..., :3, 3] = v[..., :3]
+    return out
+
+
+def hat3(w: FloatArray) -> FloatArray:
+    """The skew matrices (..., 3, 3) of vectors w (..., 3): ``hat3(w) @ x == cross(w, x)``."""
+    z = np.zeros(w.shape[:-1])
+    w0, w1, w2 = w[..., 0], w[..., 1], w[..., 2]
+    rows = [[z, -w2, w1], [w2, z, -w0], [-w1, w0, z]]
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
