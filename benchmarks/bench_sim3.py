@@ -4,9 +4,12 @@ The baseline is Theorem 4.3 as printed: Rodrigues (15) and the coefficients of (
 lambdified from ``derivations.theorem43.paper_v_coefficients`` (not retyped), vectorized in
 plain NumPy with only the exact-zero special cases (theta = 0, lambda = 0); its log is the
 textbook one (arccos of the trace, the skew part, u = solve(V, w)).  Both run in this
-process on the same inputs; the ratio simlie / baseline is printed (< 1: simlie faster).
+process on the same inputs; the ratio simlie / baseline is printed (< 1: simlie faster),
+and beside it the ratio against the baseline run in passes of simlie's length, since
+simlie's pass structure (``simlie.sim3.CHUNK``) would speed the baseline up too.
 
     python benchmarks/bench_sim3.py [--sizes 1000 10000 100000 1000000] [--repeat 5]
+    python benchmarks/bench_sim3.py --chunk 2048 4096 8192 16384 [--sizes ...]
 """
 
 from __future__ import annotations
@@ -108,13 +111,56 @@ def inputs(n: int, seed: int = 0) -> np.ndarray:
     return simlie.hat(xi)
 
 
+def in_passes(f: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
+    """``f`` applied in runs of simlie.sim3.CHUNK elements, as simlie itself runs."""
+
+    def run(x: np.ndarray) -> np.ndarray:
+        out = np.empty_like(x)
+        for s in range(0, x.shape[0], simlie.sim3.CHUNK):
+            out[s : s + simlie.sim3.CHUNK] = f(x[s : s + simlie.sim3.CHUNK])
+        return out
+
+    return run
+
+
+def sweep(sizes: list[int], chunks: list[int], repeat: int) -> None:
+    """Per-element time of simlie.exp / log for each pass length (simlie.sim3.CHUNK)."""
+    print(f"{'op':4s} {'batch':>8s} " + " ".join(f"{c:>9d}" for c in chunks) + "  (ns/el)")
+    default = simlie.sim3.CHUNK
+    try:
+        for n in sizes:
+            x = inputs(n)
+            a = simlie.exp(x)
+            for name, fn, arg in (("exp", simlie.exp, x), ("log", simlie.log, a)):
+                times = []
+                for c in chunks:
+                    simlie.sim3.CHUNK = c
+                    times.append(_time(fn, arg, repeat) * 1e9)
+                print(f"{name:4s} {n:8d} " + " ".join(f"{t:9.0f}" for t in times))
+    finally:
+        simlie.sim3.CHUNK = default
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000, 1000000])
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument(
+        "--chunk", type=int, nargs="+", metavar="N", help="sweep simlie's pass length instead"
+    )
     args = parser.parse_args()
     warnings.simplefilter("ignore")  # the baseline divides by zero in its unused branches
-    print(f"{'op':4s} {'batch':>8s} {'simlie ns/el':>13s} {'baseline ns/el':>15s} {'ratio':>6s}")
+    if args.chunk:
+        sweep(args.sizes, args.chunk, args.repeat)
+        return
+    print(
+        f"pass length simlie.sim3.CHUNK = {simlie.sim3.CHUNK}; 'ratio' is against the baseline "
+        "on the whole batch, 'ratio*' against the baseline run in passes of the same length"
+    )
+    print(
+        f"{'op':4s} {'batch':>8s} {'simlie ns/el':>13s} {'baseline ns/el':>15s} {'ratio':>6s}"
+        f" {'ratio*':>7s}"
+    )
     for n in args.sizes:
         x = inputs(n)
         a = simlie.exp(x)
@@ -123,8 +169,10 @@ def main() -> None:
             ("log", simlie.log, baseline_log, a),
         ):
             t_ours, t_base = _time(ours, arg, args.repeat), _time(base, arg, args.repeat)
+            t_pass = _time(in_passes(base), arg, args.repeat)
             print(
-                f"{name:4s} {n:8d} {t_ours * 1e9:13.0f} {t_base * 1e9:15.0f} {t_ours / t_base:6.2f}"
+                f"{name:4s} {n:8d} {t_ours * 1e9:13.0f} {t_base * 1e9:15.0f} "
+                f"{t_ours / t_base:6.2f} {t_ours / t_pass:7.2f}"
             )
 
 

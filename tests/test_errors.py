@@ -280,3 +280,52 @@ def test_empty_batches(batch: tuple[int, ...]) -> None:
     for fn in (simlie.v_matrix, simlie.v_inverse):
         out = strict_call(fn, np.zeros((*batch, 3)), np.zeros(batch))
         assert out.shape == (*batch, 3, 3)
+
+
+# ---------------------------------------------------------------------------
+# batches longer than one pass (simlie.sim3.CHUNK elements per pass)
+
+
+@pytest.mark.parametrize("fname", ["exp", "log"])
+def test_bad_element_in_a_later_pass_is_located(fname: str) -> None:
+    """The first bad element of a 2-D batch spanning several passes is named in the
+    caller's coordinates (not the pass-local index), and an earlier pass's results do not
+    hide it."""
+    from simlie.sim3 import CHUNK
+
+    shape = (3, CHUNK - 5)  # flat index of (2, 7) is 2 * CHUNK - 3: inside the second pass
+    bad_at = (2, 7)
+    if fname == "exp":
+        x = np.broadcast_to(_generic_algebra(()), (*shape, 4, 4)).copy()
+        x[bad_at] = _bad_algebra_elements()["diag(1,2,3)"]
+        cls, fn = simlie.NotInAlgebraError, simlie.exp
+    else:
+        x = np.broadcast_to(_generic_group(()), (*shape, 4, 4)).copy()
+        x[bad_at] = _bad_group_elements()["shear"]
+        cls, fn = simlie.NotInGroupError, simlie.log
+    assert np.ravel_multi_index(bad_at, shape) > CHUNK
+    _check_raises(cls, fn, x, idx=bad_at)
+
+
+@pytest.mark.parametrize("fname", ["exp", "log"])
+def test_passes_do_not_change_results(fname: str) -> None:
+    """A batch of 2.5 passes gives, element for element, the bits of the same elements
+    computed one pass at a time (exp) or one element at a time (log)."""
+    from simlie.sim3 import CHUNK
+
+    rng = np.random.default_rng(3)
+    n = 5 * CHUNK // 2
+    xi = rng.uniform(-2.0, 2.0, size=(n, 7))
+    x = simlie.hat(xi)
+    if fname == "exp":
+        whole = strict_call(simlie.exp, x)
+        parts = [strict_call(simlie.exp, x[s : s + CHUNK]) for s in range(0, n, CHUNK)]
+        np.testing.assert_array_equal(whole, np.concatenate(parts))
+    else:
+        # Newton's step count depends on the worst defect of a pass; exact exp outputs
+        # of one pass all take the same count, so element-wise calls must agree.
+        a = strict_call(simlie.exp, x)
+        whole = strict_call(simlie.log, a)
+        picks = rng.integers(0, n, size=50)
+        for i in picks:
+            np.testing.assert_array_equal(whole[i], strict_call(simlie.log, a[i]))

@@ -45,3 +45,30 @@ def require(ok: Any, error: type[Exception], message: str) -> None:
     ok = np.asarray(ok, dtype=bool)
     if not ok.all():
         raise error(message.format(where=first_index(~ok)))
+
+
+class Rows:
+    """Where a 1-D run of batch elements sits in the caller's batch.
+
+    Batches are processed in runs of consecutive elements (flattened, C order); a run
+    starting at flat index ``offset`` of a batch of shape ``batch`` reports its first bad
+    element in the caller's coordinates.
+    """
+
+    __slots__ = ("batch", "offset")
+
+    def __init__(self, batch: tuple[int, ...], offset: int = 0) -> None:
+        self.batch = batch
+        self.offset = offset
+
+    def require(self, ok: Any, error: type[Exception], message: str) -> None:
+        """:func:`require` for a 1-D mask over this run's elements."""
+        ok = np.asarray(ok, dtype=bool)
+        if not ok.all():
+            flat = self.offset + int(np.argmin(ok))
+            where = (
+                f" at batch element {tuple(int(i) for i in np.unravel_index(flat, self.batch))}"
+                if self.batch
+                else ""
+            )
+            raise error(message.format(where=where))

@@ -16,6 +16,7 @@ in ``derivations/kernels.py``; the arithmetic is generated into ``simlie._genera
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ from simlie._rotation import (
     polar_iterations,
     rotation_to_quaternion,
 )
-from simlie._validate import FloatArray, as_float_array, require
+from simlie._validate import FloatArray, Rows, as_float_array, require
 
 __all__ = ["DEFAULT_TOL", "exp", "hat", "log", "v_inverse", "v_matrix", "vee"]
 
@@ -107,16 +108,16 @@ def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> simlie.vee(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, -1.0]))
     array([ 1. ,  2. ,  3. ,  0.1,  0.2,  0.3, -1. ])
     """
-    return np.stack(_algebra_parts(as_float_array(x, (4, 4), "X"), tol), axis=-1)
+    arr = as_float_array(x, (4, 4), "X")
+    batch = arr.shape[:-2]
+    parts = _algebra_parts(_entry_rows(arr), tol, Rows(batch))
+    return np.stack(parts, axis=-1).reshape(*batch, 7)
 
 
-def _algebra_parts(x: FloatArray, tol: float) -> tuple[FloatArray, ...]:
-    """(u0, u1, u2, w0, w1, w2, lam), each of the batch shape, of the nearest sim(3)
-    element, after checking that the symmetric traceless part of the 3x3 block and the
-    bottom row are within ``tol * max|X|``."""
-    batch = x.shape[:-2]
-    # Entries first: sixteen contiguous rows, so every step below is one fast pass.
-    e = np.ascontiguousarray(x.reshape(-1, 16).T)
+def _algebra_parts(e: FloatArray, tol: float, rows: Rows) -> tuple[FloatArray, ...]:
+    """(u0, u1, u2, w0, w1, w2, lam), 1-D, of the nearest sim(3) element to each matrix of
+    the entry rows ``e`` (16, k), after checking that the symmetric traceless part of the
+    3x3 block and the bottom row are within ``tol * max|X|``."""
     d0, d1, d2 = e[0], e[5], e[10]
     # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not).
     lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
@@ -134,27 +135,48 @@ def _algebra_parts(x: FloatArray, tol: float) -> tuple[FloatArray, ...]:
     ):
         off = np.maximum(off, np.abs(resid))
     size = np.abs(e).max(axis=0) if e.shape[1] else np.zeros(0)
-    require(
-        (off <= tol * size).reshape(batch),
+    rows.require(
+        off <= tol * size,
         NotInAlgebraError,
         "X{where} is not in sim(3): the 3x3 block is not lam*I + skew or the bottom row is "
         f"not zero (beyond tol={tol:g} relative)",
     )
-    parts = (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
-    return tuple(p.reshape(batch) for p in parts)
+    return (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
+
+
+#: Batch elements per pass of exp and log.  One pass makes tens of temporaries of this
+#: length; beyond the core's cache they cost memory traffic, and time per element grew by
+#: 1.5-2x from 10^4 to 10^6 elements (benchmarks/bench_sim3.py --chunk sweeps this).
+CHUNK = 8192
+
+
+def _by_chunks(
+    core: Callable[[FloatArray, float, Rows], FloatArray], arr: FloatArray, tol: float
+) -> FloatArray:
+    """``core`` (entry rows (16, k) -> result rows (16, k)) over runs of CHUNK elements."""
+    batch = arr.shape[:-2]
+    flat = arr.reshape(-1, 16)
+    n = flat.shape[0]
+    out = np.empty((n, 16))
+    for start in range(0, max(n, 1), CHUNK):
+        stop = min(start + CHUNK, n)
+        e = np.ascontiguousarray(flat[start:stop].T)
+        out[start:stop] = core(e, tol, Rows(batch, start)).T
+    return out.reshape(*batch, 4, 4)
 
 
 def _flat(parts: tuple[FloatArray, ...]) -> list[FloatArray]:
     return [np.ascontiguousarray(p).reshape(-1) for p in parts]
 
 
-def _group_matrix(top: tuple[FloatArray, ...], batch: tuple[int, ...]) -> FloatArray:
-    """[[a, t], [0, 0, 0, 1]] from the 12 kernel outputs (1-D; a row major, then t)."""
-    out = np.zeros((top[0].shape[0], 16))
+def _group_rows(top: tuple[FloatArray, ...]) -> FloatArray:
+    """Entry rows (16, k) of [[a, t], [0, 0, 0, 1]] from the 12 kernel outputs (a row
+    major, then t)."""
+    out = np.zeros((16, top[0].shape[0]))
     for k, value in zip((0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11), top, strict=True):
-        out[:, k] = value
-    out[:, 15] = 1.0
-    return out.reshape(*batch, 4, 4)
+        out[k] = value
+    out[15] = 1.0
+    return out
 
 
 def _all_finite(parts: tuple[FloatArray, ...]) -> FloatArray:
@@ -214,24 +236,25 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [ 0.        ,  0.        ,  2.        ,  0.        ],
            [ 0.        ,  0.        ,  0.        ,  1.        ]])
     """
-    arr = as_float_array(x, (4, 4), "X")
-    batch = arr.shape[:-2]
-    parts = _algebra_parts(arr, tol)
-    lam = parts[6]
-    require(
+    return _by_chunks(_exp_rows, as_float_array(x, (4, 4), "X"), tol)
+
+
+def _exp_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
+    """:func:`exp` on entry rows (16, k)."""
+    u0, u1, u2, w0, w1, w2, lam = _algebra_parts(e, tol, rows)
+    rows.require(
         lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
-    require(
+    rows.require(
         lam >= _LOG_UNDER,
         ResultOverflowError,
         "exp(X){where} is not representable: e^lam underflows to 0",
     )
-    u0, u1, u2, w0, w1, w2, lm = _flat(parts)
     th, th_lo = norm3(w0, w1, w2)
     with np.errstate(over="ignore", invalid="ignore"):
-        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, th, th_lo, lm)
-    require(_all_finite(top).reshape(batch), ResultOverflowError, "exp(X){where} overflows float64")
-    return _group_matrix(top, batch)
+        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, th, th_lo, lam)
+    rows.require(_all_finite(top), ResultOverflowError, "exp(X){where} overflows float64")
+    return _group_rows(top)
 
 
 def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
@@ -281,13 +304,15 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> bool(np.allclose(simlie.log(simlie.exp(X)), X, rtol=0, atol=1e-15))
     True
     """
-    arr = as_float_array(a, (4, 4), "A")
-    batch = arr.shape[:-2]
-    e = _entry_rows(arr)
+    return _by_chunks(_log_rows, as_float_array(a, (4, 4), "A"), tol)
+
+
+def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
+    """:func:`log` on entry rows (16, k)."""
     bottom = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.abs(e[14]))
     bottom = np.maximum(bottom, np.abs(e[15] - 1))
-    require(
-        (bottom <= tol).reshape(batch),
+    rows.require(
+        (bottom <= tol),
         NotInGroupError,
         f"A{{where}} is not in SIM(3): the bottom row is not (0, 0, 0, 1) (tol={tol:g})",
     )
@@ -295,8 +320,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     size = np.abs(m[0])
     for entry in m[1:]:
         size = np.maximum(size, np.abs(entry))
-    require(
-        (size > 0).reshape(batch),
+    rows.require(
+        (size > 0),
         NotInGroupError,
         "A{where} is not in SIM(3): its 3x3 block is zero",
     )
@@ -304,14 +329,14 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     expo = np.rint(np.log2(np.where(size > 0, size, 1.0)))
     m1 = [np.ldexp(entry, -expo.astype(int)) for entry in m]
     defect, det, s1 = orthogonality_defect(m1)
-    require(
-        (det > 0).reshape(batch),
+    rows.require(
+        (det > 0),
         NotInGroupError,
         "A{where} is not in SIM(3): det of the 3x3 block is not positive "
         "(a reflection or a singular block)",
     )
-    require(
-        (defect <= tol).reshape(batch),
+    rows.require(
+        (defect <= tol),
         NotInGroupError,
         "A{where} is not in SIM(3): the 3x3 block is not a positive multiple of a rotation "
         f"(orthogonality defect beyond tol={tol:g})",
@@ -327,12 +352,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     finite = np.isfinite(parts[0])
     for part in parts[1:]:
         finite &= np.isfinite(part)
-    require(
-        finite.reshape(batch),
+    rows.require(
+        finite,
         ResultOverflowError,
         "log(A){where} overflows float64 (u = V^-1 w)",
     )
-    return _algebra_matrix(parts, batch)
+    return _algebra_rows(parts)
 
 
 def _entry_rows(x: FloatArray) -> FloatArray:
@@ -340,17 +365,17 @@ def _entry_rows(x: FloatArray) -> FloatArray:
     return np.ascontiguousarray(x.reshape(-1, 16).T)
 
 
-def _algebra_matrix(parts: tuple[FloatArray, ...], batch: tuple[int, ...]) -> FloatArray:
-    """hat(u0, u1, u2, w0, w1, w2, lam) from seven 1-D arrays."""
+def _algebra_rows(parts: tuple[FloatArray, ...]) -> FloatArray:
+    """Entry rows (16, k) of hat(u0, u1, u2, w0, w1, w2, lam) from seven 1-D arrays."""
     u0, u1, u2, w0, w1, w2, lam = parts
-    out = np.zeros((u0.shape[0], 16))
+    out = np.zeros((16, u0.shape[0]))
     for k, value in (
         (0, lam), (1, -w2), (2, w1), (3, u0),
         (4, w2), (5, lam), (6, -w0), (7, u1),
         (8, -w1), (9, w0), (10, lam), (11, u2),
     ):  # fmt: skip
-        out[:, k] = value
-    return out.reshape(*batch, 4, 4)
+        out[k] = value
+    return out
 
 
 def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:
