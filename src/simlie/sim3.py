@@ -207,7 +207,9 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Returns
     -------
     A : ndarray, shape (..., 4, 4)
-        ``[[e^lam R, V u], [0, 1]]``, accurate to a few units in the last place normwise.
+        ``[[e^lam R, V u], [0, 1]]``, within ``4 * 2^-52 ||A||_F + 16 * 2^-1074`` of the
+        exact exponential in the Frobenius norm (the absolute term only matters for
+        subnormal entries; see the docs' accuracy page).
 
     Raises
     ------
@@ -272,7 +274,10 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Returns
     -------
     X : ndarray, shape (..., 4, 4)
-        ``[[lam*I + Omega, u], [0, 0]]`` with ``exp(X)`` the nearest similarity to ``A``.
+        ``[[lam*I + Omega, u], [0, 0]]`` with ``exp(X)`` the nearest similarity to ``A``,
+        within ``4 * 2^-52 ||X||_F + 16 * 2^-1074`` of the exact log of that similarity
+        (Frobenius norm), except within ``32 * 2^-52`` of ``theta = pi``, where the axis
+        sign is not determined by float64 data (see the docs' accuracy page).
 
     Raises
     ------
