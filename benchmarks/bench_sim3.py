@@ -15,6 +15,7 @@ simlie's pass structure (``simlie.sim3.CHUNK``) would speed the baseline up too.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 import warnings
@@ -32,6 +33,12 @@ from derivations.common import theta as THETA
 from derivations.rodrigues import rodrigues_coefficients
 from derivations.theorem43 import paper_v_coefficients
 from simlie.sim3 import hat3
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _machine import machine
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "benchmarks" / "results" / "sim3.json"
 
 
 def _lambdify(expr: sp.Expr) -> Callable[..., np.ndarray]:
@@ -148,6 +155,9 @@ def main() -> None:
     parser.add_argument(
         "--chunk", type=int, nargs="+", metavar="N", help="sweep simlie's pass length instead"
     )
+    parser.add_argument(
+        "--save", action="store_true", help=f"write the figures to {RESULTS.relative_to(ROOT)}"
+    )
     args = parser.parse_args()
     warnings.simplefilter("ignore")  # the baseline divides by zero in its unused branches
     if args.chunk:
@@ -161,6 +171,8 @@ def main() -> None:
         f"{'op':4s} {'batch':>8s} {'simlie ns/el':>13s} {'baseline ns/el':>15s} {'ratio':>6s}"
         f" {'ratio*':>7s}"
     )
+    rows = []
+    info = machine()
     for n in args.sizes:
         x = inputs(n)
         a = simlie.exp(x)
@@ -174,6 +186,21 @@ def main() -> None:
                 f"{name:4s} {n:8d} {t_ours * 1e9:13.0f} {t_base * 1e9:15.0f} "
                 f"{t_ours / t_base:6.2f} {t_ours / t_pass:7.2f}"
             )
+            rows.append(
+                {
+                    "op": name,
+                    "batch": n,
+                    "simlie_ns": t_ours * 1e9,
+                    "baseline_ns": t_base * 1e9,
+                    "baseline_in_passes_ns": t_pass * 1e9,
+                }
+            )
+    if args.save:
+        info["load_average_end"] = machine()["load_average"]
+        out = {"machine": info, "chunk": simlie.sim3.CHUNK, "repeat": args.repeat, "rows": rows}
+        RESULTS.parent.mkdir(exist_ok=True)
+        RESULTS.write_text(json.dumps(out, indent=1) + "\n")
+        print(f"wrote {RESULTS.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":
