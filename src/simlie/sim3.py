@@ -332,7 +332,11 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
     )
     # Scale by a power of two (exact) near 1/size, so that log-scales near 0 stay exact.
     expo = np.rint(np.log2(np.where(size > 0, size, 1.0)))
-    m1 = [np.ldexp(entry, -expo.astype(int)) for entry in m]
+    # 2^-expo as two factors, each a normal float even for |expo| ~ 1074 (subnormal or
+    # huge blocks); both products are exact except for entries that underflow anyway.
+    half = np.ldexp(1.0, (-expo // 2).astype(np.int64))
+    rest = np.ldexp(1.0, (-expo - (-expo // 2)).astype(np.int64))
+    m1 = [(entry * half) * rest for entry in m]
     defect, det, s1 = orthogonality_defect(m1)
     rows.require(
         (det > 0),
