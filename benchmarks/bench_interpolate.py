@@ -1,7 +1,11 @@
 """Fit and evaluation time of simlie.SimSpline beside scipy's RotationSpline.
 
 Both run in this process on the same keyframes (scipy on their rotation parts) and the same
-sample times; the ratio simlie / scipy is printed (< 1: simlie faster).
+sample times; the ratio simlie / scipy is printed (< 1: simlie faster).  Each figure is the
+best of ``--repeat`` runs after one untimed warm-up run (first calls pay for imports, page
+faults of fresh memory and caches); fits of m >= 10^5 are timed once, without warm-up, to
+keep the run within a few minutes.  The "c2" iteration count is printed beside its fit.
+The machine's load average is printed first: figures taken under load are not comparable.
 
     python benchmarks/bench_interpolate.py [--sizes 1000 10000 100000] [--samples 1000000]
 """
@@ -10,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
 import time
 from collections.abc import Callable
 from typing import Any
@@ -35,6 +40,13 @@ def keyframes(m: int, seed: int = 0) -> np.ndarray:
 
 
 def best(fn: Callable[[], Any], repeat: int) -> float:
+    """Best wall time of ``repeat`` runs of ``fn`` after one untimed warm-up run."""
+    fn()
+    return timed(fn, repeat)
+
+
+def timed(fn: Callable[[], Any], repeat: int) -> float:
+    """Best wall time of ``repeat`` runs of ``fn``."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -47,26 +59,32 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     ap.add_argument("--samples", type=int, default=1_000_000)
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--methods", nargs="+", default=["c2", "paper"])
     args = ap.parse_args()
-    print(f"{'m':>7} {'method':>9} {'fit simlie':>11} {'fit scipy':>10} {'ratio':>7} "
-          f"{'eval simlie':>12} {'eval scipy':>11} {'ratio':>7}")  # fmt: skip
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"load average (1, 5, 15 min): {load}; {os.cpu_count()} cores; best of {args.repeat}")
+    print(f"{'m':>7} {'method':>9} {'iter':>4} {'fit simlie':>11} {'fit scipy':>10} "
+          f"{'ratio':>6} {'eval simlie':>12} {'eval scipy':>11} {'ratio':>6}")  # fmt: skip
+    samples = np.random.default_rng(1).uniform(0, 1, size=args.samples)
     for m in args.sizes:
         keys = keyframes(m)
         t = np.arange(m + 1.0)
         rot = keys[:, :3, :3] / np.cbrt(np.linalg.det(keys[:, :3, :3]))[:, None, None]
         rots = Rotation.from_matrix(rot)
-        samples = np.random.default_rng(1).uniform(0, m, size=args.samples)
-        fit_sc = best(functools.partial(RotationSpline, t, rots), args.repeat)
-        rs = RotationSpline(t, rots)
-        ev_sc = best(functools.partial(rs, samples), args.repeat)
+        at = samples * m
+        # Fits of m >= 10^5 take seconds: no warm-up (the small sizes did it), one run.
+        fit_time = best if m < 100_000 else timed
+        fit_rep = args.repeat if m < 100_000 else 1
+        fit_sc = fit_time(functools.partial(RotationSpline, t, rots), fit_rep)
+        ev_sc = best(functools.partial(RotationSpline(t, rots), at), args.repeat)
         for method in args.methods:
-            fit = best(functools.partial(SimSpline, keys, t, method=method), args.repeat)
+            fit = fit_time(functools.partial(SimSpline, keys, t, method=method), fit_rep)
             s = SimSpline(keys, t, method=method)
-            ev = best(functools.partial(s, samples), args.repeat)
-            print(f"{m:>7} {method:>9} {fit:>10.3f}s {fit_sc:>9.3f}s {fit / fit_sc:>7.2f} "
-                  f"{ev:>11.3f}s {ev_sc:>10.3f}s {ev / ev_sc:>7.2f}")  # fmt: skip
+            ev = best(functools.partial(s, at), args.repeat)
+            print(f"{m:>7} {method:>9} {s.iterations:>4} {fit:>10.3f}s {fit_sc:>9.3f}s "
+                  f"{fit / fit_sc:>6.2f} {ev:>11.3f}s {ev_sc:>10.3f}s "
+                  f"{ev / ev_sc:>6.2f}")  # fmt: skip
 
 
 if __name__ == "__main__":

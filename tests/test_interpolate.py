@@ -335,8 +335,82 @@ def test_bad_options() -> None:
 
 
 def test_non_convergence_is_reported() -> None:
+    """The cap raises, naming the iterations and the last relative update (the residual)."""
     from simlie._errors_interp import SplineConvergenceError
 
     keys = random_keys(6, 3, spread=1.5)
-    with pytest.raises(SplineConvergenceError):
+    with pytest.raises(SplineConvergenceError, match="did not converge in 1 iterations") as e:
         SimSpline(keys, max_iter=1)
+    assert e.value.iterations == 1
+    assert e.value.residual is not None and e.value.residual > 64 * EPS
+    converged = SimSpline(keys)
+    assert 1 < converged.iterations <= 100
+    with pytest.raises(SplineConvergenceError) as e:
+        SimSpline(keys, max_iter=converged.iterations - 1)
+    assert e.value.iterations == converged.iterations - 1
+
+
+# ---------------------------------------------------------------------------
+# The fast paths agree with the public functions
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_evaluation_matches_public_exp(method: str) -> None:
+    """c(t) = B_i exp(hat(P_i(tau))) as simlie.exp computes it, across several chunks."""
+    from simlie.interpolate import _CHUNK
+
+    keys = random_keys(7, 8, spread=1.1)
+    s = SimSpline(keys, method=method)
+    t = np.random.default_rng(2).uniform(0, 7, size=2 * _CHUNK + 17)
+    t[:8] = np.arange(8.0)
+    _, idx, tau = s._locate(t)
+    p, _, _ = s._chart(idx, tau)
+    want = simlie.exp(simlie.hat(p))
+    if method == "c2":
+        want = keys[idx] @ want
+    got = s(t)
+    assert np.abs(got - want).max() <= 4 * EPS * np.abs(want).max()
+    np.testing.assert_array_equal(s(t.reshape(3, -1)), got.reshape(3, -1, 4, 4))
+
+
+def test_knot_velocities_are_the_right_limits() -> None:
+    keys = random_keys(6, 4, spread=1.2)
+    for method in METHODS:
+        s = SimSpline(keys, method=method)
+        v = s.velocity(s.times)
+        v[-1] = s._one_sided(np.array([5]), np.array([1.0]))[1][0]  # last: the left limit
+        scale = np.abs(v).max()
+        assert np.abs(s.knot_velocities - v).max() <= 64 * EPS * scale, method
+
+
+def test_curvature_in_chunks_matches_pointwise() -> None:
+    """The chunked curvature (coefficients once, many directions) is pointwise."""
+    from simlie.interpolate import _CURVATURE_CHUNK, _Curvature, _curvature
+
+    rng = np.random.default_rng(6)
+    n = 2 * _CURVATURE_CHUNK + 5
+    p, eta = rng.normal(size=(2, n, 7))
+    many = _Curvature(p)
+    got = many(eta)
+    for k in (0, _CURVATURE_CHUNK - 1, _CURVATURE_CHUNK, n - 1):
+        np.testing.assert_array_equal(got[k], _curvature(p[k], eta[k]))
+    np.testing.assert_array_equal(many(2 * eta), _Curvature(p)(2 * eta))
+    assert np.all(got[:, 6] == 0)
+
+
+def test_far_extrapolation_raises_like_exp() -> None:
+    s = SimSpline(random_keys(3, 2), extrapolate=True)
+    with pytest.raises(simlie.ResultOverflowError):
+        s(1e6)
+    with pytest.raises(simlie.NonFiniteError):
+        s([1.0, 1e120])
+
+
+def test_far_extrapolation_to_zero_scale_raises_like_exp() -> None:
+    """A shrinking motion extrapolated to e^lam < 2^-1074: the generated kernel alone
+    would return a finite, singular matrix; the spline refuses it as simlie.exp does."""
+    keys = simlie.exp(simlie.hat(np.array([[0, 0, 0, 0, 0, 0, -float(k)] for k in range(3)])))
+    s = SimSpline(keys, extrapolate=True)
+    assert s(2.0)[0, 0] == pytest.approx(np.exp(-2.0), rel=1e-15)
+    with pytest.raises(simlie.ResultOverflowError, match="underflows"):
+        s(800.0)

@@ -4,6 +4,14 @@ Reference: J_r = sum_k (-ad)^k/(k+1)! with ad from the 4x4 bracket (mpmath, 40 d
 200 terms), independent of the block formulas of derivations/jacobians.py.  Error:
 normwise ||J - J_ref||_F / ||J_ref||_F in units of 2^-52, asserted <= 4 (the inverse: <= 4
 times cond(J_ref) where V(-w, 0) approaches its singularity at theta = 2 pi).
+
+Series switches: the kernels switch between a series and a closed form on |x| of their
+arguments, which are the eigenvalues -lam, -lam -+ i theta and -+ i theta of -ad_xi (and
+0); so each switch radius is crossed by |z| = |lam + i theta|, by |lam| and by theta.
+``test_series_switches`` places points just below and just above every radius the Jacobian
+kernels use (phi, psi: ``simlie._generated.sim3``; the divided differences phi[x, y] and
+phi[x, y, w]: ``simlie._generated.sim3_jacobians``), for each of the three quantities, and
+checks first that the point is on the intended side as the kernel computes it.
 """
 
 from __future__ import annotations
@@ -12,8 +20,13 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from simlie._generated.sim3_jacobians import PHI_DIVIDED_SERIES_RADIUS
-from simlie.interpolate import right_jacobian, right_jacobian_inverse
+from simlie._generated.sim3 import PHI_SERIES_RADIUS, PSI_SERIES_RADIUS
+from simlie._generated.sim3_jacobians import (
+    PHI_DIVIDED2_SERIES_RADIUS,
+    PHI_DIVIDED_SERIES_RADIUS,
+)
+from simlie._precise import norm3
+from simlie.interpolate import _curvature, right_jacobian, right_jacobian_inverse
 
 EPS = 2.0**-52
 BOUND = 4.0
@@ -139,8 +152,6 @@ def _curvature_ref(xi: np.ndarray, eta: np.ndarray) -> list:
 def test_curvature_against_series(regime: str) -> None:
     """The generated (D J_r[eta]) eta (second divided differences) vs the series; error
     relative to |D J_r| |eta|^2 (the term can vanish, e.g. at eta = xi)."""
-    from simlie.interpolate import _curvature
-
     rng = np.random.default_rng(100 + REGIMES.index(regime))
     worst = 0.0
     for _ in range(4):
@@ -153,3 +164,73 @@ def test_curvature_against_series(regime: str) -> None:
         worst = max(worst, err / EPS)
     print(f"{regime}: curvature {worst:.2f} (units of 2^-52 |eta|^2 (1 + |u|))")
     assert worst <= 64, (regime, worst)
+
+
+# ---------------------------------------------------------------------------
+# Both sides of every series switch
+
+
+#: The switch radii the Jacobian kernels use, with the kernels that switch on them.
+SWITCHES = {
+    "phi": (PHI_SERIES_RADIUS, ("J_r",)),
+    "psi": (PSI_SERIES_RADIUS, ("J_r^-1",)),
+    "phi_divided": (PHI_DIVIDED_SERIES_RADIUS, ("J_r", "J_r^-1", "curvature")),
+    "phi_divided2": (PHI_DIVIDED2_SERIES_RADIUS, ("curvature",)),
+}
+SIDES = {"below": 1 - 1e-9, "above": 1 + 1e-9}
+QUANTITIES = ("abs_z", "abs_lam", "theta")
+
+
+def _switch_point(radius: float, quantity: str, side: str, rng: np.random.Generator) -> np.ndarray:
+    """xi whose |z|, |lam| or theta (as the kernels compute them) is radius (1 -+ 1e-9)."""
+    r = radius * SIDES[side]
+    u = rng.normal(size=3)
+    if quantity == "abs_z":
+        a = rng.uniform(0.05, np.pi - 0.05)
+        theta, lam = r * np.sin(a), r * np.cos(a)
+    elif quantity == "abs_lam":
+        theta, lam = rng.uniform(0.0, 0.5), r * rng.choice([-1.0, 1.0])
+    else:
+        theta, lam = r, rng.uniform(-0.5, 0.5)
+    xi = np.r_[u, theta * _unit(rng), lam]
+    th = float(norm3(*(np.array([c]) for c in xi[3:6]))[0][0])
+    got = {"abs_z": abs(complex(-xi[6], -th)), "abs_lam": abs(xi[6]), "theta": th}[quantity]
+    assert (got <= radius) == (side == "below"), (quantity, side, got, radius)
+    return xi
+
+
+SWITCH_CASES = [
+    (name, quantity, side)
+    for name in SWITCHES
+    for quantity in QUANTITIES
+    for side in SIDES
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("name", "quantity", "side"), SWITCH_CASES)
+def test_series_switches(name: str, quantity: str, side: str) -> None:
+    """J_r, J_r^-1 and (D J_r[eta]) eta against the mpmath series on both sides of each
+    switch radius (same bounds as the regime tests above)."""
+    radius, kernels = SWITCHES[name]
+    rng = np.random.default_rng(SWITCH_CASES.index((name, quantity, side)))
+    worst = {k: 0.0 for k in kernels}
+    for _ in range(3):
+        xi = _switch_point(radius, quantity, side, rng)
+        if "J_r" in kernels or "J_r^-1" in kernels:
+            e, ei, cond = _errors(xi)
+            assert e <= BOUND, (name, quantity, side, xi.tolist(), e)
+            assert ei <= BOUND * max(1.0, cond), (name, quantity, side, xi.tolist(), ei)
+            for k, v in (("J_r", e), ("J_r^-1", ei)):
+                if k in worst:
+                    worst[k] = max(worst[k], v)
+        if "curvature" in kernels:
+            eta = rng.normal(size=7)
+            with mp.workdps(40):
+                ref = _curvature_ref(xi, eta)
+            got = _curvature(xi, eta)
+            scale = float(np.linalg.norm(eta) ** 2 * (1 + np.linalg.norm(xi[:3])))
+            err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True))
+            worst["curvature"] = max(worst["curvature"], err / scale / EPS)
+            assert err / scale / EPS <= 64, (name, quantity, side, xi.tolist(), err)
+    detail = ", ".join(f"{k} {v:.2f}" for k, v in worst.items())
+    print(f"{name} {quantity} {side} {radius:.6f}: {detail} (units of 2^-52)")

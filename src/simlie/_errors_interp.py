@@ -14,7 +14,29 @@ class OutOfRangeError(SimlieError):
 
 
 class SplineConvergenceError(SimlieError, ArithmeticError):
-    """The iteration for the knot velocities of ``method="c2"`` did not converge."""
+    """The iteration for the knot velocities of ``method="c2"`` did not converge.
+
+    Parameters
+    ----------
+    message : str
+    iterations : int, optional
+        Iterations done (the cap ``max_iter``).
+    residual : float, optional
+        The last update of the knot velocities, relative to the velocity scale (the
+        iteration stops below ``64 eps``).
+
+    Attributes
+    ----------
+    iterations : int or None
+    residual : float or None
+    """
+
+    def __init__(
+        self, message: str, *, iterations: int | None = None, residual: float | None = None
+    ) -> None:
+        super().__init__(message)
+        self.iterations = iterations
+        self.residual = residual
 
 
 class HalfTurnWarning(UserWarning):

@@ -34,18 +34,20 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
-from simlie._errors import ShapeError, SimlieError
+from simlie._errors import ResultOverflowError, ShapeError, SimlieError
 from simlie._errors_interp import (
     HalfTurnWarning,
     KnotError,
     OutOfRangeError,
     SplineConvergenceError,
 )
+from simlie._generated import sim3 as _kg
 from simlie._generated import sim3_jacobians as _kj
 from simlie._precise import norm3
 from simlie._validate import FloatArray, as_float_array
-from simlie.sim3 import DEFAULT_TOL, exp, hat, hat3, log, v_inverse, vee
+from simlie.sim3 import _LOG_UNDER, DEFAULT_TOL, exp, hat, hat3, log, v_inverse, vee
 
 __all__ = [
     "SimSpline",
@@ -151,20 +153,60 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
     return _generated_jacobian(xi, inverse=True)
 
 
+#: Chart points per call of the curvature contraction: its ~600 temporaries of this
+#: length stay in the core's cache (measured: 2048 to 4096 are fastest).
+_CURVATURE_CHUNK = 2048
+
+
+class _Curvature:
+    """``eta -> (D J_r(p)[eta]) eta`` at fixed chart points ``p`` (n, 7).
+
+    Closed form generated in ``derivations/jacobians.py`` (``curvature_kernels``: second
+    divided differences of phi in the spectral basis).  The divided differences depend on
+    ``(theta, lam)`` of ``p`` only, so they are computed once here and reused for every
+    ``eta`` (the ``"c2"`` iteration calls this once per step on the same chart points).
+    """
+
+    def __init__(self, p: FloatArray) -> None:
+        flat = np.ascontiguousarray(p.reshape(-1, 7).T)
+        theta, _ = norm3(flat[3], flat[4], flat[5])
+        self._count = count = flat.shape[1]
+        coefs: list[FloatArray] = []
+        for start in range(0, count, _CURVATURE_CHUNK):
+            sl = slice(start, start + _CURVATURE_CHUNK)
+            with np.errstate(over="ignore", invalid="ignore"):
+                part = _kj.sim3_curvature_coefficients(theta[sl], flat[6, sl])
+            if not coefs:
+                coefs = [np.empty(count) for _ in part]
+            for row, value in zip(coefs, part, strict=True):
+                row[sl] = value
+        self._args = [*flat[:6], theta, *coefs]
+
+    def __call__(self, eta: FloatArray) -> FloatArray:
+        """(D J_r(p)[eta]) eta for eta (n, 7) (lam component 0), shape (n, 7)."""
+        e = np.ascontiguousarray(eta.reshape(-1, 7).T)
+        out = np.zeros((7, self._count))
+        for start in range(0, self._count, _CURVATURE_CHUNK):
+            sl = slice(start, start + _CURVATURE_CHUNK)
+            with np.errstate(over="ignore", invalid="ignore"):
+                parts = _kj.sim3_right_jacobian_curvature(
+                    *(a[sl] for a in self._args), *(c[sl] for c in e)
+                )
+            for k, part in enumerate(parts):
+                out[k, sl] = part
+        return out.T
+
+
 def _curvature(p: FloatArray, dp: FloatArray) -> FloatArray:
-    """``(D J_r(p)[dp]) dp``, (..., 7): generated closed form (second divided differences of
-    phi in the spectral basis, ``derivations/jacobians.py``, ``curvature_kernels``)."""
-    flat = np.ascontiguousarray(p.reshape(-1, 7).T)
-    eta = np.ascontiguousarray(np.broadcast_to(dp, p.shape).reshape(-1, 7).T)
-    theta, _ = norm3(flat[3], flat[4], flat[5])
-    with np.errstate(over="ignore", invalid="ignore"):
-        coefs = _kj.sim3_curvature_coefficients(theta, flat[6])
-        args = [*flat[:6], theta, *coefs, *eta]
-        parts = _kj.sim3_right_jacobian_curvature(*args)
-    out = np.zeros((flat.shape[1], 7))
-    for k, e in enumerate(parts):
-        out[:, k] = e
-    return out.reshape(p.shape)
+    """``(D J_r(p)[dp]) dp``, (..., 7), for chart points and directions of one shape."""
+    dp = np.broadcast_to(dp, p.shape)
+    return _Curvature(p)(dp).reshape(p.shape)
+
+
+def _jacobian_times(p: FloatArray, dp: FloatArray) -> FloatArray:
+    """``J_r(p) dp`` (..., 7): the body velocity of ``exp(P)`` from ``P, P'``."""
+    out: FloatArray = np.einsum("...ij,...j->...i", right_jacobian(p), dp)
+    return out
 
 
 def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -177,11 +219,6 @@ def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArra
     v = np.einsum("...ij,...j->...i", jac, dp)
     a = np.einsum("...ij,...j->...i", jac, ddp) + _curvature(p, dp)
     return v, a
-
-
-def _nonlinear_term(r: FloatArray, q: FloatArray) -> FloatArray:
-    """``(D J_r(r)[q]) q``: the acceleration term of a chart velocity q at chart point r."""
-    return _curvature(r, q)
 
 
 # ---------------------------------------------------------------------------
@@ -465,6 +502,73 @@ def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
+def _c2_system(
+    rel: FloatArray, h: FloatArray, jac: FloatArray, jinv: FloatArray, bc: str, ends: FloatArray
+) -> tuple[list[_Level], FloatArray]:
+    """Factors of the block-tridiagonal matrix of the knot velocities and the right-hand
+    side without the nonlinear term (see :func:`_c2_velocities`)."""
+    m = rel.shape[0]
+    eye = np.eye(7)
+    lower = np.zeros((m + 1, 7, 7))
+    diag = np.zeros((m + 1, 7, 7))
+    upper = np.zeros((m + 1, 7, 7))
+    rhs0 = np.zeros((m + 1, 7))
+    hh = h[:, None, None]
+    lower[1:] = 2 / hh * jac
+    upper[:-1] = 2 / hh * jinv
+    diag[1:-1] = (4 / h[:-1] + 4 / h[1:])[:, None, None] * eye
+    rhs0[1:-1] = 6 * rel[:-1] / h[:-1, None] ** 2 + 6 * rel[1:] / h[1:, None] ** 2
+    if bc == "clamped":
+        diag[0] = diag[-1] = eye
+        upper[0] = lower[-1] = 0.0
+        rhs0[0], rhs0[-1] = ends[0], ends[1]
+    else:
+        diag[0] = 4 / h[0] * eye
+        diag[-1] = 4 / h[-1] * eye
+        rhs0[0] = 6 * rel[0] / h[0] ** 2 - ends[0]
+        rhs0[-1] = 6 * rel[-1] / h[-1] ** 2 + ends[1]
+    return _block_cr_factor(lower, diag, upper), rhs0
+
+
+class _Anderson:
+    """Anderson acceleration (type II, depth ``depth``) of a fixed-point iteration x = G(x).
+
+    From the last residuals ``f_j = G(x_j) - x_j`` it takes ``x+ = G(x) - dG gamma`` with
+    ``gamma`` the least-squares fit of ``f`` by the residual differences ``dF`` (Walker and
+    Ni, "Anderson acceleration for fixed-point iterations", SIAM J. Numer. Anal. 49 (2011),
+    Algorithm AA, mixing 1).  Safeguard: the history is dropped when the residual grows,
+    and the next step is the plain one.
+    """
+
+    def __init__(self, depth: int) -> None:
+        self.depth = depth
+        self._last: tuple[FloatArray, FloatArray] | None = None  # (G(x), f) of the last step
+        self._dg: list[FloatArray] = []
+        self._df: list[FloatArray] = []
+
+    def step(self, x: FloatArray, gx: FloatArray) -> FloatArray:
+        g = gx.reshape(-1)
+        f = g - x.reshape(-1)
+        last, self._last = self._last, (g, f)
+        if last is None or np.linalg.norm(f) > np.linalg.norm(last[1]):
+            self._dg, self._df = [], []
+            return gx
+        self._dg.append(g - last[0])
+        self._df.append(f - last[1])
+        if len(self._df) > self.depth:
+            del self._dg[0], self._df[0]
+        gamma = np.linalg.lstsq(np.stack(self._df, axis=1), f, rcond=None)[0]
+        out: FloatArray = (g - np.stack(self._dg, axis=1) @ gamma).reshape(gx.shape)
+        return out
+
+
+#: History kept by the Anderson acceleration of the "c2" iteration.  Measured (iterations
+#: to the stopping test): benchmark motion, m = 10^4: 10 plain, 9 with depth 2 to 6; the
+#: large random relative motions of tests/test_interpolate.py: 31 plain, 26 with depth 4,
+#: 24 with depth 8.
+_ANDERSON_DEPTH = 4
+
+
 def _c2_velocities(
     rel: FloatArray,
     h: FloatArray,
@@ -481,47 +585,41 @@ def _c2_velocities(
     Body acceleration: ``p_i''(0)`` at the start, ``J_i p_i''(h_i) + N_i`` at the end, with
     ``N_i = (D J_r(r_i)[q_i]) q_i``.  Equating them gives, at interior knot k,
     ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
-    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``); N is updated by fixed
-    point iteration until the update is at rounding level.
+    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).  The fixed-point
+    iteration ``v <- M^-1 (b - N(v))`` (M factored once) is Anderson-accelerated and stops
+    when its update is at rounding level; the cap raises :class:`SplineConvergenceError`
+    with the last update.
     """
+    factors, rhs0 = _c2_system(rel, h, jac, jinv, bc, end_values)
     m = rel.shape[0]
-    eye = np.eye(7)
-    lower = np.zeros((m + 1, 7, 7))
-    diag = np.zeros((m + 1, 7, 7))
-    upper = np.zeros((m + 1, 7, 7))
-    rhs0 = np.zeros((m + 1, 7))
-    hh = h[:, None, None]
-    lower[1:] = 2 / hh * jac
-    upper[:-1] = 2 / hh * jinv
-    diag[1:-1] = (4 / h[:-1] + 4 / h[1:])[:, None, None] * eye
-    rhs0[1:-1] = 6 * rel[:-1] / h[:-1, None] ** 2 + 6 * rel[1:] / h[1:, None] ** 2
-    if bc == "clamped":
-        diag[0] = diag[-1] = eye
-        upper[0] = lower[-1] = 0.0
-        rhs0[0], rhs0[-1] = end_values[0], end_values[1]
-    else:
-        diag[0] = 4 / h[0] * eye
-        diag[-1] = 4 / h[-1] * eye
-        rhs0[0] = 6 * rel[0] / h[0] ** 2 - end_values[0]
-        rhs0[-1] = 6 * rel[-1] / h[-1] ** 2 + end_values[1]
-    factors = _block_cr_factor(lower, diag, upper)
     # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
-    rows = slice(1, m) if bc == "clamped" else slice(1, m + 1)
+    stop = m if bc == "clamped" else m + 1
+    curvature = _Curvature(rel)
     scale = float(np.max(np.abs(rel) / h[:, None]))
-    vel = _block_cr_solve(factors, rhs0)
-    for iteration in range(1, max_iter + 1):
+
+    def fixed_point_map(vel: FloatArray) -> FloatArray:
         q = np.einsum("kij,kj->ki", jinv, vel[1:])
         rhs = rhs0.copy()
-        rhs[rows] -= _nonlinear_term(rel, q)[rows.start - 1 : rows.stop - 1]
-        new = _block_cr_solve(factors, rhs)
+        rhs[1:stop] -= curvature(q)[: stop - 1]
+        return _block_cr_solve(factors, rhs)
+
+    accel = _Anderson(_ANDERSON_DEPTH)
+    vel = _block_cr_solve(factors, rhs0)
+    change = float("inf")
+    for iteration in range(1, max_iter + 1):
+        new = fixed_point_map(vel)
         change = float(np.max(np.abs(new - vel)))
-        vel = new
-        if change <= 64 * _EPS * max(scale, float(np.max(np.abs(vel)))):
-            return vel, iteration
+        if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
+            return new, iteration
+        vel = accel.step(vel, new)
+    size = max(scale, float(np.max(np.abs(vel))))
     raise SplineConvergenceError(
-        f"the knot velocities did not converge in {max_iter} iterations (last update "
-        f"{change:.3g}); the keyframes are too far apart for the fixed-point iteration: "
-        "insert keyframes or use smaller relative motions"
+        f"the knot velocities did not converge in {max_iter} iterations: last update "
+        f"{change:.3g} ({change / size:.3g} relative to the velocity scale {size:.3g}, "
+        f"tolerance {64 * _EPS:.3g}); the keyframes are too far apart for the iteration: "
+        "insert keyframes or use smaller relative motions",
+        iterations=max_iter,
+        residual=change / size,
     )
 
 
@@ -543,6 +641,25 @@ def _inverse_similarity(a: FloatArray) -> FloatArray:
     out[..., :3, 3] = -np.einsum("...ij,...j->...i", minv, a[..., :3, 3])
     out[..., 3, 3] = 1.0
     return out
+
+
+#: Samples per pass of the evaluation: the exp kernel makes tens of temporaries of this
+#: length, which stay in cache (as :data:`simlie.sim3.CHUNK`).
+_CHUNK = 8192
+
+
+def _compose(b: FloatArray, g: Any) -> tuple[FloatArray, ...]:
+    """The 12 entries of ``B G`` from those of B (12, k) and G (12 rows of k): both
+    ``[[M, t], [0, 1]]``, so ``B G = [[M_B M_G, M_B t_G + t_B], [0, 1]]``."""
+    out = []
+    for i in range(3):
+        row = b[3 * i : 3 * i + 3]
+        for j in range(3):
+            out.append(row[0] * g[j] + row[1] * g[3 + j] + row[2] * g[6 + j])
+    for i in range(3):
+        row = b[3 * i : 3 * i + 3]
+        out.append(row[0] * g[9] + row[1] * g[10] + row[2] * g[11] + b[9 + i])
+    return tuple(out)
 
 
 # ---------------------------------------------------------------------------
@@ -577,8 +694,9 @@ class SimSpline:
     tol : float
         Membership tolerance for the keyframes (as :func:`simlie.log`).
     max_iter : int
-        Cap of the ``"c2"`` fixed-point iteration; reaching it raises
-        :class:`SplineConvergenceError` (never a silent stop).
+        Cap of the ``"c2"`` fixed-point iteration (Anderson-accelerated); reaching it
+        raises :class:`SplineConvergenceError` with the last relative update (never a
+        silent stop).
 
     Attributes
     ----------
@@ -595,7 +713,8 @@ class SimSpline:
     knot_velocities : ndarray, shape (m+1, 7)
         Body velocities at the knots (``"c2"``: solved for; others: right limits).
     iterations : int
-        Fixed-point iterations used by ``"c2"`` (0 for the others).
+        Fixed-point iterations used by ``"c2"`` (0 for the others): each is one
+        evaluation of the curvature term at every segment and one block-tridiagonal solve.
 
     Warns
     -----
@@ -615,7 +734,10 @@ class SimSpline:
     methods and ``B_i = A_i`` for ``"c2"``.  At a knot the right piece is used.  Body
     velocity and acceleration are computed exactly (right Jacobian ``J_r = phi(-ad)`` and
     its Frechet derivative, :func:`right_jacobian`), not by differences.  Fitting is O(m)
-    (tridiagonal / block-tridiagonal eliminations); evaluation is vectorized.
+    (tridiagonal / block-tridiagonal eliminations; for ``"c2"`` the divided differences of
+    the curvature term are computed once per segment and each iteration re-evaluates only
+    its contraction); evaluation is vectorized and calls the generated exp kernel in
+    cache-sized chunks, composing with the stored bases entry by entry.
 
     Examples
     --------
@@ -656,9 +778,15 @@ class SimSpline:
             self.arrival_logs = logs
         else:
             self._fit_log_space(logs, h, ends)
-        right = self._one_sided(np.arange(keys.shape[0] - 1), np.zeros(keys.shape[0] - 1))
-        last = self._one_sided(np.array([keys.shape[0] - 2]), h[-1:])
-        self.knot_velocities = np.concatenate([right[1], last[1]])
+        if method != "c2":  # c2 stores the velocities it solved for
+            seg = np.arange(keys.shape[0] - 1)
+            right = self._chart(seg, np.zeros(seg.size))
+            last = self._chart(seg[-1:], h[-1:])
+            self.knot_velocities = np.concatenate(
+                [_jacobian_times(*right[:2]), _jacobian_times(*last[:2])]
+            )
+        self._coef_rows = np.ascontiguousarray(self._coef.reshape(-1, 28).T)
+        self._base_rows = None if self._base is None else self._base_entries(self._base)
 
     def _fit_log_space(self, logs: FloatArray, h: FloatArray, ends: FloatArray) -> None:
         if self.method == "paper":
@@ -690,7 +818,7 @@ class SimSpline:
         jac = right_jacobian(rel)
         jinv = right_jacobian_inverse(rel)
         vel, self.iterations = _c2_velocities(rel, h, jac, jinv, self.bc, ends, max_iter)
-        self.logs = rel
+        self.logs, self.knot_velocities = rel, vel
         self._coef = _hermite_coefficients(rel, vel, jinv, h)
         self._base = keys[:-1]
 
@@ -715,12 +843,55 @@ class SimSpline:
         ddp = 2 * c[..., 2, :] + 6 * ta * c[..., 3, :]
         return p, dp, ddp
 
+    @staticmethod
+    def _base_entries(base: FloatArray) -> FloatArray:
+        """The 12 varying entries (3x3 block row major, then translation) of the bases
+        (m, 4, 4), as contiguous rows (12, m)."""
+        top = base[:, :3, :].reshape(-1, 12)[:, [0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11]]
+        return np.ascontiguousarray(top.T)
+
     def _group(self, idx: Any, tau: FloatArray) -> FloatArray:
-        c = self._coef[idx]
-        ta = tau[..., None]
-        p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
-        g = exp(hat(p))
-        return g if self._base is None else self._base[idx] @ g
+        """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks.
+
+        The generated exp kernel is called directly on the chart points (which are finite
+        7-vectors by construction, so the checks of :func:`simlie.exp` are not needed on
+        the way in); a chunk with a non-finite result goes through :func:`simlie.exp`,
+        which raises the error it would have raised.
+        """
+        flat_idx = np.broadcast_to(idx, tau.shape).reshape(-1)
+        flat_tau = tau.reshape(-1)
+        out = np.empty((flat_tau.size, 16))
+        for start in range(0, flat_tau.size, _CHUNK):
+            sl = slice(start, start + _CHUNK)
+            out[sl] = self._group_rows(flat_idx[sl], flat_tau[sl]).T
+        return out.reshape(*tau.shape, 4, 4)
+
+    def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
+        """Entry rows (16, k) of the motion on segments ``idx`` (k,) at ``tau`` (k,)."""
+        c = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
+        with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation: see below
+            p = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
+            theta, theta_lo = norm3(p[3], p[4], p[5])
+            u0, u1, u2, w0, w1, w2, lam = p
+            top = _kg.sim3_exp(u0, u1, u2, w0, w1, w2, theta, theta_lo, lam)
+        # e^lam underflowing to 0 leaves a finite but singular result: simlie.exp refuses it.
+        ok = np.logical_and.reduce([np.isfinite(t) for t in top]) & (lam >= _LOG_UNDER)
+        if not ok.all():
+            # simlie.exp raises what it raises for this chart point (NonFiniteError,
+            # ResultOverflowError); the kernel alone would return inf, nan or 0.
+            exp(hat(p[:, int(np.argmin(ok))]))
+        if self._base_rows is not None:
+            with np.errstate(over="ignore", invalid="ignore"):
+                top = _compose(np.take(self._base_rows, idx, axis=1), top)
+            if not np.logical_and.reduce([np.isfinite(t) for t in top]).all():
+                raise ResultOverflowError(
+                    "the spline's value overflows float64 (far extrapolation beyond the keyframes)"
+                )
+        out = np.zeros((16, tau.size))
+        for k, value in zip((0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11), top, strict=True):
+            out[k] = value
+        out[15] = 1.0
+        return out
 
     def _one_sided(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Value (..., 4, 4), body velocity and acceleration (..., 7) on segment ``idx``."""
