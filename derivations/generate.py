@@ -250,12 +250,30 @@ def ruff_format(source: str, filename: str) -> str:
 
 
 def render_all() -> dict[str, str]:
-    """Every generated file: name -> formatted text."""
+    """Every generated file: name -> formatted text (the C99 kernel under ``c/``)."""
+    from derivations import generate_c
+
     out = {"__init__.py": ruff_format(render_init(), "__init__.py")}
     for name, (title, module) in FILES.items():
         if _present(module):
             out[name] = ruff_format(render_module(title, module), name)
+    out.update({f"{C_DIR}/{name}": text for name, text in generate_c.render().items()})
     return out
+
+
+#: The C99 kernel's folder in ``OUT_DIR`` (data, not a Python package).
+C_DIR = "c"
+
+
+def target_files(target: str | None = None) -> dict[str, str]:
+    """The files of one target, named relative to its folder: ``"numpy"`` (the modules,
+    in ``OUT_DIR``), ``"c"`` (in ``OUT_DIR / C_DIR``), or ``None`` for all of them."""
+    if target == "c":
+        from derivations import generate_c
+
+        return generate_c.render()
+    files = render_all()
+    return files if target is None else {n: t for n, t in files.items() if "/" not in n}
 
 
 def write(out_dir: Path = OUT_DIR) -> list[Path]:
@@ -263,15 +281,17 @@ def write(out_dir: Path = OUT_DIR) -> list[Path]:
     written = []
     for name, text in render_all().items():
         path = out_dir / name
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
         written.append(path)
     return written
 
 
-def diff_against(out_dir: Path = OUT_DIR) -> str:
-    """Unified diff between the committed files and a fresh generation ('' if equal)."""
+def diff_against(out_dir: Path = OUT_DIR, target: str | None = None) -> str:
+    """Unified diff between the committed files and a fresh generation ('' if equal);
+    ``target`` as in :func:`target_files` (``out_dir`` is then that target's folder)."""
     chunks = []
-    for name, text in render_all().items():
+    for name, text in target_files(target).items():
         path = out_dir / name
         old = path.read_text() if path.exists() else ""
         if old != text:

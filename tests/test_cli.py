@@ -634,13 +634,6 @@ def test_verify_real(capsys: Any) -> None:
     assert "generated code: up to date" in out
 
 
-def test_generate_target_c_not_implemented(capsys: Any) -> None:
-    code, out, err = run(["generate", "--target", "c", "--out", "somewhere"], capsys)
-    assert code == 2 and out == ""
-    one_error_line(err, "--target c", "not implemented yet")
-    assert not Path("somewhere").exists()
-
-
 @pytest.mark.parametrize("check", [False, True])
 def test_generate_delegates(check: bool, monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
     calls = []
@@ -656,8 +649,8 @@ def test_generate_numpy_out_dir(
     files = {"__init__.py": '"""init"""\n', "sim3.py": "def exp(): ...\n"}
     stub = _stub(
         "derivations.generate",
-        render_all=lambda: files,
-        diff_against=lambda out: "" if (out / "sim3.py").exists() else "--- sim3.py\n",
+        target_files=lambda target=None: files,
+        diff_against=lambda out, target=None: "" if (out / "sim3.py").exists() else "--- x\n",
     )
     monkeypatch.setattr(cli, "import_derivations", lambda module: stub)
     out = tmp_path / "gen" / "numpy"

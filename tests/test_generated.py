@@ -33,6 +33,7 @@ def test_generate_check_entry_point(tmp_path: Path) -> None:
 def test_stale_file_is_reported(tmp_path: Path) -> None:
     # A hand edit must be caught, with a diff naming the file.
     for name, text in generate.render_all().items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text)
     target = tmp_path / "sim3.py"
     target.write_text(target.read_text().replace("numpy.expm1", "numpy.exp", 1))

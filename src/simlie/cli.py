@@ -698,27 +698,26 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
-    if args.target == "c":
-        raise CLIError("--target c is not implemented yet (the C99 kernel is being built)")
     gen = import_derivations("derivations.generate")
-    if args.out is None:
+    if args.out is None and args.target == "numpy":
         return int(gen.main(["--check"] if args.check else []))
-    out = Path(args.out)
+    # --target c without --out: the committed copy, src/simlie/_generated/c/.
+    out = Path(args.out) if args.out is not None else gen.OUT_DIR / gen.C_DIR
     if args.check:
-        diff = gen.diff_against(out)
+        diff = gen.diff_against(out, target=args.target)
         if diff:
             sys.stdout.write(diff)
             print(f"{PROG} generate: {out} differs from a fresh generation", file=sys.stderr)
             return 1
         print(f"{out}: up to date")
         return 0
-    files = gen.render_all()
+    files = gen.target_files(args.target)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CLIError(f"{out}: cannot create directory: {exc.strerror or exc}", 1) from None
     for name, text in files.items():
-        emit([text.encode()], str(out / name), "py")
+        emit([text.encode()], str(out / name), "py" if args.target == "numpy" else "c")
         print(f"wrote {out / name}")
     return 0
 
@@ -861,14 +860,16 @@ def build_parser() -> argparse.ArgumentParser:
         help="generate the kernels from the derivations",
         description="Regenerate src/simlie/_generated from the derivations (make generate), "
         "or with --check exit 1 with a diff if it is stale. --target numpy --out DIR writes "
-        "the generated NumPy modules to DIR instead. Needs a source checkout.",
+        "the generated NumPy modules to DIR instead; --target c [--out DIR] writes the "
+        "standalone C99 kernel (simlie_sim3.h, simlie_sim3.c) to DIR (default: "
+        "src/simlie/_generated/c). Needs a source checkout.",
     )
     p.add_argument("--check", action="store_true", help="exit 1 with a diff if stale")
     p.add_argument(
         "--target",
         choices=("numpy", "c"),
         default="numpy",
-        help="numpy (default); c is not implemented yet",
+        help="numpy (default) or c (the standalone C99 header and source)",
     )
     p.add_argument("--out", metavar="DIR", help="write (or --check) DIR instead of the package")
     p.set_defaults(func=_cmd_generate)

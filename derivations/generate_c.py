@@ -1,0 +1,370 @@
+"""Render the standalone C99 kernel ``simlie_sim3.h`` / ``simlie_sim3.c``.
+
+The formulas are printed from the same kernels as the NumPy module
+(:func:`derivations.kernels.all_kernels`): a branch becomes ``if``/``else`` on scalars (the C
+code runs per element, so nothing needs masking), consecutive assignments share their common
+subexpressions as in :mod:`derivations.generate`, and complex values are C99
+``double complex``.  Two complex operations are not left to the compiler, so that C and NumPy
+evaluate the same operations: division is NumPy's (Smith's algorithm, ``simlie_cdiv`` in the
+runtime) and ``expm1`` of a complex argument is printed from its componentwise form
+(:func:`complex_expm1_parts`, checked symbolically).
+
+The algorithmic parts that are not formulas (validation, double-double norm and traces, the
+Newton polar iteration, Shepperd's quaternion) are hand-written C in
+``derivations/c_runtime/``, step by step the same as ``simlie/sim3.py``, ``_precise.py`` and
+``_rotation.py``.  ``render()`` fills the templates' ``@NAME@`` placeholders.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import sympy as sp
+from sympy.codegen.cfunctions import expm1
+from sympy.core.mul import _keep_coeff
+from sympy.printing.c import C99CodePrinter
+from sympy.printing.precedence import precedence
+
+from derivations import kernels as K
+
+RUNTIME_DIR = Path(__file__).resolve().parent / "c_runtime"
+HEADER_NAME = "simlie_sim3.h"
+SOURCE_NAME = "simlie_sim3.c"
+REGENERATE = "make generate  (or: simlie generate --target c --out DIR)"
+#: The scalar functions generated in a real and a complex variant, called by name.
+SCALAR_FUNCTIONS = ("phi", "psi", "dphi", "dpsi")
+
+
+def complex_expm1_parts(x: sp.Symbol, y: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
+    """Re and Im of e^(x + iy) - 1 without cancellation: expm1(x) cos y - 2 sin^2(y/2) and
+    e^x sin y (cos y - 1 = -2 sin^2(y/2)); NumPy's complex expm1 computes the same."""
+    re = expm1(x) * sp.cos(y) - 2 * sp.sin(y / 2) ** 2
+    im = sp.exp(x) * sp.sin(y)
+    exact = sp.exp(x + sp.I * y) - 1
+    lhs = (re + sp.I * im).rewrite(sp.exp)
+    assert sp.simplify(sp.expand_complex(lhs - exact)) == 0
+    return re, im
+
+
+def is_complex(expr: sp.Basic, types: dict[sp.Basic, bool]) -> bool:
+    """Whether ``expr`` is complex-valued, given which symbols are complex."""
+    if expr is sp.I:
+        return True
+    if isinstance(expr, sp.Symbol):
+        return types.get(expr, False)
+    if isinstance(expr, sp.re | sp.im | sp.Abs | sp.Rel):
+        return False
+    return any(is_complex(a, types) for a in expr.args)
+
+
+class CKernelPrinter(C99CodePrinter):
+    """C99 printer for the kernels: float literals, real/complex dispatch, no ``pow``."""
+
+    def __init__(self, types: dict[sp.Basic, bool], used: set[str]) -> None:
+        super().__init__()
+        self.types = types
+        self.used = used
+        #: Symbols printed under another name: the NumPy generator's per-branch copies
+        #: (``_z_t0`` for ``z``), kept in the expressions because SymPy orders the terms
+        #: of a sum by name, and that order is the order of the floating-point additions.
+        self.alias: dict[sp.Basic, str] = {}
+
+    def _cplx(self, expr: sp.Basic) -> bool:
+        return is_complex(expr, self.types)
+
+    def _print_Symbol(self, expr: sp.Symbol) -> str:
+        return self.alias.get(expr, str(expr.name))
+
+    def _print_ImaginaryUnit(self, expr: sp.Basic) -> str:
+        return "I"
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        # Correctly rounded, as the NumPy printer writes it.
+        return repr(int(expr.p) / int(expr.q))
+
+    def _print_Half(self, expr: sp.Rational) -> str:
+        return "0.5"
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return str(int(expr))
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        if expr.exp == 2:
+            # NumPy's x**2 is numpy.square (one rounding): c*x**2 is c*(x*x), not (c*x)*x.
+            variant = "sq_c" if self._cplx(expr.base) else "sq_r"
+            self.used.add(variant)
+            return f"simlie_{variant}({self._print(expr.base)})"
+        if expr.exp == -1:
+            return self._quotient(sp.Integer(1), expr.base)
+        raise NotImplementedError(f"power {expr} in a kernel")
+
+    def _quotient(self, num: sp.Expr, den: sp.Expr) -> str:
+        if self._cplx(num) or self._cplx(den):
+            self.used.add("cdiv")
+            return f"simlie_cdiv({self._print(num)}, {self._print(den)})"
+        return f"({self._print(num)})/({self._print(den)})"
+
+    def _print_Mul(self, expr: sp.Mul) -> str:
+        # As CodePrinter._print_Mul (the factor order of the NumPy printer: a*b/c is
+        # (a*b)/c in both languages), with a complex quotient as simlie_cdiv(a*b, c).
+        coeff, rest = expr.as_coeff_Mul()
+        sign, positive = ("-", _keep_coeff(-coeff, rest)) if coeff < 0 else ("", expr)
+        num, den = [], []
+        for factor in positive.as_ordered_factors():
+            if factor.is_Pow and factor.exp.is_Rational and factor.exp.is_negative:
+                den.append(factor)
+            else:
+                num.append(factor)
+        if not den or not self._cplx(expr):
+            return str(super()._print_Mul(expr))
+        if len(den) != 1 or den[0].exp != -1:
+            raise NotImplementedError(f"quotient {expr} in a kernel")
+        prec = precedence(expr)
+        numer = "*".join(self.parenthesize(f, prec) for f in num) if num else "1"
+        self.used.add("cdiv")
+        return f"{sign}simlie_cdiv({numer}, {self._print(den[0].base)})"
+
+    def _print_quotient(self, expr: sp.Expr) -> str:
+        return self._quotient(*expr.args)
+
+    def _print_hypot(self, expr: sp.Expr) -> str:
+        return f"hypot({self._print(expr.args[0])}, {self._print(expr.args[1])})"
+
+    def _print_Abs(self, expr: sp.Expr) -> str:
+        fn = "cabs" if self._cplx(expr.args[0]) else "fabs"
+        return f"{fn}({self._print(expr.args[0])})"
+
+    def _print_re(self, expr: sp.Expr) -> str:
+        return f"creal({self._print(expr.args[0])})"
+
+    def _print_im(self, expr: sp.Expr) -> str:
+        return f"cimag({self._print(expr.args[0])})"
+
+    def _print_expm1(self, expr: sp.Expr) -> str:
+        if self._cplx(expr.args[0]):
+            self.used.add("cexpm1")
+            return f"simlie_cexpm1({self._print(expr.args[0])})"
+        return f"expm1({self._print(expr.args[0])})"
+
+    def _print_Function(self, expr: sp.Expr) -> str:
+        name = type(expr).__name__
+        if name in SCALAR_FUNCTIONS:
+            variant = f"{name}_{'c' if self._cplx(expr.args[0]) else 'r'}"
+            self.used.add(variant)
+            return f"simlie_{variant}({', '.join(self._print(a) for a in expr.args)})"
+        return str(super()._print_Function(expr))
+
+    def _print_Relational(self, expr: sp.Rel) -> str:
+        lhs = self.parenthesize(expr.lhs, precedence(expr))
+        rhs = self.parenthesize(expr.rhs, precedence(expr))
+        return f"{lhs} {expr.rel_op} {rhs}"
+
+
+def _ctype(complex_: bool) -> str:
+    return "double complex" if complex_ else "double"
+
+
+class _Emitter:
+    """C statements of one kernel body, with the symbol types tracked as they appear."""
+
+    def __init__(self, types: dict[sp.Basic, bool], used: set[str]) -> None:
+        self.types = types
+        self.printer = CKernelPrinter(types, used)
+        self.lines: list[str] = []
+        self.arrays: set[sp.Basic] = set(types)
+
+    def define(self, target: sp.Symbol, expr: sp.Expr, indent: str = "    ") -> None:
+        self.types[target] = is_complex(expr, self.types)
+        code = self.printer.doprint(expr)
+        self.lines.append(f"{indent}const {_ctype(self.types[target])} {target.name} = {code};")
+
+    def cse_define(self, exprs: list[sp.Expr], tag: str, indent: str = "    ") -> list[sp.Expr]:
+        """Define the common subexpressions of ``exprs``; returns the reduced expressions."""
+        replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(tag), order="canonical")
+        for sym, expr in replacements:
+            self.define(sym, expr, indent)
+        return list(reduced)
+
+    def branch(self, step: K.Branch, index: int) -> None:
+        sides = (step.then_exprs, step.else_exprs)
+        for k, target in enumerate(step.targets):
+            self.types[target] = any(is_complex(side[k], self.types) for side in sides)
+            self.lines.append(f"    {_ctype(self.types[target])} {target.name};")
+        self.lines.append(f"    if ({self.printer.doprint(step.cond)}) {{")
+        for tag, exprs in (("t", step.then_exprs), ("f", step.else_exprs)):
+            # The NumPy generator's names for this side's inputs (see alias).
+            used = set().union(*(e.free_symbols for e in exprs)) & self.arrays
+            subs = {s: sp.Symbol(f"_{s.name}_{tag}{index}", **s.assumptions0) for s in used}
+            for sym, copy in subs.items():
+                self.types[copy] = self.types[sym]
+                self.printer.alias[copy] = sym.name
+            reduced = self.cse_define(
+                [e.xreplace(subs) for e in exprs], f"_c{index}{tag}", indent="        "
+            )
+            for target, expr in zip(step.targets, reduced, strict=True):
+                self.lines.append(f"        {target.name} = {self.printer.doprint(expr)};")
+            if tag == "t":
+                self.lines.append("    } else {")
+        self.lines.append("    }")
+        self.arrays |= set(step.targets)
+
+
+def _used_after(kernel: K.Kernel) -> dict[int, set[sp.Basic]]:
+    """used_after[i]: symbols read by steps i, i+1, ... and by the outputs."""
+    used: dict[int, set[sp.Basic]] = {len(kernel.steps): set()}
+    for out in kernel.outputs:
+        used[len(kernel.steps)] |= out.free_symbols
+    for i in range(len(kernel.steps) - 1, -1, -1):
+        step = kernel.steps[i]
+        exprs = (
+            [step.cond, *step.then_exprs, *step.else_exprs]
+            if isinstance(step, K.Branch)
+            else [step[1]]
+        )
+        used[i] = used[i + 1].union(*(e.free_symbols for e in exprs))
+    return used
+
+
+def emit_kernel(kernel: K.Kernel, input_complex: bool, used: set[str], cname: str) -> str:
+    """C source of one kernel: a static function of scalars, outputs through ``out``
+    (or returned, for a one-output kernel)."""
+    types: dict[sp.Basic, bool] = dict.fromkeys(kernel.inputs, input_complex)
+    em = _Emitter(types, used)
+    used_after = _used_after(kernel)
+    pending: list[tuple[sp.Symbol, sp.Expr]] = []
+
+    def flush(tag: int) -> None:
+        # As the NumPy generator: a block of assignments shares its subexpressions, its
+        # own targets inlined first, and only the targets read later are kept.
+        if not pending:
+            return
+        inlined: dict[sp.Symbol, sp.Expr] = {}
+        for target, expr in pending:
+            inlined[target] = expr.xreplace(inlined)
+        reduced = em.cse_define(list(inlined.values()), f"_s{tag}_")
+        for target, expr in zip(inlined, reduced, strict=True):
+            if target in used_after[tag]:
+                em.define(target, expr)
+        pending.clear()
+
+    for i, step in enumerate(kernel.steps):
+        if isinstance(step, K.Branch):
+            flush(i)
+            em.branch(step, i)
+        else:
+            pending.append(step)
+            em.arrays.add(step[0])
+    flush(len(kernel.steps))
+    reduced = em.cse_define(list(kernel.outputs), "_x")
+    single = len(kernel.outputs) == 1
+    out_type = _ctype(is_complex(reduced[0], types)) if single else "void"
+    args = [f"{_ctype(input_complex)} {s.name}" for s in kernel.inputs]
+    if not single:
+        args.append(f"double out[{len(kernel.outputs)}]")
+        if any(is_complex(e, types) for e in reduced):
+            raise NotImplementedError(f"complex output of {kernel.name}")
+    body = em.lines
+    if single:
+        body.append(f"    return {em.printer.doprint(reduced[0])};")
+    else:
+        body += [f"    out[{k}] = {em.printer.doprint(e)};" for k, e in enumerate(reduced)]
+    outs = ", ".join(kernel.output_names)
+    doc = [
+        f"/* {kernel.summary}",
+        f" * From {kernel.source}.",
+        f" * {'Returns ' + outs if single else 'out = (' + outs + ')'}. */",
+    ]
+    head = f"static {out_type} {cname}({', '.join(args)})"
+    return "\n".join([*doc, head, "{", *body, "}"]) + "\n"
+
+
+#: x**2 as numpy.square computes it (real, and complex: (r^2 - i^2) + 2ri i).
+SQUARES = {
+    "sq_r": "static double simlie_sq_r(double x)\n{\n    return x * x;\n}\n",
+    "sq_c": (
+        "static double complex simlie_sq_c(double complex z)\n{\n"
+        "    const double r = creal(z), i = cimag(z);\n"
+        "    return simlie_cmplx(r * r - i * i, r * i + i * r);\n}\n"
+    ),
+}
+
+
+def emit_cexpm1(used: set[str]) -> str:
+    x, y = sp.symbols("x y", real=True)
+    re, im = complex_expm1_parts(x, y)
+    printer = CKernelPrinter({}, used)
+    return (
+        "/* e^z - 1 componentwise (derivations.generate_c.complex_expm1_parts). */\n"
+        "static double complex simlie_cexpm1(double complex z)\n{\n"
+        "    const double x = creal(z);\n    const double y = cimag(z);\n"
+        f"    return simlie_cmplx({printer.doprint(re)}, {printer.doprint(im)});\n}}\n"
+    )
+
+
+def render_kernels() -> tuple[str, str]:
+    """(constants, functions): the generated part of ``simlie_sim3.c``."""
+    kernels = {k.name: k for k in K.all_kernels()}
+    used: set[str] = set()
+    main = []
+    for name in ("sim3_exp", "sim3_log", "sim3_v", "sim3_v_inv"):
+        main.append(emit_kernel(kernels[name], False, used, f"simlie_k_{name}"))
+    # The scalar functions the main kernels call, in a fixed order (they call no
+    # scalar function themselves: the derivative kernels take f(z) as an argument).
+    needed = [f"{n}_{k}" for n in SCALAR_FUNCTIONS for k in "rc" if f"{n}_{k}" in used]
+    scalars = []
+    for variant in needed:
+        name, kind = variant.rsplit("_", 1)
+        scalars.append(emit_kernel(kernels[name], kind == "c", used, f"simlie_{variant}"))
+    helpers = [emit_cexpm1(used)] if "cexpm1" in used else []
+    helpers[:0] = [SQUARES[v] for v in sorted(SQUARES) if v in used]
+    constants: dict[str, float] = {}
+    for kernel in kernels.values():
+        constants.update(kernel.constants)
+    consts = "".join(
+        f"/* derived in derivations.kernel_series */\nstatic const double {n} = {v!r};\n"
+        for n, v in sorted(constants.items())
+    )
+    return consts, "\n".join([*helpers, *scalars, *main])
+
+
+def _banner(what: str) -> str:
+    lines = [
+        f"{HEADER_NAME if what == 'h' else SOURCE_NAME}: SIM(3) exp, log, V and V^-1 in C99.",
+        "",
+        "GENERATED FILE -- DO NOT EDIT.",
+        "Generated by `python -m derivations.generate` (derivations/generate_c.py) from",
+        "derivations.kernels (the formulas, printed by SymPy " + sp.__version__ + ") and",
+        "derivations/c_runtime/ (validation, double-double arithmetic, polar factor,",
+        "quaternion: the algorithm of simlie/sim3.py, written out in C).",
+        f"Regenerate with `{REGENERATE}`;",
+        "a test fails if this file differs from what the derivations produce.",
+    ]
+    return "/*\n" + "".join(f" * {line}".rstrip() + "\n" for line in lines) + " */\n"
+
+
+def _fill(template: str, values: dict[str, str]) -> str:
+    for key, value in values.items():
+        marker = f"@{key}@"
+        if marker not in template:
+            raise KeyError(f"placeholder {marker} missing from the C template")
+        template = template.replace(marker, value)
+    return template
+
+
+def render() -> dict[str, str]:
+    """``{"simlie_sim3.h": text, "simlie_sim3.c": text}``."""
+    consts, functions = render_kernels()
+    log_max = math.log(sys.float_info.max)
+    header = _fill((RUNTIME_DIR / "simlie_sim3.h.in").read_text(), {"BANNER": _banner("h")})
+    source = _fill(
+        (RUNTIME_DIR / "simlie_sim3.c.in").read_text(),
+        {
+            "BANNER": _banner("c"),
+            "CONSTANTS": consts.rstrip("\n"),
+            "KERNELS": functions.rstrip("\n"),
+            "LOG_MAX": repr(log_max),
+        },
+    )
+    return {HEADER_NAME: header, SOURCE_NAME: source}
