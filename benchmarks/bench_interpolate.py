@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import os
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -24,6 +26,11 @@ from scipy.spatial.transform import Rotation, RotationSpline
 
 import simlie
 from simlie.interpolate import SimSpline
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _machine import machine
+
+RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "interpolate.json")
 
 
 def keyframes(m: int, seed: int = 0) -> np.ndarray:
@@ -61,7 +68,10 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=1_000_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--methods", nargs="+", default=["c2", "paper"])
+    ap.add_argument("--save", action="store_true", help="write benchmarks/results/interpolate.json")
     args = ap.parse_args()
+    info = machine()
+    rows = []
     load = " ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"load average (1, 5, 15 min): {load}; {os.cpu_count()} cores; best of {args.repeat}")
     print(f"{'m':>7} {'method':>9} {'iter':>4} {'fit simlie':>11} {'fit scipy':>10} "
@@ -85,6 +95,14 @@ def main() -> None:
             print(f"{m:>7} {method:>9} {s.iterations:>4} {fit:>10.3f}s {fit_sc:>9.3f}s "
                   f"{fit / fit_sc:>6.2f} {ev:>11.3f}s {ev_sc:>10.3f}s "
                   f"{ev / ev_sc:>6.2f}")  # fmt: skip
+            rows.append({"m": m, "method": method, "iterations": s.iterations, "fit_s": fit,
+                         "fit_scipy_s": fit_sc, "eval_s": ev, "eval_scipy_s": ev_sc})  # fmt: skip
+    if args.save:
+        info["load_average_end"] = machine()["load_average"]
+        out = {"machine": info, "samples": args.samples, "repeat": args.repeat, "rows": rows}
+        with open(RESULTS, "w", encoding="utf-8") as f:
+            f.write(json.dumps(out, indent=1) + "\n")
+        print(f"wrote {RESULTS}")
 
 
 if __name__ == "__main__":
