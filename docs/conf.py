@@ -25,6 +25,7 @@ extensions = [
     "sphinx.ext.napoleon",
     "mathjax_local",
     "simlie_docs",
+    "matplotlib.sphinxext.plot_directive",
 ]
 
 exclude_patterns = ["_build", "README.md", "accuracy.py"]
@@ -44,6 +45,15 @@ napoleon_custom_sections = [("Attributes", "params_style"), "Conventions"]
 autodoc_typehints = "none"
 autodoc_member_order = "groupwise"
 autodoc_default_options = {"members": True, "undoc-members": True}
+
+# Figures (docs/figures.rst, docs/interpolation.rst) are drawn during the build by the
+# paper_figures/ scripts through matplotlib's plot directive: PNG only, no source links.
+plot_formats = [("png", 110)]
+plot_html_show_source_link = False
+plot_html_show_formats = False
+plot_include_source = False
+plot_apply_rcparams = True
+plot_rcparams = {"figure.dpi": 110, "savefig.dpi": 110, "font.size": 10}
 
 html_theme = "furo"
 html_title = f"simlie {release}"

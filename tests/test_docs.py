@@ -3,8 +3,10 @@
 One build per session (``make docs``'s command into a temporary folder, ~1.5 min: the
 derivations and ``docs/accuracy.py`` run during the build), then checks on the HTML:
 every derivation page shows the LaTeX of each of its checks as math, the errata page
-lists every erratum key, the accuracy page shows its figure, the API page every public
-name, and no output file names a remote host (math is served by the site's own MathJax).
+lists every erratum key, the accuracy page shows its figure, the figures and interpolation
+pages their images (drawn by ``paper_figures/`` through the plot directive), the API page
+every public name, and no output file names a remote host (math is served by the site's
+own MathJax).
 """
 
 from __future__ import annotations
@@ -101,6 +103,32 @@ def test_accuracy_page_has_its_figure_and_tables(site: Path) -> None:
         assert data.startswith(b"\x89PNG"), src
     for regime in ("generic", "tiny", "near_pi", "extreme_translation"):
         assert f'<span class="pre">{regime}</span>' in text, regime
+
+
+#: The images each page must show: the plot directive's ``:filename-prefix:`` names.
+FIGURE_PAGES = {
+    "figures": ["fig1_torus", "fig2_earth", "fig3_earth_sequence", "branch_choice", "junction"],
+    "interpolation": ["interpolation_motion", "interpolation_velocity"],
+}
+
+
+@pytest.mark.parametrize("docname", sorted(FIGURE_PAGES))
+def test_figure_pages_show_their_images(site: Path, docname: str) -> None:
+    text = _page(site, docname)
+    images = re.findall(r'<img[^>]*src="([^"]+\.png)"', text)
+    names = [Path(src).stem for src in images]
+    assert sorted(names) == sorted(FIGURE_PAGES[docname]), names
+    for src in images:
+        data = (site / src).read_bytes()
+        assert data.startswith(b"\x89PNG") and len(data) > 10_000, src
+
+
+def test_interpolation_page_prints_the_measured_jumps(site: Path) -> None:
+    text = _page(site, "interpolation")
+    table = text[text.index('id="measured"') :]
+    assert "<table" in table
+    for method in ("principal", "paper", "c2"):
+        assert f"&quot;{method}&quot;" in table, method
 
 
 def test_api_page_documents_every_public_name(site: Path) -> None:
