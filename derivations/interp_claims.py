@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
 from derivations._report import Check, Erratum
 from simlie import exp, hat
@@ -80,7 +81,37 @@ def check_spline_c2() -> Check:
         status="erratum" if refuted else "verified",
         detail=detail,
         erratum=erratum if refuted else None,
+        latex=_spline_latex(f),
     )
+
+
+def _spline_latex(f: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """The claim (jumps of the body velocity and acceleration vanish) and the measurements."""
+    tk = sp.Symbol("t_k")
+    dv, da = (
+        sp.Function(r"\Delta")(sp.Function(name)(tk)) / sp.Function(name)(tk) for name in ("v", "a")
+    )
+    dv, da = (sp.Abs(sp.numer(x)) / sp.Abs(sp.denom(x)) for x in (dv, da))
+    worst = sp.Function(r"\max")
+
+    def measured(v: float, a: float) -> str:
+        return (
+            sp.latex(sp.Eq(worst(dv), sp.Float(v, 3), evaluate=False))
+            + r",\quad "
+            + sp.latex(sp.Eq(worst(da), sp.Float(a, 3), evaluate=False))
+        )
+
+    p, c = f["paper"], f["c2"]
+    return {
+        "paper (Sec. VI, (43)): C^2 at every knot t_k": sp.latex(sp.Eq(dv, 0))
+        + r",\quad "
+        + sp.latex(sp.Eq(da, 0)),
+        f"paper's method, at its junctions {p['junctions']}": measured(
+            p["v_junction"], p["a_junction"]
+        ),
+        "paper's method, at the other knots": measured(p["v_other"], p["a_other"]),
+        "default c2 method, at every knot": measured(c["v_other"], c["a_other"]),
+    }
 
 
 def checks() -> list[Check]:

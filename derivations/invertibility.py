@@ -30,11 +30,12 @@ def det_v() -> sp.Expr:
     return (el - 1) / lam * (el**2 - 2 * el * sp.cos(theta) + 1) / (lam**2 + theta**2)
 
 
-def _check_sim3_eigen() -> None:
+def _check_sim3_eigen() -> sp.Expr:
     mu = sp.Symbol("mu")
     om = omega_matrix()
     a, b, c = sp.symbols("a b c", real=True)
-    assert sp.expand(om.charpoly(mu).as_expr() - (mu**3 + (a**2 + b**2 + c**2) * mu)) == 0
+    charpoly = om.charpoly(mu).as_expr()
+    assert sp.expand(charpoly - (mu**3 + (a**2 + b**2 + c**2) * mu)) == 0
     coef_a, coef_b, coef_c = paper_v_coefficients()
     z = lam + sp.I * theta
     # V is a polynomial in Omega, so on Omega v = mu v it acts as a + b mu + c mu^2.
@@ -56,9 +57,10 @@ def _check_sim3_eigen() -> None:
     v_n = v_from_coefficients(paper_v_coefficients(), theta * hat3(n))
     assert is_zero(v_n.det() - det_v(), axis=n)
     assert is_zero(sp.expand_complex(det_v() - phi(z) * phi(lam - sp.I * theta) * phi(lam)))
+    return sp.factor(charpoly, mu)
 
 
-def _check_singular_set() -> None:
+def _check_singular_set() -> dict[str, sp.Basic]:
     """det V = 0 iff lam = 0 and theta in 2 pi Z, theta > 0."""
     el = sp.exp(lam)
     # phi(lam) = int_0^1 e^{lam t} dt with a positive integrand, so phi(lam) > 0.
@@ -74,9 +76,18 @@ def _check_singular_set() -> None:
     assert isinstance(sols, sp.ImageSet) and sols.base_sets == (sp.S.Integers,)
     (var,), expr = sols.lamda.variables, sols.lamda.expr
     assert sp.simplify(expr - 2 * sp.pi * var) == 0  # cos theta = 1 iff theta in 2 pi Z
+    return {
+        "D": sp.Eq(
+            el**2 - 2 * el * sp.cos(theta) + 1, (el - 1) ** 2 + 2 * el * (1 - sp.cos(theta))
+        ),
+        "exp": sp.Eq(sp.exp(lam), 1),
+        "exp_sols": sp.solveset(sp.exp(lam) - 1, lam, sp.S.Reals),
+        "cos": sp.Eq(sp.cos(x), 1),
+        "cos_sols": sols,
+    }
 
 
-def _check_general_n() -> None:
+def _check_general_n() -> dict[str, sp.Basic]:
     """Eigenvalues phi(z) for the 2x2 block, a 4x4 block-diagonal and a dense 4x4."""
     th1, th2 = sp.symbols("theta1 theta2", positive=True)
     jmat = sp.Matrix([[0, -1], [1, 0]])
@@ -108,6 +119,7 @@ def _check_general_n() -> None:
         zz = lam + sign * sp.I * th
         assert (gam4 * vec - zz * vec).expand() == sp.zeros(4, 1)
         assert (v_trunc * vec - phi_trunc.subs(zsym, zz) * vec).expand() == sp.zeros(4, 1)
+    return {"V2": v2.applyfunc(sp.factor), "Gamma4": gam4, "Q": q}
 
 
 def _numeric_general_n(n: int = 5, seed: int = 7) -> float:
@@ -161,9 +173,9 @@ def erratum_figures(lam_val: str = "0.5", theta_val: str = "1") -> dict[str, lis
 
 def checks() -> list[Check]:
     """Prop. 5.1 (i)-(iii)."""
-    _check_sim3_eigen()
-    _check_singular_set()
-    _check_general_n()
+    charpoly = _check_sim3_eigen()
+    singular = _check_singular_set()
+    general = _check_general_n()
     err5 = _numeric_general_n()
     assert err5 < 1e-40, err5
     figs = erratum_figures()
@@ -189,13 +201,47 @@ def checks() -> list[Check]:
         check="invertibility.erratum_figures",
     )
     z = sp.Symbol("z")
+    varphi = sp.Function(r"\varphi")
+    mu = sp.Symbol("mu")
+    eig = sp.Function(r"\operatorname{eig}")
+    vs, gs, xs = sp.symbols("V Gamma x")
+
+    def cnum(x: complex) -> sp.Expr:
+        return sp.Float(x.real, 7) + sp.I * sp.Float(x.imag, 7)
+
+    def ctuple(xs: list[complex]) -> sp.Tuple:
+        return sp.Tuple(*(cnum(x) for x in xs))
+
+    v2sym = sp.MatrixSymbol("V", 2, 2)
     return [
         Check(
             "v-eigenvalues-sim3",
             "Eigenvalues of V for sim(3)",
             "derived",
             "phi(lam), phi(lam +- i theta): V acts on eigenvectors of Omega as a + b mu + c mu^2",
-            latex={"phi": sp.latex(phi(z))},
+            latex={
+                "characteristic polynomial of Omega (14)": sp.latex(
+                    sp.Eq(
+                        sp.Determinant(mu * sp.Identity(3) - sp.MatrixSymbol(r"\Omega", 3, 3)),
+                        charpoly,
+                    )
+                ),
+                "phi": sp.latex(phi(z)),
+                "eigenvalues (mu = 0, +- i theta)": sp.latex(
+                    sp.Eq(
+                        sp.FiniteSet(
+                            *(
+                                sp.Symbol("a") + sp.Symbol("b") * m + sp.Symbol("c") * m**2
+                                for m in (0, sp.I * theta, -sp.I * theta)
+                            )
+                        ),
+                        sp.FiniteSet(
+                            varphi(lam), varphi(lam + sp.I * theta), varphi(lam - sp.I * theta)
+                        ),
+                        evaluate=False,
+                    )
+                ),
+            },
         ),
         Check(
             "det-v",
@@ -210,6 +256,29 @@ def checks() -> list[Check]:
             "derived",
             "2x2 and 4x4 block-diagonal (closed form), dense 4x4 (series to "
             f"order 6, exact), random sim(5) at 50 digits (max error {err5:.1e})",
+            latex={
+                "V of one 2x2 block, integrated": sp.latex(
+                    sp.Eq(v2sym, general["V2"]), mat_delim="("
+                ),
+                "its eigenvectors": sp.latex(
+                    sp.Eq(
+                        v2sym * sp.Matrix([1, -sp.I]),
+                        varphi(lam + sp.I * theta) * sp.Matrix([1, -sp.I]),
+                        evaluate=False,
+                    ),
+                    mat_delim="(",
+                ),
+                "dense 4x4 Gamma (Cayley-rotated blocks)": sp.latex(
+                    sp.Eq(sp.MatrixSymbol("Gamma", 4, 4), general["Gamma4"]), mat_delim="("
+                ),
+                "random sim(5), 50 digits": sp.latex(
+                    sp.Eq(
+                        sp.Function(r"\max")(sp.Abs(eig(vs) - varphi(eig(gs)))),
+                        sp.Float(err5, 3),
+                        evaluate=False,
+                    )
+                ),
+            },
         ),
         Check(
             "eigenvalues-of-V",
@@ -217,6 +286,27 @@ def checks() -> list[Check]:
             "erratum",
             erratum.derived,
             erratum=erratum,
+            latex={
+                "paper (Sec. V)": sp.latex(
+                    sp.Eq(
+                        eig(vs),
+                        sp.FiniteSet(1, lam + sp.I * theta, lam - sp.I * theta),
+                        evaluate=False,
+                    )
+                ),
+                "derived": sp.latex(
+                    sp.Eq(
+                        eig(vs),
+                        sp.FiniteSet(
+                            varphi(lam), varphi(lam + sp.I * theta), varphi(lam - sp.I * theta)
+                        ),
+                        evaluate=False,
+                    )
+                ),
+                "at lam = 0.5, theta = 1, printed": sp.latex(ctuple(figs["printed"])),
+                "at lam = 0.5, theta = 1, derived": sp.latex(ctuple(figs["derived"])),
+                "eig(V), V from the 6x6 matrix exponential": sp.latex(ctuple(figs["eig_of_V"])),
+            },
         ),
         Check(
             "prop51-invertibility",
@@ -224,5 +314,23 @@ def checks() -> list[Check]:
             "verified",
             "phi(lam) > 0; |e^z - 1|^2 = (e^lam - 1)^2 + 2 e^lam (1 - cos theta) vanishes "
             "iff lam = 0 and cos theta = 1",
+            latex={
+                "det_V": sp.latex(det_v()),
+                "numerator": sp.latex(singular["D"]),
+                "e^lam = 1": sp.latex(
+                    sp.Eq(
+                        sp.ConditionSet(lam, singular["exp"], sp.S.Reals),
+                        singular["exp_sols"],
+                        evaluate=False,
+                    )
+                ),
+                "cos = 1": sp.latex(
+                    sp.Eq(
+                        sp.ConditionSet(xs, singular["cos"], sp.S.Reals),
+                        singular["cos_sols"],
+                        evaluate=False,
+                    )
+                ),
+            },
         ),
     ]

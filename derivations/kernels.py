@@ -339,7 +339,7 @@ def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
     return [ev(out) for out in kernel.outputs]
 
 
-def _check_exp_against_expm() -> str:
+def _check_exp_against_expm() -> tuple[str, mp.mpf]:
     """exp kernel == 50-digit matrix exponential of the 4x4 algebra element."""
     kernel = exp_kernel()
     worst = mp.mpf(0)
@@ -355,10 +355,10 @@ def _check_exp_against_expm() -> str:
             want = [ref[i, j] for i in range(3) for j in range(3)] + [ref[i, 3] for i in range(3)]
             worst = max(worst, max(abs(g - h) for g, h in zip(got, want, strict=True)))
     assert worst < mp.mpf(10) ** -40, worst
-    return f"max deviation from 50-digit expm {mp.nstr(worst, 3)}"
+    return f"max deviation from 50-digit expm {mp.nstr(worst, 3)}", worst
 
 
-def _check_log_inverts_exp() -> str:
+def _check_log_inverts_exp() -> tuple[str, mp.mpf]:
     """log kernel applied to exp's output returns the input (theta < pi)."""
     worst = mp.mpf(0)
     with mp.workdps(50):
@@ -382,10 +382,10 @@ def _check_log_inverts_exp() -> str:
             got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
             worst = max(worst, max(abs(g - h) for g, h in zip(got, [*u, *w, lm], strict=True)))
     assert worst < mp.mpf(10) ** -40, worst
-    return f"max deviation {mp.nstr(worst, 3)}"
+    return f"max deviation {mp.nstr(worst, 3)}", worst
 
 
-def _check_spectral_v_symbolic() -> str:
+def _check_spectral_v_symbolic() -> tuple[str, sp.Matrix]:
     """Spectral V (unit axis n) == a I + b Omega + c Omega^2 with (20)'s a, b, c."""
     from derivations.theorem43 import paper_v_coefficients
 
@@ -400,16 +400,96 @@ def _check_spectral_v_symbolic() -> str:
     )
     diff = spectral - (a * sp.eye(3) + b * omega + c * omega**2)
     unit = {n[2] ** 2: 1 - n[0] ** 2 - n[1] ** 2}
-    for entry in diff:
-        assert sp.simplify(sp.expand(entry).subs(unit)) == 0
-    return "spectral form equals (20) entrywise (symbolic, |n| = 1)"
+    residual = sp.Matrix(3, 3, [sp.simplify(sp.expand(entry).subs(unit)) for entry in diff])
+    assert all(x == 0 for x in residual)
+    return "spectral form equals (20) entrywise (symbolic, |n| = 1)", residual
+
+
+def _tex(expr: sp.Basic) -> str:
+    return sp.latex(expr, mat_delim="(", symbol_names={sp.Symbol("lam", real=True): r"\lambda"})
+
+
+def _steps(kernel: Kernel, names: tuple[str, ...]) -> str:
+    """Some assignments of a kernel, as equations."""
+    found = {str(s[0]): s[1] for s in kernel.steps if not isinstance(s, Branch)}
+    return r",\quad ".join(_tex(sp.Eq(sp.Symbol(n), found[n])) for n in names)
+
+
+def _spectral_statement(fn: sp.Function) -> sp.Expr:
+    """f(lam) n n^T + Re f(z) (I - n n^T) + Im f(z) hat(n), for the report."""
+    n_col, n_row, eye, nhat = sp.symbols(r"n n^T I \hat{n}", commutative=False)
+    nnt = n_col * n_row
+    lm, zz = sp.Symbol("lambda"), sp.Symbol("z")
+    return fn(lm) * nnt + sp.re(fn(zz)) * (eye - nnt) + sp.im(fn(zz)) * nhat
+
+
+def _deviation(worst: mp.mpf, got: sp.Expr, want: sp.Expr) -> str:
+    f = sp.Function(r"\max")
+    return _tex(sp.Eq(f(sp.Abs(got - want)), sp.Float(worst, 3), evaluate=False))
 
 
 def checks() -> list[Check]:
     """The generated kernels compute what the paper's formulas define."""
-    spectral = _check_spectral_v_symbolic()
+    spectral, residual = _check_spectral_v_symbolic()
+    exp_detail, exp_worst = _check_exp_against_expm()
+    log_detail, log_worst = _check_log_inverts_exp()
+    vs, om_s, eye = sp.Symbol("V"), sp.Symbol(r"\Omega"), sp.Symbol("I")
+    abc = sp.symbols("a b c")
+    ek, lk = exp_kernel(), log_kernel()
+    rot = sp.Matrix(3, 3, ek.outputs[:9])
     return [
-        Check("kernel-spectral-v", "spectral V == (20)", "derived", spectral),
-        Check("kernel-exp", "exp kernel == expm", "derived", _check_exp_against_expm()),
-        Check("kernel-log", "log kernel inverts exp", "derived", _check_log_inverts_exp()),
+        Check(
+            "kernel-spectral-v",
+            "spectral V == (20)",
+            "derived",
+            spectral,
+            latex={
+                "spectral V (the kernels)": _tex(sp.Eq(vs, _spectral_statement(phi))),
+                "paper (20)": _tex(sp.Eq(vs, abc[0] * eye + abc[1] * om_s + abc[2] * om_s**2)),
+                "difference, |n| = 1, simplified": _tex(
+                    sp.Eq(sp.Symbol("V_spectral") - sp.Symbol("V_20"), residual, evaluate=False)
+                ),
+            },
+        ),
+        Check(
+            "kernel-exp",
+            "exp kernel == expm",
+            "derived",
+            exp_detail,
+            latex={
+                "e^lam R (kernel outputs a00..a22)": _tex(
+                    sp.Eq(
+                        sp.exp(sp.Symbol("lambda")) * sp.Symbol("R", commutative=False),
+                        rot,
+                        evaluate=False,
+                    )
+                ),
+                "V u (kernel outputs t0..t2)": _tex(
+                    sp.Eq(
+                        sp.Symbol("V", commutative=False) * sp.Symbol("u", commutative=False),
+                        sp.Matrix(ek.outputs[9:]),
+                        evaluate=False,
+                    )
+                ),
+                "with": _steps(ek, ("vers_t", "phi_z", "phi_re", "phi_im")),
+                "measured against the 50-digit expm, 3 points": _deviation(
+                    exp_worst, sp.Symbol("E"), sp.Function(r"\operatorname{expm}")(sp.Symbol("B"))
+                ),
+            },
+        ),
+        Check(
+            "kernel-log",
+            "log kernel inverts exp",
+            "derived",
+            log_detail,
+            latex={
+                "u = V^-1 w (kernel outputs u0..u2)": _tex(
+                    sp.Eq(sp.Symbol("u"), sp.Matrix(lk.outputs[:3]), evaluate=False)
+                ),
+                "with": _steps(lk, ("theta", "psi_axis", "psi_z")),
+                "measured, log of exp, 2 points": _deviation(
+                    log_worst, sp.log(sp.exp(sp.Symbol("x"))), sp.Symbol("x")
+                ),
+            },
+        ),
     ]

@@ -20,7 +20,7 @@ import sympy as sp
 from derivations._algebra import matrix_is_zero
 from derivations._report import Check, Erratum
 from derivations.common import hat3, theta
-from derivations.rodrigues import rodrigues_matrix
+from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
 
 DPS = 30
 MpVec = Any  # mpmath column matrix
@@ -61,6 +61,39 @@ def _fmt(v: MpVec) -> str:
     return "(" + ", ".join(f"{float(x):.4f}" for x in v) + ")"
 
 
+# --- what the report renders (LaTeX from SymPy objects) ------------------------------
+
+
+class _Norm(sp.Function):
+    """||x||, for rendering only."""
+
+    nargs = 1
+
+    def _latex(self, printer: Any) -> str:
+        return rf"\left\| {printer._print(self.args[0])} \right\|"
+
+
+def _num(x: Any, digits: int = 6) -> sp.Float:
+    """A measured number (mpmath or float) as a SymPy Float with ``digits`` digits."""
+    return sp.Float(float(x), digits)
+
+
+def _row(xs: Any, digits: int = 5) -> sp.Matrix:
+    """A measured vector or list as a SymPy row matrix."""
+    return sp.Matrix([[_num(x, digits) for x in xs]])
+
+
+def _tex(expr: Any) -> str:
+    return sp.latex(expr, mat_delim="(")
+
+
+def _right_jacobian_formula() -> sp.Eq:
+    """J_r(x) of :func:`right_jacobian` as a SymPy expression (theta = |x|)."""
+    xh, eye = sp.symbols(r"\hat{x} I", commutative=False)
+    jr = eye - (1 - sp.cos(theta)) / theta**2 * xh + (theta - sp.sin(theta)) / theta**3 * xh**2
+    return sp.Eq(sp.Function("J_r", commutative=False)(sp.Symbol("x")), jr)
+
+
 # --- Section VI --------------------------------------------------------------------
 
 
@@ -69,13 +102,27 @@ def check_inner_product() -> Check:
     u, v = sp.symbols("x1 x2 x3", real=True), sp.symbols("y1 y2 y3", real=True)
     hu, hv = hat3(u), hat3(v)
     dot = sum(a * b for a, b in zip(u, v, strict=True))
-    assert sp.expand(-(hu * hv).trace() / 2 - dot) == 0
-    assert sp.expand((hu.T * hv).trace() / 2 - dot) == 0
+    minus_half_tr = sp.expand(-(hu * hv).trace() / 2)
+    half_tr = sp.expand((hu.T * hv).trace() / 2)
+    assert sp.expand(minus_half_tr - dot) == 0
+    assert sp.expand(half_tr - dot) == 0
+    b1, b2 = sp.MatrixSymbol("B_1", 3, 3), sp.MatrixSymbol("B_2", 3, 3)
     return Check(
         "eq39-inner-product",
         "Eq. (39): <B1, B2> = -1/2 tr(B1 B2) = a1 a2 + b1 b2 + c1 c2",
         "verified",
         "polynomial identity",
+        latex={
+            "paper (39)": _tex(
+                sp.Eq(sp.Trace(b1.T * b2) / 2, -sp.Trace(b1 * b2) / 2, evaluate=False)
+            ),
+            "B1 = hat(x), B2 = hat(y) as in (40)": _tex(sp.Eq(b1, hu))
+            + r",\quad "
+            + _tex(sp.Eq(b2, hv)),
+            "computed": _tex(sp.Eq(sp.Trace(b1.T * b2) / 2, half_tr, evaluate=False))
+            + r",\quad "
+            + _tex(sp.Eq(-sp.Trace(b1 * b2) / 2, minus_half_tr, evaluate=False)),
+        },
     )
 
 
@@ -90,12 +137,31 @@ def check_example_34_38() -> Check:
     assert sp.simplify(rot(-b1) - rot(4 * sp.pi / 3)) == sp.zeros(3, 3)  # (34), (37): same R2
     assert (1 - 2 * t_mid) * b1 == 0  # (35)-(36): the principal interpolant reaches I
     assert (1 + t_mid) * b1 == sp.pi and rot(sp.pi) == sp.diag(-1, -1, 1)  # (38): half-turn
+    tt, ez = sp.Symbol("t"), sp.Symbol(r"\hat{e}_z")
+    r_of = sp.Function("R")
     return Check(
         "sec6-example",
         "Eqs. (34)-(38): the 2 pi/3 -> 4 pi/3 example",
         "verified",
         "B2' = (4 pi/3) hat(e_z) is a log of R2; the principal interpolant passes "
         "through I, the other through the half-turn about e_z",
+        latex={
+            "paper (34), (37)": _tex(sp.Eq(sp.Symbol("B_1"), b1 * ez))
+            + r",\quad "
+            + _tex(sp.Eq(sp.Symbol("B_2"), -b1 * ez))
+            + r",\quad "
+            + _tex(sp.Eq(sp.Symbol("B'_2"), 4 * sp.pi / 3 * ez)),
+            "R2 by (15) from B2 and from B2'": _tex(sp.Eq(r_of(-b1 * ez), rot(-b1), evaluate=False))
+            + r",\quad "
+            + _tex(sp.Eq(r_of(4 * sp.pi / 3 * ez), rot(4 * sp.pi / 3), evaluate=False)),
+            "angle of (35)-(36) at t = 1/2 (R = I)": _tex(
+                sp.Eq(sp.Subs((1 - 2 * tt) * b1, tt, t_mid), (1 - 2 * t_mid) * b1)
+            ),
+            "angle of (38) at t = 1/2": _tex(
+                sp.Eq(sp.Subs((1 + tt) * b1, tt, t_mid), (1 + t_mid) * b1)
+            ),
+            "the half-turn": _tex(sp.Eq(r_of(sp.pi * ez), rot(sp.pi), evaluate=False)),
+        },
     )
 
 
@@ -106,11 +172,29 @@ def check_eq42() -> Check:
     r1 = rodrigues_matrix(theta * nhat)
     r2 = rodrigues_matrix(-(2 * sp.pi - theta) * nhat, 2 * sp.pi - theta)
     assert matrix_is_zero(sp.expand_trig(r1 - r2), axis=n)
+    # The same two matrices in the basis I, hat(n), hat(n)^2 (coefficients of (15)).
+    big_a, big_b = rodrigues_coefficients()
+    nh, eye = sp.symbols(r"\hat{n} I", commutative=False)
+    angle = 2 * sp.pi - theta
+
+    def rodrigues_in_n(ang: sp.Expr, signed: sp.Expr) -> sp.Expr:
+        coef_a = sp.simplify(big_a.subs(theta, ang) * signed)
+        coef_b = sp.simplify(big_b.subs(theta, ang) * signed**2)
+        return eye + coef_a * nh + coef_b * nh**2
+
+    b_one, b_two = sp.symbols("B' B''")
     return Check(
         "eq42-second-log",
         "Eq. (42): exp(B'') = exp(B')",
         "verified",
         "Rodrigues of -(2 pi - theta) n equals Rodrigues of theta n (unit axis)",
+        latex={
+            "paper (42)": _tex(sp.Eq(b_two, -angle * b_one / theta)),
+            "by (15), B' = theta hat(n)": _tex(sp.Eq(sp.exp(b_one), rodrigues_in_n(theta, theta))),
+            "by (15), B'' = -(2 pi - theta) hat(n)": _tex(
+                sp.Eq(sp.exp(b_two), rodrigues_in_n(angle, -angle))
+            ),
+        },
     )
 
 
@@ -155,7 +239,30 @@ def check_length() -> Check:
         derived + "; ||B2 - B1|| is an upper bound (a proxy), not the length",
         "paper_claims.length_figures",
     )
-    return Check("curve-length", "Sec. VI: L(gamma) = ||B2 - B1||", "erratum", derived, err)
+    gamma, tt = sp.Function("gamma"), sp.Symbol("t")
+    b1, b2 = sp.symbols("B_1 B_2", commutative=False)
+    length = sp.Function("L")(gamma(tt))
+    jr = sp.Function("J_r", commutative=False)(sp.Function("x")(tt))
+    latex = {
+        "paper (Sec. VI, after (41))": _tex(sp.Eq(length, _Norm(b2 - b1))),
+        "derived, x(t) = (1 - t) b1 + t b2": _tex(
+            sp.Eq(length, sp.Integral(_Norm(jr * (b2 - b1)), (tt, 0, 1)))
+        ),
+        "right Jacobian": _tex(_right_jacobian_formula()),
+        f"measured, B1 = {_fmt(f['B1'])}, B2 = {_fmt(f['B2'])}": _tex(
+            sp.Eq(length, _num(f["length"]))
+        )
+        + r",\quad "
+        + _tex(sp.Eq(_Norm(b2 - b1), _num(f["norm"]), evaluate=False)),
+        f"measured, parallel B1 = {_fmt(f['P1'])}, B2 = {_fmt(f['P2'])}": _tex(
+            sp.Eq(length, _num(f["par_length"]))
+        )
+        + r",\quad "
+        + _tex(sp.Eq(_Norm(b2 - b1), _num(f["par_norm"]), evaluate=False)),
+    }
+    return Check(
+        "curve-length", "Sec. VI: L(gamma) = ||B2 - B1||", "erratum", derived, err, latex=latex
+    )
 
 
 def junction_figures() -> dict[str, Any]:
@@ -188,7 +295,31 @@ def check_junction() -> Check:
         derived,
         "paper_claims.junction_figures",
     )
-    return Check("c2-at-junctions", "Sec. VI: C^2 continuity at junctions", "erratum", derived, err)
+    xs, ys = sp.Symbol("X"), sp.Symbol("Y")
+    jr, vs = sp.Function("J_r", commutative=False), sp.Symbol("v", commutative=False)
+    latex = {
+        "paper (43)": _tex(
+            sp.Eq(sp.exp(sp.Symbol("Y_{m_1}")), sp.exp(sp.Symbol("X_{m_1}")), evaluate=False)
+        ),
+        "body angular velocity": _tex(sp.Eq(sp.Symbol("omega"), jr(sp.Symbol("x")) * vs)),
+        "right Jacobian": _tex(_right_jacobian_formula()),
+        "the junction": r",\quad ".join(
+            _tex(sp.Eq(sym, _row(f[key]).T, evaluate=False))
+            for sym, key in ((xs, "X"), (ys, "Y"), (vs, "v"))
+        ),
+        "measured": _tex(sp.Eq(jr(xs) * vs, _row(f["wX"]).T, evaluate=False))
+        + r",\quad "
+        + _tex(sp.Eq(jr(ys) * vs, _row(f["wY"]).T, evaluate=False)),
+        "jump": _tex(sp.Eq(_Norm(jr(xs) * vs - jr(ys) * vs), _num(f["gap"]), evaluate=False)),
+    }
+    return Check(
+        "c2-at-junctions",
+        "Sec. VI: C^2 continuity at junctions",
+        "erratum",
+        derived,
+        err,
+        latex=latex,
+    )
 
 
 def choose_logs(angles: list[Any]) -> list[Any]:
@@ -253,12 +384,25 @@ def check_branch_rule() -> Check:
         derived,
         "paper_claims.branch_figures",
     )
+    bi, bn, bp, bpp = sp.symbols("B_i B_{i+1} B'_{i+1} B''_{i+1}")
+    bb = sp.Symbol("B")
+    latex = {
+        "paper (Sec. VI, after (42))": _tex(
+            sp.Eq(bn, sp.Function("argmin")(_Norm(bb - bi), sp.FiniteSet(bp, bpp)))
+        ),
+    }
+    for name, f in figs.items():
+        latex[f"{name}: rotation angles about e_z"] = _tex(_row(f["angles"], 5))
+        latex[f"{name}: the rule's logs (angles)"] = _tex(_row(f["chosen"], 5))
+        latex[f"{name}: steps ||B_(i+1) - B_i||"] = _tex(_row(f["steps"], 5))
+        latex[f"{name}: steps to the nearest log of R_(i+1)"] = _tex(_row(f["best"], 5))
     return Check(
         "branch-rule-not-minimal",
         "Sec. VI: the branch rule minimises ||B_{i+1} - B_i||",
         "erratum",
         derived,
         err,
+        latex=latex,
     )
 
 
@@ -284,8 +428,25 @@ def check_subsequence_rule() -> Check:
         derived,
         "paper_claims.check_subsequence_rule",
     )
+    latex = {
+        "paper (Sec. VI), for i = 1, ..., m1": _tex(sp.Eq(sp.Symbol("Y_i"), sp.Symbol("X_i"))),
+        "rotation angles": _tex(_row(angles, 4)),
+        "Y_i (the rule), X_i (principal), i = 0..3": _tex(
+            sp.Eq(sp.Symbol("Y_i"), _row(chosen), evaluate=False)
+        )
+        + r",\quad "
+        + _tex(sp.Eq(sp.Symbol("X_i"), _row(principal), evaluate=False)),
+        "at i = m1 = 3": _tex(sp.Eq(sp.Symbol(f"Y_{m1}"), _num(chosen[m1])))
+        + r"\neq "
+        + _tex(sp.Eq(sp.Symbol(f"X_{m1}"), _num(principal[m1]))),
+    }
     return Check(
-        "subsequence-range", "Sec. VI: 'Y_i = X_i for i = 1, ..., m1'", "erratum", derived, err
+        "subsequence-range",
+        "Sec. VI: 'Y_i = X_i for i = 1, ..., m1'",
+        "erratum",
+        derived,
+        err,
+        latex=latex,
     )
 
 
@@ -314,7 +475,42 @@ def check_half_turn() -> Check:
         derived,
         "paper_claims.check_half_turn",
     )
-    return Check("half-turn", "Thm. 5.2: 'we may assume 0 < theta_j < pi'", "erratum", derived, err)
+    cond = sp.Eq(1 + 2 * sp.cos(theta), r.trace())
+    latex = {
+        "paper (Thm. 5.2, Case 2)": _tex(sp.Contains(theta, sp.Interval.open(0, sp.pi))),
+        "R and its log by (15)": _tex(sp.Eq(sp.Symbol("R"), r, evaluate=False))
+        + r",\quad "
+        + _tex(
+            sp.Eq(
+                sp.exp(sp.pi * sp.Symbol(r"\hat{e}_x")),
+                rodrigues_matrix(sp.pi * hat3((1, 0, 0)), sp.pi),
+                evaluate=False,
+            )
+        ),
+        "tr R = 1 + 2 cos theta": _tex(
+            sp.Eq(
+                sp.ConditionSet(theta, cond, sp.Interval.open(0, sp.pi)),
+                sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval.open(0, sp.pi)),
+                evaluate=False,
+            )
+        )
+        + r",\quad "
+        + _tex(
+            sp.Eq(
+                sp.ConditionSet(theta, cond, sp.Interval(0, sp.pi)),
+                sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval(0, sp.pi)),
+                evaluate=False,
+            )
+        ),
+    }
+    return Check(
+        "half-turn",
+        "Thm. 5.2: 'we may assume 0 < theta_j < pi'",
+        "erratum",
+        derived,
+        err,
+        latex=latex,
+    )
 
 
 # The numbered statements of the paper, transcribed (Sections IV and V).
@@ -333,7 +529,8 @@ def check_citation() -> Check:
     with mp.workdps(DPS):  # the cited fact, eq. (8)/(31), at one point
         lv, om = mp.mpf("0.4"), _hat(_vec("0.3", "-1.1", "0.7"))
         lhs = mp.expm(lv * mp.eye(3) + om)
-        assert mp.norm(lhs - mp.exp(lv) * mp.expm(om)) < mp.mpf(10) ** (-DPS + 3)
+        gap = mp.norm(lhs - mp.exp(lv) * mp.expm(om))
+        assert gap < mp.mpf(10) ** (-DPS + 3)
     derived = (
         "no Proposition 4.3 exists (4.1, 4.2, Theorem 4.3); e^{lam I + Omega} = "
         "e^lam e^Omega is Proposition 4.2 (eq. (8))"
@@ -345,8 +542,27 @@ def check_citation() -> Check:
         derived,
         "paper_claims.check_citation",
     )
+    gam, lm, om_s = sp.symbols(r"Gamma lambda \Omega")
+    eye = sp.Symbol("I")
+    latex = {
+        "paper (31), 'from Proposition 4.3'": _tex(
+            sp.Eq(sp.exp(gam), sp.exp(lm) * sp.exp(om_s), evaluate=False)
+        ),
+        "measured at lam = 0.4, omega = (0.3, -1.1, 0.7), 30 digits": _tex(
+            sp.Eq(
+                _Norm(sp.exp(lm * eye + om_s) - sp.exp(lm) * sp.exp(om_s)),
+                _num(gap, 3),
+                evaluate=False,
+            )
+        ),
+    }
     return Check(
-        "proposition-4.3", "Thm. 5.2 proof cites 'Proposition 4.3'", "erratum", derived, err
+        "proposition-4.3",
+        "Thm. 5.2 proof cites 'Proposition 4.3'",
+        "erratum",
+        derived,
+        err,
+        latex=latex,
     )
 
 
@@ -363,12 +579,20 @@ def check_thm52_letters() -> Check:
         derived,
         "paper_claims.check_thm52_letters",
     )
+    alpha, big_r, w, u, v, big_a = sp.symbols("alpha R w u V A", commutative=False)
+    gam = sp.Symbol("Gamma", commutative=False)
+    latex = {
+        "paper (28)": _tex(sp.Eq(big_a, sp.Matrix([[alpha * big_r, w], [0, 1]]), evaluate=False)),
+        "paper (29)": _tex(sp.Eq(sp.Symbol("B"), sp.Matrix([[gam, u], [0, 0]]), evaluate=False)),
+        "paper (33)": _tex(sp.Eq(v * u, w)),
+    }
     return Check(
         "thm52-w-not-u",
         "Thm. 5.2 proof: 'u in R^n' for the translation of A",
         "erratum",
         derived,
         err,
+        latex=latex,
     )
 
 
@@ -389,7 +613,23 @@ def check_log_triple() -> Check:
         derived,
         "paper_claims.check_log_triple",
     )
-    return Check("log-triple-alpha", "Sec. VI: log triple (B, alpha, v)", "erratum", derived, err)
+    b, v, alpha_s = sp.symbols("B v alpha")
+    lam_s = sp.Symbol("lambda")
+    latex = {
+        "paper (Sec. VI)": _tex(sp.Tuple(b, alpha_s, v)),
+        "derived": _tex(sp.Tuple(b, lam_s, v)) + r",\quad " + _tex(sp.Eq(lam_s, sp.log(alpha_s))),
+        "at alpha = 0.5": _tex(
+            sp.Eq(sp.log(_num(alpha, 2), evaluate=False), _num(lv, 5), evaluate=False)
+        ),
+    }
+    return Check(
+        "log-triple-alpha",
+        "Sec. VI: log triple (B, alpha, v)",
+        "erratum",
+        derived,
+        err,
+        latex=latex,
+    )
 
 
 # --- Section VII -------------------------------------------------------------------
@@ -411,6 +651,9 @@ FIGURE_TEXT = {
 }
 
 
+_COUNT_WORDS = {"two": 2, "three": 3}
+
+
 def check_fig1_caption() -> Check:
     f = FIGURE_TEXT[1]
     assert f["text_keys"] != f["caption_keys"]
@@ -422,7 +665,13 @@ def check_fig1_caption() -> Check:
         derived,
         "paper_claims.check_fig1_caption",
     )
-    return Check("fig1-caption", "Fig. 1: two or three deformations", "erratum", derived, err)
+    counts = [_COUNT_WORDS[f[k].split()[0]] for k in ("text_keys", "caption_keys")]
+    latex = {
+        "number of deformations, Sec. VII vs. Fig. 1 caption": _tex(sp.Ne(*counts, evaluate=False))
+    }
+    return Check(
+        "fig1-caption", "Fig. 1: two or three deformations", "erratum", derived, err, latex=latex
+    )
 
 
 def check_fig2_object() -> Check:
@@ -439,7 +688,17 @@ def check_fig2_object() -> Check:
         derived,
         "paper_claims.check_fig2_object",
     )
-    return Check("fig2-object", "Fig. 2: torus or earth model", "erratum", derived, err)
+    torus = FIGURE_TEXT[1]["caption_object"]
+    in_text = sp.FiniteSet(*(k for k, g in FIGURE_TEXT.items() if g["text_object"] == torus))
+    in_captions = sp.FiniteSet(*(k for k, g in FIGURE_TEXT.items() if g["caption_object"] == torus))
+    latex = {
+        "figures showing the torus, Sec. VII vs. the captions": _tex(
+            sp.Ne(in_text, in_captions, evaluate=False)
+        )
+    }
+    return Check(
+        "fig2-object", "Fig. 2: torus or earth model", "erratum", derived, err, latex=latex
+    )
 
 
 def checks() -> list[Check]:

@@ -756,6 +756,17 @@ def _row_check(row: Row, entry: dict[str, Any]) -> Check:
         "closed": sp.latex(row.closed),
         "series": sp.latex(truncation(row, min(n or N_MAX, row.first + 4))),
     }
+    r_star, kappa = sp.Symbol("r^*"), sp.Function("kappa")
+    if n is not None:
+        latex["switch radius (derived), cancellation there"] = (
+            sp.latex(sp.Eq(r_star, sp.Float(entry["radius"], 4)))
+            + r",\quad "
+            + sp.latex(sp.Eq(kappa(r_star), sp.Float(entry["kappa"], 4)))
+        )
+    elif entry["kappa"] is not None:
+        latex["no switch radius: cancellation of the closed form on the theta = 0 axis"] = sp.latex(
+            sp.Eq(kappa(sp.Symbol("r")), sp.Float(entry["kappa"], 4))
+        )
     return Check(
         f"series-{row.function}-{_TAGS[row.geometry]}",
         f"Series of {row.function} at {row.singularity}",
@@ -778,6 +789,15 @@ def checks() -> list[Check]:
         f"{f['kappa']:.3g}, normwise {f['normwise']:.3g}"
         for f in figs
     )
+    kappa, normwise = sp.Function("kappa"), sp.Function("kappa_normwise")
+    large = {
+        f"{f['function']} at lam = {f['lam']}, theta = {f['theta']}": sp.latex(
+            sp.Eq(kappa(sp.Symbol(f["function"])), sp.Float(f["kappa"], 3))
+        )
+        + r",\quad "
+        + sp.latex(sp.Eq(normwise(sp.Symbol(f["function"])), sp.Float(f["normwise"], 3)))
+        for f in figs
+    }
     out.append(
         Check(
             "closed-forms-large-negative-lam",
@@ -785,6 +805,11 @@ def checks() -> list[Check]:
             "derived",
             f"{text}. Componentwise the coefficient loses log2(kappa) bits; normwise "
             "(relative to the largest coordinate of V, V^-1) the loss stays small",
+            latex={
+                "c (eq. (20))": sp.latex(_row("c", "(lam, theta) -> 0").closed),
+                "r (V^-1)": sp.latex(_row("r", "(lam, theta) -> 0").closed),
+                **large,
+            },
         )
     )
     return out

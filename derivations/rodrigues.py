@@ -11,17 +11,22 @@ from functools import cache
 
 import sympy as sp
 
-from derivations._algebra import is_zero, matrix_is_zero
+from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
 from derivations.common import a, b, c, hat3, omega_matrix, theta
 
 _m = sp.Symbol("m", integer=True, nonnegative=True)
 
 
+def cube_residual() -> sp.Matrix:
+    """Omega^3 + (a^2 + b^2 + c^2) Omega, expanded entrywise in a, b, c."""
+    om = omega_matrix()
+    return (om**3 + (a**2 + b**2 + c**2) * om).expand()
+
+
 def cube_identity_holds() -> bool:
     """Omega^3 = -(a^2 + b^2 + c^2) Omega, entrywise as polynomials in a, b, c."""
-    om = omega_matrix()
-    return bool((om**3 + (a**2 + b**2 + c**2) * om).expand() == sp.zeros(3, 3))
+    return bool(cube_residual() == sp.zeros(3, 3))
 
 
 @cache
@@ -47,9 +52,16 @@ def rodrigues_matrix(om: sp.Matrix, ang: sp.Expr = theta) -> sp.Matrix:
     return sp.eye(3) + big_a.subs(theta, ang) * om + big_b.subs(theta, ang) * om**2
 
 
+def _reduced(expr: sp.Expr, axis: tuple[sp.Symbol, ...]) -> sp.Expr:
+    """Numerator of ``expr`` reduced modulo sin^2 + cos^2 = 1 and |axis| = 1 (see _algebra)."""
+    return reduce_relations(sp.numer(sp.together(to_polynomial_vars(expr))), axis)
+
+
 def checks() -> list[Check]:
     """Derive (15) and check it is the exponential and a rotation."""
     assert cube_identity_holds()
+    om_abc = omega_matrix()
+    cube = (om_abc**3).applyfunc(sp.factor)
     big_a, big_b = rodrigues_coefficients()
     assert sp.simplify(big_a - sp.sin(theta) / theta) == 0
     assert sp.simplify(big_b - (1 - sp.cos(theta)) / theta**2) == 0
@@ -67,13 +79,31 @@ def checks() -> list[Check]:
     rot = rodrigues_matrix(om)
     assert matrix_is_zero(rot.T * rot - sp.eye(3), axis=n)
     assert is_zero(rot.det() - 1, axis=n)
-    om_sym = sp.Symbol(r"\Omega")
+    orth = (rot.T * rot - sp.eye(3)).applyfunc(lambda x: _reduced(x, n))
+    det = _reduced(rot.det() - 1, n) + 1
+    om_sym, eye = sp.Symbol(r"\Omega"), sp.Symbol("I")
+    om_mat, mat_r, mat_n = (sp.MatrixSymbol(x, 3, 3) for x in (r"\Omega", "R", r"\hat{n}"))
+    fold = sp.Symbol("m", integer=True, nonnegative=True)
+    # R = e^{theta hat(n)} of (15): the coefficients of hat(n), hat(n)^2 are A theta, B theta^2.
+    rot_form = sp.Identity(3) + sp.simplify(big_a * theta) * mat_n
+    rot_form += sp.simplify(big_b * theta**2) * mat_n**2
     return [
         Check(
             "omega-cube",
             "Omega^3 = -theta^2 Omega for Omega of eq. (14)",
             "verified",
             "polynomial identity in a, b, c",
+            latex={
+                "paper (14)": sp.latex(sp.Eq(om_mat, om_abc), mat_delim="("),
+                "Omega^3, computed": sp.latex(sp.Eq(om_mat**3, cube), mat_delim="("),
+                "result (theta^2 = a^2 + b^2 + c^2)": sp.latex(
+                    sp.Eq(om_mat**3 + (a**2 + b**2 + c**2) * om_mat, cube_residual()),
+                    mat_delim="(",
+                ),
+                "folding rule (n unit axis, powers 3 to 6 checked)": sp.latex(
+                    sp.Eq(om_sym ** (2 * fold + 1), (-(theta**2)) ** fold * om_sym, evaluate=False)
+                ),
+            },
         ),
         Check(
             "eq15-rodrigues",
@@ -84,9 +114,7 @@ def checks() -> list[Check]:
             latex={
                 "A": sp.latex(big_a),
                 "B": sp.latex(big_b),
-                "eq15": sp.latex(
-                    sp.Eq(sp.exp(om_sym), sp.Symbol("I") + big_a * om_sym + big_b * om_sym**2)
-                ),
+                "eq15": sp.latex(sp.Eq(sp.exp(om_sym), eye + big_a * om_sym + big_b * om_sym**2)),
             },
         ),
         Check(
@@ -94,5 +122,12 @@ def checks() -> list[Check]:
             "e^Omega of (15) is a rotation",
             "verified",
             "R^T R = I and det R = 1 modulo sin^2 + cos^2 = 1, |n| = 1",
+            latex={
+                "R of (15), unit axis n (Omega = theta hat(n))": sp.latex(sp.Eq(mat_r, rot_form)),
+                "R^T R - I, reduced": sp.latex(
+                    sp.Eq(mat_r.T * mat_r - sp.Identity(3), orth), mat_delim="("
+                ),
+                "det R, reduced": sp.latex(sp.Eq(sp.Determinant(mat_r), det)),
+            },
         ),
     ]

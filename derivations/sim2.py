@@ -62,16 +62,41 @@ def _phi_expr(zz: sp.Expr) -> sp.Expr:
     return (sp.exp(zz) - 1) / zz
 
 
-def _check_rotation() -> str:
+Latex = dict[str, str]
+# Report symbols: matrices as noncommutative scalars (SymPy's MatAdd rejects scalar terms).
+_JS, _IS, _VS, _GS = sp.symbols("J I V Gamma", commutative=False)
+_VARPHI, _PSI = sp.Function(r"\varphi"), sp.Function(r"\psi")
+_Z = sp.Symbol("z")
+
+
+def _tex(expr: sp.Basic) -> str:
+    return sp.latex(expr, mat_delim="(", symbol_names={lam: r"\lambda"})
+
+
+def _spectral_form(fn: sp.Function) -> sp.Expr:
+    """Re f(z) I + Im f(z) J as a matrix expression, for the report."""
+    return sp.re(fn(_Z)) * _IS + sp.im(fn(_Z)) * _JS
+
+
+def _check_rotation() -> tuple[str, Latex]:
     """e^{theta J} (SymPy's matrix exponential) is the rotation by theta."""
-    diff = (theta * J).exp() - rotation2(theta)
+    expm = (theta * J).exp()
+    diff = expm - rotation2(theta)
     assert all(sp.simplify(sp.expand_complex(e)) == 0 for e in diff)
-    return "exp(theta J) == cos(theta) I + sin(theta) J (symbolic)"
+    latex = {
+        "J": _tex(sp.Eq(_JS, J, evaluate=False)),
+        "SymPy's matrix exponential": _tex(sp.Eq(sp.exp(theta * _JS), expm, evaluate=False)),
+        "result": _tex(
+            sp.Eq(sp.exp(theta * _JS), sp.cos(theta) * _IS + sp.sin(theta) * _JS, evaluate=False)
+        ),
+    }
+    return "exp(theta J) == cos(theta) I + sin(theta) J (symbolic)", latex
 
 
-def _check_v_integral() -> str:
+def _check_v_integral() -> tuple[str, Latex]:
     """The integral of Prop. 4.2 equals Re phi(z) I + Im phi(z) J (lam, theta != 0)."""
-    diff = v2_from_integral() - v2_spectral(_phi_expr(lam + sp.I * theta))
+    integrated = v2_from_integral()
+    diff = integrated - v2_spectral(_phi_expr(lam + sp.I * theta))
     assert all(sp.simplify(e) == 0 for e in diff)
     # The removable cases: theta = 0 (V = phi(lam) I), lam = 0, and lam = theta = 0 (V = I).
     # SymPy returns Piecewise((generic, var != 0), (limit, True)): both pieces are checked.
@@ -87,17 +112,32 @@ def _check_v_integral() -> str:
             assert sp.simplify(pieces[-1][0] - sp.limit(w, var, 0)) == 0
     zero = (sp.exp(lam * t) * rotation2(theta * t)).subs({lam: 0, theta: 0})
     assert zero.applyfunc(lambda e: sp.integrate(e, (t, 0, 1))) == sp.eye(2)
-    return "int_0^1 e^(lam t) e^(t theta J) dt == Re phi(z) I + Im phi(z) J, and its limits"
+    integrand = sp.exp(lam * t) * sp.exp(t * theta * sp.Symbol("J"))
+    latex = {
+        "V, Prop. 4.2 (n = 2), integrated entrywise": _tex(
+            sp.Eq(
+                sp.Integral(integrand, (t, 0, 1)),
+                integrated.applyfunc(sp.factor),
+                evaluate=False,
+            )
+        ),
+        "V": _tex(sp.Eq(_VS, _spectral_form(_VARPHI))),
+        "phi": _tex(sp.Eq(_VARPHI(_Z), _phi_expr(_Z))),
+    }
+    return "int_0^1 e^(lam t) e^(t theta J) dt == Re phi(z) I + Im phi(z) J, and its limits", latex
 
 
-def _check_v_series(order: int = 12) -> str:
+def _check_v_series(order: int = 12) -> tuple[str, Latex]:
     """Prop. 4.1: Gamma^k = Re z^k I + Im z^k J, so sum Gamma^k/(k+1)! = phi(Gamma)."""
     gamma = lam * sp.eye(2) + theta * J
     zz = lam + sp.I * theta
     power = sp.eye(2)
+    shown = {}
     for k in range(order):
         want = v2_spectral(sp.expand(zz**k))
         assert all(sp.expand(p - w) == 0 for p, w in zip(power, want, strict=True)), k
+        if k == 3:
+            shown = {"power": power.applyfunc(sp.expand)}
         power = power * gamma
     # The series summed numerically to 45 digits equals the closed form.
     worst = mp.mpf(0)
@@ -113,25 +153,73 @@ def _check_v_series(order: int = 12) -> str:
             ref = mp.matrix([[fz.real, -fz.imag], [fz.imag, fz.real]])
             worst = max(worst, mp.mnorm(total - ref, 1))
     assert worst < mp.mpf(10) ** -45, worst
+    kk = sp.Symbol("k", integer=True, nonnegative=True)
+    gs = _GS
+    latex = {
+        "paper, Prop. 4.1": _tex(
+            sp.Eq(
+                _VS,
+                _IS + sp.Sum(gs**kk / sp.factorial(kk + 1), (kk, 1, sp.oo)),
+                evaluate=False,
+            )
+        ),
+        "Gamma": _tex(sp.Eq(gs, gamma, evaluate=False)),
+        f"Gamma^3 = Re z^3 I + Im z^3 J, z = lam + i theta (k < {order} checked)": _tex(
+            sp.Eq(gs**3, shown["power"], evaluate=False)
+        )
+        + r",\quad "
+        + _tex(sp.Eq((lam + sp.I * theta) ** 3, sp.expand(zz**3), evaluate=False)),
+        "summed series vs closed form, 50 digits, 4 points": _tex(
+            sp.Eq(
+                sp.Function(r"\max")(
+                    sp.Abs(
+                        sp.Sum(gs**kk / sp.factorial(kk + 1), (kk, 0, sp.oo))
+                        - _spectral_form(_VARPHI)
+                    )
+                ),
+                sp.Float(worst, 3),
+                evaluate=False,
+            )
+        ),
+    }
     return (
         f"Gamma^k == Re z^k I + Im z^k J for k < {order} (symbolic); summed series vs "
         f"closed form: {mp.nstr(worst, 3)}"
-    )
+    ), latex
 
 
-def _check_v_inverse() -> str:
+def _check_v_inverse() -> tuple[str, Latex]:
     """(Re phi I + Im phi J)(Re psi I + Im psi J) = I for psi = 1/phi."""
     zz = lam + sp.I * theta
     prod = v2_spectral(_phi_expr(zz)) * v2_spectral(1 / _phi_expr(zz))
-    assert all(sp.simplify(e - d) == 0 for e, d in zip(prod, sp.eye(2), strict=True))
-    return "V^-1 == Re psi(z) I + Im psi(z) J (symbolic product == I)"
+    residual = sp.Matrix(2, 2, [sp.simplify(e - d) for e, d in zip(prod, sp.eye(2), strict=True)])
+    assert all(x == 0 for x in residual)
+    psi_z = 1 / _phi_expr(_Z)
+    latex = {
+        "V^-1": _tex(sp.Eq(_VS**-1, _spectral_form(_PSI))),
+        "psi": _tex(sp.Eq(_PSI(_Z), psi_z)),
+        "Re psi": _tex(sp.factor(sp.trigsimp(sp.re(sp.expand_complex(psi_z.subs(_Z, zz)))))),
+        "Im psi": _tex(sp.factor(sp.trigsimp(sp.im(sp.expand_complex(psi_z.subs(_Z, zz)))))),
+        "V V^-1 - I, simplified": _tex(
+            sp.Eq(
+                _spectral_form(_VARPHI) * _spectral_form(_PSI) - _IS,
+                residual,
+                evaluate=False,
+            )
+        ),
+    }
+    return "V^-1 == Re psi(z) I + Im psi(z) J (symbolic product == I)", latex
 
 
-def _check_n1() -> str:
+def _check_n1() -> tuple[str, Latex]:
     """n = 1: V = int_0^1 e^{lam t} dt = phi(lam), V^-1 = psi(lam)."""
     v = sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none")
     assert sp.simplify(v - _phi_expr(lam)) == 0
-    return "int_0^1 e^(lam t) dt == (e^lam - 1)/lam"
+    latex = {
+        "V (n = 1), integrated": _tex(sp.Eq(sp.Integral(sp.exp(lam * t), (t, 0, 1)), sp.factor(v))),
+        "result": _tex(sp.Eq(sp.Symbol("V"), _VARPHI(lam))),
+    }
+    return "int_0^1 e^(lam t) dt == (e^lam - 1)/lam", latex
 
 
 # --- kernels ------------------------------------------------------------------------------
@@ -242,7 +330,7 @@ def generated_kernels() -> tuple[Kernel, ...]:
     )
 
 
-def _check_kernels_against_expm() -> str:
+def _check_kernels_against_expm() -> tuple[str, Latex]:
     """The exp kernels == 50-digit expm; the log kernels invert them."""
     worst = mp.mpf(0)
     with mp.workdps(50):
@@ -267,31 +355,47 @@ def _check_kernels_against_expm() -> str:
             (u,) = _evaluate(inv, {inv.inputs[0]: args[3], inv.inputs[1]: ref1[0, 1]})
             worst = max(worst, abs(u - args[0]))
     assert worst < mp.mpf(10) ** -40, worst
-    return f"max deviation from 50-digit expm (and of log o exp from id) {mp.nstr(worst, 3)}"
+    exp2, log2 = sim2_exp_kernel(), sim2_log_kernel()
+    top = sp.Matrix(2, 3, [exp2.outputs[i] for i in (0, 1, 4, 2, 3, 5)])
+    steps = {str(target): expr for target, expr in (*exp2.steps, *log2.steps)}
+    parts = [sp.Eq(sp.Symbol(name), steps[name]) for name in ("phi_re", "phi_im", "psi_re")]
+    latex = {
+        "exp kernel: top block of exp(B)": _tex(sp.Eq(sp.Symbol("E"), top, evaluate=False)),
+        "with": r",\quad ".join(_tex(x) for x in parts),
+        "log kernel: u = V^-1 w": _tex(
+            sp.Eq(sp.Matrix(exp2.inputs[:2]), sp.Matrix(log2.outputs), evaluate=False)
+        ),
+        "measured against the 50-digit expm, 3 points": _tex(
+            sp.Eq(
+                sp.Function(r"\max")(
+                    sp.Abs(sp.Symbol("E") - sp.Function(r"\operatorname{expm}")(sp.Symbol("B")))
+                ),
+                sp.Float(worst, 3),
+                evaluate=False,
+            )
+        ),
+    }
+    detail = f"max deviation from 50-digit expm (and of log o exp from id) {mp.nstr(worst, 3)}"
+    return detail, latex
 
 
 def checks() -> list[Check]:
     """V for n = 2 and n = 1 derived from the definition and the series; kernels checked."""
-    return [
-        Check(
-            "sim2-rotation", "e^(theta J) is the rotation by theta", "derived", _check_rotation()
-        ),
-        Check(
+    rows = (
+        ("sim2-rotation", "e^(theta J) is the rotation by theta", "derived", _check_rotation),
+        (
             "sim2-v-integral",
             "V (n = 2) from the integral of Prop. 4.2",
             "derived",
-            _check_v_integral(),
-            latex={"V": r"\operatorname{Re}\varphi(z)\,I + \operatorname{Im}\varphi(z)\,J"},
+            _check_v_integral,
         ),
-        Check(
-            "sim2-v-series", "V (n = 2) from the series of Prop. 4.1", "verified", _check_v_series()
-        ),
-        Check("sim2-v-inverse", "V^-1 (n = 2) in closed form", "derived", _check_v_inverse()),
-        Check("sim1-v", "V (n = 1) = phi(lam)", "derived", _check_n1()),
-        Check(
-            "sim2-kernels",
-            "SIM(2)/SIM(1) kernels == expm",
-            "derived",
-            _check_kernels_against_expm(),
-        ),
-    ]
+        ("sim2-v-series", "V (n = 2) from the series of Prop. 4.1", "verified", _check_v_series),
+        ("sim2-v-inverse", "V^-1 (n = 2) in closed form", "derived", _check_v_inverse),
+        ("sim1-v", "V (n = 1) = phi(lam)", "derived", _check_n1),
+        ("sim2-kernels", "SIM(2)/SIM(1) kernels == expm", "derived", _check_kernels_against_expm),
+    )
+    out = []
+    for key, title, status, check in rows:
+        detail, latex = check()
+        out.append(Check(key, title, status, detail, latex=latex))
+    return out

@@ -14,7 +14,7 @@ from functools import cache
 
 import sympy as sp
 
-from derivations._algebra import is_zero, matrix_is_zero
+from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
 from derivations.common import hat3, lam, t, theta
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
@@ -72,19 +72,33 @@ def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
     return hat3(n), n
 
 
-def _check_cases() -> None:
+def reduced(expr: sp.Expr, axis: tuple[sp.Symbol, ...] | None = None, **kw: sp.Expr) -> sp.Expr:
+    """The canonical numerator of :func:`derivations._algebra.is_zero` (0 iff expr == 0)."""
+    return reduce_relations(sp.numer(sp.together(to_polynomial_vars(expr, **kw))), axis)
+
+
+def _check_cases() -> dict[str, sp.Eq]:
     """The four clauses of Theorem 4.3 from the definition of V, case by case."""
     big_a, big_b = rodrigues_coefficients()
     # Clauses 1, 2: theta = 0 means Omega = 0, so V = int e^{lam t} dt I.
     assert sp.integrate(sp.Integer(1), (t, 0, 1)) == 1
-    assert is_zero(sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none") - (sp.exp(lam) - 1) / lam)
+    clause2 = sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none")
+    assert is_zero(clause2 - (sp.exp(lam) - 1) / lam)
     # Clause 3: lam = 0 in the integrand, eq. (19).
     k3 = (1, big_a.subs(theta, theta * t) * t, big_b.subs(theta, theta * t) * t**2)
     got = [sp.integrate(k, (t, 0, 1)) for k in k3]
     assert all(is_zero(g - p) for g, p in zip(got, paper_eq19_coefficients(), strict=True))
+    integrals = [
+        sp.Eq(sp.Integral(k, (t, 0, 1)), sp.factor(g)) for k, g in zip(k3, got, strict=True)
+    ]
     # Clause 4, eq. (20).
     pairs = zip(derived_v_coefficients(), paper_v_coefficients(), strict=True)
     assert all(is_zero(d - p) for d, p in pairs)
+    return {
+        "clause2": sp.Eq(sp.Integral(sp.exp(lam * t), (t, 0, 1)), sp.factor(clause2)),
+        "b3": integrals[1],
+        "c3": integrals[2],
+    }
 
 
 def clause3_limits() -> Coefficients:
@@ -92,7 +106,7 @@ def clause3_limits() -> Coefficients:
     return tuple(sp.limit(x, lam, 0) for x in paper_v_coefficients())
 
 
-def _check_ode() -> None:
+def _check_ode() -> sp.Matrix:
     """E(s) = [[e^{s lam} e^{s Omega}, s V(s) u], [0, 1]] solves E' = B E, E(0) = I.
 
     V(s) is V with (lam, Omega) -> (s lam, s Omega), so E(1) is eq. (17); by uniqueness of
@@ -110,14 +124,17 @@ def _check_ode() -> None:
     e_s = sp.Matrix(sp.BlockMatrix([[top, s * v_s * u], [sp.zeros(1, 3), sp.ones(1, 1)]]))
     big = sp.Matrix(sp.BlockMatrix([[lam * sp.eye(3) + om, u], [sp.zeros(1, 3), sp.zeros(1, 1)]]))
     resid = e_s.diff(s) - big * e_s
-    assert matrix_is_zero(resid, axis=n, exp_arg=s * lam, trig_arg=s * theta)
+    # The same decision as matrix_is_zero, keeping the reduced entries for the report.
+    resid = resid.applyfunc(lambda x: reduced(x, n, exp_arg=s * lam, trig_arg=s * theta))
+    assert resid == sp.zeros(4, 4)
     # E(0) = I: the only removable 0/0 is in s V(s) u = sum_k s c_k(s) (s Omega)^k u, and
     # each scalar s^(k+1) c_k(s) tends to 0 (entrywise limits of the matrix are slow).
     assert all(sp.limit(s ** (k + 1) * x, s, 0) == 0 for k, x in enumerate(coefs))
     assert top.applyfunc(lambda x: sp.limit(x, s, 0)) == sp.eye(3)
+    return resid
 
 
-def _check_series(order: int = 5) -> None:
+def _check_series(order: int = 5) -> list[sp.Expr]:
     """V = sum_{k>=0} Gamma^k/(k+1)! (Prop. 4.1/4.2) against eq. (20), to eps^order.
 
     In the basis {I, N, N^2}, N = hat(n), N^3 = -N, Gamma = lam I + theta N; V's
@@ -135,9 +152,16 @@ def _check_series(order: int = 5) -> None:
     want = [trunc.coeff_monomial(nsym**j) for j in range(3)]
     coef_a, coef_b, coef_c = paper_v_coefficients()
     got = [coef_a, coef_b * theta, coef_c * theta**2]
+    out = []
     for g, w in zip(got, want, strict=True):
-        ser = sp.series(g.subs({lam: eps * lam, theta: eps * theta}), eps, 0, order + 1).removeO()
-        assert sp.cancel(sp.expand(ser) - w) == 0
+        ser = sp.series(g.subs({lam: eps * lam, theta: eps * theta}), eps, 0, order + 1)
+        assert sp.cancel(sp.expand(ser.removeO()) - w) == 0
+        # For the report: the coefficient of each power of eps factored (it is a polynomial).
+        poly = sp.expand(ser.removeO())
+        out.append(
+            sum(sp.factor(poly.coeff(eps, j)) * eps**j for j in range(order + 1)) + ser.getO()
+        )
+    return out
 
 
 def _check_spectral() -> None:
@@ -155,7 +179,7 @@ def _check_spectral() -> None:
     )
 
 
-def _check_prop41_powers(kmax: int = 5) -> None:
+def _check_prop41_powers(kmax: int = 5) -> tuple[sp.Matrix, sp.Matrix]:
     """Eq. (6): B^k = [[Gamma^k, Gamma^{k-1} u], [0, 0]] for a generic 2x2 Gamma."""
     g = sp.Matrix(2, 2, sp.symbols("g11 g12 g21 g22"))
     u = sp.Matrix(sp.symbols("v1 v2"))
@@ -165,26 +189,53 @@ def _check_prop41_powers(kmax: int = 5) -> None:
             sp.BlockMatrix([[g**k, g ** (k - 1) * u], [sp.zeros(1, 2), sp.zeros(1, 1)]])
         )
         assert (big**k - want).expand() == sp.zeros(3, 3)
+    return big, (big**2).expand()
 
 
 def checks() -> list[Check]:
     """Theorem 4.3 and its companions."""
-    _check_prop41_powers()
-    _check_cases()
+    b_gen, big2 = _check_prop41_powers()
+    cases = _check_cases()
     lims = clause3_limits()
     assert all(is_zero(x - y) for x, y in zip(lims, paper_eq19_coefficients(), strict=True))
-    _check_ode()
-    _check_series()
+    ode_resid = _check_ode()
+    series = _check_series()
     _check_spectral()
     coef_a, coef_b, coef_c = paper_v_coefficients()
     om_sym, eye, z = sp.Symbol(r"\Omega"), sp.Symbol("I"), sp.Symbol("z")
     ph_l, re_z, im_z = spectral_v_parts()
+    gam = sp.MatrixSymbol(r"\Gamma", 3, 3)
+    u_vec, k = sp.MatrixSymbol("u", 3, 1), sp.Symbol("k", integer=True, positive=True)
+    s = sp.Symbol("s")
+    zero_row = sp.ZeroMatrix(1, 3)
+    eq6 = sp.Eq(
+        sp.MatPow(sp.MatrixSymbol("B", 4, 4), k),
+        sp.BlockMatrix(
+            [
+                [gam**k, gam ** (k - 1) * u_vec],
+                [zero_row, sp.ZeroMatrix(1, 1)],
+            ]
+        ),
+    )
+    nc_v, nc_u = sp.symbols("V u", commutative=False)
+    exp_b = sp.Matrix([[sp.exp(lam) * sp.exp(om_sym), nc_v * nc_u], [0, 1]])
+    e_s = sp.Function("E")(s)
+    kk = sp.Symbol("k", integer=True, nonnegative=True)
     return [
         Check(
             "eq6-powers",
             "Eq. (6): powers of B = [[Gamma, u], [0, 0]]",
             "verified",
             "generic 2x2 Gamma, k = 1..5",
+            latex={
+                "paper (6)": sp.latex(eq6, mat_delim="("),
+                "generic B (n = 2)": sp.latex(
+                    sp.Eq(sp.MatrixSymbol("B", 3, 3), b_gen), mat_delim="("
+                ),
+                "B^2, computed (k = 1..5 checked)": sp.latex(
+                    sp.Eq(sp.MatrixSymbol("B", 3, 3) ** 2, big2), mat_delim="("
+                ),
+            },
         ),
         Check(
             "thm43-eq20",
@@ -206,6 +257,9 @@ def checks() -> list[Check]:
             "verified",
             "each clause integrated from the definition of V in its case",
             latex={
+                "clause 2 (theta = 0), derived": sp.latex(cases["clause2"]),
+                "clause 3 (lam = 0), b derived": sp.latex(cases["b3"]),
+                "clause 3 (lam = 0), c derived": sp.latex(cases["c3"]),
                 "eq19": sp.latex(
                     sp.Eq(
                         sp.Symbol("V"),
@@ -213,7 +267,7 @@ def checks() -> list[Check]:
                         + paper_eq19_coefficients()[1] * om_sym
                         + paper_eq19_coefficients()[2] * om_sym**2,
                     )
-                )
+                ),
             },
         ),
         Check(
@@ -221,18 +275,46 @@ def checks() -> list[Check]:
             "Clause 3 is the lam -> 0 limit of clause 4",
             "verified",
             "sp.limit(lam -> 0) of each coefficient of (20) equals (19)",
+            latex={
+                f"{name} of (20) at lam -> 0": sp.latex(
+                    sp.Eq(sp.Limit(coef, lam, 0), sp.factor(lim))
+                )
+                for name, coef, lim in zip("abc", (coef_a, coef_b, coef_c), lims, strict=True)
+            },
         ),
         Check(
             "eq17-exp",
             "Eq. (17): exp(B) = [[e^lam e^Omega, V u], [0, 1]]",
             "verified",
             "E(s) with V(s) solves dE/ds = B E, E(0) = I (exact, unit axis, symbolic u)",
+            latex={
+                "paper (17)": sp.latex(
+                    sp.Eq(sp.exp(sp.Symbol("B")), exp_b, evaluate=False), mat_delim="("
+                ),
+                "E(s) = (17) at (s lam, s Omega): E'(s) - B E(s), reduced": sp.latex(
+                    sp.Eq(sp.Derivative(e_s, s) - sp.Symbol("B") * e_s, ode_resid, evaluate=False),
+                    mat_delim="(",
+                ),
+            },
         ),
         Check(
             "prop42-series",
             "Eqs. (9)/(12): V = I + sum Gamma^k/(k+1)!",
             "verified",
             "eps-expansion of (20) equals the truncated series to eps^5",
+            latex={
+                "paper (9)": sp.latex(
+                    sp.Eq(
+                        sp.Symbol("V"),
+                        eye
+                        + sp.Sum(sp.Symbol("Gamma") ** kk / sp.factorial(kk + 1), (kk, 1, sp.oo)),
+                    )
+                ),
+                **{
+                    f"{name} of (20) at (eps lam, eps theta)": sp.latex(ser)
+                    for name, ser in zip(("a", "b theta", "c theta^2"), series, strict=True)
+                },
+            },
         ),
         Check(
             "v-spectral",

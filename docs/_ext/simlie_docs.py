@@ -89,7 +89,12 @@ def rst_escape(text: str) -> str:
 
 
 def _math(latex: str, indent: str = "") -> list[str]:
-    return [f"{indent}.. math::", "", *(f"{indent}   {line}" for line in latex.splitlines()), ""]
+    # nowrap, with the display delimiters written here: otherwise Sphinx's MathJax writer
+    # wraps every block containing "\\" (each matrix row break) in \begin{split}, and the
+    # page no longer carries the derivation's LaTeX as SymPy printed it.
+    body = [r"\[", *latex.splitlines(), r"\]"]
+    head = [f"{indent}.. math::", f"{indent}   :nowrap:", ""]
+    return [*head, *(f"{indent}   {x}" for x in body), ""]
 
 
 # --- running the derivations and the accuracy script --------------------------------------
