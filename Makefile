@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: verify test test-thorough lint generate bench docs clean-venv
+.PHONY: verify test test-thorough lint generate bench bench-peers results docs clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,30 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sim3.py
 	$(PY) benchmarks/bench_simn.py
 	$(PY) benchmarks/bench_interpolate.py
+
+## results: rerun the measurements behind the README's headline (benchmarks/results/*.json)
+## and rewrite it.  Take them on an idle machine: the load average is recorded beside them.
+results: $(STAMP)
+	$(PY) docs/accuracy.py --out benchmarks/results
+	$(PY) benchmarks/bench_sim3.py --save
+	$(PY) benchmarks/bench_interpolate.py --save
+	$(PY) benchmarks/headline.py
+
+## bench-peers: simlie beside scipy, GTSAM and pypose (accuracy per regime, time), in its
+## own venv .venv-bench with the `bench` extra; torch 2.13.0 (CPU) goes in first so that
+## pypose cannot pull another torch.  Writes docs/peers_report.rst.inc.
+BENCH_VENV := .venv-bench
+BENCH_PY := $(BENCH_VENV)/bin/python
+BENCH_STAMP := $(BENCH_VENV)/.installed
+
+$(BENCH_STAMP): pyproject.toml
+	test -x $(BENCH_PY) || $(PYTHON) -m venv $(BENCH_VENV)
+	$(BENCH_PY) -m pip install --quiet torch==2.13.0
+	$(BENCH_PY) -m pip install --quiet -e '.[bench]' torch==2.13.0
+	touch $(BENCH_STAMP)
+
+bench-peers: $(BENCH_STAMP)
+	$(BENCH_PY) benchmarks/bench_peers.py
 
 ## docs: build the site into docs/_build/html (warnings are errors, nitpicky, offline).
 docs: $(STAMP)
