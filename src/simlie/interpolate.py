@@ -950,6 +950,16 @@ class SplineDiagnostics:
     rotation_stray : ndarray, shape (m,)
         Per segment, the largest rotation angle between ``c(t)`` and the nearer of its two
         end keyframes: how far the path strays (``pi/2`` on a short half-turn).
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> keys = simlie.exp(simlie.hat(np.random.default_rng(1).normal(size=(4, 7)) / 2))
+    >>> d = simlie.diagnostics(simlie.SimSpline(keys))
+    >>> d.velocity_jump.shape, bool(d.keyframe_error.max() < 1e-13)
+    ((2,), True)
+    >>> bool(d.acceleration_jump.max() < 1e-12 * d.acceleration_scale)
+    True
     """
 
     keyframe_error: FloatArray
