@@ -55,6 +55,7 @@ from derivations import kernel_series as KS
 from derivations import kernels as K
 from derivations._report import Check
 from derivations.common import hat3
+from derivations.common import lam as LAMBDA
 
 #: Source lines of the generated file: the scalar functions it calls.
 GENERATED_IMPORTS = "from simlie._generated.sim3 import phi, psi\n"
@@ -73,26 +74,49 @@ def divided_coefficient(k: int) -> sp.Rational:
     return sp.Rational(1, sp.factorial(k + 1))
 
 
-def _check_identity() -> str:
-    """(e^y phi(x-y) - phi(y))/x == (phi(x) - phi(y))/(x - y), symbolically."""
+def _check_identity() -> tuple[str, dict[str, str]]:
+    """(e^y phi(x-y) - phi(y))/x == (phi(x) - phi(y))/(x - y), symbolically; the text
+    and the LaTeX of the objects compared."""
     ph = sp.Lambda(x_, (sp.exp(x_) - 1) / x_)
-    lhs = (sp.exp(y_) * ph(x_ - y_) - ph(y_)) / x_
-    rhs = (ph(x_) - ph(y_)) / (x_ - y_)
-    assert sp.simplify(sp.expand(sp.powsimp(lhs - rhs))) == 0
-    return "phi[x, y] = (e^y phi(x - y) - phi(y))/x (symbolic)"
+    identity = (sp.exp(y_) * K.phi(x_ - y_) - K.phi(y_)) / x_
+    definition = (K.phi(x_) - K.phi(y_)) / (x_ - y_)
+    lhs, rhs = identity.subs(K.phi, ph), definition.subs(K.phi, ph)
+    residual = sp.simplify(sp.expand(sp.powsimp(lhs - rhs)))
+    assert residual == 0
+    dd = phi_divided(x_, y_)
+    latex = {
+        "phi": sp.latex(sp.Eq(K.phi(x_), ph(x_))),
+        "definition of phi[x, y] (divided difference)": sp.latex(sp.Eq(dd, definition)),
+        "identity, derived (taken with |x| >= |y|)": sp.latex(sp.Eq(dd, identity)),
+        "identity - definition, simplified": sp.latex(sp.Eq(lhs - rhs, residual, evaluate=False)),
+    }
+    return "phi[x, y] = (e^y phi(x - y) - phi(y))/x (symbolic)", latex
 
 
-def _check_series_coefficients(order: int) -> str:
-    """The two-variable series is the Taylor expansion of phi[x, y] (symbolic, 8 orders)."""
+def _check_series_coefficients(order: int) -> tuple[str, dict[str, str]]:
+    """The two-variable series is the Taylor expansion of phi[x, y] (symbolic, 8 orders);
+    the text and the LaTeX of the series compared."""
     ph = (sp.exp(x_) - 1) / x_
     t = sp.Symbol("t")
     # phi[x, y] = int_0^1 int_0^s phi'' ... : compare via a common scaling x -> t x, y -> t y.
     dd = (ph - ph.subs(x_, y_)) / (x_ - y_)
     deg = min(order, 8)
-    taylor = sp.series(dd.subs({x_: t * x_, y_: t * y_}), t, 0, deg).removeO()
+    expansion = sp.series(dd.subs({x_: t * x_, y_: t * y_}), t, 0, deg)
+    taylor = expansion.removeO()
     poly = _divided_polynomial(deg, x_, y_, horner=False).subs({x_: t * x_, y_: t * y_})
     assert sp.simplify(sp.expand(taylor - poly)) == 0
-    return f"series == Taylor of phi[x, y] through total degree {deg - 1}"
+    shown = 4  # of the deg orders compared, the first few (each coefficient cancelled)
+    head = sum(sp.factor(sp.cancel(taylor.coeff(t, k))) * t**k for k in range(shown))
+    i, j, n = sp.symbols("i j N", integer=True, nonnegative=True)
+    term = x_**i * y_**j / sp.factorial(i + j + 1)
+    latex = {
+        "series branch, N total degrees": sp.latex(
+            sp.Eq(phi_divided(x_, y_), sp.Sum(term, (j, 0, n - 1 - i), (i, 0, n - 1)))
+        ),
+        f"Taylor expansion of phi[t x, t y] (sp.series, compared through t^{deg - 1}; "
+        f"first {shown} orders)": sp.latex(head + sp.O(t**shown)),
+    }
+    return f"series == Taylor of phi[x, y] through total degree {deg - 1}", latex
 
 
 def _divided_polynomial(order: int, x: sp.Expr, y: sp.Expr, horner: bool = True) -> sp.Expr:
@@ -799,11 +823,14 @@ def _near_switch_points() -> list[tuple]:
     return out
 
 
-def _check_against_series() -> str:
+def _check_against_series() -> tuple[str, dict[str, str]]:
+    """The J_r and J_r^-1 kernels == the series of -ad at 50 digits; the text and the LaTeX
+    of the definition, of the kernels' matrices and of the measured error."""
     worst = mp.mpf(0)
     kj, ki = generated_kernels()[2:4]
+    points = (*CHECK_POINTS, *_near_switch_points())
     with mp.workdps(50):
-        for vals in (*CHECK_POINTS, *_near_switch_points()):
+        for vals in points:
             xi = [mp.mpf(v) for v in vals]
             th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
             ref = series_jacobian_mp(xi)
@@ -816,11 +843,52 @@ def _check_against_series() -> str:
             worst = max(worst, mp.mnorm(got - ref, 1) / mp.mnorm(ref, 1))
             worst = max(worst, mp.mnorm(inv * ref - mp.eye(7), 1))
     assert worst < mp.mpf(10) ** -40, worst
-    return f"J_r and J_r^-1 J_r - I vs the 50-digit series: max {mp.nstr(worst, 3)}"
+    text = f"J_r and J_r^-1 J_r - I vs the 50-digit series: max {mp.nstr(worst, 3)}"
+    return text, _jacobian_latex(kj, ki, worst, len(points))
 
 
-def _check_velocity_against_expm() -> str:
-    """J_r(xi) eta == vee(exp(xi)^-1 d/dt exp(xi + t eta)) (mp.expm, mp.diff)."""
+def _as_printed(expr: sp.Basic) -> sp.Basic:
+    """The kernels' symbol lam shown as lambda, the module docstring's and the paper's name."""
+    return expr.subs(K._syms("lam")[0], LAMBDA)
+
+
+def _jacobian_latex(kj: K.Kernel, ki: K.Kernel, worst: mp.mpf, points: int) -> dict[str, str]:
+    """The definition, the coefficients the kernels compute, and their 7x7 outputs with
+    the axis n = e_3 (the general axis only rotates the blocks; all 49 are checked)."""
+    xi, k = sp.Symbol("xi", commutative=False), sp.Symbol("k", integer=True, nonnegative=True)
+    m, jr = sp.Symbol("M", commutative=False), sp.Function("J_r")
+    axis = dict(zip(K._syms("n0:3"), (0, 0, 1), strict=True))
+    names = ("phi_a0", "phi_ap", "phi_dp", "psi_a0", "psi_ap", "psi_dp", "c00", "c10")
+    names += ("c01", "c11", "c1m")
+    coefs = {
+        step[0].name: _as_printed(sp.Eq(*step))
+        for kernel in (kj, ki)
+        for step in kernel.steps
+        if not isinstance(step, K.Branch) and step[0].name in names
+    }
+
+    def at_axis(kernel: K.Kernel) -> str:
+        mat = sp.Matrix(7, 7, kernel.outputs).subs(axis).applyfunc(sp.factor)
+        return sp.latex(mat, mat_delim="(")
+
+    return {
+        "definition, M = -ad(xi)": sp.latex(
+            sp.Eq(jr(xi), sp.Sum(m**k / sp.factorial(k + 1), (k, 0, sp.oo)))
+        )
+        + r",\quad "
+        + sp.latex(sp.Eq(jr(xi) ** -1, K.psi(m))),
+        "the coefficients the kernels compute (re, im in the matrices: their real and "
+        "imaginary parts)": (r",\quad ".join(sp.latex(coefs[name]) for name in names)),
+        "right Jacobian, kernel output with the axis n = (0, 0, 1)": at_axis(kj),
+        "its inverse, kernel output with the axis n = (0, 0, 1)": at_axis(ki),
+        f"max over {points} points of the relative 1-norm error of the Jacobian and the "
+        "1-norm of (inverse times series - I), 50 digits": sp.latex(sp.Float(worst, 3)),
+    }
+
+
+def _check_velocity_against_expm() -> tuple[str, dict[str, str]]:
+    """J_r(xi) eta == vee(exp(xi)^-1 d/dt exp(xi + t eta)) (mp.expm, mp.diff); the text and
+    the LaTeX of the statement, the points and the measured error."""
     kj = generated_kernels()[2]
     eta = [mp.mpf(v) for v in (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)]
     worst = mp.mpf(0)
@@ -852,7 +920,23 @@ def _check_velocity_against_expm() -> str:
             got = [sum(jac[7 * i + j] * eta[j] for j in range(7)) for i in range(7)]
             worst = max(worst, max(abs(g - r) for g, r in zip(got, ref, strict=True)))
     assert worst < mp.mpf(10) ** -20, worst
-    return f"J_r eta vs numerical derivative of mp.expm: max {mp.nstr(worst, 3)}"
+    xi_s, eta_s, t = sp.symbols("xi eta t", commutative=False)
+    hat, vee, jr = sp.Function("hat"), sp.Function("vee"), sp.Function("J_r")
+    velocity = sp.Subs(sp.Derivative(sp.exp(hat(xi_s + t * eta_s)), t), t, 0)
+    latex = {
+        "statement: the right Jacobian gives the body velocity of exp": sp.latex(
+            sp.Eq(jr(xi_s) * eta_s, vee(sp.exp(hat(xi_s)) ** -1 * velocity))
+        ),
+        "points xi (rows) and eta": sp.latex(sp.Matrix(CHECK_POINTS[:3]), mat_delim="(")
+        + r",\quad "
+        + sp.latex(
+            sp.Eq(eta_s, sp.Matrix([[float(v) for v in eta]]), evaluate=False), mat_delim="("
+        ),
+        "max componentwise error against mp.expm differentiated by mp.diff (30 digits)": sp.latex(
+            sp.Float(worst, 3)
+        ),
+    }
+    return f"J_r eta vs numerical derivative of mp.expm: max {mp.nstr(worst, 3)}", latex
 
 
 def divided2_mp(x: mp.mpc, y: mp.mpc, w: mp.mpc) -> mp.mpc:
@@ -897,9 +981,9 @@ def _curvature_mp(xi: list, eta: list) -> list:
     return [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
 
 
-def _check_curvature_against_series() -> str:
+def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
     """The curvature kernels == the differentiated series of -ad (50 digits), at the check
-    points and on both sides of the phi[x, y, w] switch."""
+    points and on both sides of the phi[x, y, w] switch; the text and the LaTeX."""
     r2 = divided2_branch().radius
     extra = [
         (
@@ -925,7 +1009,77 @@ def _check_curvature_against_series() -> str:
             worst = max(worst, max(abs(g - r) for g, r in zip(got, ref[:6], strict=True)) / scale)
             assert abs(ref[6]) < mp.mpf(10) ** -45
     assert worst < mp.mpf(10) ** -35, worst
-    return f"(D J_r[eta]) eta vs the differentiated 50-digit series: max {mp.nstr(worst, 3)}"
+    text = f"(D J_r[eta]) eta vs the differentiated 50-digit series: max {mp.nstr(worst, 3)}"
+    return text, _curvature_latex(worst)
+
+
+def _curvature_latex(worst: mp.mpf) -> dict[str, str]:
+    """The definition series_curvature_mp sums, the divided differences the coefficient
+    kernel computes (two of them shown), eta and the measured error."""
+    xi, eta = sp.symbols("xi eta", commutative=False)
+    m, e = sp.symbols("M E", commutative=False)
+    k = sp.Symbol("k", integer=True, positive=True)
+    y, n = sp.Function("y", commutative=False), sp.Function("N")
+    steps = [
+        _as_printed(sp.Eq(*step))
+        for step in curvature_kernels()[0].steps
+        if not isinstance(step, K.Branch) and step[1].func in (phi_divided, phi_divided2)
+    ]
+    examples = [next(q for q in steps if q.rhs.func is f) for f in (phi_divided, phi_divided2)]
+    return {
+        "definition, M = -ad(xi), E = -ad(eta)": sp.latex(
+            sp.Eq(n(xi, eta), sp.Sum(y(k) / sp.factorial(k + 1), (k, 1, sp.oo)))
+        )
+        + r",\quad "
+        + sp.latex(sp.Eq(y(1), e * eta))
+        + r",\quad "
+        + sp.latex(sp.Eq(y(k + 1), m * y(k) + e * m**k * eta)),
+        f"{len(steps)} divided differences per (lam, theta) (coefficient kernel), e.g.": (
+            r",\quad ".join(sp.latex(q) for q in examples)
+        ),
+        "eta": sp.latex(sp.Matrix([CURVATURE_ETA]), mat_delim="("),
+        "max |N - series| / max |series| (50 digits)": sp.latex(sp.Float(worst, 3)),
+    }
+
+
+def _switch_latex(branch: KS.SeriesBranch) -> dict[str, str]:
+    """The derived truncation order and switch radius, and the two criteria at the switch."""
+    n, r_star, rho = sp.Symbol("N"), sp.Symbol("r^*"), sp.Symbol("rho")
+    remainder, kappa = sp.Function("remainder"), sp.Function("kappa")
+    return {
+        "truncation order and switch radius (derived)": sp.latex(sp.Eq(n, branch.order))
+        + r",\quad "
+        + sp.latex(sp.Eq(r_star, sp.Float(branch.radius, 4))),
+        f"closed form loses > {KS.LOSS_BITS} bits below rho; remainder bound and "
+        "cancellation at the switch": sp.latex(sp.Eq(rho, sp.Float(branch.rho, 4)))
+        + r",\quad "
+        + sp.latex(sp.Eq(remainder(r_star), sp.Float(branch.remainder_at_radius, 3)))
+        + r",\quad "
+        + sp.latex(sp.Eq(kappa(r_star), sp.Float(branch.kappa_at_radius, 3))),
+    }
+
+
+def _divided2_latex(branch: KS.SeriesBranch) -> dict[str, str]:
+    """The series and closed form of the phi_divided2 kernel, with its switch."""
+    x, y, w, t = sp.symbols("x y w t")
+    k, n = sp.Symbol("k", integer=True, nonnegative=True), sp.Symbol("N")
+    h = sp.Function("h_k")
+    kernel = generated_kernels()[4]
+    order, switch = kernel.steps[-2], kernel.steps[-1]
+    # The closed form as the kernel evaluates it, its points renamed (x the largest).
+    closed = switch.else_exprs[0].replace(K.quotient, lambda a, b: a / b)
+    closed = closed.subs(dict(zip(order.targets, (x, y, w), strict=True)), simultaneous=True)
+    head = sp.collect(sp.expand(_h_series_sym((t * x, t * y, t * w), 3)), t)
+    return {
+        "series branch, N total degrees (h the complete symmetric polynomials)": sp.latex(
+            sp.Eq(phi_divided2(x, y, w), sp.Sum(h(x, y, w) / sp.factorial(k + 3), (k, 0, n - 1)))
+        ),
+        "series at (t x, t y, t w), first terms": sp.latex(head + sp.O(t**3)),
+        "closed form beyond the switch (|x| the largest)": sp.latex(
+            sp.Eq(phi_divided2(x, y, w), closed)
+        ),
+        **_switch_latex(branch),
+    }
 
 
 def checks() -> list[Check]:
@@ -934,23 +1088,37 @@ def checks() -> list[Check]:
     assert b.kappa_at_radius <= 2**KS.LOSS_BITS and b.remainder_at_radius <= float(KS.HALF_ULP)
     assert b2.kappa_at_radius <= 2**KS.LOSS_BITS
     assert b2.remainder_at_radius <= float(KS.HALF_ULP)
+    identity, identity_latex = _check_identity()
+    coefficients, series_latex = _check_series_coefficients(b.order)
+    jacobian, jacobian_latex = _check_against_series()
+    velocity, velocity_latex = _check_velocity_against_expm()
+    curvature, curvature_latex = _check_curvature_against_series()
     return [
         Check(
-            "jacobian-divided-identity", "divided difference of phi", "derived", _check_identity()
+            "jacobian-divided-identity",
+            "divided difference of phi",
+            "derived",
+            identity,
+            latex=identity_latex,
         ),
         Check(
             "jacobian-divided-series",
             "series branch of phi[x, y]",
             "derived",
-            f"{_check_series_coefficients(b.order)}; {b.order} total degrees for "
+            f"{coefficients}; {b.order} total degrees for "
             f"max(|x|,|y|) <= {b.radius!r} (closed form loses > {KS.LOSS_BITS} bits below "
             f"{b.rho:.4g}; remainder {b.remainder_at_radius:.2e}, cancellation "
             f"{b.kappa_at_radius:.3g} at the switch)",
+            latex={**series_latex, **_switch_latex(b)},
         ),
         Check(
-            "jacobian-series", "J_r, J_r^-1 == series of -ad", "derived", _check_against_series()
+            "jacobian-series",
+            "J_r, J_r^-1 == series of -ad",
+            "derived",
+            jacobian,
+            latex=jacobian_latex,
         ),
-        Check("jacobian-expm", "J_r == d exp", "derived", _check_velocity_against_expm()),
+        Check("jacobian-expm", "J_r == d exp", "derived", velocity, latex=velocity_latex),
         Check(
             "jacobian-divided2-series",
             "series branch of phi[x, y, w]",
@@ -958,11 +1126,13 @@ def checks() -> list[Check]:
             f"{b2.order} total degrees for max |.| <= {b2.radius!r} (closed form loses > "
             f"{KS.LOSS_BITS} bits below {b2.rho:.4g}; remainder {b2.remainder_at_radius:.2e}, "
             f"cancellation {b2.kappa_at_radius:.3g} at the switch)",
+            latex=_divided2_latex(b2),
         ),
         Check(
             "jacobian-curvature",
             "(D J_r[eta]) eta == derivative of the series",
             "derived",
-            _check_curvature_against_series(),
+            curvature,
+            latex=curvature_latex,
         ),
     ]
