@@ -333,11 +333,12 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
     # Scale by a power of two (exact) near 1/size, so that log-scales near 0 stay exact.
     expo = np.rint(np.log2(np.where(size > 0, size, 1.0)))
     # 2^-expo as two factors, each a normal float even for |expo| ~ 1074 (subnormal or
-    # huge blocks); both products are exact except for entries that underflow anyway.
-    half = np.ldexp(1.0, (-expo // 2).astype(np.int64))
-    rest = np.ldexp(1.0, (-expo - (-expo // 2)).astype(np.int64))
+    # huge blocks), built from their exponent bits (ldexp on arrays is ~10x slower); both
+    # products are exact except for entries that underflow anyway.
+    k = (-expo).astype(np.int64)
+    half, rest = (((j + 1023) << 52).view(np.float64) for j in (k // 2, k - k // 2))
     m1 = [(entry * half) * rest for entry in m]
-    defect, det, s1 = orthogonality_defect(m1)
+    defect, det, s1, cof = orthogonality_defect(m1)
     rows.require(
         (det > 0),
         NotInGroupError,
@@ -352,7 +353,7 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
     )
     # The Newton step count follows from the largest defect actually present (<= tol).
     worst = float(defect.max()) if defect.size else 0.0
-    r = nearest_rotation(m1, s1, polar_iterations(worst))
+    r = nearest_rotation(m1, s1, polar_iterations(worst), (cof, det))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
     lam = expo * np.log(2.0) + log_mean_diag(r, m1)
     qw, qx, qy, qz = rotation_to_quaternion(r)
