@@ -51,9 +51,8 @@ def _cofactors(m: Entries) -> tuple[Entries, FloatArray]:
     return [c00, c01, c02, c10, c11, c12, c20, c21, c22], det
 
 
-def orthogonality_defect(m: Entries) -> tuple[FloatArray, FloatArray, FloatArray, Entries]:
-    """(defect, det M, s, cof M) with s^2 = tr(M^T M)/3, defect = max |M^T M / s^2 - I| and
-    cof M the cofactor matrix (M^-T = cof M / det M, for the first Newton step).
+def orthogonality_defect(m: Entries) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(defect, det M, s) with s^2 = tr(M^T M)/3 and defect = max |M^T M / s^2 - I|.
 
     The defect is zero exactly for a positive or negative multiple of an orthogonal matrix
     (infinite for M = 0).  M should be scaled to max |entry| ~ 1.
@@ -72,25 +71,16 @@ def orthogonality_defect(m: Entries) -> tuple[FloatArray, FloatArray, FloatArray
             defect = np.maximum(defect, np.abs(gram[key] * inv - 1))
         for key in ((0, 1), (0, 2), (1, 2)):
             defect = np.maximum(defect, np.abs(gram[key] * inv))
-    cof, det = _cofactors(m)
-    return np.where(s2 > 0, defect, np.inf), det, np.sqrt(s2), cof
+    _, det = _cofactors(m)
+    return np.where(s2 > 0, defect, np.inf), det, np.sqrt(s2)
 
 
-def nearest_rotation(
-    m: Entries, s: FloatArray, steps: int, cof_det: tuple[Entries, FloatArray] | None = None
-) -> Entries:
-    """Polar factor of M (det M > 0, small defect), by Newton's iteration from M / s.
-
-    ``cof_det``, M's cofactors and determinant if already known, spares the first step's:
-    those of M / s are cof M / s^2 and det M / s^3.
-    """
+def nearest_rotation(m: Entries, s: FloatArray, steps: int) -> Entries:
+    """Polar factor of M (det M > 0, small defect), by Newton's iteration from M / s."""
     x = [entry / s for entry in m]
-    for step in range(steps):
-        if step == 0 and cof_det is not None:
-            cof, inv = cof_det[0], s / cof_det[1]  # (cof M / s^2) / (det M / s^3)
-        else:
-            cof, det = _cofactors(x)
-            inv = 1 / det
+    for _ in range(steps):
+        cof, det = _cofactors(x)
+        inv = 1 / det
         x = [(xe + ce * inv) / 2 for xe, ce in zip(x, cof, strict=True)]
     return x
 

@@ -338,7 +338,7 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
     k = (-expo).astype(np.int64)
     half, rest = (((j + 1023) << 52).view(np.float64) for j in (k // 2, k - k // 2))
     m1 = [(entry * half) * rest for entry in m]
-    defect, det, s1, cof = orthogonality_defect(m1)
+    defect, det, s1 = orthogonality_defect(m1)
     rows.require(
         (det > 0),
         NotInGroupError,
@@ -353,7 +353,7 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
     )
     # The Newton step count follows from the largest defect actually present (<= tol).
     worst = float(defect.max()) if defect.size else 0.0
-    r = nearest_rotation(m1, s1, polar_iterations(worst), (cof, det))
+    r = nearest_rotation(m1, s1, polar_iterations(worst))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
     lam = expo * np.log(2.0) + log_mean_diag(r, m1)
     qw, qx, qy, qz = rotation_to_quaternion(r)
