@@ -6,12 +6,13 @@ import doctest
 
 import pytest
 
+import simlie.backend
 import simlie.interpolate
 import simlie.sim3
 import simlie.simn
 
 
-@pytest.mark.parametrize("module", [simlie.sim3, simlie.simn, simlie.interpolate])
+@pytest.mark.parametrize("module", [simlie.sim3, simlie.simn, simlie.interpolate, simlie.backend])
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0, "no examples found"

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from simlie import backend
 from simlie._errors import (
     NotInAlgebraError,
     NotInGroupError,
@@ -238,7 +239,9 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [ 0.        ,  0.        ,  2.        ,  0.        ],
            [ 0.        ,  0.        ,  0.        ,  1.        ]])
     """
-    return _by_chunks(_exp_rows, as_float_array(x, (4, 4), "X"), tol)
+    arr = as_float_array(x, (4, 4), "X")
+    fast = backend.c_exp(arr, tol)  # None unless the C backend is on and accepted all
+    return fast if fast is not None else _by_chunks(_exp_rows, arr, tol)
 
 
 def _exp_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
@@ -309,7 +312,9 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> bool(np.allclose(simlie.log(simlie.exp(X)), X, rtol=0, atol=1e-15))
     True
     """
-    return _by_chunks(_log_rows, as_float_array(a, (4, 4), "A"), tol)
+    arr = as_float_array(a, (4, 4), "A")
+    fast = backend.c_log(arr, tol)  # None unless the C backend is on and accepted all
+    return fast if fast is not None else _by_chunks(_log_rows, arr, tol)
 
 
 def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:

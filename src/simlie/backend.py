@@ -1,0 +1,189 @@
+"""Optional C backend for :func:`simlie.sim3.exp` and :func:`simlie.sim3.log`.
+
+simlie ships the standalone C99 kernel that ``derivations/generate_c.py`` generates from
+the same derivations as the NumPy kernels (``simlie/_generated/c``; see the docs' C page).
+Where a C compiler is present, :func:`set_backend` ``("c")`` compiles it once (into a
+per-user cache, keyed by a hash of the sources, the flags and the compiler) and from then on
+SIM(3) ``exp`` and ``log`` of float64 batches run through it, about twice as fast
+(``benchmarks/bench_c.py``).  Nothing else changes:
+
+* the results obey the same accuracy contract (the C kernel is held to the same mpmath
+  bounds by ``tests/test_c_target.py``); they are not bitwise those of the NumPy backend,
+  whose vectorized ``exp``, ``expm1`` and complex arithmetic round differently from libm;
+* input checking happens first, in Python, exactly as with NumPy; if the C kernel refuses
+  an element (not in the algebra or group, overflow), the NumPy path is run on the batch
+  and raises its own error, naming the first bad element;
+* the default is ``"numpy"``, and a compiler is never required.  The environment variable
+  ``SIMLIE_BACKEND=c`` selects the C backend at import (with a warning, and NumPy, if it
+  cannot be built); ``SIMLIE_CACHE_DIR`` overrides the cache folder and ``CC`` the
+  compiler.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from simlie._validate import FloatArray
+
+__all__ = ["BACKENDS", "CFLAGS", "BackendUnavailableError", "get_backend", "set_backend"]
+
+#: The backends :func:`set_backend` accepts.
+BACKENDS = ("numpy", "c")
+
+#: The compiler flags of the C backend's build.  ISO C99, no floating-point contraction
+#: (the kernel's error analysis assumes every operation rounded once), a shared library.
+CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared")
+
+_SOURCES = ("simlie_sim3.c", "simlie_sim3.h")
+
+
+class BackendUnavailableError(RuntimeError):
+    """The C backend cannot be used here: no C compiler, or the kernel did not build."""
+
+
+class _State:
+    name = "numpy"
+    lib: Any = None
+
+
+_STATE = _State()
+
+
+def get_backend() -> str:
+    """The backend SIM(3) exp and log use now: ``"numpy"`` (default) or ``"c"``.
+
+    Examples
+    --------
+    >>> import simlie.backend
+    >>> simlie.backend.get_backend()
+    'numpy'
+    """
+    return _STATE.name
+
+
+def set_backend(name: str) -> None:
+    """Select the backend of SIM(3) :func:`~simlie.sim3.exp` and :func:`~simlie.sim3.log`.
+
+    Parameters
+    ----------
+    name : {"numpy", "c"}
+        ``"c"`` compiles the generated C99 kernel on first use (cached) and loads it.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    BackendUnavailableError
+        For ``"c"`` when no C compiler is found or the kernel does not build; the backend
+        is then left unchanged.
+
+    Examples
+    --------
+    >>> import simlie.backend
+    >>> simlie.backend.set_backend("numpy")
+    """
+    if name not in BACKENDS:
+        raise ValueError(f"unknown backend {name!r}: choose one of {', '.join(BACKENDS)}")
+    if name == "c" and _STATE.lib is None:
+        _STATE.lib = _load()
+    _STATE.name = name
+
+
+def _compiler() -> str:
+    for candidate in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if candidate and (path := shutil.which(candidate)):
+            return path
+    raise BackendUnavailableError(
+        "no C compiler found ($CC, cc, gcc, clang): the C backend needs one (the NumPy "
+        "backend does not)"
+    )
+
+
+def _cache_dir() -> Path:
+    if env := os.environ.get("SIMLIE_CACHE_DIR"):
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "simlie"
+
+
+def _load() -> Any:
+    """Compile (once per sources, flags and compiler) and load the C kernel."""
+    cc = _compiler()
+    folder = resources.files("simlie") / "_generated" / "c"
+    texts = [(folder / name).read_bytes() for name in _SOURCES]
+    key = hashlib.sha256(b"\0".join([*texts, " ".join(CFLAGS).encode(), cc.encode()]))
+    suffix = ".dll" if sys.platform == "win32" else ".so"
+    cache = _cache_dir()
+    lib_path = cache / f"libsimlie_sim3-{key.hexdigest()[:16]}{suffix}"
+    if not lib_path.exists():
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=cache) as tmp:
+                src = Path(tmp)
+                for name, text in zip(_SOURCES, texts, strict=True):
+                    (src / name).write_bytes(text)
+                built = src / lib_path.name
+                cmd = [cc, *CFLAGS, str(src / "simlie_sim3.c"), "-o", str(built), "-lm"]
+                proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+                if proc.returncode != 0:
+                    first = (proc.stderr.strip().splitlines() or ["(no output)"])[0]
+                    raise BackendUnavailableError(
+                        f"the C kernel did not build with {cc} (exit {proc.returncode}): {first}"
+                    )
+                os.replace(built, lib_path)  # atomic: concurrent builds are harmless
+        except OSError as exc:
+            raise BackendUnavailableError(f"cannot build the C kernel in {cache}: {exc}") from None
+    lib = ctypes.CDLL(str(lib_path))
+    size, ptr = ctypes.c_size_t, ctypes.c_void_p
+    for fn in (lib.simlie_sim3_exp_batch, lib.simlie_sim3_log_batch):
+        fn.argtypes = [size, ptr, ptr, ctypes.c_double, ctypes.POINTER(size)]
+        fn.restype = ctypes.c_int
+    return lib
+
+
+def _run(function: str, arr: FloatArray, tol: float) -> FloatArray | None:
+    """The C batch function on (..., 4, 4); None if the C backend is off or refused an
+    element (the caller then runs the NumPy path, which raises the precise error)."""
+    if _STATE.name != "c":
+        return None
+    flat = np.ascontiguousarray(arr.reshape(-1, 16), dtype=np.float64)
+    out = np.empty_like(flat)
+    bad = ctypes.c_size_t(0)
+    fn = getattr(_STATE.lib, function)
+    status = fn(flat.shape[0], flat.ctypes.data, out.ctypes.data, float(tol), ctypes.byref(bad))
+    return out.reshape(arr.shape) if status == 0 else None
+
+
+def c_exp(arr: FloatArray, tol: float) -> FloatArray | None:
+    """SIM(3) exp of checked (..., 4, 4) input by the C kernel, or None (see :func:`_run`)."""
+    return _run("simlie_sim3_exp_batch", arr, tol)
+
+
+def c_log(arr: FloatArray, tol: float) -> FloatArray | None:
+    """SIM(3) log of checked (..., 4, 4) input by the C kernel, or None (see :func:`_run`)."""
+    return _run("simlie_sim3_log_batch", arr, tol)
+
+
+def _from_environment() -> None:
+    name = os.environ.get("SIMLIE_BACKEND")
+    if not name or name == "numpy":
+        return
+    try:
+        set_backend(name)
+    except (ValueError, BackendUnavailableError) as exc:
+        warnings.warn(f"SIMLIE_BACKEND={name}: {exc}; using numpy", RuntimeWarning, stacklevel=2)
+
+
+_from_environment()

@@ -1,0 +1,184 @@
+"""The optional C backend of SIM(3) exp and log (``simlie.backend``).
+
+The C kernel's accuracy is held to the mpmath bounds in ``test_c_target.py``; here: that
+``set_backend("c")`` really routes ``simlie.exp``/``simlie.log`` through it, that the results
+agree with the NumPy backend to the derived 8-ulp bound (both within 4 ulps of the exact
+value), that every bad input raises exactly the NumPy backend's error and message, and that
+a missing or failing compiler, the cache and ``SIMLIE_BACKEND`` behave as documented.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from reference import EPS, UNDERFLOW, strict_call
+from strategies import group_matrix, hat_np
+
+import simlie
+import simlie.backend as backend
+
+HAS_CC = any(shutil.which(c) for c in (os.environ.get("CC") or "cc", "gcc", "clang"))
+
+
+@pytest.fixture
+def c_backend(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
+) -> Iterator[None]:
+    """The C backend, built into a fresh cache folder; NumPy again afterwards."""
+    if not HAS_CC:
+        pytest.skip("no C compiler ($CC, cc, gcc, clang): the C backend is untested here")
+    monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+    monkeypatch.setattr(backend._STATE, "lib", None)
+    backend.set_backend("c")
+    yield
+    backend.set_backend("numpy")
+
+
+def _calls(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    seen: list[str] = []
+    run = backend._run
+
+    def spy(function: str, arr: Any, tol: float) -> Any:
+        out = run(function, arr, tol)
+        seen.append(f"{function}:{'c' if out is not None else 'numpy'}")
+        return out
+
+    monkeypatch.setattr(backend, "_run", spy)
+    return seen
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    axes = (-2, -1)
+    return np.linalg.norm(a - b, axis=axes) / np.linalg.norm(b, axis=axes)
+
+
+def test_default_backend_is_numpy() -> None:
+    assert backend.get_backend() == "numpy"
+    with pytest.raises(ValueError, match="unknown backend 'fortran'"):
+        backend.set_backend("fortran")
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (3, 1, 2), (20000,)])
+def test_c_backend_matches_numpy(
+    c_backend: None, shape: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Same shapes; within 8 ulps normwise of the NumPy backend (each is within 4 ulps of
+    the exact value); and the C kernel really ran."""
+    rng = np.random.default_rng(11)
+    xi = rng.normal(size=(*shape, 7)) * np.array([3, 3, 3, 1.5, 1.5, 1.5, 2])
+    x = hat_np(xi)
+    seen = _calls(monkeypatch)
+    a_c = strict_call(simlie.exp, x)
+    l_c = strict_call(simlie.log, a_c)
+    assert seen == ["simlie_sim3_exp_batch:c", "simlie_sim3_log_batch:c"]
+    backend.set_backend("numpy")
+    a_np = strict_call(simlie.exp, x)
+    l_np = strict_call(simlie.log, a_c)
+    assert a_c.shape == a_np.shape == (*shape, 4, 4) and l_c.shape == (*shape, 4, 4)
+    assert np.all(_rel(a_c, a_np) <= 8 * EPS)
+    assert np.all(np.linalg.norm(l_c - l_np, axis=(-2, -1))
+                  <= 8 * EPS * np.linalg.norm(l_np, axis=(-2, -1)) + UNDERFLOW)  # fmt: skip
+
+
+def test_c_backend_empty_batch(c_backend: None) -> None:
+    for fn in (simlie.exp, simlie.log):
+        out = strict_call(fn, np.zeros((2, 0, 4, 4)))
+        assert out.shape == (2, 0, 4, 4)
+
+
+def _bad_inputs() -> dict[str, tuple[Any, np.ndarray]]:
+    x = hat_np(np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3, 0.4]))
+    a = group_matrix(0.9, (0.1, 0.3, 0.29), 0.2, (1.0, 2.0, 3.0))
+    cases: dict[str, tuple[Any, np.ndarray]] = {}
+    bad = np.broadcast_to(x, (2, 3, 4, 4)).copy()
+    bad[1, 2, 0, 0] += 0.5  # 3x3 block not lam*I + skew
+    cases["exp: not in sim(3)"] = (simlie.exp, bad)
+    bad = np.broadcast_to(x, (2, 3, 4, 4)).copy()
+    bad[0, 1, :3, :3] += 800 * np.eye(3)  # e^lam overflows
+    cases["exp: overflow"] = (simlie.exp, bad)
+    bad = np.broadcast_to(a, (2, 3, 4, 4)).copy()
+    bad[1, 0, 0, :3] *= -1  # reflection
+    cases["log: reflection"] = (simlie.log, bad)
+    bad = np.broadcast_to(a, (2, 3, 4, 4)).copy()
+    bad[0, 2, 3, 3] = 2.0
+    cases["log: bottom row"] = (simlie.log, bad)
+    bad = np.broadcast_to(a, (2, 3, 4, 4)).copy()
+    bad[1, 1, 0, 1] += 0.3  # shear
+    cases["log: shear"] = (simlie.log, bad)
+    bad = np.broadcast_to(a, (2, 3, 4, 4)).copy()
+    bad[1, 1, 2, 2] = np.nan
+    cases["log: NaN"] = (simlie.log, bad)
+    return cases
+
+
+@pytest.mark.parametrize("case", sorted(_bad_inputs()))
+def test_c_backend_raises_numpy_errors(c_backend: None, case: str) -> None:
+    """The C kernel's refusal hands the batch to the NumPy path: the same exception, the
+    same message (naming the same batch element)."""
+    fn, arg = _bad_inputs()[case]
+    with pytest.raises(simlie.SimlieError) as with_c:
+        strict_call(fn, arg)
+    backend.set_backend("numpy")
+    with pytest.raises(simlie.SimlieError) as with_numpy:
+        strict_call(fn, arg)
+    assert type(with_c.value) is type(with_numpy.value)
+    assert str(with_c.value) == str(with_numpy.value)
+    assert "batch element" in str(with_c.value)
+
+
+def test_no_compiler(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(backend._STATE, "lib", None)
+    monkeypatch.setattr(backend.shutil, "which", lambda name: None)
+    with pytest.raises(backend.BackendUnavailableError, match="no C compiler"):
+        backend.set_backend("c")
+    assert backend.get_backend() == "numpy"
+    assert np.all(np.isfinite(simlie.exp(np.zeros((4, 4)))))
+
+
+def test_compiler_that_fails(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    false = shutil.which("false")
+    if false is None:
+        pytest.skip("no 'false' program to stand in for a failing compiler")
+    monkeypatch.setattr(backend._STATE, "lib", None)
+    monkeypatch.setenv("CC", false)
+    monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path))
+    with pytest.raises(backend.BackendUnavailableError, match="did not build"):
+        backend.set_backend("c")
+    assert backend.get_backend() == "numpy"
+    assert not list(tmp_path.glob("*.so"))  # nothing half-built left in the cache
+
+
+def test_cache_is_reused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    if not HAS_CC:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path))
+    backend._load()
+    (lib,) = tmp_path.glob("libsimlie_sim3-*.so")
+    stamp = lib.stat().st_mtime_ns
+    monkeypatch.setattr(backend.subprocess, "run", None)  # a rebuild would fail
+    backend._load()
+    assert lib.stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"), [("c", "c"), ("numpy", "numpy"), ("bogus", "numpy")]
+)
+def test_environment_variable(value: str, expected: str, tmp_path: Path) -> None:
+    if value == "c" and not HAS_CC:
+        pytest.skip("no C compiler")
+    env = {**os.environ, "SIMLIE_BACKEND": value, "SIMLIE_CACHE_DIR": str(tmp_path)}
+    code = "import simlie, simlie.backend as b; print(b.get_backend())"
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    )
+    assert proc.stdout.strip() == expected
+    if value == "bogus":
+        assert "SIMLIE_BACKEND=bogus" in proc.stderr and "using numpy" in proc.stderr
