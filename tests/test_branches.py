@@ -39,7 +39,17 @@ def test_branch_log_reexponentiates(regime: str, data: st.DataObject, k: int) ->
         with pytest.raises(SingularVError):  # lam = 0, R = I: V_k singular (Prop. 5.1)
             simn.log_branch(a, k)
         return
-    x, cond = simn.log_branch(a, k, return_condition=True)
+    try:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+    except SingularVError:
+        # Justified only by Prop. 5.1 at float64 precision: lam = 0 and the branch angle
+        # theta + 2 k pi rounds to within rtol of 2 k pi (e.g. theta subnormal).
+        w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
+        theta = float(np.hypot(np.hypot(w0[0], w0[1]), w0[2]))
+        wk = (theta + 2 * math.pi * k) * (w0 / theta)
+        assert k != 0 and x0[0, 0] == 0, "SingularVError where V_k is regular"
+        assert not simn.is_v_invertible(simlie.sim3.hat3(wk), 0.0), (theta, k)
+        return
     with mp.workdps(H.DPS):
         sim, _, _ = H.nearest_similarity(a)
         err = float(H.fro(H.expm_mp(H.to_mp(x)) - sim) / H.fro(sim))
