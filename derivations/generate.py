@@ -92,6 +92,23 @@ def _emit_branch(printer: KernelPrinter, step: K.Branch, index: int, arrays: set
     return lines
 
 
+def used_after_steps(kernel: K.Kernel) -> dict[int, set[sp.Basic]]:
+    """used_after[i]: the symbols read by steps i, i+1, ... and by the outputs (a target
+    not in used_after[i + 1] only feeds its own block and is inlined away)."""
+    used: dict[int, set[sp.Basic]] = {len(kernel.steps): set()}
+    for out in kernel.outputs:
+        used[len(kernel.steps)] |= out.free_symbols
+    for i in range(len(kernel.steps) - 1, -1, -1):
+        step = kernel.steps[i]
+        exprs = (
+            [step.cond, *step.then_exprs, *step.else_exprs]
+            if isinstance(step, K.Branch)
+            else [step[1]]
+        )
+        used[i] = used[i + 1].union(*(e.free_symbols for e in exprs))
+    return used
+
+
 def emit_kernel(kernel: K.Kernel) -> str:
     """Python source of one kernel function."""
     printer = KernelPrinter()
@@ -133,18 +150,7 @@ def emit_kernel(kernel: K.Kernel) -> str:
         )
         pending.clear()
 
-    # used_after[i]: symbols read by steps i, i+1, ... and by the outputs.
-    used_after: dict[int, set[sp.Basic]] = {len(kernel.steps): set()}
-    for out in kernel.outputs:
-        used_after[len(kernel.steps)] |= out.free_symbols
-    for i in range(len(kernel.steps) - 1, -1, -1):
-        step = kernel.steps[i]
-        exprs = (
-            [step.cond, *step.then_exprs, *step.else_exprs]
-            if isinstance(step, K.Branch)
-            else [step[1]]
-        )
-        used_after[i] = used_after[i + 1].union(*(e.free_symbols for e in exprs))
+    used_after = used_after_steps(kernel)
 
     for i, step in enumerate(kernel.steps):
         if isinstance(step, K.Branch):

@@ -28,6 +28,7 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import precedence
 
 from derivations import kernels as K
+from derivations.generate import used_after_steps
 
 RUNTIME_DIR = Path(__file__).resolve().parent / "c_runtime"
 HEADER_NAME = "simlie_sim3.h"
@@ -211,28 +212,12 @@ class _Emitter:
         self.arrays |= set(step.targets)
 
 
-def _used_after(kernel: K.Kernel) -> dict[int, set[sp.Basic]]:
-    """used_after[i]: symbols read by steps i, i+1, ... and by the outputs."""
-    used: dict[int, set[sp.Basic]] = {len(kernel.steps): set()}
-    for out in kernel.outputs:
-        used[len(kernel.steps)] |= out.free_symbols
-    for i in range(len(kernel.steps) - 1, -1, -1):
-        step = kernel.steps[i]
-        exprs = (
-            [step.cond, *step.then_exprs, *step.else_exprs]
-            if isinstance(step, K.Branch)
-            else [step[1]]
-        )
-        used[i] = used[i + 1].union(*(e.free_symbols for e in exprs))
-    return used
-
-
 def emit_kernel(kernel: K.Kernel, input_complex: bool, used: set[str], cname: str) -> str:
     """C source of one kernel: a static function of scalars, outputs through ``out``
     (or returned, for a one-output kernel)."""
     types: dict[sp.Basic, bool] = dict.fromkeys(kernel.inputs, input_complex)
     em = _Emitter(types, used)
-    used_after = _used_after(kernel)
+    used_after = used_after_steps(kernel)
     pending: list[tuple[sp.Symbol, sp.Expr]] = []
 
     def flush(tag: int) -> None:

@@ -23,23 +23,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import mpmath as mp
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import (
-    DPS,
     EPS,
     UNDERFLOW,
-    block_exp_singular_values,
     check_close,
     describe_algebra,
     describe_group,
-    fro,
-    gamma_of,
     record_error,
-    record_ratio,
     ref_exp_mp,
     ref_log_details,
     ref_v_inverse_mp,
@@ -57,15 +51,12 @@ from strategies import (
 from test_exp import EDGE_TANGENTS, switch_point_tangent
 from test_hat_v import V_INVERSE_REGIMES
 from test_log import (
-    FLIP_WINDOW,
     FORWARD_REGIMES,
-    LINEARISATION,
     LOG_EDGE_CASES,
     NEAR_PI_REGIMES,
     _assert_log_structure,
-    _assert_translation_consistent,
-    _block_backward,
     _omega,
+    check_near_pi,
 )
 
 import simlie
@@ -239,30 +230,7 @@ def test_c_log_near_pi(clib: CKernel, regime: str, data: st.DataObject) -> None:
     """As ``test_log.test_log_near_pi``: the 4-ulp bound outside the flip window; inside
     it either that bound or the other branch with the derived backward-error bound."""
     a = data.draw(sim3_group(regime, shape=()), label="A")
-    lg = ok(clib.log(a))
-    _assert_log_structure(lg, f"C log, {regime}")
-    _assert_translation_consistent(lg, a, regime)
-    ref = ref_log_details(a, axis_hint=_omega(lg))
-    with mp.workdps(DPS):
-        delta_ref = float(mp.pi - ref.theta)
-        s = float(mp.exp(ref.lam))
-    good, err = check_close(lg, ref.L)
-    in_window = delta_ref <= FLIP_WINDOW
-    record_error("C log normwise", regime + (" window" if in_window else ""), err)
-    if not in_window or good:
-        assert good, f"C log, {regime} (delta_ref {delta_ref:.3g}): {err / EPS:.3g} ulps"
-        return
-    with mp.workdps(DPS):
-        dot = mp.fsum(mp.mpf(float(c)) * ref.omega[i] for i, c in enumerate(_omega(lg)))
-    assert dot < 0, f"C log, {regime} window: not a branch flip (delta {delta_ref:.3g})"
-    back, _ = _block_backward(lg, ref.S)
-    _, smax = block_exp_singular_values(gamma_of(lg))
-    with mp.workdps(DPS):
-        g_norm = float(fro(gamma_of(lg)))
-    flip = math.sqrt(2) * s * (delta_ref + FLIP_WINDOW)
-    allowed = LINEARISATION * 4 * EPS * smax * g_norm + flip + UNDERFLOW
-    record_ratio("C log block backward (flip)", regime + " window", back, allowed)
-    assert back <= allowed, f"C log flip, {regime}: backward error {back:.3g} > {allowed:.3g}"
+    check_near_pi(ok(clib.log(a)), a, regime, "C log")
 
 
 def _v_parts(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

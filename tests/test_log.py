@@ -173,8 +173,14 @@ def test_log_near_pi(regime: str, data: st.DataObject) -> None:
     translation is consistent with the returned block.
     """
     a = data.draw(sim3_group(regime, shape=()), label="A")
-    lg = strict_call(simlie.log, a)
-    _assert_log_structure(lg, regime)
+    check_near_pi(strict_call(simlie.log, a), a, regime, "log")
+
+
+def check_near_pi(lg: np.ndarray, a: np.ndarray, regime: str, what: str) -> None:
+    """The claims of :func:`test_log_near_pi` for the log ``lg`` of ``a`` (computed by the
+    implementation ``what`` names: errors are recorded under it)."""
+    label = regime if what == "log" else f"{what}, {regime}"
+    _assert_log_structure(lg, label)
     _assert_translation_consistent(lg, a, regime)
     ref = ref_log_details(a, axis_hint=_omega(lg))
     with mp.workdps(DPS):
@@ -182,22 +188,22 @@ def test_log_near_pi(regime: str, data: st.DataObject) -> None:
         s = float(mp.exp(ref.lam))
     ok, err = check_close(lg, ref.L)
     in_window = delta_ref <= FLIP_WINDOW
-    record_error("log normwise", regime + (" window" if in_window else ""), err)
+    record_error(f"{what} normwise", regime + (" window" if in_window else ""), err)
     if not in_window or ok:
-        assert ok, _msg(f"{regime} (delta_ref = {delta_ref:.3g})", (), a, err)
+        assert ok, _msg(f"{label} (delta_ref = {delta_ref:.3g})", (), a, err)
         return
     with mp.workdps(DPS):
         dot = mp.fsum(mp.mpf(float(c)) * ref.omega[i] for i, c in enumerate(_omega(lg)))
-    assert dot < 0, _msg(f"{regime} window, not a branch flip (delta={delta_ref:.3g})", (), a, err)
+    assert dot < 0, _msg(f"{label} window, not a branch flip (delta={delta_ref:.3g})", (), a, err)
     back, s_norm = _block_backward(lg, ref.S)
     _, smax = block_exp_singular_values(gamma_of(lg))
     with mp.workdps(DPS):
         g_norm = float(fro(gamma_of(lg)))
     flip = math.sqrt(2) * s * (delta_ref + FLIP_WINDOW)
     allowed = LINEARISATION * 4 * EPS * smax * g_norm + flip + UNDERFLOW
-    record_ratio("log block backward (flip)", regime + " window", back, allowed)
+    record_ratio(f"{what} block backward (flip)", regime + " window", back, allowed)
     assert back <= allowed, (
-        f"{regime} flip: block backward error {back / s_norm / EPS:.3g} ulps of ||S_blk|| > "
+        f"{label} flip: block backward error {back / s_norm / EPS:.3g} ulps of ||S_blk|| > "
         f"allowed {allowed / s_norm / EPS:.3g}; delta_ref = {delta_ref:.3g}; A = {a.tolist()!r}"
     )
 
