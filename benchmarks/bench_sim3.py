@@ -28,6 +28,7 @@ import sympy as sp
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import simlie
+import simlie.backend
 from derivations.common import lam as LAM
 from derivations.common import theta as THETA
 from derivations.rodrigues import rodrigues_coefficients
@@ -130,6 +131,20 @@ def in_passes(f: Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], n
     return run
 
 
+def _time_c_backend(
+    f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, repeat: int
+) -> float | None:
+    """Per-element time of ``f`` with simlie's optional C backend (None: no compiler)."""
+    try:
+        simlie.backend.set_backend("c")
+    except simlie.backend.BackendUnavailableError:
+        return None
+    try:
+        return _time(f, x, repeat)
+    finally:
+        simlie.backend.set_backend("numpy")
+
+
 def sweep(sizes: list[int], chunks: list[int], repeat: int) -> None:
     """Per-element time of simlie.exp / log for each pass length (simlie.sim3.CHUNK)."""
     print(f"{'op':4s} {'batch':>8s} " + " ".join(f"{c:>9d}" for c in chunks) + "  (ns/el)")
@@ -169,7 +184,7 @@ def main() -> None:
     )
     print(
         f"{'op':4s} {'batch':>8s} {'simlie ns/el':>13s} {'baseline ns/el':>15s} {'ratio':>6s}"
-        f" {'ratio*':>7s}"
+        f" {'ratio*':>7s} {'C ns/el':>7s}"
     )
     rows = []
     info = machine()
@@ -182,9 +197,11 @@ def main() -> None:
         ):
             t_ours, t_base = _time(ours, arg, args.repeat), _time(base, arg, args.repeat)
             t_pass = _time(in_passes(base), arg, args.repeat)
+            t_c = _time_c_backend(ours, arg, args.repeat)
+            c_text = "" if t_c is None else f" {t_c * 1e9:7.0f}"
             print(
                 f"{name:4s} {n:8d} {t_ours * 1e9:13.0f} {t_base * 1e9:15.0f} "
-                f"{t_ours / t_base:6.2f} {t_ours / t_pass:7.2f}"
+                f"{t_ours / t_base:6.2f} {t_ours / t_pass:7.2f}{c_text}"
             )
             rows.append(
                 {
@@ -193,6 +210,7 @@ def main() -> None:
                     "simlie_ns": t_ours * 1e9,
                     "baseline_ns": t_base * 1e9,
                     "baseline_in_passes_ns": t_pass * 1e9,
+                    "simlie_c_backend_ns": None if t_c is None else t_c * 1e9,
                 }
             )
     if args.save:

@@ -66,19 +66,22 @@ def _speed(res: dict[str, Any]) -> list[str]:
         f"{res['repeat']}; the baseline is the paper's formula (20) in plain NumPy with only "
         "its exact-zero cases, run in the same process on the same inputs; ratio < 1: simlie "
         "faster; ratio* is against the baseline run in simlie's passes of "
-        f"{res['chunk']} elements):",
+        f'{res["chunk"]} elements; the C backend is `simlie.backend.set_backend("c")`):',
         "",
-        "| batch | exp ns | ratio | ratio* | log ns | ratio | ratio* |",
-        "|---|---|---|---|---|---|---|",
+        "| batch | exp ns | ratio | ratio* | exp ns, C backend | log ns | ratio | ratio* "
+        "| log ns, C backend |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for b in batches:
         cells = []
         for op in ("exp", "log"):
             r = rows[(op, b)]
+            c_ns = r.get("simlie_c_backend_ns")
             cells += [
                 f"{r['simlie_ns']:.0f}",
                 f"{r['simlie_ns'] / r['baseline_ns']:.2f}",
                 f"{r['simlie_ns'] / r['baseline_in_passes_ns']:.2f}",
+                "–" if c_ns is None else f"{c_ns:.0f}",
             ]
         lines.append(f"| {b:.0e} | " + " | ".join(cells) + " |")
     lines += ["", f"Measured on {_machine_line(res['machine'])}."]
