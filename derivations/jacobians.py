@@ -553,6 +553,30 @@ def _h_series_sym(points: tuple, order: int) -> sp.Expr:
     return sum(h[k] * sp.Rational(1, sp.factorial(k + 3)) for k in range(order))
 
 
+def _h_series_horner(points: tuple, order: int) -> sp.Expr:
+    """The same polynomial as :func:`_h_series_sym`, evaluated without powers.
+
+    ``sum_k c_k h_k(x, y, w) = sum_{a+b+d<order} c_{a+b+d} x^a y^b w^d``: with
+    ``g_0(n) = c_n`` and ``g_j(n) = g_{j-1}(n) + p_j g_j(n+1)`` (Horner in each point in
+    turn), the sum is ``g_3(0)``; 3 (order - 1) multiply-adds.
+    """
+    g: list[sp.Expr] = [sp.Rational(1, sp.factorial(k + 3)) for k in range(order)]
+    for x in points:
+        acc: list[sp.Expr] = [sp.Integer(0)] * order
+        acc[-1] = g[-1]
+        for n in range(order - 2, -1, -1):
+            acc[n] = g[n] + x * acc[n + 1]
+        g = acc
+    return g[0]
+
+
+def _check_horner_series(order: int) -> None:
+    """The power-free form of the phi[x, y, w] series is the series (expanded, symbolic)."""
+    x, y, w = sp.symbols("x y w")
+    diff = sp.expand(_h_series_horner((x, y, w), order) - _h_series_sym((x, y, w), order))
+    assert diff == 0, diff
+
+
 def _divided2_kernel(branch: KS.SeriesBranch) -> K.Kernel:
     """phi[x, y, w]: the series for max |.| <= radius, the identity about the largest else."""
     x, y, w, f = sp.symbols("x y w f")
@@ -573,7 +597,7 @@ def _divided2_kernel(branch: KS.SeriesBranch) -> K.Kernel:
             K.Branch(
                 sp.And(sp.Le(ab, RADIUS2), sp.Le(aw, RADIUS2)),
                 (f,),
-                (_h_series_sym((big, m1, m2), branch.order),),
+                (_h_series_horner((big, m1, m2), branch.order),),
                 (closed,),
             ),
         ),
@@ -673,46 +697,105 @@ def _chain(coef: _Coefficients, vecs: _Vectors, keys: Callable, mats: tuple, v: 
     return total
 
 
+class _CurvatureTerms:
+    """The pieces of N(xi, eta) = (D J_r(xi)[eta]) eta, one _chain each (see above), over one
+    shared set of divided-difference coefficients; a kernel built from them gets its own
+    unit-axis and intermediate-vector steps."""
+
+    def __init__(self) -> None:
+        self.u, self.w = K._syms("u0:3"), K._syms("w0:3")
+        (self.lam,), (self.th,) = K._syms("lam"), K._syms("theta")
+        self.e = K._syms("e0:7")
+        self.coef = _Coefficients(self.lam, self.th)
+
+    def start(self) -> tuple[list, _Vectors]:
+        steps, _, n = K._unit_axis(self.w, "n", norm=self.th)
+        return list(steps), _Vectors(n)
+
+    def operators(self) -> dict[str, tuple[str, sp.Matrix]]:
+        """A' = -(lam' I + [w']), D' = -[w'] (eta's parts) and B = -[u] (xi's)."""
+        e = self.e
+        return {
+            "Ap": ("Ap", -(e[6] * sp.eye(3) + hat3(e[3:6]))),
+            "Dp": ("Dp", -hat3(e[3:6])),
+            "B": ("B", -hat3(self.u)),
+        }
+
+    def u_linear(self, vecs: _Vectors, du: tuple[str, sp.Matrix], bp: tuple) -> sp.Matrix:
+        """The terms of N_u linear in u' (u' as the vector du and inside B' = bp)."""
+        c, op, dl = self.coef, self.operators(), self.e[6]
+        dw = ("dw", sp.Matrix(self.e[3:6]))
+        out = _chain(c, vecs, lambda s, t: (("a", s), ("a", t)), (op["Ap"],), du)
+        out += _chain(c, vecs, lambda s, t: (("a", s), ("d", t)), (bp,), dw)
+        out += dl * _chain(c, vecs, lambda s: (("a", s), ("d", 0)), (), du)
+        return out
+
+    def u_rest(self, vecs: _Vectors) -> sp.Matrix:
+        """The terms of N_u free of u' (quadratic in (w', lam'))."""
+        c, op, dl = self.coef, self.operators(), self.e[6]
+        dw, vu = ("dw", sp.Matrix(self.e[3:6])), ("u", sp.Matrix(self.u))
+        keys3 = lambda s, t, r: (("a", s), ("d", t), ("d", r))  # noqa: E731
+        out = _chain(c, vecs, keys3, (op["B"], op["Dp"]), dw)
+        out += _chain(
+            c, vecs, lambda s, t, r: (("a", s), ("a", t), ("d", r)), (op["Ap"], op["B"]), dw
+        )
+        out += dl * _chain(c, vecs, lambda s, t: (("a", s), ("a", t), ("d", 0)), (op["Ap"],), vu)
+        return out
+
+    def w_part(self, vecs: _Vectors) -> sp.Matrix:
+        """N_w, quadratic in w'."""
+        dw = ("dw", sp.Matrix(self.e[3:6]))
+        keys = lambda s, t: (("d", s), ("d", t))  # noqa: E731
+        return _chain(self.coef, vecs, keys, (self.operators()["Dp"],), dw)
+
+    def parts(self) -> tuple[sp.Symbol, ...]:
+        return tuple(p for pair in self.coef.parts.values() for p in pair)
+
+
 @functools.cache
-def curvature_kernels() -> tuple[K.Kernel, K.Kernel]:
-    """(coefficients, contraction): the divided differences N needs depend on (lam, theta)
-    only, so they are one kernel (computed once per chart point) and the contraction with
-    the axis, u and eta another (cheap; called for each eta)."""
-    u, w, (lam,) = K._syms("u0:3"), K._syms("w0:3"), K._syms("lam")
-    (th,) = K._syms("theta")
-    e = K._syms("e0:7")
-    steps, _, n = K._unit_axis(w, "n", norm=th)
-    coef = _Coefficients(lam, th)
-    du, dw, dl = sp.Matrix(e[:3]), sp.Matrix(e[3:6]), e[6]
-    a_p = -(dl * sp.eye(3) + hat3(e[3:6]))
-    d_p, b_p, b = -hat3(e[3:6]), -hat3(e[:3]), -hat3(u)
-    uv = sp.Matrix(u)
-    vecs = _Vectors(n)
-    ap, dp, bp, bb = ("Ap", a_p), ("Dp", d_p), ("Bp", b_p), ("B", b)
-    vdu, vdw, vu = ("du", du), ("dw", dw), ("u", uv)
-    top = _chain(coef, vecs, lambda s, t: (("a", s), ("a", t)), (ap,), vdu)
-    top += _chain(coef, vecs, lambda s, t: (("a", s), ("d", t)), (bp,), vdw)
-    top += _chain(coef, vecs, lambda s, t, r: (("a", s), ("d", t), ("d", r)), (bb, dp), vdw)
-    top += _chain(coef, vecs, lambda s, t, r: (("a", s), ("a", t), ("d", r)), (ap, bb), vdw)
-    top += dl * _chain(coef, vecs, lambda s: (("a", s), ("d", 0)), (), vdu)
-    top += dl * _chain(coef, vecs, lambda s, t: (("a", s), ("a", t), ("d", 0)), (ap,), vu)
-    mid = _chain(coef, vecs, lambda s, t: (("d", s), ("d", t)), (dp,), vdw)
+def curvature_kernels() -> tuple[K.Kernel, ...]:
+    """(coefficients, contraction, rotation part, translation part affine in u').
+
+    The divided differences N needs depend on (lam, theta) only: one kernel, computed once
+    per chart point.  The contraction with the axis, u and eta is another (called for each
+    eta).  The last two split N for the "c2" fit: ``N_w`` depends on w' only, and ``N_u`` is
+    affine in u', ``N_u = L u' + n_0`` with L (3x3) and n_0 functions of (xi, w', lam'), so
+    the translation velocities solve a linear system once the rotation ones are known.
+    """
+    terms = _CurvatureTerms()
+    u, w, th, e = terms.u, terms.w, terms.th, terms.e
+    steps, vecs = terms.start()
+    du = ("du", sp.Matrix(e[:3]))
+    top = terms.u_linear(vecs, du, ("Bp", -hat3(e[:3]))) + terms.u_rest(vecs)
+    mid = terms.w_part(vecs)
     steps += vecs.steps
-    parts = tuple(p for pair in coef.parts.values() for p in pair)
+    rot_steps, rot_vecs = terms.start()
+    rot = terms.w_part(rot_vecs)
+    rot_steps += rot_vecs.steps
+    aff_steps, aff_vecs = terms.start()
+    columns = []
+    for j in range(3):
+        unit = sp.Matrix([int(i == j) for i in range(3)])
+        columns.append(terms.u_linear(aff_vecs, (f"x{j}", unit), (f"X{j}", -hat3(unit))))
+    rest = terms.u_rest(aff_vecs)
+    aff_steps += aff_vecs.steps
+    # Every key is in terms.coef now: the coefficient kernel computes them all.
+    parts = terms.parts()
     coefficients = K.Kernel(
         name="sim3_curvature_coefficients",
         summary="The divided differences of phi that (D J_r(xi)[eta]) eta needs (re, im).",
         source="derivations.jacobians.curvature_kernels",
-        inputs=(th, lam),
-        steps=tuple(coef.steps),
+        inputs=(th, terms.lam),
+        steps=tuple(terms.coef.steps),
         outputs=parts,
         output_names=tuple(p.name for p in parts),
     )
+    from_coefficients = "from the outputs of sim3_curvature_coefficients(theta, lam)"
     contraction = K.Kernel(
         name="sim3_right_jacobian_curvature",
         summary=(
             "(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, "
-            "from the outputs of sim3_curvature_coefficients(theta, lam)."
+            f"{from_coefficients}."
         ),
         source="derivations.jacobians.curvature_kernels (second divided differences)",
         inputs=(*u, *w, th, *parts, *e),
@@ -720,7 +803,34 @@ def curvature_kernels() -> tuple[K.Kernel, K.Kernel]:
         outputs=tuple(sp.re(v) for v in [*top, *mid]),
         output_names=("n0", "n1", "n2", "n3", "n4", "n5"),
     )
-    return coefficients, contraction
+    rotation = K.Kernel(
+        name="sim3_curvature_rotation",
+        summary=(
+            "The w components of (D J_r(xi)[eta]) eta (they depend on w' only), "
+            f"{from_coefficients}."
+        ),
+        source="derivations.jacobians.curvature_kernels (the D-D terms)",
+        inputs=(*w, th, *parts, *e[3:6]),
+        steps=tuple(rot_steps),
+        outputs=tuple(sp.re(v) for v in rot),
+        output_names=("n3", "n4", "n5"),
+    )
+    affine = K.Kernel(
+        name="sim3_curvature_translation_affine",
+        summary=(
+            "L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of "
+            f"(D J_r(xi)[eta]) eta, eta = (u', w', lam'), {from_coefficients}."
+        ),
+        source="derivations.jacobians.curvature_kernels (the u'-linear terms at unit u')",
+        inputs=(*u, *w, th, *parts, *e[3:7]),
+        steps=tuple(aff_steps),
+        outputs=(
+            *(sp.re(columns[j][i]) for i in range(3) for j in range(3)),
+            *(sp.re(v) for v in rest),
+        ),
+        output_names=(*(f"l{i}{j}" for i in range(3) for j in range(3)), "m0", "m1", "m2"),
+    )
+    return coefficients, contraction, rotation, affine
 
 
 @functools.cache
@@ -757,22 +867,37 @@ def _mp_impl() -> dict:
     }
 
 
+def _compiled_mp(kernel: K.Kernel) -> Callable[..., list]:
+    """The kernel as one mpmath function, lambdified once: its steps become the
+    assignments of the function's body in order (a branch a conditional expression, so
+    the side not taken is not evaluated)."""
+    key = id(kernel)
+    if key not in _COMPILED:
+        body: list[tuple[sp.Symbol, sp.Expr]] = []
+        for step in kernel.steps:
+            if isinstance(step, K.Branch):
+                for target, yes, no in zip(
+                    step.targets, step.then_exprs, step.else_exprs, strict=True
+                ):
+                    body.append((target, sp.Piecewise((yes, step.cond), (no, True))))
+            else:
+                body.append((step[0], step[1]))
+        fn = sp.lambdify(
+            list(kernel.inputs),
+            list(kernel.outputs),
+            modules=[_mp_impl(), "mpmath"],
+            cse=lambda exprs: (body, list(exprs)),
+        )
+        _COMPILED[key] = (kernel, fn)  # the kernel kept alive, so ids stay unique
+    return _COMPILED[key][1]
+
+
+_COMPILED: dict[int, tuple[K.Kernel, Callable[..., list]]] = {}
+
+
 def evaluate_mp(kernel: K.Kernel, args: list) -> list:
     """Run a kernel in mpmath arithmetic, scalar functions from their definitions."""
-    env: dict = dict(zip(kernel.inputs, args, strict=True))
-    impl = _mp_impl()
-
-    def ev(expr: sp.Expr) -> mp.mpc:
-        return sp.lambdify(list(env), expr, modules=[impl, "mpmath"])(*env.values())
-
-    for step in kernel.steps:
-        if isinstance(step, K.Branch):
-            side = step.then_exprs if ev(step.cond) else step.else_exprs
-            for target, expr in zip(step.targets, side, strict=True):
-                env[target] = ev(expr)
-        else:
-            env[step[0]] = ev(step[1])
-    return [ev(out) for out in kernel.outputs]
+    return list(_compiled_mp(kernel)(*args))
 
 
 def ad_mp(xi: list) -> mp.matrix:
@@ -975,7 +1100,7 @@ CURVATURE_ETA = (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)
 
 def _curvature_mp(xi: list, eta: list) -> list:
     """The generated pair of kernels, run in mpmath."""
-    kc, kn = curvature_kernels()
+    kc, kn = curvature_kernels()[:2]
     th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
     coefs = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
     return [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
@@ -1011,6 +1136,41 @@ def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
     assert worst < mp.mpf(10) ** -35, worst
     text = f"(D J_r[eta]) eta vs the differentiated 50-digit series: max {mp.nstr(worst, 3)}"
     return text, _curvature_latex(worst)
+
+
+def _check_curvature_split() -> tuple[str, dict[str, str]]:
+    """The rotation and affine kernels reproduce the contraction (50 digits): N_w from w'
+    alone, N_u = L u' + n_0; the text and the LaTeX of the split."""
+    kc, kn, kr, ka = curvature_kernels()
+    worst = mp.mpf(0)
+    with mp.workdps(50):
+        etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
+        for vals in CHECK_POINTS:
+            xi = [mp.mpf(v) for v in vals]
+            th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
+            coefs = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
+            for eta in etas:
+                full = [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
+                rot = [mp.re(v) for v in evaluate_mp(kr, [*xi[3:6], th, *coefs, *eta[3:6]])]
+                aff = [mp.re(v) for v in evaluate_mp(ka, [*xi[:6], th, *coefs, *eta[3:7]])]
+                n_u = [
+                    sum(aff[3 * i + j] * eta[j] for j in range(3)) + aff[9 + i] for i in range(3)
+                ]
+                scale = max(abs(v) for v in full)
+                err = max(abs(a - b) for a, b in zip([*n_u, *rot], full, strict=True))
+                worst = max(worst, err / scale)
+    assert worst < mp.mpf(10) ** -40, worst
+    text = (
+        f"N_w(xi, w') and N_u = L(xi, w', lam') u' + n_0(xi, w', lam') == the contraction at "
+        f"{len(CHECK_POINTS)} points, 2 directions: max {mp.nstr(worst, 3)}"
+    )
+    lmat, n0, nu = sp.Symbol("L"), sp.Symbol("n_0"), sp.Symbol("N_u")
+    ud = sp.Symbol("u'")
+    return text, {
+        "split": sp.latex(sp.Eq(nu, lmat * ud + n0))
+        + r",\quad L = \partial N_u / \partial u' 	ext{ (columns at unit } u'	ext{)}",
+        "max relative difference (50 digits)": sp.latex(sp.Float(worst, 3)),
+    }
 
 
 def _curvature_latex(worst: mp.mpf) -> dict[str, str]:
@@ -1093,6 +1253,8 @@ def checks() -> list[Check]:
     jacobian, jacobian_latex = _check_against_series()
     velocity, velocity_latex = _check_velocity_against_expm()
     curvature, curvature_latex = _check_curvature_against_series()
+    split, split_latex = _check_curvature_split()
+    _check_horner_series(b2.order)
     return [
         Check(
             "jacobian-divided-identity",
@@ -1125,7 +1287,8 @@ def checks() -> list[Check]:
             "derived",
             f"{b2.order} total degrees for max |.| <= {b2.radius!r} (closed form loses > "
             f"{KS.LOSS_BITS} bits below {b2.rho:.4g}; remainder {b2.remainder_at_radius:.2e}, "
-            f"cancellation {b2.kappa_at_radius:.3g} at the switch)",
+            f"cancellation {b2.kappa_at_radius:.3g} at the switch); evaluated power-free, "
+            "Horner in each point in turn (equal to the series, expanded)",
             latex=_divided2_latex(b2),
         ),
         Check(
@@ -1134,5 +1297,12 @@ def checks() -> list[Check]:
             "derived",
             curvature,
             latex=curvature_latex,
+        ),
+        Check(
+            "jacobian-curvature-split",
+            "N_w from w' alone, N_u affine in u'",
+            "derived",
+            split,
+            latex=split_latex,
         ),
     ]

@@ -26,7 +26,7 @@ from simlie._generated.sim3_jacobians import (
     PHI_DIVIDED_SERIES_RADIUS,
 )
 from simlie._precise import norm3
-from simlie.interpolate import _curvature, right_jacobian, right_jacobian_inverse
+from simlie.interpolate import _Curvature, _curvature, right_jacobian, right_jacobian_inverse
 
 EPS = 2.0**-52
 BOUND = 4.0
@@ -148,20 +148,37 @@ def _curvature_ref(xi: np.ndarray, eta: np.ndarray) -> list:
     return [total[i] for i in range(7)]
 
 
+def _split_curvature(xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    """(D J_r[eta]) eta from the split kernels the "c2" fit uses: the rotation part from
+    w' alone, the translation part as L u' + n_0 (L, n_0 from (w', lam'))."""
+    c = _Curvature(xi[None])
+    l_mat, n_0 = c.translation_affine(eta[None, 3:7])
+    return np.r_[l_mat[0] @ eta[:3] + n_0[0], c.rotation(eta[None, 3:6])[0], 0.0]
+
+
+def _curvature_errors(xi: np.ndarray, eta: np.ndarray) -> float:
+    """Worst error of the whole and the split curvature kernels, relative to
+    |eta|^2 (1 + |u|), in units of 2^-52."""
+    with mp.workdps(40):
+        ref = _curvature_ref(xi, eta)
+    scale = float(np.linalg.norm(eta) ** 2 * (1 + np.linalg.norm(xi[:3])))
+    worst = 0.0
+    for got in (_curvature(xi, eta), _split_curvature(xi, eta)):
+        err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True))
+        worst = max(worst, err / scale / EPS)
+    return worst
+
+
 @pytest.mark.parametrize("regime", REGIMES)
 def test_curvature_against_series(regime: str) -> None:
-    """The generated (D J_r[eta]) eta (second divided differences) vs the series; error
-    relative to |D J_r| |eta|^2 (the term can vanish, e.g. at eta = xi)."""
+    """The generated (D J_r[eta]) eta (second divided differences), whole and split, vs
+    the series; error relative to |eta|^2 (1 + |u|) (the term can vanish, e.g. at
+    eta = xi)."""
     rng = np.random.default_rng(100 + REGIMES.index(regime))
     worst = 0.0
     for _ in range(4):
         xi, eta = _regime(regime, rng), rng.normal(size=7)
-        with mp.workdps(40):
-            ref = _curvature_ref(xi, eta)
-        got = _curvature(xi, eta)
-        scale = float(np.linalg.norm(eta) ** 2 * (1 + np.linalg.norm(xi[:3])))
-        err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True)) / scale
-        worst = max(worst, err / EPS)
+        worst = max(worst, _curvature_errors(xi, eta))
     print(f"{regime}: curvature {worst:.2f} (units of 2^-52 |eta|^2 (1 + |u|))")
     assert worst <= 64, (regime, worst)
 
@@ -224,13 +241,8 @@ def test_series_switches(name: str, quantity: str, side: str) -> None:
                 if k in worst:
                     worst[k] = max(worst[k], v)
         if "curvature" in kernels:
-            eta = rng.normal(size=7)
-            with mp.workdps(40):
-                ref = _curvature_ref(xi, eta)
-            got = _curvature(xi, eta)
-            scale = float(np.linalg.norm(eta) ** 2 * (1 + np.linalg.norm(xi[:3])))
-            err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True))
-            worst["curvature"] = max(worst["curvature"], err / scale / EPS)
-            assert err / scale / EPS <= 64, (name, quantity, side, xi.tolist(), err)
+            err = _curvature_errors(xi, rng.normal(size=7))
+            worst["curvature"] = max(worst["curvature"], err)
+            assert err <= 64, (name, quantity, side, xi.tolist(), err)
     detail = ", ".join(f"{k} {v:.2f}" for k, v in worst.items())
     print(f"{name} {quantity} {side} {radius:.6f}: {detail} (units of 2^-52)")

@@ -159,12 +159,15 @@ _CURVATURE_CHUNK = 2048
 
 
 class _Curvature:
-    """``eta -> (D J_r(p)[eta]) eta`` at fixed chart points ``p`` (n, 7).
+    """``eta -> (D J_r(p)[eta]) eta`` at fixed chart points ``p`` (n, 7), whole or split.
 
-    Closed form generated in ``derivations/jacobians.py`` (``curvature_kernels``: second
+    Closed forms generated in ``derivations/jacobians.py`` (``curvature_kernels``: second
     divided differences of phi in the spectral basis).  The divided differences depend on
     ``(theta, lam)`` of ``p`` only, so they are computed once here and reused for every
-    ``eta`` (the ``"c2"`` iteration calls this once per step on the same chart points).
+    ``eta``.  Besides the whole contraction, :meth:`rotation` gives the w components
+    (which depend on w' only) and :meth:`translation_affine` the ``L, n_0`` of
+    ``N_u = L u' + n_0``: the "c2" fit iterates on the rotation part alone and then solves
+    a linear system for the translation part.
     """
 
     def __init__(self, p: FloatArray) -> None:
@@ -172,29 +175,53 @@ class _Curvature:
         theta, _ = norm3(flat[3], flat[4], flat[5])
         self._count = count = flat.shape[1]
         coefs: list[FloatArray] = []
-        for start in range(0, count, _CURVATURE_CHUNK):
-            sl = slice(start, start + _CURVATURE_CHUNK)
+        for sl in self._slices():
             with np.errstate(over="ignore", invalid="ignore"):
                 part = _kj.sim3_curvature_coefficients(theta[sl], flat[6, sl])
             if not coefs:
                 coefs = [np.empty(count) for _ in part]
             for row, value in zip(coefs, part, strict=True):
                 row[sl] = value
-        self._args = [*flat[:6], theta, *coefs]
+        self._u, self._w, self._theta, self._coefs = flat[:3], flat[3:6], theta, coefs
 
-    def __call__(self, eta: FloatArray) -> FloatArray:
-        """(D J_r(p)[eta]) eta for eta (n, 7) (lam component 0), shape (n, 7)."""
-        e = np.ascontiguousarray(eta.reshape(-1, 7).T)
-        out = np.zeros((7, self._count))
-        for start in range(0, self._count, _CURVATURE_CHUNK):
-            sl = slice(start, start + _CURVATURE_CHUNK)
+    def _slices(self) -> list[slice]:
+        return [slice(s, s + _CURVATURE_CHUNK) for s in range(0, self._count, _CURVATURE_CHUNK)]
+
+    def _run(
+        self, kernel: Callable[..., Any], point: list[FloatArray], eta: FloatArray, size: int
+    ) -> FloatArray:
+        """kernel(*point, theta, *coefficients, *eta's columns) in passes, eta (n, k);
+        the outputs as rows of a (size, n) array (rows past the outputs stay 0)."""
+        e = np.ascontiguousarray(eta.T)
+        out = np.zeros((size, self._count))
+        for sl in self._slices():
             with np.errstate(over="ignore", invalid="ignore"):
-                parts = _kj.sim3_right_jacobian_curvature(
-                    *(a[sl] for a in self._args), *(c[sl] for c in e)
+                parts = kernel(
+                    *(a[sl] for a in point),
+                    self._theta[sl],
+                    *(c[sl] for c in self._coefs),
+                    *(c[sl] for c in e),
                 )
             for k, part in enumerate(parts):
                 out[k, sl] = part
+        return out
+
+    def __call__(self, eta: FloatArray) -> FloatArray:
+        """(D J_r(p)[eta]) eta for eta (n, 7), shape (n, 7) (the lam component is 0)."""
+        out = self._run(
+            _kj.sim3_right_jacobian_curvature, [*self._u, *self._w], eta.reshape(-1, 7), 7
+        )
         return out.T
+
+    def rotation(self, eta_w: FloatArray) -> FloatArray:
+        """The w components (n, 3) of (D J_r(p)[eta]) eta, from eta's w part (n, 3)."""
+        return self._run(_kj.sim3_curvature_rotation, [*self._w], eta_w, 3).T
+
+    def translation_affine(self, eta_wl: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``L`` (n, 3, 3) and ``n_0`` (n, 3) with u components ``L u' + n_0``, from
+        eta's ``(w', lam')`` part (n, 4)."""
+        out = self._run(_kj.sim3_curvature_translation_affine, [*self._u, *self._w], eta_wl, 12)
+        return out[:9].T.reshape(-1, 3, 3), out[9:].T
 
 
 def _curvature(p: FloatArray, dp: FloatArray) -> FloatArray:
@@ -443,14 +470,14 @@ def _pad(blocks: FloatArray, fill: FloatArray) -> FloatArray:
 
 
 def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> list[_Level]:
-    """Block cyclic reduction of a block-tridiagonal matrix (blocks (n, 7, 7)).
+    """Block cyclic reduction of a block-tridiagonal matrix (blocks (n, k, k)).
 
-    Each level eliminates the odd rows with batched 7x7 products: log2(n) levels, O(n)
+    Each level eliminates the odd rows with batched k x k products: log2(n) levels, O(n)
     work in all, no Python loop over the blocks.  Returns, per level, the odd rows'
     inverse diagonals and couplings and the multipliers of the even rows.
     """
     levels: list[_Level] = []
-    zero = np.zeros((7, 7))
+    zero = np.zeros(diag.shape[1:])
     while True:
         n = diag.shape[0]
         if n == 1:
@@ -473,10 +500,10 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
 
 
 def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
-    """Solve with the factors of :func:`_block_cr_factor`, rhs (n, 7)."""
+    """Solve with the factors of :func:`_block_cr_factor`, rhs (n, k)."""
     stack = []
     b = rhs
-    zero = np.zeros(7)
+    zero = np.zeros(rhs.shape[1:])
     for _, _, _, alpha, gamma in levels[:-1]:
         n = b.shape[0]
         ev = np.arange(0, n, 2)
@@ -504,9 +531,9 @@ def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
 
 def _c2_system(
     rel: FloatArray, h: FloatArray, jac: FloatArray, jinv: FloatArray, bc: str, ends: FloatArray
-) -> tuple[list[_Level], FloatArray]:
-    """Factors of the block-tridiagonal matrix of the knot velocities and the right-hand
-    side without the nonlinear term (see :func:`_c2_velocities`)."""
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Blocks (lower, diag, upper, each (m+1, 7, 7)) of the knot velocities' matrix and
+    the right-hand side (m+1, 7) without the nonlinear term (see :func:`_c2_velocities`)."""
     m = rel.shape[0]
     eye = np.eye(7)
     lower = np.zeros((m + 1, 7, 7))
@@ -527,7 +554,7 @@ def _c2_system(
         diag[-1] = 4 / h[-1] * eye
         rhs0[0] = 6 * rel[0] / h[0] ** 2 - ends[0]
         rhs0[-1] = 6 * rel[-1] / h[-1] ** 2 + ends[1]
-    return _block_cr_factor(lower, diag, upper), rhs0
+    return lower, diag, upper, rhs0
 
 
 class _Anderson:
@@ -569,6 +596,12 @@ class _Anderson:
 _ANDERSON_DEPTH = 4
 
 
+#: The rotation and log-scale components (w, lam) of a sim(3) vector, and the translation
+#: components u.  J_r and its inverse are block triangular in this split (J[R, U] = 0).
+_R = np.array([3, 4, 5, 6])
+_U = np.array([0, 1, 2])
+
+
 def _c2_velocities(
     rel: FloatArray,
     h: FloatArray,
@@ -581,38 +614,49 @@ def _c2_velocities(
     """Knot body velocities (m+1, 7) making the body acceleration continuous.
 
     Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
-    ``p_i(h_i) = r_i``, ``p_i'(h_i) = J_i^-1 v_{i+1}`` (so the body velocity is continuous).
-    Body acceleration: ``p_i''(0)`` at the start, ``J_i p_i''(h_i) + N_i`` at the end, with
-    ``N_i = (D J_r(r_i)[q_i]) q_i``.  Equating them gives, at interior knot k,
+    ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
+    continuous).  Body acceleration: ``p_i''(0)`` at the start, ``J_i p_i''(h_i) + N_i`` at
+    the end, with ``N_i = (D J_r(r_i)[q_i]) q_i``.  Equating them gives, at interior knot k,
     ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
-    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).  The fixed-point
-    iteration ``v <- M^-1 (b - N(v))`` (M factored once) is Anderson-accelerated and stops
-    when its update is at rounding level; the cap raises :class:`SplineConvergenceError`
-    with the last update.
+    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).
+
+    J_r is block triangular: the (w, lam) rows involve (w, lam) only, and so does the w
+    part of N (its lam part is 0).  So the (w, lam) velocities solve a system of their
+    own: the fixed-point iteration ``v <- M^-1 (b - N(v))`` (M factored once, 4x4 blocks),
+    Anderson-accelerated, stopping when its update is at rounding level (the cap raises
+    :class:`SplineConvergenceError` with the last update).  The u part of N is affine in
+    q's u part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u velocities
+    then solve one linear system (3x3 blocks).
     """
-    factors, rhs0 = _c2_system(rel, h, jac, jinv, bc, end_values)
+    lower, diag, upper, rhs0 = _c2_system(rel, h, jac, jinv, bc, end_values)
     m = rel.shape[0]
     # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
     stop = m if bc == "clamped" else m + 1
     curvature = _Curvature(rel)
-    scale = float(np.max(np.abs(rel) / h[:, None]))
+    rr = np.ix_(np.arange(m + 1), _R, _R)
+    factors = _block_cr_factor(lower[rr], diag[rr], upper[rr])
+    b_r = rhs0[:, _R]
+    jinv_rr = jinv[:, 3:7, 3:7]
+    scale = float(np.max(np.abs(rel[:, _R]) / h[:, None]))
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
-        q = np.einsum("kij,kj->ki", jinv, vel[1:])
-        rhs = rhs0.copy()
-        rhs[1:stop] -= curvature(q)[: stop - 1]
+        q_w = np.einsum("kij,kj->ki", jinv[:, 3:6, 3:6], vel[1:, :3])
+        rhs = b_r.copy()
+        rhs[1:stop, :3] -= curvature.rotation(q_w)[: stop - 1]
         return _block_cr_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
-    vel = _block_cr_solve(factors, rhs0)
+    vel_r = _block_cr_solve(factors, b_r)
     change = float("inf")
     for iteration in range(1, max_iter + 1):
-        new = fixed_point_map(vel)
-        change = float(np.max(np.abs(new - vel)))
+        new = fixed_point_map(vel_r)
+        change = float(np.max(np.abs(new - vel_r)))
         if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
-            return new, iteration
-        vel = accel.step(vel, new)
-    size = max(scale, float(np.max(np.abs(vel))))
+            return _c2_translation(
+                (lower, diag, upper, rhs0), new, jinv, jinv_rr, curvature, stop
+            ), iteration
+        vel_r = accel.step(vel_r, new)
+    size = max(scale, float(np.max(np.abs(vel_r))))
     raise SplineConvergenceError(
         f"the knot velocities did not converge in {max_iter} iterations: last update "
         f"{change:.3g} ({change / size:.3g} relative to the velocity scale {size:.3g}, "
@@ -621,6 +665,39 @@ def _c2_velocities(
         iterations=max_iter,
         residual=change / size,
     )
+
+
+def _c2_translation(
+    system: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    vel_r: FloatArray,
+    jinv: FloatArray,
+    jinv_rr: FloatArray,
+    curvature: _Curvature,
+    stop: int,
+) -> FloatArray:
+    """All knot velocities (m+1, 7) from their (w, lam) parts: the u rows of the system of
+    :func:`_c2_velocities` with ``N_u = L q_u + n_0``, ``q_u = Jinv_uu v_u + Jinv_ur v_r``,
+    are linear in the u velocities (3x3 blocks)."""
+    lower, diag, upper, rhs0 = system
+    n = vel_r.shape[0]
+    uu, ur = np.ix_(np.arange(n), _U, _U), np.ix_(np.arange(n), _U, _R)
+    # The knowns move to the right-hand side: the (w, lam) velocities through the
+    # off-diagonal blocks' u-r parts.
+    rhs = rhs0[:, _U].copy()
+    rhs[1:] -= _mv(lower[ur][1:], vel_r[:-1])
+    rhs[:-1] -= _mv(upper[ur][:-1], vel_r[1:])
+    q_r = np.einsum("kij,kj->ki", jinv_rr, vel_r[1:])
+    l_mat, n_0 = curvature.translation_affine(q_r)
+    ji = jinv[:, :3, :]
+    lj_uu = l_mat @ ji[:, :, :3]
+    lj_ur = l_mat @ ji[:, :, 3:]
+    d_u = diag[uu].copy()
+    d_u[1:stop] += lj_uu[: stop - 1]
+    rhs[1:stop] -= (_mv(lj_ur, vel_r[1:]) + n_0)[: stop - 1]
+    vel_u = _block_cr_solve(_block_cr_factor(lower[uu], d_u, upper[uu]), rhs)
+    out = np.empty((n, 7))
+    out[:, _U], out[:, _R] = vel_u, vel_r
+    return out
 
 
 def _hermite_coefficients(rel: FloatArray, vel: FloatArray, jinv: FloatArray, h: FloatArray) -> Any:
