@@ -18,13 +18,16 @@ $(STAMP): pyproject.toml
 verify: $(STAMP)
 	$(PY) -m derivations
 
-## test: lint, type-check, then the test suite (warnings are errors).
+## test: lint, type-check, then the test suite (warnings are errors), one worker per
+## core, each test file on one worker (module fixtures such as the docs build run once).
+PYTEST := $(PY) -m pytest -W error -n auto --dist loadfile
+
 test: $(STAMP) lint
-	$(PY) -m pytest -W error
+	$(PYTEST)
 
 ## test-thorough: the same with many more hypothesis examples.
 test-thorough: $(STAMP) lint
-	SIMLIE_PROFILE=thorough $(PY) -m pytest -W error
+	SIMLIE_PROFILE=thorough $(PYTEST)
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

@@ -752,6 +752,42 @@ class _CurvatureTerms:
         return tuple(p for pair in self.coef.parts.values() for p in pair)
 
 
+def _rotation_real_form(terms: _CurvatureTerms) -> tuple[list, list[sp.Expr]]:
+    """N_w in real form: steps and the 3 outputs.
+
+    N_w(b) (b = w') is quadratic in b and equivariant under rotations about the axis n, so
+    it is ``k1 (n.b) n x b + k2 (n.b)^2 n + k3 (n.b) b + k4 |b|^2 n`` (the plane part of a
+    quadratic equivariant map is (n.b) times a linear one, the axial part a combination of
+    (n.b)^2 and |b|^2).  The k's are read off the spectral chain at n = e_3, and the form
+    is asserted to equal the chain there, symbolically; at general n the check
+    ``jacobian-curvature-split`` compares the kernels numerically.
+    """
+    steps, vecs = terms.start()
+    chain = terms.w_part(vecs)
+    env: dict = {}
+    for target, expr in vecs.steps:
+        env[target] = expr.xreplace(env)
+    axis = dict(zip(K._syms("n0:3"), (0, 0, 1), strict=True))
+    at_e3 = [sp.expand(sp.re(sp.expand(c.xreplace(env).xreplace(axis)))) for c in chain]
+    b0, b1, b2 = terms.e[3:6]
+    k1 = -at_e3[0].coeff(b1).coeff(b2)
+    k3 = at_e3[0].coeff(b0).coeff(b2)
+    k4 = at_e3[2].coeff(b0, 2)
+    k2 = at_e3[2].coeff(b2, 2) - k3 - k4
+    form = [
+        -k1 * b2 * b1 + k3 * b2 * b0,
+        k1 * b2 * b0 + k3 * b2 * b1,
+        (k2 + k3) * b2**2 + k4 * (b0**2 + b1**2 + b2**2),
+    ]
+    assert all(sp.expand(f - c) == 0 for f, c in zip(form, at_e3, strict=True))
+    ks = sp.symbols("k1:5", real=True)
+    n, b = sp.Matrix(K._syms("n0:3")), sp.Matrix(terms.e[3:6])
+    nb, bb = sp.symbols("nb bb", real=True)
+    steps += [*zip(ks, (k1, k2, k3, k4), strict=True), (nb, n.dot(b)), (bb, b.dot(b))]
+    out = ks[0] * nb * n.cross(b) + (ks[1] * nb**2 + ks[3] * bb) * n + ks[2] * nb * b
+    return steps, list(out)
+
+
 @functools.cache
 def curvature_kernels() -> tuple[K.Kernel, ...]:
     """(coefficients, contraction, rotation part, translation part affine in u').
@@ -769,9 +805,7 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     top = terms.u_linear(vecs, du, ("Bp", -hat3(e[:3]))) + terms.u_rest(vecs)
     mid = terms.w_part(vecs)
     steps += vecs.steps
-    rot_steps, rot_vecs = terms.start()
-    rot = terms.w_part(rot_vecs)
-    rot_steps += rot_vecs.steps
+    rot_steps, rot = _rotation_real_form(terms)
     aff_steps, aff_vecs = terms.start()
     columns = []
     for j in range(3):
@@ -809,10 +843,10 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
             "The w components of (D J_r(xi)[eta]) eta (they depend on w' only), "
             f"{from_coefficients}."
         ),
-        source="derivations.jacobians.curvature_kernels (the D-D terms)",
+        source="derivations.jacobians.curvature_kernels (the D-D terms, real form)",
         inputs=(*w, th, *parts, *e[3:6]),
         steps=tuple(rot_steps),
-        outputs=tuple(sp.re(v) for v in rot),
+        outputs=tuple(rot),
         output_names=("n3", "n4", "n5"),
     )
     affine = K.Kernel(

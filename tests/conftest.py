@@ -50,6 +50,23 @@ def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: long-running test (deselect with -m 'not slow')")
 
 
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Under pytest-xdist, a worker hands its measured errors to the controller."""
+    workeroutput = getattr(session.config, "workeroutput", None)
+    if workeroutput is not None:
+        workeroutput["simlie_error_table"] = [
+            [quantity, regime, [float(v) for v in vals]]
+            for (quantity, regime), vals in reference.ERROR_TABLE.items()
+        ]
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_testnodedown(node, error) -> None:
+    """The controller collects each worker's measured errors for the summary."""
+    for quantity, regime, vals in getattr(node, "workeroutput", {}).get("simlie_error_table", []):
+        reference.ERROR_TABLE[(quantity, regime)].extend(vals)
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config) -> None:
     table = reference.ERROR_TABLE
     if not table:

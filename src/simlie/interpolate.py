@@ -791,7 +791,9 @@ class SimSpline:
         Body velocities at the knots (``"c2"``: solved for; others: right limits).
     iterations : int
         Fixed-point iterations used by ``"c2"`` (0 for the others): each is one
-        evaluation of the curvature term at every segment and one block-tridiagonal solve.
+        evaluation of the rotation part of the curvature term at every segment and one
+        block-tridiagonal solve for the (w, lam) velocities; the u velocities follow
+        from one linear solve.
 
     Warns
     -----

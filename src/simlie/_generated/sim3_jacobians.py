@@ -3037,7 +3037,7 @@ def sim3_curvature_rotation(
 ) -> Any:
     """The w components of (D J_r(xi)[eta]) eta (they depend on w' only), from the outputs of sim3_curvature_coefficients(theta, lam).
 
-    From ``derivations.jacobians.curvature_kernels (the D-D terms)``.
+    From ``derivations.jacobians.curvature_kernels (the D-D terms, real form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(n3, n4, n5)``.
     """
@@ -3049,147 +3049,26 @@ def sim3_curvature_rotation(
     n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
     n_safe[_mask0] = _v0t0
     n_safe[_not0] = _v0f0
-    _s37_0 = (w0) / (n_safe)
-    _s37_1 = (w1) / (n_safe)
-    _s37_2 = (w2) / (n_safe)
-    _s37_3 = (0.5) * e3
-    _s37_4 = _s37_2 * e4
-    _s37_5 = (0.5) * 1j
-    _s37_6 = _s37_5 * (_s37_1 * e5 - _s37_4)
-    _s37_7 = _s37_0 * e3 + _s37_1 * e4 + _s37_2 * e5
-    _s37_8 = _s37_0 * _s37_7
-    _s37_9 = (0.5) * _s37_8
-    _s37_10 = _s37_3 + _s37_6 - _s37_9
-    _s37_11 = (0.5) * e4
-    _s37_12 = _s37_2 * e3
-    _s37_13 = _s37_0 * e5
-    _s37_14 = _s37_5 * (_s37_12 - _s37_13)
-    _s37_15 = _s37_1 * _s37_7
-    _s37_16 = (0.5) * _s37_15
-    _s37_17 = _s37_11 + _s37_14 - _s37_16
-    _s37_18 = (0.5) * e5
-    _s37_19 = _s37_1 * e3
-    _s37_20 = _s37_5 * (_s37_0 * e4 - _s37_19)
-    _s37_21 = _s37_2 * _s37_7
-    _s37_22 = (0.5) * _s37_21
-    _s37_23 = _s37_18 + _s37_20 - _s37_22
-    _s37_24 = _s37_17 * e5 - _s37_23 * e4
-    _s37_25 = -_s37_10 * e5 + _s37_23 * e3
-    _s37_26 = _s37_10 * e4 - _s37_17 * e3
-    _s37_27 = _s37_0 * _s37_24 + _s37_1 * _s37_25 + _s37_2 * _s37_26
-    _s37_28 = _s37_0 * _s37_27
-    _s37_29 = _s37_1 * _s37_27
-    _s37_30 = _s37_2 * _s37_27
-    _s37_31 = _s37_4 * _s37_7
-    _s37_32 = _s37_1 * _s37_7 * e5 - _s37_31
-    _s37_33 = _s37_13 * _s37_7
-    _s37_34 = _s37_12 * _s37_7 - _s37_33
-    _s37_35 = _s37_0 * _s37_7 * e4 - _s37_19 * _s37_7
-    _s37_36 = _s37_0 * _s37_32 + _s37_1 * _s37_34 + _s37_2 * _s37_35
-    _s37_37 = _s37_0 * _s37_36
-    _s37_38 = _s37_1 * _s37_36
-    _s37_39 = _s37_2 * _s37_36
-    _s37_40 = -_s37_6 - _s37_9 + (0.5) * e3
-    _s37_41 = -_s37_14 - _s37_16 + (0.5) * e4
-    _s37_42 = -_s37_20 - _s37_22 + (0.5) * e5
-    _s37_43 = _s37_41 * e5 - _s37_42 * e4
-    _s37_44 = -_s37_40 * e5 + _s37_42 * e3
-    _s37_45 = _s37_40 * e4 - _s37_41 * e3
-    _s37_46 = (0.5) * _s37_0 * _s37_43 + (0.5) * _s37_1 * _s37_44 + (0.5) * _s37_2 * _s37_45
-    v2_0 = (
-        -_s37_11 * _s37_23
-        + (0.5) * _s37_17 * e5
-        - 0.5 * _s37_28
-        + (0.5) * 1j * (_s37_1 * _s37_26 - _s37_2 * _s37_25)
-    )
-    v2_1 = (
-        -_s37_10 * _s37_18
-        + _s37_23 * _s37_3
-        - 0.5 * _s37_29
-        + _s37_5 * (-_s37_0 * _s37_26 + _s37_2 * _s37_24)
-    )
-    v2_2 = (
-        (0.5) * _s37_10 * e4
-        - _s37_17 * _s37_3
-        - 0.5 * _s37_30
-        + (0.5) * 1j * (_s37_0 * _s37_25 - _s37_1 * _s37_24)
-    )
-    v5_0 = (
-        (0.5) * _s37_1 * _s37_7 * e5
-        - 0.5 * _s37_31
-        - 0.5 * _s37_37
-        + (0.5) * 1j * (_s37_1 * _s37_35 - _s37_2 * _s37_34)
-    )
-    v5_1 = (
-        _s37_21 * _s37_3
-        - 0.5 * _s37_33
-        - 0.5 * _s37_38
-        + _s37_5 * (-_s37_0 * _s37_35 + _s37_2 * _s37_32)
-    )
-    v5_2 = (
-        (0.5) * _s37_0 * _s37_7 * e4
-        - _s37_15 * _s37_3
-        - 0.5 * _s37_39
-        + (0.5) * 1j * (_s37_0 * _s37_34 - _s37_1 * _s37_32)
-    )
-    v8_0 = (
-        -_s37_0 * _s37_46
-        - _s37_11 * _s37_42
-        + (0.5) * _s37_41 * e5
-        + (0.5) * 1j * (_s37_1 * _s37_45 - _s37_2 * _s37_44)
-    )
-    v8_1 = (
-        -_s37_1 * _s37_46
-        - _s37_18 * _s37_40
-        + _s37_3 * _s37_42
-        + _s37_5 * (-_s37_0 * _s37_45 + _s37_2 * _s37_43)
-    )
-    v8_2 = (
-        -_s37_2 * _s37_46
-        - _s37_3 * _s37_41
-        + (0.5) * _s37_40 * e4
-        + (0.5) * 1j * (_s37_0 * _s37_44 - _s37_1 * _s37_43)
-    )
-    v9_0 = _s37_28
-    v9_1 = _s37_29
-    v9_2 = _s37_30
-    v10_0 = _s37_37
-    v10_1 = _s37_38
-    v10_2 = _s37_39
-    _x0 = 2 * c_dmd0_im
-    _x1 = 2 * c_dmdm_im
-    _x2 = 2 * c_dmdp_im
+    _s10_0 = (w0) / (n_safe)
+    _s10_1 = (w1) / (n_safe)
+    _s10_2 = (w2) / (n_safe)
+    _s10_3 = -c_dmdm_im
+    n0 = _s10_0
+    n1 = _s10_1
+    n2 = _s10_2
+    k1 = c_dmd0_re - c_dmdm_re
+    k2 = -_s10_3 - 2 * c_dmd0_im
+    k3 = _s10_3 + c_dmd0_im
+    k4 = c_dmd0_im
+    nb = _s10_0 * e3 + _s10_1 * e4 + _s10_2 * e5
+    bb = e3**2 + e4**2 + e5**2
+    _x0 = k3 * nb
+    _x1 = bb * k4 + k2 * nb**2
+    _x2 = k1 * nb
     return (
-        -_x0 * numpy.imag(v5_0)
-        - _x0 * numpy.imag(v9_0)
-        - _x1 * numpy.imag(v2_0)
-        - _x2 * numpy.imag(v8_0)
-        - c_d0d0_im * numpy.imag(v10_0)
-        + c_d0d0_re * numpy.real(v10_0)
-        + 2 * c_dmd0_re * numpy.real(v5_0)
-        + 2 * c_dmd0_re * numpy.real(v9_0)
-        + 2 * c_dmdm_re * numpy.real(v2_0)
-        + 2 * c_dmdp_re * numpy.real(v8_0),
-        -_x0 * numpy.imag(v5_1)
-        - _x0 * numpy.imag(v9_1)
-        - _x1 * numpy.imag(v2_1)
-        - _x2 * numpy.imag(v8_1)
-        - c_d0d0_im * numpy.imag(v10_1)
-        + c_d0d0_re * numpy.real(v10_1)
-        + 2 * c_dmd0_re * numpy.real(v5_1)
-        + 2 * c_dmd0_re * numpy.real(v9_1)
-        + 2 * c_dmdm_re * numpy.real(v2_1)
-        + 2 * c_dmdp_re * numpy.real(v8_1),
-        -_x0 * numpy.imag(v5_2)
-        - _x0 * numpy.imag(v9_2)
-        - _x1 * numpy.imag(v2_2)
-        - _x2 * numpy.imag(v8_2)
-        - c_d0d0_im * numpy.imag(v10_2)
-        + c_d0d0_re * numpy.real(v10_2)
-        + 2 * c_dmd0_re * numpy.real(v5_2)
-        + 2 * c_dmd0_re * numpy.real(v9_2)
-        + 2 * c_dmdm_re * numpy.real(v2_2)
-        + 2 * c_dmdp_re * numpy.real(v8_2),
+        _x0 * e3 + _x1 * n0 + _x2 * (-e4 * n2 + e5 * n1),
+        _x0 * e4 + _x1 * n1 + _x2 * (e3 * n2 - e5 * n0),
+        _x0 * e5 + _x1 * n2 + _x2 * (-e3 * n1 + e4 * n0),
     )
 
 
