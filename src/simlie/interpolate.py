@@ -590,9 +590,9 @@ class _Anderson:
 
 
 #: History kept by the Anderson acceleration of the "c2" iteration.  Measured (iterations
-#: to the stopping test): benchmark motion, m = 10^4: 10 plain, 9 with depth 2 to 6; the
-#: large random relative motions of tests/test_interpolate.py: 31 plain, 26 with depth 4,
-#: 24 with depth 8.
+#: of the (w, lam) iteration to the stopping test, depth 2 / 4 / 8): benchmark motion,
+#: m = 10^4: 9 / 9 / 9; random_keys(40, 1) of tests/test_interpolate.py: 23 / 21 / 20;
+#: random_keys(6, 3, spread=1.5): 19 / 17 / 15.
 _ANDERSON_DEPTH = 4
 
 
