@@ -596,12 +596,6 @@ class _Anderson:
 _ANDERSON_DEPTH = 4
 
 
-#: The rotation and log-scale components (w, lam) of a sim(3) vector, and the translation
-#: components u.  J_r and its inverse are block triangular in this split (J[R, U] = 0).
-_R = np.array([3, 4, 5, 6])
-_U = np.array([0, 1, 2])
-
-
 def _c2_velocities(
     rel: FloatArray,
     h: FloatArray,
@@ -620,43 +614,49 @@ def _c2_velocities(
     ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
     = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).
 
-    J_r is block triangular: the (w, lam) rows involve (w, lam) only, and so does the w
-    part of N (its lam part is 0).  So the (w, lam) velocities solve a system of their
-    own: the fixed-point iteration ``v <- M^-1 (b - N(v))`` (M factored once, 4x4 blocks),
-    Anderson-accelerated, stopping when its update is at rounding level (the cap raises
-    :class:`SplineConvergenceError` with the last update).  The u part of N is affine in
-    q's u part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u velocities
-    then solve one linear system (3x3 blocks).
+    J_r is block triangular: the w rows involve w only, the lam rows lam only; N's w
+    part depends on w' only and its lam part is 0.  So the lam velocities solve a linear
+    tridiagonal system, and the w velocities a system of their own: the fixed-point
+    iteration ``v <- M^-1 (b - N(v))`` (M factored once, 3x3 blocks), Anderson-accelerated,
+    stopping when its update is at rounding level relative to the rotation velocities (the
+    cap raises :class:`SplineConvergenceError` with the last update).  The u part of N is
+    affine in q's u part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u
+    velocities then solve one linear system (3x3 blocks).
     """
     lower, diag, upper, rhs0 = _c2_system(rel, h, jac, jinv, bc, end_values)
     m = rel.shape[0]
     # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
     stop = m if bc == "clamped" else m + 1
     curvature = _Curvature(rel)
-    rr = np.ix_(np.arange(m + 1), _R, _R)
-    factors = _block_cr_factor(lower[rr], diag[rr], upper[rr])
-    b_r = rhs0[:, _R]
-    jinv_rr = jinv[:, 3:7, 3:7]
-    scale = float(np.max(np.abs(rel[:, _R]) / h[:, None]))
+
+    def factor(idx: slice) -> list[_Level]:
+        return _block_cr_factor(lower[:, idx, idx], diag[:, idx, idx], upper[:, idx, idx])
+
+    # lam: N has no lam part and the lam rows involve lam only, a linear solve.
+    vel_lam = _block_cr_solve(factor(slice(6, 7)), rhs0[:, 6:7])
+    # w: the fixed point of v_w <- M_ww^-1 (b_w - N_w(J_ww^-1 v_w)).
+    factors = factor(slice(3, 6))
+    b_w = rhs0[:, 3:6]
+    jinv_ww = jinv[:, 3:6, 3:6]
+    scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
-        q_w = np.einsum("kij,kj->ki", jinv[:, 3:6, 3:6], vel[1:, :3])
-        rhs = b_r.copy()
-        rhs[1:stop, :3] -= curvature.rotation(q_w)[: stop - 1]
+        rhs = b_w.copy()
+        rhs[1:stop] -= curvature.rotation(_mv(jinv_ww, vel[1:]))[: stop - 1]
         return _block_cr_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
-    vel_r = _block_cr_solve(factors, b_r)
+    vel_w = _block_cr_solve(factors, b_w)
     change = float("inf")
     for iteration in range(1, max_iter + 1):
-        new = fixed_point_map(vel_r)
-        change = float(np.max(np.abs(new - vel_r)))
+        new = fixed_point_map(vel_w)
+        change = float(np.max(np.abs(new - vel_w)))
         if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
-            return _c2_translation(
-                (lower, diag, upper, rhs0), new, jinv, jinv_rr, curvature, stop
-            ), iteration
-        vel_r = accel.step(vel_r, new)
-    size = max(scale, float(np.max(np.abs(vel_r))))
+            vel_r = np.concatenate([new, vel_lam], axis=1)
+            system = (lower, diag, upper, rhs0)
+            return _c2_translation(system, vel_r, jinv, curvature, stop), iteration
+        vel_w = accel.step(vel_w, new)
+    size = max(scale, float(np.max(np.abs(vel_w))))
     raise SplineConvergenceError(
         f"the knot velocities did not converge in {max_iter} iterations: last update "
         f"{change:.3g} ({change / size:.3g} relative to the velocity scale {size:.3g}, "
@@ -671,7 +671,6 @@ def _c2_translation(
     system: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
     vel_r: FloatArray,
     jinv: FloatArray,
-    jinv_rr: FloatArray,
     curvature: _Curvature,
     stop: int,
 ) -> FloatArray:
@@ -679,25 +678,18 @@ def _c2_translation(
     :func:`_c2_velocities` with ``N_u = L q_u + n_0``, ``q_u = Jinv_uu v_u + Jinv_ur v_r``,
     are linear in the u velocities (3x3 blocks)."""
     lower, diag, upper, rhs0 = system
-    n = vel_r.shape[0]
-    uu, ur = np.ix_(np.arange(n), _U, _U), np.ix_(np.arange(n), _U, _R)
+    u, r = slice(0, 3), slice(3, 7)  # J_r and its inverse have zero (r, u) blocks
     # The knowns move to the right-hand side: the (w, lam) velocities through the
-    # off-diagonal blocks' u-r parts.
-    rhs = rhs0[:, _U].copy()
-    rhs[1:] -= _mv(lower[ur][1:], vel_r[:-1])
-    rhs[:-1] -= _mv(upper[ur][:-1], vel_r[1:])
-    q_r = np.einsum("kij,kj->ki", jinv_rr, vel_r[1:])
-    l_mat, n_0 = curvature.translation_affine(q_r)
-    ji = jinv[:, :3, :]
-    lj_uu = l_mat @ ji[:, :, :3]
-    lj_ur = l_mat @ ji[:, :, 3:]
-    d_u = diag[uu].copy()
-    d_u[1:stop] += lj_uu[: stop - 1]
-    rhs[1:stop] -= (_mv(lj_ur, vel_r[1:]) + n_0)[: stop - 1]
-    vel_u = _block_cr_solve(_block_cr_factor(lower[uu], d_u, upper[uu]), rhs)
-    out = np.empty((n, 7))
-    out[:, _U], out[:, _R] = vel_u, vel_r
-    return out
+    # off-diagonal blocks' (u, r) parts.
+    rhs = rhs0[:, u].copy()
+    rhs[1:] -= _mv(lower[1:, u, r], vel_r[:-1])
+    rhs[:-1] -= _mv(upper[:-1, u, r], vel_r[1:])
+    l_mat, n_0 = curvature.translation_affine(_mv(jinv[:, r, r], vel_r[1:]))
+    d_u = diag[:, u, u].copy()
+    d_u[1:stop] += (l_mat @ jinv[:, u, u])[: stop - 1]
+    rhs[1:stop] -= (_mv(l_mat @ jinv[:, u, r], vel_r[1:]) + n_0)[: stop - 1]
+    vel_u = _block_cr_solve(_block_cr_factor(lower[:, u, u], d_u, upper[:, u, u]), rhs)
+    return np.concatenate([vel_u, vel_r], axis=1)
 
 
 def _hermite_coefficients(rel: FloatArray, vel: FloatArray, jinv: FloatArray, h: FloatArray) -> Any:
