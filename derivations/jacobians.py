@@ -806,6 +806,9 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     mid = terms.w_part(vecs)
     steps += vecs.steps
     rot_steps, rot = _rotation_real_form(terms)
+    rot_uses = set().union(
+        *(st[1].free_symbols for st in rot_steps if not isinstance(st, K.Branch))
+    )
     aff_steps, aff_vecs = terms.start()
     columns = []
     for j in range(3):
@@ -841,10 +844,10 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         name="sim3_curvature_rotation",
         summary=(
             "The w components of (D J_r(xi)[eta]) eta (they depend on w' only), "
-            f"{from_coefficients}."
+            f"{from_coefficients} that it uses (named alike)."
         ),
         source="derivations.jacobians.curvature_kernels (the D-D terms, real form)",
-        inputs=(*w, th, *parts, *e[3:6]),
+        inputs=(*w, th, *(q for q in parts if q in rot_uses), *e[3:6]),
         steps=tuple(rot_steps),
         outputs=tuple(rot),
         output_names=("n3", "n4", "n5"),
@@ -1185,7 +1188,8 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
             coefs = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
             for eta in etas:
                 full = [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
-                rot = [mp.re(v) for v in evaluate_mp(kr, [*xi[3:6], th, *coefs, *eta[3:6]])]
+                used = [dict(zip(kc.outputs, coefs, strict=True))[q] for q in kr.inputs[4:-3]]
+                rot = [mp.re(v) for v in evaluate_mp(kr, [*xi[3:6], th, *used, *eta[3:6]])]
                 aff = [mp.re(v) for v in evaluate_mp(ka, [*xi[:6], th, *coefs, *eta[3:7]])]
                 n_u = [
                     sum(aff[3 * i + j] * eta[j] for j in range(3)) + aff[9 + i] for i in range(3)

@@ -28,6 +28,7 @@ Velocities are *body* velocities, the 7-vector of ``c(t)^-1 dc/dt`` (in sim(3), 
 
 from __future__ import annotations
 
+import inspect
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -158,6 +159,19 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
 _CURVATURE_CHUNK = 2048
 
 
+def _parameters(kernel: Callable[..., Any], start: int, stop: int) -> tuple[str, ...]:
+    return tuple(inspect.signature(kernel).parameters)[start:stop]
+
+
+#: The coefficient names, in the order sim3_curvature_coefficients returns them (the
+#: contraction takes them all, after u, w, theta and before eta); the rotation kernel takes
+#: the few it uses, after w and theta and before w'.
+_COEFFICIENTS = _parameters(_kj.sim3_right_jacobian_curvature, 7, -7)
+_ROTATION_COEFFICIENTS = [
+    _COEFFICIENTS.index(name) for name in _parameters(_kj.sim3_curvature_rotation, 4, -3)
+]
+
+
 class _Curvature:
     """``eta -> (D J_r(p)[eta]) eta`` at fixed chart points ``p`` (n, 7), whole or split.
 
@@ -188,18 +202,25 @@ class _Curvature:
         return [slice(s, s + _CURVATURE_CHUNK) for s in range(0, self._count, _CURVATURE_CHUNK)]
 
     def _run(
-        self, kernel: Callable[..., Any], point: list[FloatArray], eta: FloatArray, size: int
+        self,
+        kernel: Callable[..., Any],
+        point: list[FloatArray],
+        eta: FloatArray,
+        size: int,
+        coefs: list[int] | None = None,
     ) -> FloatArray:
-        """kernel(*point, theta, *coefficients, *eta's columns) in passes, eta (n, k);
-        the outputs as rows of a (size, n) array (rows past the outputs stay 0)."""
+        """kernel(*point, theta, *coefficients, *eta's columns) in passes, eta (n, k), the
+        coefficients all or those at the indices ``coefs``; the outputs as rows of a
+        (size, n) array (rows past the outputs stay 0)."""
         e = np.ascontiguousarray(eta.T)
+        rows = self._coefs if coefs is None else [self._coefs[i] for i in coefs]
         out = np.zeros((size, self._count))
         for sl in self._slices():
             with np.errstate(over="ignore", invalid="ignore"):
                 parts = kernel(
                     *(a[sl] for a in point),
                     self._theta[sl],
-                    *(c[sl] for c in self._coefs),
+                    *(c[sl] for c in rows),
                     *(c[sl] for c in e),
                 )
             for k, part in enumerate(parts):
@@ -215,7 +236,8 @@ class _Curvature:
 
     def rotation(self, eta_w: FloatArray) -> FloatArray:
         """The w components (n, 3) of (D J_r(p)[eta]) eta, from eta's w part (n, 3)."""
-        return self._run(_kj.sim3_curvature_rotation, [*self._w], eta_w, 3).T
+        kernel = _kj.sim3_curvature_rotation
+        return self._run(kernel, [*self._w], eta_w, 3, _ROTATION_COEFFICIENTS).T
 
     def translation_affine(self, eta_wl: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``L`` (n, 3, 3) and ``n_0`` (n, 3) with u components ``L u' + n_0``, from
