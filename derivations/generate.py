@@ -214,7 +214,13 @@ def render_module(title: str, module_name: str) -> str:
     for name, value in sorted(constants.items()):
         body.append(f"#: derived in derivations.kernel_series\n{name} = {value!r}\n")
     body.append("\n")
-    body += [emit_kernel(k) + "\n\n" for k in kernels]
+    for k in kernels:
+        names = ", ".join(f'"{n}"' for n in k.output_names)
+        body += [
+            emit_kernel(k) + "\n\n",
+            f"#: The names of what {k.name} returns, in order.\n"
+            f"{k.name.upper()}_OUTPUTS = ({names},)\n\n\n",
+        ]
     return "".join(body)
 
 

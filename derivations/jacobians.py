@@ -806,9 +806,6 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     mid = terms.w_part(vecs)
     steps += vecs.steps
     rot_steps, rot = _rotation_real_form(terms)
-    rot_uses = set().union(
-        *(st[1].free_symbols for st in rot_steps if not isinstance(st, K.Branch))
-    )
     aff_steps, aff_vecs = terms.start()
     columns = []
     for j in range(3):
@@ -816,8 +813,19 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         columns.append(terms.u_linear(aff_vecs, (f"x{j}", unit), (f"X{j}", -hat3(unit))))
     rest = terms.u_rest(aff_vecs)
     aff_steps += aff_vecs.steps
-    # Every key is in terms.coef now: the coefficient kernel computes them all.
+    # Every key is in terms.coef now: the coefficient kernel computes them all; each kernel
+    # below takes those its steps use (named as the coefficient kernel's outputs).
     parts = terms.parts()
+
+    def used(kernel_steps: list, outputs: list) -> tuple[sp.Symbol, ...]:
+        exprs = [*outputs]
+        for st in kernel_steps:
+            exprs += (
+                [st.cond, *st.then_exprs, *st.else_exprs] if isinstance(st, K.Branch) else [st[1]]
+            )
+        free = set().union(*(sp.sympify(x).free_symbols for x in exprs))
+        return tuple(q for q in parts if q in free)
+
     coefficients = K.Kernel(
         name="sim3_curvature_coefficients",
         summary="The divided differences of phi that (D J_r(xi)[eta]) eta needs (re, im).",
@@ -827,7 +835,9 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         outputs=parts,
         output_names=tuple(p.name for p in parts),
     )
-    from_coefficients = "from the outputs of sim3_curvature_coefficients(theta, lam)"
+    from_coefficients = (
+        "from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike)"
+    )
     contraction = K.Kernel(
         name="sim3_right_jacobian_curvature",
         summary=(
@@ -835,7 +845,7 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
             f"{from_coefficients}."
         ),
         source="derivations.jacobians.curvature_kernels (second divided differences)",
-        inputs=(*u, *w, th, *parts, *e),
+        inputs=(*u, *w, th, *used(steps, [*top, *mid]), *e),
         steps=tuple(steps),
         outputs=tuple(sp.re(v) for v in [*top, *mid]),
         output_names=("n0", "n1", "n2", "n3", "n4", "n5"),
@@ -844,10 +854,10 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         name="sim3_curvature_rotation",
         summary=(
             "The w components of (D J_r(xi)[eta]) eta (they depend on w' only), "
-            f"{from_coefficients} that it uses (named alike)."
+            f"{from_coefficients}."
         ),
         source="derivations.jacobians.curvature_kernels (the D-D terms, real form)",
-        inputs=(*w, th, *(q for q in parts if q in rot_uses), *e[3:6]),
+        inputs=(*w, th, *used(rot_steps, rot), *e[3:6]),
         steps=tuple(rot_steps),
         outputs=tuple(rot),
         output_names=("n3", "n4", "n5"),
@@ -859,7 +869,13 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
             f"(D J_r(xi)[eta]) eta, eta = (u', w', lam'), {from_coefficients}."
         ),
         source="derivations.jacobians.curvature_kernels (the u'-linear terms at unit u')",
-        inputs=(*u, *w, th, *parts, *e[3:7]),
+        inputs=(
+            *u,
+            *w,
+            th,
+            *used(aff_steps, [*columns[0], *columns[1], *columns[2], *rest]),
+            *e[3:7],
+        ),
         steps=tuple(aff_steps),
         outputs=(
             *(sp.re(columns[j][i]) for i in range(3) for j in range(3)),
@@ -1135,12 +1151,24 @@ def series_curvature_mp(xi: list, eta: list, terms: int = 150) -> list:
 CURVATURE_ETA = (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)
 
 
+def _curvature_coefficients_mp(xi: list) -> tuple[mp.mpf, dict]:
+    """theta and the coefficient kernel's outputs by symbol, in mpmath."""
+    kc = curvature_kernels()[0]
+    th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
+    values = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
+    return th, dict(zip(kc.outputs, values, strict=True))
+
+
+def _run_curvature_mp(kernel: K.Kernel, point: list, th: mp.mpf, coefs: dict, eta: list) -> list:
+    """kernel(*point, theta, *the coefficients it takes, *eta) in mpmath (real parts)."""
+    taken = [coefs[q] for q in kernel.inputs if q in coefs]
+    return [mp.re(v) for v in evaluate_mp(kernel, [*point, th, *taken, *eta])]
+
+
 def _curvature_mp(xi: list, eta: list) -> list:
     """The generated pair of kernels, run in mpmath."""
-    kc, kn = curvature_kernels()[:2]
-    th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
-    coefs = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
-    return [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
+    th, coefs = _curvature_coefficients_mp(xi)
+    return _run_curvature_mp(curvature_kernels()[1], xi[:6], th, coefs, eta)
 
 
 def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
@@ -1178,19 +1206,17 @@ def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
 def _check_curvature_split() -> tuple[str, dict[str, str]]:
     """The rotation and affine kernels reproduce the contraction (50 digits): N_w from w'
     alone, N_u = L u' + n_0; the text and the LaTeX of the split."""
-    kc, kn, kr, ka = curvature_kernels()
+    _, kn, kr, ka = curvature_kernels()
     worst = mp.mpf(0)
     with mp.workdps(50):
         etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
         for vals in CHECK_POINTS:
             xi = [mp.mpf(v) for v in vals]
-            th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
-            coefs = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
+            th, coefs = _curvature_coefficients_mp(xi)
             for eta in etas:
-                full = [mp.re(v) for v in evaluate_mp(kn, [*xi[:6], th, *coefs, *eta])]
-                used = [dict(zip(kc.outputs, coefs, strict=True))[q] for q in kr.inputs[4:-3]]
-                rot = [mp.re(v) for v in evaluate_mp(kr, [*xi[3:6], th, *used, *eta[3:6]])]
-                aff = [mp.re(v) for v in evaluate_mp(ka, [*xi[:6], th, *coefs, *eta[3:7]])]
+                full = _run_curvature_mp(kn, xi[:6], th, coefs, eta)
+                rot = _run_curvature_mp(kr, xi[3:6], th, coefs, eta[3:6])
+                aff = _run_curvature_mp(ka, xi[:6], th, coefs, eta[3:7])
                 n_u = [
                     sum(aff[3 * i + j] * eta[j] for j in range(3)) + aff[9 + i] for i in range(3)
                 ]
@@ -1206,7 +1232,7 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
     ud = sp.Symbol("u'")
     return text, {
         "split": sp.latex(sp.Eq(nu, lmat * ud + n0))
-        + r",\quad L = \partial N_u / \partial u' 	ext{ (columns at unit } u'	ext{)}",
+        + r",\quad L = \partial N_u / \partial u' \text{ (columns at unit } u'\text{)}",
         "max relative difference (50 digits)": sp.latex(sp.Float(worst, 3)),
     }
 

@@ -180,7 +180,7 @@ def test_curvature_against_series(regime: str) -> None:
         xi, eta = _regime(regime, rng), rng.normal(size=7)
         worst = max(worst, _curvature_errors(xi, eta))
     print(f"{regime}: curvature {worst:.2f} (units of 2^-52 |eta|^2 (1 + |u|))")
-    assert worst <= 64, (regime, worst)
+    assert worst <= BOUND, (regime, worst)
 
 
 # ---------------------------------------------------------------------------
@@ -243,6 +243,6 @@ def test_series_switches(name: str, quantity: str, side: str) -> None:
         if "curvature" in kernels:
             err = _curvature_errors(xi, rng.normal(size=7))
             worst["curvature"] = max(worst["curvature"], err)
-            assert err <= 64, (name, quantity, side, xi.tolist(), err)
+            assert err <= BOUND, (name, quantity, side, xi.tolist(), err)
     detail = ", ".join(f"{k} {v:.2f}" for k, v in worst.items())
     print(f"{name} {quantity} {side} {radius:.6f}: {detail} (units of 2^-52)")

@@ -159,17 +159,22 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
 _CURVATURE_CHUNK = 2048
 
 
-def _parameters(kernel: Callable[..., Any], start: int, stop: int) -> tuple[str, ...]:
-    return tuple(inspect.signature(kernel).parameters)[start:stop]
+def _coefficient_rows(kernel: Callable[..., Any]) -> list[int]:
+    """Which outputs of sim3_curvature_coefficients ``kernel`` takes, in its order (the
+    generated kernels name their coefficient arguments as those outputs)."""
+    names = _kj.SIM3_CURVATURE_COEFFICIENTS_OUTPUTS
+    return [names.index(p) for p in inspect.signature(kernel).parameters if p in names]
 
 
-#: The coefficient names, in the order sim3_curvature_coefficients returns them (the
-#: contraction takes them all, after u, w, theta and before eta); the rotation kernel takes
-#: the few it uses, after w and theta and before w'.
-_COEFFICIENTS = _parameters(_kj.sim3_right_jacobian_curvature, 7, -7)
-_ROTATION_COEFFICIENTS = [
-    _COEFFICIENTS.index(name) for name in _parameters(_kj.sim3_curvature_rotation, 4, -3)
-]
+_CONTRACTION = (
+    _kj.sim3_right_jacobian_curvature,
+    _coefficient_rows(_kj.sim3_right_jacobian_curvature),
+)
+_ROTATION = (_kj.sim3_curvature_rotation, _coefficient_rows(_kj.sim3_curvature_rotation))
+_AFFINE = (
+    _kj.sim3_curvature_translation_affine,
+    _coefficient_rows(_kj.sim3_curvature_translation_affine),
+)
 
 
 class _Curvature:
@@ -203,21 +208,21 @@ class _Curvature:
 
     def _run(
         self,
-        kernel: Callable[..., Any],
+        kernel: tuple[Callable[..., Any], list[int]],
         point: list[FloatArray],
         eta: FloatArray,
         size: int,
-        coefs: list[int] | None = None,
     ) -> FloatArray:
-        """kernel(*point, theta, *coefficients, *eta's columns) in passes, eta (n, k), the
-        coefficients all or those at the indices ``coefs``; the outputs as rows of a
-        (size, n) array (rows past the outputs stay 0)."""
+        """fn(*point, theta, *its coefficients, *eta's columns) in passes for kernel =
+        (fn, the coefficient rows it takes), eta (n, k); the outputs as rows of a (size, n)
+        array (rows past the outputs stay 0)."""
+        fn, which = kernel
         e = np.ascontiguousarray(eta.T)
-        rows = self._coefs if coefs is None else [self._coefs[i] for i in coefs]
+        rows = [self._coefs[i] for i in which]
         out = np.zeros((size, self._count))
         for sl in self._slices():
             with np.errstate(over="ignore", invalid="ignore"):
-                parts = kernel(
+                parts = fn(
                     *(a[sl] for a in point),
                     self._theta[sl],
                     *(c[sl] for c in rows),
@@ -229,20 +234,17 @@ class _Curvature:
 
     def __call__(self, eta: FloatArray) -> FloatArray:
         """(D J_r(p)[eta]) eta for eta (n, 7), shape (n, 7) (the lam component is 0)."""
-        out = self._run(
-            _kj.sim3_right_jacobian_curvature, [*self._u, *self._w], eta.reshape(-1, 7), 7
-        )
+        out = self._run(_CONTRACTION, [*self._u, *self._w], eta.reshape(-1, 7), 7)
         return out.T
 
     def rotation(self, eta_w: FloatArray) -> FloatArray:
         """The w components (n, 3) of (D J_r(p)[eta]) eta, from eta's w part (n, 3)."""
-        kernel = _kj.sim3_curvature_rotation
-        return self._run(kernel, [*self._w], eta_w, 3, _ROTATION_COEFFICIENTS).T
+        return self._run(_ROTATION, [*self._w], eta_w, 3).T
 
     def translation_affine(self, eta_wl: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``L`` (n, 3, 3) and ``n_0`` (n, 3) with u components ``L u' + n_0``, from
         eta's ``(w', lam')`` part (n, 4)."""
-        out = self._run(_kj.sim3_curvature_translation_affine, [*self._u, *self._w], eta_wl, 12)
+        out = self._run(_AFFINE, [*self._u, *self._w], eta_wl, 12)
         return out[:9].T.reshape(-1, 3, 3), out[9:].T
 
 
@@ -612,7 +614,7 @@ class _Anderson:
 
 
 #: History kept by the Anderson acceleration of the "c2" iteration.  Measured (iterations
-#: of the (w, lam) iteration to the stopping test, depth 2 / 4 / 8): benchmark motion,
+#: of the w iteration to the stopping test, depth 2 / 4 / 8): benchmark motion,
 #: m = 10^4: 9 / 9 / 9; random_keys(40, 1) of tests/test_interpolate.py: 23 / 21 / 20;
 #: random_keys(6, 3, spread=1.5): 19 / 17 / 15.
 _ANDERSON_DEPTH = 4
@@ -806,8 +808,8 @@ class SimSpline:
     iterations : int
         Fixed-point iterations used by ``"c2"`` (0 for the others): each is one
         evaluation of the rotation part of the curvature term at every segment and one
-        block-tridiagonal solve for the (w, lam) velocities; the u velocities follow
-        from one linear solve.
+        block-tridiagonal solve for the w velocities; the lam and u velocities follow
+        from one linear solve each.
 
     Warns
     -----

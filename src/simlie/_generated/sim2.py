@@ -38,6 +38,17 @@ def sim2_exp(u0: Any, u1: Any, theta: Any, lam: Any) -> Any:
     )
 
 
+#: The names of what sim2_exp returns, in order.
+SIM2_EXP_OUTPUTS = (
+    "a00",
+    "a01",
+    "a10",
+    "a11",
+    "t0",
+    "t1",
+)
+
+
 def sim2_log(theta: Any, lam: Any, w0: Any, w1: Any) -> Any:
     """u = V(theta, lam)^-1 w, the translation part of the SIM(2) log.
 
@@ -52,6 +63,13 @@ def sim2_log(theta: Any, lam: Any, w0: Any, w1: Any) -> Any:
         -psi_im * w1 + psi_re * w0,
         psi_im * w0 + psi_re * w1,
     )
+
+
+#: The names of what sim2_log returns, in order.
+SIM2_LOG_OUTPUTS = (
+    "u0",
+    "u1",
+)
 
 
 def sim2_v(theta: Any, lam: Any) -> Any:
@@ -72,6 +90,15 @@ def sim2_v(theta: Any, lam: Any) -> Any:
     )
 
 
+#: The names of what sim2_v returns, in order.
+SIM2_V_OUTPUTS = (
+    "m00",
+    "m01",
+    "m10",
+    "m11",
+)
+
+
 def sim2_v_inv(theta: Any, lam: Any) -> Any:
     """V^-1(theta, lam) for n = 2, row major.
 
@@ -90,6 +117,15 @@ def sim2_v_inv(theta: Any, lam: Any) -> Any:
     )
 
 
+#: The names of what sim2_v_inv returns, in order.
+SIM2_V_INV_OUTPUTS = (
+    "m00",
+    "m01",
+    "m10",
+    "m11",
+)
+
+
 def sim1_exp(u: Any, lam: Any) -> Any:
     """(e^lam, phi(lam) u): the top row of exp([[lam, u], [0, 0]]).
 
@@ -103,6 +139,13 @@ def sim1_exp(u: Any, lam: Any) -> Any:
     )
 
 
+#: The names of what sim1_exp returns, in order.
+SIM1_EXP_OUTPUTS = (
+    "a",
+    "t",
+)
+
+
 def sim1_log(lam: Any, w: Any) -> Any:
     """u = psi(lam) w, the translation part of the SIM(1) log.
 
@@ -111,3 +154,7 @@ def sim1_log(lam: Any, w: Any) -> Any:
     returns ``u``.
     """
     return w * psi(lam)
+
+
+#: The names of what sim1_log returns, in order.
+SIM1_LOG_OUTPUTS = ("u",)

@@ -113,6 +113,10 @@ def phi(z: Any) -> Any:
     return f
 
 
+#: The names of what phi returns, in order.
+PHI_OUTPUTS = ("f",)
+
+
 def psi(z: Any) -> Any:
     """psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
 
@@ -184,6 +188,10 @@ def psi(z: Any) -> Any:
     return f
 
 
+#: The names of what psi returns, in order.
+PSI_OUTPUTS = ("f",)
+
+
 def dphi(z: Any, f_z: Any) -> Any:
     """the derivative of phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
 
@@ -211,6 +219,10 @@ def dphi(z: Any, f_z: Any) -> Any:
     return f
 
 
+#: The names of what dphi returns, in order.
+DPHI_OUTPUTS = ("f",)
+
+
 def dpsi(z: Any, f_z: Any) -> Any:
     """the derivative of psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
 
@@ -229,6 +241,10 @@ def dpsi(z: Any, f_z: Any) -> Any:
     f[_mask0] = _v0t0
     f[_not0] = _v0f0
     return f
+
+
+#: The names of what dpsi returns, in order.
+DPSI_OUTPUTS = ("f",)
 
 
 def sim3_exp(
@@ -290,6 +306,23 @@ def sim3_exp(
     )
 
 
+#: The names of what sim3_exp returns, in order.
+SIM3_EXP_OUTPUTS = (
+    "a00",
+    "a01",
+    "a02",
+    "a10",
+    "a11",
+    "a12",
+    "a20",
+    "a21",
+    "a22",
+    "t0",
+    "t1",
+    "t2",
+)
+
+
 def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2: Any) -> Any:
     """(u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).
 
@@ -328,6 +361,18 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
         n2 * theta,
         lam,
     )
+
+
+#: The names of what sim3_log returns, in order.
+SIM3_LOG_OUTPUTS = (
+    "u0",
+    "u1",
+    "u2",
+    "w0",
+    "w1",
+    "w2",
+    "lam",
+)
 
 
 def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> Any:
@@ -379,6 +424,20 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     )
 
 
+#: The names of what sim3_v returns, in order.
+SIM3_V_OUTPUTS = (
+    "m00",
+    "m01",
+    "m02",
+    "m10",
+    "m11",
+    "m12",
+    "m20",
+    "m21",
+    "m22",
+)
+
+
 def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> Any:
     """V(omega, lam)^-1, row major.
 
@@ -426,3 +485,17 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
         -_x10 + _x8 + _x9 * v_inv_axis,
         _x11 * v_inv_axis + v_inv_re * (1 - _x11),
     )
+
+
+#: The names of what sim3_v_inv returns, in order.
+SIM3_V_INV_OUTPUTS = (
+    "m00",
+    "m01",
+    "m02",
+    "m10",
+    "m11",
+    "m12",
+    "m20",
+    "m21",
+    "m22",
+)

@@ -115,6 +115,10 @@ def g_phi(z: Any) -> Any:
     return f
 
 
+#: The names of what g_phi returns, in order.
+G_PHI_OUTPUTS = ("f",)
+
+
 def phi_divided(x: Any, y: Any) -> Any:
     """phi[x, y] = (phi(x) - phi(y))/(x - y), series for max(|x|, |y|) <= PHI_DIVIDED_SERIES_RADIUS.
 
@@ -254,6 +258,10 @@ def phi_divided(x: Any, y: Any) -> Any:
     f[_mask3] = _v3t0
     f[_not3] = _v3f0
     return f
+
+
+#: The names of what phi_divided returns, in order.
+PHI_DIVIDED_OUTPUTS = ("f",)
 
 
 def sim3_right_jacobian(
@@ -629,6 +637,60 @@ def sim3_right_jacobian(
         0,
         1,
     )
+
+
+#: The names of what sim3_right_jacobian returns, in order.
+SIM3_RIGHT_JACOBIAN_OUTPUTS = (
+    "j00",
+    "j01",
+    "j02",
+    "j03",
+    "j04",
+    "j05",
+    "j06",
+    "j10",
+    "j11",
+    "j12",
+    "j13",
+    "j14",
+    "j15",
+    "j16",
+    "j20",
+    "j21",
+    "j22",
+    "j23",
+    "j24",
+    "j25",
+    "j26",
+    "j30",
+    "j31",
+    "j32",
+    "j33",
+    "j34",
+    "j35",
+    "j36",
+    "j40",
+    "j41",
+    "j42",
+    "j43",
+    "j44",
+    "j45",
+    "j46",
+    "j50",
+    "j51",
+    "j52",
+    "j53",
+    "j54",
+    "j55",
+    "j56",
+    "j60",
+    "j61",
+    "j62",
+    "j63",
+    "j64",
+    "j65",
+    "j66",
+)
 
 
 def sim3_right_jacobian_inverse(
@@ -1025,6 +1087,60 @@ def sim3_right_jacobian_inverse(
     )
 
 
+#: The names of what sim3_right_jacobian_inverse returns, in order.
+SIM3_RIGHT_JACOBIAN_INVERSE_OUTPUTS = (
+    "j00",
+    "j01",
+    "j02",
+    "j03",
+    "j04",
+    "j05",
+    "j06",
+    "j10",
+    "j11",
+    "j12",
+    "j13",
+    "j14",
+    "j15",
+    "j16",
+    "j20",
+    "j21",
+    "j22",
+    "j23",
+    "j24",
+    "j25",
+    "j26",
+    "j30",
+    "j31",
+    "j32",
+    "j33",
+    "j34",
+    "j35",
+    "j36",
+    "j40",
+    "j41",
+    "j42",
+    "j43",
+    "j44",
+    "j45",
+    "j46",
+    "j50",
+    "j51",
+    "j52",
+    "j53",
+    "j54",
+    "j55",
+    "j56",
+    "j60",
+    "j61",
+    "j62",
+    "j63",
+    "j64",
+    "j65",
+    "j66",
+)
+
+
 def phi_divided2(x: Any, y: Any, w: Any) -> Any:
     """phi[x, y, w], series for max(|x|, |y|, |w|) <= PHI_DIVIDED2_SERIES_RADIUS.
 
@@ -1252,6 +1368,10 @@ def phi_divided2(x: Any, y: Any, w: Any) -> Any:
     return f
 
 
+#: The names of what phi_divided2 returns, in order.
+PHI_DIVIDED2_OUTPUTS = ("f",)
+
+
 def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     """The divided differences of phi that (D J_r(xi)[eta]) eta needs (re, im).
 
@@ -1440,6 +1560,77 @@ def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     )
 
 
+#: The names of what sim3_curvature_coefficients returns, in order.
+SIM3_CURVATURE_COEFFICIENTS_OUTPUTS = (
+    "c_amam_re",
+    "c_amam_im",
+    "c_ama0_re",
+    "c_ama0_im",
+    "c_amap_re",
+    "c_amap_im",
+    "c_a0a0_re",
+    "c_a0a0_im",
+    "c_amdm_re",
+    "c_amdm_im",
+    "c_amd0_re",
+    "c_amd0_im",
+    "c_amdp_re",
+    "c_amdp_im",
+    "c_a0dm_re",
+    "c_a0dm_im",
+    "c_a0d0_re",
+    "c_a0d0_im",
+    "c_amdmdm_re",
+    "c_amdmdm_im",
+    "c_amdmd0_re",
+    "c_amdmd0_im",
+    "c_amdmdp_re",
+    "c_amdmdp_im",
+    "c_amd0d0_re",
+    "c_amd0d0_im",
+    "c_amd0dp_re",
+    "c_amd0dp_im",
+    "c_amdpdp_re",
+    "c_amdpdp_im",
+    "c_a0dmdm_re",
+    "c_a0dmdm_im",
+    "c_a0dmd0_re",
+    "c_a0dmd0_im",
+    "c_a0dmdp_re",
+    "c_a0dmdp_im",
+    "c_a0d0d0_re",
+    "c_a0d0d0_im",
+    "c_amamdm_re",
+    "c_amamdm_im",
+    "c_amamd0_re",
+    "c_amamd0_im",
+    "c_amamdp_re",
+    "c_amamdp_im",
+    "c_ama0dm_re",
+    "c_ama0dm_im",
+    "c_ama0d0_re",
+    "c_ama0d0_im",
+    "c_ama0dp_re",
+    "c_ama0dp_im",
+    "c_amapdm_re",
+    "c_amapdm_im",
+    "c_amapd0_re",
+    "c_amapd0_im",
+    "c_a0a0dm_re",
+    "c_a0a0dm_im",
+    "c_a0a0d0_re",
+    "c_a0a0d0_im",
+    "c_dmdm_re",
+    "c_dmdm_im",
+    "c_dmd0_re",
+    "c_dmd0_im",
+    "c_dmdp_re",
+    "c_dmdp_im",
+    "c_d0d0_re",
+    "c_d0d0_im",
+)
+
+
 def sim3_right_jacobian_curvature(
     u0: Any,
     u1: Any,
@@ -1522,7 +1713,7 @@ def sim3_right_jacobian_curvature(
     e5: Any,
     e6: Any,
 ) -> Any:
-    """(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, from the outputs of sim3_curvature_coefficients(theta, lam).
+    """(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike).
 
     From ``derivations.jacobians.curvature_kernels (second divided differences)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -2960,6 +3151,17 @@ def sim3_right_jacobian_curvature(
     )
 
 
+#: The names of what sim3_right_jacobian_curvature returns, in order.
+SIM3_RIGHT_JACOBIAN_CURVATURE_OUTPUTS = (
+    "n0",
+    "n1",
+    "n2",
+    "n3",
+    "n4",
+    "n5",
+)
+
+
 def sim3_curvature_rotation(
     w0: Any,
     w1: Any,
@@ -3008,6 +3210,14 @@ def sim3_curvature_rotation(
         _x0 * e4 + _x1 * n1 + _x2 * (e3 * n2 - e5 * n0),
         _x0 * e5 + _x1 * n2 + _x2 * (-e3 * n1 + e4 * n0),
     )
+
+
+#: The names of what sim3_curvature_rotation returns, in order.
+SIM3_CURVATURE_ROTATION_OUTPUTS = (
+    "n3",
+    "n4",
+    "n5",
+)
 
 
 def sim3_curvature_translation_affine(
@@ -3076,20 +3286,12 @@ def sim3_curvature_translation_affine(
     c_a0a0dm_im: Any,
     c_a0a0d0_re: Any,
     c_a0a0d0_im: Any,
-    c_dmdm_re: Any,
-    c_dmdm_im: Any,
-    c_dmd0_re: Any,
-    c_dmd0_im: Any,
-    c_dmdp_re: Any,
-    c_dmdp_im: Any,
-    c_d0d0_re: Any,
-    c_d0d0_im: Any,
     e3: Any,
     e4: Any,
     e5: Any,
     e6: Any,
 ) -> Any:
-    """L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), from the outputs of sim3_curvature_coefficients(theta, lam).
+    """L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike).
 
     From ``derivations.jacobians.curvature_kernels (the u'-linear terms at unit u')``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -4888,3 +5090,20 @@ def sim3_curvature_translation_affine(
             + 2 * c_amapd0_re * numpy.real(v138_2)
         ),
     )
+
+
+#: The names of what sim3_curvature_translation_affine returns, in order.
+SIM3_CURVATURE_TRANSLATION_AFFINE_OUTPUTS = (
+    "l00",
+    "l01",
+    "l02",
+    "l10",
+    "l11",
+    "l12",
+    "l20",
+    "l21",
+    "l22",
+    "m0",
+    "m1",
+    "m2",
+)
