@@ -484,72 +484,118 @@ def _power_from_bezier(b: FloatArray, h: FloatArray) -> FloatArray:
 
 # ---------------------------------------------------------------------------
 # method="c2": knot velocities from a block-tridiagonal system
+#
+# The block eliminations work on blocks stored entry-major, (k, k, n) for n blocks of
+# k x k, and vectors (k, n): a batched 3x3 product is then 27 length-n multiplies and a
+# sum, and the inverse is the cofactor formula, where NumPy's batched matmul, einsum and
+# linalg.inv pay per-matrix overheads that are many times the arithmetic (measured at
+# n = 5000: einsum products 13x, linalg.inv 25x slower than these).
+
+
+def _blocks(a: FloatArray) -> FloatArray:
+    """(n, k, k) blocks as (k, k, n)."""
+    return np.ascontiguousarray(np.moveaxis(a, 0, -1))
+
+
+def _mm(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Blockwise a @ b for blocks (k, k, n)."""
+    out: FloatArray = (a[:, :, None, :] * b[None, :, :, :]).sum(axis=1)
+    return out
+
+
+def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
+    """Blockwise a @ v for blocks (k, k, n) and vectors (k, n)."""
+    out: FloatArray = (a * v[None, :, :]).sum(axis=1)
+    return out
+
+
+def _inv(d: FloatArray) -> FloatArray:
+    """Inverses of blocks (k, k, n), k = 1 or 3 (cofactors over the determinant)."""
+    k = d.shape[0]
+    if k == 1:
+        det = d[0, 0]
+    elif k == 3:
+        cof = np.empty_like(d)  # cof[j, i] = cofactor (i, j): the adjugate
+        for i in range(3):
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            for j in range(3):
+                j1, j2 = (j + 1) % 3, (j + 2) % 3
+                cof[j, i] = d[i1, j1] * d[i2, j2] - d[i1, j2] * d[i2, j1]
+        det = d[0, 0] * cof[0, 0] + d[0, 1] * cof[1, 0] + d[0, 2] * cof[2, 0]
+    else:
+        raise NotImplementedError(f"{k} x {k} blocks")
+    bad = np.flatnonzero(~(np.abs(det) > 0) | ~np.isfinite(det))
+    if bad.size:
+        raise SimlieError(
+            "the knot velocities' block-tridiagonal system is singular in its elimination "
+            f"(block {int(bad[0])} of a reduction level)"
+        )
+    return (1.0 / d) if k == 1 else cof / det
+
+
+def _pad(a: FloatArray) -> FloatArray:
+    """a with a zero block (or entry) before and after, along the last axis."""
+    zero = np.zeros((*a.shape[:-1], 1))
+    return np.concatenate([zero, a, zero], axis=-1)
 
 
 _Level = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 
-def _pad(blocks: FloatArray, fill: FloatArray) -> FloatArray:
-    return np.concatenate([fill[None], blocks, fill[None]])
-
-
 def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> list[_Level]:
-    """Block cyclic reduction of a block-tridiagonal matrix (blocks (n, k, k)).
+    """Block cyclic reduction of a block-tridiagonal matrix, blocks (n, k, k), k = 1 or 3.
 
-    Each level eliminates the odd rows with batched k x k products: log2(n) levels, O(n)
-    work in all, no Python loop over the blocks.  Returns, per level, the odd rows'
-    inverse diagonals and couplings and the multipliers of the even rows.
+    Row i reads ``lower_i x_{i-1} + diag_i x_i + upper_i x_{i+1}`` (``lower_0`` and
+    ``upper_{n-1}`` unused).  Each level eliminates the odd rows with blockwise products:
+    log2(n) levels, O(n) work in all, no Python loop over the blocks.  Returns, per level,
+    the odd rows' inverse diagonals and couplings and the multipliers of the even rows
+    (entry-major, see :func:`_mm`).
     """
+    lo, dg, up = _blocks(lower), _blocks(diag), _blocks(upper)
     levels: list[_Level] = []
-    zero = np.zeros(diag.shape[1:])
     while True:
-        n = diag.shape[0]
+        n = dg.shape[-1]
         if n == 1:
-            last = np.asarray(np.linalg.inv(diag), dtype=np.float64)
-            levels.append((last, zero[None], zero[None], zero[None], zero[None]))
+            empty = np.zeros((*dg.shape[:2], 0))
+            levels.append((_inv(dg), empty, empty, empty, empty))
             return levels
-        dinv = np.asarray(np.linalg.inv(diag[1::2]), dtype=np.float64)
-        lo_odd, up_odd = lower[1::2], upper[1::2]
-        ev = np.arange(0, n, 2)
-        # Multipliers of the even rows by their odd neighbours (zero past the ends).
-        dinv_p = _pad(dinv, zero)  # dinv_p[j + 1] = inverse diagonal of row 2j + 1
-        alpha = lower[ev] @ dinv_p[ev // 2]  # neighbour ev - 1 = 2 (ev//2 - 1) + 1
-        gamma = upper[ev] @ dinv_p[ev // 2 + 1]
-        lo_p, up_p = _pad(lo_odd, zero), _pad(up_odd, zero)
-        new_diag = diag[ev] - alpha @ up_p[ev // 2] - gamma @ lo_p[ev // 2 + 1]
-        new_lower = -alpha @ lo_p[ev // 2]
-        new_upper = -gamma @ up_p[ev // 2 + 1]
+        ne = (n + 1) // 2  # even rows 2j: neighbours 2j - 1 and 2j + 1, odd rows j - 1, j
+        dinv = _inv(dg[..., 1::2])
+        lo_odd, up_odd = lo[..., 1::2], up[..., 1::2]
+        dinv_p, lo_p, up_p = _pad(dinv), _pad(lo_odd), _pad(up_odd)
+        alpha = _mm(lo[..., ::2], dinv_p[..., :ne])
+        gamma = _mm(up[..., ::2], dinv_p[..., 1 : ne + 1])
+        new_dg = dg[..., ::2] - _mm(alpha, up_p[..., :ne]) - _mm(gamma, lo_p[..., 1 : ne + 1])
+        lo, up = -_mm(alpha, lo_p[..., :ne]), -_mm(gamma, up_p[..., 1 : ne + 1])
         levels.append((dinv, lo_odd, up_odd, alpha, gamma))
-        lower, diag, upper = new_lower, new_diag, new_upper
+        dg = new_dg
 
 
 def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
-    """Solve with the factors of :func:`_block_cr_factor`, rhs (n, k)."""
+    """Solve with the factors of :func:`_block_cr_factor`; rhs and solution (n, k)."""
     stack = []
-    b = rhs
-    zero = np.zeros(rhs.shape[1:])
+    b = np.ascontiguousarray(rhs.T)
     for _, _, _, alpha, gamma in levels[:-1]:
-        n = b.shape[0]
-        ev = np.arange(0, n, 2)
-        bo = _pad(b[1::2], zero)
+        ne = alpha.shape[-1]
+        bo = _pad(b[:, 1::2])
         stack.append(b)
-        b = b[ev] - _mv(alpha, bo[ev // 2]) - _mv(gamma, bo[ev // 2 + 1])
+        b = b[:, ::2] - _mv(alpha, bo[:, :ne]) - _mv(gamma, bo[:, 1 : ne + 1])
     x = _mv(levels[-1][0], b)
     for (dinv, lo_odd, up_odd, _, _), bfull in zip(levels[-2::-1], stack[::-1], strict=True):
-        n = bfull.shape[0]
+        no = dinv.shape[-1]
         full = np.empty_like(bfull)
-        full[0::2] = x
-        xp = np.concatenate([x, zero[None]])  # x of even row 2j at xp[j]
-        odd = np.arange(1, n, 2)
-        full[1::2] = _mv(
-            dinv, bfull[odd] - _mv(lo_odd, xp[odd // 2]) - _mv(up_odd, xp[odd // 2 + 1])
+        full[:, ::2] = x
+        xp = _pad(x)[:, 1:]  # x of even row 2j at xp[:, j], a zero past the end
+        full[:, 1::2] = _mv(
+            dinv, bfull[:, 1::2] - _mv(lo_odd, xp[:, :no]) - _mv(up_odd, xp[:, 1 : no + 1])
         )
         x = full
-    return x
+    return np.ascontiguousarray(x.T)
 
 
-def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
-    out: FloatArray = np.einsum("kij,kj->ki", a, v)
+def _mv_rows(a: FloatArray, v: FloatArray) -> FloatArray:
+    """Blockwise a @ v for blocks (n, k, j) and vectors (n, j), result (n, k)."""
+    out: FloatArray = (a * v[:, None, :]).sum(axis=-1)
     return out
 
 
@@ -666,7 +712,7 @@ def _c2_velocities(
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
         rhs = b_w.copy()
-        rhs[1:stop] -= curvature.rotation(_mv(jinv_ww, vel[1:]))[: stop - 1]
+        rhs[1:stop] -= curvature.rotation(_mv_rows(jinv_ww, vel[1:]))[: stop - 1]
         return _block_cr_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
@@ -706,12 +752,12 @@ def _c2_translation(
     # The knowns move to the right-hand side: the (w, lam) velocities through the
     # off-diagonal blocks' (u, r) parts.
     rhs = rhs0[:, u].copy()
-    rhs[1:] -= _mv(lower[1:, u, r], vel_r[:-1])
-    rhs[:-1] -= _mv(upper[:-1, u, r], vel_r[1:])
-    l_mat, n_0 = curvature.translation_affine(_mv(jinv[:, r, r], vel_r[1:]))
+    rhs[1:] -= _mv_rows(lower[1:, u, r], vel_r[:-1])
+    rhs[:-1] -= _mv_rows(upper[:-1, u, r], vel_r[1:])
+    l_mat, n_0 = curvature.translation_affine(_mv_rows(jinv[:, r, r], vel_r[1:]))
     d_u = diag[:, u, u].copy()
     d_u[1:stop] += (l_mat @ jinv[:, u, u])[: stop - 1]
-    rhs[1:stop] -= (_mv(l_mat @ jinv[:, u, r], vel_r[1:]) + n_0)[: stop - 1]
+    rhs[1:stop] -= (_mv_rows(l_mat @ jinv[:, u, r], vel_r[1:]) + n_0)[: stop - 1]
     vel_u = _block_cr_solve(_block_cr_factor(lower[:, u, u], d_u, upper[:, u, u]), rhs)
     return np.concatenate([vel_u, vel_r], axis=1)
 
