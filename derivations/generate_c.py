@@ -1,7 +1,9 @@
 """Render the standalone C99 kernel ``simlie_sim3.h`` / ``simlie_sim3.c``.
 
-The formulas are printed from the same kernels as the NumPy module
-(:func:`derivations.kernels.all_kernels`): a branch becomes ``if``/``else`` on scalars (the C
+The formulas are printed from the same kernels as the NumPy modules
+(:func:`derivations.kernels.all_kernels` for exp, log, V, V^-1;
+:func:`derivations.jacobians.generated_kernels` for the spline fit's Jacobian and curvature
+kernels, exported as structure-of-arrays batch functions): a branch becomes ``if``/``else`` on scalars (the C
 code runs per element, so nothing needs masking), consecutive assignments share their common
 subexpressions as in :mod:`derivations.generate`, and complex values are C99
 ``double complex``.  Two complex operations are not left to the compiler, so that C and NumPy
@@ -36,6 +38,19 @@ SOURCE_NAME = "simlie_sim3.c"
 REGENERATE = "make generate  (or: simlie generate --target c --out DIR)"
 #: The scalar functions generated in a real and a complex variant, called by name.
 SCALAR_FUNCTIONS = ("phi", "psi", "dphi", "dpsi")
+#: The divided-difference functions of the Jacobian kernels: complex only (a real
+#: argument converts), as the NumPy kernels call them on complex arrays.
+COMPLEX_FUNCTIONS = ("g_phi", "phi_divided", "phi_divided2")
+#: The kernels of the spline fit (``derivations.jacobians``), exported as batch functions
+#: on structure-of-arrays data.
+JACOBIAN_KERNELS = (
+    "sim3_right_jacobian",
+    "sim3_right_jacobian_inverse",
+    "sim3_curvature_coefficients",
+    "sim3_right_jacobian_curvature",
+    "sim3_curvature_rotation",
+    "sim3_curvature_translation_affine",
+)
 
 
 def complex_expm1_parts(x: sp.Symbol, y: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
@@ -99,6 +114,9 @@ class CKernelPrinter(C99CodePrinter):
             return f"simlie_{variant}({self._print(expr.base)})"
         if expr.exp == -1:
             return self._quotient(sp.Integer(1), expr.base)
+        if expr.exp.is_Integer and expr.exp > 2 and not self._cplx(expr.base):
+            # NumPy's x**3.0 is the C library's pow (numpy.power, no fast path).
+            return f"pow({self._print(expr.base)}, {float(expr.exp)!r})"
         raise NotImplementedError(f"power {expr} in a kernel")
 
     def _quotient(self, num: sp.Expr, den: sp.Expr) -> str:
@@ -149,8 +167,15 @@ class CKernelPrinter(C99CodePrinter):
             return f"simlie_cexpm1({self._print(expr.args[0])})"
         return f"expm1({self._print(expr.args[0])})"
 
+    def _print_exp(self, expr: sp.Expr) -> str:
+        fn = "cexp" if self._cplx(expr.args[0]) else "exp"
+        return f"{fn}({self._print(expr.args[0])})"
+
     def _print_Function(self, expr: sp.Expr) -> str:
         name = type(expr).__name__
+        if name in COMPLEX_FUNCTIONS:
+            self.used.add(f"{name}_c")
+            return f"simlie_{name}_c({', '.join(self._print(a) for a in expr.args)})"
         if name in SCALAR_FUNCTIONS:
             variant = f"{name}_{'c' if self._cplx(expr.args[0]) else 'r'}"
             self.used.add(variant)
@@ -212,9 +237,12 @@ class _Emitter:
         self.arrays |= set(step.targets)
 
 
-def emit_kernel(kernel: K.Kernel, input_complex: bool, used: set[str], cname: str) -> str:
+def emit_kernel(
+    kernel: K.Kernel, input_complex: bool, used: set[str], cname: str, real_part: bool = False
+) -> str:
     """C source of one kernel: a static function of scalars, outputs through ``out``
-    (or returned, for a one-output kernel)."""
+    (or returned, for a one-output kernel).  ``real_part``: a complex-valued output is
+    stored as its real part (as ``numpy.real`` of the NumPy kernel's output)."""
     types: dict[sp.Basic, bool] = dict.fromkeys(kernel.inputs, input_complex)
     em = _Emitter(types, used)
     used_after = used_after_steps(kernel)
@@ -248,6 +276,8 @@ def emit_kernel(kernel: K.Kernel, input_complex: bool, used: set[str], cname: st
     args = [f"{_ctype(input_complex)} {s.name}" for s in kernel.inputs]
     if not single:
         args.append(f"double out[{len(kernel.outputs)}]")
+        if real_part:
+            reduced = [sp.re(e) if is_complex(e, types) else e for e in reduced]
         if any(is_complex(e, types) for e in reduced):
             raise NotImplementedError(f"complex output of {kernel.name}")
     body = em.lines
@@ -288,13 +318,15 @@ def emit_cexpm1(used: set[str]) -> str:
     )
 
 
-def render_kernels() -> tuple[str, str]:
-    """(constants, functions): the generated part of ``simlie_sim3.c``."""
+def render_kernels() -> tuple[str, str, str]:
+    """(constants, functions, declarations): the generated part of ``simlie_sim3.c`` and
+    the spline-fit kernels' declarations for the header."""
     kernels = {k.name: k for k in K.all_kernels()}
     used: set[str] = set()
     main = []
     for name in ("sim3_exp", "sim3_log", "sim3_v", "sim3_v_inv"):
         main.append(emit_kernel(kernels[name], False, used, f"simlie_k_{name}"))
+    decls, jacobian_functions, jacobian_constants = render_jacobian_kernels(used)
     # The scalar functions the main kernels call, in a fixed order (they call no
     # scalar function themselves: the derivative kernels take f(z) as an argument).
     needed = [f"{n}_{k}" for n in SCALAR_FUNCTIONS for k in "rc" if f"{n}_{k}" in used]
@@ -311,16 +343,75 @@ def render_kernels() -> tuple[str, str]:
         f"/* derived in derivations.kernel_series */\nstatic const double {n} = {v!r};\n"
         for n, v in sorted(constants.items())
     )
-    return consts, "\n".join([*helpers, *scalars, *main])
+    consts += "".join(
+        f"/* derived in derivations.jacobians */\nstatic const double {n} = {v!r};\n"
+        for n, v in sorted(jacobian_constants.items())
+    )
+    return consts, "\n".join([*helpers, *scalars, *main, jacobian_functions]), decls
+
+
+def emit_batch(kernel: K.Kernel, cname: str) -> tuple[str, str]:
+    """(declaration, definition) of the structure-of-arrays batch function of a kernel:
+    input k of element i at ``in[k*n + i]``, output k at ``out[k*n + i]``."""
+    n_in, n_out = len(kernel.inputs), len(kernel.outputs)
+    name = f"simlie_{kernel.name}_soa"
+    head = f"void {name}(size_t n, const double *in, double *out)"
+    args = ", ".join(f"in[{k} * n + i]" for k in range(n_in))
+    body = [
+        "{",
+        "    size_t i;",
+        "    for (i = 0; i < n; ++i) {",
+        f"        double r[{n_out}];",
+        "        int k;",
+        f"        {cname}({args}, r);",
+        f"        for (k = 0; k < {n_out}; ++k) {{",
+        "            out[(size_t)k * n + i] = r[k];",
+        "        }",
+        "    }",
+        "}",
+    ]
+    inputs = ", ".join(s.name for s in kernel.inputs)
+    outputs = ", ".join(kernel.output_names)
+    decl = (
+        f"/* {kernel.summary}\n *   in:  {n_in} rows ({inputs})\n"
+        f" *   out: {n_out} rows ({outputs}) */\n{head};\n"
+    )
+    return decl, "\n".join([head, *body]) + "\n"
+
+
+def render_jacobian_kernels(used: set[str]) -> tuple[str, str, dict[str, float]]:
+    """(declarations, functions, constants) of the spline-fit kernels: the divided
+    differences (complex), then the kernels and their batch functions."""
+    from derivations import jacobians
+
+    kernels = {k.name: k for k in jacobians.generated_kernels()}
+    mains, decls = [], []
+    for name in JACOBIAN_KERNELS:
+        cname = f"simlie_k_{name}"
+        mains.append(emit_kernel(kernels[name], False, used, cname, real_part=True))
+        decl, batch = emit_batch(kernels[name], cname)
+        decls.append(decl)
+        mains.append(batch)
+    # Called functions before their callers (phi_divided2 calls phi_divided).
+    scalars = []
+    for name in COMPLEX_FUNCTIONS[::-1]:
+        if f"{name}_c" in used:
+            scalars.insert(0, emit_kernel(kernels[name], True, used, f"simlie_{name}_c"))
+    constants: dict[str, float] = {}
+    for kernel in kernels.values():
+        constants.update(kernel.constants)
+    return "\n".join(decls), "\n".join([*scalars, *mains]), constants
 
 
 def _banner(what: str) -> str:
     lines = [
-        f"{HEADER_NAME if what == 'h' else SOURCE_NAME}: SIM(3) exp, log, V and V^-1 in C99.",
+        f"{HEADER_NAME if what == 'h' else SOURCE_NAME}: SIM(3) exp, log, V and V^-1 in C99,",
+        "and the kernels of the spline fit (right Jacobians and curvature of exp).",
         "",
         "GENERATED FILE -- DO NOT EDIT.",
         "Generated by `python -m derivations.generate` (derivations/generate_c.py) from",
-        "derivations.kernels (the formulas, printed by SymPy " + sp.__version__ + ") and",
+        "derivations.kernels and derivations.jacobians (the formulas, printed by SymPy",
+        sp.__version__ + ") and",
         "derivations/c_runtime/ (validation, double-double arithmetic, polar factor,",
         "quaternion: the algorithm of simlie/sim3.py, written out in C).",
         f"Regenerate with `{REGENERATE}`;",
@@ -340,9 +431,12 @@ def _fill(template: str, values: dict[str, str]) -> str:
 
 def render() -> dict[str, str]:
     """``{"simlie_sim3.h": text, "simlie_sim3.c": text}``."""
-    consts, functions = render_kernels()
+    consts, functions, decls = render_kernels()
     log_max = math.log(sys.float_info.max)
-    header = _fill((RUNTIME_DIR / "simlie_sim3.h.in").read_text(), {"BANNER": _banner("h")})
+    header = _fill(
+        (RUNTIME_DIR / "simlie_sim3.h.in").read_text(),
+        {"BANNER": _banner("h"), "JACOBIAN_DECLARATIONS": decls.rstrip("\n")},
+    )
     source = _fill(
         (RUNTIME_DIR / "simlie_sim3.c.in").read_text(),
         {

@@ -28,14 +28,18 @@ import simlie.backend as backend
 HAS_CC = any(shutil.which(c) for c in (os.environ.get("CC") or "cc", "gcc", "clang"))
 
 
+@pytest.fixture(scope="module")
+def _fresh_cache(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """A cache folder of this module's own: the kernel is built once, here, then reused."""
+    return str(tmp_path_factory.mktemp("cache"))
+
+
 @pytest.fixture
-def c_backend(
-    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
-) -> Iterator[None]:
-    """The C backend, built into a fresh cache folder; NumPy again afterwards."""
+def c_backend(_fresh_cache: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """The C backend, built into this module's fresh cache folder; NumPy afterwards."""
     if not HAS_CC:
         pytest.skip("no C compiler ($CC, cc, gcc, clang): the C backend is untested here")
-    monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+    monkeypatch.setenv("SIMLIE_CACHE_DIR", _fresh_cache)
     monkeypatch.setattr(backend._STATE, "lib", None)
     backend.set_backend("c")
     yield
@@ -86,6 +90,30 @@ def test_c_backend_matches_numpy(
     assert np.all(_rel(a_c, a_np) <= 8 * EPS)
     assert np.all(np.linalg.norm(l_c - l_np, axis=(-2, -1))
                   <= 8 * EPS * np.linalg.norm(l_np, axis=(-2, -1)) + UNDERFLOW)  # fmt: skip
+
+
+@pytest.mark.parametrize("bc", ["natural", "clamped", "acceleration"])
+def test_c_backend_spline_matches_numpy(c_backend: None, bc: str) -> None:
+    """The "c2" fit and its evaluation (Jacobians, curvature) with the C kernels: the same
+    knot velocities, motion, velocity and acceleration as with NumPy, to rounding."""
+    from simlie.interpolate import SimSpline
+
+    rng = np.random.default_rng(3)
+    steps = rng.normal(size=(40, 7)) * np.array([1, 1, 1, 0.6, 0.6, 0.6, 0.2])
+    keys = simlie.exp(simlie.hat(steps))
+    for i in range(1, len(keys)):
+        keys[i] = keys[i - 1] @ keys[i]
+    ends = None if bc == "natural" else rng.normal(size=(2, 7))
+    t = np.linspace(0, 39, 997)
+    got = []
+    for name in ("c", "numpy"):
+        backend.set_backend(name)
+        s = SimSpline(keys, bc=bc, end_values=ends)
+        got.append((s.knot_velocities, s(t), s.velocity(t), s.acceleration(t)))
+    # The fit's iteration stops at an update of 64 eps relative: two kernels that agree
+    # to rounding may give solutions that far apart (measured: at most 4.1 eps).
+    for c_val, np_val in zip(*got, strict=True):
+        assert np.abs(c_val - np_val).max() <= 64 * EPS * np.abs(np_val).max()
 
 
 def test_c_backend_empty_batch(c_backend: None) -> None:
@@ -156,12 +184,12 @@ def test_compiler_that_fails(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) ->
     assert not list(tmp_path.glob("*.so"))  # nothing half-built left in the cache
 
 
-def test_cache_is_reused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+def test_cache_is_reused(monkeypatch: pytest.MonkeyPatch, _fresh_cache: str) -> None:
     if not HAS_CC:
         pytest.skip("no C compiler")
-    monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("SIMLIE_CACHE_DIR", _fresh_cache)
     backend._load()
-    (lib,) = tmp_path.glob("libsimlie_sim3-*.so")
+    (lib,) = Path(_fresh_cache).glob("libsimlie_sim3-*.so")
     stamp = lib.stat().st_mtime_ns
     monkeypatch.setattr(backend.subprocess, "run", None)  # a rebuild would fail
     backend._load()
@@ -171,10 +199,10 @@ def test_cache_is_reused(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Non
 @pytest.mark.parametrize(
     ("value", "expected"), [("c", "c"), ("numpy", "numpy"), ("bogus", "numpy")]
 )
-def test_environment_variable(value: str, expected: str, tmp_path: Path) -> None:
+def test_environment_variable(value: str, expected: str, _fresh_cache: str) -> None:
     if value == "c" and not HAS_CC:
         pytest.skip("no C compiler")
-    env = {**os.environ, "SIMLIE_BACKEND": value, "SIMLIE_CACHE_DIR": str(tmp_path)}
+    env = {**os.environ, "SIMLIE_BACKEND": value, "SIMLIE_CACHE_DIR": _fresh_cache}
     code = "import simlie, simlie.backend as b; print(b.get_backend())"
     proc = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True

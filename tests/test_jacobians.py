@@ -12,14 +12,25 @@ arguments, which are the eigenvalues -lam, -lam -+ i theta and -+ i theta of -ad
 kernels use (phi, psi: ``simlie._generated.sim3``; the divided differences phi[x, y] and
 phi[x, y, w]: ``simlie._generated.sim3_jacobians``), for each of the three quantities, and
 checks first that the point is on the intended side as the kernel computes it.
+
+Every test runs on both backends (``kernel_backend``): the C kernels of
+``simlie/_generated/c`` (generated from the same derivations, :func:`simlie.backend.c_kernel`)
+are held to the same references and bounds as the NumPy ones; the references are computed
+once per point.
 """
 
 from __future__ import annotations
+
+import functools
+import os
+import shutil
+from collections.abc import Iterator
 
 import mpmath as mp
 import numpy as np
 import pytest
 
+import simlie.backend as backend
 from simlie._generated.sim3 import PHI_SERIES_RADIUS, PSI_SERIES_RADIUS
 from simlie._generated.sim3_jacobians import (
     PHI_DIVIDED2_SERIES_RADIUS,
@@ -30,9 +41,34 @@ from simlie.interpolate import _Curvature, _curvature, right_jacobian, right_jac
 
 EPS = 2.0**-52
 BOUND = 4.0
+HAS_CC = any(shutil.which(c) for c in (os.environ.get("CC") or "cc", "gcc", "clang"))
+
+
+@pytest.fixture(scope="module")
+def _c_cache(tmp_path_factory: pytest.TempPathFactory) -> str:
+    return str(tmp_path_factory.mktemp("c_cache"))
+
+
+@pytest.fixture(params=["numpy", "c"], autouse=True)
+def kernel_backend(
+    request: pytest.FixtureRequest, _c_cache: str, monkeypatch: pytest.MonkeyPatch
+) -> Iterator[str]:
+    """Each test once with the NumPy kernels and once with the C backend's."""
+    if request.param == "c":
+        if not HAS_CC:
+            pytest.skip("no C compiler ($CC, cc, gcc, clang): the C kernels are untested")
+        monkeypatch.setenv("SIMLIE_CACHE_DIR", _c_cache)
+    backend.set_backend(request.param)
+    yield request.param
+    backend.set_backend("numpy")
 
 
 def _series_mp(xi: np.ndarray) -> mp.matrix:
+    return _series_mp_cached(tuple(float(v) for v in xi))
+
+
+@functools.cache
+def _series_mp_cached(xi: tuple[float, ...]) -> mp.matrix:
     def hat(v: list) -> mp.matrix:
         u0, u1, u2, w0, w1, w2, lm = v
         return mp.matrix([[lm, -w2, w1, u0], [w2, lm, -w0, u1], [-w1, w0, lm, u2], [0, 0, 0, 0]])
@@ -107,7 +143,33 @@ def test_right_jacobian_and_inverse(regime: str) -> None:
         assert e <= BOUND, (regime, e)
         assert ei <= BOUND * max(1.0, cond), (regime, ei, cond)
         worst = np.maximum(worst, [e, ei])
-    print(f"{regime}: J_r {worst[0]:.2f}, J_r^-1 {worst[1]:.2f} (units of 2^-52)")
+    print(
+        f"[{backend.get_backend()}] {regime}: J_r {worst[0]:.2f}, J_r^-1 {worst[1]:.2f}",
+        "(units of 2^-52)",
+    )
+
+
+def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With the C backend on, the NumPy kernels are not called (so the tests here test
+    the C kernels), and the results agree with NumPy's to a few ulps."""
+    import simlie.interpolate as si
+
+    calls = []
+    for name in ("sim3_right_jacobian", "sim3_curvature_coefficients"):
+        original = getattr(si._kj, name)
+
+        @functools.wraps(original)
+        def counted(*args: object, _f: object = original) -> object:
+            calls.append(_f)
+            return _f(*args)  # type: ignore[operator]
+
+        monkeypatch.setattr(si._kj, name, counted)
+    xi = np.random.default_rng(7).normal(size=(5, 7))
+    jac, curv = right_jacobian(xi), _curvature(xi, xi[::-1])
+    assert len(calls) == (2 if kernel_backend == "numpy" else 0)
+    backend.set_backend("numpy")
+    assert np.abs(jac - right_jacobian(xi)).max() <= 8 * EPS * np.abs(jac).max()
+    assert np.abs(curv - _curvature(xi, xi[::-1])).max() <= 8 * EPS * np.abs(curv).max()
 
 
 @pytest.mark.parametrize("shape", [(), (1,), (3, 1, 2)])
@@ -120,6 +182,11 @@ def test_inverse_times_jacobian_is_identity(shape: tuple[int, ...]) -> None:
 
 def _curvature_ref(xi: np.ndarray, eta: np.ndarray) -> list:
     """(D J_r(xi)[eta]) eta from the derivative of sum (-ad)^k/(k+1)! (mpmath, 40 digits)."""
+    return _curvature_ref_cached(tuple(float(v) for v in xi), tuple(float(v) for v in eta))
+
+
+@functools.cache
+def _curvature_ref_cached(xi: tuple[float, ...], eta: tuple[float, ...]) -> list:
 
     def minus_ad(v: np.ndarray) -> mp.matrix:
         # -ad_v from the bracket of 4x4 matrices (as _series_mp).
@@ -179,7 +246,10 @@ def test_curvature_against_series(regime: str) -> None:
     for _ in range(4):
         xi, eta = _regime(regime, rng), rng.normal(size=7)
         worst = max(worst, _curvature_errors(xi, eta))
-    print(f"{regime}: curvature {worst:.2f} (units of 2^-52 |eta|^2 (1 + |u|))")
+    print(
+        f"[{backend.get_backend()}] {regime}: curvature {worst:.2f}",
+        "(units of 2^-52 |eta|^2 (1 + |u|))",
+    )
     assert worst <= BOUND, (regime, worst)
 
 
@@ -245,4 +315,7 @@ def test_series_switches(name: str, quantity: str, side: str) -> None:
             worst["curvature"] = max(worst["curvature"], err)
             assert err <= BOUND, (name, quantity, side, xi.tolist(), err)
     detail = ", ".join(f"{k} {v:.2f}" for k, v in worst.items())
-    print(f"{name} {quantity} {side} {radius:.6f}: {detail} (units of 2^-52)")
+    print(
+        f"[{backend.get_backend()}] {name} {quantity} {side} {radius:.6f}: {detail}",
+        "(units of 2^-52)",
+    )

@@ -1,11 +1,13 @@
-"""Optional C backend for :func:`simlie.sim3.exp` and :func:`simlie.sim3.log`.
+"""Optional C backend for :func:`simlie.sim3.exp`, :func:`simlie.sim3.log` and the spline fit.
 
 simlie ships the standalone C99 kernel that ``derivations/generate_c.py`` generates from
 the same derivations as the NumPy kernels (``simlie/_generated/c``; see the docs' C page).
 Where a C compiler is present, :func:`set_backend` ``("c")`` compiles it once (into a
 per-user cache, keyed by a hash of the sources, the flags and the compiler) and from then on
 SIM(3) ``exp`` and ``log`` of float64 batches run through it, about twice as fast
-(``benchmarks/bench_c.py``).  Nothing else changes:
+(``benchmarks/bench_c.py``), and so do the right Jacobians and the curvature kernels of
+the ``"c2"`` spline fit (:mod:`simlie.interpolate`; ``benchmarks/bench_interpolate.py``).
+Nothing else changes:
 
 * the results obey the same accuracy contract (the C kernel is held to the same mpmath
   bounds by ``tests/test_c_target.py``); they are not bitwise those of the NumPy backend,
@@ -151,6 +153,29 @@ def _load() -> Any:
         fn.argtypes = [size, ptr, ptr, ctypes.c_double, ctypes.POINTER(size)]
         fn.restype = ctypes.c_int
     return lib
+
+
+def c_kernel(name: str, args: list[Any], outputs: int) -> FloatArray | None:
+    """Run the generated kernel ``name`` of ``simlie._generated.sim3_jacobians`` in C.
+
+    ``args``: its arguments in order, arrays of one length n (or scalars, broadcast);
+    returns the outputs as rows of an (outputs, n) array, or None if the C backend is off
+    (the caller then runs the NumPy kernel).  The kernels do no validation: they are
+    called by :mod:`simlie.interpolate` on checked, finite data.
+    """
+    if _STATE.name != "c":
+        return None
+    rows = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in args))
+    n = rows[0].size
+    data = np.empty((len(rows), n))
+    for k, row in enumerate(rows):
+        data[k] = row.reshape(-1)
+    out = np.empty((outputs, n))
+    fn = getattr(_STATE.lib, f"simlie_{name}_soa")
+    fn.argtypes = [ctypes.c_size_t, ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    fn(n, data.ctypes.data, out.ctypes.data)
+    return out
 
 
 def _run(function: str, arr: FloatArray, tol: float) -> FloatArray | None:

@@ -37,6 +37,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from simlie import backend as _backend
 from simlie._errors import ResultOverflowError, ShapeError, SimlieError
 from simlie._errors_interp import (
     HalfTurnWarning,
@@ -102,6 +103,18 @@ def ad_matrix(xi: Any) -> FloatArray:
     return out
 
 
+def _call(kernel: Callable[..., Any], args: list[Any]) -> Any:
+    """A generated kernel of ``sim3_jacobians`` on 1-D argument arrays: its outputs (a
+    sequence of arrays, or of scalars broadcasting to them), by the C backend when it is
+    on (:func:`simlie.backend.c_kernel`, the same formulas), else by NumPy."""
+    count = len(getattr(_kj, f"{kernel.__name__.upper()}_OUTPUTS"))
+    rows = _backend.c_kernel(kernel.__name__, args, count)
+    if rows is not None:
+        return rows
+    with np.errstate(over="ignore", invalid="ignore"):
+        return kernel(*args)
+
+
 def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
     v = np.asarray(xi, dtype=np.float64)
     flat = np.ascontiguousarray(v.reshape(-1, 7).T)
@@ -109,8 +122,7 @@ def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
     kernel: Callable[..., Any] = (
         _kj.sim3_right_jacobian_inverse if inverse else _kj.sim3_right_jacobian
     )
-    with np.errstate(over="ignore", invalid="ignore"):
-        entries = kernel(*flat[:6], theta, flat[6])
+    entries = _call(kernel, [*flat[:6], theta, flat[6]])
     out = np.empty((flat.shape[1], 49))
     for k, e in enumerate(entries):
         out[:, k] = np.real(e)
@@ -195,8 +207,7 @@ class _Curvature:
         self._count = count = flat.shape[1]
         coefs: list[FloatArray] = []
         for sl in self._slices():
-            with np.errstate(over="ignore", invalid="ignore"):
-                part = _kj.sim3_curvature_coefficients(theta[sl], flat[6, sl])
+            part = _call(_kj.sim3_curvature_coefficients, [theta[sl], flat[6, sl]])
             if not coefs:
                 coefs = [np.empty(count) for _ in part]
             for row, value in zip(coefs, part, strict=True):
@@ -221,13 +232,8 @@ class _Curvature:
         rows = [self._coefs[i] for i in which]
         out = np.zeros((size, self._count))
         for sl in self._slices():
-            with np.errstate(over="ignore", invalid="ignore"):
-                parts = fn(
-                    *(a[sl] for a in point),
-                    self._theta[sl],
-                    *(c[sl] for c in rows),
-                    *(c[sl] for c in e),
-                )
+            args = [*(a[sl] for a in point), self._theta[sl], *(c[sl] for c in rows)]
+            parts = _call(fn, [*args, *(c[sl] for c in e)])
             for k, part in enumerate(parts):
                 out[k, sl] = part
         return out
