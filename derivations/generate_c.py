@@ -2,13 +2,14 @@
 
 The formulas are printed from the same kernels as the NumPy modules
 (:func:`derivations.kernels.all_kernels` for exp, log, V, V^-1;
-:func:`derivations.jacobians.generated_kernels` for the spline fit's Jacobian and curvature
-kernels, exported as structure-of-arrays batch functions): a branch becomes ``if``/``else`` on scalars (the C
-code runs per element, so nothing needs masking), consecutive assignments share their common
-subexpressions as in :mod:`derivations.generate`, and complex values are C99
-``double complex``.  Two complex operations are not left to the compiler, so that C and NumPy
-evaluate the same operations: division is NumPy's (Smith's algorithm, ``simlie_cdiv`` in the
-runtime) and ``expm1`` of a complex argument is printed from its componentwise form
+:func:`derivations.jacobians.generated_kernels` for the spline fit's Jacobian and
+curvature kernels, exported as structure-of-arrays batch functions): a branch becomes
+``if``/``else`` on scalars (the C code runs per element, so nothing needs masking),
+consecutive assignments share their common subexpressions as in
+:mod:`derivations.generate`, and complex values are C99 ``double complex``.  Two complex
+operations are not left to the compiler, so that C and NumPy evaluate the same operations:
+division is NumPy's (Smith's algorithm, ``simlie_cdiv`` in the runtime) and ``expm1`` of a
+complex argument is printed from its componentwise form
 (:func:`complex_expm1_parts`, checked symbolically).
 
 The algorithmic parts that are not formulas (validation, double-double norm and traces, the

@@ -505,13 +505,17 @@ def _blocks(a: FloatArray) -> FloatArray:
 
 def _mm(a: FloatArray, b: FloatArray) -> FloatArray:
     """Blockwise a @ b for blocks (k, k, n)."""
-    out: FloatArray = (a[:, :, None, :] * b[None, :, :, :]).sum(axis=1)
+    out: FloatArray = a[:, 0, None] * b[None, 0]
+    for j in range(1, a.shape[0]):
+        out += a[:, j, None] * b[None, j]
     return out
 
 
 def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
     """Blockwise a @ v for blocks (k, k, n) and vectors (k, n)."""
-    out: FloatArray = (a * v[None, :, :]).sum(axis=1)
+    out: FloatArray = a[:, 0] * v[0]
+    for j in range(1, a.shape[0]):
+        out += a[:, j] * v[j]
     return out
 
 
@@ -601,7 +605,7 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
 
 def _mv_rows(a: FloatArray, v: FloatArray) -> FloatArray:
     """Blockwise a @ v for blocks (n, k, j) and vectors (n, j), result (n, k)."""
-    out: FloatArray = (a * v[:, None, :]).sum(axis=-1)
+    out: FloatArray = np.einsum("nkj,nj->nk", a, v)
     return out
 
 
@@ -713,12 +717,12 @@ def _c2_velocities(
     # w: the fixed point of v_w <- M_ww^-1 (b_w - N_w(J_ww^-1 v_w)).
     factors = factor(slice(3, 6))
     b_w = rhs0[:, 3:6]
-    jinv_ww = jinv[:, 3:6, 3:6]
+    jinv_ww = _blocks(jinv[:, 3:6, 3:6])
     scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
         rhs = b_w.copy()
-        rhs[1:stop] -= curvature.rotation(_mv_rows(jinv_ww, vel[1:]))[: stop - 1]
+        rhs[1:stop] -= curvature.rotation(_mv(jinv_ww, vel[1:].T).T)[: stop - 1]
         return _block_cr_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
