@@ -41,7 +41,7 @@ REGENERATE = "make generate  (or: simlie generate --target c --out DIR)"
 SCALAR_FUNCTIONS = ("phi", "psi", "dphi", "dpsi")
 #: The divided-difference functions of the Jacobian kernels: complex only (a real
 #: argument converts), as the NumPy kernels call them on complex arrays.
-COMPLEX_FUNCTIONS = ("g_phi", "phi_divided", "phi_divided2")
+COMPLEX_FUNCTIONS = ("g_phi", "phi_divided", "phi_divided2_wide", "phi_divided2")
 #: The kernels of the spline fit (``derivations.jacobians``), exported as batch functions
 #: on structure-of-arrays data.
 JACOBIAN_KERNELS = (
@@ -393,7 +393,8 @@ def render_jacobian_kernels(used: set[str]) -> tuple[str, str, dict[str, float]]
         decl, batch = emit_batch(kernels[name], cname)
         decls.append(decl)
         mains.append(batch)
-    # Called functions before their callers (phi_divided2 calls phi_divided).
+    # Called functions before their callers (phi_divided2 calls phi_divided2_wide, which
+    # calls phi_divided).
     scalars = []
     for name in COMPLEX_FUNCTIONS[::-1]:
         if f"{name}_c" in used:

@@ -584,7 +584,7 @@ def _divided2_kernel(branch: KS.SeriesBranch) -> K.Kernel:
     ax, ay, aw, ab = sp.symbols("abs_x abs_y abs_w abs_b", real=True)
     closed = K.quotient(sp.exp(m2) * phi_divided(big - m2, m1 - m2) - phi_divided(m1, m2), big)
     return K.Kernel(
-        name="phi_divided2",
+        name="phi_divided2_wide",
         summary=f"phi[x, y, w], series for max(|x|, |y|, |w|) <= {RADIUS2}.",
         source="derivations.jacobians.divided2_branch",
         inputs=(x, y, w),
@@ -604,6 +604,54 @@ def _divided2_kernel(branch: KS.SeriesBranch) -> K.Kernel:
         outputs=(f,),
         output_names=("f",),
         constants={RADIUS2.name: branch.radius},
+    )
+
+
+#: Order of the short series of phi[x, y, w] (a speed choice: its radius, derived below,
+#: covers chart steps of up to about 0.7 rad, typical of keyframe sequences; the full
+#: series has order 25 for radius 2.36).
+LOW_ORDER2 = 16
+RADIUS2_LOW = sp.Symbol("PHI_DIVIDED2_LOW_ORDER_RADIUS")
+phi_divided2_wide = sp.Function("phi_divided2_wide")
+
+
+@functools.cache
+def divided2_low_radius() -> float:
+    """Largest radius where the order-LOW_ORDER2 series of phi[x, y, w] has its remainder
+    bound below half an ulp (the criterion of the full series' own switch)."""
+    half = float(KS.HALF_ULP)
+    return _largest_float(
+        lambda r: _remainder2(LOW_ORDER2, r) <= half, 1e-3, divided2_branch().radius
+    )
+
+
+def _divided2_tier_kernel() -> K.Kernel:
+    """phi[x, y, w]: the order-LOW_ORDER2 series within its radius (the points as given:
+    the series is symmetric), else :func:`_divided2_kernel` (order 25, or the identity)."""
+    x, y, w, f = sp.symbols("x y w f")
+    ax, ay, aw = sp.symbols("abs_x abs_y abs_w", real=True)
+    return K.Kernel(
+        name="phi_divided2",
+        summary=(
+            f"phi[x, y, w]: a series of order {LOW_ORDER2} for max(|x|, |y|, |w|) <= "
+            f"{RADIUS2_LOW}, else phi_divided2_wide."
+        ),
+        source="derivations.jacobians.divided2_low_radius",
+        inputs=(x, y, w),
+        steps=(
+            (ax, sp.Abs(x)),
+            (ay, sp.Abs(y)),
+            (aw, sp.Abs(w)),
+            K.Branch(
+                sp.And(sp.Le(ax, RADIUS2_LOW), sp.Le(ay, RADIUS2_LOW), sp.Le(aw, RADIUS2_LOW)),
+                (f,),
+                (_h_series_horner((x, y, w), LOW_ORDER2),),
+                (phi_divided2_wide(x, y, w),),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={RADIUS2_LOW.name: divided2_low_radius()},
     )
 
 
@@ -896,6 +944,7 @@ def generated_kernels() -> tuple[K.Kernel, ...]:
         _jacobian_kernel(inverse=False),
         _jacobian_kernel(inverse=True),
         _divided2_kernel(divided2_branch()),
+        _divided2_tier_kernel(),
         *curvature_kernels(),
     )
 
@@ -913,6 +962,7 @@ def _mp_impl() -> dict:
         "g_phi": lambda v: mp.mpf(1) / 2 if v == 0 else (ph(v) - 1) / v,
         "phi_divided": _dd_mp,
         "phi_divided2": divided2_mp,
+        "phi_divided2_wide": divided2_mp,
         "hypot": mp.hypot,
         "quotient": lambda a, b: a / b,
         "re": mp.re,
@@ -1319,6 +1369,7 @@ def checks() -> list[Check]:
     curvature, curvature_latex = _check_curvature_against_series()
     split, split_latex = _check_curvature_split()
     _check_horner_series(b2.order)
+    _check_horner_series(LOW_ORDER2)
     return [
         Check(
             "jacobian-divided-identity",
@@ -1351,7 +1402,9 @@ def checks() -> list[Check]:
             "derived",
             f"{b2.order} total degrees for max |.| <= {b2.radius!r} (closed form loses > "
             f"{KS.LOSS_BITS} bits below {b2.rho:.4g}; remainder {b2.remainder_at_radius:.2e}, "
-            f"cancellation {b2.kappa_at_radius:.3g} at the switch); evaluated power-free, "
+            f"cancellation {b2.kappa_at_radius:.3g} at the switch); within "
+            f"{divided2_low_radius()!r} the series of {LOW_ORDER2} degrees (remainder "
+            f"{_remainder2(LOW_ORDER2, divided2_low_radius()):.2e}); evaluated power-free, "
             "Horner in each point in turn (equal to the series, expanded)",
             latex=_divided2_latex(b2),
         ),

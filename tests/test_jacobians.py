@@ -33,6 +33,7 @@ import pytest
 import simlie.backend as backend
 from simlie._generated.sim3 import PHI_SERIES_RADIUS, PSI_SERIES_RADIUS
 from simlie._generated.sim3_jacobians import (
+    PHI_DIVIDED2_LOW_ORDER_RADIUS,
     PHI_DIVIDED2_SERIES_RADIUS,
     PHI_DIVIDED_SERIES_RADIUS,
 )
@@ -263,6 +264,7 @@ SWITCHES = {
     "psi": (PSI_SERIES_RADIUS, ("J_r^-1",)),
     "phi_divided": (PHI_DIVIDED_SERIES_RADIUS, ("J_r", "J_r^-1", "curvature")),
     "phi_divided2": (PHI_DIVIDED2_SERIES_RADIUS, ("curvature",)),
+    "phi_divided2_low_order": (PHI_DIVIDED2_LOW_ORDER_RADIUS, ("curvature",)),
 }
 SIDES = {"below": 1 - 1e-9, "above": 1 + 1e-9}
 QUANTITIES = ("abs_z", "abs_lam", "theta")

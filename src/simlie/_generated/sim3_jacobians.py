@@ -13,6 +13,8 @@ import numpy
 from simlie._generated.sim3 import phi, psi
 
 #: derived in derivations.kernel_series
+PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7148110250612911
+#: derived in derivations.kernel_series
 PHI_DIVIDED2_SERIES_RADIUS = 2.3611743377988708
 #: derived in derivations.kernel_series
 PHI_DIVIDED_SERIES_RADIUS = 1.3979305930313441
@@ -1141,7 +1143,7 @@ SIM3_RIGHT_JACOBIAN_INVERSE_OUTPUTS = (
 )
 
 
-def phi_divided2(x: Any, y: Any, w: Any) -> Any:
+def phi_divided2_wide(x: Any, y: Any, w: Any) -> Any:
     """phi[x, y, w], series for max(|x|, |y|, |w|) <= PHI_DIVIDED2_SERIES_RADIUS.
 
     From ``derivations.jacobians.divided2_branch``.
@@ -1365,6 +1367,131 @@ def phi_divided2(x: Any, y: Any, w: Any) -> Any:
     f = numpy.empty(_mask5.shape, dtype=numpy.result_type(_v5t0, _v5f0))
     f[_mask5] = _v5t0
     f[_not5] = _v5f0
+    return f
+
+
+#: The names of what phi_divided2_wide returns, in order.
+PHI_DIVIDED2_WIDE_OUTPUTS = ("f",)
+
+
+def phi_divided2(x: Any, y: Any, w: Any) -> Any:
+    """phi[x, y, w]: a series of order 16 for max(|x|, |y|, |w|) <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_divided2_wide.
+
+    From ``derivations.jacobians.divided2_low_radius``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``f``.
+    """
+    abs_x = numpy.abs(x)
+    abs_y = numpy.abs(y)
+    abs_w = numpy.abs(w)
+    _mask3 = numpy.logical_and.reduce(
+        (
+            numpy.less_equal(abs_w, PHI_DIVIDED2_LOW_ORDER_RADIUS),
+            numpy.less_equal(abs_x, PHI_DIVIDED2_LOW_ORDER_RADIUS),
+            numpy.less_equal(abs_y, PHI_DIVIDED2_LOW_ORDER_RADIUS),
+        )
+    )
+    _not3 = ~_mask3
+    _w_t3 = w[_mask3]
+    _x_t3 = x[_mask3]
+    _y_t3 = y[_mask3]
+    _c3t0 = (1.5619206968586225e-16) * _x_t3 + 2.8114572543455206e-15
+    _c3t1 = _c3t0 * _x_t3 + 4.779477332387385e-14
+    _c3t2 = _c3t1 * _x_t3 + 7.647163731819816e-13
+    _c3t3 = _c3t2 * _x_t3 + 1.1470745597729725e-11
+    _c3t4 = _c3t3 * _x_t3 + 1.6059043836821613e-10
+    _c3t5 = _c3t4 * _x_t3 + 2.08767569878681e-09
+    _c3t6 = _c3t5 * _x_t3 + 2.505210838544172e-08
+    _c3t7 = _c3t6 * _x_t3 + 2.755731922398589e-07
+    _c3t8 = _c3t7 * _x_t3 + 2.7557319223985893e-06
+    _c3t9 = _c3t8 * _x_t3 + 2.48015873015873e-05
+    _c3t10 = _c3t9 * _x_t3 + 0.0001984126984126984
+    _c3t11 = _c3t10 * _x_t3 + 0.001388888888888889
+    _c3t12 = _c3t11 * _x_t3 + 0.008333333333333333
+    _c3t13 = _c3t12 * _x_t3 + 0.041666666666666664
+    _c3t14 = _c3t0 + (1.5619206968586225e-16) * _y_t3
+    _c3t15 = _c3t1 + _c3t14 * _y_t3
+    _c3t16 = _c3t15 * _y_t3 + _c3t2
+    _c3t17 = _c3t16 * _y_t3 + _c3t3
+    _c3t18 = _c3t17 * _y_t3 + _c3t4
+    _c3t19 = _c3t18 * _y_t3 + _c3t5
+    _c3t20 = _c3t19 * _y_t3 + _c3t6
+    _c3t21 = _c3t20 * _y_t3 + _c3t7
+    _c3t22 = _c3t21 * _y_t3 + _c3t8
+    _c3t23 = _c3t22 * _y_t3 + _c3t9
+    _c3t24 = _c3t10 + _c3t23 * _y_t3
+    _c3t25 = _c3t11 + _c3t24 * _y_t3
+    _c3t26 = _c3t12 + _c3t25 * _y_t3
+    _c3t27 = _c3t13 + _c3t26 * _y_t3
+    _v3t0 = (
+        _c3t13 * _x_t3
+        + _c3t27 * _y_t3
+        + _w_t3
+        * (
+            _c3t27
+            + _w_t3
+            * (
+                _c3t26
+                + _w_t3
+                * (
+                    _c3t25
+                    + _w_t3
+                    * (
+                        _c3t24
+                        + _w_t3
+                        * (
+                            _c3t23
+                            + _w_t3
+                            * (
+                                _c3t22
+                                + _w_t3
+                                * (
+                                    _c3t21
+                                    + _w_t3
+                                    * (
+                                        _c3t20
+                                        + _w_t3
+                                        * (
+                                            _c3t19
+                                            + _w_t3
+                                            * (
+                                                _c3t18
+                                                + _w_t3
+                                                * (
+                                                    _c3t17
+                                                    + _w_t3
+                                                    * (
+                                                        _c3t16
+                                                        + _w_t3
+                                                        * (
+                                                            _c3t15
+                                                            + _w_t3
+                                                            * (
+                                                                _c3t14
+                                                                + (1.5619206968586225e-16) * _w_t3
+                                                            )
+                                                        )
+                                                    )
+                                                )
+                                            )
+                                        )
+                                    )
+                                )
+                            )
+                        )
+                    )
+                )
+            )
+        )
+        + 0.16666666666666666
+    )
+    _w_f3 = w[_not3]
+    _x_f3 = x[_not3]
+    _y_f3 = y[_not3]
+    _v3f0 = phi_divided2_wide(_x_f3, _y_f3, _w_f3)
+    f = numpy.empty(_mask3.shape, dtype=numpy.result_type(_v3t0, _v3f0))
+    f[_mask3] = _v3t0
+    f[_not3] = _v3f0
     return f
 
 

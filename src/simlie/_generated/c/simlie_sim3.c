@@ -68,6 +68,8 @@ static const double PHI_SERIES_RADIUS = 1.1949162354279288;
 /* derived in derivations.kernel_series */
 static const double PSI_SERIES_RADIUS = 1.1948319670920824;
 /* derived in derivations.jacobians */
+static const double PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7148110250612911;
+/* derived in derivations.jacobians */
 static const double PHI_DIVIDED2_SERIES_RADIUS = 2.3611743377988708;
 /* derived in derivations.jacobians */
 static const double PHI_DIVIDED_SERIES_RADIUS = 1.3979305930313441;
@@ -408,7 +410,7 @@ static double complex simlie_phi_divided_c(double complex x, double complex y)
 /* phi[x, y, w], series for max(|x|, |y|, |w|) <= PHI_DIVIDED2_SERIES_RADIUS.
  * From derivations.jacobians.divided2_branch.
  * Returns f. */
-static double complex simlie_phi_divided2_c(double complex x, double complex y, double complex w)
+static double complex simlie_phi_divided2_wide_c(double complex x, double complex y, double complex w)
 {
     const double abs_x = cabs(x);
     const double abs_y = cabs(y);
@@ -489,6 +491,51 @@ static double complex simlie_phi_divided2_c(double complex x, double complex y, 
     } else {
         const double complex _c5f0 = -m2;
         f = simlie_cdiv(-simlie_phi_divided_c(m1, m2) + simlie_phi_divided_c(big + _c5f0, _c5f0 + m1)*cexp(m2), big);
+    }
+    return f;
+}
+
+/* phi[x, y, w]: a series of order 16 for max(|x|, |y|, |w|) <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_divided2_wide.
+ * From derivations.jacobians.divided2_low_radius.
+ * Returns f. */
+static double complex simlie_phi_divided2_c(double complex x, double complex y, double complex w)
+{
+    const double abs_x = cabs(x);
+    const double abs_y = cabs(y);
+    const double abs_w = cabs(w);
+    double complex f;
+    if (abs_w <= PHI_DIVIDED2_LOW_ORDER_RADIUS && abs_x <= PHI_DIVIDED2_LOW_ORDER_RADIUS && abs_y <= PHI_DIVIDED2_LOW_ORDER_RADIUS) {
+        const double complex _c3t0 = (1.5619206968586225e-16)*x + 2.8114572543455206e-15;
+        const double complex _c3t1 = _c3t0*x + 4.779477332387385e-14;
+        const double complex _c3t2 = _c3t1*x + 7.647163731819816e-13;
+        const double complex _c3t3 = _c3t2*x + 1.1470745597729725e-11;
+        const double complex _c3t4 = _c3t3*x + 1.6059043836821613e-10;
+        const double complex _c3t5 = _c3t4*x + 2.08767569878681e-09;
+        const double complex _c3t6 = _c3t5*x + 2.505210838544172e-08;
+        const double complex _c3t7 = _c3t6*x + 2.755731922398589e-07;
+        const double complex _c3t8 = _c3t7*x + 2.7557319223985893e-06;
+        const double complex _c3t9 = _c3t8*x + 2.48015873015873e-05;
+        const double complex _c3t10 = _c3t9*x + 0.0001984126984126984;
+        const double complex _c3t11 = _c3t10*x + 0.001388888888888889;
+        const double complex _c3t12 = _c3t11*x + 0.008333333333333333;
+        const double complex _c3t13 = _c3t12*x + 0.041666666666666664;
+        const double complex _c3t14 = _c3t0 + (1.5619206968586225e-16)*y;
+        const double complex _c3t15 = _c3t1 + _c3t14*y;
+        const double complex _c3t16 = _c3t15*y + _c3t2;
+        const double complex _c3t17 = _c3t16*y + _c3t3;
+        const double complex _c3t18 = _c3t17*y + _c3t4;
+        const double complex _c3t19 = _c3t18*y + _c3t5;
+        const double complex _c3t20 = _c3t19*y + _c3t6;
+        const double complex _c3t21 = _c3t20*y + _c3t7;
+        const double complex _c3t22 = _c3t21*y + _c3t8;
+        const double complex _c3t23 = _c3t22*y + _c3t9;
+        const double complex _c3t24 = _c3t10 + _c3t23*y;
+        const double complex _c3t25 = _c3t11 + _c3t24*y;
+        const double complex _c3t26 = _c3t12 + _c3t25*y;
+        const double complex _c3t27 = _c3t13 + _c3t26*y;
+        f = _c3t13*x + _c3t27*y + w*(_c3t27 + w*(_c3t26 + w*(_c3t25 + w*(_c3t24 + w*(_c3t23 + w*(_c3t22 + w*(_c3t21 + w*(_c3t20 + w*(_c3t19 + w*(_c3t18 + w*(_c3t17 + w*(_c3t16 + w*(_c3t15 + w*(_c3t14 + (1.5619206968586225e-16)*w)))))))))))))) + 0.16666666666666666;
+    } else {
+        f = simlie_phi_divided2_wide_c(x, y, w);
     }
     return f;
 }
