@@ -5,6 +5,8 @@ sample times; the ratio simlie / scipy is printed (< 1: simlie faster).  Each fi
 best of ``--repeat`` runs after one untimed warm-up run (first calls pay for imports, page
 faults of fresh memory and caches); fits of m >= 10^5 are timed once, without warm-up, to
 keep the run within a few minutes.  The "c2" iteration count is printed beside its fit.
+Method "c2/C" is "c2" with the C backend (``simlie.backend.set_backend("c")``: the
+Jacobian and curvature kernels, and SIM(3) log and exp, in C; skipped without a compiler).
 The machine's load average is printed first: figures taken under load are not comparable.
 
     python benchmarks/bench_interpolate.py [--sizes 1000 10000 100000] [--samples 1000000]
@@ -25,6 +27,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, RotationSpline
 
 import simlie
+from simlie import backend
 from simlie.interpolate import SimSpline
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -67,7 +70,7 @@ def main() -> None:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     ap.add_argument("--samples", type=int, default=1_000_000)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", nargs="+", default=["c2", "paper"])
+    ap.add_argument("--methods", nargs="+", default=["c2", "c2/C", "paper"])
     ap.add_argument("--save", action="store_true", help="write benchmarks/results/interpolate.json")
     args = ap.parse_args()
     info = machine()
@@ -88,14 +91,21 @@ def main() -> None:
         fit_rep = args.repeat if m < 100_000 else 1
         fit_sc = fit_time(functools.partial(RotationSpline, t, rots), fit_rep)
         ev_sc = best(functools.partial(RotationSpline(t, rots), at), args.repeat)
-        for method in args.methods:
+        for label in args.methods:
+            method, _, engine = label.partition("/")
+            try:
+                backend.set_backend("c" if engine == "C" else "numpy")
+            except backend.BackendUnavailableError as exc:
+                print(f"{m:>7} {label:>9} skipped: {exc}")
+                continue
             fit = fit_time(functools.partial(SimSpline, keys, t, method=method), fit_rep)
             s = SimSpline(keys, t, method=method)
             ev = best(functools.partial(s, at), args.repeat)
-            print(f"{m:>7} {method:>9} {s.iterations:>4} {fit:>10.3f}s {fit_sc:>9.3f}s "
+            backend.set_backend("numpy")
+            print(f"{m:>7} {label:>9} {s.iterations:>4} {fit:>10.3f}s {fit_sc:>9.3f}s "
                   f"{fit / fit_sc:>6.2f} {ev:>11.3f}s {ev_sc:>10.3f}s "
                   f"{ev / ev_sc:>6.2f}")  # fmt: skip
-            rows.append({"m": m, "method": method, "iterations": s.iterations, "fit_s": fit,
+            rows.append({"m": m, "method": label, "iterations": s.iterations, "fit_s": fit,
                          "fit_scipy_s": fit_sc, "eval_s": ev, "eval_scipy_s": ev_sc})  # fmt: skip
     if args.save:
         info["load_average_end"] = machine()["load_average"]
