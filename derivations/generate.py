@@ -99,13 +99,7 @@ def used_after_steps(kernel: K.Kernel) -> dict[int, set[sp.Basic]]:
     for out in kernel.outputs:
         used[len(kernel.steps)] |= out.free_symbols
     for i in range(len(kernel.steps) - 1, -1, -1):
-        step = kernel.steps[i]
-        exprs = (
-            [step.cond, *step.then_exprs, *step.else_exprs]
-            if isinstance(step, K.Branch)
-            else [step[1]]
-        )
-        used[i] = used[i + 1].union(*(e.free_symbols for e in exprs))
+        used[i] = used[i + 1].union(*(e.free_symbols for e in K.step_expressions(kernel.steps[i])))
     return used
 
 

@@ -341,12 +341,12 @@ def render_kernels() -> tuple[str, str, str]:
     for kernel in kernels.values():
         constants.update(kernel.constants)
     consts = "".join(
-        f"/* derived in derivations.kernel_series */\nstatic const double {n} = {v!r};\n"
-        for n, v in sorted(constants.items())
-    )
-    consts += "".join(
-        f"/* derived in derivations.jacobians */\nstatic const double {n} = {v!r};\n"
-        for n, v in sorted(jacobian_constants.items())
+        f"/* derived in {source} */\nstatic const double {n} = {v!r};\n"
+        for source, table in (
+            ("derivations.kernel_series", constants),
+            ("derivations.jacobians", jacobian_constants),
+        )
+        for n, v in sorted(table.items())
     )
     return consts, "\n".join([*helpers, *scalars, *main, jacobian_functions]), decls
 

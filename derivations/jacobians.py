@@ -866,11 +866,7 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     parts = terms.parts()
 
     def used(kernel_steps: list, outputs: list) -> tuple[sp.Symbol, ...]:
-        exprs = [*outputs]
-        for st in kernel_steps:
-            exprs += (
-                [st.cond, *st.then_exprs, *st.else_exprs] if isinstance(st, K.Branch) else [st[1]]
-            )
+        exprs = [*outputs, *(e for st in kernel_steps for e in K.step_expressions(st))]
         free = set().union(*(sp.sympify(x).free_symbols for x in exprs))
         return tuple(q for q in parts if q in free)
 

@@ -76,6 +76,14 @@ class Branch:
 Step = tuple[sp.Symbol, sp.Expr] | Branch
 
 
+def step_expressions(step: Step) -> list[sp.Basic]:
+    """The expressions a step reads: an assignment's right side, a branch's condition and
+    both sides."""
+    if isinstance(step, Branch):
+        return [step.cond, *step.then_exprs, *step.else_exprs]
+    return [step[1]]
+
+
 @dataclass(frozen=True)
 class Kernel:
     """A generated function: ``name(*inputs) -> outputs``."""

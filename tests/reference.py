@@ -33,6 +33,8 @@ it against ``mp.logm`` where ``mp.logm`` is reliable.
 from __future__ import annotations
 
 import math
+import os
+import shutil
 from collections import defaultdict
 from dataclasses import dataclass
 from typing import Any
@@ -42,6 +44,8 @@ import numpy as np
 
 DPS = 50
 EPS = 2.0**-52
+#: A C compiler for the C backend is on PATH (as simlie.backend looks for one).
+HAS_CC = any(shutil.which(c) for c in (os.environ.get("CC") or "cc", "gcc", "clang"))
 VERIFY_TOL = mp.mpf(10) ** -40
 # Absolute allowance added to every "4 ulps" bound: where the true value of an
 # entry is subnormal its float64 spacing is 2^-1074, not 2^-52 |x|, so no float64

@@ -19,13 +19,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from reference import EPS, UNDERFLOW, strict_call
+from reference import EPS, HAS_CC, UNDERFLOW, strict_call
 from strategies import group_matrix, hat_np
 
 import simlie
 import simlie.backend as backend
-
-HAS_CC = any(shutil.which(c) for c in (os.environ.get("CC") or "cc", "gcc", "clang"))
 
 
 @pytest.fixture(scope="module")

@@ -414,3 +414,37 @@ def test_far_extrapolation_to_zero_scale_raises_like_exp() -> None:
     assert s(2.0)[0, 0] == pytest.approx(np.exp(-2.0), rel=1e-15)
     with pytest.raises(simlie.ResultOverflowError, match="underflows"):
         s(800.0)
+
+
+@pytest.mark.parametrize("k", [1, 3])
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 33])
+def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
+    """The c2 fit's block eliminations against a dense solve of the same block-tridiagonal
+    system (blocks near 4 I, like the fit's), to rounding relative to the solution."""
+    from simlie.interpolate import _block_cr_factor, _block_cr_solve
+
+    rng = np.random.default_rng(10 * k + n)
+    lower, upper = rng.normal(size=(2, n, k, k))
+    diag = 4 * np.eye(k) + rng.normal(size=(n, k, k))
+    rhs = rng.normal(size=(n, k))
+    dense = np.zeros((n * k, n * k))
+    for i in range(n):
+        dense[i * k : i * k + k, i * k : i * k + k] = diag[i]
+        if i > 0:
+            dense[i * k : i * k + k, i * k - k : i * k] = lower[i]
+        if i < n - 1:
+            dense[i * k : i * k + k, i * k + k : i * k + 2 * k] = upper[i]
+    want = np.linalg.solve(dense, rhs.reshape(-1)).reshape(n, k)
+    got = _block_cr_solve(_block_cr_factor(lower, diag, upper), rhs)
+    cond = np.linalg.cond(dense)
+    assert np.abs(got - want).max() <= 16 * EPS * cond * np.abs(want).max()
+
+
+def test_block_cyclic_reduction_names_a_singular_block() -> None:
+    from simlie.interpolate import _block_cr_factor
+
+    diag = np.tile(np.eye(3), (4, 1, 1))
+    diag[1] = 0.0  # an odd row: eliminated at the first level
+    zeros = np.zeros((4, 3, 3))
+    with pytest.raises(simlie.SimlieError, match="singular in its elimination"):
+        _block_cr_factor(zeros, diag, zeros)

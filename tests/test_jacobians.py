@@ -22,13 +22,12 @@ once per point.
 from __future__ import annotations
 
 import functools
-import os
-import shutil
 from collections.abc import Iterator
 
 import mpmath as mp
 import numpy as np
 import pytest
+from reference import HAS_CC
 
 import simlie.backend as backend
 from simlie._generated.sim3 import PHI_SERIES_RADIUS, PSI_SERIES_RADIUS
@@ -42,7 +41,6 @@ from simlie.interpolate import _Curvature, _curvature, right_jacobian, right_jac
 
 EPS = 2.0**-52
 BOUND = 4.0
-HAS_CC = any(shutil.which(c) for c in (os.environ.get("CC") or "cc", "gcc", "clang"))
 
 
 @pytest.fixture(scope="module")
