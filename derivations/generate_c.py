@@ -50,6 +50,7 @@ JACOBIAN_KERNELS = (
     "sim3_curvature_coefficients",
     "sim3_right_jacobian_curvature",
     "sim3_curvature_rotation",
+    "sim3_curvature_fit_coefficients",
     "sim3_curvature_translation_affine",
 )
 

@@ -133,53 +133,64 @@ def _divided_polynomial(order: int, x: sp.Expr, y: sp.Expr, horner: bool = True)
 # --- series order and switch radius ------------------------------------------------------
 
 
-def _pair_families() -> tuple[Callable[[mp.mpf, mp.mpf], tuple[mp.mpc, mp.mpc]], ...]:
-    """The (x, y) pairs the kernels evaluate, as functions of (lam, theta)."""
-    j = mp.mpc(0, 1)
-    return (
-        lambda lm, th: (-lm, mp.mpc(0)),
-        lambda lm, th: (-lm - j * th, mp.mpc(0)),
-        lambda lm, th: (-lm + 0 * j, -j * th),
-        lambda lm, th: (-lm - j * th, -j * th),
-        lambda lm, th: (-lm - j * th, j * th),
-    )
+def _pairs_np(lam: np.ndarray, th: np.ndarray) -> np.ndarray:
+    """(2, F, n) complex: the (x, y) pairs the kernels evaluate at the given (lam, theta)
+    arrays: the J_r coefficients (a_s, 0), (a_s, d_t), and the curvature's (a_s, a_t) and
+    (o_s, o_t) (o_s = lam + i s theta, the eigenvalues of Omega; the grid of _pairs_at
+    takes lam of both signs, so these are the (a_s, a_t) pairs too)."""
+    zero = 0 * lam + 0j
+    a0, ap, dp = -lam + 0j, -lam - 1j * th, -1j * th + 0 * lam
+    o0, op, om = lam + 0j, lam + 1j * th, lam - 1j * th
+    pairs = [(a0, zero), (ap, zero), (a0, dp), (ap, dp), (ap, -dp)]
+    pairs += [(o0, o0), (o0, op), (op, op), (op, om)]
+    return np.moveaxis(np.array(pairs), 1, 0)
 
 
 def _dd_mp(x: mp.mpc, y: mp.mpc) -> mp.mpc:
+    """phi[x, y] to the working precision (coincident points included): with |b| >= |s|
+    the larger and smaller point, the series sum_k h_k(x, y)/(k+2)! for |b| < 1/8, else
+    (e^s phi(b - s) - phi(s))/b (singular only at b = 0; loses under 2 digits for
+    |b| >= 1/8)."""
+
     def ph(v: mp.mpc) -> mp.mpc:
         return mp.mpf(1) if v == 0 else mp.expm1(v) / v
 
-    if abs(x - y) < mp.mpf(10) ** -20:
-        return mp.diff(ph, x) if x != 0 else mp.mpf(1) / 2
-    return (ph(x) - ph(y)) / (x - y)
-
-
-def _pairs_at(r: mp.mpf) -> list[tuple[mp.mpc, mp.mpc]]:
-    """Pairs of every family with max(|x|, |y|) = r, on a grid of directions."""
-    out = []
-    for fam in _pair_families():
-        for k in range(25):
-            a = mp.pi * (k + mp.mpf(1) / 2) / 25
-            for lm, th in ((r * mp.cos(a), r * mp.sin(a)), (r * mp.cos(a), r)):
-                if lm * lm + th * th < r * r / 4:
-                    continue
-                x, y = fam(lm, th)
-                scale = r / max(abs(x), abs(y))
-                out.append((x * scale, y * scale) if scale != 1 else (x, y))
-    return out
-
-
-def _kappa(x: mp.mpc, y: mp.mpc) -> mp.mpf:
-    """Cancellation of (e^s phi(b - s) - phi(s))/b with |b| >= |s|: terms / result."""
     b, s = (x, y) if abs(x) >= abs(y) else (y, x)
-    ph = mp.expm1(b - s) / (b - s) if b != s else mp.mpf(1)
-    terms = abs(mp.exp(s) * ph) + abs(mp.expm1(s) / s if s != 0 else 1)
-    return terms / abs(b * _dd_mp(x, y))
+    if abs(b) >= mp.mpf(1) / 8:
+        return (mp.exp(s) * ph(b - s) - ph(s)) / b
+    total, k, h1, h2, fact = mp.mpf(1) / 2, 0, mp.mpf(1), mp.mpf(1), mp.mpf(2)
+    tiny = mp.mpf(10) ** (-mp.mp.dps - 5)
+    while True:
+        k += 1
+        h1 = x * h1
+        h2 = h1 + y * h2
+        fact *= k + 2
+        total += h2 / fact
+        if (k + 1) * abs(b) ** k / fact < abs(total) * tiny:
+            return total
+
+
+def _pairs_at(r: float) -> np.ndarray:
+    """(2, N) pairs of every family with max(|x|, |y|) = r, on a grid of directions."""
+    a = np.pi * (np.arange(25) + 0.5) / 25
+    lam = np.concatenate([r * np.cos(a), r * np.cos(a)])
+    th = np.concatenate([r * np.sin(a), np.full(25, r)])
+    pts = _pairs_np(lam, th).reshape(2, -1)
+    return pts * (r / np.abs(pts).max(axis=0))
+
+
+def _kappa_np(pts: np.ndarray) -> np.ndarray:
+    """Cancellation of (e^s phi(b - s) - phi(s))/b with |b| >= |s|: terms / result
+    (float64 series, ample for a ratio; the points have |.| <= 2)."""
+    order = np.argsort(-np.abs(pts), axis=0, kind="stable")
+    b, sm = np.take_along_axis(pts, order, axis=0)
+    terms = np.abs(np.exp(sm) * _h_series_np((b - sm)[None], 80, 1))
+    terms += np.abs(_h_series_np(sm[None], 80, 1))
+    return terms / np.abs(b * _h_series_np(pts, 80, 2))
 
 
 def _max_kappa(r: mp.mpf) -> mp.mpf:
-    with mp.workdps(40):
-        return max(_kappa(x, y) for x, y in _pairs_at(r))
+    return mp.mpf(float(_kappa_np(_pairs_at(float(r))).max()))
 
 
 def _remainder(order: int, r: mp.mpf) -> mp.mpf:
@@ -209,8 +220,9 @@ def _largest_radius(pred: Callable[[mp.mpf], bool], lo: mp.mpf, hi: mp.mpf) -> m
 
 @functools.cache
 def _min_divided(r: mp.mpf) -> mp.mpf:
-    with mp.workdps(40):
-        return min(abs(_dd_mp(x, y)) for i in range(1, 13) for x, y in _pairs_at(r * i / 12))
+    """min |phi[x, y]| over the pairs at 12 radii up to r (float64 series)."""
+    values = [np.abs(_h_series_np(_pairs_at(float(r) * i / 12), 80, 2)).min() for i in range(1, 13)]
+    return mp.mpf(float(min(values)))
 
 
 @functools.cache
@@ -439,10 +451,11 @@ _S = (-1, 0, 1)
 
 
 def _triple_families() -> list[tuple[str, int, int, int]]:
-    """The triples the curvature kernel evaluates: ("add", s, t, r) is (a_s, d_t, d_r),
-    ("aad", s, t, r) is (a_s, a_t, d_r); conjugates (-s, -t, -r) left out."""
+    """The triples the curvature kernels evaluate: ("add", s, t, r) is (a_s, d_t, d_r),
+    ("aad", s, t, r) is (a_s, a_t, d_r), ("ooo", s, t, r) is (o_s, o_t, o_r) (the fit's
+    translation kernel); conjugates (-s, -t, -r) left out."""
     out = []
-    for kind in ("add", "aad"):
+    for kind in ("add", "aad", "ooo"):
         for s in _S:
             for t in _S:
                 for r in _S:
@@ -457,6 +470,10 @@ def _triples_np(lam: np.ndarray, th: np.ndarray) -> np.ndarray:
     for kind, s, t, r in _triple_families():
         a = lambda k: -lam - 1j * k * th  # noqa: E731
         d = lambda k: -1j * k * th + 0 * lam  # noqa: E731
+        o = lambda k: lam + 1j * k * th  # noqa: E731
+        if kind == "ooo":
+            pts.append((o(s), o(t), o(r)))
+            continue
         first, second = a(s), (d(t) if kind == "add" else a(t))
         pts.append((first, second, d(r)))
     return np.moveaxis(np.array(pts), 1, 0)
@@ -669,8 +686,12 @@ class _Coefficients:
         self.parts: dict[tuple, tuple] = {}
 
     def point(self, kind: str, s: int) -> sp.Expr:
+        """a_s = -lam - i s theta, d_s = -i s theta (of -ad), o_s = lam + i s theta (of
+        Omega = lam I + [w])."""
         if kind == "d" and s == 0:
             return self.zero
+        if kind == "o":
+            return self.lam + sp.I * s * self.th
         return (-self.lam if kind == "a" else 0) - sp.I * s * self.th
 
     def get(self, key: tuple) -> tuple:
@@ -836,15 +857,90 @@ def _rotation_real_form(terms: _CurvatureTerms) -> tuple[list, list[sp.Expr]]:
     return steps, list(out)
 
 
+# --- the fit's translation part, from the 4x4 representation ----------------------------
+#
+# exp(xi) = [[M, F u], [0, 1]] with Omega = lam I + [w], M = exp(Omega) and F = phi(Omega)
+# (= V).  Along p(t) the body velocity's u part is eta_u = M^-1 (F' u + F u'), so
+#
+#   eta_u' = -Omega_eta eta_u + M^-1 (F'' u + 2 F' u' + F u''),
+#
+# Omega_eta = M^-1 M' = eta_lam I + [eta_w] (the body velocity's rotation part).  With
+# E = Omega' = lam' I + [w'], F' = D phi(Omega)[E] and F'' = D^2 phi(Omega)[E, E] +
+# D phi(Omega)[Omega'']; the terms in p'' make up J_r p'', so N_u, the u part of
+# (D J_r(p)[p']) p', is
+#
+#   N_u = -Omega_eta eta_u + 2 M^-1 (K u + D u'),
+#   D = D phi(Omega)[E] = sum phi[o_s, o_t] P_s E P_t,
+#   K = D^2 phi(Omega)[E, E] / 2 = sum phi[o_s, o_t, o_r] P_s E P_t E P_r
+#
+# (Daleckii-Krein in the eigenbasis of Omega, eigenvalues o_s = lam + i s theta, projectors
+# P_s as above).  As eta_u = J_uu u' + M^-1 D u (J_uu = M^-1 F = sum phi(-o_s) P_s), N_u is
+# affine in u':
+#
+#   N_u = L u' + n_0,   L = 2 M^-1 D - Omega_eta J_uu,   n_0 = 2 M^-1 K u - Omega_eta M^-1 D u.
+#
+# The divided differences are at the three points o_s: 4 pairs and 6 triples up to
+# conjugation, against the 33 at the six eigenvalues of -ad that the contraction uses.
+# Checked against the contraction (jacobian-curvature-split, 50 digits).
+
+
+def _translation_affine(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[list, list, tuple]:
+    """Steps, the outputs (L row major, then n_0) and the body-velocity inputs of the
+    fit's translation kernel (see above); its coefficients go to ``coef``."""
+    steps, vecs = terms.start()
+    e, n = terms.e, sp.Matrix(K._syms("n0:3"))
+    b = K._syms("b3:7")
+    ex, ct, st = sp.symbols("exp_mlam cos_theta sin_theta", real=True)
+    steps += [(ex, sp.exp(-terms.lam)), (ct, sp.cos(terms.th)), (st, sp.sin(terms.th))]
+    big_e = ("E", e[6] * sp.eye(3) + hat3(e[3:6]))
+    pairs = lambda s, t: (("o", s), ("o", t))  # noqa: E731
+    triples = lambda s, t, r: (("o", s), ("o", t), ("o", r))  # noqa: E731
+    vec_u = ("u", sp.Matrix(terms.u))
+    d_cols = [
+        _chain(coef, vecs, pairs, (big_e,), (f"x{j}", sp.Matrix([int(i == j) for i in range(3)])))
+        for j in range(3)
+    ]
+    d_mat = sp.Matrix.hstack(*d_cols)
+    k_u = _chain(coef, vecs, triples, (big_e, big_e), vec_u)
+    d_u = _chain(coef, vecs, pairs, (big_e,), vec_u)
+    steps += vecs.steps
+    axis = tuple(n)
+    m_inv = K._spectral_matrix(ex, ex * ct, -ex * st, axis)
+    phi_a0 = sp.Symbol("phi_a0", real=True)
+    phi_re, phi_im = sp.symbols("phi_ap_re phi_ap_im", real=True)
+    j_uu = K._spectral_matrix(phi_a0, phi_re, phi_im, axis)
+    omega_eta = b[3] * sp.eye(3) + hat3(b[:3])
+    l_mat = 2 * m_inv * d_mat - omega_eta * j_uu
+    n_0 = 2 * m_inv * k_u - omega_eta * (m_inv * d_u)
+    return steps, [*l_mat, *n_0], b
+
+
+def _fit_coefficient_steps(coef: _Coefficients, lam: sp.Symbol, th: sp.Symbol) -> list:
+    """phi(-lam) and phi(-lam - i theta) (for J_uu), then the divided differences."""
+    phi_a0 = sp.Symbol("phi_a0", real=True)
+    phi_ap = sp.Symbol("phi_ap")
+    phi_re, phi_im = sp.symbols("phi_ap_re phi_ap_im", real=True)
+    return [
+        (phi_a0, K.phi(-lam)),
+        (phi_ap, K.phi(-lam - sp.I * th)),
+        (phi_re, sp.re(phi_ap)),
+        (phi_im, sp.im(phi_ap)),
+        *coef.steps,
+    ]
+
+
 @functools.cache
 def curvature_kernels() -> tuple[K.Kernel, ...]:
-    """(coefficients, contraction, rotation part, translation part affine in u').
+    """(coefficients, contraction, rotation part, fit coefficients, translation part affine
+    in u').
 
     The divided differences N needs depend on (lam, theta) only: one kernel, computed once
     per chart point.  The contraction with the axis, u and eta is another (called for each
-    eta).  The last two split N for the "c2" fit: ``N_w`` depends on w' only, and ``N_u`` is
-    affine in u', ``N_u = L u' + n_0`` with L (3x3) and n_0 functions of (xi, w', lam'), so
-    the translation velocities solve a linear system once the rotation ones are known.
+    eta).  The last three split N for the "c2" fit: ``N_w`` depends on w' only, and ``N_u``
+    is affine in u', ``N_u = L u' + n_0`` with L (3x3) and n_0 functions of xi, (w', lam')
+    and the body velocity's (w, lam) part, so the translation velocities solve a linear
+    system once the rotation ones are known; their coefficients (fewer: the translation
+    part comes from the 4x4 representation, above) are a kernel of their own.
     """
     terms = _CurvatureTerms()
     u, w, th, e = terms.u, terms.w, terms.th, terms.e
@@ -854,21 +950,25 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     mid = terms.w_part(vecs)
     steps += vecs.steps
     rot_steps, rot = _rotation_real_form(terms)
-    aff_steps, aff_vecs = terms.start()
-    columns = []
-    for j in range(3):
-        unit = sp.Matrix([int(i == j) for i in range(3)])
-        columns.append(terms.u_linear(aff_vecs, (f"x{j}", unit), (f"X{j}", -hat3(unit))))
-    rest = terms.u_rest(aff_vecs)
-    aff_steps += aff_vecs.steps
-    # Every key is in terms.coef now: the coefficient kernel computes them all; each kernel
-    # below takes those its steps use (named as the coefficient kernel's outputs).
+    # Every key is in terms.coef now: the coefficient kernel computes them all; the
+    # contraction takes those its steps use (named as the coefficient kernel's outputs).
     parts = terms.parts()
 
-    def used(kernel_steps: list, outputs: list) -> tuple[sp.Symbol, ...]:
+    def used(kernel_steps: list, outputs: list, among: tuple) -> tuple[sp.Symbol, ...]:
         exprs = [*outputs, *(e for st in kernel_steps for e in K.step_expressions(st))]
         free = set().union(*(sp.sympify(x).free_symbols for x in exprs))
-        return tuple(q for q in parts if q in free)
+        return tuple(q for q in among if q in free)
+
+    # The fit's coefficients: the rotation kernel's, then the translation kernel's.
+    fit = _Coefficients(terms.lam, th)
+    rot_used = set(used(rot_steps, rot, parts))
+    for key, pair in terms.coef.parts.items():
+        if set(pair) & rot_used:
+            fit.get(key)
+    aff_steps, aff, body = _translation_affine(terms, fit)
+    fit_steps = _fit_coefficient_steps(fit, terms.lam, th)
+    phis = (fit_steps[0][0], fit_steps[2][0], fit_steps[3][0])
+    fit_parts = (*phis, *(p for pair in fit.parts.values() for p in pair))
 
     coefficients = K.Kernel(
         name="sim3_curvature_coefficients",
@@ -879,17 +979,15 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         outputs=parts,
         output_names=tuple(p.name for p in parts),
     )
-    from_coefficients = (
-        "from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike)"
-    )
+    from_coefficients = "from the outputs of {}(theta, lam) that it uses (named alike)"
     contraction = K.Kernel(
         name="sim3_right_jacobian_curvature",
         summary=(
             "(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, "
-            f"{from_coefficients}."
+            f"{from_coefficients.format('sim3_curvature_coefficients')}."
         ),
         source="derivations.jacobians.curvature_kernels (second divided differences)",
-        inputs=(*u, *w, th, *used(steps, [*top, *mid]), *e),
+        inputs=(*u, *w, th, *used(steps, [*top, *mid], parts), *e),
         steps=tuple(steps),
         outputs=tuple(sp.re(v) for v in [*top, *mid]),
         output_names=("n0", "n1", "n2", "n3", "n4", "n5"),
@@ -898,36 +996,41 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         name="sim3_curvature_rotation",
         summary=(
             "The w components of (D J_r(xi)[eta]) eta (they depend on w' only), "
-            f"{from_coefficients}."
+            f"{from_coefficients.format('sim3_curvature_fit_coefficients')}."
         ),
         source="derivations.jacobians.curvature_kernels (the D-D terms, real form)",
-        inputs=(*w, th, *used(rot_steps, rot), *e[3:6]),
+        inputs=(*w, th, *used(rot_steps, rot, fit_parts), *e[3:6]),
         steps=tuple(rot_steps),
         outputs=tuple(rot),
         output_names=("n3", "n4", "n5"),
+    )
+    fit_coefficients = K.Kernel(
+        name="sim3_curvature_fit_coefficients",
+        summary=(
+            "phi(-lam), phi(-lam - i theta) and the divided differences of phi that the "
+            "rotation and translation-affine kernels need (re, im)."
+        ),
+        source="derivations.jacobians.curvature_kernels (the fit's split)",
+        inputs=(th, terms.lam),
+        steps=tuple(fit_steps),
+        outputs=fit_parts,
+        output_names=tuple(p.name for p in fit_parts),
     )
     affine = K.Kernel(
         name="sim3_curvature_translation_affine",
         summary=(
             "L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of "
-            f"(D J_r(xi)[eta]) eta, eta = (u', w', lam'), {from_coefficients}."
+            "(D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part "
+            "of the body velocity J_r(xi) eta, "
+            f"{from_coefficients.format('sim3_curvature_fit_coefficients')}."
         ),
-        source="derivations.jacobians.curvature_kernels (the u'-linear terms at unit u')",
-        inputs=(
-            *u,
-            *w,
-            th,
-            *used(aff_steps, [*columns[0], *columns[1], *columns[2], *rest]),
-            *e[3:7],
-        ),
+        source="derivations.jacobians.curvature_kernels (from the 4x4 representation)",
+        inputs=(*u, *w, th, terms.lam, *used(aff_steps, aff, fit_parts), *e[3:7], *body),
         steps=tuple(aff_steps),
-        outputs=(
-            *(sp.re(columns[j][i]) for i in range(3) for j in range(3)),
-            *(sp.re(v) for v in rest),
-        ),
+        outputs=tuple(sp.re(v) for v in aff),
         output_names=(*(f"l{i}{j}" for i in range(3) for j in range(3)), "m0", "m1", "m2"),
     )
-    return coefficients, contraction, rotation, affine
+    return coefficients, contraction, rotation, fit_coefficients, affine
 
 
 @functools.cache
@@ -1197,9 +1300,10 @@ def series_curvature_mp(xi: list, eta: list, terms: int = 150) -> list:
 CURVATURE_ETA = (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)
 
 
-def _curvature_coefficients_mp(xi: list) -> tuple[mp.mpf, dict]:
-    """theta and the coefficient kernel's outputs by symbol, in mpmath."""
-    kc = curvature_kernels()[0]
+def _curvature_coefficients_mp(xi: list, which: int = 0) -> tuple[mp.mpf, dict]:
+    """theta and a coefficient kernel's outputs by symbol, in mpmath (which: 0 the
+    contraction's, 3 the fit's)."""
+    kc = curvature_kernels()[which]
     th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
     values = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
     return th, dict(zip(kc.outputs, values, strict=True))
@@ -1251,18 +1355,24 @@ def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
 
 def _check_curvature_split() -> tuple[str, dict[str, str]]:
     """The rotation and affine kernels reproduce the contraction (50 digits): N_w from w'
-    alone, N_u = L u' + n_0; the text and the LaTeX of the split."""
-    _, kn, kr, ka = curvature_kernels()
+    alone, N_u = L u' + n_0 (L, n_0 from the 4x4 representation, given the body velocity's
+    rotation part from the series J_r); the text and the LaTeX of the split."""
+    _, kn, kr, _, ka = curvature_kernels()
     worst = mp.mpf(0)
     with mp.workdps(50):
         etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
-        for vals in CHECK_POINTS:
+        for vals in (*CHECK_POINTS, *_near_switch_points()):
             xi = [mp.mpf(v) for v in vals]
             th, coefs = _curvature_coefficients_mp(xi)
+            _, fit = _curvature_coefficients_mp(xi, 3)
+            jac = series_jacobian_mp(xi)
             for eta in etas:
                 full = _run_curvature_mp(kn, xi[:6], th, coefs, eta)
-                rot = _run_curvature_mp(kr, xi[3:6], th, coefs, eta[3:6])
-                aff = _run_curvature_mp(ka, xi[:6], th, coefs, eta[3:7])
+                rot = _run_curvature_mp(kr, xi[3:6], th, fit, eta[3:6])
+                body = list(jac * mp.matrix(eta))[3:7]
+                taken = [fit[q] for q in ka.inputs if q in fit]
+                args = [*xi[:6], th, xi[6], *taken, *eta[3:7], *body]
+                aff = [mp.re(v) for v in evaluate_mp(ka, args)]
                 n_u = [
                     sum(aff[3 * i + j] * eta[j] for j in range(3)) + aff[9 + i] for i in range(3)
                 ]
@@ -1270,15 +1380,40 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
                 err = max(abs(a - b) for a, b in zip([*n_u, *rot], full, strict=True))
                 worst = max(worst, err / scale)
     assert worst < mp.mpf(10) ** -40, worst
+    points = len(CHECK_POINTS) + len(_near_switch_points())
     text = (
-        f"N_w(xi, w') and N_u = L(xi, w', lam') u' + n_0(xi, w', lam') == the contraction at "
-        f"{len(CHECK_POINTS)} points, 2 directions: max {mp.nstr(worst, 3)}"
+        f"N_w(xi, w') and N_u = L u' + n_0 (L, n_0 from xi, w', lam' and the body velocity) "
+        f"== the contraction at {points} points, 2 directions: max {mp.nstr(worst, 3)}"
     )
-    lmat, n0, nu = sp.Symbol("L"), sp.Symbol("n_0"), sp.Symbol("N_u")
-    ud = sp.Symbol("u'")
+    nc = {"commutative": False}
+    lmat, n0, nu, ud, u = (sp.Symbol(x, **nc) for x in ("L", "n_0", "N_u", "u'", "u"))
+    m, om, eta_u = sp.Symbol("M", **nc), sp.Symbol(r"\Omega_\eta", **nc), sp.Symbol("eta_u", **nc)
+    dd, kk, jj = sp.Symbol("D", **nc), sp.Symbol("K", **nc), sp.Symbol("J_uu", **nc)
+    s_, t_, r_ = sp.symbols("s t r")
+    o, p_, e_ = sp.Function("o"), sp.Function("P", commutative=False), sp.Symbol("E", **nc)
+    phi_f = sp.Function("phi")
     return text, {
+        "N_u from exp(xi) = [[M, phi(Omega) u], [0, 1]], Omega = lam I + [w]": sp.latex(
+            sp.Eq(nu, -om * eta_u + 2 * m**-1 * (kk * u + dd * ud))
+        ),
+        "D = D phi(Omega)[Omega'], K = D^2 phi(Omega)[Omega', Omega']/2, o_s = lam + i s theta": (
+            sp.latex(sp.Eq(dd, sp.Sum(phi_f(o(s_), o(t_)) * p_(s_) * e_ * p_(t_), (s_, -1, 1))))
+            + r",\quad "
+            + sp.latex(
+                sp.Eq(
+                    kk,
+                    sp.Sum(
+                        phi_f(o(s_), o(t_), o(r_)) * p_(s_) * e_ * p_(t_) * e_ * p_(r_),
+                        (s_, -1, 1),
+                    ),
+                )
+            )
+        ),
         "split": sp.latex(sp.Eq(nu, lmat * ud + n0))
-        + r",\quad L = \partial N_u / \partial u' \text{ (columns at unit } u'\text{)}",
+        + r",\quad "
+        + sp.latex(sp.Eq(lmat, 2 * m**-1 * dd - om * jj))
+        + r",\quad "
+        + sp.latex(sp.Eq(n0, 2 * m**-1 * kk * u - om * m**-1 * dd * u)),
         "max relative difference (50 digits)": sp.latex(sp.Float(worst, 3)),
     }
 
@@ -1413,7 +1548,7 @@ def checks() -> list[Check]:
         ),
         Check(
             "jacobian-curvature-split",
-            "N_w from w' alone, N_u affine in u'",
+            "N_w from w' alone, N_u affine in u' (4x4 form)",
             "derived",
             split,
             latex=split_latex,

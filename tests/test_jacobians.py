@@ -216,9 +216,11 @@ def _curvature_ref_cached(xi: tuple[float, ...], eta: tuple[float, ...]) -> list
 
 def _split_curvature(xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
     """(D J_r[eta]) eta from the split kernels the "c2" fit uses: the rotation part from
-    w' alone, the translation part as L u' + n_0 (L, n_0 from (w', lam'))."""
+    w' alone, the translation part as L u' + n_0 (L, n_0 from (w', lam') and the body
+    velocity's (w, lam) part, J_r(xi) eta, as the fit has it)."""
     c = _Curvature(xi[None])
-    l_mat, n_0 = c.translation_affine(eta[None, 3:7])
+    body = right_jacobian(xi) @ eta
+    l_mat, n_0 = c.translation_affine(eta[None, 3:7], body[None, 3:7])
     return np.r_[l_mat[0] @ eta[:3] + n_0[0], c.rotation(eta[None, 3:6])[0], 0.0]
 
 

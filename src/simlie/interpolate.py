@@ -171,86 +171,103 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
 _CURVATURE_CHUNK = 2048
 
 
-def _coefficient_rows(kernel: Callable[..., Any]) -> list[int]:
-    """Which outputs of sim3_curvature_coefficients ``kernel`` takes, in its order (the
-    generated kernels name their coefficient arguments as those outputs)."""
-    names = _kj.SIM3_CURVATURE_COEFFICIENTS_OUTPUTS
+def _coefficient_rows(kernel: Callable[..., Any], source: Callable[..., Any]) -> list[int]:
+    """Which outputs of the coefficient kernel ``source`` ``kernel`` takes, in its order
+    (the generated kernels name their coefficient arguments as those outputs)."""
+    names = getattr(_kj, f"{source.__name__.upper()}_OUTPUTS")
     return [names.index(p) for p in inspect.signature(kernel).parameters if p in names]
 
 
-_CONTRACTION = (
-    _kj.sim3_right_jacobian_curvature,
-    _coefficient_rows(_kj.sim3_right_jacobian_curvature),
-)
-_ROTATION = (_kj.sim3_curvature_rotation, _coefficient_rows(_kj.sim3_curvature_rotation))
-_AFFINE = (
-    _kj.sim3_curvature_translation_affine,
-    _coefficient_rows(_kj.sim3_curvature_translation_affine),
-)
+def _kernel_plan(
+    kernel: Callable[..., Any], source: Callable[..., Any]
+) -> tuple[str, str, list[int]]:
+    """(kernel name, its coefficient kernel's name, the rows it takes); the kernels are
+    looked up by name when called."""
+    return kernel.__name__, source.__name__, _coefficient_rows(kernel, source)
+
+
+_CONTRACTION = _kernel_plan(_kj.sim3_right_jacobian_curvature, _kj.sim3_curvature_coefficients)
+_ROTATION = _kernel_plan(_kj.sim3_curvature_rotation, _kj.sim3_curvature_fit_coefficients)
+_AFFINE = _kernel_plan(_kj.sim3_curvature_translation_affine, _kj.sim3_curvature_fit_coefficients)
 
 
 class _Curvature:
     """``eta -> (D J_r(p)[eta]) eta`` at fixed chart points ``p`` (n, 7), whole or split.
 
-    Closed forms generated in ``derivations/jacobians.py`` (``curvature_kernels``: second
-    divided differences of phi in the spectral basis).  The divided differences depend on
-    ``(theta, lam)`` of ``p`` only, so they are computed once here and reused for every
-    ``eta``.  Besides the whole contraction, :meth:`rotation` gives the w components
-    (which depend on w' only) and :meth:`translation_affine` the ``L, n_0`` of
-    ``N_u = L u' + n_0``: the "c2" fit iterates on the rotation part alone and then solves
-    a linear system for the translation part.
+    Closed forms generated in ``derivations/jacobians.py`` (``curvature_kernels``: divided
+    differences of phi in the spectral basis).  The divided differences depend on
+    ``(theta, lam)`` of ``p`` only, so they are computed once here (per coefficient
+    kernel, when first needed) and reused for every ``eta``.  Besides the whole
+    contraction, :meth:`rotation` gives the w components (which depend on w' only) and
+    :meth:`translation_affine` the ``L, n_0`` of ``N_u = L u' + n_0``: the "c2" fit
+    iterates on the rotation part alone and then solves a linear system for the
+    translation part; these two share a smaller set of coefficients.
     """
 
     def __init__(self, p: FloatArray) -> None:
         flat = np.ascontiguousarray(p.reshape(-1, 7).T)
         theta, _ = norm3(flat[3], flat[4], flat[5])
-        self._count = count = flat.shape[1]
-        coefs: list[FloatArray] = []
-        for sl in self._slices():
-            part = _call(_kj.sim3_curvature_coefficients, [theta[sl], flat[6, sl]])
-            if not coefs:
-                coefs = [np.empty(count) for _ in part]
-            for row, value in zip(coefs, part, strict=True):
-                row[sl] = value
-        self._u, self._w, self._theta, self._coefs = flat[:3], flat[3:6], theta, coefs
+        self._count = flat.shape[1]
+        self._u, self._w, self._lam, self._theta = flat[:3], flat[3:6], flat[6], theta
+        self._coefs: dict[str, list[FloatArray]] = {}
 
     def _slices(self) -> list[slice]:
         return [slice(s, s + _CURVATURE_CHUNK) for s in range(0, self._count, _CURVATURE_CHUNK)]
 
+    def _coefficients(self, source: str) -> list[FloatArray]:
+        """The outputs of the coefficient kernel ``source`` at every chart point."""
+        if source not in self._coefs:
+            fn = getattr(_kj, source)
+            coefs: list[FloatArray] = []
+            for sl in self._slices():
+                part = _call(fn, [self._theta[sl], self._lam[sl]])
+                if not coefs:
+                    coefs = [np.empty(self._count) for _ in part]
+                for row, value in zip(coefs, part, strict=True):
+                    row[sl] = value
+            self._coefs[source] = coefs
+        return self._coefs[source]
+
     def _run(
         self,
-        kernel: tuple[Callable[..., Any], list[int]],
-        point: list[FloatArray],
-        eta: FloatArray,
+        plan: tuple[str, str, list[int]],
+        before: list[FloatArray],
+        after: list[FloatArray],
         size: int,
     ) -> FloatArray:
-        """fn(*point, theta, *its coefficients, *eta's columns) in passes for kernel =
-        (fn, the coefficient rows it takes), eta (n, k); the outputs as rows of a (size, n)
-        array (rows past the outputs stay 0)."""
-        fn, which = kernel
-        e = np.ascontiguousarray(eta.T)
-        rows = [self._coefs[i] for i in which]
+        """fn(*before, *its coefficients, *after) in passes for plan = (fn, its coefficient
+        kernel, the rows it takes), the arguments rows of length n; the outputs as rows of
+        a (size, n) array (rows past the outputs stay 0)."""
+        name, source, which = plan
+        fn = getattr(_kj, name)
+        coefs = self._coefficients(source)
+        rows = [coefs[i] for i in which]
         out = np.zeros((size, self._count))
         for sl in self._slices():
-            args = [*(a[sl] for a in point), self._theta[sl], *(c[sl] for c in rows)]
-            parts = _call(fn, [*args, *(c[sl] for c in e)])
+            args = [*(a[sl] for a in before), *(c[sl] for c in rows), *(a[sl] for a in after)]
+            parts = _call(fn, args)
             for k, part in enumerate(parts):
                 out[k, sl] = part
         return out
 
     def __call__(self, eta: FloatArray) -> FloatArray:
         """(D J_r(p)[eta]) eta for eta (n, 7), shape (n, 7) (the lam component is 0)."""
-        out = self._run(_CONTRACTION, [*self._u, *self._w], eta.reshape(-1, 7), 7)
-        return out.T
+        e = list(np.ascontiguousarray(eta.reshape(-1, 7).T))
+        return self._run(_CONTRACTION, [*self._u, *self._w, self._theta], e, 7).T
 
     def rotation(self, eta_w: FloatArray) -> FloatArray:
         """The w components (n, 3) of (D J_r(p)[eta]) eta, from eta's w part (n, 3)."""
-        return self._run(_ROTATION, [*self._w], eta_w, 3).T
+        e = list(np.ascontiguousarray(eta_w.T))
+        return self._run(_ROTATION, [*self._w, self._theta], e, 3).T
 
-    def translation_affine(self, eta_wl: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def translation_affine(
+        self, eta_wl: FloatArray, body_wl: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
         """``L`` (n, 3, 3) and ``n_0`` (n, 3) with u components ``L u' + n_0``, from
-        eta's ``(w', lam')`` part (n, 4)."""
-        out = self._run(_AFFINE, [*self._u, *self._w], eta_wl, 12)
+        eta's ``(w', lam')`` part (n, 4) and the body velocity ``J_r(p) eta``'s (n, 4)."""
+        before = [*self._u, *self._w, self._theta, self._lam]
+        after = [*np.ascontiguousarray(eta_wl.T), *np.ascontiguousarray(body_wl.T)]
+        out = self._run(_AFFINE, before, after, 12)
         return out[:9].T.reshape(-1, 3, 3), out[9:].T
 
 
@@ -764,7 +781,7 @@ def _c2_translation(
     rhs = rhs0[:, u].copy()
     rhs[1:] -= _mv_rows(lower[1:, u, r], vel_r[:-1])
     rhs[:-1] -= _mv_rows(upper[:-1, u, r], vel_r[1:])
-    l_mat, n_0 = curvature.translation_affine(_mv_rows(jinv[:, r, r], vel_r[1:]))
+    l_mat, n_0 = curvature.translation_affine(_mv_rows(jinv[:, r, r], vel_r[1:]), vel_r[1:])
     d_u = diag[:, u, u].copy()
     d_u[1:stop] += (l_mat @ jinv[:, u, u])[: stop - 1]
     rhs[1:stop] -= (_mv_rows(l_mat @ jinv[:, u, r], vel_r[1:]) + n_0)[: stop - 1]

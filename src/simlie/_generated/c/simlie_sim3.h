@@ -128,13 +128,18 @@ void simlie_sim3_curvature_coefficients_soa(size_t n, const double *in, double *
  *   out: 6 rows (n0, n1, n2, n3, n4, n5) */
 void simlie_sim3_right_jacobian_curvature_soa(size_t n, const double *in, double *out);
 
-/* The w components of (D J_r(xi)[eta]) eta (they depend on w' only), from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike).
+/* The w components of (D J_r(xi)[eta]) eta (they depend on w' only), from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
  *   in:  11 rows (w0, w1, w2, theta, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, e3, e4, e5)
  *   out: 3 rows (n3, n4, n5) */
 void simlie_sim3_curvature_rotation_soa(size_t n, const double *in, double *out);
 
-/* L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike).
- *   in:  69 rows (u0, u1, u2, w0, w1, w2, theta, c_amam_re, c_amam_im, c_ama0_re, c_ama0_im, c_amap_re, c_amap_im, c_a0a0_re, c_a0a0_im, c_amdm_re, c_amdm_im, c_amd0_re, c_amd0_im, c_amdp_re, c_amdp_im, c_a0dm_re, c_a0dm_im, c_a0d0_re, c_a0d0_im, c_amdmdm_re, c_amdmdm_im, c_amdmd0_re, c_amdmd0_im, c_amdmdp_re, c_amdmdp_im, c_amd0d0_re, c_amd0d0_im, c_amd0dp_re, c_amd0dp_im, c_amdpdp_re, c_amdpdp_im, c_a0dmdm_re, c_a0dmdm_im, c_a0dmd0_re, c_a0dmd0_im, c_a0dmdp_re, c_a0dmdp_im, c_a0d0d0_re, c_a0d0d0_im, c_amamdm_re, c_amamdm_im, c_amamd0_re, c_amamd0_im, c_amamdp_re, c_amamdp_im, c_ama0dm_re, c_ama0dm_im, c_ama0d0_re, c_ama0d0_im, c_ama0dp_re, c_ama0dp_im, c_amapdm_re, c_amapdm_im, c_amapd0_re, c_amapd0_im, c_a0a0dm_re, c_a0a0dm_im, c_a0a0d0_re, c_a0a0d0_im, e3, e4, e5, e6)
+/* phi(-lam), phi(-lam - i theta) and the divided differences of phi that the rotation and translation-affine kernels need (re, im).
+ *   in:  2 rows (theta, lam)
+ *   out: 27 rows (phi_a0, phi_ap_re, phi_ap_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_omom_re, c_omom_im, c_omo0_re, c_omo0_im, c_omop_re, c_omop_im, c_o0o0_re, c_o0o0_im, c_omomom_re, c_omomom_im, c_omomo0_re, c_omomo0_im, c_omomop_re, c_omomop_im, c_omo0o0_re, c_omo0o0_im, c_omo0op_re, c_omo0op_im, c_o0o0o0_re, c_o0o0o0_im) */
+void simlie_sim3_curvature_fit_coefficients_soa(size_t n, const double *in, double *out);
+
+/* L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part of the body velocity J_r(xi) eta, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
+ *   in:  39 rows (u0, u1, u2, w0, w1, w2, theta, lam, phi_a0, phi_ap_re, phi_ap_im, c_omom_re, c_omom_im, c_omo0_re, c_omo0_im, c_omop_re, c_omop_im, c_o0o0_re, c_o0o0_im, c_omomom_re, c_omomom_im, c_omomo0_re, c_omomo0_im, c_omomop_re, c_omomop_im, c_omo0o0_re, c_omo0o0_im, c_omo0op_re, c_omo0op_im, c_o0o0o0_re, c_o0o0o0_im, e3, e4, e5, e6, b3, b4, b5, b6)
  *   out: 12 rows (l00, l01, l02, l10, l11, l12, l20, l21, l22, m0, m1, m2) */
 void simlie_sim3_curvature_translation_affine_soa(size_t n, const double *in, double *out);
 
