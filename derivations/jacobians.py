@@ -884,27 +884,143 @@ def _rotation_real_form(terms: _CurvatureTerms) -> tuple[list, list[sp.Expr]]:
 # Checked against the contraction (jacobian-curvature-split, 50 digits).
 
 
+def _d_real_form(coef: _Coefficients, n: tuple, e: tuple) -> sp.Matrix:
+    """D = D phi(Omega)[E] (E = lam' I + [w'], q = w') in real form.
+
+    With |n| = 1, [n] P_t = i t P_t and [q_perp] (q_perp = q - (n.q) n) maps the axis to
+    the plane and the plane to the axis, so of sum phi[o_s, o_t] P_s E P_t only the
+    diagonal terms (lam' I + (n.q) [n]) and the axis-plane terms of [q_perp] remain:
+
+        D = lam' S(phi[o_s, o_s]) + (n.q) (-Im c_pp (I - n n^T) + Re c_pp [n])
+            + n (Re c_0p m + Im c_0p q_perp)^T + (Im c_0p q_perp - Re c_0p m) n^T
+            + Re c_pp (1 - n.n) [q],
+
+    S(f) = f_0 n n^T + Re f_+ (I - n n^T) + Im f_+ [n], m = n x q, c_pp = phi[o_+, o_+],
+    c_0p = phi[o_0, o_+].  At theta = 0 the axis n is 0 (as :func:`K._unit_axis` makes it),
+    all points coincide and the last term gives phi'(lam) [q].  phi[o_+, o_-] does not
+    enter.  Asserted equal to the spectral sum (:func:`_check_real_forms`).
+    """
+    nv, q = sp.Matrix(n), sp.Matrix(e[3:6])
+    c00, _ = coef.get((("o", 0), ("o", 0)))
+    pr, pi = coef.get((("o", 1), ("o", 1)))
+    zr, zi = coef.get((("o", 0), ("o", 1)))
+    nq = nv.dot(q)
+    m, qp = nv.cross(q), q - nq * nv
+    plane = sp.eye(3) - nv * nv.T
+    return (
+        e[6] * K._spectral_matrix(c00, pr, pi, n)
+        + nq * (-pi * plane + pr * hat3(n))
+        + nv * (zr * m + zi * qp).T
+        + (zi * qp - zr * m) * nv.T
+        + pr * (1 - nv.dot(nv)) * hat3(e[3:6])
+    )
+
+
+def _k_structured(coef: _Coefficients, n: tuple, e: tuple, u: tuple) -> sp.Matrix:
+    """K u = sum phi[o_s, o_t, o_r] P_s E P_t E P_r u with only its nonzero blocks.
+
+    Split E = Delta + Q, Delta = lam' I + (n.q) [n] (P_s Delta = e_s P_s, e_s = lam' + i s
+    (n.q)) and Q = [q_perp], which maps the axis to the plane and back (|n| = 1).  Then
+    P_s E P_t is e_s P_s for s = t and P_s Q P_t for {s, t} = {0, +-}, else 0, and
+
+        K u = sum_s c_sss e_s^2 u_s + sum_{{s, r} = {0, +-}} (e_s c_ssr + e_r c_srr) P_s Q u_r
+              + sum_{s, r in +-} c_s0r P_s Q P_0 Q u_r + sum_{t in +-} c_0t0 P_0 Q P_t Q u_0,
+
+    u_s = P_s u; conjugate terms as 2 Re.  phi[o_+, o_+, o_-] does not enter.  At theta = 0
+    (n = 0) every point is lam, the projector sums give c q_lam^2 u, and the last term,
+    zero for |n| = 1, adds the rest of c E^2 u.  Asserted equal to the spectral sum
+    (:func:`_check_real_forms`).
+    """
+    nv, q, uv = sp.Matrix(n), sp.Matrix(e[3:6]), sp.Matrix(u)
+    ql, nq = e[6], nv.dot(q)
+    qp = q - nq * nv
+
+    def p0(y: sp.Matrix) -> sp.Matrix:
+        return nv * nv.dot(y)
+
+    def pp(y: sp.Matrix) -> sp.Matrix:
+        return ((y - p0(y)) - sp.I * nv.cross(y)) / 2
+
+    def pm(y: sp.Matrix) -> sp.Matrix:
+        return ((y - p0(y)) + sp.I * nv.cross(y)) / 2
+
+    def cq(y: sp.Matrix) -> sp.Matrix:
+        return qp.cross(y)
+
+    def c(*idx: int) -> sp.Expr:
+        re_, im_ = coef.get(tuple(("o", i) for i in idx))
+        return re_ + sp.I * im_
+
+    ep = ql + sp.I * nq
+    u0, up = p0(uv), pp(uv)
+    half = c(0, 0, 0) * ql**2 * u0  # the real s = 0 term, halved below with the 2 Re
+    terms = (
+        half / 2
+        + c(1, 1, 1) * ep**2 * up
+        + (ql * c(0, 0, 1) + ep * c(0, 1, 1)) * p0(cq(up))
+        + (ep * c(0, 1, 1) + ql * c(0, 0, 1)) * pp(cq(u0))
+        + c(0, 1, 1) * pp(cq(p0(cq(up))))
+        + c(-1, 0, 1) * pm(cq(p0(cq(up))))
+        + c(0, 0, 1) * p0(cq(pp(cq(u0))))
+    )
+    degenerate = (
+        sp.re(c(1, 1, 1)) * (1 - nv.dot(nv)) * (2 * ql * q.cross(uv) + q.cross(q.cross(uv)))
+    )
+    return 2 * terms.applyfunc(sp.re) + degenerate
+
+
+def _check_real_forms(terms: _CurvatureTerms) -> None:
+    """The forms of D and K u with only their nonzero blocks equal the spectral sums
+    sum phi[o_s, o_t] P_s E P_t and sum phi[o_s, o_t, o_r] P_s E P_t E P_r u, symbolically:
+    at n = e_3 for every (q, lam', u) and coefficient values (both sides are covariant
+    under rotations, so this is every unit n), and at n = 0 with the coefficients of
+    coincident points (theta = 0: every divided difference real and equal)."""
+    coef = _Coefficients(terms.lam, terms.th)
+    n_syms = K._syms("n0:3")
+    vecs = _Vectors(n_syms)
+    big_e = ("E", terms.e[6] * sp.eye(3) + hat3(terms.e[3:6]))
+    pairs = lambda s, t: (("o", s), ("o", t))  # noqa: E731
+    triples = lambda s, t, r: (("o", s), ("o", t), ("o", r))  # noqa: E731
+    cols = [
+        _chain(coef, vecs, pairs, (big_e,), (f"x{j}", sp.Matrix([int(i == j) for i in range(3)])))
+        for j in range(3)
+    ]
+    k_chain = _chain(coef, vecs, triples, (big_e, big_e), ("u", sp.Matrix(terms.u)))
+    forms = (
+        (sp.Matrix.hstack(*cols), _d_real_form(coef, n_syms, terms.e)),
+        (k_chain, _k_structured(coef, n_syms, terms.e, terms.u)),
+    )
+    for axis in ((0, 0, 1), (0, 0, 0)):
+        sub: dict = dict(zip(n_syms, axis, strict=True))
+        if not any(axis):
+            (c0,) = coef.parts[(("o", 0), ("o", 0))][:1]
+            (c1,) = coef.parts[(("o", 0), ("o", 0), ("o", 0))][:1]
+            for key, (re_, im_) in coef.parts.items():
+                sub[re_], sub[im_] = (c0 if len(key) == 2 else c1), 0
+        env = dict(sub)
+        for target, expr in vecs.steps:  # the chain's vectors at this axis
+            env[target] = sp.expand(expr.xreplace(env))
+        for chain, form in forms:
+            diff = chain.xreplace(env) - form.xreplace(sub)
+            assert all(sp.expand(sp.re(sp.expand(x))) == 0 for x in diff), (axis, diff)
+
+
 def _translation_affine(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[list, list, tuple]:
     """Steps, the outputs (L row major, then n_0) and the body-velocity inputs of the
     fit's translation kernel (see above); its coefficients go to ``coef``."""
-    steps, vecs = terms.start()
+    steps, _ = terms.start()
     e, n = terms.e, sp.Matrix(K._syms("n0:3"))
     b = K._syms("b3:7")
     ex, ct, st = sp.symbols("exp_mlam cos_theta sin_theta", real=True)
     steps += [(ex, sp.exp(-terms.lam)), (ct, sp.cos(terms.th)), (st, sp.sin(terms.th))]
-    big_e = ("E", e[6] * sp.eye(3) + hat3(e[3:6]))
-    pairs = lambda s, t: (("o", s), ("o", t))  # noqa: E731
-    triples = lambda s, t, r: (("o", s), ("o", t), ("o", r))  # noqa: E731
-    vec_u = ("u", sp.Matrix(terms.u))
-    d_cols = [
-        _chain(coef, vecs, pairs, (big_e,), (f"x{j}", sp.Matrix([int(i == j) for i in range(3)])))
-        for j in range(3)
-    ]
-    d_mat = sp.Matrix.hstack(*d_cols)
-    k_u = _chain(coef, vecs, triples, (big_e, big_e), vec_u)
-    d_u = _chain(coef, vecs, pairs, (big_e,), vec_u)
-    steps += vecs.steps
     axis = tuple(n)
+    k_syms = sp.symbols("k0:3", real=True)
+    steps += list(zip(k_syms, _k_structured(coef, axis, e, terms.u), strict=True))
+    k_u = sp.Matrix(k_syms)
+    d_syms = sp.symbols("d0:9", real=True)
+    steps += list(zip(d_syms, _d_real_form(coef, axis, e), strict=True))
+    d_mat = sp.Matrix(3, 3, d_syms)
+    d_u = d_mat * sp.Matrix(terms.u)
     m_inv = K._spectral_matrix(ex, ex * ct, -ex * st, axis)
     phi_a0 = sp.Symbol("phi_a0", real=True)
     phi_re, phi_im = sp.symbols("phi_ap_re phi_ap_im", real=True)
@@ -1498,6 +1614,7 @@ def checks() -> list[Check]:
     jacobian, jacobian_latex = _check_against_series()
     velocity, velocity_latex = _check_velocity_against_expm()
     curvature, curvature_latex = _check_curvature_against_series()
+    _check_real_forms(_CurvatureTerms())
     split, split_latex = _check_curvature_split()
     _check_horner_series(b2.order)
     _check_horner_series(LOW_ORDER2)

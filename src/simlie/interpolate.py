@@ -536,19 +536,24 @@ def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
+def _adjugate(d: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Adjugates (3, 3, n) and determinants (n,) of blocks (3, 3, n) (cofactors)."""
+    cof = np.empty_like(d)  # cof[j, i] = cofactor (i, j): the adjugate
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            cof[j, i] = d[i1, j1] * d[i2, j2] - d[i1, j2] * d[i2, j1]
+    return cof, d[0, 0] * cof[0, 0] + d[0, 1] * cof[1, 0] + d[0, 2] * cof[2, 0]
+
+
 def _inv(d: FloatArray) -> FloatArray:
     """Inverses of blocks (k, k, n), k = 1 or 3 (cofactors over the determinant)."""
     k = d.shape[0]
     if k == 1:
         det = d[0, 0]
     elif k == 3:
-        cof = np.empty_like(d)  # cof[j, i] = cofactor (i, j): the adjugate
-        for i in range(3):
-            i1, i2 = (i + 1) % 3, (i + 2) % 3
-            for j in range(3):
-                j1, j2 = (j + 1) % 3, (j + 2) % 3
-                cof[j, i] = d[i1, j1] * d[i2, j2] - d[i1, j2] * d[i2, j1]
-        det = d[0, 0] * cof[0, 0] + d[0, 1] * cof[1, 0] + d[0, 2] * cof[2, 0]
+        cof, det = _adjugate(d)
     else:
         raise NotImplementedError(f"{k} x {k} blocks")
     bad = np.flatnonzero(~(np.abs(det) > 0) | ~np.isfinite(det))
@@ -800,9 +805,11 @@ def _hermite_coefficients(rel: FloatArray, vel: FloatArray, jinv: FloatArray, h:
 
 
 def _inverse_similarity(a: FloatArray) -> FloatArray:
-    """A^-1 for A = [[M, w], [0, 1]] (M^-1 by LU; the log projects onto SIM(3) anyway)."""
+    """A^-1 for A = [[M, w], [0, 1]], (n, 4, 4) (M^-1 by cofactors, entry-major: for
+    M = alpha R, det = alpha^3 > 0 and the cofactors are alpha^2 R, to rounding)."""
     out = np.zeros_like(a)
-    minv = np.linalg.inv(a[..., :3, :3])
+    cof, det = _adjugate(_blocks(a[:, :3, :3]))
+    minv = np.moveaxis(cof / det, -1, 0)
     out[..., :3, :3] = minv
     out[..., :3, 3] = -np.einsum("...ij,...j->...i", minv, a[..., :3, 3])
     out[..., 3, 3] = 1.0

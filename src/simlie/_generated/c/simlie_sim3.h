@@ -135,11 +135,11 @@ void simlie_sim3_curvature_rotation_soa(size_t n, const double *in, double *out)
 
 /* phi(-lam), phi(-lam - i theta) and the divided differences of phi that the rotation and translation-affine kernels need (re, im).
  *   in:  2 rows (theta, lam)
- *   out: 27 rows (phi_a0, phi_ap_re, phi_ap_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_omom_re, c_omom_im, c_omo0_re, c_omo0_im, c_omop_re, c_omop_im, c_o0o0_re, c_o0o0_im, c_omomom_re, c_omomom_im, c_omomo0_re, c_omomo0_im, c_omomop_re, c_omomop_im, c_omo0o0_re, c_omo0o0_im, c_omo0op_re, c_omo0op_im, c_o0o0o0_re, c_o0o0o0_im) */
+ *   out: 23 rows (phi_a0, phi_ap_re, phi_ap_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_o0o0o0_re, c_o0o0o0_im, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_o0o0_im, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im) */
 void simlie_sim3_curvature_fit_coefficients_soa(size_t n, const double *in, double *out);
 
 /* L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part of the body velocity J_r(xi) eta, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
- *   in:  39 rows (u0, u1, u2, w0, w1, w2, theta, lam, phi_a0, phi_ap_re, phi_ap_im, c_omom_re, c_omom_im, c_omo0_re, c_omo0_im, c_omop_re, c_omop_im, c_o0o0_re, c_o0o0_im, c_omomom_re, c_omomom_im, c_omomo0_re, c_omomo0_im, c_omomop_re, c_omomop_im, c_omo0o0_re, c_omo0o0_im, c_omo0op_re, c_omo0op_im, c_o0o0o0_re, c_o0o0o0_im, e3, e4, e5, e6, b3, b4, b5, b6)
+ *   in:  33 rows (u0, u1, u2, w0, w1, w2, theta, lam, phi_a0, phi_ap_re, phi_ap_im, c_o0o0o0_re, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im, e3, e4, e5, e6, b3, b4, b5, b6)
  *   out: 12 rows (l00, l01, l02, l10, l11, l12, l20, l21, l22, m0, m1, m2) */
 void simlie_sim3_curvature_translation_affine_soa(size_t n, const double *in, double *out);
 
