@@ -1513,13 +1513,20 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
             sp.Eq(nu, -om * eta_u + 2 * m**-1 * (kk * u + dd * ud))
         ),
         "D = D phi(Omega)[Omega'], K = D^2 phi(Omega)[Omega', Omega']/2, o_s = lam + i s theta": (
-            sp.latex(sp.Eq(dd, sp.Sum(phi_f(o(s_), o(t_)) * p_(s_) * e_ * p_(t_), (s_, -1, 1))))
+            sp.latex(
+                sp.Eq(
+                    dd,
+                    sp.Sum(phi_f(o(s_), o(t_)) * p_(s_) * e_ * p_(t_), (t_, -1, 1), (s_, -1, 1)),
+                )
+            )
             + r",\quad "
             + sp.latex(
                 sp.Eq(
                     kk,
                     sp.Sum(
                         phi_f(o(s_), o(t_), o(r_)) * p_(s_) * e_ * p_(t_) * e_ * p_(r_),
+                        (r_, -1, 1),
+                        (t_, -1, 1),
                         (s_, -1, 1),
                     ),
                 )
