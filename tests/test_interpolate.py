@@ -384,15 +384,17 @@ def test_knot_velocities_are_the_right_limits() -> None:
 
 
 def test_curvature_in_chunks_matches_pointwise() -> None:
-    """The chunked curvature (coefficients once, many directions) is pointwise."""
-    from simlie.interpolate import _CURVATURE_CHUNK, _Curvature, _curvature
+    """The chunked curvature (coefficients once, in chunks of their own, many
+    directions) is pointwise, on both sides of both chunk boundaries."""
+    from simlie.interpolate import _COEFFICIENT_CHUNK, _CURVATURE_CHUNK, _Curvature, _curvature
 
     rng = np.random.default_rng(6)
-    n = 2 * _CURVATURE_CHUNK + 5
+    n = _COEFFICIENT_CHUNK + _CURVATURE_CHUNK + 5
     p, eta = rng.normal(size=(2, n, 7))
     many = _Curvature(p)
     got = many(eta)
-    for k in (0, _CURVATURE_CHUNK - 1, _CURVATURE_CHUNK, n - 1):
+    edges = (_CURVATURE_CHUNK, _COEFFICIENT_CHUNK)
+    for k in (0, *(e + d for e in edges for d in (-1, 0)), n - 1):
         np.testing.assert_array_equal(got[k], _curvature(p[k], eta[k]))
     np.testing.assert_array_equal(many(2 * eta), _Curvature(p)(2 * eta))
     assert np.all(got[:, 6] == 0)

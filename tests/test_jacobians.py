@@ -171,6 +171,18 @@ def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.M
     assert np.abs(curv - _curvature(xi, xi[::-1])).max() <= 8 * EPS * np.abs(curv).max()
 
 
+def test_jacobians_in_chunks_match_pointwise() -> None:
+    """A batch longer than a kernel call's chunk gives each point's own J_r and J_r^-1,
+    on both sides of the chunk boundary."""
+    from simlie.interpolate import _JACOBIAN_CHUNK
+
+    xi = np.random.default_rng(8).normal(size=(_JACOBIAN_CHUNK + 3, 7))
+    jac, inv = right_jacobian(xi), right_jacobian_inverse(xi)
+    for k in (0, _JACOBIAN_CHUNK - 1, _JACOBIAN_CHUNK, len(xi) - 1):
+        np.testing.assert_array_equal(jac[k], right_jacobian(xi[k]))
+        np.testing.assert_array_equal(inv[k], right_jacobian_inverse(xi[k]))
+
+
 @pytest.mark.parametrize("shape", [(), (1,), (3, 1, 2)])
 def test_inverse_times_jacobian_is_identity(shape: tuple[int, ...]) -> None:
     xi = np.random.default_rng(5).normal(size=(*shape, 7))

@@ -115,6 +115,11 @@ def _call(kernel: Callable[..., Any], args: list[Any]) -> Any:
         return kernel(*args)
 
 
+#: Points per call of the Jacobian kernels (measured, J_r: 10^5 points in one call 554 ms,
+#: in chunks of 4096 381 ms, of 16384 508 ms; 10^4 points: 47 / 47 / 46 ms).
+_JACOBIAN_CHUNK = 4096
+
+
 def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
     v = np.asarray(xi, dtype=np.float64)
     flat = np.ascontiguousarray(v.reshape(-1, 7).T)
@@ -122,10 +127,12 @@ def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
     kernel: Callable[..., Any] = (
         _kj.sim3_right_jacobian_inverse if inverse else _kj.sim3_right_jacobian
     )
-    entries = _call(kernel, [*flat[:6], theta, flat[6]])
     out = np.empty((flat.shape[1], 49))
-    for k, e in enumerate(entries):
-        out[:, k] = np.real(e)
+    for start in range(0, flat.shape[1], _JACOBIAN_CHUNK):
+        sl = slice(start, start + _JACOBIAN_CHUNK)
+        entries = _call(kernel, [*(row[sl] for row in flat[:6]), theta[sl], flat[6, sl]])
+        for k, e in enumerate(entries):
+            out[sl, k] = np.real(e)
     return out.reshape(*v.shape[:-1], 7, 7)
 
 
@@ -169,6 +176,11 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
 #: Chart points per call of the curvature contraction: its ~600 temporaries of this
 #: length stay in the core's cache (measured: 2048 to 4096 are fastest).
 _CURVATURE_CHUNK = 2048
+#: Chart points per call of a coefficient kernel (few temporaries, but masked series
+#: tiers whose per-call cost is high; measured, fit coefficients: m = 10^4, 2048 / 16384:
+#: 49 / 37 ms; m = 10^5: 560 / 334 ms, and 32768 or one call no faster).  A multiple of
+#: _CURVATURE_CHUNK.
+_COEFFICIENT_CHUNK = 8 * _CURVATURE_CHUNK
 
 
 def _coefficient_rows(kernel: Callable[..., Any], source: Callable[..., Any]) -> list[int]:
@@ -211,15 +223,15 @@ class _Curvature:
         self._u, self._w, self._lam, self._theta = flat[:3], flat[3:6], flat[6], theta
         self._coefs: dict[str, list[FloatArray]] = {}
 
-    def _slices(self) -> list[slice]:
-        return [slice(s, s + _CURVATURE_CHUNK) for s in range(0, self._count, _CURVATURE_CHUNK)]
+    def _slices(self, chunk: int = _CURVATURE_CHUNK) -> list[slice]:
+        return [slice(s, s + chunk) for s in range(0, self._count, chunk)]
 
     def _coefficients(self, source: str) -> list[FloatArray]:
         """The outputs of the coefficient kernel ``source`` at every chart point."""
         if source not in self._coefs:
             fn = getattr(_kj, source)
             coefs: list[FloatArray] = []
-            for sl in self._slices():
+            for sl in self._slices(_COEFFICIENT_CHUNK):
                 part = _call(fn, [self._theta[sl], self._lam[sl]])
                 if not coefs:
                     coefs = [np.empty(self._count) for _ in part]
