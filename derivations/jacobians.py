@@ -879,9 +879,10 @@ def _rotation_real_form(terms: _CurvatureTerms) -> tuple[list, list[sp.Expr]]:
 #
 #   N_u = L u' + n_0,   L = 2 M^-1 D - Omega_eta J_uu,   n_0 = 2 M^-1 K u - Omega_eta M^-1 D u.
 #
-# The divided differences are at the three points o_s: 4 pairs and 6 triples up to
-# conjugation, against the 33 at the six eigenvalues of -ad that the contraction uses.
-# Checked against the contraction (jacobian-curvature-split, 50 digits).
+# The divided differences are at the three points o_s; D and K u keep only their nonzero
+# blocks (below), which take 3 pairs and 5 triples, against the 33 divided differences at
+# the six eigenvalues of -ad that the contraction uses.  Checked against the contraction
+# (jacobian-curvature-split, 50 digits).
 
 
 def _d_real_form(coef: _Coefficients, n: tuple, e: tuple) -> sp.Matrix:
@@ -953,9 +954,9 @@ def _k_structured(coef: _Coefficients, n: tuple, e: tuple, u: tuple) -> sp.Matri
 
     ep = ql + sp.I * nq
     u0, up = p0(uv), pp(uv)
-    half = c(0, 0, 0) * ql**2 * u0  # the real s = 0 term, halved below with the 2 Re
+    axial = c(0, 0, 0) * ql**2 * u0  # the real s = t = r = 0 term: halved for the 2 Re
     terms = (
-        half / 2
+        axial / 2
         + c(1, 1, 1) * ep**2 * up
         + (ql * c(0, 0, 1) + ep * c(0, 1, 1)) * p0(cq(up))
         + (ep * c(0, 1, 1) + ql * c(0, 0, 1)) * pp(cq(u0))
@@ -1005,6 +1006,11 @@ def _check_real_forms(terms: _CurvatureTerms) -> None:
             assert all(sp.expand(sp.re(sp.expand(x))) == 0 for x in diff), (axis, diff)
 
 
+#: phi(-lam), Re and Im phi(-lam - i theta): the fit-coefficient kernel's outputs that make
+#: J_uu = sum phi(-o_s) P_s in the translation kernel.
+_PHI_A = (sp.Symbol("phi_a0", real=True), *sp.symbols("phi_ap_re phi_ap_im", real=True))
+
+
 def _translation_affine(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[list, list, tuple]:
     """Steps, the outputs (L row major, then n_0) and the body-velocity inputs of the
     fit's translation kernel (see above); its coefficients go to ``coef``."""
@@ -1022,9 +1028,7 @@ def _translation_affine(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[li
     d_mat = sp.Matrix(3, 3, d_syms)
     d_u = d_mat * sp.Matrix(terms.u)
     m_inv = K._spectral_matrix(ex, ex * ct, -ex * st, axis)
-    phi_a0 = sp.Symbol("phi_a0", real=True)
-    phi_re, phi_im = sp.symbols("phi_ap_re phi_ap_im", real=True)
-    j_uu = K._spectral_matrix(phi_a0, phi_re, phi_im, axis)
+    j_uu = K._spectral_matrix(*_PHI_A, axis)
     omega_eta = b[3] * sp.eye(3) + hat3(b[:3])
     l_mat = 2 * m_inv * d_mat - omega_eta * j_uu
     n_0 = 2 * m_inv * k_u - omega_eta * (m_inv * d_u)
@@ -1032,10 +1036,10 @@ def _translation_affine(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[li
 
 
 def _fit_coefficient_steps(coef: _Coefficients, lam: sp.Symbol, th: sp.Symbol) -> list:
-    """phi(-lam) and phi(-lam - i theta) (for J_uu), then the divided differences."""
-    phi_a0 = sp.Symbol("phi_a0", real=True)
+    """phi(-lam) and phi(-lam - i theta) (as _PHI_A, for J_uu), then the divided
+    differences."""
+    phi_a0, phi_re, phi_im = _PHI_A
     phi_ap = sp.Symbol("phi_ap")
-    phi_re, phi_im = sp.symbols("phi_ap_re phi_ap_im", real=True)
     return [
         (phi_a0, K.phi(-lam)),
         (phi_ap, K.phi(-lam - sp.I * th)),
@@ -1083,8 +1087,7 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
             fit.get(key)
     aff_steps, aff, body = _translation_affine(terms, fit)
     fit_steps = _fit_coefficient_steps(fit, terms.lam, th)
-    phis = (fit_steps[0][0], fit_steps[2][0], fit_steps[3][0])
-    fit_parts = (*phis, *(p for pair in fit.parts.values() for p in pair))
+    fit_parts = (*_PHI_A, *(p for pair in fit.parts.values() for p in pair))
 
     coefficients = K.Kernel(
         name="sim3_curvature_coefficients",
@@ -1416,25 +1419,25 @@ def series_curvature_mp(xi: list, eta: list, terms: int = 150) -> list:
 CURVATURE_ETA = (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)
 
 
-def _curvature_coefficients_mp(xi: list, which: int = 0) -> tuple[mp.mpf, dict]:
-    """theta and a coefficient kernel's outputs by symbol, in mpmath (which: 0 the
-    contraction's, 3 the fit's)."""
-    kc = curvature_kernels()[which]
+def _curvature_coefficients_mp(xi: list, kc: K.Kernel | None = None) -> tuple[mp.mpf, dict]:
+    """theta and a coefficient kernel's outputs by symbol, in mpmath (default: the
+    contraction's)."""
+    kc = kc or curvature_kernels()[0]
     th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
     values = [mp.re(c) for c in evaluate_mp(kc, [th, xi[6]])]
     return th, dict(zip(kc.outputs, values, strict=True))
 
 
-def _run_curvature_mp(kernel: K.Kernel, point: list, th: mp.mpf, coefs: dict, eta: list) -> list:
-    """kernel(*point, theta, *the coefficients it takes, *eta) in mpmath (real parts)."""
+def _run_curvature_mp(kernel: K.Kernel, before: list, coefs: dict, after: list) -> list:
+    """kernel(*before, *the coefficients it takes, *after) in mpmath (real parts)."""
     taken = [coefs[q] for q in kernel.inputs if q in coefs]
-    return [mp.re(v) for v in evaluate_mp(kernel, [*point, th, *taken, *eta])]
+    return [mp.re(v) for v in evaluate_mp(kernel, [*before, *taken, *after])]
 
 
 def _curvature_mp(xi: list, eta: list) -> list:
     """The generated pair of kernels, run in mpmath."""
     th, coefs = _curvature_coefficients_mp(xi)
-    return _run_curvature_mp(curvature_kernels()[1], xi[:6], th, coefs, eta)
+    return _run_curvature_mp(curvature_kernels()[1], [*xi[:6], th], coefs, eta)
 
 
 def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
@@ -1473,22 +1476,20 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
     """The rotation and affine kernels reproduce the contraction (50 digits): N_w from w'
     alone, N_u = L u' + n_0 (L, n_0 from the 4x4 representation, given the body velocity's
     rotation part from the series J_r); the text and the LaTeX of the split."""
-    _, kn, kr, _, ka = curvature_kernels()
+    _, kn, kr, kf, ka = curvature_kernels()
     worst = mp.mpf(0)
     with mp.workdps(50):
         etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
         for vals in (*CHECK_POINTS, *_near_switch_points()):
             xi = [mp.mpf(v) for v in vals]
             th, coefs = _curvature_coefficients_mp(xi)
-            _, fit = _curvature_coefficients_mp(xi, 3)
+            _, fit = _curvature_coefficients_mp(xi, kf)
             jac = series_jacobian_mp(xi)
             for eta in etas:
-                full = _run_curvature_mp(kn, xi[:6], th, coefs, eta)
-                rot = _run_curvature_mp(kr, xi[3:6], th, fit, eta[3:6])
+                full = _run_curvature_mp(kn, [*xi[:6], th], coefs, eta)
+                rot = _run_curvature_mp(kr, [*xi[3:6], th], fit, eta[3:6])
                 body = list(jac * mp.matrix(eta))[3:7]
-                taken = [fit[q] for q in ka.inputs if q in fit]
-                args = [*xi[:6], th, xi[6], *taken, *eta[3:7], *body]
-                aff = [mp.re(v) for v in evaluate_mp(ka, args)]
+                aff = _run_curvature_mp(ka, [*xi[:6], th, xi[6]], fit, [*eta[3:7], *body])
                 n_u = [
                     sum(aff[3 * i + j] * eta[j] for j in range(3)) + aff[9 + i] for i in range(3)
                 ]
@@ -1498,7 +1499,8 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
     assert worst < mp.mpf(10) ** -40, worst
     points = len(CHECK_POINTS) + len(_near_switch_points())
     text = (
-        f"N_w(xi, w') and N_u = L u' + n_0 (L, n_0 from xi, w', lam' and the body velocity) "
+        f"N_w(xi, w') and N_u = L u' + n_0 (L, n_0 from xi, w', lam' and the body velocity; "
+        "D and K u by their nonzero blocks, equal to the full sums symbolically) "
         f"== the contraction at {points} points, 2 directions: max {mp.nstr(worst, 3)}"
     )
     nc = {"commutative": False}

@@ -115,6 +115,19 @@ def _call(kernel: Callable[..., Any], args: list[Any]) -> Any:
         return kernel(*args)
 
 
+def _call_chunked(kernel: Callable[..., Any], args: list[FloatArray], chunk: int) -> FloatArray:
+    """:func:`_call` on argument arrays of one length n, in passes of ``chunk`` points; the
+    outputs (real parts) as the rows of an (outputs, n) array."""
+    count = len(getattr(_kj, f"{kernel.__name__.upper()}_OUTPUTS"))
+    n = len(args[0])
+    out = np.empty((count, n))
+    for start in range(0, n, chunk):
+        sl = slice(start, start + chunk)
+        for k, part in enumerate(_call(kernel, [a[sl] for a in args])):
+            out[k, sl] = np.real(part)
+    return out
+
+
 #: Points per call of the Jacobian kernels (measured, J_r: 10^5 points in one call 554 ms,
 #: in chunks of 4096 381 ms, of 16384 508 ms; 10^4 points: 47 / 47 / 46 ms).
 _JACOBIAN_CHUNK = 4096
@@ -127,13 +140,8 @@ def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
     kernel: Callable[..., Any] = (
         _kj.sim3_right_jacobian_inverse if inverse else _kj.sim3_right_jacobian
     )
-    out = np.empty((flat.shape[1], 49))
-    for start in range(0, flat.shape[1], _JACOBIAN_CHUNK):
-        sl = slice(start, start + _JACOBIAN_CHUNK)
-        entries = _call(kernel, [*(row[sl] for row in flat[:6]), theta[sl], flat[6, sl]])
-        for k, e in enumerate(entries):
-            out[sl, k] = np.real(e)
-    return out.reshape(*v.shape[:-1], 7, 7)
+    rows = _call_chunked(kernel, [*flat[:6], theta, flat[6]], _JACOBIAN_CHUNK)
+    return np.ascontiguousarray(rows.T).reshape(*v.shape[:-1], 7, 7)
 
 
 def right_jacobian(xi: Any) -> FloatArray:
@@ -223,21 +231,13 @@ class _Curvature:
         self._u, self._w, self._lam, self._theta = flat[:3], flat[3:6], flat[6], theta
         self._coefs: dict[str, list[FloatArray]] = {}
 
-    def _slices(self, chunk: int = _CURVATURE_CHUNK) -> list[slice]:
-        return [slice(s, s + chunk) for s in range(0, self._count, chunk)]
-
     def _coefficients(self, source: str) -> list[FloatArray]:
         """The outputs of the coefficient kernel ``source`` at every chart point."""
         if source not in self._coefs:
             fn = getattr(_kj, source)
-            coefs: list[FloatArray] = []
-            for sl in self._slices(_COEFFICIENT_CHUNK):
-                part = _call(fn, [self._theta[sl], self._lam[sl]])
-                if not coefs:
-                    coefs = [np.empty(self._count) for _ in part]
-                for row, value in zip(coefs, part, strict=True):
-                    row[sl] = value
-            self._coefs[source] = coefs
+            self._coefs[source] = list(
+                _call_chunked(fn, [self._theta, self._lam], _COEFFICIENT_CHUNK)
+            )
         return self._coefs[source]
 
     def _run(
@@ -251,15 +251,12 @@ class _Curvature:
         kernel, the rows it takes), the arguments rows of length n; the outputs as rows of
         a (size, n) array (rows past the outputs stay 0)."""
         name, source, which = plan
-        fn = getattr(_kj, name)
         coefs = self._coefficients(source)
-        rows = [coefs[i] for i in which]
+        rows = _call_chunked(
+            getattr(_kj, name), [*before, *(coefs[i] for i in which), *after], _CURVATURE_CHUNK
+        )
         out = np.zeros((size, self._count))
-        for sl in self._slices():
-            args = [*(a[sl] for a in before), *(c[sl] for c in rows), *(a[sl] for a in after)]
-            parts = _call(fn, args)
-            for k, part in enumerate(parts):
-                out[k, sl] = part
+        out[: rows.shape[0]] = rows
         return out
 
     def __call__(self, eta: FloatArray) -> FloatArray:
