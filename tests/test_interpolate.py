@@ -350,6 +350,48 @@ def test_non_convergence_is_reported() -> None:
     assert e.value.iterations == converged.iterations - 1
 
 
+def test_anderson_accelerates_a_linear_fixed_point() -> None:
+    """x = A x + b in 6 dimensions, spectral radius 0.95: the plain iteration (depth 0)
+    needs hundreds of steps to 1e-12; Anderson with depth 4 about a tenth of that, and with
+    depth 6 (the dimension) it is GMRES in exact arithmetic (Walker and Ni, Sec. 4), 7
+    steps and one to confirm."""
+    from simlie.interpolate import _Anderson
+
+    rng = np.random.default_rng(5)
+    q = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+    a = q @ np.diag([0.95, -0.9, 0.8, 0.5, -0.3, 0.1]) @ q.T
+    b = rng.normal(size=6)
+    exact = np.linalg.solve(np.eye(6) - a, b)
+
+    def steps(depth: int) -> int:
+        accel, x = _Anderson(depth), np.zeros(6)
+        for k in range(1, 2000):
+            gx = a @ x + b
+            if depth == 0:
+                np.testing.assert_array_equal(accel.step(x, gx), gx)
+            if np.max(np.abs(gx - exact)) < 1e-12:
+                return k
+            x = accel.step(x, gx)
+        raise AssertionError("no convergence")
+
+    assert steps(0) > 400
+    assert steps(4) < 100
+    assert steps(6) <= 9
+
+
+def test_keyframe_check_is_logs() -> None:
+    """SimSpline rejects a keyframe off SIM(3) with simlie.log's error and element."""
+    keys = random_keys(5, 0)
+    keys[3, 0, 1] += 1e-3
+    with pytest.raises(simlie.NotInGroupError) as expected:
+        simlie.log(keys)
+    assert "(3,)" in str(expected.value)
+    for method in METHODS:
+        with pytest.raises(simlie.NotInGroupError) as got:
+            SimSpline(keys, method=method)  # type: ignore[arg-type]
+        assert str(got.value) == str(expected.value)
+
+
 # ---------------------------------------------------------------------------
 # The fast paths agree with the public functions
 

@@ -49,7 +49,17 @@ from simlie._generated import sim3 as _kg
 from simlie._generated import sim3_jacobians as _kj
 from simlie._precise import norm3
 from simlie._validate import FloatArray, as_float_array
-from simlie.sim3 import _LOG_UNDER, DEFAULT_TOL, exp, hat, hat3, log, v_inverse, vee
+from simlie.sim3 import (
+    _LOG_UNDER,
+    DEFAULT_TOL,
+    exp,
+    hat,
+    hat3,
+    log,
+    require_in_group,
+    v_inverse,
+    vee,
+)
 
 __all__ = [
     "SimSpline",
@@ -308,14 +318,15 @@ def _body_jet(p: FloatArray, dp: FloatArray, ddp: FloatArray) -> tuple[FloatArra
 # Input checking
 
 
-def _check_keyframes(keyframes: Any, tol: float) -> tuple[FloatArray, FloatArray]:
-    """Keyframes (m+1, 4, 4) and their principal logs (m+1, 7); SIM(3) checked by log."""
+def _check_keyframes(keyframes: Any, tol: float) -> FloatArray:
+    """Keyframes (m+1, 4, 4), checked to be in SIM(3) as :func:`simlie.log` checks."""
     arr = as_float_array(keyframes, (4, 4), "keyframes")
     if arr.ndim != 3:
         raise ShapeError(f"keyframes must have shape (m+1, 4, 4), got {arr.shape}")
     if arr.shape[0] < 2:
         raise ShapeError(f"at least 2 keyframes are needed, got {arr.shape[0]}")
-    return arr, vee(log(arr, tol=tol))
+    require_in_group(arr, tol)
+    return arr
 
 
 def _check_times(times: Any, count: int) -> FloatArray:
@@ -674,30 +685,45 @@ class _Anderson:
     From the last residuals ``f_j = G(x_j) - x_j`` it takes ``x+ = G(x) - dG gamma`` with
     ``gamma`` the least-squares fit of ``f`` by the residual differences ``dF`` (Walker and
     Ni, "Anderson acceleration for fixed-point iterations", SIAM J. Numer. Anal. 49 (2011),
-    Algorithm AA, mixing 1).  Safeguard: the history is dropped when the residual grows,
-    and the next step is the plain one.
+    Algorithm AA, mixing 1).  ``gamma`` solves the normal equations ``dF^T dF gamma =
+    dF^T f``, the small Gram matrix kept up to date one row per step and solved by SVD
+    with singular values below 4 eps of the largest cut (so columns of ``dF`` independent
+    to about 1e-8 relative are used): a rougher ``gamma`` only changes the step, never the
+    fixed point, which the caller's stopping test checks.  Safeguard: the history is
+    dropped when the residual grows, and the next step is the plain one.
     """
 
     def __init__(self, depth: int) -> None:
         self.depth = depth
-        self._last: tuple[FloatArray, FloatArray] | None = None  # (G(x), f) of the last step
+        self._last: tuple[FloatArray, FloatArray, float] | None = None  # G(x), f, |f|^2
         self._dg: list[FloatArray] = []
         self._df: list[FloatArray] = []
+        self._gram = np.zeros((0, 0))
 
     def step(self, x: FloatArray, gx: FloatArray) -> FloatArray:
         g = gx.reshape(-1)
         f = g - x.reshape(-1)
-        last, self._last = self._last, (g, f)
-        if last is None or np.linalg.norm(f) > np.linalg.norm(last[1]):
-            self._dg, self._df = [], []
+        size = float(f @ f)
+        last, self._last = self._last, (g, f, size)
+        if last is None or size > last[2] or self.depth == 0:
+            self._dg, self._df, self._gram = [], [], np.zeros((0, 0))
             return gx
-        self._dg.append(g - last[0])
-        self._df.append(f - last[1])
-        if len(self._df) > self.depth:
+        df = f - last[1]
+        if len(self._df) == self.depth:
             del self._dg[0], self._df[0]
-        gamma = np.linalg.lstsq(np.stack(self._df, axis=1), f, rcond=None)[0]
-        out: FloatArray = (g - np.stack(self._dg, axis=1) @ gamma).reshape(gx.shape)
-        return out
+            self._gram = self._gram[1:, 1:]
+        cross = np.array([d @ df for d in self._df])
+        k = len(self._df)
+        gram = np.empty((k + 1, k + 1))
+        gram[:k, :k], gram[:k, k], gram[k, :k], gram[k, k] = self._gram, cross, cross, df @ df
+        self._gram = gram
+        self._df.append(df)
+        self._dg.append(g - last[0])
+        gamma = np.linalg.lstsq(gram, np.array([d @ f for d in self._df]), rcond=None)[0]
+        out = g.copy()
+        for c, d in zip(gamma, self._dg, strict=True):
+            out -= c * d
+        return out.reshape(gx.shape)
 
 
 #: History kept by the Anderson acceleration of the "c2" iteration.  Measured (iterations
@@ -889,7 +915,8 @@ class SimSpline:
         logs ``r_i = log(A_i^-1 A_{i+1})``.
     arrival_logs : ndarray, shape (m+1, 7)
         ``"paper"``: ``Y_i``, the log each segment arrives with (``X_i`` off junctions);
-        ``"principal"``: ``X_i``; ``"c2"``: ``logs`` of the keyframes (unused).
+        ``"principal"``: ``X_i``; ``"c2"``: the keyframes' principal logs (unused by the
+        fit, computed on first access).
     junctions : ndarray of int
         Knots where the paper's method switched subsequence (empty for other methods).
     knot_velocities : ndarray, shape (m+1, 7)
@@ -950,18 +977,19 @@ class SimSpline:
     ) -> None:
         if method not in ("c2", "paper", "principal"):
             raise SimlieError(f"method must be 'c2', 'paper' or 'principal', got {method!r}")
-        keys, logs = _check_keyframes(keyframes, tol)
+        keys = _check_keyframes(keyframes, tol)
         self.times = _check_times(times, keys.shape[0])
         ends = _check_end_values(end_values, bc, method)
         self.keyframes, self.method, self.bc, self.extrapolate = keys, method, bc, extrapolate
         self.junctions = np.zeros(0, dtype=int)
         self.iterations = 0
+        self._tol = tol
+        self._arrival_logs: FloatArray | None = None
         h = np.diff(self.times)
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter, tol)
-            self.arrival_logs = logs
         else:
-            self._fit_log_space(logs, h, ends)
+            self._fit_log_space(vee(log(keys, tol=tol)), h, ends)
         if method != "c2":  # c2 stores the velocities it solved for
             seg = np.arange(keys.shape[0] - 1)
             right = self._chart(seg, np.zeros(seg.size))
@@ -977,7 +1005,7 @@ class SimSpline:
             arrival, self.junctions, offsets = choose_logs(logs)
         else:
             arrival, offsets = logs, np.zeros_like(logs)
-        self.logs, self.arrival_logs = logs, arrival
+        self.logs, self._arrival_logs = logs, arrival
         data = logs + offsets  # continuous ("unwrapped") data through Y_j = X_j + jump
         d = de_boor_points(data, self.times, self.bc, ends)
         coef = _power_from_bezier(_bezier_from_de_boor(data, d, self.times), h)
@@ -985,6 +1013,13 @@ class SimSpline:
         coef[:, 0] -= offsets[:-1]
         self._coef = coef
         self._base: FloatArray | None = None
+
+    @property
+    def arrival_logs(self) -> FloatArray:
+        """See the class attributes (``"c2"``: the keyframes' logs, computed when asked)."""
+        if self._arrival_logs is None:
+            self._arrival_logs = vee(log(self.keyframes, tol=self._tol))
+        return self._arrival_logs
 
     def _fit_c2(
         self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int, tol: float

@@ -317,8 +317,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     return fast if fast is not None else _by_chunks(_log_rows, arr, tol)
 
 
-def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
-    """:func:`log` on entry rows (16, k)."""
+def _member_rows(
+    e: FloatArray, tol: float, rows: Rows
+) -> tuple[FloatArray, list[FloatArray], FloatArray, FloatArray]:
+    """The membership checks of :func:`log` on entry rows (16, k) (raising for the first
+    element not in SIM(3)); returns the power-of-two exponent of each 3x3 block's scale,
+    the scaled block's 9 entries, its orthogonality defect and its polar scale."""
     bottom = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.abs(e[14]))
     bottom = np.maximum(bottom, np.abs(e[15] - 1))
     rows.require(
@@ -356,6 +360,22 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
         "A{where} is not in SIM(3): the 3x3 block is not a positive multiple of a rotation "
         f"(orthogonality defect beyond tol={tol:g})",
     )
+    return expo, m1, defect, s1
+
+
+def require_in_group(a: FloatArray, tol: float) -> None:
+    """Raise as :func:`log` does if an element of ``a`` (..., 4, 4) is not in SIM(3) within
+    ``tol``, without computing the logs."""
+    batch = a.shape[:-2]
+    flat = a.reshape(-1, 16)
+    for start in range(0, flat.shape[0], CHUNK):
+        e = np.ascontiguousarray(flat[start : start + CHUNK].T)
+        _member_rows(e, tol, Rows(batch, start))
+
+
+def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
+    """:func:`log` on entry rows (16, k)."""
+    expo, m1, defect, s1 = _member_rows(e, tol, rows)
     # The Newton step count follows from the largest defect actually present (<= tol).
     worst = float(defect.max()) if defect.size else 0.0
     r = nearest_rotation(m1, s1, polar_iterations(worst))
