@@ -52,6 +52,8 @@ JACOBIAN_KERNELS = (
     "sim3_curvature_rotation",
     "sim3_curvature_fit_coefficients",
     "sim3_curvature_translation_affine",
+    "sim3_fit_jacobians",
+    "sim3_jacobian_ur_times",
 )
 
 

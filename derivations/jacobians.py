@@ -881,11 +881,16 @@ def _rotation_real_form(terms: _CurvatureTerms) -> tuple[list, list[sp.Expr]]:
 #
 # The divided differences are at the three points o_s; D and K u keep only their nonzero
 # blocks (below), which take 3 pairs and 5 triples, against the 33 divided differences at
-# the six eigenvalues of -ad that the contraction uses.  Checked against the contraction
+# the six eigenvalues of -ad that the contraction uses.  M^-1 = sum e^{-o_s} P_s is not
+# applied as a matrix: each coefficient of M^-1 D and M^-1 K u is e^{-o_s} times that of D
+# or K u, s the term's leftmost projector (one rounding per coefficient instead of a 3x3
+# product after the sums; :class:`_LeftWeighted`).  Checked against the contraction
 # (jacobian-curvature-split, 50 digits).
 
 
-def _d_real_form(coef: _Coefficients, n: tuple, e: tuple) -> sp.Matrix:
+def _d_real_form(
+    coef: _Coefficients, n: tuple, e: tuple, left: _LeftWeighted | None = None
+) -> sp.Matrix:
     """D = D phi(Omega)[E] (E = lam' I + [w'], q = w') in real form.
 
     With |n| = 1, [n] P_t = i t P_t and [q_perp] (q_perp = q - (n.q) n) maps the axis to
@@ -899,25 +904,59 @@ def _d_real_form(coef: _Coefficients, n: tuple, e: tuple) -> sp.Matrix:
     S(f) = f_0 n n^T + Re f_+ (I - n n^T) + Im f_+ [n], m = n x q, c_pp = phi[o_+, o_+],
     c_0p = phi[o_0, o_+].  At theta = 0 the axis n is 0 (as :func:`K._unit_axis` makes it),
     all points coincide and the last term gives phi'(lam) [q].  phi[o_+, o_-] does not
-    enter.  Asserted equal to the spectral sum (:func:`_check_real_forms`).
+    enter.  With ``left`` (:class:`_LeftWeighted`) each coefficient is the product w_s c
+    for s the term's leftmost projector P_s: the form of S(w) D.  Asserted equal to the
+    spectral sum (:func:`_check_real_forms`).
     """
     nv, q = sp.Matrix(n), sp.Matrix(e[3:6])
-    c00, _ = coef.get((("o", 0), ("o", 0)))
-    pr, pi = coef.get((("o", 1), ("o", 1)))
-    zr, zi = coef.get((("o", 0), ("o", 1)))
+    cf = left or (lambda s, key, real=False: coef.get(key))
+    c00, _ = cf(0, (("o", 0), ("o", 0)), real=True)
+    pr, pi = cf(1, (("o", 1), ("o", 1)))
+    zr0, zi0 = cf(0, (("o", 0), ("o", 1)))  # the axis-row term P_0 Q P_+
+    zrp, zip_ = cf(1, (("o", 0), ("o", 1)))  # the axis-column term P_+ Q P_0
     nq = nv.dot(q)
     m, qp = nv.cross(q), q - nq * nv
     plane = sp.eye(3) - nv * nv.T
     return (
         e[6] * K._spectral_matrix(c00, pr, pi, n)
         + nq * (-pi * plane + pr * hat3(n))
-        + nv * (zr * m + zi * qp).T
-        + (zi * qp - zr * m) * nv.T
+        + nv * (zr0 * m + zi0 * qp).T
+        + (zip_ * qp - zrp * m) * nv.T
         + pr * (1 - nv.dot(nv)) * hat3(e[3:6])
     )
 
 
-def _k_structured(coef: _Coefficients, n: tuple, e: tuple, u: tuple) -> sp.Matrix:
+class _LeftWeighted:
+    """Coefficients premultiplied by the weight of a term's leftmost projector: for the
+    term P_s X with coefficient c, ``w_s c`` (w_0 real, w_-s = conj w_s), each product a
+    step of its own, so that S(w) times a real form (S as in :func:`_d_real_form`) is the
+    same form with these coefficients and costs no matrix product.  With w_s = e^{-o_s},
+    S(w) = M^-1 = exp(-Omega)."""
+
+    def __init__(self, coef: _Coefficients, w0: sp.Expr, w_re: sp.Expr, w_im: sp.Expr) -> None:
+        self.coef, self.w = coef, {0: (w0, sp.Integer(0)), 1: (w_re, w_im), -1: (w_re, -w_im)}
+        self.steps: list[K.Step] = []
+        self.parts: dict[tuple, tuple] = {}
+
+    def __call__(self, s: int, key: tuple, real: bool = False) -> tuple:
+        """(re, im) of w_s c_key; ``real``: only the real part is used (im is 0)."""
+        c = self.coef.get(key)
+        if (s, c, real) not in self.parts:
+            name = f"{c[0].name.removesuffix('_re')}_l{'m0p'[s + 1]}"
+            re_, im_ = sp.symbols(f"{name}_re {name}_im", real=True)
+            product = _cmul(self.w[s], c)
+            self.steps.append((re_, product[0]))
+            if real:
+                im_ = sp.Integer(0)
+            else:
+                self.steps.append((im_, product[1]))
+            self.parts[(s, c, real)] = (re_, im_)
+        return self.parts[(s, c, real)]
+
+
+def _k_structured(
+    coef: _Coefficients, n: tuple, e: tuple, u: tuple, left: _LeftWeighted | None = None
+) -> sp.Matrix:
     """K u = sum phi[o_s, o_t, o_r] P_s E P_t E P_r u with only its nonzero blocks.
 
     Split E = Delta + Q, Delta = lam' I + (n.q) [n] (P_s Delta = e_s P_s, e_s = lam' + i s
@@ -929,8 +968,8 @@ def _k_structured(coef: _Coefficients, n: tuple, e: tuple, u: tuple) -> sp.Matri
 
     u_s = P_s u; conjugate terms as 2 Re.  phi[o_+, o_+, o_-] does not enter.  At theta = 0
     (n = 0) every point is lam, the projector sums give c q_lam^2 u, and the last term,
-    zero for |n| = 1, adds the rest of c E^2 u.  Asserted equal to the spectral sum
-    (:func:`_check_real_forms`).
+    zero for |n| = 1, adds the rest of c E^2 u.  ``left`` as for :func:`_d_real_form`.
+    Asserted equal to the spectral sum (:func:`_check_real_forms`).
     """
     nv, q, uv = sp.Matrix(n), sp.Matrix(e[3:6]), sp.Matrix(u)
     ql, nq = e[6], nv.dot(q)
@@ -948,24 +987,27 @@ def _k_structured(coef: _Coefficients, n: tuple, e: tuple, u: tuple) -> sp.Matri
     def cq(y: sp.Matrix) -> sp.Matrix:
         return qp.cross(y)
 
-    def c(*idx: int) -> sp.Expr:
-        re_, im_ = coef.get(tuple(("o", i) for i in idx))
+    cf = left or (lambda s, key, real=False: coef.get(key))
+
+    def c(s: int, *idx: int) -> sp.Expr:
+        """The coefficient of points idx in a term whose leftmost projector is P_s."""
+        re_, im_ = cf(s, tuple(("o", i) for i in idx), real=not any(idx))
         return re_ + sp.I * im_
 
     ep = ql + sp.I * nq
     u0, up = p0(uv), pp(uv)
-    axial = c(0, 0, 0) * ql**2 * u0  # the real s = t = r = 0 term: halved for the 2 Re
+    axial = c(0, 0, 0, 0) * ql**2 * u0  # the real s = t = r = 0 term: halved for the 2 Re
     terms = (
         axial / 2
-        + c(1, 1, 1) * ep**2 * up
-        + (ql * c(0, 0, 1) + ep * c(0, 1, 1)) * p0(cq(up))
-        + (ep * c(0, 1, 1) + ql * c(0, 0, 1)) * pp(cq(u0))
-        + c(0, 1, 1) * pp(cq(p0(cq(up))))
-        + c(-1, 0, 1) * pm(cq(p0(cq(up))))
-        + c(0, 0, 1) * p0(cq(pp(cq(u0))))
+        + c(1, 1, 1, 1) * ep**2 * up
+        + (ql * c(0, 0, 0, 1) + ep * c(0, 0, 1, 1)) * p0(cq(up))
+        + (ep * c(1, 0, 1, 1) + ql * c(1, 0, 0, 1)) * pp(cq(u0))
+        + c(1, 0, 1, 1) * pp(cq(p0(cq(up))))
+        + c(-1, -1, 0, 1) * pm(cq(p0(cq(up))))
+        + c(0, 0, 0, 1) * p0(cq(pp(cq(u0))))
     )
     degenerate = (
-        sp.re(c(1, 1, 1)) * (1 - nv.dot(nv)) * (2 * ql * q.cross(uv) + q.cross(q.cross(uv)))
+        sp.re(c(1, 1, 1, 1)) * (1 - nv.dot(nv)) * (2 * ql * q.cross(uv) + q.cross(q.cross(uv)))
     )
     return 2 * terms.applyfunc(sp.re) + degenerate
 
@@ -975,7 +1017,9 @@ def _check_real_forms(terms: _CurvatureTerms) -> None:
     sum phi[o_s, o_t] P_s E P_t and sum phi[o_s, o_t, o_r] P_s E P_t E P_r u, symbolically:
     at n = e_3 for every (q, lam', u) and coefficient values (both sides are covariant
     under rotations, so this is every unit n), and at n = 0 with the coefficients of
-    coincident points (theta = 0: every divided difference real and equal)."""
+    coincident points (theta = 0: every divided difference real and equal); and the
+    left-weighted forms (:class:`_LeftWeighted`) equal S(w) times the sums, for free
+    weights (equal and real at n = 0)."""
     coef = _Coefficients(terms.lam, terms.th)
     n_syms = K._syms("n0:3")
     vecs = _Vectors(n_syms)
@@ -987,9 +1031,19 @@ def _check_real_forms(terms: _CurvatureTerms) -> None:
         for j in range(3)
     ]
     k_chain = _chain(coef, vecs, triples, (big_e, big_e), ("u", sp.Matrix(terms.u)))
+    d_chain = sp.Matrix.hstack(*cols)
+    # The left-weighted forms against S(w) times the sums, weights free.
+    w0, w_re, w_im = sp.symbols("w0 w_re w_im", real=True)
+    left = _LeftWeighted(coef, w0, w_re, w_im)
+    s_w = K._spectral_matrix(w0, w_re, w_im, n_syms)
+    d_left = _d_real_form(coef, n_syms, terms.e, left) * sp.eye(3)
+    k_left = _k_structured(coef, n_syms, terms.e, terms.u, left)
+    products = dict(left.steps)
     forms = (
-        (sp.Matrix.hstack(*cols), _d_real_form(coef, n_syms, terms.e)),
+        (d_chain, _d_real_form(coef, n_syms, terms.e)),
         (k_chain, _k_structured(coef, n_syms, terms.e, terms.u)),
+        (s_w * d_chain, d_left.xreplace(products)),
+        (s_w * k_chain, k_left.xreplace(products)),
     )
     for axis in ((0, 0, 1), (0, 0, 0)):
         sub: dict = dict(zip(n_syms, axis, strict=True))
@@ -998,6 +1052,7 @@ def _check_real_forms(terms: _CurvatureTerms) -> None:
             (c1,) = coef.parts[(("o", 0), ("o", 0), ("o", 0))][:1]
             for key, (re_, im_) in coef.parts.items():
                 sub[re_], sub[im_] = (c0 if len(key) == 2 else c1), 0
+            sub[w_re], sub[w_im] = w0, 0  # every weight e^{-lam} at theta = 0
         env = dict(sub)
         for target, expr in vecs.steps:  # the chain's vectors at this axis
             env[target] = sp.expand(expr.xreplace(env))
@@ -1006,53 +1061,109 @@ def _check_real_forms(terms: _CurvatureTerms) -> None:
             assert all(sp.expand(sp.re(sp.expand(x))) == 0 for x in diff), (axis, diff)
 
 
+def _spectral_values(name: str) -> tuple[sp.Expr, sp.Symbol, sp.Symbol]:
+    """(axis value, Re, Im of the plane value) of a function of Omega or [w] as the fit
+    coefficients name them: ``<f>_a0``, ``<f>_ap_re``, ``<f>_ap_im`` for f(-o_s) (o_s =
+    lam + i s theta), and 1, ``<f>_dp_re``, ``<f>_dp_im`` for f(-i s theta), f = phi, psi."""
+    axis = sp.Integer(1) if name.endswith("_d") else sp.Symbol(f"{name}0", real=True)
+    return (axis, *sp.symbols(f"{name}p_re {name}p_im", real=True))
+
+
 #: phi(-lam), Re and Im phi(-lam - i theta): the fit-coefficient kernel's outputs that make
 #: J_uu = sum phi(-o_s) P_s in the translation kernel.
-_PHI_A = (sp.Symbol("phi_a0", real=True), *sp.symbols("phi_ap_re phi_ap_im", real=True))
+_PHI_A = _spectral_values("phi_a")
+#: The right Jacobian's diagonal blocks: J_uu = phi(-Omega) = sum phi(-o_s) P_s, J_ww =
+#: phi(-[w]) = sum phi(-i s theta) P_s (phi(0) = 1 on the axis), and their inverses, psi
+#: (= 1/phi) at the same points (J_r is block triangular with these diagonal blocks).
+_DIAGONAL_BLOCKS = {
+    "juu": ("phi_a", K.phi),
+    "juu_inv": ("psi_a", K.psi),
+    "jww": ("phi_d", K.phi),
+    "jww_inv": ("psi_d", K.psi),
+}
 
 
 def _translation_affine(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[list, list, tuple]:
-    """Steps, the outputs (L row major, then n_0) and the body-velocity inputs of the
-    fit's translation kernel (see above); its coefficients go to ``coef``."""
+    """Steps, the outputs (L row major, n_0, then J_ur (w', lam'), which the fit needs as
+    well) and the body-velocity inputs of the fit's translation kernel (see above); its
+    coefficients go to ``coef``."""
     steps, _ = terms.start()
     e, n = terms.e, sp.Matrix(K._syms("n0:3"))
     b = K._syms("b3:7")
     ex, ct, st = sp.symbols("exp_mlam cos_theta sin_theta", real=True)
     steps += [(ex, sp.exp(-terms.lam)), (ct, sp.cos(terms.th)), (st, sp.sin(terms.th))]
     axis = tuple(n)
+    # M^-1 D and M^-1 K u, M^-1 = S(e^{-o_s}) folded into the coefficients.
+    left = _LeftWeighted(coef, ex, ex * ct, -ex * st)
+    k_u = _k_structured(coef, axis, e, terms.u, left)
+    d_mat = _d_real_form(coef, axis, e, left)
+    steps += left.steps
     k_syms = sp.symbols("k0:3", real=True)
-    steps += list(zip(k_syms, _k_structured(coef, axis, e, terms.u), strict=True))
-    k_u = sp.Matrix(k_syms)
+    steps += list(zip(k_syms, k_u, strict=True))
     d_syms = sp.symbols("d0:9", real=True)
-    steps += list(zip(d_syms, _d_real_form(coef, axis, e), strict=True))
+    steps += list(zip(d_syms, d_mat, strict=True))
     d_mat = sp.Matrix(3, 3, d_syms)
-    d_u = d_mat * sp.Matrix(terms.u)
-    m_inv = K._spectral_matrix(ex, ex * ct, -ex * st, axis)
     j_uu = K._spectral_matrix(*_PHI_A, axis)
     omega_eta = b[3] * sp.eye(3) + hat3(b[:3])
-    l_mat = 2 * m_inv * d_mat - omega_eta * j_uu
-    n_0 = 2 * m_inv * k_u - omega_eta * (m_inv * d_u)
-    return steps, [*l_mat, *n_0], b
+    l_mat = 2 * d_mat - omega_eta * j_uu
+    j_ur_e = d_mat * sp.Matrix(terms.u)  # J_ur (w', lam') (see _jacobian_ur_times)
+    n_0 = 2 * sp.Matrix(k_syms) - omega_eta * j_ur_e
+    return steps, [*l_mat, *n_0, *j_ur_e], b
 
 
 def _fit_coefficient_steps(coef: _Coefficients, lam: sp.Symbol, th: sp.Symbol) -> list:
-    """phi(-lam) and phi(-lam - i theta) (as _PHI_A, for J_uu), then the divided
-    differences."""
-    phi_a0, phi_re, phi_im = _PHI_A
-    phi_ap = sp.Symbol("phi_ap")
-    return [
-        (phi_a0, K.phi(-lam)),
-        (phi_ap, K.phi(-lam - sp.I * th)),
-        (phi_re, sp.re(phi_ap)),
-        (phi_im, sp.im(phi_ap)),
-        *coef.steps,
-    ]
+    """phi and psi at -lam and -lam - i theta, and at -i theta (the values of
+    _DIAGONAL_BLOCKS, for J_uu, J_ww and their inverses), then the divided differences."""
+    steps: list[K.Step] = []
+    for name, fn in _DIAGONAL_BLOCKS.values():
+        axis, re_, im_ = _spectral_values(name)
+        plane = sp.Symbol(f"{name}p")
+        if name.endswith("_a"):
+            steps.append((axis, fn(-lam)))
+            steps.append((plane, fn(-lam - sp.I * th)))
+        else:
+            steps.append((plane, fn(-sp.I * th)))
+        steps += [(re_, sp.re(plane)), (im_, sp.im(plane))]
+    return [*steps, *coef.steps]
+
+
+def _fit_value_symbols() -> tuple[sp.Symbol, ...]:
+    """The real outputs of the fit-coefficient kernel before its divided differences."""
+    out: list[sp.Symbol] = []
+    for name, _ in _DIAGONAL_BLOCKS.values():
+        out += [v for v in _spectral_values(name) if isinstance(v, sp.Symbol)]
+    return tuple(out)
+
+
+def _fit_jacobian_outputs(axis: tuple) -> tuple[list, list[str]]:
+    """The diagonal blocks J_uu, J_uu^-1, J_ww, J_ww^-1 (row major) and their names."""
+    outputs, names = [], []
+    for block, (name, _) in _DIAGONAL_BLOCKS.items():
+        mat = K._spectral_matrix(*_spectral_values(name), axis)
+        outputs += list(mat)
+        names += [f"{block}{i}{j}" for i in range(3) for j in range(3)]
+    return outputs, names
+
+
+def _jacobian_ur_times(terms: _CurvatureTerms, coef: _Coefficients) -> tuple[list, list, tuple]:
+    """Steps, outputs and direction inputs of J_ur a, the (u, (w, lam)) block of J_r times
+    a = (a_w, a_lam): from the 4x4 form (above), the u part of the body velocity along
+    xi + t a is M^-1 D phi(Omega)[a_lam I + [a_w]] u (the u' part is J_uu u')."""
+    steps, _ = terms.start()
+    axis = K._syms("n0:3")
+    a = K._syms("a3:7")
+    ex, ct, st = sp.symbols("exp_mlam cos_theta sin_theta", real=True)
+    steps += [(ex, sp.exp(-terms.lam)), (ct, sp.cos(terms.th)), (st, sp.sin(terms.th))]
+    direction = (sp.Integer(0),) * 3 + a
+    left = _LeftWeighted(coef, ex, ex * ct, -ex * st)  # M^-1 D, as in _translation_affine
+    d_u = _d_real_form(coef, axis, direction, left) * sp.Matrix(terms.u)
+    return [*steps, *left.steps], list(d_u), a
 
 
 @functools.cache
 def curvature_kernels() -> tuple[K.Kernel, ...]:
     """(coefficients, contraction, rotation part, fit coefficients, translation part affine
-    in u').
+    in u', the fit's diagonal Jacobian blocks, J_ur times a direction).
 
     The divided differences N needs depend on (lam, theta) only: one kernel, computed once
     per chart point.  The contraction with the axis, u and eta is another (called for each
@@ -1086,8 +1197,11 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         if set(pair) & rot_used:
             fit.get(key)
     aff_steps, aff, body = _translation_affine(terms, fit)
+    ur_steps, ur, direction = _jacobian_ur_times(terms, fit)
     fit_steps = _fit_coefficient_steps(fit, terms.lam, th)
-    fit_parts = (*_PHI_A, *(p for pair in fit.parts.values() for p in pair))
+    fit_parts = (*_fit_value_symbols(), *(p for pair in fit.parts.values() for p in pair))
+    jac_steps, _, axis = K._unit_axis(w, "n", norm=th)
+    jac_out, jac_names = _fit_jacobian_outputs(axis)
 
     coefficients = K.Kernel(
         name="sim3_curvature_coefficients",
@@ -1126,8 +1240,9 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     fit_coefficients = K.Kernel(
         name="sim3_curvature_fit_coefficients",
         summary=(
-            "phi(-lam), phi(-lam - i theta) and the divided differences of phi that the "
-            "rotation and translation-affine kernels need (re, im)."
+            "phi and psi at -lam, -lam - i theta and -i theta, and the divided differences "
+            "of phi that the rotation, translation-affine and fit-Jacobian kernels need "
+            "(re, im)."
         ),
         source="derivations.jacobians.curvature_kernels (the fit's split)",
         inputs=(th, terms.lam),
@@ -1147,9 +1262,45 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         inputs=(*u, *w, th, terms.lam, *used(aff_steps, aff, fit_parts), *e[3:7], *body),
         steps=tuple(aff_steps),
         outputs=tuple(sp.re(v) for v in aff),
-        output_names=(*(f"l{i}{j}" for i in range(3) for j in range(3)), "m0", "m1", "m2"),
+        output_names=(
+            *(f"l{i}{j}" for i in range(3) for j in range(3)),
+            *("m0", "m1", "m2", "j0", "j1", "j2"),
+        ),
     )
-    return coefficients, contraction, rotation, fit_coefficients, affine
+    fit_jacobians = K.Kernel(
+        name="sim3_fit_jacobians",
+        summary=(
+            "The diagonal blocks of J_r(xi) and J_r(xi)^-1: J_uu = phi(-Omega), J_uu^-1, "
+            "J_ww = phi(-[w]), J_ww^-1 (each 3x3 row major; the lam block is 1), "
+            f"{from_coefficients.format('sim3_curvature_fit_coefficients')}."
+        ),
+        source="derivations.jacobians.curvature_kernels (the fit's Jacobian blocks)",
+        inputs=(*w, th, *used(list(jac_steps), jac_out, fit_parts)),
+        steps=tuple(jac_steps),
+        outputs=tuple(jac_out),
+        output_names=tuple(jac_names),
+    )
+    jacobian_ur = K.Kernel(
+        name="sim3_jacobian_ur_times",
+        summary=(
+            "J_ur a, the (u, (w, lam)) block of J_r(xi) times a = (a3..a6), from the 4x4 "
+            f"representation, {from_coefficients.format('sim3_curvature_fit_coefficients')}."
+        ),
+        source="derivations.jacobians.curvature_kernels (the fit's Jacobian blocks)",
+        inputs=(*u, *w, th, terms.lam, *used(ur_steps, ur, fit_parts), *direction),
+        steps=tuple(ur_steps),
+        outputs=tuple(sp.re(v) for v in ur),
+        output_names=("j0", "j1", "j2"),
+    )
+    return (
+        coefficients,
+        contraction,
+        rotation,
+        fit_coefficients,
+        affine,
+        fit_jacobians,
+        jacobian_ur,
+    )
 
 
 @functools.cache
@@ -1476,7 +1627,7 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
     """The rotation and affine kernels reproduce the contraction (50 digits): N_w from w'
     alone, N_u = L u' + n_0 (L, n_0 from the 4x4 representation, given the body velocity's
     rotation part from the series J_r); the text and the LaTeX of the split."""
-    _, kn, kr, kf, ka = curvature_kernels()
+    _, kn, kr, kf, ka = curvature_kernels()[:5]
     worst = mp.mpf(0)
     with mp.workdps(50):
         etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
@@ -1539,6 +1690,70 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
         + sp.latex(sp.Eq(lmat, 2 * m**-1 * dd - om * jj))
         + r",\quad "
         + sp.latex(sp.Eq(n0, 2 * m**-1 * kk * u - om * m**-1 * dd * u)),
+        "max relative difference (50 digits)": sp.latex(sp.Float(worst, 3)),
+    }
+
+
+def _check_fit_jacobians() -> tuple[str, dict[str, str]]:
+    """The fit's Jacobian kernels reproduce J_r and J_r^-1 (the 50-digit series and its
+    inverse): the block structure they rely on (zero (w/lam, u) blocks, no w-lam
+    coupling, lam block 1), the diagonal blocks, J_ur a for two directions and the affine
+    kernel's J_ur (w', lam'); the text and the LaTeX of the blocks."""
+    _, _, _, kf, ka, kj, kur = curvature_kernels()
+    worst, structure = mp.mpf(0), mp.mpf(0)
+    wl = slice(3, 7)
+    with mp.workdps(50):
+        dirs = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
+        for vals in (*CHECK_POINTS, *_near_switch_points()):
+            xi = [mp.mpf(v) for v in vals]
+            jac = series_jacobian_mp(xi)
+            inv = mp.inverse(jac)
+            for mat in (jac, inv):
+                off = [mat[i, j] for i in range(3, 7) for j in range(3)]
+                off += [mat[6, j] for j in range(3, 6)] + [mat[i, 6] for i in range(3, 6)]
+                structure = max(structure, *(abs(v) for v in off), abs(mat[6, 6] - 1))
+            th, fit = _curvature_coefficients_mp(xi, kf)
+            blocks = _run_curvature_mp(kj, [*xi[3:6], th], fit, [])
+            for k, (mat, lo) in enumerate(((jac, 0), (inv, 0), (jac, 3), (inv, 3))):
+                scale = mp.mnorm(mat, 1)
+                for i in range(3):
+                    for j in range(3):
+                        err = abs(blocks[9 * k + 3 * i + j] - mat[lo + i, lo + j])
+                        worst = max(worst, err / scale)
+            scale = mp.mnorm(jac, 1)
+            for eta in dirs:
+                ref = [sum(jac[i, 3 + j] * eta[3 + j] for j in range(4)) for i in range(3)]
+                ur = _run_curvature_mp(kur, [*xi[:6], th, xi[6]], fit, eta[wl])
+                body = list(jac * mp.matrix(eta))[wl]
+                aff = _run_curvature_mp(ka, [*xi[:6], th, xi[6]], fit, [*eta[wl], *body])
+                for got in (ur, aff[12:15]):
+                    err = max(abs(g - r) for g, r in zip(got, ref, strict=True))
+                    worst = max(worst, err / scale / max(abs(v) for v in eta[wl]))
+    assert structure < mp.mpf(10) ** -45, structure
+    assert worst < mp.mpf(10) ** -40, worst
+    points = len(CHECK_POINTS) + len(_near_switch_points())
+    text = (
+        "J_r and J_r^-1 block triangular with lam block 1 (off-structure entries "
+        f"<= {mp.nstr(structure, 3)}); J_uu, J_uu^-1, J_ww, J_ww^-1 and J_ur a (2 "
+        f"directions, both kernels) == the series at {points} points: max {mp.nstr(worst, 3)}"
+    )
+    nc = {"commutative": False}
+    jr, juu, jur, jww = (sp.Symbol(x, **nc) for x in ("J_r", "J_uu", "J_ur", "J_ww"))
+    m, om, a_w, a_l, uu = (sp.Symbol(x, **nc) for x in ("M", r"\Omega", "a_w", "a_lam", "u"))
+    phi_f, hat_f, dphi = sp.Function("phi"), sp.Function("hat"), sp.Function(r"D\phi")
+    lam = sp.Symbol("lam")
+    return text, {
+        "blocks": sp.latex(
+            sp.Eq(jr, sp.Matrix([[juu, jur], [0, sp.Symbol("J_ww (+) 1")]]), evaluate=False)
+        ),
+        "diagonal": sp.latex(sp.Eq(juu, phi_f(-om)))
+        + r",\quad "
+        + sp.latex(sp.Eq(jww, phi_f(-hat_f(sp.Symbol("w")))))
+        + r",\quad "
+        + sp.latex(sp.Eq(om, lam + hat_f(sp.Symbol("w")))),
+        "J_ur a from the 4x4 form": sp.latex(
+            sp.Eq(jur * sp.Symbol("a"), m**-1 * dphi(om) * (a_l + hat_f(a_w)) * uu)
+        ),
         "max relative difference (50 digits)": sp.latex(sp.Float(worst, 3)),
     }
 
@@ -1625,6 +1840,7 @@ def checks() -> list[Check]:
     curvature, curvature_latex = _check_curvature_against_series()
     _check_real_forms(_CurvatureTerms())
     split, split_latex = _check_curvature_split()
+    fit_jacobians, fit_jacobians_latex = _check_fit_jacobians()
     _check_horner_series(b2.order)
     _check_horner_series(LOW_ORDER2)
     return [
@@ -1678,5 +1894,12 @@ def checks() -> list[Check]:
             "derived",
             split,
             latex=split_latex,
+        ),
+        Check(
+            "jacobian-fit-blocks",
+            "the fit's J_r blocks: diagonal, J_ur a (4x4 form)",
+            "derived",
+            fit_jacobians,
+            latex=fit_jacobians_latex,
         ),
     ]

@@ -479,7 +479,8 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
         if i < n - 1:
             dense[i * k : i * k + k, i * k + k : i * k + 2 * k] = upper[i]
     want = np.linalg.solve(dense, rhs.reshape(-1)).reshape(n, k)
-    got = _block_cr_solve(_block_cr_factor(lower, diag, upper), rhs)
+    em = [np.ascontiguousarray(np.moveaxis(b, 0, -1)) for b in (lower, diag, upper)]
+    got = _block_cr_solve(_block_cr_factor(*em), np.ascontiguousarray(rhs.T)).T
     cond = np.linalg.cond(dense)
     assert np.abs(got - want).max() <= 16 * EPS * cond * np.abs(want).max()
 
@@ -487,8 +488,8 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
 def test_block_cyclic_reduction_names_a_singular_block() -> None:
     from simlie.interpolate import _block_cr_factor
 
-    diag = np.tile(np.eye(3), (4, 1, 1))
-    diag[1] = 0.0  # an odd row: eliminated at the first level
-    zeros = np.zeros((4, 3, 3))
+    diag = np.tile(np.eye(3)[:, :, None], (1, 1, 4))
+    diag[..., 1] = 0.0  # an odd row: eliminated at the first level
+    zeros = np.zeros((3, 3, 4))
     with pytest.raises(simlie.SimlieError, match="singular in its elimination"):
         _block_cr_factor(zeros, diag, zeros)

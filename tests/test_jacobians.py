@@ -1,7 +1,9 @@
 """Generated right Jacobian of exp on sim(3) and its inverse vs a 50-digit reference.
 
 Reference: J_r = sum_k (-ad)^k/(k+1)! with ad from the 4x4 bracket (mpmath, 40 digits,
-200 terms), independent of the block formulas of derivations/jacobians.py.  Error:
+200 terms), independent of the block formulas of derivations/jacobians.py.  Both the public
+kernels and the pieces the "c2" fit uses instead (the diagonal blocks and J_ur times a
+direction, ``_fit_jacobians``) are held to it.  Error:
 normwise ||J - J_ref||_F / ||J_ref||_F in units of 2^-52, asserted <= 4 (the inverse: <= 4
 times cond(J_ref) where V(-w, 0) approaches its singularity at theta = 2 pi).
 
@@ -86,14 +88,41 @@ def _series_mp_cached(xi: tuple[float, ...]) -> mp.matrix:
     return total
 
 
+def _fit_jacobians(xi: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """J_r and J_r^-1 (7x7) as the "c2" fit has them, without forming them: the diagonal
+    blocks of ``_Curvature.jacobian_blocks``, J_ur's columns from ``jacobian_ur`` and from
+    the affine kernel's J_ur (w', lam') output, and J_r^-1's (u, (w, lam)) block as
+    ``-J_uu^-1 J_ur J_rr^-1``; one (J, J^-1) pair per source of J_ur."""
+    c = _Curvature(xi[None])
+    b = {k: v[..., 0] for k, v in c.jacobian_blocks().items()}
+    unit = np.eye(4)
+    sources = (
+        np.stack([c.jacobian_ur(unit[:, [j]])[:, 0] for j in range(4)], axis=1),
+        np.stack([c.translation_affine(unit[:, [j]], unit[:, [j]])[2][:, 0] for j in range(4)], 1),
+    )
+    jrr_inv = np.eye(4)
+    jrr_inv[:3, :3] = b["jww_inv"]
+    out = []
+    for jur in sources:
+        jac, inv = np.eye(7), np.eye(7)
+        jac[:3, :3], jac[:3, 3:], jac[3:6, 3:6] = b["juu"], jur, b["jww"]
+        inv[:3, :3], inv[3:6, 3:6] = b["juu_inv"], b["jww_inv"]
+        inv[:3, 3:] = -b["juu_inv"] @ jur @ jrr_inv
+        out.append((jac, inv))
+    return out
+
+
 def _errors(xi: np.ndarray) -> tuple[float, float, float]:
+    """Errors of J_r and J_r^-1, the public kernels' and the fit's (the worst), and the
+    condition number."""
     with mp.workdps(40):
         ref = _series_mp(xi)
         refi = mp.inverse(ref)
-        j = mp.matrix(right_jacobian(xi).tolist())
-        ji = mp.matrix(right_jacobian_inverse(xi).tolist())
-        e = mp.mnorm(j - ref, "F") / mp.mnorm(ref, "F")
-        ei = mp.mnorm(ji - refi, "F") / mp.mnorm(refi, "F")
+        e = ei = mp.mpf(0)
+        for jac, inv in [(right_jacobian(xi), right_jacobian_inverse(xi)), *_fit_jacobians(xi)]:
+            j, ji = mp.matrix(jac.tolist()), mp.matrix(inv.tolist())
+            e = max(e, mp.mnorm(j - ref, "F") / mp.mnorm(ref, "F"))
+            ei = max(ei, mp.mnorm(ji - refi, "F") / mp.mnorm(refi, "F"))
         cond = mp.mnorm(ref, "F") * mp.mnorm(refi, "F") / 7
         return float(e) / EPS, float(ei) / EPS, float(cond)
 
@@ -154,7 +183,9 @@ def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.M
     import simlie.interpolate as si
 
     calls = []
-    for name in ("sim3_right_jacobian", "sim3_curvature_coefficients"):
+    names = ("sim3_right_jacobian", "sim3_curvature_coefficients", "sim3_fit_jacobians")
+    names += ("sim3_jacobian_ur_times", "sim3_curvature_fit_coefficients")
+    for name in names:
         original = getattr(si._kj, name)
 
         @functools.wraps(original)
@@ -165,10 +196,13 @@ def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.M
         monkeypatch.setattr(si._kj, name, counted)
     xi = np.random.default_rng(7).normal(size=(5, 7))
     jac, curv = right_jacobian(xi), _curvature(xi, xi[::-1])
-    assert len(calls) == (2 if kernel_backend == "numpy" else 0)
+    fit = _fit_jacobians(xi[0])[0]
+    assert {f.__name__ for f in calls} == (set(names) if kernel_backend == "numpy" else set())
     backend.set_backend("numpy")
     assert np.abs(jac - right_jacobian(xi)).max() <= 8 * EPS * np.abs(jac).max()
     assert np.abs(curv - _curvature(xi, xi[::-1])).max() <= 8 * EPS * np.abs(curv).max()
+    for got, want in zip(fit, _fit_jacobians(xi[0])[0], strict=True):
+        assert np.abs(got - want).max() <= 8 * EPS * np.abs(want).max()
 
 
 def test_jacobians_in_chunks_match_pointwise() -> None:
@@ -232,8 +266,8 @@ def _split_curvature(xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
     velocity's (w, lam) part, J_r(xi) eta, as the fit has it)."""
     c = _Curvature(xi[None])
     body = right_jacobian(xi) @ eta
-    l_mat, n_0 = c.translation_affine(eta[None, 3:7], body[None, 3:7])
-    return np.r_[l_mat[0] @ eta[:3] + n_0[0], c.rotation(eta[None, 3:6])[0], 0.0]
+    l_mat, n_0, _ = c.translation_affine(eta[3:7, None], body[3:7, None])
+    return np.r_[l_mat[..., 0] @ eta[:3] + n_0[:, 0], c.rotation(eta[3:6, None])[:, 0], 0.0]
 
 
 def _curvature_errors(xi: np.ndarray, eta: np.ndarray) -> float:

@@ -219,6 +219,8 @@ def _kernel_plan(
 _CONTRACTION = _kernel_plan(_kj.sim3_right_jacobian_curvature, _kj.sim3_curvature_coefficients)
 _ROTATION = _kernel_plan(_kj.sim3_curvature_rotation, _kj.sim3_curvature_fit_coefficients)
 _AFFINE = _kernel_plan(_kj.sim3_curvature_translation_affine, _kj.sim3_curvature_fit_coefficients)
+_FIT_JACOBIANS = _kernel_plan(_kj.sim3_fit_jacobians, _kj.sim3_curvature_fit_coefficients)
+_JACOBIAN_UR = _kernel_plan(_kj.sim3_jacobian_ur_times, _kj.sim3_curvature_fit_coefficients)
 
 
 class _Curvature:
@@ -275,19 +277,30 @@ class _Curvature:
         return self._run(_CONTRACTION, [*self._u, *self._w, self._theta], e, 7).T
 
     def rotation(self, eta_w: FloatArray) -> FloatArray:
-        """The w components (n, 3) of (D J_r(p)[eta]) eta, from eta's w part (n, 3)."""
-        e = list(np.ascontiguousarray(eta_w.T))
-        return self._run(_ROTATION, [*self._w, self._theta], e, 3).T
+        """The w components (3, n) of (D J_r(p)[eta]) eta, from eta's w part (3, n)
+        (entry rows, as the block eliminations keep them)."""
+        return self._run(_ROTATION, [*self._w, self._theta], list(eta_w), 3)
 
     def translation_affine(
         self, eta_wl: FloatArray, body_wl: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        """``L`` (n, 3, 3) and ``n_0`` (n, 3) with u components ``L u' + n_0``, from
-        eta's ``(w', lam')`` part (n, 4) and the body velocity ``J_r(p) eta``'s (n, 4)."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``L`` (3, 3, n) and ``n_0`` (3, n) with u components ``L u' + n_0``, and
+        ``J_ur (w', lam')`` (3, n), from eta's ``(w', lam')`` part (4, n) and the body
+        velocity ``J_r(p) eta``'s (4, n)."""
         before = [*self._u, *self._w, self._theta, self._lam]
-        after = [*np.ascontiguousarray(eta_wl.T), *np.ascontiguousarray(body_wl.T)]
-        out = self._run(_AFFINE, before, after, 12)
-        return out[:9].T.reshape(-1, 3, 3), out[9:].T
+        out = self._run(_AFFINE, before, [*eta_wl, *body_wl], 15)
+        return out[:9].reshape(3, 3, -1), out[9:12], out[12:]
+
+    def jacobian_blocks(self) -> dict[str, FloatArray]:
+        """The diagonal blocks of J_r(p) and J_r(p)^-1, entry-major (3, 3, n): ``"juu"``
+        (phi(-Omega)), ``"juu_inv"``, ``"jww"`` (phi(-[w])) and ``"jww_inv"``."""
+        out = self._run(_FIT_JACOBIANS, [*self._w, self._theta], [], 36).reshape(4, 3, 3, -1)
+        return dict(zip(("juu", "juu_inv", "jww", "jww_inv"), out, strict=True))
+
+    def jacobian_ur(self, a_wl: FloatArray) -> FloatArray:
+        """``J_ur a`` (3, n), the (u, (w, lam)) block of J_r(p) times directions (4, n)."""
+        before = [*self._u, *self._w, self._theta, self._lam]
+        return self._run(_JACOBIAN_UR, before, list(a_wl), 3)
 
 
 def _curvature(p: FloatArray, dp: FloatArray) -> FloatArray:
@@ -595,7 +608,8 @@ _Level = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 
 def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> list[_Level]:
-    """Block cyclic reduction of a block-tridiagonal matrix, blocks (n, k, k), k = 1 or 3.
+    """Block cyclic reduction of a block-tridiagonal matrix, blocks entry-major (k, k, n),
+    k = 1 or 3.
 
     Row i reads ``lower_i x_{i-1} + diag_i x_i + upper_i x_{i+1}`` (``lower_0`` and
     ``upper_{n-1}`` unused).  Each level eliminates the odd rows with blockwise products:
@@ -603,7 +617,7 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
     the odd rows' inverse diagonals and couplings and the multipliers of the even rows
     (entry-major, see :func:`_mm`).
     """
-    lo, dg, up = _blocks(lower), _blocks(diag), _blocks(upper)
+    lo, dg, up = lower, diag, upper
     levels: list[_Level] = []
     while True:
         n = dg.shape[-1]
@@ -624,9 +638,9 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
 
 
 def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
-    """Solve with the factors of :func:`_block_cr_factor`; rhs and solution (n, k)."""
+    """Solve with the factors of :func:`_block_cr_factor`; rhs and solution (k, n)."""
     stack = []
-    b = np.ascontiguousarray(rhs.T)
+    b = rhs
     for _, _, _, alpha, gamma in levels[:-1]:
         ne = alpha.shape[-1]
         bo = _pad(b[:, 1::2])
@@ -642,41 +656,41 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
             dinv, bfull[:, 1::2] - _mv(lo_odd, xp[:, :no]) - _mv(up_odd, xp[:, 1 : no + 1])
         )
         x = full
-    return np.ascontiguousarray(x.T)
+    return x
 
 
-def _mv_rows(a: FloatArray, v: FloatArray) -> FloatArray:
-    """Blockwise a @ v for blocks (n, k, j) and vectors (n, j), result (n, k)."""
-    out: FloatArray = np.einsum("nkj,nj->nk", a, v)
-    return out
-
-
-def _c2_system(
-    rel: FloatArray, h: FloatArray, jac: FloatArray, jinv: FloatArray, bc: str, ends: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Blocks (lower, diag, upper, each (m+1, 7, 7)) of the knot velocities' matrix and
-    the right-hand side (m+1, 7) without the nonlinear term (see :func:`_c2_velocities`)."""
-    m = rel.shape[0]
-    eye = np.eye(7)
-    lower = np.zeros((m + 1, 7, 7))
-    diag = np.zeros((m + 1, 7, 7))
-    upper = np.zeros((m + 1, 7, 7))
-    rhs0 = np.zeros((m + 1, 7))
-    hh = h[:, None, None]
-    lower[1:] = 2 / hh * jac
-    upper[:-1] = 2 / hh * jinv
-    diag[1:-1] = (4 / h[:-1] + 4 / h[1:])[:, None, None] * eye
-    rhs0[1:-1] = 6 * rel[:-1] / h[:-1, None] ** 2 + 6 * rel[1:] / h[1:, None] ** 2
+def _c2_blocks(
+    jac: FloatArray, jinv: FloatArray, h: FloatArray, bc: str
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Blocks (lower, diag, upper), entry-major (k, k, m+1), of one diagonal block of the
+    knot velocities' matrix (see :func:`_c2_velocities`), from that block of J_r and of
+    J_r^-1 at each segment (k, k, m)."""
+    k, m = jac.shape[0], h.size
+    lower, upper = np.zeros((k, k, m + 1)), np.zeros((k, k, m + 1))
+    lower[..., 1:] = jac * (2 / h)
+    upper[..., :-1] = jinv * (2 / h)
+    d = np.empty(m + 1)
+    d[1:-1] = 4 / h[:-1] + 4 / h[1:]
     if bc == "clamped":
-        diag[0] = diag[-1] = eye
-        upper[0] = lower[-1] = 0.0
-        rhs0[0], rhs0[-1] = ends[0], ends[1]
+        d[0] = d[-1] = 1.0
+        upper[..., 0] = lower[..., -1] = 0.0
     else:
-        diag[0] = 4 / h[0] * eye
-        diag[-1] = 4 / h[-1] * eye
-        rhs0[0] = 6 * rel[0] / h[0] ** 2 - ends[0]
-        rhs0[-1] = 6 * rel[-1] / h[-1] ** 2 + ends[1]
-    return lower, diag, upper, rhs0
+        d[0], d[-1] = 4 / h[0], 4 / h[-1]
+    return lower, np.eye(k)[:, :, None] * d, upper
+
+
+def _c2_rhs(rel: FloatArray, h: FloatArray, bc: str, ends: FloatArray) -> FloatArray:
+    """The right-hand side (7, m+1) of the knot velocities' system without the nonlinear
+    term (see :func:`_c2_velocities`)."""
+    r = rel.T
+    rhs = np.zeros((7, h.size + 1))
+    rhs[:, 1:-1] = 6 * r[:, :-1] / h[:-1] ** 2 + 6 * r[:, 1:] / h[1:] ** 2
+    if bc == "clamped":
+        rhs[:, 0], rhs[:, -1] = ends[0], ends[1]
+    else:
+        rhs[:, 0] = 6 * r[:, 0] / h[0] ** 2 - ends[0]
+        rhs[:, -1] = 6 * r[:, -1] / h[-1] ** 2 + ends[1]
+    return rhs
 
 
 class _Anderson:
@@ -734,15 +748,10 @@ _ANDERSON_DEPTH = 4
 
 
 def _c2_velocities(
-    rel: FloatArray,
-    h: FloatArray,
-    jac: FloatArray,
-    jinv: FloatArray,
-    bc: str,
-    end_values: FloatArray,
-    max_iter: int,
-) -> tuple[FloatArray, int]:
-    """Knot body velocities (m+1, 7) making the body acceleration continuous.
+    rel: FloatArray, h: FloatArray, bc: str, end_values: FloatArray, max_iter: int
+) -> tuple[FloatArray, FloatArray, int]:
+    """Knot body velocities (m+1, 7) making the body acceleration continuous, the end
+    tangents ``q_i`` (m, 7) of the pieces and the iterations used.
 
     Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
     ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
@@ -751,35 +760,34 @@ def _c2_velocities(
     ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
     = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).
 
-    J_r is block triangular: the w rows involve w only, the lam rows lam only; N's w
-    part depends on w' only and its lam part is 0.  So the lam velocities solve a linear
-    tridiagonal system, and the w velocities a system of their own: the fixed-point
-    iteration ``v <- M^-1 (b - N(v))`` (M factored once, 3x3 blocks), Anderson-accelerated,
-    stopping when its update is at rounding level relative to the rotation velocities (the
-    cap raises :class:`SplineConvergenceError` with the last update).  The u part of N is
-    affine in q's u part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u
-    velocities then solve one linear system (3x3 blocks).
+    J_r is block triangular, ``[[J_uu, J_ur], [0, J_ww (+) 1]]``: the w rows involve w
+    only, the lam rows lam only; N's w part depends on w' only and its lam part is 0.  So
+    the lam velocities solve a linear tridiagonal system, and the w velocities a system of
+    their own: the fixed-point iteration ``v <- M^-1 (b - N(v))`` (M factored once, 3x3
+    blocks), Anderson-accelerated, stopping when its update is at rounding level relative
+    to the rotation velocities (the cap raises :class:`SplineConvergenceError` with the
+    last update).  The u part of N is affine in q's u part, ``L q_u + n_0`` with L and
+    n_0 fixed by (w, lam), so the u velocities then solve one linear system (3x3 blocks).
+    The fit never forms the 7x7 J_r: only its diagonal blocks and J_ur times the (w, lam)
+    velocities (:meth:`_Curvature.jacobian_blocks`, :meth:`_Curvature.jacobian_ur`).
     """
-    lower, diag, upper, rhs0 = _c2_system(rel, h, jac, jinv, bc, end_values)
     m = rel.shape[0]
     # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
     stop = m if bc == "clamped" else m + 1
     curvature = _Curvature(rel)
-
-    def factor(idx: slice) -> list[_Level]:
-        return _block_cr_factor(lower[:, idx, idx], diag[:, idx, idx], upper[:, idx, idx])
-
+    jb = curvature.jacobian_blocks()
+    rhs0 = _c2_rhs(rel, h, bc, end_values)
+    ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
-    vel_lam = _block_cr_solve(factor(slice(6, 7)), rhs0[:, 6:7])
+    vel_lam = _block_cr_solve(_block_cr_factor(*_c2_blocks(ones, ones, h, bc)), rhs0[6:7])
     # w: the fixed point of v_w <- M_ww^-1 (b_w - N_w(J_ww^-1 v_w)).
-    factors = factor(slice(3, 6))
-    b_w = rhs0[:, 3:6]
-    jinv_ww = _blocks(jinv[:, 3:6, 3:6])
+    factors = _block_cr_factor(*_c2_blocks(jb["jww"], jb["jww_inv"], h, bc))
+    b_w = rhs0[3:6]
     scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
         rhs = b_w.copy()
-        rhs[1:stop] -= curvature.rotation(_mv(jinv_ww, vel[1:].T).T)[: stop - 1]
+        rhs[:, 1:stop] -= curvature.rotation(_mv(jb["jww_inv"], vel[:, 1:]))[:, : stop - 1]
         return _block_cr_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
@@ -789,9 +797,10 @@ def _c2_velocities(
         new = fixed_point_map(vel_w)
         change = float(np.max(np.abs(new - vel_w)))
         if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
-            vel_r = np.concatenate([new, vel_lam], axis=1)
-            system = (lower, diag, upper, rhs0)
-            return _c2_translation(system, vel_r, jinv, curvature, stop), iteration
+            vel_r = np.concatenate([new, vel_lam])
+            vel_u, tangents = _c2_translation(rhs0[:3], h, bc, vel_r, curvature, jb)
+            vel = np.concatenate([vel_u, vel_r]).T
+            return vel, tangents.T, iteration
         vel_w = accel.step(vel_w, new)
     size = max(scale, float(np.max(np.abs(vel_w))))
     raise SplineConvergenceError(
@@ -805,33 +814,44 @@ def _c2_velocities(
 
 
 def _c2_translation(
-    system: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    rhs0: FloatArray,
+    h: FloatArray,
+    bc: str,
     vel_r: FloatArray,
-    jinv: FloatArray,
     curvature: _Curvature,
-    stop: int,
-) -> FloatArray:
-    """All knot velocities (m+1, 7) from their (w, lam) parts: the u rows of the system of
-    :func:`_c2_velocities` with ``N_u = L q_u + n_0``, ``q_u = Jinv_uu v_u + Jinv_ur v_r``,
-    are linear in the u velocities (3x3 blocks)."""
-    lower, diag, upper, rhs0 = system
-    u, r = slice(0, 3), slice(3, 7)  # J_r and its inverse have zero (r, u) blocks
-    # The knowns move to the right-hand side: the (w, lam) velocities through the
-    # off-diagonal blocks' (u, r) parts.
-    rhs = rhs0[:, u].copy()
-    rhs[1:] -= _mv_rows(lower[1:, u, r], vel_r[:-1])
-    rhs[:-1] -= _mv_rows(upper[:-1, u, r], vel_r[1:])
-    l_mat, n_0 = curvature.translation_affine(_mv_rows(jinv[:, r, r], vel_r[1:]), vel_r[1:])
-    d_u = diag[:, u, u].copy()
-    d_u[1:stop] += (l_mat @ jinv[:, u, u])[: stop - 1]
-    rhs[1:stop] -= (_mv_rows(l_mat @ jinv[:, u, r], vel_r[1:]) + n_0)[: stop - 1]
-    vel_u = _block_cr_solve(_block_cr_factor(lower[:, u, u], d_u, upper[:, u, u]), rhs)
-    return np.concatenate([vel_u, vel_r], axis=1)
+    jb: dict[str, FloatArray],
+) -> tuple[FloatArray, FloatArray]:
+    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1), and the end tangents
+    ``q_i = J_i^-1 v_{i+1}`` (7, m): the u rows of the system of :func:`_c2_velocities`
+    with ``N_u = L q_u + n_0`` are linear in the u velocities (3x3 blocks).
+
+    With ``J_i^-1 = [[J_uu^-1, -J_uu^-1 J_ur J_rr^-1], [0, J_rr^-1]]`` (block triangular),
+    ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r``; the (w, lam)
+    velocities enter the u rows through ``J_ur v_r`` (lower blocks) and ``c`` (upper
+    blocks and N)."""
+    m = h.size
+    stop = m if bc == "clamped" else m + 1
+    first = 1 if bc == "clamped" else 0  # the clamped first row has no upper block
+    juu, juu_inv = jb["juu"], jb["juu_inv"]
+    q_r = np.concatenate([_mv(jb["jww_inv"], vel_r[:3, 1:]), vel_r[3:, 1:]])
+    l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, vel_r[:, 1:])
+    j_ur_v = curvature.jacobian_ur(vel_r[:, :-1])
+    c = _mv(juu_inv, j_ur_q)
+    lower, diag, upper = _c2_blocks(juu, juu_inv, h, bc)
+    rhs = rhs0.copy()
+    rhs[:, 1:stop] -= (2 / h[: stop - 1]) * j_ur_v[:, : stop - 1]
+    rhs[:, first:m] += (2 / h[first:]) * c[:, first:]
+    # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
+    diag[..., 1:stop] += _mm(l_mat, juu_inv)[..., : stop - 1]
+    rhs[:, 1:stop] -= (n_0 - _mv(l_mat, c))[:, : stop - 1]
+    vel_u = _block_cr_solve(_block_cr_factor(lower, diag, upper), rhs)
+    q_u = _mv(juu_inv, vel_u[:, 1:]) - c
+    return vel_u, np.concatenate([q_u, q_r])
 
 
-def _hermite_coefficients(rel: FloatArray, vel: FloatArray, jinv: FloatArray, h: FloatArray) -> Any:
-    """Coefficients (m, 4, 7) of p_i(tau) = v tau + c2 tau^2 + c3 tau^3."""
-    q = np.einsum("kij,kj->ki", jinv, vel[1:])
+def _hermite_coefficients(rel: FloatArray, vel: FloatArray, q: FloatArray, h: FloatArray) -> Any:
+    """Coefficients (m, 4, 7) of p_i(tau) = v tau + c2 tau^2 + c3 tau^3, from the knot
+    velocities (m+1, 7) and the end tangents q (m, 7)."""
     v0 = vel[:-1]
     hh = h[:, None]
     c2 = 3 * rel / hh**2 - (2 * v0 + q) / hh
@@ -1034,11 +1054,9 @@ class SimSpline:
                 HalfTurnWarning,
                 stacklevel=3,
             )
-        jac = right_jacobian(rel)
-        jinv = right_jacobian_inverse(rel)
-        vel, self.iterations = _c2_velocities(rel, h, jac, jinv, self.bc, ends, max_iter)
+        vel, tangents, self.iterations = _c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self.knot_velocities = rel, vel
-        self._coef = _hermite_coefficients(rel, vel, jinv, h)
+        self._coef = _hermite_coefficients(rel, vel, tangents, h)
         self._base = keys[:-1]
 
     # -- evaluation -------------------------------------------------------------------

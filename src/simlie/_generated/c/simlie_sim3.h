@@ -133,15 +133,25 @@ void simlie_sim3_right_jacobian_curvature_soa(size_t n, const double *in, double
  *   out: 3 rows (n3, n4, n5) */
 void simlie_sim3_curvature_rotation_soa(size_t n, const double *in, double *out);
 
-/* phi(-lam), phi(-lam - i theta) and the divided differences of phi that the rotation and translation-affine kernels need (re, im).
+/* phi and psi at -lam, -lam - i theta and -i theta, and the divided differences of phi that the rotation, translation-affine and fit-Jacobian kernels need (re, im).
  *   in:  2 rows (theta, lam)
- *   out: 23 rows (phi_a0, phi_ap_re, phi_ap_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_o0o0o0_re, c_o0o0o0_im, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_o0o0_im, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im) */
+ *   out: 30 rows (phi_a0, phi_ap_re, phi_ap_im, psi_a0, psi_ap_re, psi_ap_im, phi_dp_re, phi_dp_im, psi_dp_re, psi_dp_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_o0o0o0_re, c_o0o0o0_im, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_o0o0_im, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im) */
 void simlie_sim3_curvature_fit_coefficients_soa(size_t n, const double *in, double *out);
 
 /* L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part of the body velocity J_r(xi) eta, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
  *   in:  33 rows (u0, u1, u2, w0, w1, w2, theta, lam, phi_a0, phi_ap_re, phi_ap_im, c_o0o0o0_re, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im, e3, e4, e5, e6, b3, b4, b5, b6)
- *   out: 12 rows (l00, l01, l02, l10, l11, l12, l20, l21, l22, m0, m1, m2) */
+ *   out: 15 rows (l00, l01, l02, l10, l11, l12, l20, l21, l22, m0, m1, m2, j0, j1, j2) */
 void simlie_sim3_curvature_translation_affine_soa(size_t n, const double *in, double *out);
+
+/* The diagonal blocks of J_r(xi) and J_r(xi)^-1: J_uu = phi(-Omega), J_uu^-1, J_ww = phi(-[w]), J_ww^-1 (each 3x3 row major; the lam block is 1), from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
+ *   in:  14 rows (w0, w1, w2, theta, phi_a0, phi_ap_re, phi_ap_im, psi_a0, psi_ap_re, psi_ap_im, phi_dp_re, phi_dp_im, psi_dp_re, psi_dp_im)
+ *   out: 36 rows (juu00, juu01, juu02, juu10, juu11, juu12, juu20, juu21, juu22, juu_inv00, juu_inv01, juu_inv02, juu_inv10, juu_inv11, juu_inv12, juu_inv20, juu_inv21, juu_inv22, jww00, jww01, jww02, jww10, jww11, jww12, jww20, jww21, jww22, jww_inv00, jww_inv01, jww_inv02, jww_inv10, jww_inv11, jww_inv12, jww_inv20, jww_inv21, jww_inv22) */
+void simlie_sim3_fit_jacobians_soa(size_t n, const double *in, double *out);
+
+/* J_ur a, the (u, (w, lam)) block of J_r(xi) times a = (a3..a6), from the 4x4 representation, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
+ *   in:  17 rows (u0, u1, u2, w0, w1, w2, theta, lam, c_o0o0_re, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im, a3, a4, a5, a6)
+ *   out: 3 rows (j0, j1, j2) */
+void simlie_sim3_jacobian_ur_times_soa(size_t n, const double *in, double *out);
 
 #ifdef __cplusplus
 }
