@@ -461,10 +461,11 @@ def test_far_extrapolation_to_zero_scale_raises_like_exp() -> None:
 
 
 @pytest.mark.parametrize("k", [1, 3])
-@pytest.mark.parametrize("n", [1, 2, 3, 8, 33])
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 32, 33, 65, 100, 257])
 def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
     """The c2 fit's block eliminations against a dense solve of the same block-tridiagonal
-    system (blocks near 4 I, like the fit's), to rounding relative to the solution."""
+    system (blocks near 4 I, like the fit's), to rounding relative to the solution: all
+    dense (n <= 32 = _CR_DENSE), one reduction level (33), several (65, 100, 257)."""
     from simlie.interpolate import _block_cr_factor, _block_cr_solve
 
     rng = np.random.default_rng(10 * k + n)
@@ -485,11 +486,17 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
     assert np.abs(got - want).max() <= 16 * EPS * cond * np.abs(want).max()
 
 
-def test_block_cyclic_reduction_names_a_singular_block() -> None:
-    from simlie.interpolate import _block_cr_factor
+@pytest.mark.parametrize(
+    ("n", "where"), [(4, "its last 4 rows"), (130, "block 0 of a reduction level")]
+)
+def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> None:
+    """A singular system raises, naming the block of the reduction level or the dense
+    last level where the elimination met it."""
+    from simlie.interpolate import _CR_DENSE, _block_cr_factor
 
-    diag = np.tile(np.eye(3)[:, :, None], (1, 1, 4))
+    assert (n <= _CR_DENSE) == ("last" in where)
+    diag = np.tile(np.eye(3)[:, :, None], (1, 1, n))
     diag[..., 1] = 0.0  # an odd row: eliminated at the first level
-    zeros = np.zeros((3, 3, 4))
-    with pytest.raises(simlie.SimlieError, match="singular in its elimination"):
+    zeros = np.zeros((3, 3, n))
+    with pytest.raises(simlie.SimlieError, match=f"singular in its elimination \\({where}"):
         _block_cr_factor(zeros, diag, zeros)

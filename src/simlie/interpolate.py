@@ -615,15 +615,16 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
     ``upper_{n-1}`` unused).  Each level eliminates the odd rows with blockwise products:
     log2(n) levels, O(n) work in all, no Python loop over the blocks.  Returns, per level,
     the odd rows' inverse diagonals and couplings and the multipliers of the even rows
-    (entry-major, see :func:`_mm`).
+    (entry-major, see :func:`_mm`); the last level, once at most :data:`_CR_DENSE` rows
+    remain, is the inverse of what remains, as a dense matrix.
     """
     lo, dg, up = lower, diag, upper
     levels: list[_Level] = []
     while True:
         n = dg.shape[-1]
-        if n == 1:
+        if n <= _CR_DENSE:
             empty = np.zeros((*dg.shape[:2], 0))
-            levels.append((_inv(dg), empty, empty, empty, empty))
+            levels.append((_dense_inverse(lo, dg, up), empty, empty, empty, empty))
             return levels
         ne = (n + 1) // 2  # even rows 2j: neighbours 2j - 1 and 2j + 1, odd rows j - 1, j
         dinv = _inv(dg[..., 1::2])
@@ -637,6 +638,35 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
         dg = new_dg
 
 
+#: Rows left to the dense last level of the block reduction.  The levels below it would
+#: cost more in per-call overhead than in arithmetic (each is some 30 NumPy calls on a few
+#: blocks); the dense inverse of at most 3 * 32 = 96 rows is formed once per factorization
+#: and applied as one product.  Measured (fit, best of 24 runs alternating the settings),
+#: m = 10^3: 1 / 16 / 32 / 64 rows 62.5 / 54.1 / 54.8 / 59.5 ms; at m = 10^4 the
+#: differences are within this machine's run-to-run noise (10%).
+_CR_DENSE = 32
+
+
+def _dense_inverse(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> FloatArray:
+    """The inverse (k n, k n) of the block-tridiagonal matrix of blocks (k, k, n)."""
+    k, _, n = diag.shape
+    dense = np.zeros((n, k, n, k))
+    rows = np.arange(n)
+    dense[rows, :, rows, :] = np.moveaxis(diag, -1, 0)
+    dense[rows[1:], :, rows[:-1], :] = np.moveaxis(lower[..., 1:], -1, 0)
+    dense[rows[:-1], :, rows[1:], :] = np.moveaxis(upper[..., :-1], -1, 0)
+    try:
+        inv: FloatArray = np.asarray(np.linalg.inv(dense.reshape(n * k, n * k)), np.float64)
+    except np.linalg.LinAlgError:
+        inv = np.full((n * k, n * k), np.nan)
+    if not np.isfinite(inv).all():
+        raise SimlieError(
+            "the knot velocities' block-tridiagonal system is singular in its elimination "
+            f"(its last {n} rows)"
+        )
+    return inv
+
+
 def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
     """Solve with the factors of :func:`_block_cr_factor`; rhs and solution (k, n)."""
     stack = []
@@ -646,7 +676,8 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
         bo = _pad(b[:, 1::2])
         stack.append(b)
         b = b[:, ::2] - _mv(alpha, bo[:, :ne]) - _mv(gamma, bo[:, 1 : ne + 1])
-    x = _mv(levels[-1][0], b)
+    k, n = b.shape
+    x = (levels[-1][0] @ b.T.reshape(-1)).reshape(n, k).T
     for (dinv, lo_odd, up_odd, _, _), bfull in zip(levels[-2::-1], stack[::-1], strict=True):
         no = dinv.shape[-1]
         full = np.empty_like(bfull)
