@@ -542,10 +542,12 @@ def _power_from_bezier(b: FloatArray, h: FloatArray) -> FloatArray:
 # method="c2": knot velocities from a block-tridiagonal system
 #
 # The block eliminations work on blocks stored entry-major, (k, k, n) for n blocks of
-# k x k, and vectors (k, n): a batched 3x3 product is then 27 length-n multiplies and a
-# sum, and the inverse is the cofactor formula, where NumPy's batched matmul, einsum and
-# linalg.inv pay per-matrix overheads that are many times the arithmetic (measured at
-# n = 5000: einsum products 13x, linalg.inv 25x slower than these).
+# k x k, and vectors (k, n): batched products are einsums whose inner loop runs along n
+# (for k = 3 faster than a loop of length-n multiplies: n = 5000, products 150 against
+# 605 us, matrix-vector 36 against 79 us; k = 1 is a plain multiply), and the inverse is
+# the cofactor formula.  In the (n, k, k) layout NumPy's batched matmul, einsum and
+# linalg.inv pay per-matrix overheads many times the arithmetic (n = 5000: einsum
+# products 13x, linalg.inv 25x slower than the entry-major forms).
 
 
 def _blocks(a: FloatArray) -> FloatArray:
@@ -555,17 +557,17 @@ def _blocks(a: FloatArray) -> FloatArray:
 
 def _mm(a: FloatArray, b: FloatArray) -> FloatArray:
     """Blockwise a @ b for blocks (k, k, n)."""
-    out: FloatArray = a[:, 0, None] * b[None, 0]
-    for j in range(1, a.shape[0]):
-        out += a[:, j, None] * b[None, j]
+    if a.shape[0] == 1:
+        return a * b
+    out: FloatArray = np.einsum("ijn,jkn->ikn", a, b)
     return out
 
 
 def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
     """Blockwise a @ v for blocks (k, k, n) and vectors (k, n)."""
-    out: FloatArray = a[:, 0] * v[0]
-    for j in range(1, a.shape[0]):
-        out += a[:, j] * v[j]
+    if a.shape[0] == 1:
+        return a[:, 0] * v
+    out: FloatArray = np.einsum("ijn,jn->in", a, v)
     return out
 
 
