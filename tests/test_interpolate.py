@@ -379,6 +379,21 @@ def test_anderson_accelerates_a_linear_fixed_point() -> None:
     assert steps(6) <= 9
 
 
+def test_keyframes_near_the_tolerance_are_fitted() -> None:
+    """Keyframes each within tol of SIM(3) (defect 0.9e-6 < 1e-6) are accepted by every
+    method, although their relative transforms exceed tol; c2 passes within ~tol of them."""
+    keys = random_keys(5, 2)
+    for i in range(keys.shape[0]):
+        s = (-1) ** i * 0.45e-6
+        keys[i, :3, :3] = keys[i, :3, :3] @ np.diag([1 + s, 1 - s, 1.0])
+    simlie.log(keys)
+    with pytest.raises(simlie.NotInGroupError):
+        simlie.log(np.linalg.inv(keys[:-1]) @ keys[1:])
+    for method in METHODS:
+        c = SimSpline(keys, method=method)  # type: ignore[arg-type]
+        assert np.abs(c(c.times) - keys).max() < 1e-5
+
+
 def test_keyframe_check_is_logs() -> None:
     """SimSpline rejects a keyframe off SIM(3) with simlie.log's error and element."""
     keys = random_keys(5, 0)

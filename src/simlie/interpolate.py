@@ -1077,7 +1077,10 @@ class SimSpline:
     def _fit_c2(
         self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int, tol: float
     ) -> None:
-        rel = vee(log(_inverse_similarity(keys[:-1]) @ keys[1:], tol=tol))
+        # The keyframes are in SIM(3) within tol; their relative transforms have up to about
+        # twice their defect, so they are not checked against tol again (the log is that
+        # of the nearest similarity, as for any element).
+        rel = vee(log(_inverse_similarity(keys[:-1]) @ keys[1:], tol=np.inf))
         theta = np.linalg.norm(rel[:, 3:6], axis=-1)
         half = np.flatnonzero(np.pi - theta <= 8 * _EPS * np.pi)
         if half.size:
