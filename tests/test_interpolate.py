@@ -476,11 +476,11 @@ def test_far_extrapolation_to_zero_scale_raises_like_exp() -> None:
 
 
 @pytest.mark.parametrize("k", [1, 3])
-@pytest.mark.parametrize("n", [1, 2, 3, 8, 32, 33, 65, 100, 257])
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 16, 17, 33, 48, 49, 100, 257])
 def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
     """The c2 fit's block eliminations against a dense solve of the same block-tridiagonal
     system (blocks near 4 I, like the fit's), to rounding relative to the solution: all
-    dense (n <= 32 = _CR_DENSE), one reduction level (33), several (65, 100, 257)."""
+    dense (k n <= 48 = _CR_DENSE_ROWS), one reduction level or several."""
     from simlie.interpolate import _block_cr_factor, _block_cr_solve
 
     rng = np.random.default_rng(10 * k + n)
@@ -507,9 +507,9 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
 def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> None:
     """A singular system raises, naming the block of the reduction level or the dense
     last level where the elimination met it."""
-    from simlie.interpolate import _CR_DENSE, _block_cr_factor
+    from simlie.interpolate import _CR_DENSE_ROWS, _block_cr_factor
 
-    assert (n <= _CR_DENSE) == ("last" in where)
+    assert (3 * n <= _CR_DENSE_ROWS) == ("last" in where)
     diag = np.tile(np.eye(3)[:, :, None], (1, 1, n))
     diag[..., 1] = 0.0  # an odd row: eliminated at the first level
     zeros = np.zeros((3, 3, n))

@@ -617,14 +617,14 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
     ``upper_{n-1}`` unused).  Each level eliminates the odd rows with blockwise products:
     log2(n) levels, O(n) work in all, no Python loop over the blocks.  Returns, per level,
     the odd rows' inverse diagonals and couplings and the multipliers of the even rows
-    (entry-major, see :func:`_mm`); the last level, once at most :data:`_CR_DENSE` rows
-    remain, is the inverse of what remains, as a dense matrix.
+    (entry-major, see :func:`_mm`); the last level, once at most :data:`_CR_DENSE_ROWS`
+    scalar rows remain, is the inverse of what remains, as a dense matrix.
     """
     lo, dg, up = lower, diag, upper
     levels: list[_Level] = []
     while True:
         n = dg.shape[-1]
-        if n <= _CR_DENSE:
+        if dg.shape[0] * n <= _CR_DENSE_ROWS:
             empty = np.zeros((*dg.shape[:2], 0))
             levels.append((_dense_inverse(lo, dg, up), empty, empty, empty, empty))
             return levels
@@ -640,13 +640,14 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
         dg = new_dg
 
 
-#: Rows left to the dense last level of the block reduction.  The levels below it would
-#: cost more in per-call overhead than in arithmetic (each is some 30 NumPy calls on a few
-#: blocks); the dense inverse of at most 3 * 32 = 96 rows is formed once per factorization
-#: and applied as one product.  Measured (fit, best of 24 runs alternating the settings),
-#: m = 10^3: 1 / 16 / 32 / 64 rows 62.5 / 54.1 / 54.8 / 59.5 ms; at m = 10^4 the
-#: differences are within this machine's run-to-run noise (10%).
-_CR_DENSE = 32
+#: Scalar rows left to the dense last level of the block reduction (16 blocks of 3x3).  The
+#: levels below it would cost more in per-call overhead than in arithmetic (each is some 30
+#: NumPy calls on a few blocks); the dense inverse is formed once per factorization and
+#: applied as one product.  Measured: the fit at m = 10^3 (best of 24 runs alternating the
+#: settings) with 1 / 16 / 32 / 64 blocks of 3x3 left, 62.5 / 54.1 / 54.8 / 59.5 ms (at
+#: m = 10^4 the differences are within this machine's 10% run-to-run noise); the inverse
+#: of 48 / 96 rows takes 0.2 / 0.85 ms, one more reduction level about 0.1 ms.
+_CR_DENSE_ROWS = 48
 
 
 def _dense_inverse(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> FloatArray:
