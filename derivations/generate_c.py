@@ -41,7 +41,15 @@ REGENERATE = "make generate  (or: simlie generate --target c --out DIR)"
 SCALAR_FUNCTIONS = ("phi", "psi", "dphi", "dpsi")
 #: The divided-difference functions of the Jacobian kernels: complex only (a real
 #: argument converts), as the NumPy kernels call them on complex arrays.
-COMPLEX_FUNCTIONS = ("g_phi", "phi_divided", "phi_divided2_wide", "phi_divided2")
+COMPLEX_FUNCTIONS = (
+    "g_phi",
+    "phi_divided",
+    "phi_confluent",
+    "phi_divided2_wide",
+    "phi_divided2",
+    "phi_confluent2_wide",
+    "phi_confluent2",
+)
 #: The kernels of the spline fit (``derivations.jacobians``), exported as batch functions
 #: on structure-of-arrays data.
 JACOBIAN_KERNELS = (
@@ -397,7 +405,8 @@ def render_jacobian_kernels(used: set[str]) -> tuple[str, str, dict[str, float]]
         decls.append(decl)
         mains.append(batch)
     # Called functions before their callers (phi_divided2 calls phi_divided2_wide, which
-    # calls phi_divided).
+    # calls phi_divided; phi_confluent2 calls phi_confluent2_wide, which calls
+    # phi_confluent): COMPLEX_FUNCTIONS lists callees first.
     scalars = []
     for name in COMPLEX_FUNCTIONS[::-1]:
         if f"{name}_c" in used:

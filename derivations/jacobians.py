@@ -672,6 +672,103 @@ def _divided2_tier_kernel() -> K.Kernel:
     )
 
 
+# --- coincident points: phi[z, z] = phi'(z) and phi[z, z, z] = phi''(z)/2 ----------------
+#
+# The divided differences at one point repeated are functions of one variable: the series
+# above with every point equal (h_k(z, z) = (k + 1) z^k, h_k(z, z, z) = C(k + 2, 2) z^k, so
+# one Horner pass of the same order instead of two or three), and the identities above with
+# equal points, (e^z - phi(z))/z and (e^z phi[0, 0] - phi[z, z])/z, phi[0, 0] = 1/2.  The
+# orders and switch radii are those of phi[x, y] and phi[x, y, w]: their derivations cover
+# every pair and triple the kernels evaluate, the coincident ones included (the bound
+# |h_k| <= C(k + d - 1, d - 1) r^k is attained there).
+
+phi_confluent = sp.Function("phi_confluent")
+phi_confluent2 = sp.Function("phi_confluent2")
+phi_confluent2_wide = sp.Function("phi_confluent2_wide")
+
+
+def _confluent_series(points: int, order: int, z: sp.Expr) -> sp.Expr:
+    """sum_{k < order} h_k(z, ..., z)/(k + points)! (points = 2 or 3), Horner in z."""
+    coefficients = [
+        sp.binomial(k + points - 1, points - 1) / sp.factorial(k + points) for k in range(order)
+    ]
+    return sp.horner(sum(c * z**k for k, c in enumerate(coefficients)), wrt=z)
+
+
+def _check_confluent_series() -> None:
+    """The one-variable series are the two- and three-point series at equal points."""
+    z = sp.Symbol("z")
+    order, order2 = divided_branch().order, divided2_branch().order
+    pair = _divided_polynomial(order, z, z, horner=False)
+    assert sp.expand(_confluent_series(2, order, z) - pair) == 0
+    for n in (order2, LOW_ORDER2):
+        assert sp.expand(_confluent_series(3, n, z) - _h_series_sym((z, z, z), n)) == 0
+
+
+def _confluent_kernels() -> tuple[K.Kernel, ...]:
+    """phi_confluent (phi[z, z]), phi_confluent2_wide and phi_confluent2 (phi[z, z, z], two
+    series tiers as phi_divided2 and phi_divided2_wide)."""
+    z, f = sp.Symbol("z"), sp.Symbol("f")
+    az = sp.Symbol("abs_z", real=True)
+    branch, branch2 = divided_branch(), divided2_branch()
+    pair = K.Kernel(
+        name="phi_confluent",
+        summary=f"phi[z, z] = phi'(z), series for |z| <= {RADIUS}.",
+        source="derivations.jacobians.divided_branch (coincident points)",
+        inputs=(z,),
+        steps=(
+            K.Branch(
+                sp.Le(sp.Abs(z), RADIUS),
+                (f,),
+                (_confluent_series(2, branch.order, z),),
+                (K.quotient(sp.exp(z) - K.phi(z), z),),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={RADIUS.name: branch.radius},
+    )
+    wide = K.Kernel(
+        name="phi_confluent2_wide",
+        summary=f"phi[z, z, z] = phi''(z)/2, series for |z| <= {RADIUS2}.",
+        source="derivations.jacobians.divided2_branch (coincident points)",
+        inputs=(z,),
+        steps=(
+            K.Branch(
+                sp.Le(sp.Abs(z), RADIUS2),
+                (f,),
+                (_confluent_series(3, branch2.order, z),),
+                (K.quotient(sp.exp(z) / 2 - phi_confluent(z), z),),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={RADIUS2.name: branch2.radius},
+    )
+    tiers = K.Kernel(
+        name="phi_confluent2",
+        summary=(
+            f"phi[z, z, z]: a series of order {LOW_ORDER2} for |z| <= {RADIUS2_LOW}, else "
+            "phi_confluent2_wide."
+        ),
+        source="derivations.jacobians.divided2_low_radius (coincident points)",
+        inputs=(z,),
+        steps=(
+            (az, sp.Abs(z)),
+            K.Branch(
+                sp.Le(az, RADIUS2_LOW),
+                (f,),
+                (_confluent_series(3, LOW_ORDER2, z),),
+                (phi_confluent2_wide(z),),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={RADIUS2_LOW.name: divided2_low_radius()},
+    )
+    return pair, wide, tiers
+
+
 class _Coefficients:
     """Steps computing each divided difference once; a conjugate key reuses (re, -im)."""
 
@@ -705,10 +802,13 @@ class _Coefficients:
             return (re_, -im_)
         name = "c_" + "".join(f"{k}{'m0p'[s + 1]}" for k, s in key)
         pts = [self.point(k, s) for k, s in key]
-        fn = phi_divided if len(pts) == 2 else phi_divided2
+        if len(set(key)) == 1:  # one point repeated: the one-variable kernels
+            value = (phi_confluent if len(pts) == 2 else phi_confluent2)(pts[0])
+        else:
+            value = (phi_divided if len(pts) == 2 else phi_divided2)(*pts)
         c = sp.Symbol(name)
         re_, im_ = sp.symbols(f"{name}_re {name}_im", real=True)
-        self.steps += [(c, fn(*pts)), (re_, sp.re(c)), (im_, sp.im(c))]
+        self.steps += [(c, value), (re_, sp.re(c)), (im_, sp.im(c))]
         self.parts[key] = (re_, im_)
         return self.parts[key]
 
@@ -1314,6 +1414,7 @@ def generated_kernels() -> tuple[K.Kernel, ...]:
         _jacobian_kernel(inverse=True),
         _divided2_kernel(divided2_branch()),
         _divided2_tier_kernel(),
+        *_confluent_kernels(),
         *curvature_kernels(),
     )
 
@@ -1331,6 +1432,9 @@ def _mp_impl() -> dict:
         "g_phi": lambda v: mp.mpf(1) / 2 if v == 0 else (ph(v) - 1) / v,
         "phi_divided": _dd_mp,
         "phi_divided2": divided2_mp,
+        "phi_confluent": lambda v: _dd_mp(v, v),
+        "phi_confluent2": lambda v: divided2_mp(v, v, v),
+        "phi_confluent2_wide": lambda v: divided2_mp(v, v, v),
         "phi_divided2_wide": divided2_mp,
         "hypot": mp.hypot,
         "quotient": lambda a, b: a / b,
@@ -1843,6 +1947,7 @@ def checks() -> list[Check]:
     fit_jacobians, fit_jacobians_latex = _check_fit_jacobians()
     _check_horner_series(b2.order)
     _check_horner_series(LOW_ORDER2)
+    _check_confluent_series()
     return [
         Check(
             "jacobian-divided-identity",

@@ -1499,6 +1499,311 @@ def phi_divided2(x: Any, y: Any, w: Any) -> Any:
 PHI_DIVIDED2_OUTPUTS = ("f",)
 
 
+def phi_confluent(z: Any) -> Any:
+    """phi[z, z] = phi'(z), series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
+
+    From ``derivations.jacobians.divided_branch (coincident points)``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``f``.
+    """
+    _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED_SERIES_RADIUS)
+    _not0 = ~_mask0
+    _z_t0 = z[_mask0]
+    _v0t0 = (
+        _z_t0
+        * (
+            _z_t0
+            * (
+                _z_t0
+                * (
+                    _z_t0
+                    * (
+                        _z_t0
+                        * (
+                            _z_t0
+                            * (
+                                _z_t0
+                                * (
+                                    _z_t0
+                                    * (
+                                        _z_t0
+                                        * (
+                                            _z_t0
+                                            * (
+                                                _z_t0
+                                                * (
+                                                    _z_t0
+                                                    * (
+                                                        _z_t0
+                                                        * (
+                                                            _z_t0
+                                                            * (
+                                                                _z_t0
+                                                                * (
+                                                                    _z_t0
+                                                                    * (
+                                                                        _z_t0
+                                                                        * (
+                                                                            _z_t0
+                                                                            * (
+                                                                                (
+                                                                                    3.9145882126782523e-19
+                                                                                )
+                                                                                * _z_t0
+                                                                                + 7.809603484293113e-18
+                                                                            )
+                                                                            + 1.4797143443923793e-16
+                                                                        )
+                                                                        + 2.6552651846596585e-15
+                                                                    )
+                                                                    + 4.498331606952833e-14
+                                                                )
+                                                                + 7.169215998581078e-13
+                                                            )
+                                                            + 1.0706029224547743e-11
+                                                        )
+                                                        + 1.4911969277048643e-10
+                                                    )
+                                                    + 1.9270852604185937e-09
+                                                )
+                                                + 2.296443268665491e-08
+                                            )
+                                            + 2.505210838544172e-07
+                                        )
+                                        + 2.48015873015873e-06
+                                    )
+                                    + 2.2045855379188714e-05
+                                )
+                                + 0.00017361111111111112
+                            )
+                            + 0.0011904761904761906
+                        )
+                        + 0.006944444444444444
+                    )
+                    + 0.03333333333333333
+                )
+                + 0.125
+            )
+            + 0.3333333333333333
+        )
+        + 0.5
+    )
+    _z_f0 = z[_not0]
+    _v0f0 = (-phi(_z_f0) + numpy.exp(_z_f0)) / (_z_f0)
+    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
+    f[_mask0] = _v0t0
+    f[_not0] = _v0f0
+    return f
+
+
+#: The names of what phi_confluent returns, in order.
+PHI_CONFLUENT_OUTPUTS = ("f",)
+
+
+def phi_confluent2_wide(z: Any) -> Any:
+    """phi[z, z, z] = phi''(z)/2, series for |z| <= PHI_DIVIDED2_SERIES_RADIUS.
+
+    From ``derivations.jacobians.divided2_branch (coincident points)``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``f``.
+    """
+    _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED2_SERIES_RADIUS)
+    _not0 = ~_mask0
+    _z_t0 = z[_mask0]
+    _v0t0 = (
+        _z_t0
+        * (
+            _z_t0
+            * (
+                _z_t0
+                * (
+                    _z_t0
+                    * (
+                        _z_t0
+                        * (
+                            _z_t0
+                            * (
+                                _z_t0
+                                * (
+                                    _z_t0
+                                    * (
+                                        _z_t0
+                                        * (
+                                            _z_t0
+                                            * (
+                                                _z_t0
+                                                * (
+                                                    _z_t0
+                                                    * (
+                                                        _z_t0
+                                                        * (
+                                                            _z_t0
+                                                            * (
+                                                                _z_t0
+                                                                * (
+                                                                    _z_t0
+                                                                    * (
+                                                                        _z_t0
+                                                                        * (
+                                                                            _z_t0
+                                                                            * (
+                                                                                _z_t0
+                                                                                * (
+                                                                                    _z_t0
+                                                                                    * (
+                                                                                        _z_t0
+                                                                                        * (
+                                                                                            _z_t0
+                                                                                            * (
+                                                                                                _z_t0
+                                                                                                * (
+                                                                                                    (
+                                                                                                        2.984699205733553e-26
+                                                                                                    )
+                                                                                                    * _z_t0
+                                                                                                    + 7.438788789674392e-25
+                                                                                                )
+                                                                                                + 1.7793582784901147e-23
+                                                                                            )
+                                                                                            + 4.0776960548731792e-22
+                                                                                        )
+                                                                                        + 8.93547309415688e-21
+                                                                                    )
+                                                                                    + 1.8683261924146203e-19
+                                                                                )
+                                                                                + 3.7188588020443394e-18
+                                                                            )
+                                                                            + 7.028643135863802e-17
+                                                                        )
+                                                                        + 1.2577571927335224e-15
+                                                                    )
+                                                                    + 2.1242121477277268e-14
+                                                                )
+                                                                + 3.373748705214625e-13
+                                                            )
+                                                            + 5.018451199006754e-12
+                                                        )
+                                                        + 6.958918995956033e-11
+                                                    )
+                                                    + 8.947181566229185e-10
+                                                )
+                                                + 1.0598968932302266e-08
+                                            )
+                                            + 1.1482216343327455e-07
+                                        )
+                                        + 1.1273448773448773e-06
+                                    )
+                                    + 9.92063492063492e-06
+                                )
+                                + 7.716049382716049e-05
+                            )
+                            + 0.0005208333333333333
+                        )
+                        + 0.002976190476190476
+                    )
+                    + 0.013888888888888888
+                )
+                + 0.05
+            )
+            + 0.125
+        )
+        + 0.16666666666666666
+    )
+    _z_f0 = z[_not0]
+    _v0f0 = (-phi_confluent(_z_f0) + (0.5) * numpy.exp(_z_f0)) / (_z_f0)
+    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
+    f[_mask0] = _v0t0
+    f[_not0] = _v0f0
+    return f
+
+
+#: The names of what phi_confluent2_wide returns, in order.
+PHI_CONFLUENT2_WIDE_OUTPUTS = ("f",)
+
+
+def phi_confluent2(z: Any) -> Any:
+    """phi[z, z, z]: a series of order 16 for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_confluent2_wide.
+
+    From ``derivations.jacobians.divided2_low_radius (coincident points)``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``f``.
+    """
+    abs_z = numpy.abs(z)
+    _mask1 = numpy.less_equal(abs_z, PHI_DIVIDED2_LOW_ORDER_RADIUS)
+    _not1 = ~_mask1
+    _z_t1 = z[_mask1]
+    _v1t0 = (
+        _z_t1
+        * (
+            _z_t1
+            * (
+                _z_t1
+                * (
+                    _z_t1
+                    * (
+                        _z_t1
+                        * (
+                            _z_t1
+                            * (
+                                _z_t1
+                                * (
+                                    _z_t1
+                                    * (
+                                        _z_t1
+                                        * (
+                                            _z_t1
+                                            * (
+                                                _z_t1
+                                                * (
+                                                    _z_t1
+                                                    * (
+                                                        _z_t1
+                                                        * (
+                                                            _z_t1
+                                                            * (
+                                                                (2.1242121477277268e-14) * _z_t1
+                                                                + 3.373748705214625e-13
+                                                            )
+                                                            + 5.018451199006754e-12
+                                                        )
+                                                        + 6.958918995956033e-11
+                                                    )
+                                                    + 8.947181566229185e-10
+                                                )
+                                                + 1.0598968932302266e-08
+                                            )
+                                            + 1.1482216343327455e-07
+                                        )
+                                        + 1.1273448773448773e-06
+                                    )
+                                    + 9.92063492063492e-06
+                                )
+                                + 7.716049382716049e-05
+                            )
+                            + 0.0005208333333333333
+                        )
+                        + 0.002976190476190476
+                    )
+                    + 0.013888888888888888
+                )
+                + 0.05
+            )
+            + 0.125
+        )
+        + 0.16666666666666666
+    )
+    _z_f1 = z[_not1]
+    _v1f0 = phi_confluent2_wide(_z_f1)
+    f = numpy.empty(_mask1.shape, dtype=numpy.result_type(_v1t0, _v1f0))
+    f[_mask1] = _v1t0
+    f[_not1] = _v1f0
+    return f
+
+
+#: The names of what phi_confluent2 returns, in order.
+PHI_CONFLUENT2_OUTPUTS = ("f",)
+
+
 def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     """The divided differences of phi that (D J_r(xi)[eta]) eta needs (re, im).
 
@@ -1516,12 +1821,12 @@ def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     _s100_0 = 1j * theta
     _s100_1 = -_s100_0
     _s100_2 = -_s100_1 - lam
-    _s100_3 = phi_divided(_s100_2, _s100_2)
+    _s100_3 = phi_confluent(_s100_2)
     _s100_4 = -lam
     _s100_5 = phi_divided(_s100_2, _s100_4)
     _s100_6 = -_s100_0 - lam
     _s100_7 = phi_divided(_s100_2, _s100_6)
-    _s100_8 = phi_divided(_s100_4, _s100_4)
+    _s100_8 = phi_confluent(_s100_4)
     _s100_9 = phi_divided(_s100_2, _s100_0)
     _s100_10 = phi_divided(_s100_2, zero)
     _s100_11 = phi_divided(_s100_2, _s100_1)
@@ -1547,10 +1852,10 @@ def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     _s100_31 = phi_divided2(_s100_2, _s100_6, zero)
     _s100_32 = phi_divided2(_s100_4, _s100_4, _s100_0)
     _s100_33 = phi_divided2(_s100_4, _s100_4, zero)
-    _s100_34 = phi_divided(_s100_0, _s100_0)
+    _s100_34 = phi_confluent(_s100_0)
     _s100_35 = phi_divided(_s100_0, zero)
     _s100_36 = phi_divided(_s100_0, _s100_1)
-    _s100_37 = phi_divided(zero, zero)
+    _s100_37 = phi_confluent(zero)
     c_amam_re = numpy.real(_s100_3)
     c_amam_im = numpy.imag(_s100_3)
     c_ama0_re = numpy.real(_s100_5)
@@ -3380,16 +3685,16 @@ def sim3_curvature_fit_coefficients(theta: Any, lam: Any) -> Any:
     zero[_mask14] = _v14t0
     zero[_not14] = _v14f0
     _s45_0 = 1j * theta
-    _s45_1 = phi_divided(_s45_0, _s45_0)
+    _s45_1 = phi_confluent(_s45_0)
     _s45_2 = phi_divided(_s45_0, zero)
-    _s45_3 = phi_divided2(lam, lam, lam)
+    _s45_3 = phi_confluent2(lam)
     _s45_4 = _s45_0 + lam
-    _s45_5 = phi_divided2(_s45_4, _s45_4, _s45_4)
+    _s45_5 = phi_confluent2(_s45_4)
     _s45_6 = phi_divided2(lam, lam, _s45_4)
     _s45_7 = phi_divided2(lam, _s45_4, _s45_4)
     _s45_8 = phi_divided2(-_s45_0 + lam, lam, _s45_4)
-    _s45_9 = phi_divided(lam, lam)
-    _s45_10 = phi_divided(_s45_4, _s45_4)
+    _s45_9 = phi_confluent(lam)
+    _s45_10 = phi_confluent(_s45_4)
     _s45_11 = phi_divided(lam, _s45_4)
     c_dmdm_re = numpy.real(_s45_1)
     c_dmdm_im = numpy.imag(_s45_1)

@@ -407,6 +407,20 @@ static double complex simlie_phi_divided_c(double complex x, double complex y)
     return f;
 }
 
+/* phi[z, z] = phi'(z), series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
+ * From derivations.jacobians.divided_branch (coincident points).
+ * Returns f. */
+static double complex simlie_phi_confluent_c(double complex z)
+{
+    double complex f;
+    if (cabs(z) <= PHI_DIVIDED_SERIES_RADIUS) {
+        f = z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*((3.9145882126782523e-19)*z + 7.809603484293113e-18) + 1.4797143443923793e-16) + 2.6552651846596585e-15) + 4.498331606952833e-14) + 7.169215998581078e-13) + 1.0706029224547743e-11) + 1.4911969277048643e-10) + 1.9270852604185937e-09) + 2.296443268665491e-08) + 2.505210838544172e-07) + 2.48015873015873e-06) + 2.2045855379188714e-05) + 0.00017361111111111112) + 0.0011904761904761906) + 0.006944444444444444) + 0.03333333333333333) + 0.125) + 0.3333333333333333) + 0.5;
+    } else {
+        f = simlie_cdiv(-simlie_phi_c(z) + cexp(z), z);
+    }
+    return f;
+}
+
 /* phi[x, y, w], series for max(|x|, |y|, |w|) <= PHI_DIVIDED2_SERIES_RADIUS.
  * From derivations.jacobians.divided2_branch.
  * Returns f. */
@@ -536,6 +550,35 @@ static double complex simlie_phi_divided2_c(double complex x, double complex y, 
         f = _c3t13*x + _c3t27*y + w*(_c3t27 + w*(_c3t26 + w*(_c3t25 + w*(_c3t24 + w*(_c3t23 + w*(_c3t22 + w*(_c3t21 + w*(_c3t20 + w*(_c3t19 + w*(_c3t18 + w*(_c3t17 + w*(_c3t16 + w*(_c3t15 + w*(_c3t14 + (1.5619206968586225e-16)*w)))))))))))))) + 0.16666666666666666;
     } else {
         f = simlie_phi_divided2_wide_c(x, y, w);
+    }
+    return f;
+}
+
+/* phi[z, z, z] = phi''(z)/2, series for |z| <= PHI_DIVIDED2_SERIES_RADIUS.
+ * From derivations.jacobians.divided2_branch (coincident points).
+ * Returns f. */
+static double complex simlie_phi_confluent2_wide_c(double complex z)
+{
+    double complex f;
+    if (cabs(z) <= PHI_DIVIDED2_SERIES_RADIUS) {
+        f = z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*((2.984699205733553e-26)*z + 7.438788789674392e-25) + 1.7793582784901147e-23) + 4.0776960548731792e-22) + 8.93547309415688e-21) + 1.8683261924146203e-19) + 3.7188588020443394e-18) + 7.028643135863802e-17) + 1.2577571927335224e-15) + 2.1242121477277268e-14) + 3.373748705214625e-13) + 5.018451199006754e-12) + 6.958918995956033e-11) + 8.947181566229185e-10) + 1.0598968932302266e-08) + 1.1482216343327455e-07) + 1.1273448773448773e-06) + 9.92063492063492e-06) + 7.716049382716049e-05) + 0.0005208333333333333) + 0.002976190476190476) + 0.013888888888888888) + 0.05) + 0.125) + 0.16666666666666666;
+    } else {
+        f = simlie_cdiv(-simlie_phi_confluent_c(z) + (0.5)*cexp(z), z);
+    }
+    return f;
+}
+
+/* phi[z, z, z]: a series of order 16 for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_confluent2_wide.
+ * From derivations.jacobians.divided2_low_radius (coincident points).
+ * Returns f. */
+static double complex simlie_phi_confluent2_c(double complex z)
+{
+    const double abs_z = cabs(z);
+    double complex f;
+    if (abs_z <= PHI_DIVIDED2_LOW_ORDER_RADIUS) {
+        f = z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*((2.1242121477277268e-14)*z + 3.373748705214625e-13) + 5.018451199006754e-12) + 6.958918995956033e-11) + 8.947181566229185e-10) + 1.0598968932302266e-08) + 1.1482216343327455e-07) + 1.1273448773448773e-06) + 9.92063492063492e-06) + 7.716049382716049e-05) + 0.0005208333333333333) + 0.002976190476190476) + 0.013888888888888888) + 0.05) + 0.125) + 0.16666666666666666;
+    } else {
+        f = simlie_phi_confluent2_wide_c(z);
     }
     return f;
 }
@@ -1153,12 +1196,12 @@ static void simlie_k_sim3_curvature_coefficients(double theta, double lam, doubl
     const double complex _s100_0 = I*theta;
     const double complex _s100_1 = -_s100_0;
     const double complex _s100_2 = -_s100_1 - lam;
-    const double complex _s100_3 = simlie_phi_divided_c(_s100_2, _s100_2);
+    const double complex _s100_3 = simlie_phi_confluent_c(_s100_2);
     const double _s100_4 = -lam;
     const double complex _s100_5 = simlie_phi_divided_c(_s100_2, _s100_4);
     const double complex _s100_6 = -_s100_0 - lam;
     const double complex _s100_7 = simlie_phi_divided_c(_s100_2, _s100_6);
-    const double _s100_8 = simlie_phi_divided_c(_s100_4, _s100_4);
+    const double _s100_8 = simlie_phi_confluent_c(_s100_4);
     const double complex _s100_9 = simlie_phi_divided_c(_s100_2, _s100_0);
     const double complex _s100_10 = simlie_phi_divided_c(_s100_2, zero);
     const double complex _s100_11 = simlie_phi_divided_c(_s100_2, _s100_1);
@@ -1184,10 +1227,10 @@ static void simlie_k_sim3_curvature_coefficients(double theta, double lam, doubl
     const double complex _s100_31 = simlie_phi_divided2_c(_s100_2, _s100_6, zero);
     const double complex _s100_32 = simlie_phi_divided2_c(_s100_4, _s100_4, _s100_0);
     const double _s100_33 = simlie_phi_divided2_c(_s100_4, _s100_4, zero);
-    const double complex _s100_34 = simlie_phi_divided_c(_s100_0, _s100_0);
+    const double complex _s100_34 = simlie_phi_confluent_c(_s100_0);
     const double complex _s100_35 = simlie_phi_divided_c(_s100_0, zero);
     const double complex _s100_36 = simlie_phi_divided_c(_s100_0, _s100_1);
-    const double _s100_37 = simlie_phi_divided_c(zero, zero);
+    const double _s100_37 = simlie_phi_confluent_c(zero);
     const double c_amam_re = creal(_s100_3);
     const double c_amam_im = cimag(_s100_3);
     const double c_ama0_re = creal(_s100_5);
@@ -2076,16 +2119,16 @@ static void simlie_k_sim3_curvature_fit_coefficients(double theta, double lam, d
         zero = 0;
     }
     const double complex _s45_0 = I*theta;
-    const double complex _s45_1 = simlie_phi_divided_c(_s45_0, _s45_0);
+    const double complex _s45_1 = simlie_phi_confluent_c(_s45_0);
     const double complex _s45_2 = simlie_phi_divided_c(_s45_0, zero);
-    const double _s45_3 = simlie_phi_divided2_c(lam, lam, lam);
+    const double _s45_3 = simlie_phi_confluent2_c(lam);
     const double complex _s45_4 = _s45_0 + lam;
-    const double complex _s45_5 = simlie_phi_divided2_c(_s45_4, _s45_4, _s45_4);
+    const double complex _s45_5 = simlie_phi_confluent2_c(_s45_4);
     const double complex _s45_6 = simlie_phi_divided2_c(lam, lam, _s45_4);
     const double complex _s45_7 = simlie_phi_divided2_c(lam, _s45_4, _s45_4);
     const double complex _s45_8 = simlie_phi_divided2_c(-_s45_0 + lam, lam, _s45_4);
-    const double _s45_9 = simlie_phi_divided_c(lam, lam);
-    const double complex _s45_10 = simlie_phi_divided_c(_s45_4, _s45_4);
+    const double _s45_9 = simlie_phi_confluent_c(lam);
+    const double complex _s45_10 = simlie_phi_confluent_c(_s45_4);
     const double complex _s45_11 = simlie_phi_divided_c(lam, _s45_4);
     const double c_dmdm_re = creal(_s45_1);
     const double c_dmdm_im = cimag(_s45_1);
