@@ -1983,7 +1983,9 @@ def checks() -> list[Check]:
             f"cancellation {b2.kappa_at_radius:.3g} at the switch); within "
             f"{divided2_low_radius()!r} the series of {LOW_ORDER2} degrees (remainder "
             f"{_remainder2(LOW_ORDER2, divided2_low_radius()):.2e}); evaluated power-free, "
-            "Horner in each point in turn (equal to the series, expanded)",
+            "Horner in each point in turn (equal to the series, expanded); at one point "
+            "repeated (phi[z, z], phi[z, z, z]) one-variable series of the same orders and "
+            "radii, equal to these at equal points",
             latex=_divided2_latex(b2),
         ),
         Check(
