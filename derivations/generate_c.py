@@ -62,6 +62,7 @@ JACOBIAN_KERNELS = (
     "sim3_curvature_translation_affine",
     "sim3_fit_jacobians",
     "sim3_jacobian_ur_times",
+    "sim3_curvature_rotation_jacobian",
 )
 
 

@@ -957,6 +957,19 @@ def _rotation_real_form(terms: _CurvatureTerms) -> tuple[list, list[sp.Expr]]:
     return steps, list(out)
 
 
+def _rotation_jacobian(terms: _CurvatureTerms, steps: list, rot: list) -> tuple[list, list]:
+    """d N_w / d b (b = w'), row major, from the real form of :func:`_rotation_real_form`:
+    its (n.b) and |b|^2 steps substituted, then differentiated (N_w is quadratic in b, so
+    N_w(b + d) - N_w(b - d) = 2 (d N_w / d b) d exactly; checked in
+    jacobian-curvature-split).  The fit's chord iteration preconditions with it."""
+    nb, bb = sp.symbols("nb bb", real=True)
+    n, b = sp.Matrix(K._syms("n0:3")), sp.Matrix(terms.e[3:6])
+    sub = {nb: n.dot(b), bb: b.dot(b)}
+    out = [sp.diff(c.xreplace(sub), bj) for c in rot for bj in terms.e[3:6]]
+    kept = [st for st in steps if isinstance(st, K.Branch) or st[0] not in sub]
+    return kept, out
+
+
 # --- the fit's translation part, from the 4x4 representation ----------------------------
 #
 # exp(xi) = [[M, F u], [0, 1]] with Omega = lam I + [w], M = exp(Omega) and F = phi(Omega)
@@ -1281,6 +1294,7 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
     mid = terms.w_part(vecs)
     steps += vecs.steps
     rot_steps, rot = _rotation_real_form(terms)
+    rjac_steps, rjac = _rotation_jacobian(terms, rot_steps, rot)
     # Every key is in terms.coef now: the coefficient kernel computes them all; the
     # contraction takes those its steps use (named as the coefficient kernel's outputs).
     parts = terms.parts()
@@ -1336,6 +1350,18 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         steps=tuple(rot_steps),
         outputs=tuple(rot),
         output_names=("n3", "n4", "n5"),
+    )
+    rotation_jacobian = K.Kernel(
+        name="sim3_curvature_rotation_jacobian",
+        summary=(
+            "d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta "
+            f"at eta's w part, {from_coefficients.format('sim3_curvature_fit_coefficients')}."
+        ),
+        source="derivations.jacobians.curvature_kernels (derivative of the real form)",
+        inputs=(*w, th, *used(rjac_steps, rjac, fit_parts), *e[3:6]),
+        steps=tuple(rjac_steps),
+        outputs=tuple(rjac),
+        output_names=tuple(f"g{i}{j}" for i in range(3) for j in range(3)),
     )
     fit_coefficients = K.Kernel(
         name="sim3_curvature_fit_coefficients",
@@ -1400,6 +1426,7 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         affine,
         fit_jacobians,
         jacobian_ur,
+        rotation_jacobian,
     )
 
 
@@ -1732,6 +1759,7 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
     alone, N_u = L u' + n_0 (L, n_0 from the 4x4 representation, given the body velocity's
     rotation part from the series J_r); the text and the LaTeX of the split."""
     _, kn, kr, kf, ka = curvature_kernels()[:5]
+    kg = curvature_kernels()[7]
     worst = mp.mpf(0)
     with mp.workdps(50):
         etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
@@ -1751,11 +1779,23 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
                 scale = max(abs(v) for v in full)
                 err = max(abs(a - b) for a, b in zip([*n_u, *rot], full, strict=True))
                 worst = max(worst, err / scale)
+                # d N_w/d w' (the chord iteration's): N_w quadratic, so the central
+                # difference with step d is exact.
+                d = [mp.mpf(v) / 7 for v in (0.3, -0.8, 0.5)]
+                plus = [a + b for a, b in zip(eta[3:6], d, strict=True)]
+                minus = [a - b for a, b in zip(eta[3:6], d, strict=True)]
+                rp = _run_curvature_mp(kr, [*xi[3:6], th], fit, plus)
+                rm = _run_curvature_mp(kr, [*xi[3:6], th], fit, minus)
+                g = _run_curvature_mp(kg, [*xi[3:6], th], fit, eta[3:6])
+                for i in range(3):
+                    diff = (rp[i] - rm[i]) / 2 - sum(g[3 * i + j] * d[j] for j in range(3))
+                    worst = max(worst, abs(diff) / scale)
     assert worst < mp.mpf(10) ** -40, worst
     points = len(CHECK_POINTS) + len(_near_switch_points())
     text = (
         f"N_w(xi, w') and N_u = L u' + n_0 (L, n_0 from xi, w', lam' and the body velocity; "
         "D and K u by their nonzero blocks, equal to the full sums symbolically) "
+        "and d N_w/d w' (central differences of the quadratic N_w) "
         f"== the contraction at {points} points, 2 directions: max {mp.nstr(worst, 3)}"
     )
     nc = {"commutative": False}
@@ -1803,7 +1843,7 @@ def _check_fit_jacobians() -> tuple[str, dict[str, str]]:
     inverse): the block structure they rely on (zero (w/lam, u) blocks, no w-lam
     coupling, lam block 1), the diagonal blocks, J_ur a for two directions and the affine
     kernel's J_ur (w', lam'); the text and the LaTeX of the blocks."""
-    _, _, _, kf, ka, kj, kur = curvature_kernels()
+    _, _, _, kf, ka, kj, kur = curvature_kernels()[:7]
     worst, structure = mp.mpf(0), mp.mpf(0)
     wl = slice(3, 7)
     with mp.workdps(50):

@@ -185,6 +185,7 @@ def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.M
     calls = []
     names = ("sim3_right_jacobian", "sim3_curvature_coefficients", "sim3_fit_jacobians")
     names += ("sim3_jacobian_ur_times", "sim3_curvature_fit_coefficients")
+    names += ("sim3_curvature_rotation_jacobian",)
     for name in names:
         original = getattr(si._kj, name)
 
@@ -197,12 +198,15 @@ def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.M
     xi = np.random.default_rng(7).normal(size=(5, 7))
     jac, curv = right_jacobian(xi), _curvature(xi, xi[::-1])
     fit = _fit_jacobians(xi[0])[0]
+    rot_jac = _Curvature(xi).rotation_jacobian(xi[:, 3:6].T)
     assert {f.__name__ for f in calls} == (set(names) if kernel_backend == "numpy" else set())
     backend.set_backend("numpy")
     assert np.abs(jac - right_jacobian(xi)).max() <= 8 * EPS * np.abs(jac).max()
     assert np.abs(curv - _curvature(xi, xi[::-1])).max() <= 8 * EPS * np.abs(curv).max()
     for got, want in zip(fit, _fit_jacobians(xi[0])[0], strict=True):
         assert np.abs(got - want).max() <= 8 * EPS * np.abs(want).max()
+    want = _Curvature(xi).rotation_jacobian(xi[:, 3:6].T)
+    assert np.abs(rot_jac - want).max() <= 8 * EPS * np.abs(want).max()
 
 
 def test_jacobians_in_chunks_match_pointwise() -> None:
@@ -281,6 +285,21 @@ def _curvature_errors(xi: np.ndarray, eta: np.ndarray) -> float:
         err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True))
         worst = max(worst, err / scale / EPS)
     return worst
+
+
+@pytest.mark.parametrize("regime", REGIMES)
+def test_rotation_jacobian_is_the_derivative(regime: str) -> None:
+    """d N_w/d w' (the matrix of the c2 fit's chord iteration) against central differences
+    of N_w, exact for the quadratic N_w up to rounding (the rotation kernel itself is held
+    to the series in test_curvature_against_series)."""
+    rng = np.random.default_rng(200 + REGIMES.index(regime))
+    for _ in range(4):
+        xi, q, d = _regime(regime, rng), rng.normal(size=3), rng.normal(size=3)
+        c = _Curvature(xi[None])
+        g = c.rotation_jacobian(q[:, None])[..., 0]
+        plus, minus = (c.rotation((q + s * d)[:, None])[:, 0] for s in (1, -1))
+        scale = max(np.abs(plus).max(), np.abs(minus).max(), np.abs(g).max() * np.abs(d).max())
+        assert np.abs((plus - minus) / 2 - g @ d).max() <= 16 * EPS * scale, (regime, xi)
 
 
 @pytest.mark.parametrize("regime", REGIMES)

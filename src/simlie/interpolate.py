@@ -221,6 +221,9 @@ _ROTATION = _kernel_plan(_kj.sim3_curvature_rotation, _kj.sim3_curvature_fit_coe
 _AFFINE = _kernel_plan(_kj.sim3_curvature_translation_affine, _kj.sim3_curvature_fit_coefficients)
 _FIT_JACOBIANS = _kernel_plan(_kj.sim3_fit_jacobians, _kj.sim3_curvature_fit_coefficients)
 _JACOBIAN_UR = _kernel_plan(_kj.sim3_jacobian_ur_times, _kj.sim3_curvature_fit_coefficients)
+_ROTATION_JACOBIAN = _kernel_plan(
+    _kj.sim3_curvature_rotation_jacobian, _kj.sim3_curvature_fit_coefficients
+)
 
 
 class _Curvature:
@@ -280,6 +283,11 @@ class _Curvature:
         """The w components (3, n) of (D J_r(p)[eta]) eta, from eta's w part (3, n)
         (entry rows, as the block eliminations keep them)."""
         return self._run(_ROTATION, [*self._w, self._theta], list(eta_w), 3)
+
+    def rotation_jacobian(self, eta_w: FloatArray) -> FloatArray:
+        """``d N_w / d w'`` at eta's w part (3, n), entry-major (3, 3, n)."""
+        out = self._run(_ROTATION_JACOBIAN, [*self._w, self._theta], list(eta_w), 9)
+        return out.reshape(3, 3, -1)
 
     def translation_affine(
         self, eta_wl: FloatArray, body_wl: FloatArray
@@ -775,9 +783,10 @@ class _Anderson:
 
 
 #: History kept by the Anderson acceleration of the "c2" iteration.  Measured (iterations
-#: of the w iteration to the stopping test, depth 2 / 4 / 8): benchmark motion,
-#: m = 10^4: 9 / 9 / 9; random_keys(40, 1) of tests/test_interpolate.py: 23 / 21 / 20;
-#: random_keys(6, 3, spread=1.5): 19 / 17 / 15.
+#: of the w chord iteration to the stopping test, depth 0 / 2 / 4 / 8): benchmark motion,
+#: m = 10^4: 5 / 5 / 5 / 5; random_keys(40, 1) of tests/test_interpolate.py: 13 / 12 / 11 /
+#: 11; random_keys(6, 3, spread=1.5): 9 / 8 / 8 / 8 (the plain fixed-point iteration, before
+#: the chord matrix: 9, 21, 17 at depth 4).
 _ANDERSON_DEPTH = 4
 
 
@@ -797,11 +806,14 @@ def _c2_velocities(
     J_r is block triangular, ``[[J_uu, J_ur], [0, J_ww (+) 1]]``: the w rows involve w
     only, the lam rows lam only; N's w part depends on w' only and its lam part is 0.  So
     the lam velocities solve a linear tridiagonal system, and the w velocities a system of
-    their own: the fixed-point iteration ``v <- M^-1 (b - N(v))`` (M factored once, 3x3
-    blocks), Anderson-accelerated, stopping when its update is at rounding level relative
-    to the rotation velocities (the cap raises :class:`SplineConvergenceError` with the
-    last update).  The u part of N is affine in q's u part, ``L q_u + n_0`` with L and
-    n_0 fixed by (w, lam), so the u velocities then solve one linear system (3x3 blocks).
+    their own: the chord iteration ``v <- (M + C)^-1 (b - N(v) + C v)`` (C the derivative
+    of N at the solution without N, block diagonal; M + C factored once, 3x3 blocks),
+    Anderson-accelerated, stopping when its update is at rounding level relative to the
+    rotation velocities (the cap raises :class:`SplineConvergenceError` with the last
+    update).  Its fixed points are those of ``v = M^-1 (b - N(v))``; C only speeds it up
+    (benchmark motion: 5 iterations instead of 9).  The u part of N is affine in q's u
+    part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u velocities then solve
+    one linear system (3x3 blocks).
     The fit never forms the 7x7 J_r: only its diagonal blocks and J_ur times the (w, lam)
     velocities (:meth:`_Curvature.jacobian_blocks`, :meth:`_Curvature.jacobian_ur`).
     """
@@ -814,18 +826,26 @@ def _c2_velocities(
     ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
     vel_lam = _block_cr_solve(_block_cr_factor(*_c2_blocks(ones, ones, h, bc)), rhs0[6:7])
-    # w: the fixed point of v_w <- M_ww^-1 (b_w - N_w(J_ww^-1 v_w)).
-    factors = _block_cr_factor(*_c2_blocks(jb["jww"], jb["jww_inv"], h, bc))
+    # w: M_ww v_w + N_w(J_ww^-1 v_w) = b_w, by the chord iteration
+    # v_w <- (M_ww + C)^-1 (b_w - N_w + C v_w), C = d N_w/d v_w at a first estimate (block
+    # diagonal: C_k = (d N_w/d w')(q_{k-1}) J_ww^-1 on row k), factored once.
+    jww_inv = jb["jww_inv"]
+    lower, diag, upper = _c2_blocks(jb["jww"], jww_inv, h, bc)
     b_w = rhs0[3:6]
     scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
+    vel_w = _block_cr_solve(_block_cr_factor(lower, diag, upper), b_w)  # N_w = 0
+    chord = _mm(curvature.rotation_jacobian(_mv(jww_inv, vel_w[:, 1:])), jww_inv)
+    chord = chord[..., : stop - 1]
+    diag[..., 1:stop] += chord
+    factors = _block_cr_factor(lower, diag, upper)
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
         rhs = b_w.copy()
-        rhs[:, 1:stop] -= curvature.rotation(_mv(jb["jww_inv"], vel[:, 1:]))[:, : stop - 1]
+        n_w = curvature.rotation(_mv(jww_inv, vel[:, 1:]))[:, : stop - 1]
+        rhs[:, 1:stop] -= n_w - _mv(chord, vel[:, 1:stop])
         return _block_cr_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
-    vel_w = _block_cr_solve(factors, b_w)
     change = float("inf")
     for iteration in range(1, max_iter + 1):
         new = fixed_point_map(vel_w)
@@ -976,10 +996,10 @@ class SimSpline:
     knot_velocities : ndarray, shape (m+1, 7)
         Body velocities at the knots (``"c2"``: solved for; others: right limits).
     iterations : int
-        Fixed-point iterations used by ``"c2"`` (0 for the others): each is one
-        evaluation of the rotation part of the curvature term at every segment and one
-        block-tridiagonal solve for the w velocities; the lam and u velocities follow
-        from one linear solve each.
+        Chord iterations used by ``"c2"`` (0 for the others): each is one evaluation of
+        the rotation part of the curvature term at every segment and one
+        block-tridiagonal solve for the w velocities (with the matrix linearized once at
+        the first estimate); the lam and u velocities follow from one linear solve each.
 
     Warns
     -----

@@ -4595,3 +4595,86 @@ SIM3_JACOBIAN_UR_TIMES_OUTPUTS = (
     "j1",
     "j2",
 )
+
+
+def sim3_curvature_rotation_jacobian(
+    w0: Any,
+    w1: Any,
+    w2: Any,
+    theta: Any,
+    c_dmdm_re: Any,
+    c_dmdm_im: Any,
+    c_dmd0_re: Any,
+    c_dmd0_im: Any,
+    e3: Any,
+    e4: Any,
+    e5: Any,
+) -> Any:
+    """d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta at eta's w part, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
+
+    From ``derivations.jacobians.curvature_kernels (derivative of the real form)``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``(g00, g01, g02, g10, g11, g12, g20, g21, g22)``.
+    """
+    _mask0 = numpy.greater(theta, 0)
+    _not0 = ~_mask0
+    _theta_t0 = theta[_mask0]
+    _v0t0 = _theta_t0
+    _v0f0 = 1
+    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
+    n_safe[_mask0] = _v0t0
+    n_safe[_not0] = _v0f0
+    _s8_0 = -c_dmdm_im
+    n0 = (w0) / (n_safe)
+    n1 = (w1) / (n_safe)
+    n2 = (w2) / (n_safe)
+    k1 = c_dmd0_re - c_dmdm_re
+    k2 = -_s8_0 - 2 * c_dmd0_im
+    k3 = _s8_0 + c_dmd0_im
+    k4 = c_dmd0_im
+    _x0 = e3 * n0
+    _x1 = e4 * n2
+    _x2 = k1 * (-_x1 + e5 * n1)
+    _x3 = e4 * n1
+    _x4 = e5 * n2
+    _x5 = _x0 + _x3 + _x4
+    _x6 = _x5 * k3
+    _x7 = 2 * k4
+    _x8 = 2 * _x5 * k2
+    _x9 = _x7 * e3 + _x8 * n0
+    _x10 = e3 * n1
+    _x11 = _x5 * k1
+    _x12 = _x11 * n2
+    _x13 = _x7 * e4 + _x8 * n1
+    _x14 = e3 * n2
+    _x15 = _x11 * n1
+    _x16 = _x7 * e5 + _x8 * n2
+    _x17 = e5 * n0
+    _x18 = k1 * (_x14 - _x17)
+    _x19 = _x11 * n0
+    _x20 = k1 * (-_x10 + e4 * n0)
+    return (
+        _x0 * k3 + _x2 * n0 + _x6 + _x9 * n0,
+        _x10 * k3 - _x12 + _x13 * n0 + _x2 * n1,
+        _x14 * k3 + _x15 + _x16 * n0 + _x2 * n2,
+        _x12 + _x18 * n0 + _x9 * n1 + e4 * k3 * n0,
+        _x13 * n1 + _x18 * n1 + _x3 * k3 + _x6,
+        _x1 * k3 + _x16 * n1 + _x18 * n2 - _x19,
+        -_x15 + _x17 * k3 + _x20 * n0 + _x9 * n2,
+        _x13 * n2 + _x19 + _x20 * n1 + e5 * k3 * n1,
+        _x16 * n2 + _x20 * n2 + _x4 * k3 + _x6,
+    )
+
+
+#: The names of what sim3_curvature_rotation_jacobian returns, in order.
+SIM3_CURVATURE_ROTATION_JACOBIAN_OUTPUTS = (
+    "g00",
+    "g01",
+    "g02",
+    "g10",
+    "g11",
+    "g12",
+    "g20",
+    "g21",
+    "g22",
+)

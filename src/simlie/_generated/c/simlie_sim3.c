@@ -2647,6 +2647,70 @@ void simlie_sim3_jacobian_ur_times_soa(size_t n, const double *in, double *out)
     }
 }
 
+/* d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta at eta's w part, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
+ * From derivations.jacobians.curvature_kernels (derivative of the real form).
+ * out = (g00, g01, g02, g10, g11, g12, g20, g21, g22). */
+static void simlie_k_sim3_curvature_rotation_jacobian(double w0, double w1, double w2, double theta, double c_dmdm_re, double c_dmdm_im, double c_dmd0_re, double c_dmd0_im, double e3, double e4, double e5, double out[9])
+{
+    double n_safe;
+    if (theta > 0) {
+        n_safe = theta;
+    } else {
+        n_safe = 1;
+    }
+    const double _s8_0 = -c_dmdm_im;
+    const double n0 = (w0)/(n_safe);
+    const double n1 = (w1)/(n_safe);
+    const double n2 = (w2)/(n_safe);
+    const double k1 = c_dmd0_re - c_dmdm_re;
+    const double k2 = -_s8_0 - 2*c_dmd0_im;
+    const double k3 = _s8_0 + c_dmd0_im;
+    const double k4 = c_dmd0_im;
+    const double _x0 = e3*n0;
+    const double _x1 = e4*n2;
+    const double _x2 = k1*(-_x1 + e5*n1);
+    const double _x3 = e4*n1;
+    const double _x4 = e5*n2;
+    const double _x5 = _x0 + _x3 + _x4;
+    const double _x6 = _x5*k3;
+    const double _x7 = 2*k4;
+    const double _x8 = 2*_x5*k2;
+    const double _x9 = _x7*e3 + _x8*n0;
+    const double _x10 = e3*n1;
+    const double _x11 = _x5*k1;
+    const double _x12 = _x11*n2;
+    const double _x13 = _x7*e4 + _x8*n1;
+    const double _x14 = e3*n2;
+    const double _x15 = _x11*n1;
+    const double _x16 = _x7*e5 + _x8*n2;
+    const double _x17 = e5*n0;
+    const double _x18 = k1*(_x14 - _x17);
+    const double _x19 = _x11*n0;
+    const double _x20 = k1*(-_x10 + e4*n0);
+    out[0] = _x0*k3 + _x2*n0 + _x6 + _x9*n0;
+    out[1] = _x10*k3 - _x12 + _x13*n0 + _x2*n1;
+    out[2] = _x14*k3 + _x15 + _x16*n0 + _x2*n2;
+    out[3] = _x12 + _x18*n0 + _x9*n1 + e4*k3*n0;
+    out[4] = _x13*n1 + _x18*n1 + _x3*k3 + _x6;
+    out[5] = _x1*k3 + _x16*n1 + _x18*n2 - _x19;
+    out[6] = -_x15 + _x17*k3 + _x20*n0 + _x9*n2;
+    out[7] = _x13*n2 + _x19 + _x20*n1 + e5*k3*n1;
+    out[8] = _x16*n2 + _x20*n2 + _x4*k3 + _x6;
+}
+
+void simlie_sim3_curvature_rotation_jacobian_soa(size_t n, const double *in, double *out)
+{
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        double r[9];
+        int k;
+        simlie_k_sim3_curvature_rotation_jacobian(in[0 * n + i], in[1 * n + i], in[2 * n + i], in[3 * n + i], in[4 * n + i], in[5 * n + i], in[6 * n + i], in[7 * n + i], in[8 * n + i], in[9 * n + i], in[10 * n + i], r);
+        for (k = 0; k < 9; ++k) {
+            out[(size_t)k * n + i] = r[k];
+        }
+    }
+}
+
 /* ---- double-double primitives (simlie/_precise.py) --------------------------------- */
 
 static const double SIMLIE_SPLIT = 134217729.0; /* 2^27 + 1, Dekker's splitting constant */

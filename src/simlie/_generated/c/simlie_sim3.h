@@ -153,6 +153,11 @@ void simlie_sim3_fit_jacobians_soa(size_t n, const double *in, double *out);
  *   out: 3 rows (j0, j1, j2) */
 void simlie_sim3_jacobian_ur_times_soa(size_t n, const double *in, double *out);
 
+/* d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta at eta's w part, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
+ *   in:  11 rows (w0, w1, w2, theta, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, e3, e4, e5)
+ *   out: 9 rows (g00, g01, g02, g10, g11, g12, g20, g21, g22) */
+void simlie_sim3_curvature_rotation_jacobian_soa(size_t n, const double *in, double *out);
+
 #ifdef __cplusplus
 }
 #endif
