@@ -705,66 +705,55 @@ def _check_confluent_series() -> None:
         assert sp.expand(_confluent_series(3, n, z) - _h_series_sym((z, z, z), n)) == 0
 
 
+def _one_point_kernel(
+    name: str,
+    summary: str,
+    source: str,
+    radius: tuple[sp.Symbol, float],
+    series: Callable,
+    closed: Callable,
+) -> K.Kernel:
+    """A kernel f(z): ``series(z)`` for |z| <= radius, else ``closed(z)``."""
+    z, f = sp.Symbol("z"), sp.Symbol("f")
+    return K.Kernel(
+        name=name,
+        summary=f"{summary}, series for |z| <= {radius[0]}.",
+        source=source,
+        inputs=(z,),
+        steps=(K.Branch(sp.Le(sp.Abs(z), radius[0]), (f,), (series(z),), (closed(z),)),),
+        outputs=(f,),
+        output_names=("f",),
+        constants={radius[0].name: radius[1]},
+    )
+
+
 def _confluent_kernels() -> tuple[K.Kernel, ...]:
     """phi_confluent (phi[z, z]), phi_confluent2_wide and phi_confluent2 (phi[z, z, z], two
     series tiers as phi_divided2 and phi_divided2_wide)."""
-    z, f = sp.Symbol("z"), sp.Symbol("f")
-    az = sp.Symbol("abs_z", real=True)
     branch, branch2 = divided_branch(), divided2_branch()
-    pair = K.Kernel(
-        name="phi_confluent",
-        summary=f"phi[z, z] = phi'(z), series for |z| <= {RADIUS}.",
-        source="derivations.jacobians.divided_branch (coincident points)",
-        inputs=(z,),
-        steps=(
-            K.Branch(
-                sp.Le(sp.Abs(z), RADIUS),
-                (f,),
-                (_confluent_series(2, branch.order, z),),
-                (K.quotient(sp.exp(z) - K.phi(z), z),),
-            ),
-        ),
-        outputs=(f,),
-        output_names=("f",),
-        constants={RADIUS.name: branch.radius},
+    pair = _one_point_kernel(
+        "phi_confluent",
+        "phi[z, z] = phi'(z)",
+        "derivations.jacobians.divided_branch (coincident points)",
+        (RADIUS, branch.radius),
+        lambda v: _confluent_series(2, branch.order, v),
+        lambda v: K.quotient(sp.exp(v) - K.phi(v), v),
     )
-    wide = K.Kernel(
-        name="phi_confluent2_wide",
-        summary=f"phi[z, z, z] = phi''(z)/2, series for |z| <= {RADIUS2}.",
-        source="derivations.jacobians.divided2_branch (coincident points)",
-        inputs=(z,),
-        steps=(
-            K.Branch(
-                sp.Le(sp.Abs(z), RADIUS2),
-                (f,),
-                (_confluent_series(3, branch2.order, z),),
-                (K.quotient(sp.exp(z) / 2 - phi_confluent(z), z),),
-            ),
-        ),
-        outputs=(f,),
-        output_names=("f",),
-        constants={RADIUS2.name: branch2.radius},
+    wide = _one_point_kernel(
+        "phi_confluent2_wide",
+        "phi[z, z, z] = phi''(z)/2",
+        "derivations.jacobians.divided2_branch (coincident points)",
+        (RADIUS2, branch2.radius),
+        lambda v: _confluent_series(3, branch2.order, v),
+        lambda v: K.quotient(sp.exp(v) / 2 - phi_confluent(v), v),
     )
-    tiers = K.Kernel(
-        name="phi_confluent2",
-        summary=(
-            f"phi[z, z, z]: a series of order {LOW_ORDER2} for |z| <= {RADIUS2_LOW}, else "
-            "phi_confluent2_wide."
-        ),
-        source="derivations.jacobians.divided2_low_radius (coincident points)",
-        inputs=(z,),
-        steps=(
-            (az, sp.Abs(z)),
-            K.Branch(
-                sp.Le(az, RADIUS2_LOW),
-                (f,),
-                (_confluent_series(3, LOW_ORDER2, z),),
-                (phi_confluent2_wide(z),),
-            ),
-        ),
-        outputs=(f,),
-        output_names=("f",),
-        constants={RADIUS2_LOW.name: divided2_low_radius()},
+    tiers = _one_point_kernel(
+        "phi_confluent2",
+        f"phi[z, z, z]: order {LOW_ORDER2} (else phi_confluent2_wide)",
+        "derivations.jacobians.divided2_low_radius (coincident points)",
+        (RADIUS2_LOW, divided2_low_radius()),
+        lambda v: _confluent_series(3, LOW_ORDER2, v),
+        phi_confluent2_wide,
     )
     return pair, wide, tiers
 
@@ -1888,7 +1877,11 @@ def _check_fit_jacobians() -> tuple[str, dict[str, str]]:
     lam = sp.Symbol("lam")
     return text, {
         "blocks": sp.latex(
-            sp.Eq(jr, sp.Matrix([[juu, jur], [0, sp.Symbol("J_ww (+) 1")]]), evaluate=False)
+            sp.Eq(
+                jr,
+                sp.Matrix([[juu, jur], [0, sp.Symbol(r"J_{\omega\omega} \oplus 1")]]),
+                evaluate=False,
+            )
         ),
         "diagonal": sp.latex(sp.Eq(juu, phi_f(-om)))
         + r",\quad "

@@ -380,18 +380,21 @@ def test_anderson_accelerates_a_linear_fixed_point() -> None:
 
 
 def test_keyframes_near_the_tolerance_are_fitted() -> None:
-    """Keyframes each within tol of SIM(3) (defect 0.9e-6 < 1e-6) are accepted by every
-    method, although their relative transforms exceed tol; c2 passes within ~tol of them."""
-    keys = random_keys(5, 2)
+    """Keyframes each within tol of SIM(3) (a stretch diag(1 + s, 1 - s, 1), defect about
+    2 s = 0.9e-6 < 1e-6) are accepted by every method, although their relative transforms
+    exceed tol.  The spline passes through the nearest similarities: each keyframe is off
+    by its stretch, at most s max|M| per entry, and c2's last one by two (A_{m-1} times the
+    nearest similarity to A_{m-1}^-1 A_m)."""
+    keys, s = random_keys(5, 2), 0.45e-6
     for i in range(keys.shape[0]):
-        s = (-1) ** i * 0.45e-6
-        keys[i, :3, :3] = keys[i, :3, :3] @ np.diag([1 + s, 1 - s, 1.0])
+        keys[i, :3, :3] = keys[i, :3, :3] @ np.diag([1 + (-1) ** i * s, 1 - (-1) ** i * s, 1.0])
     simlie.log(keys)
     with pytest.raises(simlie.NotInGroupError):
         simlie.log(np.linalg.inv(keys[:-1]) @ keys[1:])
     for method in METHODS:
         c = SimSpline(keys, method=method)  # type: ignore[arg-type]
-        assert np.abs(c(c.times) - keys).max() < 1e-5
+        bound = 2 * s * np.abs(keys[:, :3, :3]).max() + 64 * EPS
+        assert np.abs(c(c.times) - keys).max() <= bound
 
 
 def test_keyframe_check_is_logs() -> None:

@@ -852,7 +852,7 @@ def _c2_velocities(
         change = float(np.max(np.abs(new - vel_w)))
         if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
             vel_r = np.concatenate([new, vel_lam])
-            vel_u, tangents = _c2_translation(rhs0[:3], h, bc, vel_r, curvature, jb)
+            vel_u, tangents = _c2_translation(rhs0[:3], h, bc, stop, vel_r, curvature, jb)
             vel = np.concatenate([vel_u, vel_r]).T
             return vel, tangents.T, iteration
         vel_w = accel.step(vel_w, new)
@@ -871,6 +871,7 @@ def _c2_translation(
     rhs0: FloatArray,
     h: FloatArray,
     bc: str,
+    stop: int,
     vel_r: FloatArray,
     curvature: _Curvature,
     jb: dict[str, FloatArray],
@@ -882,9 +883,8 @@ def _c2_translation(
     With ``J_i^-1 = [[J_uu^-1, -J_uu^-1 J_ur J_rr^-1], [0, J_rr^-1]]`` (block triangular),
     ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r``; the (w, lam)
     velocities enter the u rows through ``J_ur v_r`` (lower blocks) and ``c`` (upper
-    blocks and N)."""
+    blocks and N); ``stop`` as in :func:`_c2_velocities` (the rows 1..stop-1 carry N)."""
     m = h.size
-    stop = m if bc == "clamped" else m + 1
     first = 1 if bc == "clamped" else 0  # the clamped first row has no upper block
     juu, juu_inv = jb["juu"], jb["juu_inv"]
     q_r = np.concatenate([_mv(jb["jww_inv"], vel_r[:3, 1:]), vel_r[3:, 1:]])

@@ -16,7 +16,7 @@ in ``derivations/kernels.py``; the arithmetic is generated into ``simlie._genera
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -155,15 +155,20 @@ def _by_chunks(
     core: Callable[[FloatArray, float, Rows], FloatArray], arr: FloatArray, tol: float
 ) -> FloatArray:
     """``core`` (entry rows (16, k) -> result rows (16, k)) over runs of CHUNK elements."""
-    batch = arr.shape[:-2]
+    out = np.empty((int(np.prod(arr.shape[:-2])), 16))
+    for run, e, rows in _entry_runs(arr):
+        out[run] = core(e, tol, rows).T
+    return out.reshape(*arr.shape[:-2], 4, 4)
+
+
+def _entry_runs(arr: FloatArray) -> Iterator[tuple[slice, FloatArray, Rows]]:
+    """Runs of CHUNK elements of ``arr`` (..., 4, 4): the run's slice of the flattened
+    batch, its entry rows (16, k) and where it sits in the batch (one empty run if the
+    batch is empty)."""
     flat = arr.reshape(-1, 16)
-    n = flat.shape[0]
-    out = np.empty((n, 16))
-    for start in range(0, max(n, 1), CHUNK):
-        stop = min(start + CHUNK, n)
-        e = np.ascontiguousarray(flat[start:stop].T)
-        out[start:stop] = core(e, tol, Rows(batch, start)).T
-    return out.reshape(*batch, 4, 4)
+    for start in range(0, max(flat.shape[0], 1), CHUNK):
+        run = slice(start, start + CHUNK)
+        yield run, np.ascontiguousarray(flat[run].T), Rows(arr.shape[:-2], start)
 
 
 def _flat(parts: tuple[FloatArray, ...]) -> list[FloatArray]:
@@ -366,11 +371,8 @@ def _member_rows(
 def require_in_group(a: FloatArray, tol: float) -> None:
     """Raise as :func:`log` does if an element of ``a`` (..., 4, 4) is not in SIM(3) within
     ``tol``, without computing the logs."""
-    batch = a.shape[:-2]
-    flat = a.reshape(-1, 16)
-    for start in range(0, flat.shape[0], CHUNK):
-        e = np.ascontiguousarray(flat[start : start + CHUNK].T)
-        _member_rows(e, tol, Rows(batch, start))
+    for _, e, rows in _entry_runs(a):
+        _member_rows(e, tol, rows)
 
 
 def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:

@@ -1722,46 +1722,45 @@ PHI_CONFLUENT2_WIDE_OUTPUTS = ("f",)
 
 
 def phi_confluent2(z: Any) -> Any:
-    """phi[z, z, z]: a series of order 16 for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_confluent2_wide.
+    """phi[z, z, z]: order 16 (else phi_confluent2_wide), series for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS.
 
     From ``derivations.jacobians.divided2_low_radius (coincident points)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
-    abs_z = numpy.abs(z)
-    _mask1 = numpy.less_equal(abs_z, PHI_DIVIDED2_LOW_ORDER_RADIUS)
-    _not1 = ~_mask1
-    _z_t1 = z[_mask1]
-    _v1t0 = (
-        _z_t1
+    _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED2_LOW_ORDER_RADIUS)
+    _not0 = ~_mask0
+    _z_t0 = z[_mask0]
+    _v0t0 = (
+        _z_t0
         * (
-            _z_t1
+            _z_t0
             * (
-                _z_t1
+                _z_t0
                 * (
-                    _z_t1
+                    _z_t0
                     * (
-                        _z_t1
+                        _z_t0
                         * (
-                            _z_t1
+                            _z_t0
                             * (
-                                _z_t1
+                                _z_t0
                                 * (
-                                    _z_t1
+                                    _z_t0
                                     * (
-                                        _z_t1
+                                        _z_t0
                                         * (
-                                            _z_t1
+                                            _z_t0
                                             * (
-                                                _z_t1
+                                                _z_t0
                                                 * (
-                                                    _z_t1
+                                                    _z_t0
                                                     * (
-                                                        _z_t1
+                                                        _z_t0
                                                         * (
-                                                            _z_t1
+                                                            _z_t0
                                                             * (
-                                                                (2.1242121477277268e-14) * _z_t1
+                                                                (2.1242121477277268e-14) * _z_t0
                                                                 + 3.373748705214625e-13
                                                             )
                                                             + 5.018451199006754e-12
@@ -1792,11 +1791,11 @@ def phi_confluent2(z: Any) -> Any:
         )
         + 0.16666666666666666
     )
-    _z_f1 = z[_not1]
-    _v1f0 = phi_confluent2_wide(_z_f1)
-    f = numpy.empty(_mask1.shape, dtype=numpy.result_type(_v1t0, _v1f0))
-    f[_mask1] = _v1t0
-    f[_not1] = _v1f0
+    _z_f0 = z[_not0]
+    _v0f0 = phi_confluent2_wide(_z_f0)
+    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
+    f[_mask0] = _v0t0
+    f[_not0] = _v0f0
     return f
 
 

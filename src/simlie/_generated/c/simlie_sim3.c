@@ -568,14 +568,13 @@ static double complex simlie_phi_confluent2_wide_c(double complex z)
     return f;
 }
 
-/* phi[z, z, z]: a series of order 16 for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_confluent2_wide.
+/* phi[z, z, z]: order 16 (else phi_confluent2_wide), series for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS.
  * From derivations.jacobians.divided2_low_radius (coincident points).
  * Returns f. */
 static double complex simlie_phi_confluent2_c(double complex z)
 {
-    const double abs_z = cabs(z);
     double complex f;
-    if (abs_z <= PHI_DIVIDED2_LOW_ORDER_RADIUS) {
+    if (cabs(z) <= PHI_DIVIDED2_LOW_ORDER_RADIUS) {
         f = z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*((2.1242121477277268e-14)*z + 3.373748705214625e-13) + 5.018451199006754e-12) + 6.958918995956033e-11) + 8.947181566229185e-10) + 1.0598968932302266e-08) + 1.1482216343327455e-07) + 1.1273448773448773e-06) + 9.92063492063492e-06) + 7.716049382716049e-05) + 0.0005208333333333333) + 0.002976190476190476) + 0.013888888888888888) + 0.05) + 0.125) + 0.16666666666666666;
     } else {
         f = simlie_phi_confluent2_wide_c(z);
