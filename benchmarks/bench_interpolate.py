@@ -1,10 +1,14 @@
 """Fit and evaluation time of simlie.SimSpline beside scipy's RotationSpline.
 
 Both run in this process on the same keyframes (scipy on their rotation parts) and the same
-sample times; the ratio simlie / scipy is printed (< 1: simlie faster).  Each figure is the
-best of ``--repeat`` runs after one untimed warm-up run (first calls pay for imports, page
-faults of fresh memory and caches); fits of m >= 10^5 are timed once, without warm-up, to
-keep the run within a few minutes.  The "c2" iteration count is printed beside its fit.
+sample times; the ratio simlie / scipy is printed (< 1: simlie faster).  The two are timed
+in alternation, simlie then scipy, ``--repeat`` times after one untimed warm-up run of each
+(first calls pay for imports, page faults of fresh memory and caches), and each figure is
+the best of its runs: both see the same phases of this machine's varying speed, and
+neither is timed cold (timing scipy once per size before simlie, as this script did until
+session 7, gave scipy's first size a cold figure: at m = 10^3 27.6 ms against 16-17 ms
+warm, which flattered the ratio there).  Fits of m >= 10^5 are timed once each, without
+warm-up, to keep the run within a few minutes.  The "c2" iteration count is printed beside its fit.
 Method "c2/C" is "c2" with the C backend (``simlie.backend.set_backend("c")``: the
 Jacobian and curvature kernels, and SIM(3) log and exp, in C; skipped without a compiler).
 The machine's load average is printed first: figures taken under load are not comparable.
@@ -49,20 +53,21 @@ def keyframes(m: int, seed: int = 0) -> np.ndarray:
     return out
 
 
-def best(fn: Callable[[], Any], repeat: int) -> float:
-    """Best wall time of ``repeat`` runs of ``fn`` after one untimed warm-up run."""
-    fn()
-    return timed(fn, repeat)
-
-
-def timed(fn: Callable[[], Any], repeat: int) -> float:
-    """Best wall time of ``repeat`` runs of ``fn``."""
-    times = []
+def paired(
+    ours: Callable[[], Any], theirs: Callable[[], Any], repeat: int, warm: bool = True
+) -> tuple[float, float]:
+    """Best wall times of ``ours`` and ``theirs``, timed in alternation ``repeat`` times
+    (after one untimed run of each when ``warm``)."""
+    if warm:
+        ours()
+        theirs()
+    best = [float("inf"), float("inf")]
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        for k, fn in enumerate((ours, theirs)):
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return best[0], best[1]
 
 
 def main() -> None:
@@ -87,10 +92,10 @@ def main() -> None:
         rots = Rotation.from_matrix(rot)
         at = samples * m
         # Fits of m >= 10^5 take seconds: no warm-up (the small sizes did it), one run.
-        fit_time = best if m < 100_000 else timed
-        fit_rep = args.repeat if m < 100_000 else 1
-        fit_sc = fit_time(functools.partial(RotationSpline, t, rots), fit_rep)
-        ev_sc = best(functools.partial(RotationSpline(t, rots), at), args.repeat)
+        small = m < 100_000
+        fit_rep = args.repeat if small else 1
+        theirs_fit = functools.partial(RotationSpline, t, rots)
+        theirs_eval = functools.partial(RotationSpline(t, rots), at)
         for label in args.methods:
             method, _, engine = label.partition("/")
             try:
@@ -98,9 +103,10 @@ def main() -> None:
             except backend.BackendUnavailableError as exc:
                 print(f"{m:>7} {label:>9} skipped: {exc}")
                 continue
-            fit = fit_time(functools.partial(SimSpline, keys, t, method=method), fit_rep)
+            ours_fit = functools.partial(SimSpline, keys, t, method=method)
+            fit, fit_sc = paired(ours_fit, theirs_fit, fit_rep, warm=small)
             s = SimSpline(keys, t, method=method)
-            ev = best(functools.partial(s, at), args.repeat)
+            ev, ev_sc = paired(functools.partial(s, at), theirs_eval, args.repeat)
             backend.set_backend("numpy")
             print(f"{m:>7} {label:>9} {s.iterations:>4} {fit:>10.3f}s {fit_sc:>9.3f}s "
                   f"{fit / fit_sc:>6.2f} {ev:>11.3f}s {ev_sc:>10.3f}s "

@@ -61,33 +61,57 @@ def _print_assign(printer: KernelPrinter, target: sp.Symbol, expr: sp.Expr) -> s
 
 
 def _emit_branch(printer: KernelPrinter, step: K.Branch, index: int, arrays: set) -> list[str]:
-    """Each side evaluated only on its own elements (masked), then merged."""
+    """Each side evaluated only on its own elements (masked), then merged.
+
+    A side with no elements is skipped, except on the kernel's first call for its argument
+    dtypes (``_known is None``), which evaluates both and records each target's dtype
+    (NumPy's promotion depends on dtypes, not values, so the record holds for every later
+    call with those dtypes): the result never depends on which sides a batch happens to
+    use.  Without the skip, a side's series of some hundred array operations costs as much
+    on zero elements as on thousands (per-call overhead).
+    """
     m = f"_mask{index}"
-    lines = [f"    {m} = {printer.doprint(step.cond)}", f"    _not{index} = ~{m}"]
+    has = {"t": f"_t{index}", "f": f"_f{index}"}
+    count = f"_n{index}"
+    lines = [
+        f"    {m} = {printer.doprint(step.cond)}",
+        f"    {count} = numpy.count_nonzero({m})",
+        f"    {has['t']} = _known is None or {count} > 0",
+        f"    {has['f']} = _known is None or {count} < {m}.size",
+    ]
     sides = []
     for tag, exprs, sel in (("t", step.then_exprs, m), ("f", step.else_exprs, f"_not{index}")):
+        body = [f"    _not{index} = ~{m}"] if tag == "f" else []
         used = sorted(set().union(*(e.free_symbols for e in exprs)) & arrays, key=str)
         subs = {s: sp.Symbol(f"_{s.name}_{tag}{index}", **s.assumptions0) for s in used}
-        lines += [f"    {subs[s].name} = {s.name}[{sel}]" for s in used]
+        body += [f"    {subs[s].name} = {s.name}[{sel}]" for s in used]
         replacements, reduced = sp.cse(
             [e.xreplace(subs) for e in exprs],
             symbols=sp.numbered_symbols(f"_c{index}{tag}"),
             order="canonical",
         )
-        lines += [_print_assign(printer, s, e) for s, e in replacements]
+        body += [_print_assign(printer, s, e) for s, e in replacements]
         vals = []
         for k, e in enumerate(reduced):
             name = f"_v{index}{tag}{k}"
-            lines.append(f"    {name} = {printer.doprint(e)}")
+            body.append(f"    {name} = {printer.doprint(e)}")
             vals.append(name)
+        lines += [f"    if {has[tag]}:", *("    " + line for line in body)]
         sides.append(vals)
-    shape = f"{m}.shape"
-    for k, target in enumerate(step.targets):
-        t, f = sides[0][k], sides[1][k]
+    lines.append("    if _known is None:")
+    lines += [
+        f'        _dtypes["{target.name}"] = numpy.result_type({sides[0][k]}, {sides[1][k]})'
+        for k, target in enumerate(step.targets)
+    ]
+    lines += [
+        f'    {target.name} = numpy.empty({m}.shape, dtype=_dtypes["{target.name}"])'
+        for target in step.targets
+    ]
+    for side, tag, sel in ((0, "t", m), (1, "f", f"_not{index}")):
+        lines.append(f"    if {has[tag]}:")
         lines += [
-            f"    {target.name} = numpy.empty({shape}, dtype=numpy.result_type({t}, {f}))",
-            f"    {target.name}[{m}] = {t}",
-            f"    {target.name}[_not{index}] = {f}",
+            f"        {target.name}[{sel}] = {sides[side][k]}"
+            for k, target in enumerate(step.targets)
         ]
     return lines
 
@@ -121,6 +145,14 @@ def emit_kernel(kernel: K.Kernel) -> str:
     ]
     arrays = set(kernel.inputs)
     pending: list[tuple[sp.Symbol, sp.Expr]] = []
+    branched = any(isinstance(step, K.Branch) for step in kernel.steps)
+    if branched:
+        key = ", ".join([f'"{kernel.name}"', *(f"{s.name}.dtype" for s in kernel.inputs)])
+        lines += [
+            f"    _key = ({key})",
+            "    _known = _BRANCH_DTYPES.get(_key)",
+            "    _dtypes = {} if _known is None else _known",
+        ]
 
     def flush(tag: int) -> None:
         # Consecutive assignments share their common subexpressions.
@@ -159,6 +191,8 @@ def emit_kernel(kernel: K.Kernel) -> str:
         list(kernel.outputs), symbols=sp.numbered_symbols("_x"), order="canonical"
     )
     lines += [_print_assign(printer, s, e) for s, e in replacements]
+    if branched:
+        lines += ["    if _known is None:", "        _BRANCH_DTYPES[_key] = _dtypes"]
     values = ", ".join(printer.doprint(e) for e in reduced)
     lines.append(f"    return {values}" if single else f"    return ({values},)")
     return "\n".join(lines) + "\n"
@@ -207,6 +241,12 @@ def render_module(title: str, module_name: str) -> str:
         constants.update(kernel.constants)
     for name, value in sorted(constants.items()):
         body.append(f"#: derived in derivations.kernel_series\n{name} = {value!r}\n")
+    if any(isinstance(s, K.Branch) for k in kernels for s in k.steps):
+        body.append(
+            "#: The dtype of each branch target, per kernel and argument dtypes, recorded on "
+            "the first call\n#: (see derivations.generate._emit_branch).\n"
+            "_BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}\n"
+        )
     body.append("\n")
     for k in kernels:
         names = ", ".join(f'"{n}"' for n in k.output_names)

@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import importlib
+import inspect
 import subprocess
 import sys
+import zlib
 from pathlib import Path
+
+import numpy as np
+import pytest
 
 from derivations import generate
 
@@ -39,3 +45,55 @@ def test_stale_file_is_reported(tmp_path: Path) -> None:
     target.write_text(target.read_text().replace("numpy.expm1", "numpy.exp", 1))
     diff = generate.diff_against(tmp_path)
     assert "regenerated/sim3.py" in diff and "numpy.expm1" in diff
+
+
+# Functions of one complex variable (or several) among the generated kernels; the others
+# take real arrays.
+_COMPLEX_ARGUMENTS = ("phi", "psi", "dphi", "dpsi", "g_phi", "phi_divided", "phi_confluent")
+
+
+def _mixed_arguments(name: str, count: int, size: int) -> list[np.ndarray]:
+    """Arguments of one length whose entries span every series switch (1e-9 to 12)."""
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    magnitudes = np.array([0.0, 1e-9, 1e-3, 0.05, 0.3, 0.7, 1.2, 2.0, 3.1, 5.0, 12.0])
+    out = []
+    for _ in range(count):
+        re = rng.choice(magnitudes, size) * rng.choice([-1.0, 1.0], size)
+        if name.startswith(_COMPLEX_ARGUMENTS):
+            out.append(re + 1j * rng.choice(magnitudes, size) * rng.choice([-1.0, 1.0], size))
+        else:
+            out.append(np.abs(re) if rng.random() < 0.5 else re)
+    return out
+
+
+@pytest.mark.parametrize(
+    "module_name",
+    ["simlie._generated.sim3", "simlie._generated.sim3_jacobians", "simlie._generated.sim2"],
+)
+def test_skipped_branch_sides_do_not_change_results(module_name: str) -> None:
+    # A kernel skips a branch side that has no elements, except on its first call for its
+    # argument dtypes, which records the targets' dtypes (derivations.generate._emit_branch).
+    # Each element's outputs, values and dtypes, must not depend on the batch it is in: a
+    # batch of one always skips a side, a mixed batch evaluates both.
+    module = importlib.import_module(module_name)
+    kernels = [
+        fn
+        for name, fn in vars(module).items()
+        if inspect.isfunction(fn) and fn.__module__ == module_name and not name.startswith("_")
+    ]
+    assert kernels
+    for fn in kernels:
+        count = len(inspect.signature(fn).parameters)
+        args = _mixed_arguments(fn.__name__, count, 64)
+        getattr(module, "_BRANCH_DTYPES", {}).clear()
+        with np.errstate(all="ignore"):
+            alone = [fn(*(a[i : i + 1] for a in args)) for i in range(64)]  # first call: alone
+            batch = fn(*args)
+        outputs = batch if isinstance(batch, tuple) else (batch,)
+        for i, single in enumerate(alone):
+            for k, (b, s) in enumerate(
+                zip(outputs, single if isinstance(single, tuple) else (single,), strict=True)
+            ):
+                b, s = np.broadcast_to(b, (64,)), np.broadcast_to(s, (1,))
+                assert b.dtype == s.dtype, (fn.__name__, k)
+                np.testing.assert_array_equal(b[i : i + 1], s, err_msg=f"{fn.__name__} output {k}")

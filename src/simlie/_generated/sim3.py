@@ -14,6 +14,9 @@ import numpy
 PHI_SERIES_RADIUS = 1.1949162354279288
 #: derived in derivations.kernel_series
 PSI_SERIES_RADIUS = 1.1948319670920824
+#: The dtype of each branch target, per kernel and argument dtypes, recorded on the first call
+#: (see derivations.generate._emit_branch).
+_BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}
 
 
 def phi(z: Any) -> Any:
@@ -23,12 +26,16 @@ def phi(z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi", z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = (
-        _z_t0
-        * (
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = (
             _z_t0
             * (
                 _z_t0
@@ -63,53 +70,63 @@ def phi(z: Any) -> Any:
                                                                         * (
                                                                             _z_t0
                                                                             * (
-                                                                                (
-                                                                                    4.110317623312165e-19
+                                                                                _z_t0
+                                                                                * (
+                                                                                    (
+                                                                                        4.110317623312165e-19
+                                                                                    )
+                                                                                    * _z_t0
+                                                                                    + 8.22063524662433e-18
                                                                                 )
-                                                                                * _z_t0
-                                                                                + 8.22063524662433e-18
+                                                                                + 1.5619206968586225e-16
                                                                             )
-                                                                            + 1.5619206968586225e-16
+                                                                            + 2.8114572543455206e-15
                                                                         )
-                                                                        + 2.8114572543455206e-15
+                                                                        + 4.779477332387385e-14
                                                                     )
-                                                                    + 4.779477332387385e-14
+                                                                    + 7.647163731819816e-13
                                                                 )
-                                                                + 7.647163731819816e-13
+                                                                + 1.1470745597729725e-11
                                                             )
-                                                            + 1.1470745597729725e-11
+                                                            + 1.6059043836821613e-10
                                                         )
-                                                        + 1.6059043836821613e-10
+                                                        + 2.08767569878681e-09
                                                     )
-                                                    + 2.08767569878681e-09
+                                                    + 2.505210838544172e-08
                                                 )
-                                                + 2.505210838544172e-08
+                                                + 2.755731922398589e-07
                                             )
-                                            + 2.755731922398589e-07
+                                            + 2.7557319223985893e-06
                                         )
-                                        + 2.7557319223985893e-06
+                                        + 2.48015873015873e-05
                                     )
-                                    + 2.48015873015873e-05
+                                    + 0.0001984126984126984
                                 )
-                                + 0.0001984126984126984
+                                + 0.001388888888888889
                             )
-                            + 0.001388888888888889
+                            + 0.008333333333333333
                         )
-                        + 0.008333333333333333
+                        + 0.041666666666666664
                     )
-                    + 0.041666666666666664
+                    + 0.16666666666666666
                 )
-                + 0.16666666666666666
+                + 0.5
             )
-            + 0.5
+            + 1
         )
-        + 1
-    )
-    _z_f0 = z[_not0]
-    _v0f0 = numpy.expm1(_z_f0) / _z_f0
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = numpy.expm1(_z_f0) / _z_f0
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -124,16 +141,20 @@ def psi(z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("psi", z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _c0t0 = _z_t0**2
-    _v0t0 = (
-        _z_t0
-        * (
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _c0t0 = _z_t0**2
+        _v0t0 = (
             _z_t0
             * (
-                _c0t0
+                _z_t0
                 * (
                     _c0t0
                     * (
@@ -153,38 +174,48 @@ def psi(z: Any) -> Any:
                                                 * (
                                                     _c0t0
                                                     * (
-                                                        5.5090028283602295e-18
-                                                        - 1.3954464685812522e-19 * _c0t0
+                                                        _c0t0
+                                                        * (
+                                                            5.5090028283602295e-18
+                                                            - 1.3954464685812522e-19 * _c0t0
+                                                        )
+                                                        - 2.174868698558062e-16
                                                     )
-                                                    - 2.174868698558062e-16
+                                                    + 8.586062056277845e-15
                                                 )
-                                                + 8.586062056277845e-15
+                                                - 3.3896802963225827e-13
                                             )
-                                            - 3.3896802963225827e-13
+                                            + 1.3382536530684679e-11
                                         )
-                                        + 1.3382536530684679e-11
+                                        - 5.284190138687493e-10
                                     )
-                                    - 5.284190138687493e-10
+                                    + 2.08767569878681e-08
                                 )
-                                + 2.08767569878681e-08
+                                - 8.267195767195768e-07
                             )
-                            - 8.267195767195768e-07
+                            + 3.306878306878307e-05
                         )
-                        + 3.306878306878307e-05
+                        - 0.001388888888888889
                     )
-                    - 0.001388888888888889
+                    + 0.08333333333333333
                 )
-                + 0.08333333333333333
+                - 0.5
             )
-            - 0.5
+            + 1
         )
-        + 1
-    )
-    _z_f0 = z[_not0]
-    _v0f0 = _z_f0 / numpy.expm1(_z_f0)
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = _z_f0 / numpy.expm1(_z_f0)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -199,23 +230,37 @@ def dphi(z: Any, f_z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("dphi", z.dtype, f_z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = (
-        _z_t0
-        * (
-            _z_t0 * (_z_t0 * ((0.006944444444444444) * _z_t0 + 0.03333333333333333) + 0.125)
-            + 0.3333333333333333
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = (
+            _z_t0
+            * (
+                _z_t0 * (_z_t0 * ((0.006944444444444444) * _z_t0 + 0.03333333333333333) + 0.125)
+                + 0.3333333333333333
+            )
+            + 0.5
         )
-        + 0.5
-    )
-    _f_z_f0 = f_z[_not0]
-    _z_f0 = z[_not0]
-    _v0f0 = _f_z_f0 + (1 - _f_z_f0) / _z_f0
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _f_z_f0 = f_z[_not0]
+        _z_f0 = z[_not0]
+        _v0f0 = _f_z_f0 + (1 - _f_z_f0) / _z_f0
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -230,16 +275,30 @@ def dpsi(z: Any, f_z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("dpsi", z.dtype, f_z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = _z_t0 * (0.16666666666666666 - 0.005555555555555556 * _z_t0**2) - 0.5
-    _f_z_f0 = f_z[_not0]
-    _z_f0 = z[_not0]
-    _v0f0 = -_f_z_f0 + _f_z_f0 * (1 - _f_z_f0) / _z_f0
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = _z_t0 * (0.16666666666666666 - 0.005555555555555556 * _z_t0**2) - 0.5
+    if _f0:
+        _not0 = ~_mask0
+        _f_z_f0 = f_z[_not0]
+        _z_f0 = z[_not0]
+        _v0f0 = -_f_z_f0 + _f_z_f0 * (1 - _f_z_f0) / _z_f0
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -256,14 +315,37 @@ def sim3_exp(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(a00, a01, a02, a10, a11, a12, a20, a21, a22, t0, t1, t2)``.
     """
+    _key = (
+        "sim3_exp",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        theta_lo.dtype,
+        lam.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s13_0 = numpy.sin(theta)
     _s13_1 = _s13_0 * theta_lo
     _s13_2 = numpy.cos(theta)
@@ -290,6 +372,8 @@ def sim3_exp(
     _x7 = _x6 * n0
     _x8 = _x6 * n1
     _x9 = _x6 * n2
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         scale * (cos_t + n0**2 * vers_t),
         scale * (-_x0 + _x2),
@@ -330,15 +414,37 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(u0, u1, u2, w0, w1, w2, lam)``.
     """
+    _key = (
+        "sim3_log",
+        qw.dtype,
+        qx.dtype,
+        qy.dtype,
+        qz.dtype,
+        lam.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     n_norm = numpy.hypot(numpy.hypot(qx, qy), qz)
     _mask1 = numpy.greater(n_norm, 0)
-    _not1 = ~_mask1
-    _n_norm_t1 = n_norm[_mask1]
-    _v1t0 = _n_norm_t1
-    _v1f0 = 1
-    n_safe = numpy.empty(_mask1.shape, dtype=numpy.result_type(_v1t0, _v1f0))
-    n_safe[_mask1] = _v1t0
-    n_safe[_not1] = _v1f0
+    _n1 = numpy.count_nonzero(_mask1)
+    _t1 = _known is None or _n1 > 0
+    _f1 = _known is None or _n1 < _mask1.size
+    if _t1:
+        _n_norm_t1 = n_norm[_mask1]
+        _v1t0 = _n_norm_t1
+    if _f1:
+        _not1 = ~_mask1
+        _v1f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v1t0, _v1f0)
+    n_safe = numpy.empty(_mask1.shape, dtype=_dtypes["n_safe"])
+    if _t1:
+        n_safe[_mask1] = _v1t0
+    if _f1:
+        n_safe[_not1] = _v1f0
     _s10_0 = 2 * numpy.arctan2(n_norm, qw)
     _s10_1 = psi(1j * _s10_0 + lam)
     n0 = (qx) / (n_safe)
@@ -352,6 +458,8 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
     _x1 = _x0 * n0
     _x2 = _x0 * n1
     _x3 = _x0 * n2
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x1 * psi_axis + psi_im * (n1 * w2 - n2 * w1) + psi_re * (-_x1 + w0),
         _x2 * psi_axis + psi_im * (-n0 * w2 + n2 * w0) + psi_re * (-_x2 + w1),
@@ -382,14 +490,26 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(m00, m01, m02, m10, m11, m12, m20, m21, m22)``.
     """
+    _key = ("sim3_v", w0.dtype, w1.dtype, w2.dtype, theta.dtype, theta_lo.dtype, lam.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s9_0 = lam + 1j * theta
     _s9_1 = phi(_s9_0)
     _s9_2 = dphi(_s9_0, _s9_1)
@@ -411,6 +531,8 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     _x9 = n1 * n2
     _x10 = _x9 * v_re
     _x11 = n2**2
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x0 * v_axis + v_re * (1 - _x0),
         -_x1 - _x3 + n0 * n1 * v_axis,
@@ -445,14 +567,26 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(m00, m01, m02, m10, m11, m12, m20, m21, m22)``.
     """
+    _key = ("sim3_v_inv", w0.dtype, w1.dtype, w2.dtype, theta.dtype, theta_lo.dtype, lam.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s9_0 = lam + 1j * theta
     _s9_1 = psi(_s9_0)
     _s9_2 = dpsi(_s9_0, _s9_1)
@@ -474,6 +608,8 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
     _x9 = n1 * n2
     _x10 = _x9 * v_inv_re
     _x11 = n2**2
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x0 * v_inv_axis + v_inv_re * (1 - _x0),
         -_x1 - _x3 + n0 * n1 * v_inv_axis,

@@ -18,6 +18,9 @@ PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300025300924
 PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645123543
 #: derived in derivations.kernel_series
 PHI_DIVIDED_SERIES_RADIUS = 1.3713270670110536
+#: The dtype of each branch target, per kernel and argument dtypes, recorded on the first call
+#: (see derivations.generate._emit_branch).
+_BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}
 
 
 def g_phi(z: Any) -> Any:
@@ -27,12 +30,16 @@ def g_phi(z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("g_phi", z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = (
-        _z_t0
-        * (
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = (
             _z_t0
             * (
                 _z_t0
@@ -67,53 +74,63 @@ def g_phi(z: Any) -> Any:
                                                                         * (
                                                                             _z_t0
                                                                             * (
-                                                                                (
-                                                                                    1.9572941063391263e-20
+                                                                                _z_t0
+                                                                                * (
+                                                                                    (
+                                                                                        1.9572941063391263e-20
+                                                                                    )
+                                                                                    * _z_t0
+                                                                                    + 4.110317623312165e-19
                                                                                 )
-                                                                                * _z_t0
-                                                                                + 4.110317623312165e-19
+                                                                                + 8.22063524662433e-18
                                                                             )
-                                                                            + 8.22063524662433e-18
+                                                                            + 1.5619206968586225e-16
                                                                         )
-                                                                        + 1.5619206968586225e-16
+                                                                        + 2.8114572543455206e-15
                                                                     )
-                                                                    + 2.8114572543455206e-15
+                                                                    + 4.779477332387385e-14
                                                                 )
-                                                                + 4.779477332387385e-14
+                                                                + 7.647163731819816e-13
                                                             )
-                                                            + 7.647163731819816e-13
+                                                            + 1.1470745597729725e-11
                                                         )
-                                                        + 1.1470745597729725e-11
+                                                        + 1.6059043836821613e-10
                                                     )
-                                                    + 1.6059043836821613e-10
+                                                    + 2.08767569878681e-09
                                                 )
-                                                + 2.08767569878681e-09
+                                                + 2.505210838544172e-08
                                             )
-                                            + 2.505210838544172e-08
+                                            + 2.755731922398589e-07
                                         )
-                                        + 2.755731922398589e-07
+                                        + 2.7557319223985893e-06
                                     )
-                                    + 2.7557319223985893e-06
+                                    + 2.48015873015873e-05
                                 )
-                                + 2.48015873015873e-05
+                                + 0.0001984126984126984
                             )
-                            + 0.0001984126984126984
+                            + 0.001388888888888889
                         )
-                        + 0.001388888888888889
+                        + 0.008333333333333333
                     )
-                    + 0.008333333333333333
+                    + 0.041666666666666664
                 )
-                + 0.041666666666666664
+                + 0.16666666666666666
             )
-            + 0.16666666666666666
+            + 0.5
         )
-        + 0.5
-    )
-    _z_f0 = z[_not0]
-    _v0f0 = (phi(_z_f0) - 1) / (_z_f0)
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = (phi(_z_f0) - 1) / (_z_f0)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -128,111 +145,128 @@ def phi_divided(x: Any, y: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi_divided", x.dtype, y.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     abs_x = numpy.abs(x)
     abs_y = numpy.abs(y)
     _mask2 = numpy.greater_equal(abs_x, abs_y)
-    _not2 = ~_mask2
-    _x_t2 = x[_mask2]
-    _y_t2 = y[_mask2]
-    _v2t0 = _x_t2
-    _v2t1 = _y_t2
-    _x_f2 = x[_not2]
-    _y_f2 = y[_not2]
-    _v2f0 = _y_f2
-    _v2f1 = _x_f2
-    big = numpy.empty(_mask2.shape, dtype=numpy.result_type(_v2t0, _v2f0))
-    big[_mask2] = _v2t0
-    big[_not2] = _v2f0
-    small = numpy.empty(_mask2.shape, dtype=numpy.result_type(_v2t1, _v2f1))
-    small[_mask2] = _v2t1
-    small[_not2] = _v2f1
+    _n2 = numpy.count_nonzero(_mask2)
+    _t2 = _known is None or _n2 > 0
+    _f2 = _known is None or _n2 < _mask2.size
+    if _t2:
+        _x_t2 = x[_mask2]
+        _y_t2 = y[_mask2]
+        _v2t0 = _x_t2
+        _v2t1 = _y_t2
+    if _f2:
+        _not2 = ~_mask2
+        _x_f2 = x[_not2]
+        _y_f2 = y[_not2]
+        _v2f0 = _y_f2
+        _v2f1 = _x_f2
+    if _known is None:
+        _dtypes["big"] = numpy.result_type(_v2t0, _v2f0)
+        _dtypes["small"] = numpy.result_type(_v2t1, _v2f1)
+    big = numpy.empty(_mask2.shape, dtype=_dtypes["big"])
+    small = numpy.empty(_mask2.shape, dtype=_dtypes["small"])
+    if _t2:
+        big[_mask2] = _v2t0
+        small[_mask2] = _v2t1
+    if _f2:
+        big[_not2] = _v2f0
+        small[_not2] = _v2f1
     _mask3 = numpy.logical_and.reduce(
         (
             numpy.less_equal(abs_x, PHI_DIVIDED_SERIES_RADIUS),
             numpy.less_equal(abs_y, PHI_DIVIDED_SERIES_RADIUS),
         )
     )
-    _not3 = ~_mask3
-    _x_t3 = x[_mask3]
-    _y_t3 = y[_mask3]
-    _c3t0 = (1.9572941063391263e-20) * _y_t3 + 4.110317623312165e-19
-    _c3t1 = _c3t0 * _y_t3 + 8.22063524662433e-18
-    _c3t2 = _c3t1 * _y_t3 + 1.5619206968586225e-16
-    _c3t3 = _c3t2 * _y_t3 + 2.8114572543455206e-15
-    _c3t4 = _c3t3 * _y_t3 + 4.779477332387385e-14
-    _c3t5 = _c3t4 * _y_t3 + 7.647163731819816e-13
-    _c3t6 = _c3t5 * _y_t3 + 1.1470745597729725e-11
-    _c3t7 = _c3t6 * _y_t3 + 1.6059043836821613e-10
-    _c3t8 = _c3t7 * _y_t3 + 2.08767569878681e-09
-    _c3t9 = _c3t8 * _y_t3 + 2.505210838544172e-08
-    _c3t10 = _c3t9 * _y_t3 + 2.755731922398589e-07
-    _c3t11 = _c3t10 * _y_t3 + 2.7557319223985893e-06
-    _c3t12 = _c3t11 * _y_t3 + 2.48015873015873e-05
-    _c3t13 = _c3t12 * _y_t3 + 0.0001984126984126984
-    _c3t14 = _c3t13 * _y_t3 + 0.001388888888888889
-    _c3t15 = _c3t14 * _y_t3 + 0.008333333333333333
-    _c3t16 = _c3t15 * _y_t3 + 0.041666666666666664
-    _c3t17 = _c3t16 * _y_t3 + 0.16666666666666666
-    _v3t0 = (
-        _c3t17 * _y_t3
-        + _x_t3
-        * (
-            _c3t17
+    _n3 = numpy.count_nonzero(_mask3)
+    _t3 = _known is None or _n3 > 0
+    _f3 = _known is None or _n3 < _mask3.size
+    if _t3:
+        _x_t3 = x[_mask3]
+        _y_t3 = y[_mask3]
+        _c3t0 = (1.9572941063391263e-20) * _y_t3 + 4.110317623312165e-19
+        _c3t1 = _c3t0 * _y_t3 + 8.22063524662433e-18
+        _c3t2 = _c3t1 * _y_t3 + 1.5619206968586225e-16
+        _c3t3 = _c3t2 * _y_t3 + 2.8114572543455206e-15
+        _c3t4 = _c3t3 * _y_t3 + 4.779477332387385e-14
+        _c3t5 = _c3t4 * _y_t3 + 7.647163731819816e-13
+        _c3t6 = _c3t5 * _y_t3 + 1.1470745597729725e-11
+        _c3t7 = _c3t6 * _y_t3 + 1.6059043836821613e-10
+        _c3t8 = _c3t7 * _y_t3 + 2.08767569878681e-09
+        _c3t9 = _c3t8 * _y_t3 + 2.505210838544172e-08
+        _c3t10 = _c3t9 * _y_t3 + 2.755731922398589e-07
+        _c3t11 = _c3t10 * _y_t3 + 2.7557319223985893e-06
+        _c3t12 = _c3t11 * _y_t3 + 2.48015873015873e-05
+        _c3t13 = _c3t12 * _y_t3 + 0.0001984126984126984
+        _c3t14 = _c3t13 * _y_t3 + 0.001388888888888889
+        _c3t15 = _c3t14 * _y_t3 + 0.008333333333333333
+        _c3t16 = _c3t15 * _y_t3 + 0.041666666666666664
+        _c3t17 = _c3t16 * _y_t3 + 0.16666666666666666
+        _v3t0 = (
+            _c3t17 * _y_t3
             + _x_t3
             * (
-                _c3t16
+                _c3t17
                 + _x_t3
                 * (
-                    _c3t15
+                    _c3t16
                     + _x_t3
                     * (
-                        _c3t14
+                        _c3t15
                         + _x_t3
                         * (
-                            _c3t13
+                            _c3t14
                             + _x_t3
                             * (
-                                _c3t12
+                                _c3t13
                                 + _x_t3
                                 * (
-                                    _c3t11
+                                    _c3t12
                                     + _x_t3
                                     * (
-                                        _c3t10
+                                        _c3t11
                                         + _x_t3
                                         * (
-                                            _c3t9
+                                            _c3t10
                                             + _x_t3
                                             * (
-                                                _c3t8
+                                                _c3t9
                                                 + _x_t3
                                                 * (
-                                                    _c3t7
+                                                    _c3t8
                                                     + _x_t3
                                                     * (
-                                                        _c3t6
+                                                        _c3t7
                                                         + _x_t3
                                                         * (
-                                                            _c3t5
+                                                            _c3t6
                                                             + _x_t3
                                                             * (
-                                                                _c3t4
+                                                                _c3t5
                                                                 + _x_t3
                                                                 * (
-                                                                    _c3t3
+                                                                    _c3t4
                                                                     + _x_t3
                                                                     * (
-                                                                        _c3t2
+                                                                        _c3t3
                                                                         + _x_t3
                                                                         * (
-                                                                            _c3t1
+                                                                            _c3t2
                                                                             + _x_t3
                                                                             * (
-                                                                                _c3t0
-                                                                                + (
-                                                                                    1.9572941063391263e-20
+                                                                                _c3t1
+                                                                                + _x_t3
+                                                                                * (
+                                                                                    _c3t0
+                                                                                    + (
+                                                                                        1.9572941063391263e-20
+                                                                                    )
+                                                                                    * _x_t3
                                                                                 )
-                                                                                * _x_t3
                                                                             )
                                                                         )
                                                                     )
@@ -250,15 +284,22 @@ def phi_divided(x: Any, y: Any) -> Any:
                     )
                 )
             )
+            + 0.5
         )
-        + 0.5
-    )
-    _big_f3 = big[_not3]
-    _small_f3 = small[_not3]
-    _v3f0 = (-phi(_small_f3) + phi(_big_f3 - _small_f3) * numpy.exp(_small_f3)) / (_big_f3)
-    f = numpy.empty(_mask3.shape, dtype=numpy.result_type(_v3t0, _v3f0))
-    f[_mask3] = _v3t0
-    f[_not3] = _v3f0
+    if _f3:
+        _not3 = ~_mask3
+        _big_f3 = big[_not3]
+        _small_f3 = small[_not3]
+        _v3f0 = (-phi(_small_f3) + phi(_big_f3 - _small_f3) * numpy.exp(_small_f3)) / (_big_f3)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v3t0, _v3f0)
+    f = numpy.empty(_mask3.shape, dtype=_dtypes["f"])
+    if _t3:
+        f[_mask3] = _v3t0
+    if _f3:
+        f[_not3] = _v3f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -275,14 +316,36 @@ def sim3_right_jacobian(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(j00, j01, j02, j03, j04, j05, j06, j10, j11, j12, j13, j14, j15, j16, j20, j21, j22, j23, j24, j25, j26, j30, j31, j32, j33, j34, j35, j36, j40, j41, j42, j43, j44, j45, j46, j50, j51, j52, j53, j54, j55, j56, j60, j61, j62, j63, j64, j65, j66)``.
     """
+    _key = (
+        "sim3_right_jacobian",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        lam.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s24_0 = -lam
     _s24_1 = 1j * theta
     _s24_2 = -_s24_1 - lam
@@ -498,6 +561,8 @@ def sim3_right_jacobian(
     _x185 = _x6 * phi_dp_re
     _x186 = n0 * phi_dp_im
     _x187 = _x57 * phi_dp_re
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x0 * phi_a0 + _x1 * phi_ap_re,
         -_x2 - _x4 + n0 * n1 * phi_a0,
@@ -704,14 +769,36 @@ def sim3_right_jacobian_inverse(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(j00, j01, j02, j03, j04, j05, j06, j10, j11, j12, j13, j14, j15, j16, j20, j21, j22, j23, j24, j25, j26, j30, j31, j32, j33, j34, j35, j36, j40, j41, j42, j43, j44, j45, j46, j50, j51, j52, j53, j54, j55, j56, j60, j61, j62, j63, j64, j65, j66)``.
     """
+    _key = (
+        "sim3_right_jacobian_inverse",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        lam.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s24_0 = -lam
     _s24_1 = 1j * theta
     _s24_2 = -_s24_1 - lam
@@ -946,6 +1033,8 @@ def sim3_right_jacobian_inverse(
     _x204 = _x7 * psi_dp_re
     _x205 = n0 * psi_dp_im
     _x206 = _x71 * psi_dp_re
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x1 + _x2 * psi_ap_re,
         -_x3 - _x5 + n0 * n1 * psi_a0,
@@ -1150,187 +1239,216 @@ def phi_divided2_wide(x: Any, y: Any, w: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi_divided2_wide", x.dtype, y.dtype, w.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     abs_x = numpy.abs(x)
     abs_y = numpy.abs(y)
     abs_w = numpy.abs(w)
     _mask3 = numpy.greater_equal(abs_x, abs_y)
-    _not3 = ~_mask3
-    _abs_x_t3 = abs_x[_mask3]
-    _x_t3 = x[_mask3]
-    _y_t3 = y[_mask3]
-    _v3t0 = _x_t3
-    _v3t1 = _y_t3
-    _v3t2 = _abs_x_t3
-    _abs_y_f3 = abs_y[_not3]
-    _x_f3 = x[_not3]
-    _y_f3 = y[_not3]
-    _v3f0 = _y_f3
-    _v3f1 = _x_f3
-    _v3f2 = _abs_y_f3
-    b1 = numpy.empty(_mask3.shape, dtype=numpy.result_type(_v3t0, _v3f0))
-    b1[_mask3] = _v3t0
-    b1[_not3] = _v3f0
-    o1 = numpy.empty(_mask3.shape, dtype=numpy.result_type(_v3t1, _v3f1))
-    o1[_mask3] = _v3t1
-    o1[_not3] = _v3f1
-    abs_b = numpy.empty(_mask3.shape, dtype=numpy.result_type(_v3t2, _v3f2))
-    abs_b[_mask3] = _v3t2
-    abs_b[_not3] = _v3f2
+    _n3 = numpy.count_nonzero(_mask3)
+    _t3 = _known is None or _n3 > 0
+    _f3 = _known is None or _n3 < _mask3.size
+    if _t3:
+        _abs_x_t3 = abs_x[_mask3]
+        _x_t3 = x[_mask3]
+        _y_t3 = y[_mask3]
+        _v3t0 = _x_t3
+        _v3t1 = _y_t3
+        _v3t2 = _abs_x_t3
+    if _f3:
+        _not3 = ~_mask3
+        _abs_y_f3 = abs_y[_not3]
+        _x_f3 = x[_not3]
+        _y_f3 = y[_not3]
+        _v3f0 = _y_f3
+        _v3f1 = _x_f3
+        _v3f2 = _abs_y_f3
+    if _known is None:
+        _dtypes["b1"] = numpy.result_type(_v3t0, _v3f0)
+        _dtypes["o1"] = numpy.result_type(_v3t1, _v3f1)
+        _dtypes["abs_b"] = numpy.result_type(_v3t2, _v3f2)
+    b1 = numpy.empty(_mask3.shape, dtype=_dtypes["b1"])
+    o1 = numpy.empty(_mask3.shape, dtype=_dtypes["o1"])
+    abs_b = numpy.empty(_mask3.shape, dtype=_dtypes["abs_b"])
+    if _t3:
+        b1[_mask3] = _v3t0
+        o1[_mask3] = _v3t1
+        abs_b[_mask3] = _v3t2
+    if _f3:
+        b1[_not3] = _v3f0
+        o1[_not3] = _v3f1
+        abs_b[_not3] = _v3f2
     _mask4 = numpy.greater_equal(abs_b, abs_w)
-    _not4 = ~_mask4
-    _b1_t4 = b1[_mask4]
-    _o1_t4 = o1[_mask4]
-    _w_t4 = w[_mask4]
-    _v4t0 = _b1_t4
-    _v4t1 = _o1_t4
-    _v4t2 = _w_t4
-    _b1_f4 = b1[_not4]
-    _o1_f4 = o1[_not4]
-    _w_f4 = w[_not4]
-    _v4f0 = _w_f4
-    _v4f1 = _b1_f4
-    _v4f2 = _o1_f4
-    big = numpy.empty(_mask4.shape, dtype=numpy.result_type(_v4t0, _v4f0))
-    big[_mask4] = _v4t0
-    big[_not4] = _v4f0
-    m1 = numpy.empty(_mask4.shape, dtype=numpy.result_type(_v4t1, _v4f1))
-    m1[_mask4] = _v4t1
-    m1[_not4] = _v4f1
-    m2 = numpy.empty(_mask4.shape, dtype=numpy.result_type(_v4t2, _v4f2))
-    m2[_mask4] = _v4t2
-    m2[_not4] = _v4f2
+    _n4 = numpy.count_nonzero(_mask4)
+    _t4 = _known is None or _n4 > 0
+    _f4 = _known is None or _n4 < _mask4.size
+    if _t4:
+        _b1_t4 = b1[_mask4]
+        _o1_t4 = o1[_mask4]
+        _w_t4 = w[_mask4]
+        _v4t0 = _b1_t4
+        _v4t1 = _o1_t4
+        _v4t2 = _w_t4
+    if _f4:
+        _not4 = ~_mask4
+        _b1_f4 = b1[_not4]
+        _o1_f4 = o1[_not4]
+        _w_f4 = w[_not4]
+        _v4f0 = _w_f4
+        _v4f1 = _b1_f4
+        _v4f2 = _o1_f4
+    if _known is None:
+        _dtypes["big"] = numpy.result_type(_v4t0, _v4f0)
+        _dtypes["m1"] = numpy.result_type(_v4t1, _v4f1)
+        _dtypes["m2"] = numpy.result_type(_v4t2, _v4f2)
+    big = numpy.empty(_mask4.shape, dtype=_dtypes["big"])
+    m1 = numpy.empty(_mask4.shape, dtype=_dtypes["m1"])
+    m2 = numpy.empty(_mask4.shape, dtype=_dtypes["m2"])
+    if _t4:
+        big[_mask4] = _v4t0
+        m1[_mask4] = _v4t1
+        m2[_mask4] = _v4t2
+    if _f4:
+        big[_not4] = _v4f0
+        m1[_not4] = _v4f1
+        m2[_not4] = _v4f2
     _mask5 = numpy.logical_and.reduce(
         (
             numpy.less_equal(abs_b, PHI_DIVIDED2_SERIES_RADIUS),
             numpy.less_equal(abs_w, PHI_DIVIDED2_SERIES_RADIUS),
         )
     )
-    _not5 = ~_mask5
-    _big_t5 = big[_mask5]
-    _m1_t5 = m1[_mask5]
-    _m2_t5 = m2[_mask5]
-    _c5t0 = (9.183689863795546e-29) * _big_t5 + 2.4795962632247976e-27
-    _c5t1 = _big_t5 * _c5t0 + 6.446950284384474e-26
-    _c5t2 = _big_t5 * _c5t1 + 1.6117375710961184e-24
-    _c5t3 = _big_t5 * _c5t2 + 3.868170170630684e-23
-    _c5t4 = _big_t5 * _c5t3 + 8.896791392450574e-22
-    _c5t5 = _big_t5 * _c5t4 + 1.9572941063391263e-20
-    _c5t6 = _big_t5 * _c5t5 + 4.110317623312165e-19
-    _c5t7 = _big_t5 * _c5t6 + 8.22063524662433e-18
-    _c5t8 = _big_t5 * _c5t7 + 1.5619206968586225e-16
-    _c5t9 = _big_t5 * _c5t8 + 2.8114572543455206e-15
-    _c5t10 = _big_t5 * _c5t9 + 4.779477332387385e-14
-    _c5t11 = _big_t5 * _c5t10 + 7.647163731819816e-13
-    _c5t12 = _big_t5 * _c5t11 + 1.1470745597729725e-11
-    _c5t13 = _big_t5 * _c5t12 + 1.6059043836821613e-10
-    _c5t14 = _big_t5 * _c5t13 + 2.08767569878681e-09
-    _c5t15 = _big_t5 * _c5t14 + 2.505210838544172e-08
-    _c5t16 = _big_t5 * _c5t15 + 2.755731922398589e-07
-    _c5t17 = _big_t5 * _c5t16 + 2.7557319223985893e-06
-    _c5t18 = _big_t5 * _c5t17 + 2.48015873015873e-05
-    _c5t19 = _big_t5 * _c5t18 + 0.0001984126984126984
-    _c5t20 = _big_t5 * _c5t19 + 0.001388888888888889
-    _c5t21 = _big_t5 * _c5t20 + 0.008333333333333333
-    _c5t22 = _big_t5 * _c5t21 + 0.041666666666666664
-    _c5t23 = _c5t0 + (9.183689863795546e-29) * _m1_t5
-    _c5t24 = _c5t1 + _c5t23 * _m1_t5
-    _c5t25 = _c5t2 + _c5t24 * _m1_t5
-    _c5t26 = _c5t25 * _m1_t5 + _c5t3
-    _c5t27 = _c5t26 * _m1_t5 + _c5t4
-    _c5t28 = _c5t27 * _m1_t5 + _c5t5
-    _c5t29 = _c5t28 * _m1_t5 + _c5t6
-    _c5t30 = _c5t29 * _m1_t5 + _c5t7
-    _c5t31 = _c5t30 * _m1_t5 + _c5t8
-    _c5t32 = _c5t31 * _m1_t5 + _c5t9
-    _c5t33 = _c5t10 + _c5t32 * _m1_t5
-    _c5t34 = _c5t11 + _c5t33 * _m1_t5
-    _c5t35 = _c5t12 + _c5t34 * _m1_t5
-    _c5t36 = _c5t13 + _c5t35 * _m1_t5
-    _c5t37 = _c5t14 + _c5t36 * _m1_t5
-    _c5t38 = _c5t15 + _c5t37 * _m1_t5
-    _c5t39 = _c5t16 + _c5t38 * _m1_t5
-    _c5t40 = _c5t17 + _c5t39 * _m1_t5
-    _c5t41 = _c5t18 + _c5t40 * _m1_t5
-    _c5t42 = _c5t19 + _c5t41 * _m1_t5
-    _c5t43 = _c5t20 + _c5t42 * _m1_t5
-    _c5t44 = _c5t21 + _c5t43 * _m1_t5
-    _c5t45 = _c5t22 + _c5t44 * _m1_t5
-    _v5t0 = (
-        _big_t5 * _c5t22
-        + _c5t45 * _m1_t5
-        + _m2_t5
-        * (
-            _c5t45
+    _n5 = numpy.count_nonzero(_mask5)
+    _t5 = _known is None or _n5 > 0
+    _f5 = _known is None or _n5 < _mask5.size
+    if _t5:
+        _big_t5 = big[_mask5]
+        _m1_t5 = m1[_mask5]
+        _m2_t5 = m2[_mask5]
+        _c5t0 = (9.183689863795546e-29) * _big_t5 + 2.4795962632247976e-27
+        _c5t1 = _big_t5 * _c5t0 + 6.446950284384474e-26
+        _c5t2 = _big_t5 * _c5t1 + 1.6117375710961184e-24
+        _c5t3 = _big_t5 * _c5t2 + 3.868170170630684e-23
+        _c5t4 = _big_t5 * _c5t3 + 8.896791392450574e-22
+        _c5t5 = _big_t5 * _c5t4 + 1.9572941063391263e-20
+        _c5t6 = _big_t5 * _c5t5 + 4.110317623312165e-19
+        _c5t7 = _big_t5 * _c5t6 + 8.22063524662433e-18
+        _c5t8 = _big_t5 * _c5t7 + 1.5619206968586225e-16
+        _c5t9 = _big_t5 * _c5t8 + 2.8114572543455206e-15
+        _c5t10 = _big_t5 * _c5t9 + 4.779477332387385e-14
+        _c5t11 = _big_t5 * _c5t10 + 7.647163731819816e-13
+        _c5t12 = _big_t5 * _c5t11 + 1.1470745597729725e-11
+        _c5t13 = _big_t5 * _c5t12 + 1.6059043836821613e-10
+        _c5t14 = _big_t5 * _c5t13 + 2.08767569878681e-09
+        _c5t15 = _big_t5 * _c5t14 + 2.505210838544172e-08
+        _c5t16 = _big_t5 * _c5t15 + 2.755731922398589e-07
+        _c5t17 = _big_t5 * _c5t16 + 2.7557319223985893e-06
+        _c5t18 = _big_t5 * _c5t17 + 2.48015873015873e-05
+        _c5t19 = _big_t5 * _c5t18 + 0.0001984126984126984
+        _c5t20 = _big_t5 * _c5t19 + 0.001388888888888889
+        _c5t21 = _big_t5 * _c5t20 + 0.008333333333333333
+        _c5t22 = _big_t5 * _c5t21 + 0.041666666666666664
+        _c5t23 = _c5t0 + (9.183689863795546e-29) * _m1_t5
+        _c5t24 = _c5t1 + _c5t23 * _m1_t5
+        _c5t25 = _c5t2 + _c5t24 * _m1_t5
+        _c5t26 = _c5t25 * _m1_t5 + _c5t3
+        _c5t27 = _c5t26 * _m1_t5 + _c5t4
+        _c5t28 = _c5t27 * _m1_t5 + _c5t5
+        _c5t29 = _c5t28 * _m1_t5 + _c5t6
+        _c5t30 = _c5t29 * _m1_t5 + _c5t7
+        _c5t31 = _c5t30 * _m1_t5 + _c5t8
+        _c5t32 = _c5t31 * _m1_t5 + _c5t9
+        _c5t33 = _c5t10 + _c5t32 * _m1_t5
+        _c5t34 = _c5t11 + _c5t33 * _m1_t5
+        _c5t35 = _c5t12 + _c5t34 * _m1_t5
+        _c5t36 = _c5t13 + _c5t35 * _m1_t5
+        _c5t37 = _c5t14 + _c5t36 * _m1_t5
+        _c5t38 = _c5t15 + _c5t37 * _m1_t5
+        _c5t39 = _c5t16 + _c5t38 * _m1_t5
+        _c5t40 = _c5t17 + _c5t39 * _m1_t5
+        _c5t41 = _c5t18 + _c5t40 * _m1_t5
+        _c5t42 = _c5t19 + _c5t41 * _m1_t5
+        _c5t43 = _c5t20 + _c5t42 * _m1_t5
+        _c5t44 = _c5t21 + _c5t43 * _m1_t5
+        _c5t45 = _c5t22 + _c5t44 * _m1_t5
+        _v5t0 = (
+            _big_t5 * _c5t22
+            + _c5t45 * _m1_t5
             + _m2_t5
             * (
-                _c5t44
+                _c5t45
                 + _m2_t5
                 * (
-                    _c5t43
+                    _c5t44
                     + _m2_t5
                     * (
-                        _c5t42
+                        _c5t43
                         + _m2_t5
                         * (
-                            _c5t41
+                            _c5t42
                             + _m2_t5
                             * (
-                                _c5t40
+                                _c5t41
                                 + _m2_t5
                                 * (
-                                    _c5t39
+                                    _c5t40
                                     + _m2_t5
                                     * (
-                                        _c5t38
+                                        _c5t39
                                         + _m2_t5
                                         * (
-                                            _c5t37
+                                            _c5t38
                                             + _m2_t5
                                             * (
-                                                _c5t36
+                                                _c5t37
                                                 + _m2_t5
                                                 * (
-                                                    _c5t35
+                                                    _c5t36
                                                     + _m2_t5
                                                     * (
-                                                        _c5t34
+                                                        _c5t35
                                                         + _m2_t5
                                                         * (
-                                                            _c5t33
+                                                            _c5t34
                                                             + _m2_t5
                                                             * (
-                                                                _c5t32
+                                                                _c5t33
                                                                 + _m2_t5
                                                                 * (
-                                                                    _c5t31
+                                                                    _c5t32
                                                                     + _m2_t5
                                                                     * (
-                                                                        _c5t30
+                                                                        _c5t31
                                                                         + _m2_t5
                                                                         * (
-                                                                            _c5t29
+                                                                            _c5t30
                                                                             + _m2_t5
                                                                             * (
-                                                                                _c5t28
+                                                                                _c5t29
                                                                                 + _m2_t5
                                                                                 * (
-                                                                                    _c5t27
+                                                                                    _c5t28
                                                                                     + _m2_t5
                                                                                     * (
-                                                                                        _c5t26
+                                                                                        _c5t27
                                                                                         + _m2_t5
                                                                                         * (
-                                                                                            _c5t25
+                                                                                            _c5t26
                                                                                             + _m2_t5
                                                                                             * (
-                                                                                                _c5t24
+                                                                                                _c5t25
                                                                                                 + _m2_t5
                                                                                                 * (
-                                                                                                    _c5t23
-                                                                                                    + (
-                                                                                                        9.183689863795546e-29
+                                                                                                    _c5t24
+                                                                                                    + _m2_t5
+                                                                                                    * (
+                                                                                                        _c5t23
+                                                                                                        + (
+                                                                                                            9.183689863795546e-29
+                                                                                                        )
+                                                                                                        * _m2_t5
                                                                                                     )
-                                                                                                    * _m2_t5
                                                                                                 )
                                                                                             )
                                                                                         )
@@ -1353,20 +1471,27 @@ def phi_divided2_wide(x: Any, y: Any, w: Any) -> Any:
                     )
                 )
             )
+            + 0.16666666666666666
         )
-        + 0.16666666666666666
-    )
-    _big_f5 = big[_not5]
-    _m1_f5 = m1[_not5]
-    _m2_f5 = m2[_not5]
-    _c5f0 = -_m2_f5
-    _v5f0 = (
-        -phi_divided(_m1_f5, _m2_f5)
-        + phi_divided(_big_f5 + _c5f0, _c5f0 + _m1_f5) * numpy.exp(_m2_f5)
-    ) / (_big_f5)
-    f = numpy.empty(_mask5.shape, dtype=numpy.result_type(_v5t0, _v5f0))
-    f[_mask5] = _v5t0
-    f[_not5] = _v5f0
+    if _f5:
+        _not5 = ~_mask5
+        _big_f5 = big[_not5]
+        _m1_f5 = m1[_not5]
+        _m2_f5 = m2[_not5]
+        _c5f0 = -_m2_f5
+        _v5f0 = (
+            -phi_divided(_m1_f5, _m2_f5)
+            + phi_divided(_big_f5 + _c5f0, _c5f0 + _m1_f5) * numpy.exp(_m2_f5)
+        ) / (_big_f5)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v5t0, _v5f0)
+    f = numpy.empty(_mask5.shape, dtype=_dtypes["f"])
+    if _t5:
+        f[_mask5] = _v5t0
+    if _f5:
+        f[_not5] = _v5f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -1381,6 +1506,9 @@ def phi_divided2(x: Any, y: Any, w: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi_divided2", x.dtype, y.dtype, w.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     abs_x = numpy.abs(x)
     abs_y = numpy.abs(y)
     abs_w = numpy.abs(w)
@@ -1391,84 +1519,89 @@ def phi_divided2(x: Any, y: Any, w: Any) -> Any:
             numpy.less_equal(abs_y, PHI_DIVIDED2_LOW_ORDER_RADIUS),
         )
     )
-    _not3 = ~_mask3
-    _w_t3 = w[_mask3]
-    _x_t3 = x[_mask3]
-    _y_t3 = y[_mask3]
-    _c3t0 = (1.5619206968586225e-16) * _x_t3 + 2.8114572543455206e-15
-    _c3t1 = _c3t0 * _x_t3 + 4.779477332387385e-14
-    _c3t2 = _c3t1 * _x_t3 + 7.647163731819816e-13
-    _c3t3 = _c3t2 * _x_t3 + 1.1470745597729725e-11
-    _c3t4 = _c3t3 * _x_t3 + 1.6059043836821613e-10
-    _c3t5 = _c3t4 * _x_t3 + 2.08767569878681e-09
-    _c3t6 = _c3t5 * _x_t3 + 2.505210838544172e-08
-    _c3t7 = _c3t6 * _x_t3 + 2.755731922398589e-07
-    _c3t8 = _c3t7 * _x_t3 + 2.7557319223985893e-06
-    _c3t9 = _c3t8 * _x_t3 + 2.48015873015873e-05
-    _c3t10 = _c3t9 * _x_t3 + 0.0001984126984126984
-    _c3t11 = _c3t10 * _x_t3 + 0.001388888888888889
-    _c3t12 = _c3t11 * _x_t3 + 0.008333333333333333
-    _c3t13 = _c3t12 * _x_t3 + 0.041666666666666664
-    _c3t14 = _c3t0 + (1.5619206968586225e-16) * _y_t3
-    _c3t15 = _c3t1 + _c3t14 * _y_t3
-    _c3t16 = _c3t15 * _y_t3 + _c3t2
-    _c3t17 = _c3t16 * _y_t3 + _c3t3
-    _c3t18 = _c3t17 * _y_t3 + _c3t4
-    _c3t19 = _c3t18 * _y_t3 + _c3t5
-    _c3t20 = _c3t19 * _y_t3 + _c3t6
-    _c3t21 = _c3t20 * _y_t3 + _c3t7
-    _c3t22 = _c3t21 * _y_t3 + _c3t8
-    _c3t23 = _c3t22 * _y_t3 + _c3t9
-    _c3t24 = _c3t10 + _c3t23 * _y_t3
-    _c3t25 = _c3t11 + _c3t24 * _y_t3
-    _c3t26 = _c3t12 + _c3t25 * _y_t3
-    _c3t27 = _c3t13 + _c3t26 * _y_t3
-    _v3t0 = (
-        _c3t13 * _x_t3
-        + _c3t27 * _y_t3
-        + _w_t3
-        * (
-            _c3t27
+    _n3 = numpy.count_nonzero(_mask3)
+    _t3 = _known is None or _n3 > 0
+    _f3 = _known is None or _n3 < _mask3.size
+    if _t3:
+        _w_t3 = w[_mask3]
+        _x_t3 = x[_mask3]
+        _y_t3 = y[_mask3]
+        _c3t0 = (1.5619206968586225e-16) * _x_t3 + 2.8114572543455206e-15
+        _c3t1 = _c3t0 * _x_t3 + 4.779477332387385e-14
+        _c3t2 = _c3t1 * _x_t3 + 7.647163731819816e-13
+        _c3t3 = _c3t2 * _x_t3 + 1.1470745597729725e-11
+        _c3t4 = _c3t3 * _x_t3 + 1.6059043836821613e-10
+        _c3t5 = _c3t4 * _x_t3 + 2.08767569878681e-09
+        _c3t6 = _c3t5 * _x_t3 + 2.505210838544172e-08
+        _c3t7 = _c3t6 * _x_t3 + 2.755731922398589e-07
+        _c3t8 = _c3t7 * _x_t3 + 2.7557319223985893e-06
+        _c3t9 = _c3t8 * _x_t3 + 2.48015873015873e-05
+        _c3t10 = _c3t9 * _x_t3 + 0.0001984126984126984
+        _c3t11 = _c3t10 * _x_t3 + 0.001388888888888889
+        _c3t12 = _c3t11 * _x_t3 + 0.008333333333333333
+        _c3t13 = _c3t12 * _x_t3 + 0.041666666666666664
+        _c3t14 = _c3t0 + (1.5619206968586225e-16) * _y_t3
+        _c3t15 = _c3t1 + _c3t14 * _y_t3
+        _c3t16 = _c3t15 * _y_t3 + _c3t2
+        _c3t17 = _c3t16 * _y_t3 + _c3t3
+        _c3t18 = _c3t17 * _y_t3 + _c3t4
+        _c3t19 = _c3t18 * _y_t3 + _c3t5
+        _c3t20 = _c3t19 * _y_t3 + _c3t6
+        _c3t21 = _c3t20 * _y_t3 + _c3t7
+        _c3t22 = _c3t21 * _y_t3 + _c3t8
+        _c3t23 = _c3t22 * _y_t3 + _c3t9
+        _c3t24 = _c3t10 + _c3t23 * _y_t3
+        _c3t25 = _c3t11 + _c3t24 * _y_t3
+        _c3t26 = _c3t12 + _c3t25 * _y_t3
+        _c3t27 = _c3t13 + _c3t26 * _y_t3
+        _v3t0 = (
+            _c3t13 * _x_t3
+            + _c3t27 * _y_t3
             + _w_t3
             * (
-                _c3t26
+                _c3t27
                 + _w_t3
                 * (
-                    _c3t25
+                    _c3t26
                     + _w_t3
                     * (
-                        _c3t24
+                        _c3t25
                         + _w_t3
                         * (
-                            _c3t23
+                            _c3t24
                             + _w_t3
                             * (
-                                _c3t22
+                                _c3t23
                                 + _w_t3
                                 * (
-                                    _c3t21
+                                    _c3t22
                                     + _w_t3
                                     * (
-                                        _c3t20
+                                        _c3t21
                                         + _w_t3
                                         * (
-                                            _c3t19
+                                            _c3t20
                                             + _w_t3
                                             * (
-                                                _c3t18
+                                                _c3t19
                                                 + _w_t3
                                                 * (
-                                                    _c3t17
+                                                    _c3t18
                                                     + _w_t3
                                                     * (
-                                                        _c3t16
+                                                        _c3t17
                                                         + _w_t3
                                                         * (
-                                                            _c3t15
+                                                            _c3t16
                                                             + _w_t3
                                                             * (
-                                                                _c3t14
-                                                                + (1.5619206968586225e-16) * _w_t3
+                                                                _c3t15
+                                                                + _w_t3
+                                                                * (
+                                                                    _c3t14
+                                                                    + (1.5619206968586225e-16)
+                                                                    * _w_t3
+                                                                )
                                                             )
                                                         )
                                                     )
@@ -1482,16 +1615,23 @@ def phi_divided2(x: Any, y: Any, w: Any) -> Any:
                     )
                 )
             )
+            + 0.16666666666666666
         )
-        + 0.16666666666666666
-    )
-    _w_f3 = w[_not3]
-    _x_f3 = x[_not3]
-    _y_f3 = y[_not3]
-    _v3f0 = phi_divided2_wide(_x_f3, _y_f3, _w_f3)
-    f = numpy.empty(_mask3.shape, dtype=numpy.result_type(_v3t0, _v3f0))
-    f[_mask3] = _v3t0
-    f[_not3] = _v3f0
+    if _f3:
+        _not3 = ~_mask3
+        _w_f3 = w[_not3]
+        _x_f3 = x[_not3]
+        _y_f3 = y[_not3]
+        _v3f0 = phi_divided2_wide(_x_f3, _y_f3, _w_f3)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v3t0, _v3f0)
+    f = numpy.empty(_mask3.shape, dtype=_dtypes["f"])
+    if _t3:
+        f[_mask3] = _v3t0
+    if _f3:
+        f[_not3] = _v3f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -1506,12 +1646,16 @@ def phi_confluent(z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi_confluent", z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = (
-        _z_t0
-        * (
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = (
             _z_t0
             * (
                 _z_t0
@@ -1546,53 +1690,63 @@ def phi_confluent(z: Any) -> Any:
                                                                         * (
                                                                             _z_t0
                                                                             * (
-                                                                                (
-                                                                                    3.9145882126782523e-19
+                                                                                _z_t0
+                                                                                * (
+                                                                                    (
+                                                                                        3.9145882126782523e-19
+                                                                                    )
+                                                                                    * _z_t0
+                                                                                    + 7.809603484293113e-18
                                                                                 )
-                                                                                * _z_t0
-                                                                                + 7.809603484293113e-18
+                                                                                + 1.4797143443923793e-16
                                                                             )
-                                                                            + 1.4797143443923793e-16
+                                                                            + 2.6552651846596585e-15
                                                                         )
-                                                                        + 2.6552651846596585e-15
+                                                                        + 4.498331606952833e-14
                                                                     )
-                                                                    + 4.498331606952833e-14
+                                                                    + 7.169215998581078e-13
                                                                 )
-                                                                + 7.169215998581078e-13
+                                                                + 1.0706029224547743e-11
                                                             )
-                                                            + 1.0706029224547743e-11
+                                                            + 1.4911969277048643e-10
                                                         )
-                                                        + 1.4911969277048643e-10
+                                                        + 1.9270852604185937e-09
                                                     )
-                                                    + 1.9270852604185937e-09
+                                                    + 2.296443268665491e-08
                                                 )
-                                                + 2.296443268665491e-08
+                                                + 2.505210838544172e-07
                                             )
-                                            + 2.505210838544172e-07
+                                            + 2.48015873015873e-06
                                         )
-                                        + 2.48015873015873e-06
+                                        + 2.2045855379188714e-05
                                     )
-                                    + 2.2045855379188714e-05
+                                    + 0.00017361111111111112
                                 )
-                                + 0.00017361111111111112
+                                + 0.0011904761904761906
                             )
-                            + 0.0011904761904761906
+                            + 0.006944444444444444
                         )
-                        + 0.006944444444444444
+                        + 0.03333333333333333
                     )
-                    + 0.03333333333333333
+                    + 0.125
                 )
-                + 0.125
+                + 0.3333333333333333
             )
-            + 0.3333333333333333
+            + 0.5
         )
-        + 0.5
-    )
-    _z_f0 = z[_not0]
-    _v0f0 = (-phi(_z_f0) + numpy.exp(_z_f0)) / (_z_f0)
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = (-phi(_z_f0) + numpy.exp(_z_f0)) / (_z_f0)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -1607,12 +1761,16 @@ def phi_confluent2_wide(z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi_confluent2_wide", z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED2_SERIES_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = (
-        _z_t0
-        * (
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = (
             _z_t0
             * (
                 _z_t0
@@ -1657,63 +1815,73 @@ def phi_confluent2_wide(z: Any) -> Any:
                                                                                             * (
                                                                                                 _z_t0
                                                                                                 * (
-                                                                                                    (
-                                                                                                        2.984699205733553e-26
+                                                                                                    _z_t0
+                                                                                                    * (
+                                                                                                        (
+                                                                                                            2.984699205733553e-26
+                                                                                                        )
+                                                                                                        * _z_t0
+                                                                                                        + 7.438788789674392e-25
                                                                                                     )
-                                                                                                    * _z_t0
-                                                                                                    + 7.438788789674392e-25
+                                                                                                    + 1.7793582784901147e-23
                                                                                                 )
-                                                                                                + 1.7793582784901147e-23
+                                                                                                + 4.0776960548731792e-22
                                                                                             )
-                                                                                            + 4.0776960548731792e-22
+                                                                                            + 8.93547309415688e-21
                                                                                         )
-                                                                                        + 8.93547309415688e-21
+                                                                                        + 1.8683261924146203e-19
                                                                                     )
-                                                                                    + 1.8683261924146203e-19
+                                                                                    + 3.7188588020443394e-18
                                                                                 )
-                                                                                + 3.7188588020443394e-18
+                                                                                + 7.028643135863802e-17
                                                                             )
-                                                                            + 7.028643135863802e-17
+                                                                            + 1.2577571927335224e-15
                                                                         )
-                                                                        + 1.2577571927335224e-15
+                                                                        + 2.1242121477277268e-14
                                                                     )
-                                                                    + 2.1242121477277268e-14
+                                                                    + 3.373748705214625e-13
                                                                 )
-                                                                + 3.373748705214625e-13
+                                                                + 5.018451199006754e-12
                                                             )
-                                                            + 5.018451199006754e-12
+                                                            + 6.958918995956033e-11
                                                         )
-                                                        + 6.958918995956033e-11
+                                                        + 8.947181566229185e-10
                                                     )
-                                                    + 8.947181566229185e-10
+                                                    + 1.0598968932302266e-08
                                                 )
-                                                + 1.0598968932302266e-08
+                                                + 1.1482216343327455e-07
                                             )
-                                            + 1.1482216343327455e-07
+                                            + 1.1273448773448773e-06
                                         )
-                                        + 1.1273448773448773e-06
+                                        + 9.92063492063492e-06
                                     )
-                                    + 9.92063492063492e-06
+                                    + 7.716049382716049e-05
                                 )
-                                + 7.716049382716049e-05
+                                + 0.0005208333333333333
                             )
-                            + 0.0005208333333333333
+                            + 0.002976190476190476
                         )
-                        + 0.002976190476190476
+                        + 0.013888888888888888
                     )
-                    + 0.013888888888888888
+                    + 0.05
                 )
-                + 0.05
+                + 0.125
             )
-            + 0.125
+            + 0.16666666666666666
         )
-        + 0.16666666666666666
-    )
-    _z_f0 = z[_not0]
-    _v0f0 = (-phi_confluent(_z_f0) + (0.5) * numpy.exp(_z_f0)) / (_z_f0)
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = (-phi_confluent(_z_f0) + (0.5) * numpy.exp(_z_f0)) / (_z_f0)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -1728,12 +1896,16 @@ def phi_confluent2(z: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
+    _key = ("phi_confluent2", z.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_DIVIDED2_LOW_ORDER_RADIUS)
-    _not0 = ~_mask0
-    _z_t0 = z[_mask0]
-    _v0t0 = (
-        _z_t0
-        * (
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _z_t0 = z[_mask0]
+        _v0t0 = (
             _z_t0
             * (
                 _z_t0
@@ -1760,42 +1932,52 @@ def phi_confluent2(z: Any) -> Any:
                                                         * (
                                                             _z_t0
                                                             * (
-                                                                (2.1242121477277268e-14) * _z_t0
-                                                                + 3.373748705214625e-13
+                                                                _z_t0
+                                                                * (
+                                                                    (2.1242121477277268e-14) * _z_t0
+                                                                    + 3.373748705214625e-13
+                                                                )
+                                                                + 5.018451199006754e-12
                                                             )
-                                                            + 5.018451199006754e-12
+                                                            + 6.958918995956033e-11
                                                         )
-                                                        + 6.958918995956033e-11
+                                                        + 8.947181566229185e-10
                                                     )
-                                                    + 8.947181566229185e-10
+                                                    + 1.0598968932302266e-08
                                                 )
-                                                + 1.0598968932302266e-08
+                                                + 1.1482216343327455e-07
                                             )
-                                            + 1.1482216343327455e-07
+                                            + 1.1273448773448773e-06
                                         )
-                                        + 1.1273448773448773e-06
+                                        + 9.92063492063492e-06
                                     )
-                                    + 9.92063492063492e-06
+                                    + 7.716049382716049e-05
                                 )
-                                + 7.716049382716049e-05
+                                + 0.0005208333333333333
                             )
-                            + 0.0005208333333333333
+                            + 0.002976190476190476
                         )
-                        + 0.002976190476190476
+                        + 0.013888888888888888
                     )
-                    + 0.013888888888888888
+                    + 0.05
                 )
-                + 0.05
+                + 0.125
             )
-            + 0.125
+            + 0.16666666666666666
         )
-        + 0.16666666666666666
-    )
-    _z_f0 = z[_not0]
-    _v0f0 = phi_confluent2_wide(_z_f0)
-    f = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    f[_mask0] = _v0t0
-    f[_not0] = _v0f0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = phi_confluent2_wide(_z_f0)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return f
 
 
@@ -1810,13 +1992,25 @@ def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(c_amam_re, c_amam_im, c_ama0_re, c_ama0_im, c_amap_re, c_amap_im, c_a0a0_re, c_a0a0_im, c_amdm_re, c_amdm_im, c_amd0_re, c_amd0_im, c_amdp_re, c_amdp_im, c_a0dm_re, c_a0dm_im, c_a0d0_re, c_a0d0_im, c_amdmdm_re, c_amdmdm_im, c_amdmd0_re, c_amdmd0_im, c_amdmdp_re, c_amdmdp_im, c_amd0d0_re, c_amd0d0_im, c_amd0dp_re, c_amd0dp_im, c_amdpdp_re, c_amdpdp_im, c_a0dmdm_re, c_a0dmdm_im, c_a0dmd0_re, c_a0dmd0_im, c_a0dmdp_re, c_a0dmdp_im, c_a0d0d0_re, c_a0d0d0_im, c_amamdm_re, c_amamdm_im, c_amamd0_re, c_amamd0_im, c_amamdp_re, c_amamdp_im, c_ama0dm_re, c_ama0dm_im, c_ama0d0_re, c_ama0d0_im, c_ama0dp_re, c_ama0dp_im, c_amapdm_re, c_amapdm_im, c_amapd0_re, c_amapd0_im, c_a0a0dm_re, c_a0a0dm_im, c_a0a0d0_re, c_a0a0d0_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_dmdp_re, c_dmdp_im, c_d0d0_re, c_d0d0_im)``.
     """
+    _key = ("sim3_curvature_coefficients", theta.dtype, lam.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater_equal(theta, 0)
-    _not0 = ~_mask0
-    _v0t0 = 0
-    _v0f0 = 0
-    zero = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    zero[_mask0] = _v0t0
-    zero[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _v0t0 = 0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 0
+    if _known is None:
+        _dtypes["zero"] = numpy.result_type(_v0t0, _v0f0)
+    zero = numpy.empty(_mask0.shape, dtype=_dtypes["zero"])
+    if _t0:
+        zero[_mask0] = _v0t0
+    if _f0:
+        zero[_not0] = _v0f0
     _s100_0 = 1j * theta
     _s100_1 = -_s100_0
     _s100_2 = -_s100_1 - lam
@@ -1921,6 +2115,8 @@ def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     c_dmdp_im = numpy.imag(_s100_36)
     c_d0d0_re = numpy.real(_s100_37)
     c_d0d0_im = numpy.imag(_s100_37)
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         c_amam_re,
         c_amam_im,
@@ -2150,14 +2346,108 @@ def sim3_right_jacobian_curvature(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(n0, n1, n2, n3, n4, n5)``.
     """
+    _key = (
+        "sim3_right_jacobian_curvature",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        c_amam_re.dtype,
+        c_amam_im.dtype,
+        c_ama0_re.dtype,
+        c_ama0_im.dtype,
+        c_amap_re.dtype,
+        c_amap_im.dtype,
+        c_a0a0_re.dtype,
+        c_a0a0_im.dtype,
+        c_amdm_re.dtype,
+        c_amdm_im.dtype,
+        c_amd0_re.dtype,
+        c_amd0_im.dtype,
+        c_amdp_re.dtype,
+        c_amdp_im.dtype,
+        c_a0dm_re.dtype,
+        c_a0dm_im.dtype,
+        c_a0d0_re.dtype,
+        c_a0d0_im.dtype,
+        c_amdmdm_re.dtype,
+        c_amdmdm_im.dtype,
+        c_amdmd0_re.dtype,
+        c_amdmd0_im.dtype,
+        c_amdmdp_re.dtype,
+        c_amdmdp_im.dtype,
+        c_amd0d0_re.dtype,
+        c_amd0d0_im.dtype,
+        c_amd0dp_re.dtype,
+        c_amd0dp_im.dtype,
+        c_amdpdp_re.dtype,
+        c_amdpdp_im.dtype,
+        c_a0dmdm_re.dtype,
+        c_a0dmdm_im.dtype,
+        c_a0dmd0_re.dtype,
+        c_a0dmd0_im.dtype,
+        c_a0dmdp_re.dtype,
+        c_a0dmdp_im.dtype,
+        c_a0d0d0_re.dtype,
+        c_a0d0d0_im.dtype,
+        c_amamdm_re.dtype,
+        c_amamdm_im.dtype,
+        c_amamd0_re.dtype,
+        c_amamd0_im.dtype,
+        c_amamdp_re.dtype,
+        c_amamdp_im.dtype,
+        c_ama0dm_re.dtype,
+        c_ama0dm_im.dtype,
+        c_ama0d0_re.dtype,
+        c_ama0d0_im.dtype,
+        c_ama0dp_re.dtype,
+        c_ama0dp_im.dtype,
+        c_amapdm_re.dtype,
+        c_amapdm_im.dtype,
+        c_amapd0_re.dtype,
+        c_amapd0_im.dtype,
+        c_a0a0dm_re.dtype,
+        c_a0a0dm_im.dtype,
+        c_a0a0d0_re.dtype,
+        c_a0a0d0_im.dtype,
+        c_dmdm_re.dtype,
+        c_dmdm_im.dtype,
+        c_dmd0_re.dtype,
+        c_dmd0_im.dtype,
+        c_dmdp_re.dtype,
+        c_dmdp_im.dtype,
+        c_d0d0_re.dtype,
+        c_d0d0_im.dtype,
+        e0.dtype,
+        e1.dtype,
+        e2.dtype,
+        e3.dtype,
+        e4.dtype,
+        e5.dtype,
+        e6.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s313_0 = (w0) / (n_safe)
     _s313_1 = (w1) / (n_safe)
     _s313_2 = (w2) / (n_safe)
@@ -3260,6 +3550,8 @@ def sim3_right_jacobian_curvature(
     _x50 = 2 * c_dmd0_im
     _x51 = 2 * c_dmdm_im
     _x52 = 2 * c_dmdp_im
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         -_x0 * numpy.imag(v90_0)
         + _x1 * numpy.real(v90_0)
@@ -3612,14 +3904,39 @@ def sim3_curvature_rotation(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(n3, n4, n5)``.
     """
+    _key = (
+        "sim3_curvature_rotation",
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        c_dmdm_re.dtype,
+        c_dmdm_im.dtype,
+        c_dmd0_re.dtype,
+        c_dmd0_im.dtype,
+        e3.dtype,
+        e4.dtype,
+        e5.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s10_0 = (w0) / (n_safe)
     _s10_1 = (w1) / (n_safe)
     _s10_2 = (w2) / (n_safe)
@@ -3636,6 +3953,8 @@ def sim3_curvature_rotation(
     _x0 = k3 * nb
     _x1 = bb * k4 + k2 * nb**2
     _x2 = k1 * nb
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x0 * e3 + _x1 * n0 + _x2 * (-e4 * n2 + e5 * n1),
         _x0 * e4 + _x1 * n1 + _x2 * (e3 * n2 - e5 * n0),
@@ -3658,6 +3977,9 @@ def sim3_curvature_fit_coefficients(theta: Any, lam: Any) -> Any:
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(phi_a0, phi_ap_re, phi_ap_im, psi_a0, psi_ap_re, psi_ap_im, phi_dp_re, phi_dp_im, psi_dp_re, psi_dp_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_o0o0o0_re, c_o0o0o0_im, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_o0o0_im, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im)``.
     """
+    _key = ("sim3_curvature_fit_coefficients", theta.dtype, lam.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _s14_0 = -lam
     _s14_1 = 1j * theta
     _s14_2 = -_s14_1 - lam
@@ -3677,12 +3999,21 @@ def sim3_curvature_fit_coefficients(theta: Any, lam: Any) -> Any:
     psi_dp_re = numpy.real(_s14_7)
     psi_dp_im = numpy.imag(_s14_7)
     _mask14 = numpy.greater_equal(theta, 0)
-    _not14 = ~_mask14
-    _v14t0 = 0
-    _v14f0 = 0
-    zero = numpy.empty(_mask14.shape, dtype=numpy.result_type(_v14t0, _v14f0))
-    zero[_mask14] = _v14t0
-    zero[_not14] = _v14f0
+    _n14 = numpy.count_nonzero(_mask14)
+    _t14 = _known is None or _n14 > 0
+    _f14 = _known is None or _n14 < _mask14.size
+    if _t14:
+        _v14t0 = 0
+    if _f14:
+        _not14 = ~_mask14
+        _v14f0 = 0
+    if _known is None:
+        _dtypes["zero"] = numpy.result_type(_v14t0, _v14f0)
+    zero = numpy.empty(_mask14.shape, dtype=_dtypes["zero"])
+    if _t14:
+        zero[_mask14] = _v14t0
+    if _f14:
+        zero[_not14] = _v14f0
     _s45_0 = 1j * theta
     _s45_1 = phi_confluent(_s45_0)
     _s45_2 = phi_divided(_s45_0, zero)
@@ -3715,6 +4046,8 @@ def sim3_curvature_fit_coefficients(theta: Any, lam: Any) -> Any:
     c_opop_im = numpy.imag(_s45_10)
     c_o0op_re = numpy.real(_s45_11)
     c_o0op_im = numpy.imag(_s45_11)
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         phi_a0,
         phi_ap_re,
@@ -3825,14 +4158,61 @@ def sim3_curvature_translation_affine(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(l00, l01, l02, l10, l11, l12, l20, l21, l22, m0, m1, m2, j0, j1, j2)``.
     """
+    _key = (
+        "sim3_curvature_translation_affine",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        lam.dtype,
+        phi_a0.dtype,
+        phi_ap_re.dtype,
+        phi_ap_im.dtype,
+        c_o0o0o0_re.dtype,
+        c_opopop_re.dtype,
+        c_opopop_im.dtype,
+        c_o0o0op_re.dtype,
+        c_o0o0op_im.dtype,
+        c_o0opop_re.dtype,
+        c_o0opop_im.dtype,
+        c_omo0op_re.dtype,
+        c_omo0op_im.dtype,
+        c_o0o0_re.dtype,
+        c_opop_re.dtype,
+        c_opop_im.dtype,
+        c_o0op_re.dtype,
+        c_o0op_im.dtype,
+        e3.dtype,
+        e4.dtype,
+        e5.dtype,
+        e6.dtype,
+        b3.dtype,
+        b4.dtype,
+        b5.dtype,
+        b6.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s39_0 = (w0) / (n_safe)
     _s39_1 = (w1) / (n_safe)
     _s39_2 = (w2) / (n_safe)
@@ -4268,6 +4648,8 @@ def sim3_curvature_translation_affine(
     _x21 = d6 * u0 + d7 * u1 + d8 * u2
     _x22 = d0 * u0 + d1 * u1 + d2 * u2
     _x23 = d3 * u0 + d4 * u1 + d5 * u2
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         -_x3 * b4 + _x7 * b5 - _x9 * b6 + 2 * d0,
         -_x13 * b4 - _x14 * b6 + _x16 * b5 + 2 * d1,
@@ -4329,14 +4711,42 @@ def sim3_fit_jacobians(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(juu00, juu01, juu02, juu10, juu11, juu12, juu20, juu21, juu22, juu_inv00, juu_inv01, juu_inv02, juu_inv10, juu_inv11, juu_inv12, juu_inv20, juu_inv21, juu_inv22, jww00, jww01, jww02, jww10, jww11, jww12, jww20, jww21, jww22, jww_inv00, jww_inv01, jww_inv02, jww_inv10, jww_inv11, jww_inv12, jww_inv20, jww_inv21, jww_inv22)``.
     """
+    _key = (
+        "sim3_fit_jacobians",
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        phi_a0.dtype,
+        phi_ap_re.dtype,
+        phi_ap_im.dtype,
+        psi_a0.dtype,
+        psi_ap_re.dtype,
+        psi_ap_im.dtype,
+        phi_dp_re.dtype,
+        phi_dp_im.dtype,
+        psi_dp_re.dtype,
+        psi_dp_im.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
@@ -4376,6 +4786,8 @@ def sim3_fit_jacobians(
     _x33 = _x6 * psi_dp_re
     _x34 = n0 * psi_dp_im
     _x35 = _x11 * psi_dp_re
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x0 * phi_a0 + _x1 * phi_ap_re,
         -_x2 - _x4 + n0 * n1 * phi_a0,
@@ -4482,14 +4894,45 @@ def sim3_jacobian_ur_times(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(j0, j1, j2)``.
     """
+    _key = (
+        "sim3_jacobian_ur_times",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        lam.dtype,
+        c_o0o0_re.dtype,
+        c_opop_re.dtype,
+        c_opop_im.dtype,
+        c_o0op_re.dtype,
+        c_o0op_im.dtype,
+        a3.dtype,
+        a4.dtype,
+        a5.dtype,
+        a6.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s14_0 = numpy.exp(-lam)
     _s14_1 = numpy.cos(theta)
     _s14_2 = numpy.sin(theta)
@@ -4545,6 +4988,8 @@ def sim3_jacobian_ur_times(
     _x35 = _x18 * a3
     _x36 = 1 - _x17
     _x37 = -_x20 * c_o0op_lp_re + _x21 * c_o0op_lp_im
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         u0 * (-_x2 * _x4 + _x7 * n0 + _x8 * n0 + a6 * (_x0 * c_o0o0_l0_re + _x2 * c_opop_lp_re))
         + u1
@@ -4615,14 +5060,39 @@ def sim3_curvature_rotation_jacobian(
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(g00, g01, g02, g10, g11, g12, g20, g21, g22)``.
     """
+    _key = (
+        "sim3_curvature_rotation_jacobian",
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        c_dmdm_re.dtype,
+        c_dmdm_im.dtype,
+        c_dmd0_re.dtype,
+        c_dmd0_im.dtype,
+        e3.dtype,
+        e4.dtype,
+        e5.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
-    _not0 = ~_mask0
-    _theta_t0 = theta[_mask0]
-    _v0t0 = _theta_t0
-    _v0f0 = 1
-    n_safe = numpy.empty(_mask0.shape, dtype=numpy.result_type(_v0t0, _v0f0))
-    n_safe[_mask0] = _v0t0
-    n_safe[_not0] = _v0f0
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _theta_t0 = theta[_mask0]
+        _v0t0 = _theta_t0
+    if _f0:
+        _not0 = ~_mask0
+        _v0f0 = 1
+    if _known is None:
+        _dtypes["n_safe"] = numpy.result_type(_v0t0, _v0f0)
+    n_safe = numpy.empty(_mask0.shape, dtype=_dtypes["n_safe"])
+    if _t0:
+        n_safe[_mask0] = _v0t0
+    if _f0:
+        n_safe[_not0] = _v0f0
     _s8_0 = -c_dmdm_im
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
@@ -4652,6 +5122,8 @@ def sim3_curvature_rotation_jacobian(
     _x18 = k1 * (_x14 - _x17)
     _x19 = _x11 * n0
     _x20 = k1 * (-_x10 + e4 * n0)
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
     return (
         _x0 * k3 + _x2 * n0 + _x6 + _x9 * n0,
         _x10 * k3 - _x12 + _x13 * n0 + _x2 * n1,
