@@ -16,6 +16,7 @@ MODULES = (
     "paper_series",
     "paper_claims",
     "interp_claims",
+    "hermite",
     "kernel_series",
     "jacobians",
     "sim2",

@@ -219,6 +219,10 @@ FILES: dict[str, tuple[str, str]] = {
     ),
     "sim3_jacobians.py": ("SIM(3) Jacobians of exp and their inverses.", "derivations.jacobians"),
     "sim2.py": ("SIM(2) and SIM(1) kernels: exp, log, V, V^-1.", "derivations.sim2"),
+    "hermite.py": (
+        "The cubic Hermite pieces of the c2 spline and their end accelerations.",
+        "derivations.hermite",
+    ),
 }
 
 
@@ -232,7 +236,7 @@ def render_module(title: str, module_name: str) -> str:
     kernels = module.generated_kernels()
     body = [
         HEADER.format(title=title, source=module_name, sympy=sp.__version__, regen=REGENERATE),
-        "from typing import Any\n\nimport numpy\n",
+        "from typing import Any\n\nimport numpy\n",  # dropped below when unused
         getattr(module, "GENERATED_IMPORTS", ""),
         "\n",
     ]
@@ -255,7 +259,10 @@ def render_module(title: str, module_name: str) -> str:
             f"#: The names of what {k.name} returns, in order.\n"
             f"{k.name.upper()}_OUTPUTS = ({names},)\n\n\n",
         ]
-    return "".join(body)
+    text = "".join(body)
+    if "numpy." not in text.split("import numpy\n", 1)[1]:
+        text = text.replace("import numpy\n", "", 1)
+    return text
 
 
 def render_sim3() -> str:

@@ -45,6 +45,7 @@ from simlie._errors_interp import (
     OutOfRangeError,
     SplineConvergenceError,
 )
+from simlie._generated import hermite as _kh
 from simlie._generated import sim3 as _kg
 from simlie._generated import sim3_jacobians as _kj
 from simlie._precise import norm3
@@ -579,15 +580,18 @@ def _mv(a: FloatArray, v: FloatArray) -> FloatArray:
     return out
 
 
+#: Cyclic index pairs of the cofactors: cofactor (i, j) = d[i1, j1] d[i2, j2] - d[i1, j2]
+#: d[i2, j1] with i1, i2 = i + 1, i + 2 (mod 3); as (3, 3) index grids of the adjugate
+#: adj[j, i] = cofactor (i, j), so each product is one gather of all nine entries.
+_NEXT1, _NEXT2 = np.array([1, 2, 0]), np.array([2, 0, 1])
+
+
 def _adjugate(d: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Adjugates (3, 3, n) and determinants (n,) of blocks (3, 3, n) (cofactors)."""
-    cof = np.empty_like(d)  # cof[j, i] = cofactor (i, j): the adjugate
-    for i in range(3):
-        i1, i2 = (i + 1) % 3, (i + 2) % 3
-        for j in range(3):
-            j1, j2 = (j + 1) % 3, (j + 2) % 3
-            cof[j, i] = d[i1, j1] * d[i2, j2] - d[i1, j2] * d[i2, j1]
-    return cof, d[0, 0] * cof[0, 0] + d[0, 1] * cof[1, 0] + d[0, 2] * cof[2, 0]
+    i1, i2, j1, j2 = _NEXT1[None, :], _NEXT2[None, :], _NEXT1[:, None], _NEXT2[:, None]
+    adj = d[i1, j1] * d[i2, j2]
+    adj -= d[i1, j2] * d[i2, j1]
+    return adj, d[0, 0] * adj[0, 0] + d[0, 1] * adj[1, 0] + d[0, 2] * adj[2, 0]
 
 
 def _inv(d: FloatArray) -> FloatArray:
@@ -599,13 +603,17 @@ def _inv(d: FloatArray) -> FloatArray:
         cof, det = _adjugate(d)
     else:
         raise NotImplementedError(f"{k} x {k} blocks")
-    bad = np.flatnonzero(~(np.abs(det) > 0) | ~np.isfinite(det))
-    if bad.size:
+    size = np.abs(det)
+    if not (size.min() > 0 and size.max() < np.inf):  # a NaN fails both
+        bad = np.flatnonzero(~(size > 0) | ~(size < np.inf))
         raise SimlieError(
             "the knot velocities' block-tridiagonal system is singular in its elimination "
             f"(block {int(bad[0])} of a reduction level)"
         )
-    return (1.0 / d) if k == 1 else cof / det
+    if k == 1:
+        return 1.0 / d
+    cof /= det
+    return cof
 
 
 def _pad(a: FloatArray) -> FloatArray:
@@ -642,8 +650,11 @@ def _block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> 
         dinv_p, lo_p, up_p = _pad(dinv), _pad(lo_odd), _pad(up_odd)
         alpha = _mm(lo[..., ::2], dinv_p[..., :ne])
         gamma = _mm(up[..., ::2], dinv_p[..., 1 : ne + 1])
-        new_dg = dg[..., ::2] - _mm(alpha, up_p[..., :ne]) - _mm(gamma, lo_p[..., 1 : ne + 1])
-        lo, up = -_mm(alpha, lo_p[..., :ne]), -_mm(gamma, up_p[..., 1 : ne + 1])
+        new_dg = dg[..., ::2] - _mm(alpha, up_p[..., :ne])
+        new_dg -= _mm(gamma, lo_p[..., 1 : ne + 1])
+        lo, up = _mm(alpha, lo_p[..., :ne]), _mm(gamma, up_p[..., 1 : ne + 1])
+        np.negative(lo, out=lo)
+        np.negative(up, out=up)
         levels.append((dinv, lo_odd, up_odd, alpha, gamma))
         dg = new_dg
 
@@ -701,38 +712,72 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
     return x
 
 
-def _c2_blocks(
-    jac: FloatArray, jinv: FloatArray, h: FloatArray, bc: str
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Blocks (lower, diag, upper), entry-major (k, k, m+1), of one diagonal block of the
-    knot velocities' matrix (see :func:`_c2_velocities`), from that block of J_r and of
-    J_r^-1 at each segment (k, k, m)."""
-    k, m = jac.shape[0], h.size
-    lower, upper = np.zeros((k, k, m + 1)), np.zeros((k, k, m + 1))
-    lower[..., 1:] = jac * (2 / h)
-    upper[..., :-1] = jinv * (2 / h)
-    d = np.empty(m + 1)
-    d[1:-1] = 4 / h[:-1] + 4 / h[1:]
-    if bc == "clamped":
-        d[0] = d[-1] = 1.0
-        upper[..., 0] = lower[..., -1] = 0.0
-    else:
-        d[0], d[-1] = 4 / h[0], 4 / h[-1]
-    return lower, np.eye(k)[:, :, None] * d, upper
+@dataclass(frozen=True)
+class _C2Weights:
+    """The scalar weights of the knot velocities' system (see :func:`_c2_velocities`),
+    assembled from the cubic Hermite piece's end accelerations (generated from
+    ``derivations/hermite.py``: ``p''(0) = s_v v + s_q q + s_r r``, ``p''(h) = e_v v + e_q
+    q + e_r r`` on each segment).  Row k reads ``lower_k J_{k-1} v_{k-1} + diag_k v_k +
+    upper_k J_k^-1 v_{k+1} = prev_k r_{k-1} + next_k r_k (+ the end terms) - N_{k-1}``:
 
+    * interior row: ``lower = e_v(h_{k-1})``, ``diag = e_q(h_{k-1}) - s_v(h_k)``, ``upper =
+      -s_q(h_k)``, ``prev = -e_r(h_{k-1})``, ``next = s_r(h_k)``;
+    * natural ends, ``p_0''(0) = a_0`` negated (a positive diagonal) and ``J p_{m-1}''(h) +
+      N = a_m``: row 0 ``diag = -s_v``, ``upper = -s_q``, ``next = s_r``, minus ``a_0``;
+      row m ``lower = e_v``, ``diag = e_q``, ``prev = -e_r``, plus ``a_m``;
+    * clamped ends: row 0 and row m are ``v = given`` (``diag = 1``, no couplings).
 
-def _c2_rhs(rel: FloatArray, h: FloatArray, bc: str, ends: FloatArray) -> FloatArray:
-    """The right-hand side (7, m+1) of the knot velocities' system without the nonlinear
-    term (see :func:`_c2_velocities`)."""
-    r = rel.T
-    rhs = np.zeros((7, h.size + 1))
-    rhs[:, 1:-1] = 6 * r[:, :-1] / h[:-1] ** 2 + 6 * r[:, 1:] / h[1:] ** 2
-    if bc == "clamped":
-        rhs[:, 0], rhs[:, -1] = ends[0], ends[1]
-    else:
-        rhs[:, 0] = 6 * r[:, 0] / h[0] ** 2 - ends[0]
-        rhs[:, -1] = 6 * r[:, -1] / h[-1] ** 2 + ends[1]
-    return rhs
+    ``lower`` (m,) is for rows 1..m, ``upper`` and ``next`` (m,) for rows 0..m-1, ``prev``
+    (m,) for rows 1..m, ``diag`` (m+1,).
+    """
+
+    lower: FloatArray
+    diag: FloatArray
+    upper: FloatArray
+    prev: FloatArray
+    next: FloatArray
+    clamped: bool
+
+    @classmethod
+    def of(cls, h: FloatArray, bc: str) -> _C2Weights:
+        s_v, s_q, s_r, e_v, e_q, e_r = _kh.hermite_end_accelerations(h)
+        lower, upper = np.array(e_v, dtype=np.float64), -s_q
+        prev, nxt = -e_r, np.array(s_r, dtype=np.float64)
+        diag = np.empty(h.size + 1)
+        diag[1:-1] = e_q[:-1] - s_v[1:]
+        clamped = bc == "clamped"
+        if clamped:
+            diag[0] = diag[-1] = 1.0
+            upper[0] = nxt[0] = lower[-1] = prev[-1] = 0.0
+        else:
+            diag[0], diag[-1] = -s_v[0], e_q[-1]
+        return cls(lower, diag, upper, prev, nxt, clamped)
+
+    def blocks(
+        self, jac: FloatArray, jinv: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Blocks (lower, diag, upper), entry-major (k, k, m+1), of one diagonal block of
+        the system, from that block of J_r and of J_r^-1 at each segment (k, k, m)."""
+        k, m = jac.shape[0], self.lower.size
+        lower, upper = np.zeros((k, k, m + 1)), np.zeros((k, k, m + 1))
+        lower[..., 1:] = jac * self.lower
+        upper[..., :-1] = jinv * self.upper
+        return lower, np.eye(k)[:, :, None] * self.diag, upper
+
+    def rhs(self, rel: FloatArray, ends: FloatArray) -> FloatArray:
+        """The right-hand side (7, m+1) without the nonlinear term, from the chart points
+        (m, 7) and the end values (2, 7): given end velocities (clamped) or end body
+        accelerations (natural)."""
+        r = rel.T
+        out = np.zeros((7, self.lower.size + 1))
+        out[:, :-1] = self.next * r
+        out[:, 1:] += self.prev * r
+        if self.clamped:
+            out[:, 0], out[:, -1] = ends[0], ends[1]
+        else:
+            out[:, 0] -= ends[0]
+            out[:, -1] += ends[1]
+        return out
 
 
 class _Anderson:
@@ -822,15 +867,16 @@ def _c2_velocities(
     stop = m if bc == "clamped" else m + 1
     curvature = _Curvature(rel)
     jb = curvature.jacobian_blocks()
-    rhs0 = _c2_rhs(rel, h, bc, end_values)
+    weights = _C2Weights.of(h, bc)
+    rhs0 = weights.rhs(rel, end_values)
     ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
-    vel_lam = _block_cr_solve(_block_cr_factor(*_c2_blocks(ones, ones, h, bc)), rhs0[6:7])
+    vel_lam = _block_cr_solve(_block_cr_factor(*weights.blocks(ones, ones)), rhs0[6:7])
     # w: M_ww v_w + N_w(J_ww^-1 v_w) = b_w, by the chord iteration
     # v_w <- (M_ww + C)^-1 (b_w - N_w + C v_w), C = d N_w/d v_w at a first estimate (block
     # diagonal: C_k = (d N_w/d w')(q_{k-1}) J_ww^-1 on row k), factored once.
     jww_inv = jb["jww_inv"]
-    lower, diag, upper = _c2_blocks(jb["jww"], jww_inv, h, bc)
+    lower, diag, upper = weights.blocks(jb["jww"], jww_inv)
     b_w = rhs0[3:6]
     scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
     vel_w = _block_cr_solve(_block_cr_factor(lower, diag, upper), b_w)  # N_w = 0
@@ -852,7 +898,7 @@ def _c2_velocities(
         change = float(np.max(np.abs(new - vel_w)))
         if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
             vel_r = np.concatenate([new, vel_lam])
-            vel_u, tangents = _c2_translation(rhs0[:3], h, bc, stop, vel_r, curvature, jb)
+            vel_u, tangents = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
             vel = np.concatenate([vel_u, vel_r]).T
             return vel, tangents.T, iteration
         vel_w = accel.step(vel_w, new)
@@ -869,8 +915,7 @@ def _c2_velocities(
 
 def _c2_translation(
     rhs0: FloatArray,
-    h: FloatArray,
-    bc: str,
+    weights: _C2Weights,
     stop: int,
     vel_r: FloatArray,
     curvature: _Curvature,
@@ -884,17 +929,15 @@ def _c2_translation(
     ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r``; the (w, lam)
     velocities enter the u rows through ``J_ur v_r`` (lower blocks) and ``c`` (upper
     blocks and N); ``stop`` as in :func:`_c2_velocities` (the rows 1..stop-1 carry N)."""
-    m = h.size
-    first = 1 if bc == "clamped" else 0  # the clamped first row has no upper block
     juu, juu_inv = jb["juu"], jb["juu_inv"]
     q_r = np.concatenate([_mv(jb["jww_inv"], vel_r[:3, 1:]), vel_r[3:, 1:]])
     l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, vel_r[:, 1:])
     j_ur_v = curvature.jacobian_ur(vel_r[:, :-1])
     c = _mv(juu_inv, j_ur_q)
-    lower, diag, upper = _c2_blocks(juu, juu_inv, h, bc)
+    lower, diag, upper = weights.blocks(juu, juu_inv)
     rhs = rhs0.copy()
-    rhs[:, 1:stop] -= (2 / h[: stop - 1]) * j_ur_v[:, : stop - 1]
-    rhs[:, first:m] += (2 / h[first:]) * c[:, first:]
+    rhs[:, 1:] -= weights.lower * j_ur_v  # (the clamped ends' weights are 0)
+    rhs[:, :-1] += weights.upper * c
     # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
     diag[..., 1:stop] += _mm(l_mat, juu_inv)[..., : stop - 1]
     rhs[:, 1:stop] -= (n_0 - _mv(l_mat, c))[:, : stop - 1]
@@ -907,9 +950,7 @@ def _hermite_coefficients(rel: FloatArray, vel: FloatArray, q: FloatArray, h: Fl
     """Coefficients (m, 4, 7) of p_i(tau) = v tau + c2 tau^2 + c3 tau^3, from the knot
     velocities (m+1, 7) and the end tangents q (m, 7)."""
     v0 = vel[:-1]
-    hh = h[:, None]
-    c2 = 3 * rel / hh**2 - (2 * v0 + q) / hh
-    c3 = -2 * rel / hh**3 + (v0 + q) / hh**2
+    c2, c3 = _kh.hermite_cubic(h[:, None], rel, v0, q)  # derivations/hermite.py
     return np.stack([np.zeros_like(v0), v0, c2, c3], axis=1)
 
 
