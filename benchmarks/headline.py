@@ -91,7 +91,9 @@ def _speed(res: dict[str, Any]) -> list[str]:
 def _interpolation(res: dict[str, Any]) -> list[str]:
     lines = [
         "SimSpline against SciPy's RotationSpline (rotation part only) on the same keyframes "
-        "and samples (`benchmarks/bench_interpolate.py`; ratio < 1: simlie faster):",
+        "and samples (`benchmarks/bench_interpolate.py`: the two timed in alternation in one "
+        f"process, best of {res['repeat']} each, fits of 10^5 keyframes once; ratio < 1: "
+        "simlie faster):",
         "",
         "| keyframes m | method | fit s | ratio | eval s | ratio |",
         "|---|---|---|---|---|---|",
