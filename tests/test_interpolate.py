@@ -123,10 +123,11 @@ def test_body_jet_matches_group_derivative() -> None:
 def test_de_boor_spline_matches_cubic_spline() -> None:
     """Gallier's de Boor system gives the unique C^2 interpolant (scipy's CubicSpline)."""
     rng = np.random.default_rng(7)
-    t = np.cumsum(rng.uniform(0.3, 2.0, size=7))
-    y = rng.normal(size=(7, 7))
+    t = np.cumsum(rng.uniform(0.3, 2.0, size=300))
+    y = rng.normal(size=(300, 7))
     ones = np.ones(7)
-    for n in (2, 3, 7):
+    # 2, 3, 7 points: the dense last level only; 60 and 300: reduction levels too.
+    for n in (2, 3, 7, 60, 300):
         for bc, ends, sbc in (
             ("natural", np.zeros((2, 7)), "natural"),
             ("clamped", np.stack([ones, -ones]), ((1, ones), (1, -ones))),

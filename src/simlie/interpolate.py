@@ -436,22 +436,6 @@ def _translation(logs: FloatArray) -> FloatArray:
     return exp(hat(logs))[..., :3, 3]
 
 
-def _thomas(lower: list[float], diag: list[float], upper: list[float], rhs: FloatArray) -> Any:
-    """Solve a tridiagonal system (scalar coefficients, rows of ``rhs`` (n, 7)), O(n)."""
-    n = len(diag)
-    c = [0.0] * n
-    d = np.empty_like(rhs)
-    c[0] = upper[0] / diag[0]
-    d[0] = rhs[0] / diag[0]
-    for i in range(1, n):
-        den = diag[i] - lower[i] * c[i - 1]
-        c[i] = upper[i] / den if i < n - 1 else 0.0
-        d[i] = (rhs[i] - lower[i] * d[i - 1]) / den
-    for i in range(n - 2, -1, -1):
-        d[i] -= c[i] * d[i + 1]
-    return d
-
-
 def de_boor_points(
     data: FloatArray, times: FloatArray, bc: str, end_values: FloatArray
 ) -> FloatArray:
@@ -483,39 +467,40 @@ def de_boor_points(
         ``d_-1, d_0, ..., d_N, d_{N+1}``.
     """
     n = len(times) - 1
-    dl = [float(x) for x in np.diff(times)]
-    delta = [0.0, *dl, 0.0]  # delta[i + 1] = Delta_i, with Delta_-1 = Delta_N = 0
-
-    def dd(i: int) -> float:
-        return delta[i + 1] if -1 <= i <= n else 0.0
-
-    lower, diag, upper = [0.0] * (n + 1), [0.0] * (n + 1), [0.0] * (n + 1)
-    rhs = np.zeros((n + 1, data.shape[1]))
-    for i in range(1, n):
-        s1 = dd(i - 2) + dd(i - 1) + dd(i)
-        s2 = dd(i - 1) + dd(i) + dd(i + 1)
-        lower[i] = dd(i) ** 2 / s1
-        diag[i] = dd(i) * (dd(i - 2) + dd(i - 1)) / s1 + dd(i - 1) * (dd(i) + dd(i + 1)) / s2
-        upper[i] = dd(i - 1) ** 2 / s2
-        rhs[i] = (dd(i - 1) + dd(i)) * data[i]
-    d0, d_end = dl[0], dl[-1]
+    dl = np.diff(times)
+    # dd[i + 2] = Delta_i for -2 <= i <= n + 1 (Delta_-2 = Delta_-1 = Delta_N = Delta_N+1 = 0)
+    dd = np.concatenate([[0.0, 0.0], dl, [0.0, 0.0]])
+    lower, diag, upper = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
+    rhs = np.zeros((data.shape[1], n + 1))
+    # Rows 1..n-1: a, b, c, e = Delta_{i-2}, Delta_{i-1}, Delta_i, Delta_{i+1}.
+    a, b, c, e = dd[1:n], dd[2 : n + 1], dd[3 : n + 2], dd[4 : n + 3]
+    s1, s2 = a + b + c, b + c + e
+    lower[1:n] = c**2 / s1
+    diag[1:n] = c * (a + b) / s1 + b * (c + e) / s2
+    upper[1:n] = b**2 / s2
+    rhs[:, 1:n] = (b + c) * data[1:n].T
+    d0, d_end = float(dl[0]), float(dl[-1])
+    d1, d_before = float(dd[3]), float(dd[n])  # Delta_1 and Delta_{N-2} (0 if absent)
     if bc == "clamped":
-        diag[0], rhs[0] = 1.0, data[0] + d0 * end_values[0] / 3
-        diag[n], rhs[n] = 1.0, data[n] - d_end * end_values[1] / 3
+        diag[0], rhs[:, 0] = 1.0, data[0] + d0 * end_values[0] / 3
+        diag[n], rhs[:, n] = 1.0, data[n] - d_end * end_values[1] / 3
     else:  # b2 = (Delta_1 d_0 + Delta_0 d_1)/(Delta_0 + Delta_1) on the first segment
-        s = d0 + dd(1)
-        diag[0], upper[0] = -2.0 + dd(1) / s, d0 / s
-        rhs[0] = d0**2 * end_values[0] / 6 - data[0]
-        s = d_end + dd(n - 2)
-        diag[n], lower[n] = -2.0 + dd(n - 2) / s, d_end / s
-        rhs[n] = d_end**2 * end_values[1] / 6 - data[n]
+        s = d0 + d1
+        diag[0], upper[0] = -2.0 + d1 / s, d0 / s
+        rhs[:, 0] = d0**2 * end_values[0] / 6 - data[0]
+        s = d_end + d_before
+        diag[n], lower[n] = -2.0 + d_before / s, d_end / s
+        rhs[:, n] = d_end**2 * end_values[1] / 6 - data[n]
         if n == 1:
             # The first segment's b_2 is d_1 and the last one's b_1 is d_0.
             diag[0], upper[0] = -2.0, 1.0
             diag[1], lower[1] = -2.0, 1.0
     if n == 1 and bc == "clamped":
         lower[1] = upper[0] = 0.0
-    pts = _thomas(lower, diag, upper, rhs)
+    # Scalar blocks, the 7 components as right-hand sides: the block cyclic reduction of
+    # the "c2" fit (O(n) work in log2(n) vectorized levels).
+    factors = _block_cr_factor(lower[None, None], diag[None, None], upper[None, None])
+    pts = _block_cr_solve(factors, rhs).T
     return np.concatenate([data[:1], pts, data[-1:]])
 
 
@@ -607,7 +592,7 @@ def _inv(d: FloatArray) -> FloatArray:
     if not (size.min() > 0 and size.max() < np.inf):  # a NaN fails both
         bad = np.flatnonzero(~(size > 0) | ~(size < np.inf))
         raise SimlieError(
-            "the knot velocities' block-tridiagonal system is singular in its elimination "
+            "the spline's block-tridiagonal system is singular in its elimination "
             f"(block {int(bad[0])} of a reduction level)"
         )
     if k == 1:
@@ -683,14 +668,15 @@ def _dense_inverse(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> Fl
         inv = np.full((n * k, n * k), np.nan)
     if not np.isfinite(inv).all():
         raise SimlieError(
-            "the knot velocities' block-tridiagonal system is singular in its elimination "
+            "the spline's block-tridiagonal system is singular in its elimination "
             f"(its last {n} rows)"
         )
     return inv
 
 
 def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
-    """Solve with the factors of :func:`_block_cr_factor`; rhs and solution (k, n)."""
+    """Solve with the factors of :func:`_block_cr_factor`; rhs and solution (k, n) (with
+    scalar blocks, each of any number of rows is a right-hand side)."""
     stack = []
     b = rhs
     for _, _, _, alpha, gamma in levels[:-1]:
@@ -699,7 +685,10 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
         stack.append(b)
         b = b[:, ::2] - _mv(alpha, bo[:, :ne]) - _mv(gamma, bo[:, 1 : ne + 1])
     k, n = b.shape
-    x = (levels[-1][0] @ b.T.reshape(-1)).reshape(n, k).T
+    if levels[-1][1].shape[0] == 1:  # scalar blocks: each of the k rows a right-hand side
+        x = (levels[-1][0] @ b.T).T
+    else:
+        x = (levels[-1][0] @ b.T.reshape(-1)).reshape(n, k).T
     for (dinv, lo_odd, up_odd, _, _), bfull in zip(levels[-2::-1], stack[::-1], strict=True):
         no = dinv.shape[-1]
         full = np.empty_like(bfull)
