@@ -1024,7 +1024,8 @@ class SimSpline:
     junctions : ndarray of int
         Knots where the paper's method switched subsequence (empty for other methods).
     knot_velocities : ndarray, shape (m+1, 7)
-        Body velocities at the knots (``"c2"``: solved for; others: right limits).
+        Body velocities at the knots (``"c2"``: solved for; others: right limits,
+        computed on first access).
     iterations : int
         Chord iterations used by ``"c2"`` (0 for the others): each is one evaluation of
         the rotation part of the curvature term at every segment and one
@@ -1089,18 +1090,12 @@ class SimSpline:
         self.iterations = 0
         self._tol = tol
         self._arrival_logs: FloatArray | None = None
+        self._knot_velocities: FloatArray | None = None  # c2: solved for; else when asked
         h = np.diff(self.times)
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter, tol)
         else:
             self._fit_log_space(vee(log(keys, tol=tol)), h, ends)
-        if method != "c2":  # c2 stores the velocities it solved for
-            seg = np.arange(keys.shape[0] - 1)
-            right = self._chart(seg, np.zeros(seg.size))
-            last = self._chart(seg[-1:], h[-1:])
-            self.knot_velocities = np.concatenate(
-                [_jacobian_times(*right[:2]), _jacobian_times(*last[:2])]
-            )
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(-1, 28).T)
         self._base_rows = None if self._base is None else self._base_entries(self._base)
 
@@ -1117,6 +1112,18 @@ class SimSpline:
         coef[:, 0] -= offsets[:-1]
         self._coef = coef
         self._base: FloatArray | None = None
+
+    @property
+    def knot_velocities(self) -> FloatArray:
+        """See the class attributes (not ``"c2"``: the right limits, computed when asked)."""
+        if self._knot_velocities is None:
+            seg = np.arange(self.keyframes.shape[0] - 1)
+            right = self._chart(seg, np.zeros(seg.size))
+            last = self._chart(seg[-1:], np.diff(self.times)[-1:])
+            self._knot_velocities = np.concatenate(
+                [_jacobian_times(*right[:2]), _jacobian_times(*last[:2])]
+            )
+        return self._knot_velocities
 
     @property
     def arrival_logs(self) -> FloatArray:
@@ -1142,7 +1149,7 @@ class SimSpline:
                 stacklevel=3,
             )
         vel, tangents, self.iterations = _c2_velocities(rel, h, self.bc, ends, max_iter)
-        self.logs, self.knot_velocities = rel, vel
+        self.logs, self._knot_velocities = rel, vel
         self._coef = _hermite_coefficients(rel, vel, tangents, h)
         self._base = keys[:-1]
 
