@@ -1315,42 +1315,62 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         outputs=parts,
         output_names=tuple(p.name for p in parts),
     )
-    from_coefficients = "from the outputs of {}(theta, lam) that it uses (named alike)"
-    contraction = K.Kernel(
-        name="sim3_right_jacobian_curvature",
-        summary=(
-            "(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, "
-            f"{from_coefficients.format('sim3_curvature_coefficients')}."
-        ),
-        source="derivations.jacobians.curvature_kernels (second divided differences)",
-        inputs=(*u, *w, th, *used(steps, [*top, *mid], parts), *e),
-        steps=tuple(steps),
-        outputs=tuple(sp.re(v) for v in [*top, *mid]),
-        output_names=("n0", "n1", "n2", "n3", "n4", "n5"),
+
+    def fed(
+        name: str,
+        what: str,
+        source: str,
+        kernel_steps: list,
+        outputs: list,
+        names: tuple[str, ...],
+        before: tuple,
+        after: tuple,
+        by: str = "sim3_curvature_fit_coefficients",
+    ) -> K.Kernel:
+        """A kernel fed by coefficient kernel ``by``: inputs ``before``, then the outputs
+        of ``by`` its steps use (named alike), then ``after``."""
+        among = parts if by == "sim3_curvature_coefficients" else fit_parts
+        return K.Kernel(
+            name=name,
+            summary=f"{what}, from the outputs of {by}(theta, lam) that it uses (named alike).",
+            source=f"derivations.jacobians.curvature_kernels ({source})",
+            inputs=(*before, *used(kernel_steps, outputs, among), *after),
+            steps=tuple(kernel_steps),
+            outputs=tuple(outputs),
+            output_names=names,
+        )
+
+    contraction = fed(
+        "sim3_right_jacobian_curvature",
+        "(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|",
+        "second divided differences",
+        steps,
+        [sp.re(v) for v in [*top, *mid]],
+        ("n0", "n1", "n2", "n3", "n4", "n5"),
+        (*u, *w, th),
+        e,
+        by="sim3_curvature_coefficients",
     )
-    rotation = K.Kernel(
-        name="sim3_curvature_rotation",
-        summary=(
-            "The w components of (D J_r(xi)[eta]) eta (they depend on w' only), "
-            f"{from_coefficients.format('sim3_curvature_fit_coefficients')}."
-        ),
-        source="derivations.jacobians.curvature_kernels (the D-D terms, real form)",
-        inputs=(*w, th, *used(rot_steps, rot, fit_parts), *e[3:6]),
-        steps=tuple(rot_steps),
-        outputs=tuple(rot),
-        output_names=("n3", "n4", "n5"),
+    rotation = fed(
+        "sim3_curvature_rotation",
+        "The w components of (D J_r(xi)[eta]) eta (they depend on w' only)",
+        "the D-D terms, real form",
+        rot_steps,
+        rot,
+        ("n3", "n4", "n5"),
+        (*w, th),
+        e[3:6],
     )
-    rotation_jacobian = K.Kernel(
-        name="sim3_curvature_rotation_jacobian",
-        summary=(
-            "d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta "
-            f"at eta's w part, {from_coefficients.format('sim3_curvature_fit_coefficients')}."
-        ),
-        source="derivations.jacobians.curvature_kernels (derivative of the real form)",
-        inputs=(*w, th, *used(rjac_steps, rjac, fit_parts), *e[3:6]),
-        steps=tuple(rjac_steps),
-        outputs=tuple(rjac),
-        output_names=tuple(f"g{i}{j}" for i in range(3) for j in range(3)),
+    rotation_jacobian = fed(
+        "sim3_curvature_rotation_jacobian",
+        "d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta "
+        "at eta's w part",
+        "derivative of the real form",
+        rjac_steps,
+        rjac,
+        tuple(f"g{i}{j}" for i in range(3) for j in range(3)),
+        (*w, th),
+        e[3:6],
     )
     fit_coefficients = K.Kernel(
         name="sim3_curvature_fit_coefficients",
@@ -1365,47 +1385,42 @@ def curvature_kernels() -> tuple[K.Kernel, ...]:
         outputs=fit_parts,
         output_names=tuple(p.name for p in fit_parts),
     )
-    affine = K.Kernel(
-        name="sim3_curvature_translation_affine",
-        summary=(
-            "L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of "
-            "(D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part "
-            "of the body velocity J_r(xi) eta, "
-            f"{from_coefficients.format('sim3_curvature_fit_coefficients')}."
-        ),
-        source="derivations.jacobians.curvature_kernels (from the 4x4 representation)",
-        inputs=(*u, *w, th, terms.lam, *used(aff_steps, aff, fit_parts), *e[3:7], *body),
-        steps=tuple(aff_steps),
-        outputs=tuple(sp.re(v) for v in aff),
-        output_names=(
+    affine = fed(
+        "sim3_curvature_translation_affine",
+        "L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of "
+        "(D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part "
+        "of the body velocity J_r(xi) eta",
+        "from the 4x4 representation",
+        aff_steps,
+        [sp.re(v) for v in aff],
+        (
             *(f"l{i}{j}" for i in range(3) for j in range(3)),
             *("m0", "m1", "m2", "j0", "j1", "j2"),
         ),
+        (*u, *w, th, terms.lam),
+        (*e[3:7], *body),
     )
-    fit_jacobians = K.Kernel(
-        name="sim3_fit_jacobians",
-        summary=(
-            "The diagonal blocks of J_r(xi) and J_r(xi)^-1: J_uu = phi(-Omega), J_uu^-1, "
-            "J_ww = phi(-[w]), J_ww^-1 (each 3x3 row major; the lam block is 1), "
-            f"{from_coefficients.format('sim3_curvature_fit_coefficients')}."
-        ),
-        source="derivations.jacobians.curvature_kernels (the fit's Jacobian blocks)",
-        inputs=(*w, th, *used(list(jac_steps), jac_out, fit_parts)),
-        steps=tuple(jac_steps),
-        outputs=tuple(jac_out),
-        output_names=tuple(jac_names),
+    fit_jacobians = fed(
+        "sim3_fit_jacobians",
+        "The diagonal blocks of J_r(xi) and J_r(xi)^-1: J_uu = phi(-Omega), J_uu^-1, "
+        "J_ww = phi(-[w]), J_ww^-1 (each 3x3 row major; the lam block is 1)",
+        "the fit's Jacobian blocks",
+        list(jac_steps),
+        list(jac_out),
+        tuple(jac_names),
+        (*w, th),
+        (),
     )
-    jacobian_ur = K.Kernel(
-        name="sim3_jacobian_ur_times",
-        summary=(
-            "J_ur a, the (u, (w, lam)) block of J_r(xi) times a = (a3..a6), from the 4x4 "
-            f"representation, {from_coefficients.format('sim3_curvature_fit_coefficients')}."
-        ),
-        source="derivations.jacobians.curvature_kernels (the fit's Jacobian blocks)",
-        inputs=(*u, *w, th, terms.lam, *used(ur_steps, ur, fit_parts), *direction),
-        steps=tuple(ur_steps),
-        outputs=tuple(sp.re(v) for v in ur),
-        output_names=("j0", "j1", "j2"),
+    jacobian_ur = fed(
+        "sim3_jacobian_ur_times",
+        "J_ur a, the (u, (w, lam)) block of J_r(xi) times a = (a3..a6), from the 4x4 "
+        "representation",
+        "the fit's Jacobian blocks",
+        ur_steps,
+        [sp.re(v) for v in ur],
+        ("j0", "j1", "j2"),
+        (*u, *w, th, terms.lam),
+        tuple(direction),
     )
     return (
         coefficients,

@@ -684,11 +684,12 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
         bo = _pad(b[:, 1::2])
         stack.append(b)
         b = b[:, ::2] - _mv(alpha, bo[:, :ne]) - _mv(gamma, bo[:, 1 : ne + 1])
+    # The dense last level, rows ordered block by block: the rows of b in sets of the
+    # block size (one set for 3x3 blocks and 3 rows, one per row for scalar blocks).
     k, n = b.shape
-    if levels[-1][1].shape[0] == 1:  # scalar blocks: each of the k rows a right-hand side
-        x = (levels[-1][0] @ b.T).T
-    else:
-        x = (levels[-1][0] @ b.T.reshape(-1)).reshape(n, k).T
+    size = levels[-1][1].shape[0]
+    sets = b.reshape(-1, size, n).transpose(0, 2, 1).reshape(-1, n * size)
+    x = (sets @ levels[-1][0].T).reshape(-1, n, size).transpose(0, 2, 1).reshape(k, n)
     for (dinv, lo_odd, up_odd, _, _), bfull in zip(levels[-2::-1], stack[::-1], strict=True):
         no = dinv.shape[-1]
         full = np.empty_like(bfull)
