@@ -114,6 +114,63 @@ def test_c_backend_spline_matches_numpy(c_backend: None, bc: str) -> None:
         assert np.abs(c_val - np_val).max() <= 64 * EPS * np.abs(np_val).max()
 
 
+def test_c_backend_paper_spline_matches_numpy(c_backend: None) -> None:
+    """The paper and principal methods (C log, C de Boor solve): the same coefficients as
+    with NumPy, to rounding relative to the data the splines interpolate (the logs plus
+    the paper method's offsets at junctions, here up to 185 against logs up to 12).  The
+    logs of the two backends differ by at most 8 eps relative (each within 4 ulps), and
+    the de Boor solve is linear in the data with a small norm.  Measured on this motion
+    (77 junctions): 5 eps of the largest datum for "paper", 3.5 for "principal" (bound
+    64, as the "c2" test's)."""
+    from simlie.interpolate import SimSpline, choose_logs
+
+    rng = np.random.default_rng(5)
+    steps = rng.normal(size=(300, 7)) * np.array([0.3, 0.3, 0.3, 1.2, 1.2, 1.2, 0.05])
+    keys = simlie.exp(simlie.hat(steps))
+    for i in range(1, len(keys)):
+        keys[i] = keys[i - 1] @ keys[i]
+    for method in ("paper", "principal"):
+        got = []
+        for name in ("c", "numpy"):
+            backend.set_backend(name)
+            got.append(SimSpline(keys, method=method))
+        data = got[1].logs + (choose_logs(got[1].logs)[2] if method == "paper" else 0)
+        diff = np.abs(got[0]._coef - got[1]._coef).max()
+        assert diff <= 64 * EPS * np.abs(data).max(), method
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_c_backend_block_solves(c_backend: None, k: int) -> None:
+    """The fits' block-tridiagonal solves run in C when the backend is on: the blocks
+    entry-major (k, k, n) and right-hand sides (r, n) as the NumPy reduction takes them
+    (several row sets for scalar blocks), the right-hand side left untouched, the
+    solution the reduction's to within both methods' backward error (8 eps, see
+    test_c_target.py) times the system's condition (at most 3 here: couplings at most 0.3
+    of the diagonal); a singular pivot raises the reduction's error, naming its row."""
+    from simlie import interpolate as si
+
+    rng = np.random.default_rng(k)
+    n = 201
+    lower = rng.uniform(-0.3, 0.3, (k, k, n)) / k
+    upper = rng.uniform(-0.3, 0.3, (k, k, n)) / k
+    diag = np.eye(k)[:, :, None] * rng.uniform(1, 4, n) + rng.uniform(-0.1, 0.1, (k, k, n)) / k
+    rhs = rng.normal(size=(5 if k == 1 else 3, n))
+    kept = rhs.copy()
+    factors = si._tridiagonal_factor(lower, diag, upper)
+    assert isinstance(factors, backend.CBlockFactors)
+    x = si._tridiagonal_solve(factors, rhs)
+    assert np.array_equal(rhs, kept)
+    want = si._block_cr_solve(si._block_cr_factor(lower, diag, upper), rhs)
+    assert x.shape == want.shape
+    assert np.abs(x - want).max() <= 2 * 8 * EPS * 3 * np.abs(want).max()
+    # Row 6's pivot is diag_6 = 2I (no coupling to row 5), row 7's I - I (2I)^-1 2I = 0.
+    eye = np.eye(k)
+    lower[..., 6], diag[..., 6], upper[..., 6] = 0.0, 2 * eye, 2 * eye
+    lower[..., 7], diag[..., 7] = eye, eye
+    with pytest.raises(simlie.SimlieError, match=r"singular in its elimination \(block row 7\)"):
+        si._tridiagonal_factor(lower, diag, upper)
+
+
 def test_c_backend_empty_batch(c_backend: None) -> None:
     for fn in (simlie.exp, simlie.log):
         out = strict_call(fn, np.zeros((2, 0, 4, 4)))

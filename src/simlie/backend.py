@@ -5,9 +5,9 @@ the same derivations as the NumPy kernels (``simlie/_generated/c``; see the docs
 Where a C compiler is present, :func:`set_backend` ``("c")`` compiles it once (into a
 per-user cache, keyed by a hash of the sources, the flags and the compiler) and from then on
 SIM(3) ``exp`` and ``log`` of float64 batches run through it, about twice as fast
-(``benchmarks/bench_c.py``), and so do the right Jacobians and the curvature kernels of
-the ``"c2"`` spline fit (:mod:`simlie.interpolate`; ``benchmarks/bench_interpolate.py``).
-Nothing else changes:
+(``benchmarks/bench_c.py``), and so do the right Jacobians, the curvature kernels and
+the block-tridiagonal solves of the spline fits (:mod:`simlie.interpolate`;
+``benchmarks/bench_interpolate.py``).  Nothing else changes:
 
 * the results obey the same accuracy contract (the C kernel is held to the same mpmath
   bounds by ``tests/test_c_target.py``); they are not bitwise those of the NumPy backend,
@@ -152,6 +152,11 @@ def _load() -> Any:
     for fn in (lib.simlie_sim3_exp_batch, lib.simlie_sim3_log_batch):
         fn.argtypes = [size, ptr, ptr, ctypes.c_double, ctypes.POINTER(size)]
         fn.restype = ctypes.c_int
+    factor, solve = lib.simlie_block_tridiagonal_factor, lib.simlie_block_tridiagonal_solve
+    factor.argtypes = [size, ctypes.c_int, ptr, ptr, ptr, ptr, ctypes.POINTER(size)]
+    factor.restype = ctypes.c_int
+    solve.argtypes = [size, ctypes.c_int, ptr, size, ptr]
+    solve.restype = None
     return lib
 
 
@@ -176,6 +181,55 @@ def c_kernel(name: str, args: list[Any], outputs: int) -> FloatArray | None:
     fn.restype = None
     fn(n, data.ctypes.data, out.ctypes.data)
     return out
+
+
+class CBlockFactors:
+    """The C kernel's factors of a block-tridiagonal system (:func:`c_block_factor`)."""
+
+    __slots__ = ("data", "k", "n")
+
+    def __init__(self, data: FloatArray, k: int, n: int) -> None:
+        self.data, self.k, self.n = data, k, n
+
+
+def _block_rows(a: FloatArray) -> FloatArray:
+    """Blocks (k, k, n), entry-major as :mod:`simlie.interpolate` keeps them, as the C
+    kernel's contiguous (n, k, k)."""
+    return np.ascontiguousarray(np.moveaxis(a, -1, 0), dtype=np.float64)
+
+
+def c_block_factor(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray
+) -> CBlockFactors | int | None:
+    """Factor the block-tridiagonal matrix of blocks (k, k, n) (k = 1 or 3, entry-major;
+    row i reads ``lower_i x_{i-1} + diag_i x_i + upper_i x_{i+1}``) by the C kernel's
+    block LU (``simlie_block_tridiagonal_factor``).
+
+    Returns the factors, the index of the first block row whose pivot is singular or not
+    finite, or None if the C backend is off (the caller then uses NumPy's reduction).
+    """
+    if _STATE.name != "c":
+        return None
+    k, _, n = diag.shape
+    rows = [_block_rows(a) for a in (lower, diag, upper)]
+    data = np.empty(3 * k * k * n)
+    bad = ctypes.c_size_t(0)
+    status = _STATE.lib.simlie_block_tridiagonal_factor(
+        n, k, *(r.ctypes.data for r in rows), data.ctypes.data, ctypes.byref(bad)
+    )
+    return CBlockFactors(data, k, n) if status == 0 else int(bad.value)
+
+
+def c_block_solve(factors: CBlockFactors, rhs: FloatArray) -> FloatArray:
+    """Solve with :func:`c_block_factor`'s factors: rhs and solution (r, n), r a multiple
+    of the block size k (row sets of k, each a right-hand side, as
+    :func:`simlie.interpolate._block_cr_solve` takes them)."""
+    k, n = factors.k, factors.n
+    sets = rhs.shape[0] // k
+    # A copy (the solve is in place), even where the transpose is already contiguous.
+    x = np.array(rhs.reshape(sets, k, n).transpose(0, 2, 1), dtype=np.float64, order="C")
+    _STATE.lib.simlie_block_tridiagonal_solve(n, k, factors.data.ctypes.data, sets, x.ctypes.data)
+    return np.ascontiguousarray(x.transpose(0, 2, 1).reshape(rhs.shape))
 
 
 def _run(function: str, arr: FloatArray, tol: float) -> FloatArray | None:

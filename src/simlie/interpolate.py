@@ -499,8 +499,8 @@ def de_boor_points(
         lower[1] = upper[0] = 0.0
     # Scalar blocks, the 7 components as right-hand sides: the block cyclic reduction of
     # the "c2" fit (O(n) work in log2(n) vectorized levels).
-    factors = _block_cr_factor(lower[None, None], diag[None, None], upper[None, None])
-    pts = _block_cr_solve(factors, rhs).T
+    factors = _tridiagonal_factor(lower[None, None], diag[None, None], upper[None, None])
+    pts = _tridiagonal_solve(factors, rhs).T
     return np.concatenate([data[:1], pts, data[-1:]])
 
 
@@ -702,6 +702,33 @@ def _block_cr_solve(levels: list[_Level], rhs: FloatArray) -> FloatArray:
     return x
 
 
+_Factors = list[_Level] | _backend.CBlockFactors
+
+
+def _tridiagonal_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> _Factors:
+    """Factor a block-tridiagonal matrix (blocks entry-major (k, k, n), k = 1 or 3, as
+    :func:`_block_cr_factor`): by the C kernel's block LU when the C backend is on, else
+    by the block cyclic reduction.  Raises :class:`SimlieError` if the elimination meets
+    a singular (or non-finite) pivot."""
+    factors = _backend.c_block_factor(lower, diag, upper)
+    if factors is None:
+        return _block_cr_factor(lower, diag, upper)
+    if isinstance(factors, int):
+        raise SimlieError(
+            "the spline's block-tridiagonal system is singular in its elimination "
+            f"(block row {factors})"
+        )
+    return factors
+
+
+def _tridiagonal_solve(factors: _Factors, rhs: FloatArray) -> FloatArray:
+    """Solve with :func:`_tridiagonal_factor`'s factors; rhs and solution as
+    :func:`_block_cr_solve`'s."""
+    if isinstance(factors, _backend.CBlockFactors):
+        return _backend.c_block_solve(factors, rhs)
+    return _block_cr_solve(factors, rhs)
+
+
 @dataclass(frozen=True)
 class _C2Weights:
     """The scalar weights of the knot velocities' system (see :func:`_c2_velocities`),
@@ -861,7 +888,7 @@ def _c2_velocities(
     rhs0 = weights.rhs(rel, end_values)
     ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
-    vel_lam = _block_cr_solve(_block_cr_factor(*weights.blocks(ones, ones)), rhs0[6:7])
+    vel_lam = _tridiagonal_solve(_tridiagonal_factor(*weights.blocks(ones, ones)), rhs0[6:7])
     # w: M_ww v_w + N_w(J_ww^-1 v_w) = b_w, by the chord iteration
     # v_w <- (M_ww + C)^-1 (b_w - N_w + C v_w), C = d N_w/d v_w at a first estimate (block
     # diagonal: C_k = (d N_w/d w')(q_{k-1}) J_ww^-1 on row k), factored once.
@@ -869,17 +896,17 @@ def _c2_velocities(
     lower, diag, upper = weights.blocks(jb["jww"], jww_inv)
     b_w = rhs0[3:6]
     scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
-    vel_w = _block_cr_solve(_block_cr_factor(lower, diag, upper), b_w)  # N_w = 0
+    vel_w = _tridiagonal_solve(_tridiagonal_factor(lower, diag, upper), b_w)  # N_w = 0
     chord = _mm(curvature.rotation_jacobian(_mv(jww_inv, vel_w[:, 1:])), jww_inv)
     chord = chord[..., : stop - 1]
     diag[..., 1:stop] += chord
-    factors = _block_cr_factor(lower, diag, upper)
+    factors = _tridiagonal_factor(lower, diag, upper)
 
     def fixed_point_map(vel: FloatArray) -> FloatArray:
         rhs = b_w.copy()
         n_w = curvature.rotation(_mv(jww_inv, vel[:, 1:]))[:, : stop - 1]
         rhs[:, 1:stop] -= n_w - _mv(chord, vel[:, 1:stop])
-        return _block_cr_solve(factors, rhs)
+        return _tridiagonal_solve(factors, rhs)
 
     accel = _Anderson(_ANDERSON_DEPTH)
     change = float("inf")
@@ -931,7 +958,7 @@ def _c2_translation(
     # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
     diag[..., 1:stop] += _mm(l_mat, juu_inv)[..., : stop - 1]
     rhs[:, 1:stop] -= (n_0 - _mv(l_mat, c))[:, : stop - 1]
-    vel_u = _block_cr_solve(_block_cr_factor(lower, diag, upper), rhs)
+    vel_u = _tridiagonal_solve(_tridiagonal_factor(lower, diag, upper), rhs)
     q_u = _mv(juu_inv, vel_u[:, 1:]) - c
     return vel_u, np.concatenate([q_u, q_r])
 

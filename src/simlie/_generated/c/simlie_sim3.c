@@ -2926,6 +2926,8 @@ const char *simlie_status_name(int status)
         return "SIMLIE_E_OVERFLOW";
     case SIMLIE_E_SINGULAR_V:
         return "SIMLIE_E_SINGULAR_V";
+    case SIMLIE_E_SINGULAR_SYSTEM:
+        return "SIMLIE_E_SINGULAR_SYSTEM";
     default:
         return "unknown";
     }
@@ -3158,4 +3160,157 @@ int simlie_sim3_v_inv_batch(size_t n, const double *w, const double *lam, double
         }
     }
     return simlie_done(SIMLIE_OK, n, bad_index);
+}
+
+/* ---- block-tridiagonal systems (simlie/interpolate.py) ------------------------------ */
+
+/* out = inverse of the k x k block d (k = 1 or 3, by cofactors); 0 if d is singular or
+ * the inverse is not finite. */
+static int simlie_block_inverse(int k, const double *d, double *out)
+{
+    double det;
+    int e;
+    if (k == 1) {
+        out[0] = 1.0 / d[0];
+        return d[0] != 0 && isfinite(out[0]);
+    }
+    det = simlie_cofactors(d, out); /* out = cofactor matrix: d^-1 = out^T / det */
+    if (!(det != 0 && isfinite(det))) {
+        return 0;
+    }
+    for (e = 0; e < 9; ++e) {
+        out[e] /= det;
+    }
+    {
+        double t;
+        t = out[1], out[1] = out[3], out[3] = t;
+        t = out[2], out[2] = out[6], out[6] = t;
+        t = out[5], out[5] = out[7], out[7] = t;
+    }
+    return simlie_all_finite(out, 9);
+}
+
+/* c = a b for k x k blocks. */
+static void simlie_block_mul(int k, const double *a, const double *b, double *c)
+{
+    int i, j;
+    if (k == 1) {
+        c[0] = a[0] * b[0];
+        return;
+    }
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            c[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+        }
+    }
+}
+
+/* y = a x (subtract = 0) or y -= a x (subtract = 1), a k x k block, x and y k-vectors
+ * (not overlapping). */
+static void simlie_block_mv(int k, const double *a, const double *x, double *y, int subtract)
+{
+    int i;
+    if (k == 1) {
+        y[0] = subtract ? y[0] - a[0] * x[0] : a[0] * x[0];
+        return;
+    }
+    for (i = 0; i < 3; ++i) {
+        const double s = a[3 * i] * x[0] + a[3 * i + 1] * x[1] + a[3 * i + 2] * x[2];
+        y[i] = subtract ? y[i] - s : s;
+    }
+}
+
+/* The factorization for k = 1 or 3, called with k a constant (so that the block loops
+ * unroll); the blocks are worked on in local arrays, which the compiler keeps apart from
+ * the caller's. */
+static int simlie_block_factor_k(size_t n, const int k, const double *lower,
+                                 const double *diag, const double *upper, double *factors,
+                                 size_t *bad_index)
+{
+    const size_t kk = (size_t)k * (size_t)k;
+    double *pinv = factors, *mult = factors + kk * n, *up = factors + 2 * kk * n;
+    double pivot[9], inv[9] = {0}, m[9] = {0}, last_up[9] = {0}, prod[9];
+    size_t i, e;
+    for (i = 0; i < n; ++i) {
+        /* P_i = D_i - M_i U_{i-1}, M_i = L_i P_{i-1}^-1 (M_0 = 0). */
+        for (e = 0; e < kk; ++e) {
+            pivot[e] = diag[kk * i + e];
+        }
+        if (i > 0) {
+            simlie_block_mul(k, lower + kk * i, inv, m);
+            simlie_block_mul(k, m, last_up, prod);
+            for (e = 0; e < kk; ++e) {
+                pivot[e] -= prod[e];
+            }
+        }
+        if (!simlie_all_finite(pivot, (int)kk) || !simlie_block_inverse(k, pivot, inv)
+            || !simlie_all_finite(m, (int)kk)) {
+            return simlie_done(SIMLIE_E_SINGULAR_SYSTEM, i, bad_index);
+        }
+        for (e = 0; e < kk; ++e) {
+            last_up[e] = i + 1 < n ? upper[kk * i + e] : 0;
+            pinv[kk * i + e] = inv[e];
+            mult[kk * i + e] = m[e];
+            up[kk * i + e] = last_up[e];
+        }
+    }
+    return simlie_done(SIMLIE_OK, n, bad_index);
+}
+
+int simlie_block_tridiagonal_factor(size_t n, int k, const double *lower, const double *diag,
+                                    const double *upper, double *factors, size_t *bad_index)
+{
+    if (k == 3) {
+        return simlie_block_factor_k(n, 3, lower, diag, upper, factors, bad_index);
+    }
+    if (k == 1) {
+        return simlie_block_factor_k(n, 1, lower, diag, upper, factors, bad_index);
+    }
+    return simlie_done(SIMLIE_E_SINGULAR_SYSTEM, n, bad_index);
+}
+
+static void simlie_block_solve_k(size_t n, const int k, const double *factors, size_t nrhs,
+                                 double *x)
+{
+    const size_t kk = (size_t)k * (size_t)k, ku = (size_t)k;
+    const double *pinv = factors, *mult = factors + kk * n, *up = factors + 2 * kk * n;
+    double y[3], prev[3];
+    size_t j, i, c;
+    for (j = 0; j < nrhs && n > 0; ++j) {
+        double *b = x + j * n * ku;
+        for (c = 0; c < ku; ++c) {
+            prev[c] = b[c];
+        }
+        for (i = 1; i < n; ++i) { /* y_i = b_i - M_i y_{i-1} */
+            for (c = 0; c < ku; ++c) {
+                y[c] = b[ku * i + c];
+            }
+            simlie_block_mv(k, mult + kk * i, prev, y, 1);
+            for (c = 0; c < ku; ++c) {
+                b[ku * i + c] = prev[c] = y[c];
+            }
+        }
+        for (i = n; i-- > 0;) { /* x_i = P_i^-1 (y_i - U_i x_{i+1}) */
+            for (c = 0; c < ku; ++c) {
+                y[c] = b[ku * i + c];
+            }
+            if (i + 1 < n) {
+                simlie_block_mv(k, up + kk * i, prev, y, 1);
+            }
+            simlie_block_mv(k, pinv + kk * i, y, prev, 0);
+            for (c = 0; c < ku; ++c) {
+                b[ku * i + c] = prev[c];
+            }
+        }
+    }
+}
+
+void simlie_block_tridiagonal_solve(size_t n, int k, const double *factors, size_t nrhs,
+                                    double *x)
+{
+    if (k == 3) {
+        simlie_block_solve_k(n, 3, factors, nrhs, x);
+    } else if (k == 1) {
+        simlie_block_solve_k(n, 1, factors, nrhs, x);
+    }
 }

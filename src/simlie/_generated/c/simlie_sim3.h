@@ -56,7 +56,10 @@ enum simlie_status {
     SIMLIE_E_OVERFLOW = 4,
     /* v_inv: V^-1 is not finite (SingularVError): V singular (lam = 0 and |w| a
      * nonzero multiple of 2 pi, never exactly a float) or V^-1 overflowing. */
-    SIMLIE_E_SINGULAR_V = 5
+    SIMLIE_E_SINGULAR_V = 5,
+    /* block_tridiagonal_factor: a pivot block of the elimination is singular or not
+     * finite (simlie.interpolate raises SimlieError). */
+    SIMLIE_E_SINGULAR_SYSTEM = 6
 };
 
 /* The name of a status code, e.g. "SIMLIE_E_OVERFLOW" ("unknown" for others). */
@@ -157,6 +160,21 @@ void simlie_sim3_jacobian_ur_times_soa(size_t n, const double *in, double *out);
  *   in:  11 rows (w0, w1, w2, theta, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, e3, e4, e5)
  *   out: 9 rows (g00, g01, g02, g10, g11, g12, g20, g21, g22) */
 void simlie_sim3_curvature_rotation_jacobian_soa(size_t n, const double *in, double *out);
+
+/* Block-tridiagonal linear systems, the banded solves of the spline fits: n block rows
+ * lower_i x_{i-1} + diag_i x_i + upper_i x_{i+1} = b_i with k x k blocks, k = 1 or 3,
+ * block i of each array at [k*k*i .. k*k*i + k*k - 1], row major (lower_0 and
+ * upper_{n-1} are not read).  factor: block LU without pivoting between blocks (the
+ * block Thomas algorithm; stable for the diagonally dominant systems of the fits), into
+ * `factors` (3*k*k*n doubles: the inverse pivot blocks, the multipliers and a copy of
+ * upper).  Errors: SIMLIE_E_SINGULAR_SYSTEM if a pivot block is singular, its inverse not
+ * finite, or an entry not finite; *bad_index (if not NULL) is then that block row (n
+ * for a k other than 1 and 3).  solve: nrhs right-hand sides, solved in place, set j in
+ * x[j*n*k .. (j+1)*n*k - 1] as n rows of k. */
+int simlie_block_tridiagonal_factor(size_t n, int k, const double *lower, const double *diag,
+                                    const double *upper, double *factors, size_t *bad_index);
+void simlie_block_tridiagonal_solve(size_t n, int k, const double *factors, size_t nrhs,
+                                    double *x);
 
 #ifdef __cplusplus
 }
