@@ -3171,8 +3171,11 @@ static int simlie_block_inverse(int k, const double *d, double *out)
     double det;
     int e;
     if (k == 1) {
+        if (d[0] == 0) {
+            return 0;
+        }
         out[0] = 1.0 / d[0];
-        return d[0] != 0 && isfinite(out[0]);
+        return isfinite(out[0]);
     }
     det = simlie_cofactors(d, out); /* out = cofactor matrix: d^-1 = out^T / det */
     if (!(det != 0 && isfinite(det))) {
