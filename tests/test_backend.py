@@ -146,7 +146,9 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     (several row sets for scalar blocks), the right-hand side left untouched, the
     solution the reduction's to within both methods' backward error (8 eps, see
     test_c_target.py) times the system's condition (at most 3 here: couplings at most 0.3
-    of the diagonal); a singular pivot raises the reduction's error, naming its row."""
+    of the diagonal).  A singular pivot of the block LU hands the system to the
+    reduction (another elimination order), which solves it if it can and otherwise
+    raises its own error."""
     from simlie import interpolate as si
 
     rng = np.random.default_rng(k)
@@ -163,11 +165,19 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     want = si._block_cr_solve(si._block_cr_factor(lower, diag, upper), rhs)
     assert x.shape == want.shape
     assert np.abs(x - want).max() <= 2 * 8 * EPS * 3 * np.abs(want).max()
-    # Row 6's pivot is diag_6 = 2I (no coupling to row 5), row 7's I - I (2I)^-1 2I = 0.
+    # The block LU's first pivot is diag_0 = 0; the matrix is not singular (rows 0 and 1
+    # read [[0, I], [I, diag_1]]), and the reduction eliminates row 1 first.
     eye = np.eye(k)
-    lower[..., 6], diag[..., 6], upper[..., 6] = 0.0, 2 * eye, 2 * eye
-    lower[..., 7], diag[..., 7] = eye, eye
-    with pytest.raises(simlie.SimlieError, match=r"singular in its elimination \(block row 7\)"):
+    diag[..., 0], upper[..., 0], lower[..., 1] = 0.0, eye, eye
+    assert backend.c_block_factor(lower, diag, upper) == 0
+    factors = si._tridiagonal_factor(lower, diag, upper)
+    assert isinstance(factors, list)  # the reduction's levels
+    assert np.array_equal(
+        si._tridiagonal_solve(factors, rhs),
+        si._block_cr_solve(si._block_cr_factor(lower, diag, upper), rhs),
+    )
+    lower[..., 9], diag[..., 9], upper[..., 9] = 0.0, 0.0, 0.0  # a zero row: singular
+    with pytest.raises(simlie.SimlieError, match="singular in its elimination"):
         si._tridiagonal_factor(lower, diag, upper)
 
 

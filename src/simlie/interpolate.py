@@ -497,8 +497,8 @@ def de_boor_points(
             diag[1], lower[1] = -2.0, 1.0
     if n == 1 and bc == "clamped":
         lower[1] = upper[0] = 0.0
-    # Scalar blocks, the 7 components as right-hand sides: the block cyclic reduction of
-    # the "c2" fit (O(n) work in log2(n) vectorized levels).
+    # Scalar blocks, the 7 components as right-hand sides: the banded solver of the "c2"
+    # fit (O(n) work: C's block LU, or NumPy's block cyclic reduction in log2(n) levels).
     factors = _tridiagonal_factor(lower[None, None], diag[None, None], upper[None, None])
     pts = _tridiagonal_solve(factors, rhs).T
     return np.concatenate([data[:1], pts, data[-1:]])
@@ -708,16 +708,13 @@ _Factors = list[_Level] | _backend.CBlockFactors
 def _tridiagonal_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> _Factors:
     """Factor a block-tridiagonal matrix (blocks entry-major (k, k, n), k = 1 or 3, as
     :func:`_block_cr_factor`): by the C kernel's block LU when the C backend is on, else
-    by the block cyclic reduction.  Raises :class:`SimlieError` if the elimination meets
-    a singular (or non-finite) pivot."""
+    by the block cyclic reduction.  Neither pivots between blocks; if the block LU meets
+    a singular (or non-finite) pivot, the reduction, whose elimination order differs, is
+    run instead, and raises :class:`SimlieError` if it meets one too (so the error does
+    not depend on the backend)."""
     factors = _backend.c_block_factor(lower, diag, upper)
-    if factors is None:
+    if factors is None or isinstance(factors, int):
         return _block_cr_factor(lower, diag, upper)
-    if isinstance(factors, int):
-        raise SimlieError(
-            "the spline's block-tridiagonal system is singular in its elimination "
-            f"(block row {factors})"
-        )
     return factors
 
 
