@@ -10,8 +10,9 @@ session 7, gave scipy's first size a cold figure: at m = 10^3 27.6 ms against 16
 warm, which flattered the ratio there).  Fits of m >= 10^5 are timed once each, without
 warm-up, to keep the run within a few minutes.  The "c2" iteration count is printed beside its fit.
 Method "c2/C" is "c2" with the C backend (``simlie.backend.set_backend("c")``: the
-Jacobian and curvature kernels, the block-tridiagonal solves, and SIM(3) log and exp, in C;
-skipped without a compiler).
+fit's Jacobian and curvature kernels, block-tridiagonal solves and SIM(3) logs in C;
+skipped without a compiler).  Evaluation calls the generated NumPy exp kernel directly on
+either backend, so its "c2/C" figures time the same code as "c2"'s.
 The machine's load average is printed first: figures taken under load are not comparable.
 
     python benchmarks/bench_interpolate.py [--sizes 1000 10000 100000] [--samples 1000000]
