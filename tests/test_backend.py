@@ -144,10 +144,10 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     """The fits' block-tridiagonal solves run in C when the backend is on: the blocks
     entry-major (k, k, n) and right-hand sides (r, n) as the NumPy reduction takes them
     (several row sets for scalar blocks), the right-hand side left untouched, the
-    solution the reduction's to within both methods' backward error (8 eps, see
-    test_c_target.py) times the system's condition (at most 3 here: couplings at most 0.3
-    of the diagonal).  A singular pivot of the block LU hands the system to the
-    reduction (another elimination order), which solves it if it can and otherwise
+    solution the reduction's to first order within both methods' backward error (8 eps
+    each, see test_c_target.py) times the system's condition (infinity norm, computed
+    here from the dense matrix).  A singular pivot of the block LU hands the system to
+    the reduction (another elimination order), which solves it if it can and otherwise
     raises its own error."""
     from simlie import interpolate as si
 
@@ -156,6 +156,14 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     lower = rng.uniform(-0.3, 0.3, (k, k, n)) / k
     upper = rng.uniform(-0.3, 0.3, (k, k, n)) / k
     diag = np.eye(k)[:, :, None] * rng.uniform(1, 4, n) + rng.uniform(-0.1, 0.1, (k, k, n)) / k
+    dense = np.zeros((n * k, n * k))
+    for i in range(n):
+        dense[i * k : (i + 1) * k, i * k : (i + 1) * k] = diag[..., i]
+        if i:
+            dense[i * k : (i + 1) * k, (i - 1) * k : i * k] = lower[..., i]
+        if i + 1 < n:
+            dense[i * k : (i + 1) * k, (i + 1) * k : (i + 2) * k] = upper[..., i]
+    cond = np.linalg.norm(dense, np.inf) * np.linalg.norm(np.linalg.inv(dense), np.inf)
     rhs = rng.normal(size=(5 if k == 1 else 3, n))
     kept = rhs.copy()
     factors = si._tridiagonal_factor(lower, diag, upper)
@@ -164,12 +172,12 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     assert np.array_equal(rhs, kept)
     want = si._block_cr_solve(si._block_cr_factor(lower, diag, upper), rhs)
     assert x.shape == want.shape
-    assert np.abs(x - want).max() <= 2 * 8 * EPS * 3 * np.abs(want).max()
+    assert np.abs(x - want).max() <= 2 * 8 * EPS * cond * np.abs(want).max()
     # The block LU's first pivot is diag_0 = 0; the matrix is not singular (rows 0 and 1
     # read [[0, I], [I, diag_1]]), and the reduction eliminates row 1 first.
     eye = np.eye(k)
     diag[..., 0], upper[..., 0], lower[..., 1] = 0.0, eye, eye
-    assert backend.c_block_factor(lower, diag, upper) == 0
+    assert backend.c_block_factor(lower, diag, upper) is None  # refused
     factors = si._tridiagonal_factor(lower, diag, upper)
     assert isinstance(factors, list)  # the reduction's levels
     assert np.array_equal(

@@ -198,26 +198,24 @@ def _block_rows(a: FloatArray) -> FloatArray:
     return np.ascontiguousarray(np.moveaxis(a, -1, 0), dtype=np.float64)
 
 
-def c_block_factor(
-    lower: FloatArray, diag: FloatArray, upper: FloatArray
-) -> CBlockFactors | int | None:
+def c_block_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> CBlockFactors | None:
     """Factor the block-tridiagonal matrix of blocks (k, k, n) (k = 1 or 3, entry-major;
     row i reads ``lower_i x_{i-1} + diag_i x_i + upper_i x_{i+1}``) by the C kernel's
     block LU (``simlie_block_tridiagonal_factor``).
 
-    Returns the factors, the index of the first block row whose pivot is singular or not
-    finite, or None if the C backend is off (the caller then uses NumPy's reduction).
+    Returns the factors, or None if the C backend is off or the elimination met a
+    singular or non-finite pivot (the caller then runs NumPy's cyclic reduction, which
+    raises the precise error), as :func:`c_exp` and :func:`c_log` do.
     """
     if _STATE.name != "c":
         return None
     k, _, n = diag.shape
     rows = [_block_rows(a) for a in (lower, diag, upper)]
     data = np.empty(3 * k * k * n)
-    bad = ctypes.c_size_t(0)
     status = _STATE.lib.simlie_block_tridiagonal_factor(
-        n, k, *(r.ctypes.data for r in rows), data.ctypes.data, ctypes.byref(bad)
+        n, k, *(r.ctypes.data for r in rows), data.ctypes.data, None
     )
-    return CBlockFactors(data, k, n) if status == 0 else int(bad.value)
+    return CBlockFactors(data, k, n) if status == 0 else None
 
 
 def c_block_solve(factors: CBlockFactors, rhs: FloatArray) -> FloatArray:

@@ -713,9 +713,7 @@ def _tridiagonal_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) 
     run instead, and raises :class:`SimlieError` if it meets one too (so the error does
     not depend on the backend)."""
     factors = _backend.c_block_factor(lower, diag, upper)
-    if factors is None or isinstance(factors, int):
-        return _block_cr_factor(lower, diag, upper)
-    return factors
+    return _block_cr_factor(lower, diag, upper) if factors is None else factors
 
 
 def _tridiagonal_solve(factors: _Factors, rhs: FloatArray) -> FloatArray:

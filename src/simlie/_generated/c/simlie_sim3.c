@@ -3168,8 +3168,8 @@ int simlie_sim3_v_inv_batch(size_t n, const double *w, const double *lam, double
  * the inverse is not finite. */
 static int simlie_block_inverse(int k, const double *d, double *out)
 {
-    double det;
-    int e;
+    double cof[9], det;
+    int i, j;
     if (k == 1) {
         if (d[0] == 0) {
             return 0;
@@ -3177,18 +3177,14 @@ static int simlie_block_inverse(int k, const double *d, double *out)
         out[0] = 1.0 / d[0];
         return isfinite(out[0]);
     }
-    det = simlie_cofactors(d, out); /* out = cofactor matrix: d^-1 = out^T / det */
+    det = simlie_cofactors(d, cof); /* d^-1 = cof^T / det */
     if (!(det != 0 && isfinite(det))) {
         return 0;
     }
-    for (e = 0; e < 9; ++e) {
-        out[e] /= det;
-    }
-    {
-        double t;
-        t = out[1], out[1] = out[3], out[3] = t;
-        t = out[2], out[2] = out[6], out[6] = t;
-        t = out[5], out[5] = out[7], out[7] = t;
+    for (i = 0; i < 3; ++i) {
+        for (j = 0; j < 3; ++j) {
+            out[3 * i + j] = cof[3 * j + i] / det;
+        }
     }
     return simlie_all_finite(out, 9);
 }
