@@ -5,8 +5,8 @@ derivations and ``docs/accuracy.py`` run during the build), then checks on the H
 every derivation page shows the LaTeX of each of its checks as math, the errata page
 lists every erratum key, the accuracy page shows its figure, the figures and interpolation
 pages their images (drawn by ``paper_figures/`` through the plot directive), the API page
-every public name, and no output file names a remote host (math is served by the site's
-own MathJax).
+every public name, and no page, style sheet or script loads anything from a remote host
+(math is served by the site's own MathJax).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import json
 import re
 import subprocess
 import sys
+from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,7 @@ import simlie
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-REMOTE = re.compile(rb"cdn|jsdelivr|unpkg|mathjax\.org|googleapis", re.IGNORECASE)
+REMOTE = re.compile(r"cdn|jsdelivr|unpkg|mathjax\.org|googleapis", re.IGNORECASE)
 MATH = 'class="math notranslate nohighlight"'
 
 pytest.importorskip("sphinx")
@@ -137,15 +138,100 @@ def test_api_page_documents_every_public_name(site: Path) -> None:
         assert f'id="simlie.{name}"' in text, name
 
 
-def test_no_output_file_names_a_remote_host(site: Path) -> None:
-    files = [p for p in site.rglob("*") if p.is_file()]
-    assert len(files) > 20
-    offending = [str(p.relative_to(site)) for p in files if REMOTE.search(p.read_bytes())]
+#: What a page may load: a path inside the site, a fragment, or inline data.
+LOCAL = re.compile(r"^(?!//)(?![A-Za-z][A-Za-z0-9+.-]*:)|^data:|^#")
+#: Attributes of HTML elements that make the browser fetch something.
+LOADING = {
+    "script": ("src",),
+    "link": ("href",),
+    "img": ("src", "srcset"),
+    "source": ("src", "srcset"),
+    "iframe": ("src",),
+    "video": ("src", "poster"),
+    "audio": ("src",),
+    "embed": ("src",),
+    "object": ("data",),
+}
+CSS_URL = re.compile(r"""url\(\s*['"]?([^'")]+)|@import\s+['"]([^'"]+)""")
+
+
+class _Loads(HTMLParser):
+    """Every address an HTML page loads: loading attributes, inline CSS url(...)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.urls: list[str] = []
+        self._in_style = False
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        for name, value in attrs:
+            if value is None:
+                continue
+            if name in LOADING.get(tag, ()):
+                parts = value.split(",") if name == "srcset" else [value]
+                self.urls += [p.split()[0] for p in parts if p.strip()]
+            elif name == "style":
+                self.urls += _css_urls(value)
+        self._in_style = tag == "style"
+
+    def handle_endtag(self, tag: str) -> None:
+        self._in_style = False
+
+    def handle_data(self, data: str) -> None:
+        if self._in_style:
+            self.urls += _css_urls(data)
+
+
+def _css_urls(text: str) -> list[str]:
+    return [a or b for a, b in CSS_URL.findall(text)]
+
+
+def _remote(urls: list[str]) -> list[str]:
+    return [u for u in urls if not LOCAL.match(u.strip())]
+
+
+def test_loads_detector_finds_remote_addresses() -> None:
+    page = _Loads()
+    page.feed(
+        '<script src="https://cdn.example/x.js"></script><img srcset="a.png 1x, //h/b.png 2x">'
+        '<link href="_static/ok.css"><a href="https://example.org">a link loads nothing</a>'
+        '<style>p { background: url("http://h/c.png") }</style><div style="x: url(d.png)">'
+    )
+    assert _remote(page.urls) == ["https://cdn.example/x.js", "//h/b.png", "http://h/c.png"]
+    assert _remote(_css_urls("@import 'https://h/f.css'; a { b: url(data:image/png;base64,) }"))
+    assert "jsdelivr" in _remote_js("var s = 'https://cdn.jsdelivr.net/npm/mathjax';")
+
+
+def _remote_js(text: str) -> str:
+    """The remote hosts a script names (scripts build addresses as strings)."""
+    return " ".join(m.group(0) for m in REMOTE.finditer(text))
+
+
+def test_no_page_loads_from_a_remote_host(site: Path) -> None:
+    """Pages, style sheets and scripts load only what the site itself holds.
+
+    What a page loads is read from its markup (the ``src``/``href`` of the elements that
+    fetch, CSS ``url(...)``), not from the bytes of binary files, whose compressed data
+    can spell any word by chance.
+    """
+    pages = list(site.rglob("*.html"))
+    assert len(pages) > 20
+    offending: list[str] = []
+    for page in pages:
+        loads = _Loads()
+        loads.feed(page.read_text(encoding="utf-8"))
+        offending += [f"{page.relative_to(site)}: {u}" for u in _remote(loads.urls)]
+    for sheet in site.rglob("*.css"):
+        urls = _css_urls(sheet.read_text(encoding="utf-8", errors="replace"))
+        offending += [f"{sheet.relative_to(site)}: {u}" for u in _remote(urls)]
+    for script in site.rglob("*.js"):
+        hosts = _remote_js(script.read_text(encoding="utf-8", errors="replace"))
+        offending += [f"{script.relative_to(site)}: {hosts}"] if hosts else []
     assert not offending, offending
     # Math is typeset by the MathJax copied into the site, referenced relatively.
     start = site / "_static" / "mathjax" / "startup.js"
     assert start.is_file()
-    for page in site.rglob("*.html"):
+    for page in pages:
         text = page.read_text(encoding="utf-8")
         if MATH in text:
             assert re.search(r'<script[^>]*src="(\.\./)*_static/mathjax/startup\.js', text), page
