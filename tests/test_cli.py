@@ -11,8 +11,12 @@ from __future__ import annotations
 import io
 import json
 import os
+import signal
+import stat
 import subprocess
 import sys
+import threading
+import time
 import types
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,7 +26,7 @@ import numpy as np
 import pytest
 
 import simlie
-from simlie import cli
+from simlie import _formats, cli
 
 ROOT = Path(__file__).resolve().parent.parent
 FORMATS = ("npy", "json", "csv")
@@ -414,7 +418,7 @@ def test_failure_before_rename_leaves_nothing(
     monkeypatch.setattr(os, "fsync", fail)
     target = tmp_path / "out.json"
     with pytest.raises(OSError, match="Input/output"):
-        cli.write_atomic(target, [b"[1, 2", b", 3]"])
+        _formats.write_atomic(target, [b"[1, 2", b", 3]"])
     assert list(tmp_path.iterdir()) == []
 
 
@@ -424,7 +428,7 @@ def test_interrupt_mid_write_leaves_nothing(tmp_path: Path) -> None:
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        cli.write_atomic(tmp_path / "out.npy", chunks())
+        _formats.write_atomic(tmp_path / "out.npy", chunks())
     assert list(tmp_path.iterdir()) == []
 
 
@@ -432,7 +436,7 @@ def test_atomic_write_replaces_and_keeps_mode(tmp_path: Path) -> None:
     target = tmp_path / "out.json"
     target.write_text("old")
     target.chmod(0o640)
-    cli.write_atomic(target, [b"new"])
+    _formats.write_atomic(target, [b"new"])
     assert target.read_text() == "new" and (target.stat().st_mode & 0o777) == 0o640
     assert list(tmp_path.iterdir()) == [target]
 
@@ -683,3 +687,326 @@ def test_figures(tmp_path: Path, capsys: Any) -> None:
     assert run(["figures", "--dir", str(figs), "plot_ok"], capsys)[0] == 0
     code, _, err = run(["figures", "--dir", str(figs), "plot_nope"], capsys)
     assert code == 2 and "plot_nope" in err
+
+
+# -- the command line never loses data -------------------------------------------------
+#
+# Issue 15's second table, one test per row: outputs that are not regular files (device
+# nodes, FIFOs, /dev/stdout, pipes) are written in place, never replaced; every failure is
+# one line on stderr and a non-zero exit; signals remove the temporary file; large outputs
+# stream. Device nodes are copies made with mknod in tmp_path, never the real /dev entries.
+
+
+def simlie_proc(
+    args: list[str], env: dict[str, str] | None = None, **kwargs: Any
+) -> subprocess.CompletedProcess[bytes]:
+    """``python -m simlie ARGS`` in a subprocess (stdout/stderr captured unless given)."""
+    kwargs.setdefault("stdout", subprocess.PIPE)
+    kwargs.setdefault("stderr", subprocess.PIPE)
+    full_env = {**os.environ, **(env or {})}
+    return subprocess.run(
+        [sys.executable, "-m", "simlie", *args], env=full_env, check=False, timeout=120, **kwargs
+    )
+
+
+def shell(command: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``command`` run by /bin/sh in ``cwd``, with ``$PY`` the test's Python."""
+    return subprocess.run(
+        ["/bin/sh", "-c", command],
+        cwd=cwd,
+        env={**os.environ, "PY": sys.executable},
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+
+
+def no_traceback(err: str) -> None:
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+
+
+def device_copy(path: Path, minor: int) -> Path:
+    """A character device (1, minor) at ``path``: 3 is null, 7 is full (as /dev/null, /dev/full)."""
+    try:
+        os.mknod(path, stat.S_IFCHR | 0o666, os.makedev(1, minor))
+    except (PermissionError, AttributeError) as exc:  # needs root (CAP_MKNOD) on Linux
+        pytest.skip(f"cannot make a device node here ({exc})")
+    return path
+
+
+def is_device(path: Path, minor: int) -> bool:
+    st = os.lstat(path)
+    return stat.S_ISCHR(st.st_mode) and st.st_rdev == os.makedev(1, minor)
+
+
+def leftovers(directory: Path) -> list[str]:
+    return sorted(p.name for p in directory.iterdir() if p.name.endswith(".tmp"))
+
+
+@pytest.mark.parametrize("via_symlink", [False, True])
+def test_fifo_output_is_written_in_place(via_symlink: bool, tmp_path: Path, capsys: Any) -> None:
+    src = save(tmp_path / "in.json", sim_n(3))
+    fifo = tmp_path / "node"
+    os.mkfifo(fifo)
+    target = fifo
+    if via_symlink:
+        target = tmp_path / "link"
+        target.symlink_to(fifo)
+    # The reader holds a dummy writer open so that it blocks until the CLI's data arrives,
+    # and sees end-of-file only once the test closes it (even if the CLI never writes).
+    reader = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)
+    dummy = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+    os.set_blocking(reader, True)
+    received: list[bytes] = []
+
+    def read_all() -> None:
+        while chunk := os.read(reader, 65536):
+            received.append(chunk)
+
+    thread = threading.Thread(target=read_all, daemon=True)
+    thread.start()
+    try:
+        code, out, err = run(["exp", str(src), "-o", str(target), "--format", "json"], capsys)
+    finally:
+        os.close(dummy)
+        thread.join(timeout=30)
+        os.close(reader)
+    assert (code, out, err) == (0, "", "")
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    np.testing.assert_array_equal(np.array(json.loads(b"".join(received))), simlie.exp(sim_n(3)))
+    assert leftovers(tmp_path) == []
+
+
+@pytest.mark.parametrize("via_symlink", [False, True])
+def test_device_output_is_written_in_place(via_symlink: bool, tmp_path: Path, capsys: Any) -> None:
+    src = save(tmp_path / "in.json", sim_n(3))
+    null = device_copy(tmp_path / "null", 3)
+    target = null
+    if via_symlink:
+        target = tmp_path / "link"
+        target.symlink_to(null)
+    assert run(["exp", str(src), "-o", str(target), "--format", "json"], capsys) == (0, "", "")
+    assert is_device(null, 3)
+    assert leftovers(tmp_path) == []
+
+
+def test_full_device_output_is_one_line(tmp_path: Path, capsys: Any) -> None:
+    src = save(tmp_path / "in.json", sim_n(3))
+    full = device_copy(tmp_path / "full", 7)
+    code, out, err = run(["exp", str(src), "-o", str(full), "--format", "json"], capsys)
+    assert code == 1 and out == ""
+    one_error_line(err, "simlie exp: error:", str(full), "No space left on device")
+    assert is_device(full, 7)
+    assert leftovers(tmp_path) == []
+
+
+def test_stdout_on_a_full_device_is_one_line(tmp_path: Path) -> None:
+    src = save(tmp_path / "in.json", sim_n(3))
+    full = device_copy(tmp_path / "full", 7)
+    with full.open("wb") as stdout:
+        proc = simlie_proc(["exp", str(src)], stdout=stdout)
+    err = proc.stderr.decode()
+    assert proc.returncode == 1, err
+    no_traceback(err)
+    one_error_line(err, "simlie exp: error:", "stdout", "No space left on device")
+
+
+def test_closed_stdout_is_one_line(tmp_path: Path) -> None:
+    save(tmp_path / "in.json", sim_n(3))
+    proc = shell('"$PY" -m simlie exp in.json >&-', tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    no_traceback(proc.stderr)
+    one_error_line(proc.stderr, "simlie exp: error:", "stdout is closed", "-o")
+
+
+@pytest.mark.parametrize("output", [None, "-", "/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"])
+def test_stdout_redirection_appends(output: str | None, tmp_path: Path) -> None:
+    x = sim_n(3)
+    save(tmp_path / "in.json", x)
+    (tmp_path / "f.json").write_text("previous\n")
+    dash_o = f"-o {output}" if output else ""
+    proc = shell(f'"$PY" -m simlie exp in.json {dash_o} --format json >> f.json', tmp_path)
+    assert proc.returncode == 0 and proc.stderr == ""
+    text = (tmp_path / "f.json").read_text()
+    assert text.startswith("previous\n")
+    np.testing.assert_array_equal(np.array(json.loads(text[len("previous\n") :])), simlie.exp(x))
+    proc = shell(f'"$PY" -m simlie exp in.json {dash_o} --format json >> f.json', tmp_path)
+    assert (tmp_path / "f.json").read_text() == text + text[len("previous\n") :]
+    assert leftovers(tmp_path) == []
+
+
+def test_dev_stdout_into_a_pipe(tmp_path: Path) -> None:
+    x = sim_n(3)
+    src = save(tmp_path / "in.json", x)
+    proc = simlie_proc(["exp", str(src), "-o", "/dev/stdout", "--format", "json"])
+    assert proc.returncode == 0 and proc.stderr == b""
+    np.testing.assert_array_equal(np.array(json.loads(proc.stdout)), simlie.exp(x))
+
+
+@pytest.mark.parametrize("where", ["under a file", "a directory"])
+def test_unwritable_output_is_one_line(where: str, tmp_path: Path, capsys: Any) -> None:
+    src = save(tmp_path / "in.json", sim_n(3))
+    (tmp_path / "afile").write_text("keep")
+    (tmp_path / "adir").mkdir()
+    target = tmp_path / ("afile/x.json" if where == "under a file" else "adir")
+    code, out, err = run(["exp", str(src), "-o", str(target), "--format", "json"], capsys)
+    assert code == 1 and out == ""
+    one_error_line(err, "simlie exp: error:", str(target), "cannot write")
+    assert (tmp_path / "afile").read_text() == "keep" and (tmp_path / "adir").is_dir()
+    assert leftovers(tmp_path) == leftovers(tmp_path / "adir") == []
+
+
+def test_out_of_memory_is_one_line(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: Any
+) -> None:
+    def exhausted(*args: Any, **kwargs: Any) -> Any:
+        raise MemoryError("Unable to allocate 12.8 GiB for an array")
+
+    src = save(tmp_path / "in.json", sim_n(3))
+    monkeypatch.setattr(simlie, "exp", exhausted)
+    code, out, err = run(["exp", str(src), "-o", str(tmp_path / "out.json")], capsys)
+    assert code == 1 and out == ""
+    one_error_line(err, "simlie exp: error:", "out of memory", "12.8 GiB", "smaller")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.json"]
+
+
+# The child limits its own address space to what it uses after start-up plus HEADROOM, so
+# the check does not depend on the machine's baseline.
+LIMITED = """
+import re, resource, sys
+from simlie import _formats, cli
+status = open("/proc/self/status").read()
+used = int(re.search(r"VmSize:\\s+(\\d+) kB", status).group(1)) * 1024
+resource.setrlimit(resource.RLIMIT_AS, (used + {headroom}, used + {headroom}))
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux /proc")
+def test_interpolate_streams_in_bounded_memory(tmp_path: Path) -> None:
+    headroom = 96 * 2**20
+    samples = 10**6
+    assert samples * 16 * 8 > headroom  # the frames alone would not fit: only streaming works
+    src = save(tmp_path / "keys.npy", keyframes(4))
+    code = LIMITED.format(headroom=headroom)
+    args = ["interpolate", str(src), "--samples", str(samples), "--format", "npy", "-o", "-"]
+    proc = subprocess.run(
+        [sys.executable, "-c", code, *args],
+        capture_output=True,
+        check=False,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr.decode()[-2000:]
+    frames = np.load(io.BytesIO(proc.stdout))
+    assert frames.shape == (samples, 4, 4)
+    spline = simlie.SimSpline(keyframes(4))
+    t = np.linspace(0, 3, samples)
+    picks = np.array([0, 1, 4095, 4096, 123457, samples - 2, samples - 1])
+    np.testing.assert_array_equal(frames[picks], spline(t[picks]))
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_signal_mid_write_removes_the_temporary_file(signum: int, tmp_path: Path) -> None:
+    src = save(tmp_path / "keys.npy", keyframes(4))
+    target = tmp_path / "out.npy"
+    target.write_bytes(b"old")
+    args = [sys.executable, "-m", "simlie", "interpolate", str(src), "--samples", "3000000"]
+    proc = subprocess.Popen([*args, "-o", str(target)], stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            temps = list(tmp_path.glob(".out.npy.*.tmp"))
+            if temps and temps[0].stat().st_size > 2**20:
+                break
+            time.sleep(0.005)
+        assert proc.poll() is None, "the write finished before the signal could be sent"
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 128 + signum, err
+    no_traceback(err.decode())
+    one_error_line(err.decode(), "simlie interpolate:", "no output written")
+    assert leftovers(tmp_path) == []
+    assert target.read_bytes() == b"old"
+
+
+BLOCK_IMPORTS = """
+import os, sys
+
+BLOCKED = set(os.environ["SIMLIE_TEST_BLOCK"].split(","))
+
+
+class Block:
+    # Stands for a missing distribution: its import fails as if it were not installed.
+    def find_spec(self, name, path=None, target=None):
+        if name.partition(".")[0] in BLOCKED:
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return None
+
+
+sys.meta_path.insert(0, Block())
+"""
+
+
+def without(modules: str, tmp_path: Path) -> dict[str, str]:
+    """Environment in which ``modules`` (comma-separated) cannot be imported, children too."""
+    shim = tmp_path / "shim"
+    shim.mkdir(exist_ok=True)
+    (shim / "sitecustomize.py").write_text(BLOCK_IMPORTS)
+    path = os.pathsep.join([str(shim), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return {"PYTHONPATH": path, "SIMLIE_TEST_BLOCK": modules}
+
+
+def test_the_import_blocker_works(tmp_path: Path) -> None:
+    env = {**os.environ, **without("scipy", tmp_path)}
+    code = "import scipy"
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, check=False)
+    assert proc.returncode == 1 and b"No module named 'scipy'" in proc.stderr
+
+
+def test_log_without_scipy_names_the_simn_extra(tmp_path: Path) -> None:
+    src = save(tmp_path / "x.json", simlie.exp(sim_n(4)))
+    out = tmp_path / "out.json"
+    proc = simlie_proc(["log", str(src), "-o", str(out)], env=without("scipy", tmp_path))
+    err = proc.stderr.decode()
+    assert proc.returncode != 0 and proc.stdout == b""
+    no_traceback(err)
+    one_error_line(err, "simlie log: error:", "scipy", "pip install 'simlie[simn]'")
+    assert not out.exists()
+
+
+def test_figures_without_matplotlib_names_the_docs_extra(tmp_path: Path) -> None:
+    figs = tmp_path / "paper_figures"
+    figs.mkdir()
+    for name in ("plot_a.py", "plot_b.py"):
+        (figs / name).write_text("import matplotlib\n")
+    proc = simlie_proc(["figures", "--dir", str(figs)], env=without("matplotlib", tmp_path))
+    err = proc.stderr.decode()
+    assert proc.returncode != 0
+    no_traceback(err)
+    one_error_line(err, "simlie figures: error:", "matplotlib", "pip install 'simlie[docs]'")
+
+
+@pytest.mark.parametrize(
+    ("command", "content", "hint"),
+    [
+        ("exp", json.dumps(np.zeros((2, 7)).tolist()), "pass --vectors"),
+        ("exp", json.dumps([0.0] * 7), "pass --vectors"),
+        ("exp", "1,2,3,4,5,6,7\n", "pass --vectors"),
+        ("interpolate", json.dumps(np.zeros((3, 7)).tolist()), "pass --vectors"),
+        ("log", json.dumps(np.zeros((2, 7)).tolist()), "simlie exp --vectors"),
+    ],
+)
+def test_a_bare_7_vector_suggests_vectors(
+    command: str, content: str, hint: str, tmp_path: Path, capsys: Any
+) -> None:
+    src = tmp_path / ("xi.csv" if content.endswith("\n") else "xi.json")
+    src.write_text(content)
+    extra = ["--samples", "3"] if command == "interpolate" else []
+    code, out, err = run([command, str(src), *extra], capsys)
+    assert code == 2 and out == ""
+    one_error_line(err, f"simlie {command}: error:", src.name, "7", hint)

@@ -1,4 +1,4 @@
-"""The ``simlie`` command line.
+"""The ``simlie`` command line: argument parsing and dispatch.
 
 ::
 
@@ -11,30 +11,30 @@
 
 Files are ``.npy``, JSON (nested lists) or CSV (one matrix per row, flattened row-major,
 or one 7-vector ``(u, w, lam)`` per row); the format is taken from the extension, or from
-``--format`` for stdin/stdout (``-`` or omitted; default JSON).  Outputs are written to a
-temporary file in the target directory and renamed, so a failure never leaves a partial
-file.
+``--format`` for stdin/stdout (``-`` or omitted; default JSON).  An output that is a
+regular file (or does not exist yet) is written to a temporary file beside it and renamed,
+so a failure or a signal never leaves a partial file; anything else (a device, a FIFO,
+``/dev/stdout``, a pipe) is written in place, appending where it was opened to append.
+Large outputs are streamed (:mod:`simlie._formats`).
 
 Exit status: 0 success; 1 a check failed (``verify``, ``generate --check``, a figure
-script) or an output could not be written; 2 usage errors and bad input (one line on
-stderr naming the file, the row or element, and the problem).
+script), an output could not be written or memory ran out; 2 usage errors, bad input and
+missing optional dependencies (one line on stderr naming the file, the row or element, and
+the problem, or the ``pip install`` that fixes it); 128 + N on signal N (SIGINT, SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import importlib
-import io
-import json
+import importlib.util
 import os
 import subprocess
 import sys
-import tempfile
 import time
 import warnings
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -44,281 +44,35 @@ import numpy as np
 
 from simlie._errors import SimlieError
 from simlie._errors_interp import SplineConvergenceError
+from simlie._formats import (
+    STDIO,
+    CLIError,
+    Kind,
+    Loaded,
+    Terminated,
+    emit,
+    encode,
+    encode_motion,
+    format_of,
+    read_array,
+    signals_raise,
+    trailing,
+)
 from simlie._validate import FloatArray
 from simlie.sim3 import DEFAULT_TOL
 
-__all__ = ["main"]
+__all__ = ["CLIError", "main"]
 
 PROG = "simlie"
 FORMATS = ("npy", "json", "csv")
-EXTENSIONS = {".npy": "npy", ".json": "json", ".csv": "csv"}
-STDIO = "-"
-#: Samples evaluated per step of ``interpolate`` (one progress update each).
+#: Samples evaluated per step of ``interpolate`` (one progress update, one write each).
 CHUNK = 4096
-
-Kind = Literal["matrices", "vectors", "times"]
-Locate = Callable[[tuple[int, ...]], str]
-
-
-class CLIError(Exception):
-    """A one-line error for stderr, with the exit status to return."""
-
-    def __init__(self, message: str, code: int = 2) -> None:
-        super().__init__(" ".join(message.split()))
-        self.code = code
+#: The optional extra that installs each optional dependency.
+EXTRAS = {"scipy": "simn", "matplotlib": "docs", "sympy": "derive", "mpmath": "derive"}
 
 
 # --------------------------------------------------------------------------------------
-# Reading
-
-
-@dataclass
-class Loaded:
-    """A validated float array read from a file, and how to name its elements."""
-
-    array: FloatArray
-    name: str
-    locate: Locate  # batch index -> "row 3" / "element [2]" ('' for no batch)
-
-    def where(self, index: tuple[int, ...]) -> str:
-        place = self.locate(index)
-        return f"{self.name}: {place}" if place else self.name
-
-
-def _display(path: str) -> str:
-    return "<stdin>" if path == STDIO else path
-
-
-def _format_of(
-    path: str, given: str | None, role: str, explicit: str | None = None, default: str = "json"
-) -> str:
-    """The format of ``path``.
-
-    A known extension decides (``explicit``, i.e. ``--output-format``, must agree with it);
-    otherwise ``explicit``, then ``given`` (``--format``), then for stdin/stdout ``default``.
-    """
-    if path == STDIO:
-        return explicit or given or default
-    ext = Path(path).suffix.lower()
-    fmt = EXTENSIONS.get(ext)
-    if fmt is None:
-        if explicit or given:
-            return explicit or given or default
-        shown = f"'{ext}'" if ext else "no extension"
-        raise CLIError(
-            f"{path}: unknown {role} format ({shown}; expected .npy, .json or .csv, "
-            "or pass --format)"
-        )
-    if explicit is not None and explicit != fmt:
-        raise CLIError(f"{path}: the extension says {fmt} but --output-format says {explicit}")
-    return fmt
-
-
-def _read_bytes(path: str) -> bytes:
-    if path == STDIO:
-        stream = sys.stdin.buffer if hasattr(sys.stdin, "buffer") else None
-        if stream is None:
-            return sys.stdin.read().encode()
-        return stream.read()
-    try:
-        return Path(path).read_bytes()
-    except OSError as exc:
-        raise CLIError(f"{path}: cannot read: {exc.strerror or exc}") from None
-
-
-def _decode(raw: bytes, name: str) -> str:
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise CLIError(f"{name}: not UTF-8 text (byte {exc.start}); is it a .npy file?") from None
-
-
-def _parse_npy(raw: bytes, name: str) -> tuple[Any, Locate]:
-    if not raw.startswith(b"\x93NUMPY"):
-        raise CLIError(f"{name}: not a .npy file (no NUMPY header)")
-    try:
-        arr = np.load(io.BytesIO(raw), allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
-        raise CLIError(f"{name}: not a valid .npy file ({exc})") from None
-    if not isinstance(arr, np.ndarray):
-        raise CLIError(f"{name}: not a .npy array")
-    if arr.dtype.names is not None or arr.dtype == np.bool_ or arr.dtype.kind not in "iuf":
-        raise CLIError(f"{name}: must hold real numbers, got dtype {arr.dtype}")
-
-    def locate(index: tuple[int, ...]) -> str:
-        return f"element {index}" if index else ""
-
-    return arr, locate
-
-
-def _json_path(path: Sequence[int]) -> str:
-    return "element " + "".join(f"[{i}]" for i in path)
-
-
-def _json_shape(node: Any, path: tuple[int, ...], name: str) -> tuple[int, ...]:
-    """Shape of a regular nested list of numbers (errors name the element)."""
-    if isinstance(node, list):
-        if not node:
-            where = f"{_json_path(path)}: " if path else ""
-            raise CLIError(f"{name}: {where}empty list")
-        first = _json_shape(node[0], (*path, 0), name)
-        for i, child in enumerate(node[1:], start=1):
-            shape = _json_shape(child, (*path, i), name)
-            if shape != first:
-                raise CLIError(
-                    f"{name}: {_json_path((*path, i))}: shape {shape} differs from "
-                    f"{_json_path((*path, 0))}'s {first} (ragged nesting)"
-                )
-        return (len(node), *first)
-    if isinstance(node, bool) or not isinstance(node, int | float):
-        shown = json.dumps(node)
-        shown = shown if len(shown) <= 30 else shown[:27] + "..."
-        where = f"{_json_path(path)}: " if path else ""
-        raise CLIError(f"{name}: {where}not a number: {shown}")
-    if isinstance(node, int):
-        try:
-            float(node)
-        except OverflowError:
-            raise CLIError(f"{name}: {_json_path(path)}: integer overflows float64") from None
-    return ()
-
-
-def _parse_json(raw: bytes, name: str) -> tuple[Any, Locate]:
-    text = _decode(raw, name)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CLIError(
-            f"{name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
-        ) from None
-    except RecursionError:
-        raise CLIError(f"{name}: JSON nested too deeply") from None
-    _json_shape(data, (), name)
-    arr = np.array(data, dtype=np.float64)
-
-    def locate(index: tuple[int, ...]) -> str:
-        return _json_path(index) if index else ""
-
-    return arr, locate
-
-
-def _parse_csv(raw: bytes, name: str) -> tuple[Any, list[int]]:
-    """A 2-D table of floats and the 1-based file line of each row.
-
-    Blank lines and lines starting with ``#`` are skipped.
-    """
-    text = _decode(raw, name)
-    rows: list[list[float]] = []
-    lines: list[int] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        try:
-            (cells,) = csv.reader([line])
-        except csv.Error as exc:
-            raise CLIError(f"{name}: {_row_label(len(rows), lineno)}: bad CSV ({exc})") from None
-        row: list[float] = []
-        label = _row_label(len(rows), lineno)
-        for col, cell in enumerate(cells, start=1):
-            try:
-                row.append(float(cell))
-            except ValueError:
-                shown = cell.strip()
-                shown = shown if len(shown) <= 30 else shown[:27] + "..."
-                raise CLIError(f"{name}: {label}: column {col}: not a number: {shown!r}") from None
-        if rows and len(row) != len(rows[0]):
-            raise CLIError(
-                f"{name}: {label}: {len(row)} values, but {_row_label(0, lines[0])} has "
-                f"{len(rows[0])}"
-            )
-        rows.append(row)
-        lines.append(lineno)
-    if not rows:
-        raise CLIError(f"{name}: no data rows")
-    return np.array(rows, dtype=np.float64), lines
-
-
-def _row_label(row: int, line: int) -> str:
-    """'row 3' (1-based), with the file line when comments make them differ."""
-    return f"row {row + 1}" if row + 1 == line else f"row {row + 1} (line {line})"
-
-
-def _describe_matrices(kind: Kind) -> str:
-    return {
-        "matrices": "matrices of shape (..., n+1, n+1), n >= 1",
-        "vectors": "sim(3) 7-vectors (u0, u1, u2, w0, w1, w2, lam) of shape (..., 7)",
-        "times": "numbers",
-    }[kind]
-
-
-def read_array(path: str, fmt: str | None, kind: Kind) -> Loaded:
-    """Read matrices, 7-vectors or times from ``path`` (``-``: stdin), validated.
-
-    Raises :class:`CLIError` naming the file, the row/element and the problem for an
-    unknown format, malformed content, a wrong shape or a non-finite value.
-    """
-    name = _display(path)
-    form = _format_of(path, fmt, "input")
-    raw = _read_bytes(path)
-    if form == "csv":
-        table, lines = _parse_csv(raw, name)
-        ncol = table.shape[1]
-        if kind == "matrices":
-            k = round(ncol**0.5)
-            if k < 2 or k * k != ncol:
-                raise CLIError(
-                    f"{name}: {_row_label(0, lines[0])}: {ncol} values per row; a matrix "
-                    "row holds (n+1)^2 = 4, 9, 16, ... values (flattened row-major)"
-                )
-            arr = table.reshape(-1, k, k)
-        elif kind == "vectors":
-            if ncol != 7:
-                raise CLIError(
-                    f"{name}: {_row_label(0, lines[0])}: {ncol} values per row; a sim(3) "
-                    "vector row holds 7 (u0, u1, u2, w0, w1, w2, lam)"
-                )
-            arr = table
-        else:
-            arr = table.reshape(-1)
-
-        def csv_locate(index: tuple[int, ...]) -> str:
-            row = index[0] // ncol if kind == "times" else index[0]
-            return _row_label(row, lines[row])
-
-        loaded = Loaded(arr, name, csv_locate)
-    else:
-        data, locate = (_parse_npy if form == "npy" else _parse_json)(raw, name)
-        loaded = Loaded(np.asarray(data, dtype=np.float64), name, locate)
-    _check_shape(loaded, kind)
-    _check_finite(loaded, kind)
-    return loaded
-
-
-def _check_shape(loaded: Loaded, kind: Kind) -> None:
-    shape = loaded.array.shape
-    if kind == "matrices":
-        ok = len(shape) >= 2 and shape[-1] == shape[-2] and shape[-1] >= 2
-    elif kind == "vectors":
-        ok = len(shape) >= 1 and shape[-1] == 7
-    else:
-        ok = True
-    if not ok:
-        raise CLIError(f"{loaded.name}: expected {_describe_matrices(kind)}, got shape {shape}")
-
-
-def _trailing(kind: Kind) -> int:
-    return {"matrices": 2, "vectors": 1, "times": 0}[kind]
-
-
-def _check_finite(loaded: Loaded, kind: Kind) -> None:
-    arr = loaded.array
-    bad = np.asarray(~np.isfinite(arr))
-    trailing = _trailing(kind)
-    if trailing:
-        bad = np.asarray(bad.reshape(*arr.shape[: arr.ndim - trailing], -1).any(axis=-1))
-    if bad.any():
-        index = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise CLIError(f"{loaded.where(index)}: holds NaN or infinity")
+# Library calls on loaded input
 
 
 def apply_located(
@@ -334,11 +88,11 @@ def apply_located(
         return func(arr)
     except SimlieError as exc:
         first_error: SimlieError = exc
-    trailing = _trailing(kind)
-    batch = arr.shape[: arr.ndim - trailing]
+    axes = trailing(kind)
+    batch = arr.shape[: arr.ndim - axes]
     if not batch:
         raise CLIError(f"{loaded.name}: {first_error}", _code(first_error)) from None
-    flat = arr.reshape(-1, *arr.shape[arr.ndim - trailing :])
+    flat = arr.reshape(-1, *arr.shape[arr.ndim - axes :])
     lo, hi = 0, flat.shape[0]
     while hi - lo > 1:  # a failure lies in [lo, hi)
         mid = (lo + hi) // 2
@@ -359,93 +113,10 @@ def _code(exc: SimlieError) -> int:
     return 1 if isinstance(exc, SplineConvergenceError) else 2
 
 
-# --------------------------------------------------------------------------------------
-# Writing
-
-
-def _floats(values: Any) -> str:
-    return ",".join(repr(float(v)) for v in values)
-
-
-def encode(arr: FloatArray, fmt: str, per_row: int) -> Iterator[bytes]:
-    """The bytes of ``arr`` in ``fmt``, in chunks (CSV: ``per_row`` values per row)."""
-    if fmt == "npy":
-        buf = io.BytesIO()
-        np.save(buf, arr, allow_pickle=False)
-        yield buf.getvalue()
-    elif fmt == "json":
-        if arr.ndim == 0 or arr.shape[0] == 0:
-            yield (json.dumps(arr.tolist()) + "\n").encode()
-            return
-        for i, item in enumerate(arr):
-            head = "[" if i == 0 else ",\n "
-            yield (head + json.dumps(np.asarray(item).tolist())).encode()
-        yield b"]\n"
-    else:
-        for row in arr.reshape(-1, per_row):
-            yield (_floats(row) + "\n").encode()
-
-
-def _mode_for(path: Path) -> int:
-    try:
-        return path.stat().st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
-
-
-def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
-    """Write ``chunks`` to a temporary file beside ``path``, then rename it onto ``path``.
-
-    On any failure the temporary file is removed and ``path`` is left as it was.
-    """
-    directory = path.parent
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            for chunk in chunks:
-                handle.write(chunk)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(tmp, _mode_for(path))
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 def _output_format(args: argparse.Namespace, source: str) -> str:
     """-o's extension, else --output-format/--format, else the input's format (stdout)."""
-    default = _format_of(source, args.format, "input")
-    return _format_of(args.output or STDIO, args.format, "output", args.output_format, default)
-
-
-def emit(chunks: Iterable[bytes], path: str | None, fmt: str) -> None:
-    """Write to ``path`` atomically, or to stdout for ``None`` / ``-``."""
-    if path is None or path == STDIO:
-        stream = getattr(sys.stdout, "buffer", None)
-        if fmt == "npy":
-            if stream is None:
-                raise CLIError("stdout does not accept binary data: use -o FILE.npy", 1)
-            if sys.stdout.isatty():
-                raise CLIError("refusing to write binary .npy to a terminal: use -o FILE.npy")
-        data = b"".join(chunks)
-        sys.stdout.flush()
-        if stream is None:
-            sys.stdout.write(data.decode())
-        else:
-            stream.write(data)
-            stream.flush()
-        return
-    target = Path(path)
-    if target.is_symlink():  # replace the file it points to, not the link
-        target = target.resolve()
-    try:
-        write_atomic(target, chunks)
-    except OSError as exc:
-        raise CLIError(f"{path}: cannot write: {exc.strerror or exc}", 1) from None
+    default = format_of(source, args.format, "input")
+    return format_of(args.output or STDIO, args.format, "output", args.output_format, default)
 
 
 # --------------------------------------------------------------------------------------
@@ -503,21 +174,32 @@ def _tol(tol: float | None) -> float:
     return tol
 
 
+def _read_hint(command: str) -> str:
+    """What to say when ``command`` expected matrices and found 7-vectors."""
+    if command == "log":
+        return (
+            "a 7-vector is already a sim(3) element (a log); 'simlie exp --vectors' maps "
+            "7-vectors to SIM(3) matrices"
+        )
+    return "for sim(3) 7-vectors (u0, u1, u2, w0, w1, w2, lam) pass --vectors"
+
+
 def _run_map(args: argparse.Namespace, which: Literal["exp", "log"]) -> int:
     import simlie
 
     out_fmt = _output_format(args, args.input)
     tol = _tol(args.tol)
+    hint = _read_hint(which)
     if which == "exp":
         kind: Kind = "vectors" if args.vectors else "matrices"
-        loaded = read_array(args.input, args.format, kind)
+        loaded = read_array(args.input, args.format, kind, hint)
         if args.vectors:
             result = apply_located(lambda v: simlie.exp(simlie.hat(v), tol=tol), loaded, kind)
         else:
             result = apply_located(lambda x: simlie.exp(x, tol=tol), loaded, kind)
     else:
         kind = "matrices"
-        loaded = read_array(args.input, args.format, kind)
+        loaded = read_array(args.input, args.format, kind, hint)
         if args.vectors and loaded.array.shape[-1] != 4:
             k = loaded.array.shape[-1]
             raise CLIError(f"{loaded.name}: --vectors needs 4x4 matrices (SIM(3)), got {k}x{k}")
@@ -527,8 +209,8 @@ def _run_map(args: argparse.Namespace, which: Literal["exp", "log"]) -> int:
             )
         else:
             result = apply_located(lambda a: simlie.log(a, tol=tol), loaded, kind)
-    per_row = result.shape[-1] if (which == "log" and args.vectors) else result.shape[-1] ** 2
-    emit(encode(result, out_fmt, per_row), args.output, out_fmt)
+    cell_ndim = 1 if (which == "log" and args.vectors) else 2
+    emit(encode(result, out_fmt, cell_ndim), args.output, out_fmt)
     return 0
 
 
@@ -540,45 +222,52 @@ def _cmd_log(args: argparse.Namespace) -> int:
     return _run_map(args, "log")
 
 
-def _encode_motion(
-    times: FloatArray, frames: FloatArray, velocities: FloatArray | None, fmt: str
-) -> Iterator[bytes]:
-    """Sampled motion: frames alone as matrices, or (t, frame, velocity) records."""
-    if velocities is None:
-        yield from encode(frames, fmt, 16)
-        return
-    t = times.reshape(-1)
-    f = frames.reshape(-1, 4, 4)
-    v = velocities.reshape(-1, 7)
-    if fmt == "npy":
-        rec = np.zeros(
-            t.shape[0], dtype=[("t", "f8"), ("frame", "f8", (4, 4)), ("velocity", "f8", (7,))]
-        )
-        rec["t"], rec["frame"], rec["velocity"] = t, f, v
-        buf = io.BytesIO()
-        np.save(buf, rec, allow_pickle=False)
-        yield buf.getvalue()
-    elif fmt == "json":
-        yield b'{"times": ' + json.dumps(t.tolist()).encode()
-        yield b',\n "frames": ' + json.dumps(f.tolist()).encode()
-        yield b',\n "velocities": ' + json.dumps(v.tolist()).encode() + b"}\n"
+def linspace_part(lo: float, hi: float, num: int, start: int, stop: int) -> FloatArray:
+    """``np.linspace(lo, hi, num)[start:stop]``, bit for bit, without the other samples.
+
+    The same operations as NumPy's ``linspace`` (index times step plus ``lo``; the last
+    sample set to ``hi``), so that streaming changes no output.
+    """
+    y = np.arange(start, stop, dtype=np.float64)
+    delta = hi - lo
+    div = num - 1
+    if div > 0:
+        step = delta / div
+        if step == 0:  # subnormal step: NumPy divides first (gh-5437)
+            y /= div
+            y *= delta
+        else:
+            y *= step
     else:
-        cols = ["t"] + [f"a{i}{j}" for i in range(4) for j in range(4)]
-        cols += ["v_u0", "v_u1", "v_u2", "v_w0", "v_w1", "v_w2", "v_lam"]
-        yield ("# " + ",".join(cols) + "\n").encode()
-        for k in range(t.shape[0]):
-            yield (_floats([t[k], *f[k].reshape(-1), *v[k]]) + "\n").encode()
+        y = y * delta
+    y += lo
+    if num > 1 and stop == num and stop > start:
+        y[-1] = hi
+    return y
 
 
-def _cmd_interpolate(args: argparse.Namespace) -> int:
+@dataclass(frozen=True)
+class Samples:
+    """The sample times of ``interpolate``, produced a slice at a time."""
+
+    shape: tuple[int, ...]
+    part: Callable[[int, int], FloatArray]  # the flat times [start, stop)
+
+    @property
+    def count(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    def chunks(self) -> Iterator[FloatArray]:
+        for start in range(0, self.count, CHUNK):
+            yield self.part(start, min(start + CHUNK, self.count))
+
+
+def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
+    """The keyframes (read and checked) and the SimSpline through them."""
     import simlie
 
-    out_fmt = _output_format(args, args.keyframes)
-    tol = _tol(args.tol)
-    if args.samples is not None and args.samples < 1:
-        raise CLIError(f"--samples must be >= 1, got {args.samples}")
     kind: Kind = "vectors" if args.vectors else "matrices"
-    loaded = read_array(args.keyframes, args.format, kind)
+    loaded = read_array(args.keyframes, args.format, kind, _read_hint("interpolate"))
     if args.vectors:
         loaded.array = apply_located(lambda v: simlie.exp(simlie.hat(v)), loaded, kind)
     keys = loaded.array
@@ -610,43 +299,63 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
             raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
     for w in caught:
         print(f"{PROG} interpolate: warning: {w.message}", file=sys.stderr)
-    lo, hi = float(spline.times[0]), float(spline.times[-1])
-    if args.times is not None:
-        times_file = read_array(args.times, None, "times")
-        t = times_file.array
-        if not args.extrapolate:
-            bad = (t < lo) | (t > hi)
-            if bad.any():
-                index = tuple(int(i) for i in np.argwhere(bad)[0])
-                raise CLIError(
-                    f"{times_file.where(index)}: time {float(t[index]):g} is outside the knot "
-                    f"range [{lo:g}, {hi:g}] (pass --extrapolate)"
-                )
-    else:
-        t = np.linspace(lo, hi, args.samples)
+    return loaded, spline
+
+
+def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
+    """--samples N (computed a chunk at a time) or the times read from --times FILE."""
+    if args.times is None:
+        num = int(args.samples)
+        return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b))
+    times_file = read_array(args.times, None, "times")
+    t = times_file.array
+    if not args.extrapolate:
+        bad = (t < lo) | (t > hi)
+        if bad.any():
+            index = tuple(int(i) for i in np.argwhere(bad)[0])
+            raise CLIError(
+                f"{times_file.where(index)}: time {float(t[index]):g} is outside the knot "
+                f"range [{lo:g}, {hi:g}] (pass --extrapolate)"
+            )
     flat = t.reshape(-1)
-    frames = np.empty((flat.shape[0], 4, 4))
-    vel = np.empty((flat.shape[0], 7)) if args.velocities else None
+    return Samples(t.shape, lambda a, b: flat[a:b])
+
+
+def _cmd_interpolate(args: argparse.Namespace) -> int:
+    out_fmt = _output_format(args, args.keyframes)
+    tol = _tol(args.tol)
+    if args.samples is not None and args.samples < 1:
+        raise CLIError(f"--samples must be >= 1, got {args.samples}")
+    loaded, spline = _fit_spline(args, tol)
+    samples = _sample_times(args, float(spline.times[0]), float(spline.times[-1]))
+    passes = 2 if args.velocities else 1  # evaluations per sample: frame, velocity
+    total = samples.count * passes
     if args.progress is None:  # automatic: a terminal, and more than one step
-        enabled = sys.stderr.isatty() and flat.shape[0] > CHUNK
+        enabled = sys.stderr.isatty() and samples.count > CHUNK
     else:
         enabled = args.progress
-    progress = Progress("interpolate", flat.shape[0], enabled)
+    progress = Progress("interpolate", total, enabled)
+    done = 0
+
+    def evaluated(func: Callable[[FloatArray], FloatArray]) -> Callable[[], Iterator[FloatArray]]:
+        def chunks() -> Iterator[FloatArray]:
+            nonlocal done
+            for part in samples.chunks():
+                values = func(part)
+                done += part.shape[0]
+                progress.update(done)
+                yield values
+
+        return chunks
+
+    velocities = evaluated(spline.velocity) if args.velocities else None
+    motion = encode_motion(samples.shape, samples.chunks, evaluated(spline), velocities, out_fmt)
     try:
-        for start in range(0, flat.shape[0], CHUNK):
-            part = flat[start : start + CHUNK]
-            frames[start : start + CHUNK] = spline(part)
-            if vel is not None:
-                vel[start : start + CHUNK] = spline.velocity(part)
-            progress.update(start + part.shape[0])
+        emit(motion, args.output, out_fmt)
     except SimlieError as exc:
         raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
     finally:
         progress.close()
-    frames = frames.reshape(*t.shape, 4, 4)
-    if vel is not None:
-        vel = vel.reshape(*t.shape, 7)
-    emit(_encode_motion(t, frames, vel, out_fmt), args.output, out_fmt)
     return 0
 
 
@@ -722,6 +431,36 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _installed(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _missing(module: str, purpose: str) -> CLIError:
+    """The one-line error for an optional dependency that is not installed."""
+    extra = EXTRAS.get(module)
+    fix = f": pip install 'simlie[{extra}]'" if extra else f" (pip install {module})"
+    return CLIError(f"{purpose} needs {module}, which is not installed{fix}")
+
+
+def _require(module: str, purpose: str) -> None:
+    if not _installed(module):
+        raise _missing(module, purpose)
+
+
+def _missing_module(exc: ImportError) -> str | None:
+    """The optional dependency (a key of EXTRAS) whose absence caused ``exc``, if any."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        name = getattr(seen, "name", None) or ""
+        if name.partition(".")[0] in EXTRAS:
+            return name.partition(".")[0]
+        seen = seen.__cause__ or seen.__context__
+    return None
+
+
 def _cmd_figures(args: argparse.Namespace) -> int:
     if args.dir is not None:
         directory = Path(args.dir)
@@ -743,6 +482,7 @@ def _cmd_figures(args: argparse.Namespace) -> int:
             raise CLIError(f"{directory}: no figure script {', '.join(missing)}")
     if not scripts:
         raise CLIError(f"{directory}: no plot_*.py scripts to run")
+    _require("matplotlib", "the figure scripts")
     env = {**os.environ, "MPLBACKEND": "Agg"}
     failed = []
     for script in scripts:
@@ -886,28 +626,83 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _abandon_stdout() -> None:
+    """Point fd 1 at the null device, so that the interpreter's last flush cannot fail."""
+    with contextlib.suppress(OSError, AttributeError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+
+
+def _flush_stdout() -> None:
+    """Flush what ``print`` left buffered; a failure is the command's failure."""
+    if sys.stdout is None:
+        return
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        _abandon_stdout()
+        raise CLIError(f"<stdout>: cannot write: {exc.strerror or exc}", 1) from None
+
+
+def _stopped(exc: BaseException, name: str) -> str:
+    """The line for a signal: what became of the output."""
+    where = getattr(exc, "partial_output", None)
+    if where is not None:
+        return f"{name}: part of the output was written to {where}"
+    return f"{name}: no output written (output files are left as they were)"
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the subcommand; every failure becomes one line on stderr and an exit status."""
+    command = f"{PROG} {args.command}"
+
+    def fail(message: str, code: int) -> int:
+        print(f"{command}: {message}", file=sys.stderr)
+        return code
+
+    try:
+        status: int = args.func(args)
+        _flush_stdout()
+        return status
+    except CLIError as exc:
+        return fail(f"error: {exc}", exc.code)
+    except KeyboardInterrupt as exc:
+        return fail(_stopped(exc, "interrupted (SIGINT)"), 128 + 2)
+    except Terminated as exc:
+        return fail(_stopped(exc, "terminated (SIGTERM)"), 128 + exc.signum)
+    except BrokenPipeError:
+        _abandon_stdout()  # the reader went away (e.g. `| head`): quiet, as other tools are
+        return 1
+    except MemoryError as exc:
+        detail = f" ({exc})" if str(exc) else ""
+        return fail(f"error: out of memory{detail}; process the input in smaller parts", 1)
+    except ImportError as exc:
+        module = _missing_module(exc)
+        if module is None:
+            raise
+        why = str(exc) if not isinstance(exc, ModuleNotFoundError) else command
+        return fail(f"error: {_missing(module, why)}", 2)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return fail(f"error: {where}{exc.strerror or exc}", 1)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (never raises SystemExit)."""
+    """Run the command line; returns the exit status (never raises SystemExit).
+
+    SIGTERM, like SIGINT, stops the command cleanly while it runs (a temporary output
+    file is removed) and gives 128 + the signal number.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors (2)
         return exc.code if isinstance(exc.code, int) else 2
-    try:
-        status: int = args.func(args)
-        return status
-    except CLIError as exc:
-        print(f"{PROG} {args.command}: error: {exc}", file=sys.stderr)
-        return exc.code
-    except KeyboardInterrupt:
-        print(f"{PROG} {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # The reader went away (e.g. `| head`): quiet, as other tools are.
-        with contextlib.suppress(OSError):
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-        return 1
+    with signals_raise():
+        return _run(args)
 
 
 if __name__ == "__main__":
