@@ -9,6 +9,7 @@ with stand-in modules; one real ``simlie verify`` runs in the thorough profile
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import os
 import signal
@@ -801,15 +802,24 @@ def test_full_device_output_is_one_line(tmp_path: Path, capsys: Any) -> None:
     assert leftovers(tmp_path) == []
 
 
-def test_stdout_on_a_full_device_is_one_line(tmp_path: Path) -> None:
-    src = save(tmp_path / "in.json", sim_n(3))
+@pytest.mark.parametrize("buffered", [True, False])
+@pytest.mark.parametrize(
+    ("args", "prefix"),
+    [(["exp", "in.json"], "simlie exp: error:"), (["--help"], "simlie: error:"),
+     (["interpolate", "--help"], "simlie: error:")],
+)  # fmt: skip
+def test_stdout_on_a_full_device_is_one_line(
+    args: list[str], prefix: str, buffered: bool, tmp_path: Path
+) -> None:
+    save(tmp_path / "in.json", sim_n(3))
     full = device_copy(tmp_path / "full", 7)
+    env = {"PYTHONUNBUFFERED": "" if buffered else "1"}
     with full.open("wb") as stdout:
-        proc = simlie_proc(["exp", str(src)], stdout=stdout)
+        proc = simlie_proc(args, env=env, stdout=stdout, cwd=tmp_path)
     err = proc.stderr.decode()
     assert proc.returncode == 1, err
     no_traceback(err)
-    one_error_line(err, "simlie exp: error:", "stdout", "No space left on device")
+    one_error_line(err, prefix, "stdout", "No space left on device")
 
 
 def test_closed_stdout_is_one_line(tmp_path: Path) -> None:
@@ -1010,3 +1020,168 @@ def test_a_bare_7_vector_suggests_vectors(
     code, out, err = run([command, str(src), *extra], capsys)
     assert code == 2 and out == ""
     one_error_line(err, f"simlie {command}: error:", src.name, "7", hint)
+
+
+def test_closed_stdin_is_one_line(tmp_path: Path) -> None:
+    proc = shell('"$PY" -m simlie exp <&-', tmp_path)
+    assert proc.returncode == 1 and proc.stdout == ""
+    no_traceback(proc.stderr)
+    one_error_line(proc.stderr, "simlie exp: error:", "stdin is closed")
+
+
+# -- streaming encoders: the same bytes as encoding the whole array ----------------------
+
+
+def json_reference(arr: np.ndarray) -> bytes:
+    """The JSON layout: items of the first axis one per line, nested lists within."""
+    if arr.shape[0] == 0:
+        return b"[]\n"
+    items = [json.dumps(np.asarray(item).tolist()) for item in arr]
+    return ("[" + ",\n ".join(items) + "]\n").encode()
+
+
+def csv_reference(arr: np.ndarray, width: int) -> bytes:
+    rows = arr.reshape(-1, width)
+    return "".join(",".join(repr(float(v)) for v in row) + "\n" for row in rows).encode()
+
+
+def npy_reference(arr: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, arr, allow_pickle=False)
+    return buf.getvalue()
+
+
+def in_chunks(flat: np.ndarray, sizes: list[int]) -> Iterator[np.ndarray]:
+    """``flat`` cut into chunks of the given sizes, repeated (the last one short)."""
+    start, k = 0, 0
+    while start < flat.shape[0]:
+        yield flat[start : start + sizes[k % len(sizes)]]
+        start += sizes[k % len(sizes)]
+        k += 1
+
+
+@pytest.mark.parametrize(
+    "shape", [(5, 4, 4), (2, 3, 4, 4), (4, 4), (3, 3), (6, 7), (2, 2, 7), (7,), (0, 4, 4)]
+)
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_chunked_encoding_matches_the_whole_array(shape: tuple[int, ...], fmt: str) -> None:
+    arr = (
+        np.random.default_rng(5).normal(size=shape)
+        * 10.0 ** np.arange(-3, 3).repeat(3)[: shape[-1]]
+    )
+    cell_ndim = 1 if shape[-1] == 7 else 2
+    cell = shape[len(shape) - cell_ndim :]
+    width = int(np.prod(cell))
+    expected = {
+        "npy": npy_reference(arr),
+        "json": json_reference(arr),
+        "csv": csv_reference(arr, width),
+    }[fmt]
+    assert b"".join(_formats.encode(arr, fmt, cell_ndim)) == expected
+    flat = arr.reshape(-1, *cell)
+    chunks = in_chunks(flat, [2, 1, 3])
+    assert b"".join(_formats.encode_cells(shape, cell_ndim, chunks, fmt)) == expected
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_chunked_motion_records_match_the_whole_arrays(fmt: str) -> None:
+    rng = np.random.default_rng(6)
+    t, f, v = rng.normal(size=9), rng.normal(size=(9, 4, 4)), rng.normal(size=(9, 7))
+
+    def chunked(arr: np.ndarray) -> _formats.Chunks:
+        return lambda: in_chunks(arr, [4])
+
+    got = b"".join(_formats.encode_motion((9,), chunked(t), chunked(f), chunked(v), fmt))
+    if fmt == "npy":
+        rec = np.zeros(9, dtype=[("t", "f8"), ("frame", "f8", (4, 4)), ("velocity", "f8", (7,))])
+        rec["t"], rec["frame"], rec["velocity"] = t, f, v
+        assert got == npy_reference(rec)
+    elif fmt == "json":
+        parts = [json.dumps(a.tolist()) for a in (t, f, v)]
+        expected = '{"times": ' + parts[0] + ',\n "frames": ' + parts[1]
+        expected += ',\n "velocities": ' + parts[2] + "}\n"
+        assert got == expected.encode()
+    else:
+        lines = got.decode().splitlines()
+        assert lines[0].startswith("# t,a00,a01,") and lines[0].endswith(",v_w2,v_lam")
+        table = np.concatenate([t[:, None], f.reshape(9, 16), v], axis=1)
+        assert got.decode().split("\n", 1)[1].encode() == csv_reference(table, 24)
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "num"),
+    [(0.0, 4.0, 1), (0.0, 4.0, 2), (0.0, 3.0, 7), (-1.5, 2.0, 4097), (0.1, 0.7, 10_003),
+     (0.1, 1.0, 11), (-0.0, 1.0, 5), (0.0, 1.5e-323, 100), (1e300, 1.7e308, 33)],
+)  # fmt: skip
+def test_linspace_in_parts_is_linspace(lo: float, hi: float, num: int) -> None:
+    whole = np.linspace(lo, hi, num)
+    cuts = [0, *range(1, num, 1000), num - 1, num] if num > 1 else [0, 1]
+    cuts = sorted(set(cuts))
+    parts = [cli.linspace_part(lo, hi, num, a, b) for a, b in itertools.pairwise(cuts)]
+    joined = np.concatenate(parts)
+    np.testing.assert_array_equal(joined, whole)
+    assert np.array_equal(np.signbit(joined), np.signbit(whole))
+
+
+def test_interpolate_times_of_any_shape(tmp_path: Path, capsys: Any) -> None:
+    keys = keyframes(4)
+    src = save(tmp_path / "keys.json", keys)
+    t = np.array([[0.0, 0.5, 1.25], [2.0, 2.5, 3.0]])
+    (tmp_path / "t.json").write_text(json.dumps(t.tolist()))
+    spline = simlie.SimSpline(keys)
+    for fmt in ("json", "npy"):
+        out = tmp_path / f"m.{fmt}"
+        argv = ["interpolate", str(src), "--times", str(tmp_path / "t.json"), "-o", str(out)]
+        assert run(argv, capsys) == (0, "", "")
+        frames = np.load(out) if fmt == "npy" else np.array(json.loads(out.read_text()))
+        assert frames.shape == (2, 3, 4, 4)
+        np.testing.assert_array_equal(frames, spline(t))
+
+
+# -- destinations ------------------------------------------------------------------------
+
+
+def test_destination_of_each_kind(tmp_path: Path) -> None:
+    regular = tmp_path / "r.json"
+    regular.write_text("x")
+    (tmp_path / "link").symlink_to(regular)
+    (tmp_path / "chain").symlink_to(tmp_path / "link")
+    os.mkfifo(tmp_path / "fifo")
+    (tmp_path / "fifo-link").symlink_to("fifo")  # relative
+    (tmp_path / "sub").mkdir()
+    dest = _formats.destination
+    assert dest(None).kind == dest("-").kind == "stdout"
+    assert (dest(str(regular)).kind, dest(str(regular)).target) == ("file", str(regular))
+    assert dest(str(tmp_path / "chain")).target == str(regular)  # the file, not the link
+    assert dest(str(tmp_path / "new.json")).kind == "file"
+    assert dest(str(tmp_path / "sub" / ".." / "r.json")).target == str(regular)
+    for fifo in ("fifo", "fifo-link"):
+        found = dest(str(tmp_path / fifo))
+        assert (found.kind, found.target) == ("in place", str(tmp_path / "fifo"))
+    if Path("/proc/self/fd").is_dir():
+        for path in ("/dev/stdout", "/dev/fd/1", "/proc/self/fd/1", f"/proc/{os.getpid()}/fd/1"):
+            assert dest(path).kind == "stdout", path
+        with regular.open("ab") as handle:
+            own = dest(f"/dev/fd/{handle.fileno()}")
+            assert (own.kind, own.fd) == ("descriptor", handle.fileno())
+        parent = dest(f"/proc/{os.getppid()}/fd/0")  # another process's descriptor
+        assert (parent.kind, parent.append) == ("in place", True)
+    with pytest.raises(_formats.CLIError, match="it is a directory"):
+        dest(str(tmp_path / "sub"))
+
+
+def test_sigterm_handler_is_installed_only_over_the_default() -> None:
+    before = signal.getsignal(signal.SIGTERM)
+    try:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        with _formats.signals_raise():
+            assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
+            with pytest.raises(_formats.Terminated):
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(1)  # the handler runs at the next bytecode
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # e.g. started under nohup-like rules
+        with _formats.signals_raise():
+            assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGTERM, before)

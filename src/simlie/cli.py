@@ -506,14 +506,23 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 # Parser and entry point
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, except that a failed write of --help or usage is not silently dropped."""
+
+    def _print_message(self, message: str, file: Any = None) -> None:
+        if message:
+            (file or sys.stderr).write(message)
+
+
 def build_parser() -> argparse.ArgumentParser:
     import simlie
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG,
         description="Symbolically verified exp/log for SIM(n) and SIM(3) interpolation.",
-        epilog="Run 'simlie COMMAND --help' for each command. Exit status: 0 ok, 1 a check "
-        "failed or an output could not be written, 2 usage error or bad input.",
+        epilog="Run 'simlie COMMAND --help' for each command. Exit status: 0 ok; 1 a check "
+        "failed, an output could not be written or memory ran out; 2 usage error, bad input "
+        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {simlie.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -550,7 +559,8 @@ def build_parser() -> argparse.ArgumentParser:
             "(nested lists) or CSV (one matrix per row, flattened row-major, or one 7-vector "
             "per row); the format comes from the file extension, or --format for stdin/stdout "
             "(default json). Output in the same formats (extension or --format/"
-            "--output-format). Output files are written atomically.",
+            "--output-format). A regular output file is replaced atomically; a device, a "
+            "FIFO or stdout is written in place (appending where opened to append).",
         )
         _add_io_arguments(p, f"{inp}; '-' or omitted: stdin")
         p.add_argument("--vectors", action="store_true", help=vec_help)
@@ -618,7 +628,8 @@ def build_parser() -> argparse.ArgumentParser:
         "figures",
         help="run the paper_figures/plot_*.py scripts",
         description="Run every paper_figures/plot_*.py script (or those named), each in its "
-        "own Python process with the Agg backend. Exit 1 if any fails.",
+        "own Python process with the Agg backend. Needs matplotlib (pip install "
+        "'simlie[docs]'). Exit 1 if any fails.",
     )
     p.add_argument("names", nargs="*", metavar="NAME", help="only these scripts (plot_x)")
     p.add_argument("--dir", metavar="DIR", help="the figures directory (default: found)")
@@ -690,6 +701,25 @@ def _run(args: argparse.Namespace) -> int:
         return fail(f"error: {where}{exc.strerror or exc}", 1)
 
 
+def _after_help(status: int, error: OSError | None = None) -> int:
+    """``status`` once --help, --version or usage are written; 1 if they could not be."""
+    try:
+        if error is not None:
+            raise error
+        _flush_stdout()
+    except BrokenPipeError:
+        _abandon_stdout()
+        return 1
+    except OSError as exc:
+        _abandon_stdout()
+        print(f"{PROG}: error: <stdout>: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except CLIError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 1
+    return status
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (never raises SystemExit).
 
@@ -700,7 +730,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors (2)
-        return exc.code if isinstance(exc.code, int) else 2
+        return _after_help(exc.code if isinstance(exc.code, int) else 2)
+    except OSError as exc:  # --help or a usage message could not be written
+        return _after_help(1, exc)
     with signals_raise():
         return _run(args)
 
