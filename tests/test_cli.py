@@ -846,10 +846,11 @@ def test_stdout_redirection_appends(output: str | None, tmp_path: Path) -> None:
     assert leftovers(tmp_path) == []
 
 
-def test_dev_stdout_into_a_pipe(tmp_path: Path) -> None:
+@pytest.mark.parametrize("fmt", [["--format", "json"], []])  # default: the input's, as stdout
+def test_dev_stdout_into_a_pipe(fmt: list[str], tmp_path: Path) -> None:
     x = sim_n(3)
     src = save(tmp_path / "in.json", x)
-    proc = simlie_proc(["exp", str(src), "-o", "/dev/stdout", "--format", "json"])
+    proc = simlie_proc(["exp", str(src), "-o", "/dev/stdout", *fmt])
     assert proc.returncode == 0 and proc.stderr == b""
     np.testing.assert_array_equal(np.array(json.loads(proc.stdout)), simlie.exp(x))
 

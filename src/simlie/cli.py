@@ -45,11 +45,13 @@ import numpy as np
 from simlie._errors import SimlieError
 from simlie._errors_interp import SplineConvergenceError
 from simlie._formats import (
+    EXTENSIONS,
     STDIO,
     CLIError,
     Kind,
     Loaded,
     Terminated,
+    destination,
     emit,
     encode,
     encode_motion,
@@ -114,9 +116,16 @@ def _code(exc: SimlieError) -> int:
 
 
 def _output_format(args: argparse.Namespace, source: str) -> str:
-    """-o's extension, else --output-format/--format, else the input's format (stdout)."""
+    """-o's extension, else --output-format/--format, else the input's format.
+
+    The last applies to stdout and to any -o that is not a regular file (``/dev/stdout``,
+    a FIFO, a device), which has no extension to say otherwise.
+    """
     default = format_of(source, args.format, "input")
-    return format_of(args.output or STDIO, args.format, "output", args.output_format, default)
+    path = args.output or STDIO
+    if Path(path).suffix.lower() not in EXTENSIONS and destination(path).kind != "file":
+        path = STDIO
+    return format_of(path, args.format, "output", args.output_format, default)
 
 
 # --------------------------------------------------------------------------------------
@@ -438,16 +447,19 @@ def _installed(module: str) -> bool:
         return False
 
 
-def _missing(module: str, purpose: str) -> CLIError:
-    """The one-line error for an optional dependency that is not installed."""
+def _missing(module: str, needs: str) -> CLIError:
+    """The one-line error for an optional dependency that is not installed.
+
+    ``needs`` says what needs it and ends with the module's name ("... needs scipy").
+    """
     extra = EXTRAS.get(module)
-    fix = f": pip install 'simlie[{extra}]'" if extra else f" (pip install {module})"
-    return CLIError(f"{purpose} needs {module}, which is not installed{fix}")
+    fix = f"pip install 'simlie[{extra}]'" if extra else f"pip install {module}"
+    return CLIError(f"{needs}, which is not installed: {fix}")
 
 
-def _require(module: str, purpose: str) -> None:
+def _require(module: str, user: str) -> None:
     if not _installed(module):
-        raise _missing(module, purpose)
+        raise _missing(module, f"{user} need {module}")
 
 
 def _missing_module(exc: ImportError) -> str | None:
@@ -694,8 +706,9 @@ def _run(args: argparse.Namespace) -> int:
         module = _missing_module(exc)
         if module is None:
             raise
-        why = str(exc) if not isinstance(exc, ModuleNotFoundError) else command
-        return fail(f"error: {_missing(module, why)}", 2)
+        said = str(exc)  # the library's own words, if they name the module
+        needs = said if module in said and "No module named" not in said else None
+        return fail(f"error: {_missing(module, needs or f'{command} needs {module}')}", 2)
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         return fail(f"error: {where}{exc.strerror or exc}", 1)
