@@ -1186,3 +1186,25 @@ def test_sigterm_handler_is_installed_only_over_the_default() -> None:
             assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGTERM, before)
+
+
+def test_non_blocking_pipe_is_waited_on() -> None:
+    read_end, write_end = os.pipe()
+    os.set_blocking(write_end, False)
+    data = bytes(range(256)) * 2048  # 512 kB: several times a pipe's buffer
+    received = bytearray()
+
+    def drain() -> None:
+        time.sleep(0.2)  # let the writer fill the pipe and meet EAGAIN first
+        while chunk := os.read(read_end, 65536):
+            received.extend(chunk)
+
+    thread = threading.Thread(target=drain, daemon=True)
+    thread.start()
+    try:
+        _formats.emit([data[:100_000], data[100_000:]], f"/dev/fd/{write_end}", "json")
+    finally:
+        os.close(write_end)
+        thread.join(timeout=30)
+        os.close(read_end)
+    assert bytes(received) == data

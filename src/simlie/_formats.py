@@ -26,6 +26,7 @@ import io
 import json
 import os
 import re
+import select
 import signal
 import stat
 import sys
@@ -521,6 +522,8 @@ def _follow(path: str) -> tuple[str, int | None, bool]:
     instance from ``/dev/stdout``) stops the walk with ``fd = N`` and ``own`` telling
     whether the pid is this process; its target is not a path to rename onto.
     """
+    if os.name != "posix":  # no /proc, no /dev/fd: links are followed as the OS does
+        return os.path.realpath(path), None, False
     pending = list(reversed(path.split("/")))
     resolved = "/" if path.startswith("/") else os.getcwd()
     links = 0
@@ -663,11 +666,17 @@ def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
 
 
 def _write_fd(fd: int, chunks: Iterable[bytes]) -> None:
-    """Write every chunk to ``fd`` (unbuffered: nothing is left to flush at exit)."""
+    """Write every chunk to ``fd`` (unbuffered: nothing is left to flush at exit).
+
+    A descriptor left non-blocking by the parent (a pipe, say) is waited on, not failed.
+    """
     for chunk in chunks:
         view = memoryview(chunk)
         while view:
-            view = view[os.write(fd, view) :]
+            try:
+                view = view[os.write(fd, view) :]
+            except BlockingIOError:
+                select.select([], [fd], [])
 
 
 def _stdout_fd() -> int | None:
