@@ -8,6 +8,7 @@ with stand-in modules; one real ``simlie verify`` runs in the thorough profile
 
 from __future__ import annotations
 
+import contextlib
 import io
 import itertools
 import json
@@ -1160,7 +1161,9 @@ def test_destination_of_each_kind(tmp_path: Path) -> None:
         found = dest(str(tmp_path / fifo))
         assert (found.kind, found.target) == ("in place", str(tmp_path / "fifo"))
     if Path("/proc/self/fd").is_dir():
-        for path in ("/dev/stdout", "/dev/fd/1", "/proc/self/fd/1", f"/proc/{os.getpid()}/fd/1"):
+        (tmp_path / "to-stdout.json").symlink_to("/dev/stdout")
+        for path in ("/dev/stdout", "/dev/fd/1", "/proc/self/fd/1", f"/proc/{os.getpid()}/fd/1",
+                     str(tmp_path / "to-stdout.json")):  # fmt: skip
             assert dest(path).kind == "stdout", path
         with regular.open("ab") as handle:
             own = dest(f"/dev/fd/{handle.fileno()}")
@@ -1169,6 +1172,9 @@ def test_destination_of_each_kind(tmp_path: Path) -> None:
         assert (parent.kind, parent.append) == ("in place", True)
     with pytest.raises(_formats.CLIError, match="it is a directory"):
         dest(str(tmp_path / "sub"))
+    with contextlib.suppress(PermissionError):  # a block device node (classified, not opened)
+        os.mknod(tmp_path / "blk", stat.S_IFBLK | 0o600, os.makedev(7, 250))
+        assert dest(str(tmp_path / "blk")).kind == "in place"
 
 
 def test_sigterm_handler_is_installed_only_over_the_default() -> None:
