@@ -918,13 +918,25 @@ def test_interpolate_streams_in_bounded_memory(tmp_path: Path) -> None:
     np.testing.assert_array_equal(frames[picks], spline(t[picks]))
 
 
+def default_signals() -> None:
+    """In the child: SIGINT and SIGTERM at their default actions.
+
+    Even where this run ignores them (a shell's background job ignores SIGINT), so that
+    the CLI's own handling is what is tested.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_signal_mid_write_removes_the_temporary_file(signum: int, tmp_path: Path) -> None:
     src = save(tmp_path / "keys.npy", keyframes(4))
     target = tmp_path / "out.npy"
     target.write_bytes(b"old")
     args = [sys.executable, "-m", "simlie", "interpolate", str(src), "--samples", "3000000"]
-    proc = subprocess.Popen([*args, "-o", str(target)], stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [*args, "-o", str(target)], stderr=subprocess.PIPE, preexec_fn=default_signals
+    )
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and proc.poll() is None:
