@@ -833,6 +833,8 @@ def test_closed_stdout_is_one_line(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("output", [None, "-", "/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"])
 def test_stdout_redirection_appends(output: str | None, tmp_path: Path) -> None:
+    if output and not Path(output).parent.is_dir():
+        pytest.skip(f"no {Path(output).parent} on this system")
     x = sim_n(3)
     save(tmp_path / "in.json", x)
     (tmp_path / "f.json").write_text("previous\n")

@@ -63,7 +63,7 @@ from simlie._formats import (
 from simlie._validate import FloatArray
 from simlie.sim3 import DEFAULT_TOL
 
-__all__ = ["CLIError", "main"]
+__all__ = ["main"]
 
 PROG = "simlie"
 FORMATS = ("npy", "json", "csv")
