@@ -1228,3 +1228,8 @@ def test_non_blocking_pipe_is_waited_on() -> None:
         thread.join(timeout=30)
         os.close(read_end)
     assert bytes(received) == data
+
+
+def test_closed_stderr_keeps_errors_off_stdout(tmp_path: Path) -> None:
+    proc = shell('"$PY" -m simlie exp missing.json 2>&-', tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""

@@ -683,7 +683,8 @@ def _run(args: argparse.Namespace) -> int:
     command = f"{PROG} {args.command}"
 
     def fail(message: str, code: int) -> int:
-        print(f"{command}: {message}", file=sys.stderr)
+        if sys.stderr is not None:  # print(file=None) would write to stdout instead
+            print(f"{command}: {message}", file=sys.stderr)
         return code
 
     try:
