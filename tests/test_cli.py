@@ -1233,3 +1233,11 @@ def test_non_blocking_pipe_is_waited_on() -> None:
 def test_closed_stderr_keeps_errors_off_stdout(tmp_path: Path) -> None:
     proc = shell('"$PY" -m simlie exp missing.json 2>&-', tmp_path)
     assert proc.returncode == 2 and proc.stdout == ""
+
+
+def test_closed_stderr_keeps_warnings_and_progress_off_stdout(tmp_path: Path) -> None:
+    keys = simlie.exp(simlie.hat([[0.0] * 7, [0, 0, 0, 0, 0, np.pi, 0]]))  # warns: a half-turn
+    save(tmp_path / "k.json", keys)
+    proc = shell('"$PY" -m simlie interpolate k.json --samples 3 --progress 2>&-', tmp_path)
+    assert proc.returncode == 0
+    assert np.array(json.loads(proc.stdout)).shape == (3, 4, 4)

@@ -73,6 +73,12 @@ CHUNK = 4096
 EXTRAS = {"scipy": "simn", "matplotlib": "docs", "sympy": "derive", "mpmath": "derive"}
 
 
+def note(line: str) -> None:
+    """``line`` on stderr; nothing if stderr is closed (``print`` would use stdout then)."""
+    if sys.stderr is not None:
+        print(line, file=sys.stderr)
+
+
 # --------------------------------------------------------------------------------------
 # Library calls on loaded input
 
@@ -136,7 +142,8 @@ class Progress:
     """``\\r``-updated percentage on stderr (enabled by TTY or ``--progress``)."""
 
     def __init__(self, label: str, total: int, enabled: bool) -> None:
-        self.label, self.total, self.enabled = label, total, enabled
+        self.label, self.total = label, total
+        self.enabled = enabled and sys.stderr is not None  # --progress with stderr closed
         self.start = time.perf_counter()
         self.shown = False
 
@@ -307,7 +314,7 @@ def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
         except SimlieError as exc:
             raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
     for w in caught:
-        print(f"{PROG} interpolate: warning: {w.message}", file=sys.stderr)
+        note(f"{PROG} interpolate: warning: {w.message}")
     return loaded, spline
 
 
@@ -340,7 +347,7 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     passes = 2 if args.velocities else 1  # evaluations per sample: frame, velocity
     total = samples.count * passes
     if args.progress is None:  # automatic: a terminal, and more than one step
-        enabled = sys.stderr.isatty() and samples.count > CHUNK
+        enabled = sys.stderr is not None and sys.stderr.isatty() and samples.count > CHUNK
     else:
         enabled = args.progress
     progress = Progress("interpolate", total, enabled)
@@ -425,7 +432,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         diff = gen.diff_against(out, target=args.target)
         if diff:
             sys.stdout.write(diff)
-            print(f"{PROG} generate: {out} differs from a fresh generation", file=sys.stderr)
+            note(f"{PROG} generate: {out} differs from a fresh generation")
             return 1
         print(f"{out}: up to date")
         return 0
@@ -507,9 +514,7 @@ def _cmd_figures(args: argparse.Namespace) -> int:
         if proc.returncode != 0:
             failed.append(script.name)
     if failed:
-        print(
-            f"{PROG} figures: {len(failed)} script(s) failed: {', '.join(failed)}", file=sys.stderr
-        )
+        note(f"{PROG} figures: {len(failed)} script(s) failed: {', '.join(failed)}")
         return 1
     return 0
 
@@ -522,8 +527,9 @@ class _Parser(argparse.ArgumentParser):
     """argparse, except that a failed write of --help or usage is not silently dropped."""
 
     def _print_message(self, message: str, file: Any = None) -> None:
-        if message:
-            (file or sys.stderr).write(message)
+        stream = file or sys.stderr
+        if message and stream is not None:
+            stream.write(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -683,8 +689,7 @@ def _run(args: argparse.Namespace) -> int:
     command = f"{PROG} {args.command}"
 
     def fail(message: str, code: int) -> int:
-        if sys.stderr is not None:  # print(file=None) would write to stdout instead
-            print(f"{command}: {message}", file=sys.stderr)
+        note(f"{command}: {message}")
         return code
 
     try:
@@ -726,10 +731,10 @@ def _after_help(status: int, error: OSError | None = None) -> int:
         return 1
     except OSError as exc:
         _abandon_stdout()
-        print(f"{PROG}: error: <stdout>: cannot write: {exc.strerror or exc}", file=sys.stderr)
+        note(f"{PROG}: error: <stdout>: cannot write: {exc.strerror or exc}")
         return 1
     except CLIError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        note(f"{PROG}: error: {exc}")
         return 1
     return status
 
