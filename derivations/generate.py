@@ -340,11 +340,34 @@ def write(out_dir: Path = OUT_DIR) -> list[Path]:
     return written
 
 
+def present_files(out_dir: Path = OUT_DIR, target: str | None = None) -> set[str]:
+    """The files now in ``out_dir`` that ``target`` (as in :func:`target_files`) would own,
+    named as there; Python's byte-code caches are not counted."""
+    if not out_dir.is_dir():
+        return set()
+    names = {
+        p.relative_to(out_dir).as_posix()
+        for p in out_dir.rglob("*")
+        if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"
+    }
+    # The NumPy target owns the top-level files only; the C folder is the "c" target's.
+    return names if target is None else {n for n in names if "/" not in n}
+
+
 def diff_against(out_dir: Path = OUT_DIR, target: str | None = None) -> str:
     """Unified diff between the committed files and a fresh generation ('' if equal);
-    ``target`` as in :func:`target_files` (``out_dir`` is then that target's folder)."""
+    ``target`` as in :func:`target_files` (``out_dir`` is then that target's folder).
+    A file in ``out_dir`` that the generator does not produce shows as deleted."""
+    expected = target_files(target)
     chunks = []
-    for name, text in target_files(target).items():
+    for name in sorted(present_files(out_dir, target) - set(expected)):
+        chunks += difflib.unified_diff(
+            (out_dir / name).read_text(errors="replace").splitlines(keepends=True) or ["\n"],
+            [],
+            fromfile=f"committed/{name}",
+            tofile=f"regenerated/{name} (not produced by the generator: remove it)",
+        )
+    for name, text in expected.items():
         path = out_dir / name
         old = path.read_text() if path.exists() else ""
         if old != text:

@@ -47,6 +47,33 @@ def test_stale_file_is_reported(tmp_path: Path) -> None:
     assert "regenerated/sim3.py" in diff and "numpy.expm1" in diff
 
 
+def test_stray_file_is_reported(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # A file the generator does not produce (hand-written, or left by a removed kernel)
+    # fails the check, at the top level and in the C folder; byte-code caches do not.
+    from derivations import generate_c
+
+    files = generate.render_all()  # rendered once (about a minute), then reused below
+    c_files = {n.split("/", 1)[1]: t for n, t in files.items() if "/" in n}
+    monkeypatch.setattr(generate, "render_all", lambda: files)
+    monkeypatch.setattr(generate_c, "render", lambda: c_files)
+    for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    (tmp_path / "__pycache__").mkdir()
+    (tmp_path / "__pycache__" / "sim3.cpython-312.pyc").write_bytes(b"\x00")
+    assert generate.diff_against(tmp_path) == ""
+    (tmp_path / "handwritten.py").write_text("def exp(x):\n    return x\n")
+    (tmp_path / generate.C_DIR / "extra.h").write_text("")
+    diff = generate.diff_against(tmp_path)
+    assert "committed/handwritten.py" in diff and "-def exp(x):" in diff
+    assert f"committed/{generate.C_DIR}/extra.h" in diff
+    # Each target sees its own folder's strays only.
+    numpy_diff = generate.diff_against(tmp_path, target="numpy")
+    assert "handwritten.py" in numpy_diff and "extra.h" not in numpy_diff
+    c_diff = generate.diff_against(tmp_path / generate.C_DIR, target="c")
+    assert "extra.h" in c_diff and "handwritten.py" not in c_diff
+
+
 # Functions of one complex variable (or several) among the generated kernels; the others
 # take real arrays.
 _COMPLEX_ARGUMENTS = ("phi", "psi", "dphi", "dpsi", "g_phi", "phi_divided", "phi_confluent")
