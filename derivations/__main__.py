@@ -12,7 +12,7 @@ import sys
 import time
 
 from derivations import generate
-from derivations.errata import MODULES, collect
+from derivations.errata import MODULES, collect, noted
 
 
 def main() -> int:
@@ -24,16 +24,21 @@ def main() -> int:
         t0 = time.perf_counter()
         module_checks = importlib.import_module(f"derivations.{name}").checks()
         checks += module_checks
-        for c in module_checks:
+        counted = [c for c in module_checks if c.status != "noted"]
+        for c in counted:
             print(f"{c.status:9s} {c.key:32s} {c.title}")
-        print(f"{'':9s} ({name}: {len(module_checks)} checks, {time.perf_counter() - t0:.1f} s)")
-    errata = collect(checks)
+        seconds = time.perf_counter() - t0
+        print(f"{'':9s} ({name}: {len(counted)} checks, {seconds:.1f} s)")
+    errata, slips = collect(checks), noted(checks)
     counts = {s: sum(c.status == s for c in checks) for s in ("verified", "derived", "erratum")}
     print("=" * 72)
     print(
         f"{counts['verified']} verified, {counts['derived']} derived, "
         f"{counts['erratum']} errata ({len(errata)} distinct)"
     )
+    print(f"noted, not checks (slips of the text, read by eye): {len(slips)}")
+    for n in slips:
+        print(f"{'noted':9s} {n.key:32s} {n.location}")
     diff = generate.diff_against()
     if diff:
         sys.stdout.write(diff)

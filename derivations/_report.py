@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-Status = Literal["verified", "erratum", "derived"]
+Status = Literal["verified", "erratum", "derived", "noted"]
 
 
 @dataclass(frozen=True)
@@ -34,13 +34,43 @@ class Erratum:
 
 
 @dataclass(frozen=True)
+class Noted:
+    """A slip of the text that is recorded but is not a check: nothing in it can fail.
+
+    Misprinted letters, a citation of a statement that does not exist, a caption that
+    disagrees with the text, an ambiguous notation: what the paper prints is read and
+    compared by eye, and the record says so instead of counting an assertion on a
+    transcription as a verification.
+
+    Attributes
+    ----------
+    key, location : str
+        As for :class:`Erratum`.
+    paper_text : str
+        What the paper prints (quoted or paraphrased).
+    reading : str
+        How it should read, and any figures that go with it.
+    source : str
+        Where the record is made (``module.function``).
+    """
+
+    key: str
+    location: str
+    paper_text: str
+    reading: str
+    source: str
+
+
+@dataclass(frozen=True)
 class Check:
     """One line of the derivation report.
 
     ``status`` is ``"verified"`` when the paper's printed statement was derived
     and found equal, ``"derived"`` when the result is not in the paper (e.g. the
     closed form of V^-1) and was derived and self-checked, and ``"erratum"``
-    when the printed statement is wrong; then ``erratum`` says how.
+    when the printed statement is wrong; then ``erratum`` says how.  ``"noted"``
+    records a slip of the text (``note`` says which); it is not a check and the
+    report does not count it as one.
     """
 
     key: str
@@ -48,4 +78,5 @@ class Check:
     status: Status
     detail: str = ""
     erratum: Erratum | None = field(default=None, compare=False)
+    note: Noted | None = field(default=None, compare=False)
     latex: dict[str, str] = field(default_factory=dict, compare=False)

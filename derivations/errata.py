@@ -1,11 +1,11 @@
-"""The errata found by the derivations, as data for the docs."""
+"""The errata found by the derivations, and the slips of the text they note, as data."""
 
 from __future__ import annotations
 
 import importlib
 from collections.abc import Iterable
 
-from derivations._report import Check, Erratum
+from derivations._report import Check, Erratum, Noted
 
 MODULES = (
     "integrals",
@@ -42,4 +42,14 @@ def collect(checks: Iterable[Check] | None = None) -> list[Erratum]:
         if check.status == "erratum":
             assert check.erratum is not None, check.key
             seen.setdefault(check.erratum.key, check.erratum)
+    return list(seen.values())
+
+
+def noted(checks: Iterable[Check] | None = None) -> list[Noted]:
+    """Slips of the text recorded as ``noted`` (not checks), first of each key, in order."""
+    seen: dict[str, Noted] = {}
+    for check in all_checks() if checks is None else checks:
+        if check.status == "noted":
+            assert check.note is not None, check.key
+            seen.setdefault(check.note.key, check.note)
     return list(seen.values())

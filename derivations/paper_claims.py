@@ -12,15 +12,20 @@ cross-checked against numerical differentiation of mpmath's expm.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from typing import Any
 
 import mpmath as mp
+import numpy as np
 import sympy as sp
 
 from derivations._algebra import matrix_is_zero
-from derivations._report import Check, Erratum
+from derivations._report import Check, Erratum, Noted
 from derivations.common import hat3, theta
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
+from simlie import exp, hat, log, vee
+from simlie.interpolate import SimSpline, choose_logs
+from simlie.sim3 import v_matrix
 
 DPS = 30
 MpVec = Any  # mpmath column matrix
@@ -322,12 +327,121 @@ def check_junction() -> Check:
     )
 
 
-def choose_logs(angles: list[Any]) -> list[Any]:
-    """The rule of Sec. VI for rotations about one fixed axis e_z, by signed angles.
+# --- the branch rule (Sec. VI, after eq. (42)) ----------------------------------------
+#
+# The passage computes "the principal logs B_i and B'_{i+1} of R_i and R_{i+1}" and picks
+# "for the log of R_{i+1} the matrix B_{i+1} among B'_{i+1} and B''_{i+1} which minimizes
+# -1/2 tr((B_{i+1} - B_i)^2)"; the next paragraph forms the pairs (X_i, Y_{i+1}) "where the
+# rotation part of Y_{i+1} is computed from the rotation part of X_i", X_i principal.
+# Reading A (the paper's, and simlie.interpolate.choose_logs): B_i is R_i's principal log.
+# The letter B_{i+1} also names the picked log, so the sentence alone admits reading B:
+# compare with the log picked one step before.  Both are measured here.
 
-    Each next log is the nearer of the principal one (angle in (-pi, pi]) and eq. (42)'s
-    -(2 pi - theta) B'/theta; a rotation equal to I gets B = 0.
+#: What the rule is run with: simlie's own method (reading A).  A hook for the mutation
+#: tests, which pass a rule that keeps the principal logs and watch the checks fail.
+Rule = Callable[[np.ndarray], tuple[np.ndarray, Any, np.ndarray]]
+
+
+def keyframes(rotvecs: Any, translations: Any = None, lams: Any = None) -> np.ndarray:
+    """SIM(3) keyframes exp(hat(0, omega_i, lam_i)) with their translation set to w_i.
+
+    Parameters
+    ----------
+    rotvecs : array_like, shape (m, 3)
+        Rotation vectors (any angle; only the rotation matters).
+    translations, lams : array_like, shape (m, 3) and (m,), optional
+        Translations w_i (default 0) and scale logs lam_i (default 0).
     """
+    om = np.asarray(rotvecs, dtype=float)
+    xi = np.zeros((om.shape[0], 7))
+    xi[:, 3:6] = om
+    if lams is not None:
+        xi[:, 6] = lams
+    keys = exp(hat(xi))
+    if translations is not None:
+        keys[:, :3, 3] = translations
+    return keys
+
+
+def nearest_branch_distance(prev: np.ndarray, rotvec: np.ndarray, kmax: int = 3) -> float:
+    """min over k of |prev - (theta + 2 k pi) n|, rotvec = theta n principal (theta > 0)."""
+    th = float(np.linalg.norm(rotvec))
+    n = rotvec / th
+    return min(
+        float(np.linalg.norm(prev - (th + 2 * k * np.pi) * n)) for k in range(-kmax, kmax + 1)
+    )
+
+
+def rule_vs_nearest(keys: np.ndarray, rule: Rule = choose_logs) -> dict[str, np.ndarray]:
+    """Reading A: the step |rot(Y_{i+1}) - rot(X_i)| of ``rule`` and the nearest-branch step."""
+    x = vee(log(keys))
+    y = rule(x)[0]
+    steps = np.linalg.norm(y[1:, 3:6] - x[:-1, 3:6], axis=-1)
+    best = np.array(
+        [
+            nearest_branch_distance(x[i, 3:6], x[i + 1, 3:6])
+            if np.linalg.norm(x[i + 1, 3:6]) > 0
+            else min(np.linalg.norm(x[i, 3:6]), 2 * np.pi - np.linalg.norm(x[i, 3:6]))
+            for i in range(len(x) - 1)
+        ]
+    )
+    return {"principal": x[:, 5], "arrival": y[:, 5], "steps": steps, "best": best}
+
+
+def _about_z(angles: list[float]) -> np.ndarray:
+    return keyframes([[0.0, 0.0, a] for a in angles])
+
+
+def _random_rotvecs(rng: np.random.Generator, m: int) -> np.ndarray:
+    axes = rng.normal(size=(m, 3))
+    axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
+    angles = rng.uniform(0, np.pi, m)
+    # Every fourth key is a near half-turn, where B'' is picked most often.
+    angles[::4] = np.pi - 10.0 ** rng.uniform(-9, -1, angles[::4].size)
+    return axes * angles[:, None]
+
+
+def nearest_branch_lemma() -> dict[str, sp.Expr]:
+    """Exact: with |B_i| <= pi, the log of R_{i+1} nearest to B_i is B' or B'' (k = 0, -1).
+
+    The logs of a rotation by theta in (0, pi] about n are (theta + 2 k pi) n, k in Z; with
+    s = n . B_i in [-pi, pi], |B_i - (theta + 2 k pi) n|^2 = |B_i|^2 - s^2 + (s - theta -
+    2 k pi)^2, so only (s - theta - 2 k pi)^2 depends on k.  Returned: its excess over
+    k = 0 for k = 1 + j and over k = -1 for k = -2 - j (j >= 0), with s and theta written
+    through non-negative slacks, factored (positive), and the same for R = I (logs 2 k pi m,
+    |m| = 1, against B = 0; non-negative, zero only at |B_i| = pi).
+    """
+    j = sp.Symbol("j", integer=True, nonnegative=True)
+    p, q = sp.symbols("p q", nonnegative=True)
+    s_, th, r = sp.symbols("s theta r", real=True)
+    sq = lambda k: (s_ - th - 2 * k * sp.pi) ** 2  # noqa: E731
+    up = sp.factor(sp.expand((sq(1 + j) - sq(0)).subs({s_: sp.pi - p})))  # s = pi - p
+    down = sp.factor(sp.expand((sq(-2 - j) - sq(-1)).subs({s_: p - sp.pi, th: sp.pi - q})))
+    # R = I: |B - 2 k pi m|^2 - |B|^2 >= (2 |k| pi - |B|)^2 - |B|^2, |B| = r = pi - p.
+    ident = sp.factor(sp.expand(((2 * (1 + j) * sp.pi - r) ** 2 - r**2).subs(r, sp.pi - p)))
+    thp = sp.Symbol("theta", positive=True)
+    up = up.subs(th, thp)
+    assert up.is_positive, up  # k >= 1 is farther than B' (theta > 0)
+    assert down.subs(th, thp).is_positive, down  # k <= -2 is farther than B''
+    assert ident.is_nonnegative, ident  # B = 0 is a nearest log of I
+    return {"up": up, "down": down, "identity": ident}
+
+
+def minimality_figures(rule: Rule = choose_logs) -> dict[str, Any]:
+    """Reading A on steady rotations about e_z and on 400 random keys (a quarter near pi)."""
+    lemma = nearest_branch_lemma()
+    wrap = rule_vs_nearest(_about_z([k * 1.9 for k in range(5)]), rule)
+    reset = rule_vs_nearest(_about_z([k * 2 * np.pi / 3 for k in range(4)]), rule)
+    rng = np.random.default_rng(20261217)
+    rand = rule_vs_nearest(keyframes(_random_rotvecs(rng, 400)), rule)
+    excess = max(float(np.max(f["steps"] - f["best"])) for f in (wrap, reset, rand))
+    picked = int(np.sum(np.abs(rand["arrival"] - rand["principal"]) > 1e-9))
+    assert excess <= 1e-12, excess  # every step is the nearest branch's
+    return {"lemma": lemma, "wrap": wrap, "reset": reset, "excess": excess, "picked": picked}
+
+
+def chained_choice(angles: list[Any]) -> list[Any]:
+    """Reading B, about e_z by signed angles: compare with the log picked one step before."""
     chosen = [mp.atan2(mp.sin(angles[0]), mp.cos(angles[0]))]
     for ang in angles[1:]:
         prin = mp.atan2(mp.sin(ang), mp.cos(ang))
@@ -339,66 +453,266 @@ def choose_logs(angles: list[Any]) -> list[Any]:
     return chosen
 
 
-def _rule_vs_nearest(angles: list[Any]) -> dict[str, list[Any]]:
-    chosen = choose_logs(angles)
+def _chained_vs_nearest(angles: list[Any]) -> dict[str, list[Any]]:
+    chosen = chained_choice(angles)
     steps = [abs(b - a) for a, b in itertools.pairwise(chosen)]
-    # The log of R_{i+1} nearest to B_i, over all branches theta + 2 k pi.
-    best = [
+    best = [  # the log of R_{i+1} nearest to the picked one, over theta + 2 k pi
         min(abs(ang + 2 * k * mp.pi - c) for k in range(-3, 4))
         for ang, c in zip(angles[1:], chosen, strict=False)
     ]
     return {"angles": angles, "chosen": chosen, "steps": steps, "best": best}
 
 
-def branch_figures() -> dict[str, dict[str, list[Any]]]:
-    """Steady rotations about e_z: by 2 pi/3 per key (hits I) and by 1.9 (passes 2 pi)."""
+def chained_figures() -> dict[str, Any]:
+    """Reading B: the 1.9 and 2 pi/3 sequences (last step not minimal) and how near 2 pi
+    the picked angle can go: steps of 2.09 about e_z pick 6.27 (V's condition at lam = 0)."""
     with mp.workdps(DPS):
-        reset = _rule_vs_nearest([k * 2 * mp.pi / 3 for k in range(4)])
-        wrap = _rule_vs_nearest([k * mp.mpf("1.9") for k in range(5)])
+        reset = _chained_vs_nearest([k * 2 * mp.pi / 3 for k in range(4)])
+        wrap = _chained_vs_nearest([k * mp.mpf("1.9") for k in range(5)])
         for f in (reset, wrap):
             assert f["steps"][-1] - f["best"][-1] > 1  # the last step is not the minimum
-        return {"reset": reset, "wrap": wrap}
+        near = chained_choice([k * mp.mpf("2.09") for k in range(4)])
+    angle = float(near[-1])
+    cond = float(np.linalg.cond(v_matrix(np.array([0.0, 0.0, angle]), 0.0)))
+    prin = rule_vs_nearest(_about_z([k * 2.09 for k in range(4)]))["arrival"]
+    cond_a = float(np.linalg.cond(v_matrix(np.array([0.0, 0.0, prin[-1]]), 0.0)))
+    assert cond > 100 * cond_a
+    return {
+        "reset": reset,
+        "wrap": wrap,
+        "near": near,
+        "cond_b": cond,
+        "angle_a": prin[-1],
+        "cond_a": cond_a,
+    }
 
 
-def check_branch_rule() -> Check:
-    figs = branch_figures()
+#: The near-half-turn pairs of :func:`translation_figures`: R_0 by pi - theta/2 about e_z,
+#: R_1 by theta about -e_z, w_1 = e_x; the rule picks B'' (angle 2 pi - theta about e_z).
+THETAS = (1e-1, 1e-2, 1e-3, 1e-4)
+LAMS = (1e-3, 1e-2, 1e-1, 1.0)
+
+
+def _pair(theta: float, lam1: float = 0.0) -> np.ndarray:
+    return keyframes(
+        [[0, 0, np.pi - theta / 2], [0, 0, -theta]], [[0, 0, 0], [1.0, 0, 0]], [0, lam1]
+    )
+
+
+def _path(keys: np.ndarray, method: str) -> tuple[float, float]:
+    """Largest translation norm and translation path length of the spline on [0, 1]."""
+    w = SimSpline(keys, method=method)(np.linspace(0, 1, 2001))[:, :3, 3]  # type: ignore[arg-type]
+    return float(np.linalg.norm(w, axis=-1).max()), float(
+        np.linalg.norm(np.diff(w, axis=0), axis=-1).sum()
+    )
+
+
+def translation_figures(method: str = "paper") -> dict[str, Any]:
+    """What the rotation-only choice does to u = V^-1 w and to the path (reading A).
+
+    ``method`` is the SimSpline method measured (the paper's; a hook for the mutation
+    tests).  Per theta of :data:`THETAS` (lam = 0): the two arcs pi +- theta/2, |u| of the
+    arrival log against 2 pi/theta, cond(V), the spline's largest translation and
+    translation path length for the method and for "principal" and "c2"; per lam_1 of
+    :data:`LAMS` at theta = 1e-3: |u| and the largest translation.
+    """
+    rows = []
+    for th in THETAS:
+        keys = _pair(th)
+        s = SimSpline(keys, method=method)  # type: ignore[arg-type]
+        y = s.arrival_logs[1]
+        x = s.logs
+        arcs = (
+            float(np.linalg.norm(x[1, 3:6] - x[0, 3:6])),
+            float(np.linalg.norm(y[3:6] - x[0, 3:6])),
+        )
+        row = {
+            "theta": th,
+            "arcs": arcs,
+            "u": float(np.linalg.norm(y[:3])),
+            "cond": float(np.linalg.cond(v_matrix(y[3:6], y[6]))),
+            "path": {m: _path(keys, m) for m in (method, "principal", "c2")},
+        }
+        rows.append(row)
+        # The picked branch is the shorter arc (by theta) and costs |u| ~ 2 pi / theta.
+        assert abs(arcs[0] - arcs[1] - th) < 1e-12 and list(s.junctions) == [1]
+        assert 0.9 < row["u"] * th / (2 * np.pi) < 1.1 and row["cond"] > 0.9 * 2 * np.pi / th
+        # V's least singular value is |phi(i (2 pi - theta))| (lam = 0 to rounding).
+        least = float(np.linalg.svd(v_matrix(y[3:6], y[6]), compute_uv=False).min())
+        assert abs(least * (2 * np.pi - th) / (2 * np.sin(th / 2)) - 1) < 1e-8, least
+        assert row["path"][method][0] > 0.5 / th  # translation excursion ~ 0.95/theta
+        assert max(row["path"]["principal"][0], row["path"]["c2"][0]) <= 1 + 1e-12
+    lam_rows = []
+    for lv in LAMS:
+        s = SimSpline(_pair(1e-3, lv), method=method)  # type: ignore[arg-type]
+        y = s.arrival_logs[1]
+        lam_rows.append(
+            {"lam": lv, "u": float(np.linalg.norm(y[:3])), "max": _path(_pair(1e-3, lv), method)[0]}
+        )
+    # |phi(lam + i(2 pi - theta))| ~ |lam + i theta| / (2 pi): a scale change bounds |u|.
+    for r in lam_rows:
+        bound = 2 * np.pi / np.hypot(r["lam"], 1e-3)
+        assert 0.5 * bound < r["u"] < 1.5 * bound + 10, r
+    return {"rows": rows, "lams": lam_rows}
+
+
+def check_branch_rule_minimal(rule: Rule = choose_logs) -> Check:
+    f = minimality_figures(rule)
+
+    def fl(xs: Any) -> str:
+        return "(" + ", ".join(f"{float(x):.4f}" for x in xs) + ")"
+
+    derived = (
+        "Read as printed (B_i the principal log of R_i; the pairs (X_i, Y_{i+1}) of the next "
+        "paragraph), as simlie.interpolate.choose_logs does: the logs of R_{i+1} are "
+        "(theta + 2 k pi) n, and with |B_i| <= pi every k >= 1 is farther than B' and every "
+        "k <= -2 farther than B'' (exact, the excesses factored with non-negative slacks); "
+        "B = 0 is a nearest log of I. Measured: rotations k 1.9 about e_z give Y = "
+        f"{fl(f['wrap']['arrival'])}, steps {fl(f['wrap']['steps'])}; k 2 pi/3 give Y = "
+        f"{fl(f['reset']['arrival'])}, steps {fl(f['reset']['steps'])}; 400 random keys "
+        f"(a quarter near a half-turn; B'' picked {f['picked']} times): every step is the "
+        f"nearest branch's (largest excess {f['excess']:.1e})"
+    )
+    lem = f["lemma"]
+    sq = sp.Function("d")
+    latex = {
+        "paper (Sec. VI, after (42))": _tex(
+            sp.Eq(
+                sp.Symbol("B_{i+1}"),
+                sp.Function("argmin")(
+                    _Norm(sp.Symbol("B") - sp.Symbol("B_i")),
+                    sp.FiniteSet(sp.Symbol("B'_{i+1}"), sp.Symbol("B''_{i+1}")),
+                ),
+            )
+        ),
+        "d(k) = (s - theta - 2 k pi)^2, s = n . B_i = pi - p, k = 1 + j": _tex(
+            sp.Eq(sq(1 + sp.Symbol("j")) - sq(0), lem["up"], evaluate=False)
+        ),
+        "s = p - pi, theta = pi - q, k = -2 - j": _tex(
+            sp.Eq(sq(-2 - sp.Symbol("j")) - sq(-1), lem["down"], evaluate=False)
+        ),
+        "R = I, |B_i| = pi - p, k = 1 + j": _tex(lem["identity"]),
+        "k 1.9 about e_z: Y_i (angles)": _tex(_row(f["wrap"]["arrival"], 5)),
+        "its steps, and the nearest logs' steps": _tex(_row(f["wrap"]["steps"], 5))
+        + r",\quad "
+        + _tex(_row(f["wrap"]["best"], 5)),
+    }
+    return Check(
+        "branch-rule-minimal",
+        "Sec. VI: the rule picks the log of R_{i+1} nearest to the principal log of R_i",
+        "verified",
+        derived,
+        latex=latex,
+    )
+
+
+def check_branch_chained_reading() -> Check:
+    f = chained_figures()
 
     def fl(xs: list[Any]) -> str:
         return "(" + ", ".join(f"{float(x):.4f}" for x in xs) + ")"
 
     parts = [
-        f"angles {fl(f['angles'])}: the rule picks {fl(f['chosen'])}, steps {fl(f['steps'])}; "
-        f"the nearest logs give steps {fl(f['best'])}"
-        for f in figs.values()
+        f"angles {fl(g['angles'])}: it picks {fl(g['chosen'])}, steps {fl(g['steps'])}, "
+        f"while the nearest logs give {fl(g['best'])}"
+        for g in (f["wrap"], f["reset"])
     ]
+    reading = (
+        "read with B_i the log picked one step before (the letter B_{i+1} names the picked "
+        "log), the rule would not minimise: " + "; ".join(parts) + f". It also drifts "
+        f"toward 2 pi: steps of 2.09 about e_z pick {float(f['near'][-1]):.4f} "
+        f"(cond V = {f['cond_b']:.0f} at lam = 0), where the paper's reading picks "
+        f"{f['angle_a']:.4f} (cond V = {f['cond_a']:.2f}). The pairs (X_i, Y_(i+1)) of the "
+        "next paragraph exclude this reading"
+    )
+    note = Noted(
+        "branch-rule-chained-reading",
+        "Section VI, after eq. (42)",
+        "we pick for the log of R_{i+1} the matrix B_{i+1} among B'_{i+1} and B''_{i+1} which "
+        "minimizes -1/2 tr((B_{i+1} - B_i)^2), B_i 'the principal log' of R_i",
+        reading,
+        "paper_claims.chained_figures",
+    )
+    latex = {
+        "chained reading, k 1.9 about e_z (angles)": _tex(_row(f["wrap"]["chosen"], 5)),
+        "its steps, and the nearest logs' steps": _tex(_row(f["wrap"]["steps"], 5))
+        + r",\quad "
+        + _tex(_row(f["wrap"]["best"], 5)),
+    }
+    return Check(
+        "branch-rule-chained-reading",
+        "Sec. VI: the letter B_{i+1} read as the log picked before",
+        "noted",
+        reading,
+        note=note,
+        latex=latex,
+    )
+
+
+def check_branch_translation(method: str = "paper") -> Check:
+    f = translation_figures(method)
+    rows = f["rows"]
+
+    def row_text(r: dict[str, Any]) -> str:
+        mx, ln = r["path"][method]
+        pm, pl = r["path"]["principal"]
+        return (
+            f"theta = {r['theta']:g}: arcs {r['arcs'][0]:.5f} (B') and {r['arcs'][1]:.5f} "
+            f"(B'', picked), |u| = {r['u']:.4g}, cond V = {r['cond']:.4g}, largest "
+            f"translation {mx:.4g} (principal {pm:.4g}, c2 {r['path']['c2'][0]:.4g}), "
+            f"translation path {ln:.4g} (principal {pl:.4g})"
+        )
+
     derived = (
-        "keyframes rotating steadily about e_z. " + "; ".join(parts) + ". The reset B = 0 "
-        "at R = I (first sequence) and the two candidates with |angle| < 2 pi (second) miss "
-        "the nearest branch theta + 2 k pi"
+        "The rule looks at rotations only, but the branch it picks fixes V and hence "
+        "u = V^-1 w. Keyframes R_0 = rotation by pi - theta/2 about e_z, R_1 = rotation by "
+        "theta about -e_z, w_0 = 0, w_1 = e_x, lam = 0 (a step of nearly a half-turn): the "
+        "rule picks B'' (angle 2 pi - theta), where |phi(i(2 pi - theta))| = 2 sin(theta/2)/"
+        "(2 pi - theta), so |u| ~ 2 pi/theta while the rotation gains theta. SimSpline "
+        "(method 'paper'): " + "; ".join(row_text(r) for r in rows) + ". A scale change "
+        "bounds it, |u| ~ 2 pi/|lam + i theta|: at theta = 1e-3, "
+        + ", ".join(
+            f"lam_1 = {r['lam']:g}: |u| = {r['u']:.4g}, largest {r['max']:.3g}" for r in f["lams"]
+        )
+        + ". The excursion is confined to near-half-turn steps with lam near 0"
     )
     err = Erratum(
-        "branch-rule-not-minimal",
-        "Section VI, after eq. (42) (and Section III)",
-        "the next log is chosen so that the length of the arc ||B_{i+1} - B_i|| is "
-        "minimised, by comparing B' and B'' and setting B_{i+1} = 0 when R_{i+1} = I",
+        "branch-rule-translation",
+        "Section VI, 'The problem really has to do with computing the logarithm of the "
+        "rotation part' and the rule after eq. (42)",
+        "the intended motion minimises the length of t -> exp((1-t) X_1 + t X_2) in SIM(3); "
+        "the problem is the log of the rotation part, so the branch of R_{i+1}'s log is "
+        "picked by the rotation distance alone",
         derived,
-        "paper_claims.branch_figures",
+        "paper_claims.translation_figures",
     )
-    bi, bn, bp, bpp = sp.symbols("B_i B_{i+1} B'_{i+1} B''_{i+1}")
-    bb = sp.Symbol("B")
+    th_s, u_s = sp.Symbol("theta"), sp.Symbol("u")
     latex = {
-        "paper (Sec. VI, after (42))": _tex(
-            sp.Eq(bn, sp.Function("argmin")(_Norm(bb - bi), sp.FiniteSet(bp, bpp)))
+        "eigenvalues of V at the picked branch (lam = 0)": _tex(
+            sp.Eq(
+                sp.Abs(sp.Function(r"\varphi")(sp.I * (2 * sp.pi - th_s))),
+                2 * sp.sin(th_s / 2) / (2 * sp.pi - th_s),
+            )
         ),
+        "measured |u| of Y_1 by theta": _tex(
+            sp.Matrix([[_num(r["theta"], 2) for r in rows], [_num(r["u"], 5) for r in rows]])
+        ),
+        "largest translation of the paper's spline by theta": _tex(
+            sp.Matrix([[_num(r["path"][method][0], 5) for r in rows]])
+        ),
+        "the same keyframes, principal logs and c2": _tex(
+            sp.Matrix(
+                [
+                    [_num(r["path"]["principal"][0], 5) for r in rows],
+                    [_num(r["path"]["c2"][0], 5) for r in rows],
+                ]
+            )
+        ),
+        "translation of Y": _tex(sp.Eq(u_s, sp.Symbol("V^{-1}") * sp.Symbol("w"))),
     }
-    for name, f in figs.items():
-        latex[f"{name}: rotation angles about e_z"] = _tex(_row(f["angles"], 5))
-        latex[f"{name}: the rule's logs (angles)"] = _tex(_row(f["chosen"], 5))
-        latex[f"{name}: steps ||B_(i+1) - B_i||"] = _tex(_row(f["steps"], 5))
-        latex[f"{name}: steps to the nearest log of R_(i+1)"] = _tex(_row(f["best"], 5))
     return Check(
-        "branch-rule-not-minimal",
-        "Sec. VI: the branch rule minimises ||B_{i+1} - B_i||",
+        "branch-rule-translation",
+        "Sec. VI: the branch rule ignores the translation part of the log",
         "erratum",
         derived,
         err,
@@ -406,18 +720,23 @@ def check_branch_rule() -> Check:
     )
 
 
-def check_subsequence_rule() -> Check:
-    """Junction index of the paper's own construction, on angles 0.5, 1.5, 2.8, 4.0."""
-    with mp.workdps(DPS):
-        angles = [mp.mpf(x) for x in ("0.5", "1.5", "2.8", "4.0")]
-        chosen = choose_logs(angles)
-        principal = [mp.atan2(mp.sin(a), mp.cos(a)) for a in angles]
-        same = [i for i in range(1, 4) if abs(chosen[i] - principal[i]) < 1e-20]
-        m1 = next(i for i in range(1, 4) if i not in same)
-        assert same == [1, 2] and m1 == 3
+def check_subsequence_rule(claimed_last: Callable[[int], int] = lambda m1: m1) -> Check:
+    """Junction index of the paper's own construction, on angles 0.5, 1.5, 2.8, 4.0.
+
+    ``claimed_last(m1)`` is the last index of the printed range "i = 1, ..., m1" (a hook
+    for the mutation tests: ``m1 - 1`` is what the construction needs).
+    """
+    angles = [0.5, 1.5, 2.8, 4.0]
+    x = vee(log(_about_z(angles)))
+    y, junctions, _ = choose_logs(x)
+    chosen, principal = y[:, 5], x[:, 5]
+    m1 = int(junctions[0])
+    claimed = range(1, claimed_last(m1) + 1)
+    assert m1 == 3 and list(junctions) == [3]
+    assert not all(abs(chosen[i] - principal[i]) < 1e-15 for i in claimed)
     derived = (
-        f"rotations about e_z by {', '.join(str(float(a)) for a in angles)}: Y_i = X_i for "
-        f"i = 1, 2 and Y_3 = {float(chosen[3]):.4f} != X_3 = {float(principal[3]):.4f}, so the "
+        f"rotations about e_z by {', '.join(str(a) for a in angles)}, simlie's choose_logs: "
+        f"Y_i = X_i for i = 1, 2 and Y_3 = {chosen[3]:.4f} != X_3 = {principal[3]:.4f}, so the "
         "first subsequence ends at the junction m1 = 3 where Y_m1 != X_m1 (as the text says "
         "later); the range must be i = 1, ..., m1 - 1"
     )
@@ -513,71 +832,45 @@ def check_half_turn() -> Check:
     )
 
 
-# The numbered statements of the paper, transcribed (Sections IV and V).
-NUMBERED_STATEMENTS = (
-    "Proposition 4.1",
-    "Proposition 4.2",
-    "Theorem 4.3",
-    "Proposition 5.1",
-    "Theorem 5.2",
-)
+# --- slips of the text: noted, not checks ----------------------------------------------
+#
+# Each of these compares what the paper prints with another place of the paper, read by
+# eye; an assertion on a transcription cannot fail, so they are recorded as "noted".
 
 
-def check_citation() -> Check:
+def _noted(key: str, title: str, note: Noted, latex: dict[str, str]) -> Check:
+    return Check(key, title, "noted", note.reading, note=note, latex=latex)
+
+
+def note_citation() -> Check:
     """'From Proposition 4.3, e^Gamma = e^lam e^Omega' (eq. (31)): that is Prop. 4.2."""
-    assert "Proposition 4.3" not in NUMBERED_STATEMENTS
-    with mp.workdps(DPS):  # the cited fact, eq. (8)/(31), at one point
-        lv, om = mp.mpf("0.4"), _hat(_vec("0.3", "-1.1", "0.7"))
-        lhs = mp.expm(lv * mp.eye(3) + om)
-        gap = mp.norm(lhs - mp.exp(lv) * mp.expm(om))
-        assert gap < mp.mpf(10) ** (-DPS + 3)
-    derived = (
-        "no Proposition 4.3 exists (4.1, 4.2, Theorem 4.3); e^{lam I + Omega} = "
-        "e^lam e^Omega is Proposition 4.2 (eq. (8))"
-    )
-    err = Erratum(
+    note = Noted(
         "proposition-4.3",
         "Proof of Theorem 5.2, before eq. (31)",
         "From Proposition 4.3, we have e^Gamma = e^lam e^Omega",
-        derived,
-        "paper_claims.check_citation",
+        "the paper numbers Propositions 4.1, 4.2 and Theorem 4.3, and no Proposition 4.3; "
+        "e^{lam I + Omega} = e^lam e^Omega is Proposition 4.2 (eq. (8)), derived in "
+        "theorem43.py",
+        "paper_claims.note_citation",
     )
     gam, lm, om_s = sp.symbols(r"Gamma lambda \Omega")
-    eye = sp.Symbol("I")
     latex = {
         "paper (31), 'from Proposition 4.3'": _tex(
             sp.Eq(sp.exp(gam), sp.exp(lm) * sp.exp(om_s), evaluate=False)
         ),
-        "measured at lam = 0.4, omega = (0.3, -1.1, 0.7), 30 digits": _tex(
-            sp.Eq(
-                _Norm(sp.exp(lm * eye + om_s) - sp.exp(lm) * sp.exp(om_s)),
-                _num(gap, 3),
-                evaluate=False,
-            )
-        ),
     }
-    return Check(
-        "proposition-4.3",
-        "Thm. 5.2 proof cites 'Proposition 4.3'",
-        "erratum",
-        derived,
-        err,
-        latex=latex,
-    )
+    return _noted("proposition-4.3", "Thm. 5.2 proof cites 'Proposition 4.3'", note, latex)
 
 
-def check_thm52_letters() -> Check:
+def note_thm52_letters() -> Check:
     """Eq. (28) names the translation w, the sentence after it says u in R^n."""
-    derived = (
-        "A of eq. (28) has translation w and eq. (33) solves V u = w; 'u in R^n' in the "
-        "sentence after (28) should read 'w in R^n'"
-    )
-    err = Erratum(
+    note = Noted(
         "thm52-w-not-u",
         "Proof of Theorem 5.2, after eq. (28)",
         "where alpha in R+, R in SO(n) and u in R^n",
-        derived,
-        "paper_claims.check_thm52_letters",
+        "A of eq. (28) has translation w and eq. (33) solves V u = w; 'u in R^n' in the "
+        "sentence after (28) should read 'w in R^n'",
+        "paper_claims.note_thm52_letters",
     )
     alpha, big_r, w, u, v, big_a = sp.symbols("alpha R w u V A", commutative=False)
     gam = sp.Symbol("Gamma", commutative=False)
@@ -586,135 +879,71 @@ def check_thm52_letters() -> Check:
         "paper (29)": _tex(sp.Eq(sp.Symbol("B"), sp.Matrix([[gam, u], [0, 0]]), evaluate=False)),
         "paper (33)": _tex(sp.Eq(v * u, w)),
     }
-    return Check(
-        "thm52-w-not-u",
-        "Thm. 5.2 proof: 'u in R^n' for the translation of A",
-        "erratum",
-        derived,
-        err,
-        latex=latex,
+    return _noted(
+        "thm52-w-not-u", "Thm. 5.2 proof: 'u in R^n' for the translation of A", note, latex
     )
 
 
-def check_log_triple() -> Check:
+def note_log_triple() -> Check:
     """Sec. VI: 'each log X in sim(3) is a triple (B, alpha, v), alpha in R'."""
-    with mp.workdps(DPS):
-        alpha = mp.mpf("0.5")
-        lv = mp.log(alpha)
-        assert lv < 0 and mp.exp(lv) == alpha  # the log's scalar is lam = ln alpha, not alpha
-    derived = (
-        "the scalar part of a log is lam = ln(alpha) (e.g. alpha = 0.5 gives lam = "
-        f"{float(lv):.4f}); the triple should read (B, lam, v) with lam in R"
-    )
-    err = Erratum(
+    note = Noted(
         "log-triple-alpha",
         "Section VI, paragraph after eq. (42)",
         "each log X in sim(3) is a triple (B, alpha, v), where B in so(3), alpha in R",
-        derived,
-        "paper_claims.check_log_triple",
+        "the scalar part of a log is lam = ln(alpha) (the sentence before says lam_i = "
+        "log(alpha_i)); the triple should read (B, lam, v) with lam in R",
+        "paper_claims.note_log_triple",
     )
     b, v, alpha_s = sp.symbols("B v alpha")
     lam_s = sp.Symbol("lambda")
     latex = {
         "paper (Sec. VI)": _tex(sp.Tuple(b, alpha_s, v)),
-        "derived": _tex(sp.Tuple(b, lam_s, v)) + r",\quad " + _tex(sp.Eq(lam_s, sp.log(alpha_s))),
-        "at alpha = 0.5": _tex(
-            sp.Eq(sp.log(_num(alpha, 2), evaluate=False), _num(lv, 5), evaluate=False)
-        ),
+        "should read": _tex(sp.Tuple(b, lam_s, v))
+        + r",\quad "
+        + _tex(sp.Eq(lam_s, sp.log(alpha_s))),
     }
-    return Check(
-        "log-triple-alpha",
-        "Sec. VI: log triple (B, alpha, v)",
-        "erratum",
-        derived,
-        err,
-        latex=latex,
-    )
+    return _noted("log-triple-alpha", "Sec. VI: log triple (B, alpha, v)", note, latex)
 
 
-# --- Section VII -------------------------------------------------------------------
-
-# Transcribed: what the text of Sec. VII and the captions say about Figs. 1 and 2.
-FIGURE_TEXT = {
-    1: {
-        "text_object": "toroidal object",
-        "text_keys": "two deformations",
-        "caption_object": "toroidal object",
-        "caption_keys": "three given deformations",
-    },
-    2: {
-        "text_object": "toroidal object",
-        "text_keys": "three deformations",
-        "caption_object": "elliptical model of the earth",
-        "caption_keys": "three deformations",
-    },
-}
-
-
-_COUNT_WORDS = {"two": 2, "three": 3}
-
-
-def check_fig1_caption() -> Check:
-    f = FIGURE_TEXT[1]
-    assert f["text_keys"] != f["caption_keys"]
-    derived = "Sec. VII says Fig. 1 interpolates 'between two deformations'; the caption says three"
-    err = Erratum(
+def note_fig1_caption() -> Check:
+    note = Noted(
         "fig1-caption",
         "Fig. 1 caption vs. Section VII",
         "Interpolation of the motion of a toroidal object between three given deformations",
-        derived,
-        "paper_claims.check_fig1_caption",
+        "Sec. VII says Fig. 1 interpolates 'between two deformations'; the caption says three",
+        "paper_claims.note_fig1_caption",
     )
-    counts = [_COUNT_WORDS[f[k].split()[0]] for k in ("text_keys", "caption_keys")]
-    latex = {
-        "number of deformations, Sec. VII vs. Fig. 1 caption": _tex(sp.Ne(*counts, evaluate=False))
-    }
-    return Check(
-        "fig1-caption", "Fig. 1: two or three deformations", "erratum", derived, err, latex=latex
-    )
+    return _noted("fig1-caption", "Fig. 1: two or three deformations", note, {})
 
 
-def check_fig2_object() -> Check:
-    f = FIGURE_TEXT[2]
-    assert f["text_object"] != f["caption_object"]
-    derived = (
-        "Sec. VII: 'We used a toroidal object in Fig. 1 and Fig. 2'; Fig. 2's caption: "
-        "'an elliptical model of the earth' (the earth model is also Fig. 3's)"
-    )
-    err = Erratum(
+def note_fig2_object() -> Check:
+    note = Noted(
         "fig2-object",
         "Section VII, first paragraph, vs. Fig. 2 caption",
         "a toroidal object is used in Fig. 1 and Fig. 2",
-        derived,
-        "paper_claims.check_fig2_object",
+        "Sec. VII: 'We used a toroidal object in Fig. 1 and Fig. 2'; Fig. 2's caption: "
+        "'an elliptical model of the earth' (the earth model is also Fig. 3's)",
+        "paper_claims.note_fig2_object",
     )
-    torus = FIGURE_TEXT[1]["caption_object"]
-    in_text = sp.FiniteSet(*(k for k, g in FIGURE_TEXT.items() if g["text_object"] == torus))
-    in_captions = sp.FiniteSet(*(k for k, g in FIGURE_TEXT.items() if g["caption_object"] == torus))
-    latex = {
-        "figures showing the torus, Sec. VII vs. the captions": _tex(
-            sp.Ne(in_text, in_captions, evaluate=False)
-        )
-    }
-    return Check(
-        "fig2-object", "Fig. 2: torus or earth model", "erratum", derived, err, latex=latex
-    )
+    return _noted("fig2-object", "Fig. 2: torus or earth model", note, {})
 
 
 def checks() -> list[Check]:
-    """All remaining claims."""
+    """All remaining claims, then the noted slips."""
     return [
         check_inner_product(),
         check_example_34_38(),
         check_eq42(),
         check_length(),
         check_junction(),
-        check_branch_rule(),
+        check_branch_rule_minimal(),
+        check_branch_chained_reading(),
+        check_branch_translation(),
         check_subsequence_rule(),
         check_half_turn(),
-        check_citation(),
-        check_thm52_letters(),
-        check_log_triple(),
-        check_fig1_caption(),
-        check_fig2_object(),
+        note_citation(),
+        note_thm52_letters(),
+        note_log_triple(),
+        note_fig1_caption(),
+        note_fig2_object(),
     ]

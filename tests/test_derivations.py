@@ -1,4 +1,4 @@
-"""Every derivation's checks run in the suite; errata are well-formed data."""
+"""Every derivation's checks run in the suite; errata and noted slips are well-formed data."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import importlib
 
 import pytest
 
-from derivations.errata import MODULES, collect
+from derivations.errata import MODULES, collect, noted
 
 
 @pytest.fixture(scope="module")
@@ -17,16 +17,37 @@ def all_checks() -> dict[str, list]:
 @pytest.mark.parametrize("name", MODULES)
 def test_derivation_checks(all_checks: dict[str, list], name: str) -> None:
     checks = all_checks[name]
-    assert checks, f"{name}.checks() returned nothing"
+    assert any(c.status != "noted" for c in checks), f"{name}.checks() checked nothing"
     for c in checks:
-        assert c.status in ("verified", "derived", "erratum"), c
+        assert c.status in ("verified", "derived", "erratum", "noted"), c
         assert (c.status == "erratum") == (c.erratum is not None), c
+        assert (c.status == "noted") == (c.note is not None), c
 
 
 def test_errata_found(all_checks: dict[str, list]) -> None:
-    errata = collect([c for cs in all_checks.values() for c in cs])
+    flat = [c for cs in all_checks.values() for c in cs]
+    errata = collect(flat)
     keys = {e.key for e in errata}
-    # The derivations must find the eigenvalue slip of Section V and the C2 claim.
+    # The derivations must find the eigenvalue slip of Section V and the C2 claim; the
+    # branch rule's erratum is the translation one (the rule is minimal in rotation).
     assert {"eigenvalues-of-V", "c2-at-junctions", "curve-length"} <= keys
+    assert "branch-rule-translation" in keys and "branch-rule-not-minimal" not in keys
+    assert any(c.key == "branch-rule-minimal" and c.status == "verified" for c in flat)
     for e in errata:
         assert e.paper_claim and e.derived and e.check, e
+
+
+def test_noted_slips_are_not_checks(all_checks: dict[str, list]) -> None:
+    flat = [c for cs in all_checks.values() for c in cs]
+    slips = {n.key for n in noted(flat)}
+    assert {
+        "fig1-caption",
+        "fig2-object",
+        "proposition-4.3",
+        "thm52-w-not-u",
+        "log-triple-alpha",
+        "branch-rule-chained-reading",
+    } <= slips
+    assert not slips & {e.key for e in collect(flat)}
+    for n in noted(flat):
+        assert n.paper_text and n.reading and n.source, n

@@ -13,7 +13,8 @@ Directives (each renders data computed during the build; nothing is typed):
 ``.. simlie-kernel-branches::``
     ``derivations.kernel_series.phi_branch()/psi_branch()``: the kernels' series branches.
 ``.. simlie-errata::``
-    ``derivations.errata.collect()``: one section per erratum.
+    ``derivations.errata.collect()``: one section per erratum; then
+    ``derivations.errata.noted()``: the slips of the text, apart (not checks).
 ``.. simlie-accuracy::``
     The tables and the figure written by ``docs/accuracy.py``.
 
@@ -167,6 +168,7 @@ def _status_line(check: Any) -> str:
         "verified": "**verified**: the paper's printed statement was derived and found equal",
         "derived": "**derived**: not printed in the paper; derived and checked here",
         "erratum": "**erratum**: the printed statement is wrong (see below)",
+        "noted": "**noted**: a slip of the text, read by eye; recorded, not a check",
     }[check.status]
 
 
@@ -185,6 +187,8 @@ def check_lines(module: str, check: Any) -> list[str]:
         lines += [f"**Verification.** {rst_escape(check.detail)}", ""]
     if check.erratum is not None:
         lines += [f"Listed on the errata page: :ref:`erratum-{check.erratum.key}`.", ""]
+    if check.note is not None:
+        lines += [f"Listed on the errata page: :ref:`noted-{check.note.key}`.", ""]
     return lines
 
 
@@ -297,7 +301,7 @@ class KernelBranchesDirective(_GeneratedDirective):
 
 class ErrataDirective(_GeneratedDirective):
     def run(self) -> list[nodes.Node]:
-        from derivations.errata import collect
+        from derivations.errata import collect, noted
 
         self.depend_on_derivations()
         checks = _all_checks()
@@ -306,6 +310,8 @@ class ErrataDirective(_GeneratedDirective):
         for c in checks:
             if c.status == "erratum" and c.erratum is not None:
                 carrier.setdefault(c.erratum.key, c)
+            if c.status == "noted" and c.note is not None:
+                carrier.setdefault(c.note.key, c)
         lines = [f"{len(errata)} errata, found by the derivations in this build.", ""]
         for e in errata:
             title = rst_escape(f"{e.location}")
@@ -316,6 +322,25 @@ class ErrataDirective(_GeneratedDirective):
                 f":Derived or measured: {rst_escape(e.derived)}",
                 f":Shown by: ``{e.check}`` (derivations), check "
                 f":ref:`{carrier[e.key].key} <check-{carrier[e.key].key}>`",
+                "",
+            ]
+        slips = noted(checks)
+        head = "Noted slips of the text (not checks)"
+        lines += [".. _noted-slips:", "", head, "-" * len(head), ""]
+        lines += [
+            f"{len(slips)} slips, read by eye against another place of the paper: nothing in "
+            "them can fail, so the report lists them apart and does not count them as checks.",
+            "",
+        ]
+        for n in slips:
+            title = rst_escape(f"{n.location}")
+            lines += [f".. _noted-{n.key}:", "", title, "~" * len(title), ""]
+            lines += [
+                f":Key: ``{n.key}`` (noted)",
+                f":The paper: {rst_escape(n.paper_text)}",
+                f":Reading: {rst_escape(n.reading)}",
+                f":Recorded by: ``{n.source}`` (derivations), "
+                f":ref:`{carrier[n.key].key} <check-{carrier[n.key].key}>`",
                 "",
             ]
         return self.parse_lines(lines)
@@ -508,7 +533,7 @@ def _env_updated(app: Sphinx, env: Any) -> None:
 def _build_finished(app: Sphinx, exc: BaseException | None) -> None:
     if exc is not None or app.builder.format != "html":
         return
-    from derivations.errata import collect
+    from derivations.errata import collect, noted
 
     rendered = getattr(app.env, "simlie_rendered", {})
     manifest = {
@@ -524,6 +549,7 @@ def _build_finished(app: Sphinx, exc: BaseException | None) -> None:
             for c in checks
         ],
         "errata": [e.key for e in collect(_all_checks())],
+        "noted": [n.key for n in noted(_all_checks())],
         "accuracy_figure": _ACCURACY["figure"]["file"],
     }
     dest = Path(app.outdir) / "_simlie"
