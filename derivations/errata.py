@@ -13,6 +13,7 @@ MODULES = (
     "theorem43",
     "v_inverse",
     "invertibility",
+    "theorem52",
     "paper_series",
     "paper_claims",
     "interp_claims",

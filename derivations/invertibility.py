@@ -2,17 +2,19 @@
 
 (i) sim(3): V = a I + b Omega + c Omega^2 acts on the eigenvectors of Omega (eigenvalues
 0, +-i theta) by a + b mu + c mu^2, i.e. phi(lam) and phi(lam +- i theta), phi(z) =
-(e^z - 1)/z; hence det V = phi(lam) |phi(lam + i theta)|^2, zero iff lam = 0 and
-theta in 2 pi Z \\ {0}.  (ii) any n: V = sum Gamma^k/(k+1)! has eigenvalues phi(z) at the
-eigenvalues z of Gamma.  (iii) Section V prints "the eigenvalues of V are 1 and
-lam +- i theta_j": an erratum (it lists eigenvalues of Gamma, not of V); the invertibility
-conclusion is unaffected.
+(e^z - 1)/z.  Prop. 5.1 as one result (``singular_set``): det V = phi(lam)^(n - 2m)
+prod_j |phi(lam + i theta_j)|^2, and its zero set {lam = 0} x (2 pi Z \\ {0}), computed
+by solveset and compared with the printed set.  (ii) any n: V = sum Gamma^k/(k+1)! has
+eigenvalues phi(z) at the eigenvalues z of Gamma.  (iii) Section V prints "the eigenvalues
+of V are 1 and lam +- i theta_j": an erratum (it lists eigenvalues of Gamma, not of V);
+the invertibility conclusion is unaffected.
 """
 
 from __future__ import annotations
 
 import random
 from functools import cache
+from typing import Any
 
 import mpmath as mp
 import sympy as sp
@@ -60,30 +62,74 @@ def _check_sim3_eigen() -> sp.Expr:
     return sp.factor(charpoly, mu)
 
 
-def _check_singular_set() -> dict[str, sp.Basic]:
-    """det V = 0 iff lam = 0 and theta in 2 pi Z, theta > 0."""
+def printed_singular_set() -> sp.Set:
+    """Sec. V / Prop. 5.1 as printed: V singular iff lam = 0 and theta_j = k 2 pi, k in Z - {0}."""
+    k = sp.Symbol("k", integer=True)
+    thetas = sp.ImageSet(sp.Lambda(k, 2 * sp.pi * k), sp.Complement(sp.S.Integers, {0}))
+    return sp.ProductSet(sp.FiniteSet(0), thetas)
+
+
+def numerator() -> sp.Expr:
+    """|e^z - 1|^2 = e^{2 lam} - 2 e^lam cos theta + 1, z = lam + i theta."""
     el = sp.exp(lam)
-    # phi(lam) = int_0^1 e^{lam t} dt with a positive integrand, so phi(lam) > 0.
+    return el**2 - 2 * el * sp.cos(theta) + 1
+
+
+def _injective_image_minus_zero(image: sp.ImageSet) -> sp.ImageSet:
+    """f(Z) - {0} = f(Z - {0}) for f(k) = s k, s != 0 (f injective, f(0) = 0)."""
+    (var,), expr = image.lamda.variables, image.lamda.expr
+    assert image.base_sets == (sp.S.Integers,)
+    slope = sp.diff(expr, var)
+    assert sp.diff(expr, var, 2) == 0 and slope.is_nonzero and expr.subs(var, 0) == 0
+    return sp.ImageSet(image.lamda, sp.Complement(sp.S.Integers, {0}))
+
+
+def singular_set(v2: sp.Matrix, printed: sp.Set | None = None) -> dict[str, Any]:
+    """Prop. 5.1's "iff" as one result: det V and its zero set, compared with the printed set.
+
+    det V = phi(lam)^(n - 2m) prod_j |phi(lam + i theta_j)|^2: a 2x2 block ``v2`` per
+    rotation plane (integrated from the definition), phi(lam) on the kernel of Omega; n = 3
+    with a unit axis exactly.  phi(lam) = int_0^1 e^{lam t} dt > 0 and lam^2 + theta_j^2 > 0,
+    so det V = 0 iff some |e^{z_j} - 1|^2 = (e^lam - 1)^2 + 2 e^lam (1 - cos theta_j) = 0, a
+    sum of two non-negative terms, zero iff both are: lam = 0 and cos theta_j = 1,
+    theta_j != 0.  ``printed`` is the set compared with (default the paper's; a hook for the
+    mutation tests).
+    """
+    printed = printed_singular_set() if printed is None else printed
+    el, z = sp.exp(lam), lam + sp.I * theta
+    abs2 = sp.expand_complex(phi(z) * phi(sp.conjugate(z)))
+    assert is_zero(v2.det() - abs2)  # one rotation plane
+    assert is_zero(abs2 - numerator() / (lam**2 + theta**2))
+    n = sp.symbols("n1 n2 n3", real=True)
+    v_n = v_from_coefficients(paper_v_coefficients(), theta * hat3(n))
+    assert is_zero(v_n.det() - phi(lam) * abs2, axis=n)  # n = 3: phi(lam) |phi(z)|^2
+    th1, th2 = sp.symbols("theta1 theta2", positive=True)
+    blocks = sp.diag(v2.subs(theta, th1), v2.subs(theta, th2), phi(lam))  # n = 5, m = 2
+    det5 = phi(lam) * abs2.subs(theta, th1) * abs2.subs(theta, th2)
+    assert sp.simplify(blocks.det() - det5) == 0
+    # The factors: phi(lam) > 0, and the numerator as two non-negative terms.
     assert sp.exp(lam * t).is_positive
     assert is_zero(sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none") - phi(lam))
-    # |e^z - 1|^2 as a sum of two non-negative terms.
-    assert is_zero(
-        el**2 - 2 * el * sp.cos(theta) + 1 - ((el - 1) ** 2 + 2 * el * (1 - sp.cos(theta)))
-    )
-    assert sp.solveset(sp.exp(lam) - 1, lam, sp.S.Reals) == sp.FiniteSet(0)
+    terms = ((el - 1) ** 2, 2 * el * (1 - sp.cos(theta)))
+    assert is_zero(numerator() - sum(terms))
+    assert sp.simplify(1 - sp.cos(theta) - 2 * sp.sin(theta / 2) ** 2) == 0  # >= 0
+    lam_zeros = sp.solveset(terms[0], lam, sp.S.Reals)
     x = sp.Symbol("x", real=True)
-    sols = sp.solveset(sp.cos(x) - 1, x, sp.S.Reals)
-    assert isinstance(sols, sp.ImageSet) and sols.base_sets == (sp.S.Integers,)
-    (var,), expr = sols.lamda.variables, sols.lamda.expr
-    assert sp.simplify(expr - 2 * sp.pi * var) == 0  # cos theta = 1 iff theta in 2 pi Z
+    cos_zeros = sp.solveset(sp.cos(x) - 1, x, sp.S.Reals)
+    assert isinstance(cos_zeros, sp.ImageSet)
+    derived = sp.ProductSet(lam_zeros, _injective_image_minus_zero(cos_zeros))
+    # Equal sets: the same point set for lam, the same base set and map for theta.
+    (d_lam, d_th), (p_lam, p_th) = derived.args, printed.args
+    assert d_lam == p_lam and d_th.base_sets == p_th.base_sets
+    k = sp.Dummy("k", integer=True)
+    assert sp.expand(d_th.lamda(k) - p_th.lamda(k)) == 0
     return {
-        "D": sp.Eq(
-            el**2 - 2 * el * sp.cos(theta) + 1, (el - 1) ** 2 + 2 * el * (1 - sp.cos(theta))
-        ),
-        "exp": sp.Eq(sp.exp(lam), 1),
-        "exp_sols": sp.solveset(sp.exp(lam) - 1, lam, sp.S.Reals),
-        "cos": sp.Eq(sp.cos(x), 1),
-        "cos_sols": sols,
+        "det_n3": phi(lam) * abs2,
+        "det_n5": det5,
+        "terms": terms,
+        "cos_zeros": cos_zeros,
+        "derived": derived,
+        "printed": printed,
     }
 
 
@@ -152,11 +198,21 @@ def _numeric_general_n(n: int = 5, seed: int = 7) -> float:
         return err
 
 
-def erratum_figures(lam_val: str = "0.5", theta_val: str = "1") -> dict[str, list[complex]]:
-    """Printed vs derived eigenvalues of V at one point, and eig(V) computed from exp."""
+def printed_eigenvalues(lv: Any, tv: Any) -> list[Any]:
+    """Sec. V as printed: "the eigenvalues of V are 1 and lam +- i theta_j"."""
+    return [mp.mpf(1), mp.mpc(lv, tv), mp.mpc(lv, -tv)]
+
+
+def erratum_figures(
+    lam_val: str = "0.5", theta_val: str = "1", printed_at: Any = printed_eigenvalues
+) -> dict[str, list[complex]]:
+    """Printed vs derived eigenvalues of V at one point, and eig(V) computed from exp.
+
+    ``printed_at(lam, theta)`` gives the printed list (a hook for the mutation tests).
+    """
     with mp.workdps(50):
         lv, tv = mp.mpf(lam_val), mp.mpf(theta_val)
-        printed = [mp.mpf(1), mp.mpc(lv, tv), mp.mpc(lv, -tv)]
+        printed = printed_at(lv, tv)
         ph = [(mp.exp(z) - 1) / z for z in (mp.mpc(lv, 0), mp.mpc(lv, tv), mp.mpc(lv, -tv))]
         big = mp.zeros(6, 6)
         for i in range(3):
@@ -171,14 +227,16 @@ def erratum_figures(lam_val: str = "0.5", theta_val: str = "1") -> dict[str, lis
         }
 
 
-def checks() -> list[Check]:
-    """Prop. 5.1 (i)-(iii)."""
+def checks(
+    printed_at: Any = printed_eigenvalues, printed_singular: sp.Set | None = None
+) -> list[Check]:
+    """Prop. 5.1 (i)-(iii); the hooks are the printed statements (for the mutation tests)."""
     charpoly = _check_sim3_eigen()
-    singular = _check_singular_set()
     general = _check_general_n()
+    singular = singular_set(general["V2"], printed_singular)
     err5 = _numeric_general_n()
     assert err5 < 1e-40, err5
-    figs = erratum_figures()
+    figs = erratum_figures(printed_at=printed_at)
     for d in figs["derived"]:
         assert min(abs(d - m) for m in figs["eig_of_V"]) < 1e-14
     mismatch = max(min(abs(p - m) for m in figs["eig_of_V"]) for p in figs["printed"])
@@ -244,13 +302,6 @@ def checks() -> list[Check]:
             },
         ),
         Check(
-            "det-v",
-            "det V = phi(lam) |phi(lam + i theta)|^2",
-            "derived",
-            "determinant with unit axis equals the product of the three eigenvalues",
-            latex={"det_V": sp.latex(det_v())},
-        ),
-        Check(
             "v-eigenvalues-general-n",
             "Eigenvalues of V = phi(eigenvalues of Gamma), any n",
             "derived",
@@ -309,25 +360,38 @@ def checks() -> list[Check]:
             },
         ),
         Check(
-            "prop51-invertibility",
-            "Prop. 5.1: V invertible unless lam = 0 and theta_j in 2 pi Z \\ {0}",
+            "prop51-iff",
+            "Prop. 5.1 (iff): det V = phi(lam)^(n-2m) prod_j |phi(lam + i theta_j)|^2 = 0 "
+            "iff lam = 0 and some theta_j in 2 pi Z \\ {0}",
             "verified",
-            "phi(lam) > 0; |e^z - 1|^2 = (e^lam - 1)^2 + 2 e^lam (1 - cos theta) vanishes "
-            "iff lam = 0 and cos theta = 1",
+            "det of each rotation plane's 2x2 block (integrated from the definition) is "
+            "|phi(lam + i theta)|^2; n = 3 with a unit axis and a block-diagonal n = 5 "
+            "exactly; phi(lam) > 0, lam^2 + theta^2 > 0, |e^z - 1|^2 = (e^lam - 1)^2 + "
+            "2 e^lam (1 - cos theta), two non-negative terms; the zero set {0} x "
+            "(2 pi Z \\ {0}) from solveset equals the printed one (same base set and map)",
             latex={
-                "det_V": sp.latex(det_v()),
-                "numerator": sp.latex(singular["D"]),
-                "e^lam = 1": sp.latex(
+                "the statement": sp.latex(
                     sp.Eq(
-                        sp.ConditionSet(lam, singular["exp"], sp.S.Reals),
-                        singular["exp_sols"],
-                        evaluate=False,
+                        sp.Symbol(r"\det V"),
+                        varphi(lam) ** (sp.Symbol("n") - 2 * sp.Symbol("m"))
+                        * sp.Product(
+                            sp.Abs(varphi(lam + sp.I * sp.Symbol("theta_j"))) ** 2,
+                            (sp.Symbol("j"), 1, sp.Symbol("m")),
+                        ),
                     )
                 ),
-                "cos = 1": sp.latex(
+                "det V, n = 3 (derived with a unit axis)": sp.latex(
+                    sp.Eq(sp.Symbol(r"\det V"), phi(lam) * numerator() / (lam**2 + theta**2))
+                ),
+                "the numerator of |phi(z)|^2 as two non-negative terms": sp.latex(
+                    sp.Eq(numerator(), sp.Add(*singular["terms"], evaluate=False))
+                ),
+                "zero set of det V in (lam, theta_j), derived": sp.latex(singular["derived"]),
+                "paper (Sec. V, Prop. 5.1)": sp.latex(singular["printed"]),
+                "cos theta = 1": sp.latex(
                     sp.Eq(
-                        sp.ConditionSet(xs, singular["cos"], sp.S.Reals),
-                        singular["cos_sols"],
+                        sp.ConditionSet(xs, sp.Eq(sp.cos(xs), 1), sp.S.Reals),
+                        singular["cos_zeros"],
                         evaluate=False,
                     )
                 ),
