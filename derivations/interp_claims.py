@@ -33,13 +33,14 @@ def junction_keyframes() -> Any:
     return exp(hat(xi))
 
 
-def spline_figures() -> dict[str, dict[str, Any]]:
+def spline_figures(paper: str = "paper") -> dict[str, dict[str, Any]]:
     """Per method: junctions, worst relative velocity/acceleration jump at junction knots and
-    at the other knots, worst keyframe error."""
+    at the other knots, worst keyframe error.  ``paper`` is the SimSpline method measured
+    as the paper's (a hook for the mutation tests)."""
     keys = junction_keyframes()
     out: dict[str, dict[str, Any]] = {}
     for method in ("paper", "principal", "c2"):
-        s = SimSpline(keys, method=method)  # type: ignore[arg-type]
+        s = SimSpline(keys, method=paper if method == "paper" else method)  # type: ignore[arg-type]
         d = diagnostics(s)
         interior = np.arange(1, len(keys) - 1)
         at = np.isin(interior, s.junctions)
@@ -56,8 +57,8 @@ def spline_figures() -> dict[str, dict[str, Any]]:
     return out
 
 
-def check_spline_c2() -> Check:
-    f = spline_figures()
+def check_spline_c2(paper: str = "paper") -> Check:
+    f = spline_figures(paper)
     p, c = f["paper"], f["c2"]
     detail = (
         f"junctions {p['junctions']}; paper's method: relative body-velocity jump "

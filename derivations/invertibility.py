@@ -220,6 +220,10 @@ def erratum_figures(
         big[0, 1], big[1, 0] = -tv, tv  # Omega = theta hat(e_z)
         v = mp.expm(big)[0:3, 3:6]
         measured = sorted(mp.eig(v)[0], key=lambda x: (float(x.imag), float(x.real)))
+        for d in ph:  # the derived eigenvalues are V's
+            assert min(abs(d - m) for m in measured) < mp.mpf(10) ** -40
+        # The erratum: some printed eigenvalue is not one of V's.
+        assert max(min(abs(x - m) for m in measured) for x in printed) > mp.mpf("0.1")
         return {
             "printed": [complex(x) for x in printed],
             "derived": [complex(x) for x in ph],
@@ -237,10 +241,6 @@ def checks(
     err5 = _numeric_general_n()
     assert err5 < 1e-40, err5
     figs = erratum_figures(printed_at=printed_at)
-    for d in figs["derived"]:
-        assert min(abs(d - m) for m in figs["eig_of_V"]) < 1e-14
-    mismatch = max(min(abs(p - m) for m in figs["eig_of_V"]) for p in figs["printed"])
-    assert mismatch > 0.1
 
     def fmt(zs: list[complex]) -> str:
         return ", ".join(f"{z.real:.6f}{z.imag:+.6f}i" if z.imag else f"{z.real:.6f}" for z in zs)

@@ -102,12 +102,19 @@ def _right_jacobian_formula() -> sp.Eq:
 # --- Section VI --------------------------------------------------------------------
 
 
-def check_inner_product() -> Check:
-    """Eq. (39): -1/2 tr(hat(u) hat(v)) = 1/2 tr(hat(u)^T hat(v)) = u . v."""
+def printed_inner_product(b1: sp.Matrix, b2: sp.Matrix) -> sp.Expr:
+    """Eq. (39) as printed, its second form: <B1, B2> = -1/2 tr(B1 B2)."""
+    return -(b1 * b2).trace() / 2
+
+
+def check_inner_product(printed: Callable[..., sp.Expr] = printed_inner_product) -> Check:
+    """Eq. (39): -1/2 tr(hat(u) hat(v)) = 1/2 tr(hat(u)^T hat(v)) = u . v.
+
+    ``printed`` is the printed form checked (a hook for the mutation tests)."""
     u, v = sp.symbols("x1 x2 x3", real=True), sp.symbols("y1 y2 y3", real=True)
     hu, hv = hat3(u), hat3(v)
     dot = sum(a * b for a, b in zip(u, v, strict=True))
-    minus_half_tr = sp.expand(-(hu * hv).trace() / 2)
+    minus_half_tr = sp.expand(printed(hu, hv))
     half_tr = sp.expand((hu.T * hv).trace() / 2)
     assert sp.expand(minus_half_tr - dot) == 0
     assert sp.expand(half_tr - dot) == 0
@@ -131,15 +138,17 @@ def check_inner_product() -> Check:
     )
 
 
-def check_example_34_38() -> Check:
-    """(34)-(38): 4 pi/3 e_z is a log of R2; the midpoints pass through I resp. a half-turn."""
+def check_example_34_38(b2_prime: sp.Expr = 4 * sp.pi / 3) -> Check:
+    """(34)-(38): 4 pi/3 e_z is a log of R2; the midpoints pass through I resp. a half-turn.
+
+    ``b2_prime`` is the angle printed in (37) (a hook for the mutation tests)."""
 
     def rot(ang: sp.Expr) -> sp.Matrix:  # rotation by ang about e_z, from Rodrigues (15)
         return rodrigues_matrix(ang * hat3((0, 0, 1)), abs(ang))
 
     t_mid = sp.Rational(1, 2)
     b1 = 2 * sp.pi / 3
-    assert sp.simplify(rot(-b1) - rot(4 * sp.pi / 3)) == sp.zeros(3, 3)  # (34), (37): same R2
+    assert sp.simplify(rot(-b1) - rot(b2_prime)) == sp.zeros(3, 3)  # (34), (37): same R2
     assert (1 - 2 * t_mid) * b1 == 0  # (35)-(36): the principal interpolant reaches I
     assert (1 + t_mid) * b1 == sp.pi and rot(sp.pi) == sp.diag(-1, -1, 1)  # (38): half-turn
     tt, ez = sp.Symbol("t"), sp.Symbol(r"\hat{e}_z")
@@ -170,12 +179,19 @@ def check_example_34_38() -> Check:
     )
 
 
-def check_eq42() -> Check:
-    """Eq. (42): B'' = -(2 pi - theta) B'/theta is another log of the same rotation."""
+def printed_eq42(th: sp.Expr) -> sp.Expr:
+    """Eq. (42) as printed: B'' = -(2 pi - theta) B'/theta, as the factor of hat(n)."""
+    return -(2 * sp.pi - th)
+
+
+def check_eq42(printed: Callable[[sp.Expr], sp.Expr] = printed_eq42) -> Check:
+    """Eq. (42): B'' = -(2 pi - theta) B'/theta is another log of the same rotation.
+
+    ``printed`` gives B'' as a multiple of hat(n) (a hook for the mutation tests)."""
     n = sp.symbols("n1 n2 n3", real=True)
     nhat = hat3(n)
     r1 = rodrigues_matrix(theta * nhat)
-    r2 = rodrigues_matrix(-(2 * sp.pi - theta) * nhat, 2 * sp.pi - theta)
+    r2 = rodrigues_matrix(printed(theta) * nhat, 2 * sp.pi - theta)
     assert matrix_is_zero(sp.expand_trig(r1 - r2), axis=n)
     # The same two matrices in the basis I, hat(n), hat(n)^2 (coefficients of (15)).
     big_a, big_b = rodrigues_coefficients()
@@ -203,8 +219,15 @@ def check_eq42() -> Check:
     )
 
 
-def length_figures() -> dict[str, Any]:
-    """Length of gamma for a non-commuting and for a parallel pair, against ||B2 - B1||."""
+def printed_length(b1: MpVec, b2: MpVec) -> Any:
+    """Sec. VI as printed: L(gamma) = ||B2 - B1||."""
+    return mp.norm(b2 - b1)
+
+
+def length_figures(printed: Callable[[MpVec, MpVec], Any] = printed_length) -> dict[str, Any]:
+    """Length of gamma for a non-commuting and for a parallel pair, against ||B2 - B1||.
+
+    ``printed`` is the claimed length (a hook for the mutation tests)."""
     with mp.workdps(DPS):
         b1, b2 = _vec(2, 0, 0), _vec(0, 2, 0)
         # J_r from the closed form agrees with differentiating expm.
@@ -212,9 +235,9 @@ def length_figures() -> dict[str, Any]:
             x = b1 + s * (b2 - b1)
             diff = right_jacobian(x) * (b2 - b1) - body_velocity_numeric(x, b2 - b1)
             assert mp.norm(diff) < mp.mpf(10) ** (-DPS + 8)
-        skew_len, skew_norm = curve_length(b1, b2), mp.norm(b2 - b1)
+        skew_len, skew_norm = curve_length(b1, b2), printed(b1, b2)
         p1, p2 = _vec("0.5", "0.5", 0), _vec("1.5", "1.5", 0)
-        par_len, par_norm = curve_length(p1, p2), mp.norm(p2 - p1)
+        par_len, par_norm = curve_length(p1, p2), printed(p1, p2)
         assert skew_len < skew_norm - mp.mpf("0.1")
         assert abs(par_len - par_norm) < mp.mpf(10) ** (-DPS + 5)
         return {
@@ -270,11 +293,14 @@ def check_length() -> Check:
     )
 
 
-def junction_figures() -> dict[str, Any]:
-    """Body angular velocities at a junction: exp(X) = exp(Y), same log-space velocity."""
+def junction_figures(jump: Any = None) -> dict[str, Any]:
+    """Body angular velocities at a junction: exp(X) = exp(Y), same log-space velocity.
+
+    ``jump``: Y = X - jump e_z (default 2 pi; a hook for the mutation tests, where 0 makes
+    the junction continuous and the claim true)."""
     with mp.workdps(DPS):
         x = _vec(0, 0, "2.5")
-        y = x - _vec(0, 0, 2 * mp.pi)
+        y = x - _vec(0, 0, 2 * mp.pi if jump is None else jump)
         v = _vec("0.3", "-0.2", "0.1")
         assert mp.norm(mp.expm(_hat(x)) - mp.expm(_hat(y))) < mp.mpf(10) ** (-DPS + 3)
         wx, wy = right_jacobian(x) * v, right_jacobian(y) * v
@@ -772,15 +798,19 @@ def check_subsequence_rule(claimed_last: Callable[[int], int] = lambda m1: m1) -
 # --- Section V ---------------------------------------------------------------------
 
 
-def check_half_turn() -> Check:
-    """R = diag(1, -1, -1) has no log with 0 < theta < pi; pi hat(e_x) is one."""
+#: Thm. 5.2, Case 2 as printed: "we may assume that 0 < theta_j < pi".
+PRINTED_ANGLES = sp.Interval.open(0, sp.pi)
+
+
+def check_half_turn(printed: sp.Interval = PRINTED_ANGLES) -> Check:
+    """R = diag(1, -1, -1) has no log with 0 < theta < pi; pi hat(e_x) is one.
+
+    ``printed`` is the printed range of the angles (a hook for the mutation tests)."""
     r = sp.diag(1, -1, -1)
     assert rodrigues_matrix(sp.pi * hat3((1, 0, 0)), sp.pi) == r
     # A rotation by theta has trace 1 + 2 cos theta, and its eigenvalues are 1, e^{+-i theta}.
     assert r.trace() == -1
-    assert (
-        sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval.open(0, sp.pi)) == sp.S.EmptySet
-    )
+    assert sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, printed) == sp.S.EmptySet
     assert sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval(0, sp.pi)) == {sp.pi}
     assert r.eigenvals() == {1: 1, -1: 2}
     derived = (
@@ -796,7 +826,7 @@ def check_half_turn() -> Check:
     )
     cond = sp.Eq(1 + 2 * sp.cos(theta), r.trace())
     latex = {
-        "paper (Thm. 5.2, Case 2)": _tex(sp.Contains(theta, sp.Interval.open(0, sp.pi))),
+        "paper (Thm. 5.2, Case 2)": _tex(sp.Contains(theta, printed)),
         "R and its log by (15)": _tex(sp.Eq(sp.Symbol("R"), r, evaluate=False))
         + r",\quad "
         + _tex(
@@ -808,8 +838,8 @@ def check_half_turn() -> Check:
         ),
         "tr R = 1 + 2 cos theta": _tex(
             sp.Eq(
-                sp.ConditionSet(theta, cond, sp.Interval.open(0, sp.pi)),
-                sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval.open(0, sp.pi)),
+                sp.ConditionSet(theta, cond, printed),
+                sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, printed),
                 evaluate=False,
             )
         )

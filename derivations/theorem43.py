@@ -6,10 +6,15 @@ eq. (19).  Eq. (17) is checked as the solution of the ODE dE/ds = B E, E(0) = I,
 series V = sum Gamma^k/(k+1)! of Props. 4.1/4.2 is checked to a few orders.  Finally the
 spectral form used by simlie's kernels is derived: with z = lam + i theta and
 phi(z) = (e^z - 1)/z,  V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n).
+
+The printed formulas are module functions (``paper_v_coefficients``,
+``paper_eq19_coefficients``, ``printed_eq6``) that the checks look up at run time: the
+mutation tests (tests/test_mutations.py) replace them and watch the checks fail.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 
 import sympy as sp
@@ -106,6 +111,13 @@ def clause3_limits() -> Coefficients:
     return tuple(sp.limit(x, lam, 0) for x in paper_v_coefficients())
 
 
+def _check_clause3_subsumed() -> Coefficients:
+    """The lam -> 0 limits of (20) are (19)."""
+    lims = clause3_limits()
+    assert all(is_zero(x - y) for x, y in zip(lims, paper_eq19_coefficients(), strict=True))
+    return lims
+
+
 def _check_ode() -> sp.Matrix:
     """E(s) = [[e^{s lam} e^{s Omega}, s V(s) u], [0, 1]] solves E' = B E, E(0) = I.
 
@@ -179,15 +191,22 @@ def _check_spectral() -> None:
     )
 
 
-def _check_prop41_powers(kmax: int = 5) -> tuple[sp.Matrix, sp.Matrix]:
-    """Eq. (6): B^k = [[Gamma^k, Gamma^{k-1} u], [0, 0]] for a generic 2x2 Gamma."""
+def printed_eq6(g: sp.Matrix, u: sp.Matrix, k: int) -> sp.Matrix:
+    """Eq. (6) as printed: B^k = [[Gamma^k, Gamma^{k-1} u], [0, 0]]."""
+    return sp.Matrix(sp.BlockMatrix([[g**k, g ** (k - 1) * u], [sp.zeros(1, 2), sp.zeros(1, 1)]]))
+
+
+def _check_prop41_powers(
+    kmax: int = 5, printed: Callable[[sp.Matrix, sp.Matrix, int], sp.Matrix] = printed_eq6
+) -> tuple[sp.Matrix, sp.Matrix]:
+    """Eq. (6): B^k = [[Gamma^k, Gamma^{k-1} u], [0, 0]] for a generic 2x2 Gamma.
+
+    ``printed`` is the printed power (a hook for the mutation tests)."""
     g = sp.Matrix(2, 2, sp.symbols("g11 g12 g21 g22"))
     u = sp.Matrix(sp.symbols("v1 v2"))
     big = sp.Matrix(sp.BlockMatrix([[g, u], [sp.zeros(1, 2), sp.zeros(1, 1)]]))
     for k in range(1, kmax + 1):
-        want = sp.Matrix(
-            sp.BlockMatrix([[g**k, g ** (k - 1) * u], [sp.zeros(1, 2), sp.zeros(1, 1)]])
-        )
+        want = printed(g, u, k)
         assert (big**k - want).expand() == sp.zeros(3, 3)
     return big, (big**2).expand()
 
@@ -196,8 +215,7 @@ def checks() -> list[Check]:
     """Theorem 4.3 and its companions."""
     b_gen, big2 = _check_prop41_powers()
     cases = _check_cases()
-    lims = clause3_limits()
-    assert all(is_zero(x - y) for x, y in zip(lims, paper_eq19_coefficients(), strict=True))
+    lims = _check_clause3_subsumed()
     ode_resid = _check_ode()
     series = _check_series()
     _check_spectral()

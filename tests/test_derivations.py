@@ -51,3 +51,11 @@ def test_noted_slips_are_not_checks(all_checks: dict[str, list]) -> None:
     assert not slips & {e.key for e in collect(flat)}
     for n in noted(flat):
         assert n.paper_text and n.reading and n.source, n
+
+
+def test_mutations_cover_the_checks(all_checks: dict[str, list]) -> None:
+    # tests/test_mutations.py mutates every check of the modules it covers.
+    from test_mutations import COVERED, MUTATIONS
+
+    keys = {c.key for name in COVERED for c in all_checks[name] if c.status != "noted"}
+    assert keys == set(MUTATIONS), (keys - set(MUTATIONS), set(MUTATIONS) - keys)
