@@ -5,9 +5,9 @@ mutated through the hook the check takes (a keyword argument, or a module-level 
 formula replaced with ``monkeypatch``): a sign flipped, a coefficient changed, for an
 erratum the printed statement replaced by the true one.  The check must then fail: raise
 ``AssertionError`` (its derivation no longer holds) or, for ``interp_claims``' measured
-claim, report another status.  The cheap mutations run in the default profile; the
-expensive symbolic ones (theorem43's clause checks and ODE, Theorem 5.2 on SIM(3)) under
-``SIMLIE_PROFILE=thorough``.
+claim, report another status.  A mutated derivation fails early, so all but one run in
+the default profile (about a minute on two shared cores); the ODE check of eq. (17), ten
+seconds, runs under ``SIMLIE_PROFILE=thorough``.
 
 Covered: every check of ``paper_claims``, ``invertibility``, ``theorem43``, ``theorem52``
 and ``interp_claims`` (tests/test_derivations.py's ``test_mutations_cover_the_checks``
@@ -135,7 +135,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         ),
     ),
     "v-eigenvalues-general-n": (
-        True,
+        False,
         lambda m: (
             _set(m, invertibility, "phi", lambda z: (sp.exp(z) + 1) / z),
             invertibility._check_general_n(),
@@ -147,21 +147,21 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         lambda m: theorem43._check_prop41_powers(printed=_doubled_eq6),
     ),
     "thm43-eq20": (
-        True,
+        False,
         lambda m: (
             _set(m, theorem43, "paper_v_coefficients", _mutated_eq20(0)),
             theorem43._check_cases(),
         ),
     ),
     "thm43-cases": (
-        True,
+        False,
         lambda m: (
             _set(m, theorem43, "paper_eq19_coefficients", _mutated_eq19),
             theorem43._check_cases(),
         ),
     ),
     "thm43-clause3-subsumed": (
-        True,
+        False,
         lambda m: (
             _set(m, theorem43, "paper_v_coefficients", _mutated_eq20(1)),
             theorem43._check_clause3_subsumed(),
@@ -175,21 +175,21 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         ),
     ),
     "prop42-series": (
-        True,
+        False,
         lambda m: (
             _set(m, theorem43, "paper_v_coefficients", _mutated_eq20(2)),
             theorem43._check_series(),
         ),
     ),
     "v-spectral": (
-        True,
+        False,
         lambda m: (
             _set(m, theorem43, "paper_v_coefficients", _mutated_eq20(0)),
             theorem43._check_spectral(),
         ),
     ),
     # theorem52
-    "thm52-sim3": (True, lambda m: theorem52.sim3_statement(axis_of=lambda r: (r.T - r) / 2)),
+    "thm52-sim3": (False, lambda m: theorem52.sim3_statement(axis_of=lambda r: (r.T - r) / 2)),
     "thm52-sim2": (False, lambda m: theorem52.sim2_statement(lambda c, s: sp.atan2(c, s))),
 }
 
@@ -204,7 +204,8 @@ def _v2() -> sp.Matrix:
 
 
 def _run_unmutated(key: str) -> None:
-    """The same entry points without a mutation pass (so the failure is the mutation's)."""
+    """The same entry points without a mutation pass (so the failure is the mutation's);
+    the slow ones' unmutated runs are test_derivations' (the same functions, via checks())."""
     by_key = {
         "eq39-inner-product": paper_claims.check_inner_product,
         "sec6-example": paper_claims.check_example_34_38,
@@ -216,8 +217,6 @@ def _run_unmutated(key: str) -> None:
         "subsequence-range": paper_claims.check_subsequence_rule,
         "half-turn": paper_claims.check_half_turn,
         "eigenvalues-of-V": invertibility.erratum_figures,
-        "prop51-iff": lambda: invertibility.singular_set(_v2()),
-        "v-eigenvalues-sim3": invertibility._check_sim3_eigen,
         "eq6-powers": theorem43._check_prop41_powers,
         "thm52-sim2": theorem52.sim2_statement,
     }
