@@ -363,8 +363,9 @@ def check_junction() -> Check:
 # The letter B_{i+1} also names the picked log, so the sentence alone admits reading B:
 # compare with the log picked one step before.  Both are measured here.
 
-#: What the rule is run with: simlie's own method (reading A).  A hook for the mutation
-#: tests, which pass a rule that keeps the principal logs and watch the checks fail.
+#: A branch rule as simlie.interpolate.choose_logs: principal logs (m+1, 7) -> (arrival
+#: logs, junctions, offsets).  The checks run the library's (reading A); the mutation tests
+#: pass one that keeps the principal logs and watch them fail.
 Rule = Callable[[np.ndarray], tuple[np.ndarray, Any, np.ndarray]]
 
 
@@ -399,7 +400,8 @@ def nearest_branch_distance(prev: np.ndarray, rotvec: np.ndarray, kmax: int = 3)
 
 
 def rule_vs_nearest(keys: np.ndarray, rule: Rule = choose_logs) -> dict[str, np.ndarray]:
-    """Reading A: the step |rot(Y_{i+1}) - rot(X_i)| of ``rule`` and the nearest-branch step."""
+    """Reading A: the step |rot(Y_{i+1}) - rot(X_i)| of ``rule`` and the nearest-branch step;
+    angles about e_z of X_i and Y_i, and how often the rule left the principal log."""
     x = vee(log(keys))
     y = rule(x)[0]
     steps = np.linalg.norm(y[1:, 3:6] - x[:-1, 3:6], axis=-1)
@@ -411,7 +413,14 @@ def rule_vs_nearest(keys: np.ndarray, rule: Rule = choose_logs) -> dict[str, np.
             for i in range(len(x) - 1)
         ]
     )
-    return {"principal": x[:, 5], "arrival": y[:, 5], "steps": steps, "best": best}
+    picked = int(np.sum(np.linalg.norm(y[:, 3:6] - x[:, 3:6], axis=-1) > 1e-9))
+    return {
+        "principal": x[:, 5],
+        "arrival": y[:, 5],
+        "steps": steps,
+        "best": best,
+        "picked": picked,
+    }
 
 
 def _about_z(angles: list[float]) -> np.ndarray:
@@ -461,7 +470,7 @@ def minimality_figures(rule: Rule = choose_logs) -> dict[str, Any]:
     rng = np.random.default_rng(20261217)
     rand = rule_vs_nearest(keyframes(_random_rotvecs(rng, 400)), rule)
     excess = max(float(np.max(f["steps"] - f["best"])) for f in (wrap, reset, rand))
-    picked = int(np.sum(np.abs(rand["arrival"] - rand["principal"]) > 1e-9))
+    picked = rand["picked"]
     assert excess <= 1e-12, excess  # every step is the nearest branch's
     return {"lemma": lemma, "wrap": wrap, "reset": reset, "excess": excess, "picked": picked}
 
@@ -519,6 +528,12 @@ THETAS = (1e-1, 1e-2, 1e-3, 1e-4)
 LAMS = (1e-3, 1e-2, 1e-1, 1.0)
 
 
+def _abs_phi(lam_val: float, angle: float) -> float:
+    """|phi(lam + i angle)|, phi(z) = (e^z - 1)/z (|z| >= pi here: no cancellation)."""
+    z = complex(lam_val, angle)
+    return abs((np.exp(z) - 1) / z)
+
+
 def _pair(theta: float, lam1: float = 0.0) -> np.ndarray:
     return keyframes(
         [[0, 0, np.pi - theta / 2], [0, 0, -theta]], [[0, 0, 0], [1.0, 0, 0]], [0, lam1]
@@ -562,10 +577,11 @@ def translation_figures(method: str = "paper") -> dict[str, Any]:
         rows.append(row)
         # The picked branch is the shorter arc (by theta) and costs |u| ~ 2 pi / theta.
         assert abs(arcs[0] - arcs[1] - th) < 1e-12 and list(s.junctions) == [1]
-        assert 0.9 < row["u"] * th / (2 * np.pi) < 1.1 and row["cond"] > 0.9 * 2 * np.pi / th
-        # V's least singular value is |phi(i (2 pi - theta))| (lam = 0 to rounding).
-        least = float(np.linalg.svd(v_matrix(y[3:6], y[6]), compute_uv=False).min())
-        assert abs(least * (2 * np.pi - th) / (2 * np.sin(th / 2)) - 1) < 1e-8, least
+        # w_1 = e_x is normal to the axis, where V acts as phi(lam + i (2 pi - theta)):
+        # |u| = 1/|phi|, and |phi| = 2 sin(theta/2)/(2 pi - theta) at lam = 0 (to rounding).
+        assert abs(row["u"] * _abs_phi(y[6], 2 * np.pi - th) - 1) < 1e-9, row
+        assert abs(row["u"] * 2 * np.sin(th / 2) / (2 * np.pi - th) - 1) < 1e-9, row
+        assert row["cond"] > 0.9 * 2 * np.pi / th
         assert row["path"][method][0] > 0.5 / th  # translation excursion ~ 0.95/theta
         assert max(row["path"]["principal"][0], row["path"]["c2"][0]) <= 1 + 1e-12
     lam_rows = []
@@ -575,10 +591,10 @@ def translation_figures(method: str = "paper") -> dict[str, Any]:
         lam_rows.append(
             {"lam": lv, "u": float(np.linalg.norm(y[:3])), "max": _path(_pair(1e-3, lv), method)[0]}
         )
-    # |phi(lam + i(2 pi - theta))| ~ |lam + i theta| / (2 pi): a scale change bounds |u|.
+    # |u| = 1/|phi(lam + i (2 pi - theta))|, about 2 pi/|lam + i theta| for small lam.
     for r in lam_rows:
-        bound = 2 * np.pi / np.hypot(r["lam"], 1e-3)
-        assert 0.5 * bound < r["u"] < 1.5 * bound + 10, r
+        assert abs(r["u"] * _abs_phi(r["lam"], 2 * np.pi - 1e-3) - 1) < 1e-9, r
+    assert all(a["u"] > b["u"] for a, b in itertools.pairwise(lam_rows))
     return {"rows": rows, "lams": lam_rows}
 
 

@@ -94,6 +94,21 @@ def test_errata_page_lists_every_erratum(site: Path, manifest: dict[str, Any]) -
         assert f'<code class="docutils literal notranslate"><span class="pre">{key}' in text
 
 
+def test_errata_page_lists_the_noted_slips_apart(site: Path, manifest: dict[str, Any]) -> None:
+    # The noted slips (not checks) have their own anchors after the errata, and no
+    # erratum anchor.
+    from derivations import paper_claims
+
+    text = _page(site, "errata")
+    direct = {c.note.key for c in paper_claims.checks() if c.note is not None}
+    assert direct and direct <= set(manifest["noted"])
+    assert not direct & set(manifest["errata"])
+    slips = text.index(f'id="{make_id("noted-slips")}"')
+    for key in manifest["noted"]:
+        assert text.index(f'id="{make_id("noted-" + key)}"') > slips, key
+        assert f'id="{make_id("erratum-" + key)}"' not in text, key
+
+
 def test_accuracy_page_has_its_figure_and_tables(site: Path) -> None:
     text = _page(site, "accuracy")
     images = re.findall(r'<img[^>]*src="([^"]+\.png)"', text)
