@@ -184,7 +184,8 @@ def check_lines(module: str, check: Any) -> list[str]:
     for key, latex in check.latex.items():
         lines += [rst_escape(_caption(key)), "", *_math(latex)]
     if check.detail:
-        lines += [f"**Verification.** {rst_escape(check.detail)}", ""]
+        label = "Reading" if check.status == "noted" else "Verification"
+        lines += [f"**{label}.** {rst_escape(check.detail)}", ""]
     if check.erratum is not None:
         lines += [f"Listed on the errata page: :ref:`erratum-{check.erratum.key}`.", ""]
     if check.note is not None:
