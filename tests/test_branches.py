@@ -42,13 +42,7 @@ def test_branch_log_reexponentiates(regime: str, data: st.DataObject, k: int) ->
     try:
         x, cond = simn.log_branch(a, k, return_condition=True)
     except SingularVError:
-        # Justified only by Prop. 5.1 at float64 precision: lam = 0 and the branch angle
-        # theta + 2 k pi rounds to within rtol of 2 k pi (e.g. theta subnormal).
-        w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
-        theta = float(np.hypot(np.hypot(w0[0], w0[1]), w0[2]))
-        wk = (theta + 2 * math.pi * k) * (w0 / theta)
-        assert k != 0 and x0[0, 0] == 0, "SingularVError where V_k is regular"
-        assert not simn.is_v_invertible(simlie.sim3.hat3(wk), 0.0), (theta, k)
+        _assert_singular_justified(x0, k)
         return
     with mp.workdps(H.DPS):
         sim, _, _ = H.nearest_similarity(a)
@@ -65,6 +59,17 @@ def test_branch_log_reexponentiates(regime: str, data: st.DataObject, k: int) ->
         np.testing.assert_allclose(wk, (theta + 2 * math.pi * k) * (w0 / theta), rtol=4 * EPS)
 
 
+def _assert_singular_justified(x0: np.ndarray, k: int) -> None:
+    """A SingularVError on branch k of the principal log x0 is justified only by Prop. 5.1
+    at float64 precision: lam = 0 and the branch angle theta + 2 k pi within rtol of
+    2 k pi (e.g. theta subnormal; cond_2(V_k) >= 2^52 lies inside that set)."""
+    w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
+    theta = float(np.hypot(np.hypot(w0[0], w0[1]), w0[2]))
+    wk = (theta + 2 * math.pi * k) * (w0 / theta)
+    assert k != 0 and x0[0, 0] == 0, "SingularVError where V_k is regular"
+    assert not simn.is_v_invertible(simlie.sim3.hat3(wk), 0.0), (theta, k)
+
+
 def test_k0_is_the_principal_log() -> None:
     rng = np.random.default_rng(5)
     a = simlie.exp(simlie.hat(rng.normal(size=(4, 7))))
@@ -79,7 +84,11 @@ def test_paper_eq_42_is_k_minus_1(data: st.DataObject) -> None:
     x0 = simlie.log(a)
     if x0[0, 0] == 0 and not x0[:3, :3].any():
         return  # V_{-1} singular: tested in test_singular_branches_raise
-    x1 = simn.log_branch(a, -1)
+    try:
+        x1 = simn.log_branch(a, -1)
+    except SingularVError:
+        _assert_singular_justified(x0, -1)
+        return
     b1 = x0[:3, :3] - x0[0, 0] * np.eye(3)
     theta = math.sqrt(-0.5 * float(np.trace(b1 @ b1)))
     if theta == 0:

@@ -33,3 +33,8 @@ class SingularVError(SimlieError, ArithmeticError):
 
 class ResultOverflowError(SimlieError, OverflowError):
     """The result is not representable in float64 (overflow, or a scale underflowing to 0)."""
+
+
+class ParameterError(SimlieError):
+    """A parameter other than the data is out of its domain (a ``tol`` that is negative or
+    not finite, a branch index ``k`` that is not an integer or does not fit in 64 bits)."""

@@ -1,35 +1,190 @@
-"""Input checking shared by the public functions."""
+"""Input checking shared by the public functions.
+
+Data arrays are converted by :func:`float_input` (ragged nested lists, booleans, complex
+numbers and strings refused, NaN and infinity refused); the tolerance and the branch
+index of :func:`simlie.log_branch` by :func:`check_tol` and :func:`check_integers`.
+Membership messages gain :func:`precision_note` when the input was stored in a format
+whose rounding alone can exceed the tolerance.
+"""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from simlie._errors import DTypeError, NonFiniteError, ShapeError
+from simlie._errors import DTypeError, NonFiniteError, ParameterError, ShapeError
 
 FloatArray = NDArray[np.float64]
 
+_INT64 = np.iinfo(np.int64)
 
-def as_float_array(x: Any, trailing: tuple[int, ...], name: str) -> FloatArray:
-    """``x`` as a float64 array whose last dimensions are ``trailing``.
+
+def as_array(x: Any, name: str) -> NDArray[Any]:
+    """``np.asarray(x)``, with a ragged nested sequence refused as a :class:`ShapeError`
+    that says where the rows first differ (NumPy's own message names no element)."""
+    try:
+        return np.asarray(x)
+    except ValueError:
+        where = _first_ragged(x, name)
+        raise ShapeError(
+            f"{name} is a ragged nested sequence, not an array: {where or 'its rows differ'}"
+        ) from None
+
+
+def _first_ragged(x: Any, name: str) -> str:
+    """Where the nesting of ``x`` first stops being rectangular, level by level."""
+    level: list[tuple[tuple[int, ...], Any]] = [((), x)]
+    while level:
+        seqs = [(p, v) for p, v in level if _is_sequence(v)]
+        if not seqs:
+            return ""
+        if len(seqs) != len(level):
+            scalar = next(p for p, v in level if not _is_sequence(v))
+            where = _label(name, seqs[0][0])
+            return f"{where} is a sequence where {_label(name, scalar)} is a number"
+        first = len(seqs[0][1])
+        for p, v in seqs:
+            if len(v) != first:
+                return (
+                    f"{_label(name, p)} has {len(v)} entries where "
+                    f"{_label(name, seqs[0][0])} has {first}"
+                )
+        level = [((*p, i), item) for p, v in seqs for i, item in enumerate(v)]
+    return ""
+
+
+def _label(name: str, path: tuple[int, ...]) -> str:
+    return name + "".join(f"[{i}]" for i in path)
+
+
+def _is_sequence(v: Any) -> bool:
+    return isinstance(v, (list, tuple)) or (isinstance(v, np.ndarray) and v.ndim > 0)
+
+
+def no_hint(shape: tuple[int, ...]) -> str:
+    """No hint for a shape error."""
+    return ""
+
+
+def float_input(
+    x: Any,
+    trailing: tuple[int, ...],
+    name: str,
+    hint: Callable[[tuple[int, ...]], str] = no_hint,
+) -> tuple[FloatArray, np.dtype[Any]]:
+    """``x`` as a float64 array whose last dimensions are ``trailing``, and the dtype it
+    came in.
 
     Integers and lower-precision floats are converted; booleans, complex numbers, objects
-    and strings are refused, as are NaN and infinity.
+    and strings are refused, as are NaN and infinity and ragged nested sequences.
+    ``hint(shape)`` is appended to the shape error (a pointer to the function the caller
+    probably meant).
     """
-    arr = np.asarray(x)
+    arr = as_array(x, name)
     if arr.dtype == np.bool_ or arr.dtype.kind not in "iuf":
         raise DTypeError(f"{name} must hold real numbers, got dtype {arr.dtype}")
     want = "(..., " + ", ".join(map(str, trailing)) + ")"
     if arr.ndim < len(trailing) or arr.shape[arr.ndim - len(trailing) :] != trailing:
-        raise ShapeError(f"{name} must have shape {want}, got {arr.shape}")
+        raise ShapeError(f"{name} must have shape {want}, got {arr.shape}{hint(arr.shape)}")
+    dtype = arr.dtype
     arr = arr.astype(np.float64, copy=False)
     bad = ~np.isfinite(arr)
     if bad.any():
         where = first_index(bad.reshape(*arr.shape[: arr.ndim - len(trailing)], -1).any(axis=-1))
         raise NonFiniteError(f"{name}{where} holds NaN or infinity")
-    return arr
+    return arr, dtype
+
+
+def as_float_array(x: Any, trailing: tuple[int, ...], name: str) -> FloatArray:
+    """:func:`float_input` without the original dtype."""
+    return float_input(x, trailing, name)[0]
+
+
+def vector_hint(shape: tuple[int, ...]) -> str:
+    """For a ``(..., 7)`` array given where a matrix is expected: how to make one."""
+    if len(shape) >= 1 and shape[-1] == 7 and (len(shape) == 1 or shape[-2] != 7):
+        return (
+            " (a 7-vector xi = (u, w, lam) is a tangent vector: simlie.hat(xi) makes it the"
+            " 4x4 sim(3) matrix that exp takes, as in simlie.exp(simlie.hat(xi)))"
+        )
+    return ""
+
+
+def check_tol(tol: Any, name: str = "tol") -> float:
+    """``tol`` as a float after checking that it is a real number, finite and >= 0."""
+    arr = np.asarray(tol)
+    if arr.ndim != 0 or arr.dtype == np.bool_ or arr.dtype.kind not in "iuf":
+        raise ParameterError(f"{name} must be a real number, got {tol!r}")
+    value = float(arr)
+    if not (math.isfinite(value) and value >= 0):
+        raise ParameterError(
+            f"{name} must be finite and >= 0 (it bounds a relative deviation; 0 asks for "
+            f"exact membership), got {value!r}"
+        )
+    return value
+
+
+def precision_note(dtype: np.dtype[Any], tol: float, name: str) -> str:
+    """A note for membership errors on data stored in fewer than 64 bits.
+
+    Rounding each entry of an exact similarity block ``alpha R`` (``|entries| <= alpha``)
+    to unit roundoff ``u`` moves each entry of ``M^T M / alpha^2`` by at most
+    ``2 sqrt(3) u`` (first order), and the scale estimate by as much again: a defect of
+    about ``7 u < 4 eps``.  The algebra's deviation is at most ``2 u`` of the block.  So
+    when ``4 eps`` of the input format exceeds ``tol``, its rounding alone can fail the
+    check.
+    """
+    if dtype.kind != "f" or dtype.itemsize >= 8:
+        return ""
+    eps = float(np.finfo(dtype).eps)
+    if 4 * eps <= tol:
+        return ""
+    return (
+        f"; {name} was given as {dtype} (eps = {eps:.3g}), whose rounding alone can exceed "
+        f"tol={tol:g}: precision is the likely cause (pass float64 data, or tol >= "
+        f"{4 * eps:.2g})"
+    )
+
+
+def check_integers(k: Any, batch: tuple[int, ...], name: str) -> NDArray[np.int64]:
+    """``k`` (Python or NumPy integers) as int64 broadcast to ``batch``.
+
+    Refuses floats, booleans and other non-integers, and integers outside the int64 range
+    (which NumPy's ``astype`` would wrap around), naming the first offending element.
+    """
+    kk = as_array(k, name)
+    if kk.dtype == object:
+        flat = kk.reshape(-1)
+        ok = [isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in flat]
+        if not all(ok):
+            bad = flat[ok.index(False)]
+            raise DTypeError(f"{name} must hold integers, got {type(bad).__name__} {bad!r}")
+        values = [int(v) for v in flat]
+        fits = np.array([_INT64.min <= v <= _INT64.max for v in values], dtype=bool)
+        _require_fits(fits.reshape(kk.shape), kk.reshape(-1), name)
+        kk = np.array(values, dtype=np.int64).reshape(kk.shape)
+    elif kk.dtype == np.bool_ or kk.dtype.kind not in "iu":
+        raise DTypeError(f"{name} must hold integers, got dtype {kk.dtype}")
+    elif kk.dtype.kind == "u" and kk.dtype.itemsize >= 8:
+        _require_fits(kk <= np.uint64(_INT64.max), kk.reshape(-1), name)
+    try:
+        return np.broadcast_to(kk.astype(np.int64), batch)
+    except ValueError:
+        raise ShapeError(
+            f"{name} of shape {kk.shape} does not broadcast to the batch {batch}"
+        ) from None
+
+
+def _require_fits(fits: NDArray[np.bool_], flat: NDArray[Any], name: str) -> None:
+    if not fits.all():
+        value = flat[int(np.argmin(fits.reshape(-1)))]
+        raise ParameterError(
+            f"{name}{first_index(~fits)} = {int(value)} does not fit in a 64-bit signed integer"
+        )
 
 
 def first_index(mask: NDArray[np.bool_]) -> str:

@@ -37,11 +37,20 @@ from simlie._rotation import (
     polar_iterations,
     rotation_to_quaternion,
 )
-from simlie._validate import FloatArray, Rows, as_float_array, require
+from simlie._validate import (
+    FloatArray,
+    Rows,
+    as_float_array,
+    check_tol,
+    float_input,
+    precision_note,
+    require,
+    vector_hint,
+)
 
 __all__ = ["DEFAULT_TOL", "exp", "hat", "log", "v_inverse", "v_matrix", "vee"]
 
-#: Default tolerance for membership tests (relative; see :func:`exp` and :func:`log`).
+#: Default tolerance for membership tests (per block; docs' conventions page).
 DEFAULT_TOL = 1e-6
 
 # e^lam is finite for lam <= this (float64).
@@ -109,40 +118,59 @@ def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> simlie.vee(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, -1.0]))
     array([ 1. ,  2. ,  3. ,  0.1,  0.2,  0.3, -1. ])
     """
-    arr = as_float_array(x, (4, 4), "X")
+    tol = check_tol(tol)
+    arr, dtype = float_input(x, (4, 4), "X")
     batch = arr.shape[:-2]
-    parts = _algebra_parts(_entry_rows(arr), tol, Rows(batch))
+    parts = _algebra_parts(_entry_rows(arr), tol, Rows(batch), precision_note(dtype, tol, "X"))
     return np.stack(parts, axis=-1).reshape(*batch, 7)
 
 
-def _algebra_parts(e: FloatArray, tol: float, rows: Rows) -> tuple[FloatArray, ...]:
+_BLOCK = (0, 1, 2, 4, 5, 6, 8, 9, 10)  # entries of the 3x3 block in the 16 entry rows
+
+
+def _block_size(e: FloatArray) -> FloatArray:
+    """max |entry| of the 3x3 block of each matrix of the entry rows ``e`` (16, k)."""
+    size: FloatArray = np.abs(e[0])
+    for k in _BLOCK[1:]:
+        size = np.maximum(size, np.abs(e[k]))
+    return size
+
+
+def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[FloatArray, ...]:
     """(u0, u1, u2, w0, w1, w2, lam), 1-D, of the nearest sim(3) element to each matrix of
-    the entry rows ``e`` (16, k), after checking that the symmetric traceless part of the
-    3x3 block and the bottom row are within ``tol * max|X|``."""
+    the entry rows ``e`` (16, k), after the membership check (docs' conventions page): the
+    symmetric traceless part of the 3x3 block and the bottom row within ``tol`` times the
+    block's largest entry; the translation column is not compared."""
     d0, d1, d2 = e[0], e[5], e[10]
     # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not).
     lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
     off = np.abs(d0 - lam)
-    for resid in (
-        d1 - lam,
-        d2 - lam,
-        (e[1] + e[4]) / 2,
-        (e[2] + e[8]) / 2,
-        (e[6] + e[9]) / 2,
-        e[12],
-        e[13],
-        e[14],
-        e[15],
-    ):
+    for resid in (d1 - lam, d2 - lam, (e[1] + e[4]) / 2, (e[2] + e[8]) / 2, (e[6] + e[9]) / 2):
         off = np.maximum(off, np.abs(resid))
-    size = np.abs(e).max(axis=0) if e.shape[1] else np.zeros(0)
+    bottom = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.abs(e[14]))
+    bottom = np.maximum(bottom, np.abs(e[15]))
+    with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
+        bound = tol * _block_size(e)
     rows.require(
-        off <= tol * size,
+        off <= bound,
         NotInAlgebraError,
-        "X{where} is not in sim(3): the 3x3 block is not lam*I + skew or the bottom row is "
-        f"not zero (beyond tol={tol:g} relative)",
+        "X{where} is not in sim(3): the 3x3 block is not lam*I + skew (its symmetric "
+        f"traceless part exceeds tol={tol:g} times the block's largest entry){note}",
+    )
+    rows.require(
+        bottom <= bound,
+        NotInAlgebraError,
+        f"X{{where}} is not in sim(3): the bottom row is not zero (beyond tol={tol:g} times "
+        f"the 3x3 block's largest entry; the translation column is not compared){note}",
     )
     return (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
+
+
+def require_in_algebra(x: FloatArray, tol: float, note: str = "") -> None:
+    """Raise as :func:`exp` does if an element of ``x`` (..., 4, 4) is not in sim(3) within
+    ``tol``, without computing the exponentials."""
+    for _, e, rows in _entry_runs(x):
+        _algebra_parts(e, tol, rows, note)
 
 
 #: Batch elements per pass of exp and log.  One pass makes tens of temporaries of this
@@ -152,12 +180,16 @@ CHUNK = 8192
 
 
 def _by_chunks(
-    core: Callable[[FloatArray, float, Rows], FloatArray], arr: FloatArray, tol: float
+    core: Callable[[FloatArray, float, Rows, str], FloatArray],
+    arr: FloatArray,
+    tol: float,
+    note: str,
 ) -> FloatArray:
-    """``core`` (entry rows (16, k) -> result rows (16, k)) over runs of CHUNK elements."""
+    """``core`` (entry rows (16, k) -> result rows (16, k)) over runs of CHUNK elements;
+    ``note`` is appended to its membership errors."""
     out = np.empty((int(np.prod(arr.shape[:-2])), 16))
     for run, e, rows in _entry_runs(arr):
-        out[run] = core(e, tol, rows).T
+        out[run] = core(e, tol, rows, note).T
     return out.reshape(*arr.shape[:-2], 4, 4)
 
 
@@ -203,12 +235,14 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Parameters
     ----------
     x : array_like, shape (..., 4, 4)
-        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(3).  A float matrix off the
-        algebra by at most ``tol * max|X|`` (symmetric traceless part of the 3x3 block,
-        bottom row) is replaced by its nearest element: ``lam`` the mean of the diagonal,
-        ``Omega`` the skew part, bottom row zero.
+        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(3).  A float matrix whose 3x3
+        block ``G`` is off ``lam*I + skew`` (its symmetric traceless part) and whose bottom
+        row is off zero by at most ``tol * max|G|`` is replaced by its nearest element:
+        ``lam`` the mean of the diagonal, ``Omega`` the skew part, bottom row zero.  The
+        translation column ``u`` takes no part in the check (docs' conventions page).
     tol : float
-        Membership tolerance (relative to the largest entry of each matrix).
+        Membership tolerance, finite and >= 0, relative to the largest entry of each
+        matrix's 3x3 block.
 
     Returns
     -------
@@ -224,7 +258,9 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     ResultOverflowError
         If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero.
     ShapeError, DTypeError, NonFiniteError
-        For malformed input.
+        For malformed input (a 7-vector: the message points to :func:`hat`).
+    ParameterError
+        For a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -244,14 +280,20 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [ 0.        ,  0.        ,  2.        ,  0.        ],
            [ 0.        ,  0.        ,  0.        ,  1.        ]])
     """
-    arr = as_float_array(x, (4, 4), "X")
+    tol = check_tol(tol)
+    arr, dtype = float_input(x, (4, 4), "X", vector_hint)
+    note = precision_note(dtype, tol, "X")
+    if backend.get_backend() == "c":
+        # The C kernel's own check is the looser one of the past (relative to max|X|,
+        # translation included): the per-block rule is applied here first.
+        require_in_algebra(arr, tol, note)
     fast = backend.c_exp(arr, tol)  # None unless the C backend is on and accepted all
-    return fast if fast is not None else _by_chunks(_exp_rows, arr, tol)
+    return fast if fast is not None else _by_chunks(_exp_rows, arr, tol, note)
 
 
-def _exp_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
+def _exp_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     """:func:`exp` on entry rows (16, k)."""
-    u0, u1, u2, w0, w1, w2, lam = _algebra_parts(e, tol, rows)
+    u0, u1, u2, w0, w1, w2, lam = _algebra_parts(e, tol, rows, note)
     rows.require(
         lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
@@ -275,9 +317,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     a : array_like, shape (..., 4, 4)
         Elements ``[[alpha*R, w], [0, 1]]`` of SIM(3).
     tol : float
-        Membership tolerance: the bottom row may differ from ``(0, 0, 0, 1)`` by ``tol``
-        (absolute), and the 3x3 block ``M`` scaled to ``max|M| = 1`` may have orthogonality
-        defect ``max|M^T M / s^2 - I| <= tol``; its determinant must be positive.
+        Membership tolerance, finite and >= 0: the bottom row may differ from
+        ``(0, 0, 0, 1)`` by ``tol`` (absolute), and the 3x3 block ``M`` may have
+        orthogonality defect ``max|M^T M / s^2 - I| <= tol`` (``s^2 = tr(M^T M)/3``, about
+        twice the deviation of ``M`` from the nearest ``alpha R`` relative to ``alpha``);
+        its determinant must be positive.  The translation column takes no part (docs'
+        conventions page).
 
     Returns
     -------
@@ -296,6 +341,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If ``u = V^-1 w`` overflows float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
+    ParameterError
+        For a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -317,13 +364,17 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> bool(np.allclose(simlie.log(simlie.exp(X)), X, rtol=0, atol=1e-15))
     True
     """
-    arr = as_float_array(a, (4, 4), "A")
+    tol = check_tol(tol)
+    arr, dtype = float_input(a, (4, 4), "A")
+    # The C kernel checks membership by the same per-block rule (bottom row absolute,
+    # orthogonality defect of the scaled block); on a refusal NumPy raises the error.
     fast = backend.c_log(arr, tol)  # None unless the C backend is on and accepted all
-    return fast if fast is not None else _by_chunks(_log_rows, arr, tol)
+    note = precision_note(dtype, tol, "A")
+    return fast if fast is not None else _by_chunks(_log_rows, arr, tol, note)
 
 
 def _member_rows(
-    e: FloatArray, tol: float, rows: Rows
+    e: FloatArray, tol: float, rows: Rows, note: str
 ) -> tuple[FloatArray, list[FloatArray], FloatArray, FloatArray]:
     """The membership checks of :func:`log` on entry rows (16, k) (raising for the first
     element not in SIM(3)); returns the power-of-two exponent of each 3x3 block's scale,
@@ -333,7 +384,7 @@ def _member_rows(
     rows.require(
         (bottom <= tol),
         NotInGroupError,
-        f"A{{where}} is not in SIM(3): the bottom row is not (0, 0, 0, 1) (tol={tol:g})",
+        f"A{{where}} is not in SIM(3): the bottom row is not (0, 0, 0, 1) (tol={tol:g})" + note,
     )
     m = [e[0], e[1], e[2], e[4], e[5], e[6], e[8], e[9], e[10]]
     size = np.abs(m[0])
@@ -342,7 +393,7 @@ def _member_rows(
     rows.require(
         (size > 0),
         NotInGroupError,
-        "A{where} is not in SIM(3): its 3x3 block is zero",
+        "A{where} is not in SIM(3): its 3x3 block is zero" + note,
     )
     # Scale by a power of two (exact) near 1/size, so that log-scales near 0 stay exact.
     expo = np.rint(np.log2(np.where(size > 0, size, 1.0)))
@@ -357,27 +408,28 @@ def _member_rows(
         (det > 0),
         NotInGroupError,
         "A{where} is not in SIM(3): det of the 3x3 block is not positive "
-        "(a reflection or a singular block)",
+        "(a reflection or a singular block)" + note,
     )
     rows.require(
         (defect <= tol),
         NotInGroupError,
         "A{where} is not in SIM(3): the 3x3 block is not a positive multiple of a rotation "
-        f"(orthogonality defect beyond tol={tol:g})",
+        f"(orthogonality defect beyond tol={tol:g})" + note,
     )
     return expo, m1, defect, s1
 
 
-def require_in_group(a: FloatArray, tol: float) -> None:
+def require_in_group(a: FloatArray, tol: float, note: str = "") -> None:
     """Raise as :func:`log` does if an element of ``a`` (..., 4, 4) is not in SIM(3) within
-    ``tol``, without computing the logs."""
+    ``tol`` (checked first: finite, >= 0), without computing the logs."""
+    tol = check_tol(tol)
     for _, e, rows in _entry_runs(a):
-        _member_rows(e, tol, rows)
+        _member_rows(e, tol, rows, note)
 
 
-def _log_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
+def _log_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     """:func:`log` on entry rows (16, k)."""
-    expo, m1, defect, s1 = _member_rows(e, tol, rows)
+    expo, m1, defect, s1 = _member_rows(e, tol, rows, note)
     # The Newton step count follows from the largest defect actually present (<= tol).
     worst = float(defect.max()) if defect.size else 0.0
     r = nearest_rotation(m1, s1, polar_iterations(worst))

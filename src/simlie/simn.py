@@ -30,13 +30,13 @@ How each n is computed
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, Literal, overload
 
 import numpy as np
 
 from simlie import sim3
 from simlie._errors import (
-    DTypeError,
     NotInAlgebraError,
     NotInGroupError,
     ResultOverflowError,
@@ -47,7 +47,19 @@ from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._precise import log_mean_diag, norm3, two_product, two_sum
 from simlie._rotation import polar_iterations
-from simlie._validate import FloatArray, as_float_array, first_index, require
+from simlie._validate import (
+    FloatArray,
+    as_array,
+    as_float_array,
+    check_integers,
+    check_tol,
+    first_index,
+    float_input,
+    no_hint,
+    precision_note,
+    require,
+    vector_hint,
+)
 
 __all__ = [
     "DEFAULT_TOL",
@@ -68,33 +80,59 @@ _EPS = float(np.finfo(np.float64).eps)
 # --- input ------------------------------------------------------------------------------
 
 
-def _square_input(x: Any, name: str) -> tuple[FloatArray, int]:
-    """``x`` as float64 (..., m, m), m >= 2; returns it and n = m - 1."""
-    shape = np.shape(x)
+def _square_input(
+    x: Any, name: str, hint: Callable[[tuple[int, ...]], str] = no_hint
+) -> tuple[FloatArray, int, np.dtype[Any]]:
+    """``x`` as float64 (..., m, m), m >= 2; returns it, n = m - 1 and the input dtype."""
+    shape = as_array(x, name).shape
     if len(shape) < 2 or shape[-1] != shape[-2] or shape[-1] < 2:
-        raise ShapeError(f"{name} must have shape (..., n+1, n+1) with n >= 1, got {shape}")
-    arr = as_float_array(x, tuple(shape[-2:]), name)
-    return arr, shape[-1] - 1
+        raise ShapeError(
+            f"{name} must have shape (..., n+1, n+1) with n >= 1, got {shape}{hint(shape)}"
+        )
+    arr, dtype = float_input(x, tuple(shape[-2:]), name)
+    return arr, shape[-1] - 1, dtype
 
 
-def _algebra_parts(x: FloatArray, n: int, tol: float) -> tuple[FloatArray, ...]:
+def _sim2_note(n: int, kind: str) -> str:
+    """For n = 2: how a 3x3 matrix was read (a rotation of R^3 is often meant)."""
+    if n != 2:
+        return ""
+    if kind == "group":
+        return (
+            "; a 3x3 matrix is read as an element [[alpha R, w], [0, 1]] of SIM(2) (R a 2x2 "
+            "rotation): a rotation R of R^3 goes in as the 4x4 [[R, 0], [0, 1]]"
+        )
+    return (
+        "; a 3x3 matrix is read as an element [[lam I + Omega, u], [0, 0]] of sim(2): a "
+        "rotation vector w of R^3 goes in as simlie.hat((0, 0, 0, *w, 0))"
+    )
+
+
+def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatArray, ...]:
     """(lam, Omega, u) of the nearest sim(n) element, after the membership check.
 
     ``lam`` is the mean of the diagonal (exact when the diagonal entries are equal),
-    ``Omega`` the skew part of the n x n block; the symmetric part minus ``lam I`` and the
-    bottom row must be within ``tol * max|X|``.
+    ``Omega`` the skew part of the n x n block ``G``; the symmetric part minus ``lam I``
+    and the bottom row must be within ``tol * max|G|`` (docs' conventions page); the
+    translation column is not compared.
     """
     g = x[..., :n, :n]
     d = np.diagonal(g, axis1=-2, axis2=-1)
     lam = d[..., 0] + (d[..., 1:] - d[..., :1]).sum(axis=-1) / n
     sym = (g + np.swapaxes(g, -1, -2)) / 2 - lam[..., None, None] * np.eye(n)
-    off = np.maximum(np.abs(sym).max(axis=(-2, -1)), np.abs(x[..., n, :]).max(axis=-1))
-    size = np.abs(x).max(axis=(-2, -1))
+    with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
+        bound = tol * np.abs(g).max(axis=(-2, -1))
     require(
-        off <= tol * size,
+        np.abs(sym).max(axis=(-2, -1)) <= bound,
         NotInAlgebraError,
-        f"X{{where}} is not in sim({n}): the {n}x{n} block is not lam*I + skew or the bottom "
-        f"row is not zero (beyond tol={tol:g} relative)",
+        f"X{{where}} is not in sim({n}): the {n}x{n} block is not lam*I + skew (its "
+        f"symmetric part minus lam*I exceeds tol={tol:g} times the block's largest entry)" + note,
+    )
+    require(
+        np.abs(x[..., n, :]).max(axis=-1) <= bound,
+        NotInAlgebraError,
+        f"X{{where}} is not in sim({n}): the bottom row is not zero (beyond tol={tol:g} "
+        f"times the {n}x{n} block's largest entry; the translation column is not compared)" + note,
     )
     omega = (g - np.swapaxes(g, -1, -2)) / 2
     return lam, omega, x[..., :n, n]
@@ -128,12 +166,14 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Parameters
     ----------
     x : array_like, shape (..., n+1, n+1)
-        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(n), ``n >= 1``.  A float matrix off
-        the algebra by at most ``tol * max|X|`` (symmetric part of the n x n block minus
-        ``lam I``, bottom row) is replaced by its nearest element (``lam`` the mean of the
-        diagonal, ``Omega`` the skew part).
+        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(n), ``n >= 1``.  A float matrix
+        whose n x n block ``G`` is off the algebra by at most ``tol * max|G|`` (symmetric
+        part of ``G`` minus ``lam I``, bottom row) is replaced by its nearest element
+        (``lam`` the mean of the diagonal, ``Omega`` the skew part); the translation
+        column takes no part in the check (docs' conventions page).
     tol : float
-        Membership tolerance, relative to the largest entry of each matrix.
+        Membership tolerance, finite and >= 0, relative to the largest entry of each
+        matrix's n x n block.
 
     Returns
     -------
@@ -147,7 +187,10 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     ResultOverflowError
         If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to 0.
     ShapeError, DTypeError, NonFiniteError
-        For malformed input (not square, smaller than 2x2, complex, NaN, ...).
+        For malformed input (not square, smaller than 2x2, complex, NaN, ragged, a
+        7-vector: the message points to :func:`simlie.hat`).
+    ParameterError
+        For a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -167,11 +210,13 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [ 1.        ,  0.        ,  0.63661977],
            [ 0.        ,  0.        ,  1.        ]])
     """
-    arr, n = _square_input(x, "X")
+    tol = check_tol(tol)
+    arr, n, dtype = _square_input(x, "X", vector_hint)
     if n == 3:
-        return sim3.exp(arr, tol=tol)
+        return sim3.exp(x if dtype != np.float64 else arr, tol=tol)
     batch = arr.shape[:-2]
-    lam, omega, u = _algebra_parts(arr, n, tol)
+    note = precision_note(dtype, tol, "X") + _sim2_note(n, "algebra")
+    lam, omega, u = _algebra_parts(arr, n, tol, note)
     require(
         lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
@@ -202,18 +247,23 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
 # --- log --------------------------------------------------------------------------------
 
 
-def _group_block(arr: FloatArray, n: int, tol: float) -> tuple[FloatArray, FloatArray]:
+def _group_block(arr: FloatArray, n: int, tol: float, note: str) -> tuple[FloatArray, FloatArray]:
     """(M / 2^e, e): the n x n block scaled by a power of two near 1/max|M|, after the
-    bottom-row, reflection and orthogonality checks of :func:`log`."""
+    bottom-row, reflection and orthogonality checks of :func:`log` (``note`` appended to
+    their messages)."""
     bottom = np.abs(arr[..., n, :] - np.eye(n + 1)[n]).max(axis=-1)
     require(
         bottom <= tol,
         NotInGroupError,
-        f"A{{where}} is not in SIM({n}): the bottom row is not (0, ..., 0, 1) (tol={tol:g})",
+        f"A{{where}} is not in SIM({n}): the bottom row is not (0, ..., 0, 1) (tol={tol:g})" + note,
     )
     m = arr[..., :n, :n]
     size = np.abs(m).max(axis=(-2, -1))
-    require(size > 0, NotInGroupError, f"A{{where}} is not in SIM({n}): its {n}x{n} block is zero")
+    require(
+        size > 0,
+        NotInGroupError,
+        f"A{{where}} is not in SIM({n}): its {n}x{n} block is zero" + note,
+    )
     e = np.rint(np.log2(np.where(size > 0, size, 1.0)))
     m1 = np.ldexp(m, -e.astype(int)[..., None, None])
     det = np.linalg.det(m1) if n > 1 else m1[..., 0, 0]
@@ -221,7 +271,7 @@ def _group_block(arr: FloatArray, n: int, tol: float) -> tuple[FloatArray, Float
         det > 0,
         NotInGroupError,
         f"A{{where}} is not in SIM({n}): det of the {n}x{n} block is not positive "
-        "(a reflection or a singular block)",
+        "(a reflection or a singular block)" + note,
     )
     gram = np.einsum("...ki,...kj->...ij", m1, m1)
     s2 = np.trace(gram, axis1=-2, axis2=-1) / n
@@ -230,7 +280,7 @@ def _group_block(arr: FloatArray, n: int, tol: float) -> tuple[FloatArray, Float
         defect <= tol,
         NotInGroupError,
         f"A{{where}} is not in SIM({n}): the {n}x{n} block is not a positive multiple of a "
-        f"rotation (orthogonality defect beyond tol={tol:g})",
+        f"rotation (orthogonality defect beyond tol={tol:g})" + note,
     )
     return m1, e
 
@@ -367,9 +417,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     a : array_like, shape (..., n+1, n+1)
         Elements ``[[alpha*R, w], [0, 1]]`` of SIM(n), ``n >= 1``.
     tol : float
-        Membership tolerance: the bottom row may differ from ``(0, ..., 0, 1)`` by ``tol``
-        (absolute), and the n x n block ``M`` scaled to ``max|M| ~ 1`` may have
-        orthogonality defect ``max|M^T M / s^2 - I| <= tol``; ``det M`` must be positive.
+        Membership tolerance, finite and >= 0: the bottom row may differ from
+        ``(0, ..., 0, 1)`` by ``tol`` (absolute), and the n x n block ``M`` may have
+        orthogonality defect ``max|M^T M / s^2 - I| <= tol`` (``s^2 = tr(M^T M)/n``: about
+        twice the deviation of ``M`` from the nearest ``alpha R`` relative to ``alpha``);
+        ``det M`` must be positive.  The translation column takes no part (docs'
+        conventions page).
 
     Returns
     -------
@@ -387,6 +440,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If ``u = V^-1 w`` overflows float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
+    ParameterError
+        For a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -413,11 +468,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> bool(np.allclose(simn.log(simn.exp(X)), X, rtol=0, atol=1e-13))
     True
     """
-    arr, n = _square_input(a, "A")
+    tol = check_tol(tol)
+    arr, n, dtype = _square_input(a, "A")
     if n == 3:
-        return sim3.log(arr, tol=tol)
+        return sim3.log(a if dtype != np.float64 else arr, tol=tol)
     batch = arr.shape[:-2]
-    m1, e = _group_block(arr, n, tol)
+    m1, e = _group_block(arr, n, tol, precision_note(dtype, tol, "A") + _sim2_note(n, "group"))
     w = arr[..., :n, n]
     out = np.zeros(arr.shape)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -482,12 +538,13 @@ def log_branch(
     a : array_like, shape (..., 4, 4)
         Elements of SIM(3), as in :func:`simlie.sim3.log`.
     k : int or array_like of int, shape broadcastable to (...)
-        Branch index, any integer (negative allowed); ``k = 0`` is the principal log.
+        Branch index: Python or NumPy integers in the int64 range (negative allowed);
+        ``k = 0`` is the principal log.
     axis : array_like, shape (3,)
         The rotation axis used where the rotation is the identity (``theta = 0``, every
         axis is a valid one for ``k != 0``); normalised.  Default ``e_z``.
     tol : float
-        Membership tolerance, as in :func:`simlie.sim3.log`.
+        Membership tolerance, finite and >= 0, as in :func:`simlie.sim3.log`.
     return_condition : bool
         Also return the 2-norm condition number of this branch's ``V``.
 
@@ -502,19 +559,21 @@ def log_branch(
         is ``max/min`` of the moduli of its eigenvalues ``phi(lam)`` (axis) and
         ``phi(lam +- i (theta + 2 k pi))`` (Prop. 5.1).  ``u_k`` carries a relative error of
         about ``cond * 2^-52`` in the directions V_k shrinks; ``cond >= 2^52`` means V_k
-        is singular to float64 precision.
+        is singular to float64 precision, and raises.
 
     Raises
     ------
     SingularVError
         Where ``V_k`` is singular: ``lam = 0`` and ``theta + 2 k pi`` in ``2 pi Z \\ {0}``,
         i.e. ``lam = 0``, ``R = I`` and ``k != 0`` (exactly: the principal angle is exactly
-        0 and the log-scale exactly 0).  Also where ``u_k`` is not representable because
-        ``V_k`` is singular to float64 precision.
+        0 and the log-scale exactly 0).  Also wherever ``V_k`` is singular to float64
+        precision: ``cond >= 2^52``, whether or not ``u_k`` would be finite.
     ResultOverflowError
-        If ``u_k`` overflows for another reason.
+        If ``u_k`` overflows with ``cond < 2^52`` (a huge ``w``).
     NotInGroupError, ShapeError, DTypeError, NonFiniteError
         As :func:`simlie.sim3.log`, and for a non-integer ``k`` or a bad ``axis``.
+    ParameterError
+        For a ``k`` outside the int64 range, or a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -540,9 +599,10 @@ def log_branch(
     >>> bool(np.allclose(simlie.exp(X), A, rtol=0, atol=1e-14))
     True
     """
+    tol = check_tol(tol)
     arr = as_float_array(a, (4, 4), "A")
     batch = arr.shape[:-2]
-    kk = _branch_index(k, batch)
+    kk = check_integers(k, batch, "k")
     nvec = as_float_array(axis, (3,), "axis")
     if nvec.ndim != 1 or not np.any(nvec):
         raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
@@ -580,29 +640,26 @@ def log_branch(
         )
         eig_axis = np.abs(_k3.phi(_flat(lam)).reshape(batch))
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
+    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
+    # whether or not u_k happens to be finite.
+    require(
+        cond < 2**52,
+        SingularVError,
+        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
+    )
     finite = np.isfinite(u).all(axis=-1)
-    require(finite | (cond < 2**52), SingularVError, "V{where} is singular to float64 precision")
     require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")
     xi = np.concatenate([u, theta_k[..., None] * n, lam[..., None]], axis=-1)
     out = sim3.hat(xi)
     return (out, cond) if return_condition else out
 
 
-def _branch_index(k: Any, batch: tuple[int, ...]) -> Any:
-    kk = np.asarray(k)
-    if kk.dtype == np.bool_ or kk.dtype.kind not in "iu":
-        raise DTypeError(f"k must hold integers, got dtype {kk.dtype}")
-    try:
-        return np.broadcast_to(kk.astype(np.int64), batch)
-    except ValueError:
-        raise ShapeError(f"k of shape {kk.shape} does not broadcast to the batch {batch}") from None
-
-
 # --- invertibility of V -----------------------------------------------------------------
 
 
 def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArray, int]:
-    shape = np.shape(omega)
+    tol = check_tol(tol)
+    shape = as_array(omega, "Omega").shape
     if len(shape) < 2 or shape[-1] != shape[-2] or shape[-1] < 1:
         raise ShapeError(f"Omega must have shape (..., n, n), got {shape}")
     om = as_float_array(omega, tuple(shape[-2:]), "Omega")
@@ -613,8 +670,10 @@ def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArra
         raise ShapeError(f"Omega {om.shape} and lam {lm.shape} do not broadcast") from None
     n = shape[-1]
     sym = np.abs(om + np.swapaxes(om, -1, -2)).max(axis=(-2, -1)) / 2
+    with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
+        bound = tol * np.abs(om).max(axis=(-2, -1))
     require(
-        sym <= tol * np.abs(om).max(axis=(-2, -1)),
+        sym <= bound,
         NotInAlgebraError,
         f"Omega{{where}} is not skew-symmetric (beyond tol={tol:g} relative)",
     )
@@ -747,6 +806,7 @@ def is_v_invertible(
     >>> simn.is_v_invertible(om, [0.0, 0.1])
     array([False,  True])
     """
+    rtol = check_tol(rtol, "rtol")
     om, lm, n = _skew_input(omega, lam, tol)
     mu = _angles(om, lm, n)
     k = np.rint(mu / (2 * np.pi))
