@@ -21,8 +21,10 @@ How each n is computed
   cluster of (nearly) equal angles do not matter.  For ``log`` the principal branch
   has its cut at the eigenvalue -1 of ``R``, where the conjugate eigenvectors of a
   near-half-turn plane must not be mixed; the real Schur form ``R = Z T Z^T``
-  (``scipy.linalg.schur``, orthogonal ``Z``, 2x2 rotation blocks and 1x1 blocks +-1) keeps
-  every plane real.  NumPy has no real Schur decomposition; ``eigh`` of ``i Omega`` or of
+  (LAPACK's ``dgees`` through ``scipy.linalg.lapack``, one call per element; orthogonal
+  ``Z``, 2x2 rotation blocks and 1x1 blocks +-1) keeps every plane real; the blocks are
+  read, and ``Omega`` and ``V^-1 w`` assembled, in array operations over the whole batch.
+  NumPy has no real Schur decomposition; ``eigh`` of ``i Omega`` or of
   ``-Omega^2`` either mixes those conjugate eigenvectors (no real log) or squares small
   angles away.  scipy is imported only there (never for n <= 3).
 """
@@ -53,7 +55,6 @@ from simlie._validate import (
     as_float_array,
     check_integers,
     check_tol,
-    first_index,
     float_input,
     no_hint,
     precision_note,
@@ -273,7 +274,7 @@ def _group_block(arr: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
         f"A{{where}} is not in SIM({n}): det of the {n}x{n} block is not positive "
         "(a reflection or a singular block)" + note,
     )
-    gram = np.einsum("...ki,...kj->...ij", m1, m1)
+    gram = np.swapaxes(m1, -1, -2) @ m1
     s2 = np.trace(gram, axis1=-2, axis2=-1) / n
     defect = np.abs(gram / s2[..., None, None] - np.eye(n)).max(axis=(-2, -1))
     require(
@@ -310,48 +311,70 @@ def _log_scale_n(r: FloatArray, m: FloatArray, n: int) -> FloatArray:
     return log_mean_diag(list(flat_r), list(flat_m))
 
 
-def _schur_planes(r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Rotation planes of each R (batch, n, n): (Z, angles, plane index pairs).
+def _no_select(re: float, im: float) -> int:  # pragma: no cover - never called (no sort)
+    return 0
 
-    Returns ``Z`` (batch, n, n) orthogonal and, per element, ``n // 2`` planes: angles
-    (batch, n // 2) in [0, pi] and index pairs (batch, n // 2, 2) ``(i, j)`` such that
-    ``log R = sum theta (z_j z_i^T - z_i z_j^T)``; unused planes have angle 0 and the
-    indices of a +1 eigenvalue (or of each other).  The 1x1 blocks of T near -1 (half-turns,
-    an even number since det R > 0) are paired in the order the Schur form lists them.
+
+def _real_schur(r: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Real Schur forms ``R = Z T Z^T`` of each R (k, n, n): (T, Z), both (k, n, n).
+
+    LAPACK's ``dgees``, one call per element (NumPy has no batched real Schur), called
+    directly: ``scipy.linalg.schur`` runs the same routine after a workspace query and
+    checks of its own, at about four times the cost per small matrix.  ``lwork = 3 n`` is
+    the minimum ``dgees`` accepts, enough for the unblocked code that small n takes.
     """
     try:
-        from scipy.linalg import schur
+        from scipy.linalg import lapack
     except ImportError as exc:  # pragma: no cover - scipy is a test dependency
-        raise ImportError("simlie.simn.log for n >= 4 needs scipy (scipy.linalg.schur)") from exc
-    batch, n = r.shape[:-2], r.shape[-1]
-    flat = r.reshape(-1, n, n)
-    zs = np.empty_like(flat)
-    angles = np.zeros((flat.shape[0], n // 2))
-    pairs = np.zeros((flat.shape[0], n // 2, 2), dtype=np.intp)
-    for b in range(flat.shape[0]):
-        t, zs[b] = schur(flat[b], output="real")
-        planes, halfturns, i = [], [], 0
-        while i < n:
-            if i + 1 < n and t[i + 1, i] != 0:
-                # Standardised block [[a, x], [y, a]], x y < 0: eigenvalues a +- i sqrt(-x y).
-                sin_t = math.sqrt(-t[i, i + 1] * t[i + 1, i])
-                angle = math.atan2(sin_t, 0.5 * (t[i, i] + t[i + 1, i + 1]))
-                planes.append((angle, (i, i + 1) if t[i + 1, i] > 0 else (i + 1, i)))
-                i += 2
-            else:
-                if t[i, i] < 0:
-                    halfturns.append(i)
-                i += 1
-        if len(halfturns) % 2:
-            raise NotInGroupError(
-                f"A{first_index(np.arange(flat.shape[0]).reshape(batch) == b)} is not in "
-                "SIM(n): an odd number of eigenvalues -1 (det <= 0)"
-            )
-        planes += [(math.pi, (halfturns[j], halfturns[j + 1])) for j in range(0, len(halfturns), 2)]
-        for j, (angle, ij) in enumerate(planes):
-            angles[b, j], pairs[b, j] = angle, ij
-    shape = (*batch, n // 2)
-    return zs.reshape(r.shape), angles.reshape(shape), pairs.reshape(*shape, 2)
+        raise ImportError(
+            "simlie.simn.log for n >= 4 needs scipy (scipy.linalg.lapack.dgees): "
+            "pip install 'simlie[simn]'"
+        ) from exc
+    gees = lapack.dgees
+    t, z = np.empty_like(r), np.empty_like(r)
+    # Each R as a Fortran-ordered matrix (the transpose of a C-ordered R^T) that dgees may
+    # overwrite, so that the wrapper makes no copy.
+    work = np.ascontiguousarray(np.swapaxes(r, -1, -2))
+    for b in range(r.shape[0]):
+        t[b], _, _, _, z[b], _, info = gees(_no_select, work[b].T, overwrite_a=1)
+        if info != 0:  # pragma: no cover - the QR iteration failed (not seen on rotations)
+            raise NotInGroupError(f"the real Schur form of element {b} did not converge")
+    return t, z
+
+
+def _schur_planes(
+    t: FloatArray, batch: tuple[int, ...]
+) -> tuple[Any, FloatArray, FloatArray, FloatArray]:
+    """Rotation planes of real Schur forms ``T`` (k, n, n) of rotations, as flat lists.
+
+    Returns ``(elem, i, j, theta)`` (P,) each: the element each plane belongs to, index
+    pairs ``(i, j)`` in the Schur basis such that ``log R = sum theta (z_j z_i^T - z_i
+    z_j^T)``, angles in (0, pi].  A standardised 2x2 block ``[[a, x], [y, a]]`` (``x y < 0``,
+    LAPACK's form: no two consecutive nonzero subdiagonal entries) has eigenvalues
+    ``a +- i sqrt(-x y)``; the 1x1 blocks ``-1`` (half-turns, an even number per element
+    since det R > 0) are paired in the order the Schur form lists them.  ``batch`` locates a
+    bad element in errors.
+    """
+    k, n = t.shape[0], t.shape[-1]
+    lower = np.arange(1, n), np.arange(n - 1)
+    starts = t[:, lower[0], lower[1]] != 0  # (k, n - 1): a 2x2 block starts at i
+    covered = np.zeros((k, n), dtype=bool)
+    covered[:, :-1] |= starts
+    covered[:, 1:] |= starts
+    halfturn = ~covered & (np.diagonal(t, axis1=-2, axis2=-1) < 0)
+    odd = (halfturn.sum(axis=-1) % 2 == 1).reshape(batch)
+    require(~odd, NotInGroupError, "A{where} is not in SIM(n): an odd number of eigenvalues -1")
+    be, bi = np.nonzero(starts)
+    x, y = t[be, bi, bi + 1], t[be, bi + 1, bi]
+    sin_t = np.sqrt(np.maximum(-x * y, 0.0))
+    angle = np.arctan2(sin_t, 0.5 * (t[be, bi, bi] + t[be, bi + 1, bi + 1]))
+    he, hi = np.nonzero(halfturn)  # row-major: each element's half-turns in order, even
+    elem = np.concatenate([be, he[0::2]])
+    i_ = np.concatenate([np.where(y > 0, bi, bi + 1), hi[0::2]])
+    j_ = np.concatenate([np.where(y > 0, bi + 1, bi), hi[1::2]])
+    theta = np.concatenate([angle, np.full(he.size // 2, math.pi)])
+    used = theta > 0  # a block whose sine underflows to 0 is no rotation
+    return elem[used], i_[used], j_[used], theta[used]
 
 
 def _polar_newton(m: FloatArray) -> FloatArray:
@@ -373,14 +396,18 @@ def _polar_newton(m: FloatArray) -> FloatArray:
 
 
 def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
-    """(lam, Omega, u) for n >= 4: polar factor by SVD, planes by real Schur, u = V^-1 w."""
-    r = _polar_newton(m1)
-    lam = e * _LN2 + _log_scale_n(r, m1, n)
-    z, angles, pairs = _schur_planes(r)
-    # Only the planes actually found (angle > 0) are written: unused slots hold index 0.
-    used = angles > 0
-    bi = tuple(ix[used] for ix in np.indices(angles.shape)[:-1])
-    i_, j_, th = pairs[..., 0][used], pairs[..., 1][used], angles[used]
+    """(lam, Omega, u) for n >= 4: polar factor by Newton, planes by real Schur, u = V^-1 w.
+
+    Everything after the per-element Schur decomposition is one array pass over all the
+    planes of the batch (``elem``, ``i_``, ``j_``, ``th`` flat over them).
+    """
+    batch = m1.shape[:-2]
+    r = _polar_newton(m1).reshape(-1, n, n)
+    lam = (e * _LN2 + _log_scale_n(r.reshape(m1.shape), m1, n)).reshape(-1)
+    t, z = _real_schur(r)
+    elem, i_, j_, th = _schur_planes(t, batch)
+    w = w.reshape(-1, n)
+    bi = (elem,)
     # The Schur block gives sin(theta) with an absolute error of an ulp of R, which is
     # all the relative accuracy lost for small angles.  The skew part (R - R^T)/2 holds
     # sin(theta) z_j z_i^T - ... with the digits of the small entries of R, so take the
@@ -391,7 +418,7 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     th = np.arctan2(skew[(*bi, j_, i_)], np.cos(th))
     flip = th < 0
     i_, j_, th = np.where(flip, j_, i_), np.where(flip, i_, j_), np.abs(th)
-    d = np.zeros((*angles.shape[:-1], n, n))
+    d = np.zeros((lam.shape[0], n, n))
     d[(*bi, j_, i_)] = th
     d[(*bi, i_, j_)] = -th
     omega = z @ d @ zt
@@ -404,9 +431,10 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     vinv[(*bi, j_, j_)] = g.real
     vinv[(*bi, j_, i_)] = g.imag
     vinv[(*bi, i_, j_)] = -g.imag
-    coords = np.einsum("...ij,...j->...i", zt, w)
-    u = np.einsum("...ij,...j->...i", z, np.einsum("...ij,...j->...i", vinv, coords))
-    return lam, omega, u
+    # Matrix products rather than einsum: NumPy's einsum is several times slower on
+    # stacks of small matrices.
+    u = (z @ (vinv @ (zt @ w[..., None])))[..., 0]
+    return lam.reshape(batch), omega.reshape(*batch, n, n), u.reshape(*batch, n)
 
 
 def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
