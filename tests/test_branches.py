@@ -22,7 +22,7 @@ from strategies import GROUP_REGIMES, sim3_group
 
 import simlie
 from simlie import simn
-from simlie._errors import DTypeError, ShapeError, SingularVError
+from simlie._errors import DTypeError, ParameterError, ShapeError, SingularVError
 
 EPS = H.EPS
 BOUND = 4 * EPS
@@ -136,10 +136,71 @@ def test_condition_number_near_singular(tiny: float) -> None:
         assert err <= BOUND * (1 + np.linalg.norm(x)) * 4
 
 
+def test_issue_row_condition_says_singular() -> None:
+    """Issue 15: cond = 6.3e300 came back with |u| = 1.3e301 and no error."""
+    a = simlie.exp(simlie.hat([1, 2, 3, 0, 0, 1e-300, 0]))
+    with pytest.raises(SingularVError, match="2\\^52"):
+        simn.log_branch(a, 1, return_condition=True)
+    with pytest.raises(SingularVError, match=r"batch element \(1,\)"):
+        simn.log_branch(np.stack([simlie.exp(simlie.hat([1, 2, 3, 0, 0, 0.5, 0])), a]), 1)
+
+
+@pytest.mark.parametrize("k", [-2, -1, 1, 3])
+@pytest.mark.parametrize("side", [0.5, 2.0])
+def test_condition_threshold_both_sides(k: int, side: float) -> None:
+    """With lam = 0 and a small angle t, cond_2(V_k) = |2 pi k + t| / |phi(i t)| t ~
+    2 pi |k| / t: the angle that puts it at side * 2^52 is returned below and raises above."""
+    t = 2 * math.pi * abs(k) / (side * 2.0**52)
+    a = simlie.exp(simlie.hat([1.0, -0.5, 0.25, 0.0, 0.0, t, 0.0]))
+    if side < 1:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+        assert 2.0**50 < float(cond) < 2.0**52
+        assert np.isfinite(x).all()
+    else:
+        with pytest.raises(SingularVError):
+            simn.log_branch(a, k, return_condition=True)
+
+
+BIG_K = {
+    "np.uint64(2**64 - 1)": np.uint64(2**64 - 1),
+    "np.uint64(2**63)": np.uint64(2**63),
+    "2**63": 2**63,
+    "-2**63 - 1": -(2**63) - 1,
+    "2**70 in a list": [0, 2**70],
+    "np.uint64 array": np.array([1, 2**63], dtype=np.uint64),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BIG_K))
+def test_branch_index_out_of_range(case: str) -> None:
+    a = np.stack([simlie.exp(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))] * 2)
+    with pytest.raises(ParameterError, match="64-bit") as info:
+        simn.log_branch(a, BIG_K[case])
+    if np.ndim(BIG_K[case]):
+        assert "(1,)" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "k", [np.uint64(3), np.uint8(3), np.int8(3), 3, np.array(3, dtype=np.uint32)]
+)
+def test_branch_index_integer_types(k: object) -> None:
+    a = simlie.exp(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    np.testing.assert_array_equal(simn.log_branch(a, k).reshape(4, 4), simn.log_branch(a, 3))
+
+
+def test_largest_branch_indices_are_singular_not_wrapped() -> None:
+    """k = +-(2^63 - 1) fit; their V_k has cond ~ 2 pi |k| >= 2^52: singular, not wrapped."""
+    a = simlie.exp(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    for k in (2**63 - 1, -(2**63) + 1, np.int64(-(2**63))):
+        with pytest.raises(SingularVError):
+            simn.log_branch(a, k)
+
+
 def test_bad_branch_index() -> None:
     a = np.eye(4)
-    with pytest.raises(DTypeError):
-        simn.log_branch(a, 0.5)
+    for bad in (0.5, 1.0, True, np.array([1, 2.5]), [1, "2"], 1j, [1, 2.0**70]):
+        with pytest.raises(DTypeError):
+            simn.log_branch(a, bad)
     with pytest.raises(ShapeError):
         simn.log_branch(np.stack([a, a]), [1, 2, 3])
     with pytest.raises(ShapeError):

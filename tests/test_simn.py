@@ -178,6 +178,42 @@ def test_not_in_algebra_or_group(n: int) -> None:
         simn.log(zero)
 
 
+def _sim_n_algebra(n: int, rng: np.random.Generator) -> np.ndarray:
+    g = rng.normal(size=(n, n))
+    x = np.zeros((n + 1, n + 1))
+    x[:n, :n] = (g - g.T) / 2 + 0.1 * np.eye(n)
+    return x
+
+
+@pytest.mark.parametrize("n", NS)
+@pytest.mark.parametrize("u", [1.0, 1e7, 1e300])
+def test_membership_per_block(n: int, u: float) -> None:
+    """The issue's rows for every n: the n x n block against its own scale, whatever the
+    translation; a bottom row that is not zero relative to the block is refused."""
+    rng = np.random.default_rng(n)
+    x = _sim_n_algebra(n, rng)
+    x[:n, n] = u
+    assert np.isfinite(simn.exp(x)).all()
+    y = x.copy()
+    y[n, 0] = 1.0
+    with pytest.raises(NotInAlgebraError, match="bottom row"):
+        simn.exp(y)
+    y = x.copy()
+    y[n, 0] = 0.5e-6 * np.abs(x[:n, :n]).max()  # half of tol: the nearest element is used
+    assert np.isfinite(simn.exp(y)).all()
+    if n >= 2:
+        y = np.zeros((n + 1, n + 1))
+        y[1, 1], y[0, n] = 5.0, u  # diag(0, 5, 0, ...) is no lam*I + skew
+        with pytest.raises(NotInAlgebraError, match="lam"):
+            simn.exp(y)
+    a = np.eye(n + 1)
+    a[:n, n] = u  # any translation is in SIM(n)
+    assert np.isfinite(simn.log(a)).all()
+    a[n, 0] = 2e-6  # the bottom row absolutely
+    with pytest.raises(NotInGroupError, match="bottom row"):
+        simn.log(a)
+
+
 @pytest.mark.parametrize("fn", [simn.exp, simn.log])
 def test_bad_shapes_and_values(fn) -> None:
     for shape in [(3,), (2, 3), (1, 1), (4, 5)]:

@@ -840,5 +840,6 @@ def is_v_invertible(
     k = np.rint(mu / (2 * np.pi))
     k = np.where(k == 0, np.where(mu >= 0, 1.0, -1.0), k)
     dist = np.hypot(lm[..., None], mu - 2 * np.pi * k)
-    out = (dist > rtol * np.hypot(lm[..., None], mu)).all(axis=-1)
+    with np.errstate(over="ignore"):  # a huge rtol: the bound is inf, V counts as singular
+        out = (dist > rtol * np.hypot(lm[..., None], mu)).all(axis=-1)
     return out
