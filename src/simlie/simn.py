@@ -481,11 +481,11 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     * n = 1: ``lam = ln M``.  n = 2: ``R`` is the rotation by ``theta = atan2(c - b, a + d)``
       (``M = [[a, b], [c, d]]``), in ``(-pi, pi]`` (``theta = pi`` for a half-turn).
     * n = 3: :func:`simlie.sim3.log`.
-    * n >= 4: ``R = U W^T`` from the SVD of ``M``; the planes and angles from the real Schur
-      form (module docstring).  Where ``R`` has the eigenvalue -1 (half-turns, in any even
-      multiplicity) the principal log is not unique: the -1 eigenvectors that the Schur form
-      returns are paired in order into half-turn planes, each of angle pi.  Repeated angles
-      need no special treatment: each 2x2 Schur block is one plane.
+    * n >= 4: ``R`` by Newton's polar iteration on ``M``; the planes and angles from the
+      real Schur form (module docstring).  Where ``R`` has the eigenvalue -1 (half-turns, in
+      any even multiplicity) the principal log is not unique: the -1 eigenvectors that the
+      Schur form returns are paired in order into half-turn planes, each of angle pi.
+      Repeated angles need no special treatment: each 2x2 Schur block is one plane.
 
     Examples
     --------
