@@ -22,7 +22,7 @@ from strategies import GROUP_REGIMES, sim3_group
 
 import simlie
 from simlie import simn
-from simlie._errors import DTypeError, ShapeError, SingularVError
+from simlie._errors import DTypeError, ParameterError, ShapeError, SingularVError
 
 EPS = H.EPS
 BOUND = 4 * EPS
@@ -42,13 +42,7 @@ def test_branch_log_reexponentiates(regime: str, data: st.DataObject, k: int) ->
     try:
         x, cond = simn.log_branch(a, k, return_condition=True)
     except SingularVError:
-        # Justified only by Prop. 5.1 at float64 precision: lam = 0 and the branch angle
-        # theta + 2 k pi rounds to within rtol of 2 k pi (e.g. theta subnormal).
-        w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
-        theta = float(np.hypot(np.hypot(w0[0], w0[1]), w0[2]))
-        wk = (theta + 2 * math.pi * k) * (w0 / theta)
-        assert k != 0 and x0[0, 0] == 0, "SingularVError where V_k is regular"
-        assert not simn.is_v_invertible(simlie.sim3.hat3(wk), 0.0), (theta, k)
+        _assert_singular_justified(x0, k)
         return
     with mp.workdps(H.DPS):
         sim, _, _ = H.nearest_similarity(a)
@@ -65,6 +59,17 @@ def test_branch_log_reexponentiates(regime: str, data: st.DataObject, k: int) ->
         np.testing.assert_allclose(wk, (theta + 2 * math.pi * k) * (w0 / theta), rtol=4 * EPS)
 
 
+def _assert_singular_justified(x0: np.ndarray, k: int) -> None:
+    """A SingularVError on branch k of the principal log x0 is justified only by Prop. 5.1
+    at float64 precision: lam = 0 and the branch angle theta + 2 k pi within rtol of
+    2 k pi (e.g. theta subnormal; cond_2(V_k) >= 2^52 lies inside that set)."""
+    w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
+    theta = float(np.hypot(np.hypot(w0[0], w0[1]), w0[2]))
+    wk = (theta + 2 * math.pi * k) * (w0 / theta)
+    assert k != 0 and x0[0, 0] == 0, "SingularVError where V_k is regular"
+    assert not simn.is_v_invertible(simlie.sim3.hat3(wk), 0.0), (theta, k)
+
+
 def test_k0_is_the_principal_log() -> None:
     rng = np.random.default_rng(5)
     a = simlie.exp(simlie.hat(rng.normal(size=(4, 7))))
@@ -79,7 +84,11 @@ def test_paper_eq_42_is_k_minus_1(data: st.DataObject) -> None:
     x0 = simlie.log(a)
     if x0[0, 0] == 0 and not x0[:3, :3].any():
         return  # V_{-1} singular: tested in test_singular_branches_raise
-    x1 = simn.log_branch(a, -1)
+    try:
+        x1 = simn.log_branch(a, -1)
+    except SingularVError:
+        _assert_singular_justified(x0, -1)
+        return
     b1 = x0[:3, :3] - x0[0, 0] * np.eye(3)
     theta = math.sqrt(-0.5 * float(np.trace(b1 @ b1)))
     if theta == 0:
@@ -127,10 +136,71 @@ def test_condition_number_near_singular(tiny: float) -> None:
         assert err <= BOUND * (1 + np.linalg.norm(x)) * 4
 
 
+def test_issue_row_condition_says_singular() -> None:
+    """Issue 15: cond = 6.3e300 came back with |u| = 1.3e301 and no error."""
+    a = simlie.exp(simlie.hat([1, 2, 3, 0, 0, 1e-300, 0]))
+    with pytest.raises(SingularVError, match="2\\^52"):
+        simn.log_branch(a, 1, return_condition=True)
+    with pytest.raises(SingularVError, match=r"batch element \(1,\)"):
+        simn.log_branch(np.stack([simlie.exp(simlie.hat([1, 2, 3, 0, 0, 0.5, 0])), a]), 1)
+
+
+@pytest.mark.parametrize("k", [-2, -1, 1, 3])
+@pytest.mark.parametrize("side", [0.5, 2.0])
+def test_condition_threshold_both_sides(k: int, side: float) -> None:
+    """With lam = 0 and a small angle t, cond_2(V_k) = |2 pi k + t| / |phi(i t)| t ~
+    2 pi |k| / t: the angle that puts it at side * 2^52 is returned below and raises above."""
+    t = 2 * math.pi * abs(k) / (side * 2.0**52)
+    a = simlie.exp(simlie.hat([1.0, -0.5, 0.25, 0.0, 0.0, t, 0.0]))
+    if side < 1:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+        assert 2.0**50 < float(cond) < 2.0**52
+        assert np.isfinite(x).all()
+    else:
+        with pytest.raises(SingularVError):
+            simn.log_branch(a, k, return_condition=True)
+
+
+BIG_K = {
+    "np.uint64(2**64 - 1)": np.uint64(2**64 - 1),
+    "np.uint64(2**63)": np.uint64(2**63),
+    "2**63": 2**63,
+    "-2**63 - 1": -(2**63) - 1,
+    "2**70 in a list": [0, 2**70],
+    "np.uint64 array": np.array([1, 2**63], dtype=np.uint64),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BIG_K))
+def test_branch_index_out_of_range(case: str) -> None:
+    a = np.stack([simlie.exp(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))] * 2)
+    with pytest.raises(ParameterError, match="64-bit") as info:
+        simn.log_branch(a, BIG_K[case])
+    if np.ndim(BIG_K[case]):
+        assert "(1,)" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "k", [np.uint64(3), np.uint8(3), np.int8(3), 3, np.array(3, dtype=np.uint32)]
+)
+def test_branch_index_integer_types(k: object) -> None:
+    a = simlie.exp(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    np.testing.assert_array_equal(simn.log_branch(a, k).reshape(4, 4), simn.log_branch(a, 3))
+
+
+def test_largest_branch_indices_are_singular_not_wrapped() -> None:
+    """k = +-(2^63 - 1) fit; their V_k has cond ~ 2 pi |k| >= 2^52: singular, not wrapped."""
+    a = simlie.exp(simlie.hat([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    for k in (2**63 - 1, -(2**63) + 1, np.int64(-(2**63))):
+        with pytest.raises(SingularVError):
+            simn.log_branch(a, k)
+
+
 def test_bad_branch_index() -> None:
     a = np.eye(4)
-    with pytest.raises(DTypeError):
-        simn.log_branch(a, 0.5)
+    for bad in (0.5, 1.0, True, np.array([1, 2.5]), [1, "2"], 1j, [1, 2.0**70]):
+        with pytest.raises(DTypeError):
+            simn.log_branch(a, bad)
     with pytest.raises(ShapeError):
         simn.log_branch(np.stack([a, a]), [1, 2, 3])
     with pytest.raises(ShapeError):

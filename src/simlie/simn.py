@@ -21,8 +21,10 @@ How each n is computed
   cluster of (nearly) equal angles do not matter.  For ``log`` the principal branch
   has its cut at the eigenvalue -1 of ``R``, where the conjugate eigenvectors of a
   near-half-turn plane must not be mixed; the real Schur form ``R = Z T Z^T``
-  (``scipy.linalg.schur``, orthogonal ``Z``, 2x2 rotation blocks and 1x1 blocks +-1) keeps
-  every plane real.  NumPy has no real Schur decomposition; ``eigh`` of ``i Omega`` or of
+  (LAPACK's ``dgees`` through ``scipy.linalg.lapack``, one call per element; orthogonal
+  ``Z``, 2x2 rotation blocks and 1x1 blocks +-1) keeps every plane real; the blocks are
+  read, and ``Omega`` and ``V^-1 w`` assembled, in array operations over the whole batch.
+  NumPy has no real Schur decomposition; ``eigh`` of ``i Omega`` or of
   ``-Omega^2`` either mixes those conjugate eigenvectors (no real log) or squares small
   angles away.  scipy is imported only there (never for n <= 3).
 """
@@ -30,13 +32,13 @@ How each n is computed
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any, Literal, overload
 
 import numpy as np
 
 from simlie import sim3
 from simlie._errors import (
-    DTypeError,
     NotInAlgebraError,
     NotInGroupError,
     ResultOverflowError,
@@ -47,7 +49,18 @@ from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._precise import log_mean_diag, norm3, two_product, two_sum
 from simlie._rotation import polar_iterations
-from simlie._validate import FloatArray, as_float_array, first_index, require
+from simlie._validate import (
+    FloatArray,
+    as_array,
+    as_float_array,
+    check_integers,
+    check_tol,
+    float_input,
+    no_hint,
+    precision_note,
+    require,
+    vector_hint,
+)
 
 __all__ = [
     "DEFAULT_TOL",
@@ -68,33 +81,59 @@ _EPS = float(np.finfo(np.float64).eps)
 # --- input ------------------------------------------------------------------------------
 
 
-def _square_input(x: Any, name: str) -> tuple[FloatArray, int]:
-    """``x`` as float64 (..., m, m), m >= 2; returns it and n = m - 1."""
-    shape = np.shape(x)
+def _square_input(
+    x: Any, name: str, hint: Callable[[tuple[int, ...]], str] = no_hint
+) -> tuple[FloatArray, int, np.dtype[Any]]:
+    """``x`` as float64 (..., m, m), m >= 2; returns it, n = m - 1 and the input dtype."""
+    shape = as_array(x, name).shape
     if len(shape) < 2 or shape[-1] != shape[-2] or shape[-1] < 2:
-        raise ShapeError(f"{name} must have shape (..., n+1, n+1) with n >= 1, got {shape}")
-    arr = as_float_array(x, tuple(shape[-2:]), name)
-    return arr, shape[-1] - 1
+        raise ShapeError(
+            f"{name} must have shape (..., n+1, n+1) with n >= 1, got {shape}{hint(shape)}"
+        )
+    arr, dtype = float_input(x, tuple(shape[-2:]), name)
+    return arr, shape[-1] - 1, dtype
 
 
-def _algebra_parts(x: FloatArray, n: int, tol: float) -> tuple[FloatArray, ...]:
+def _sim2_note(n: int, kind: str) -> str:
+    """For n = 2: how a 3x3 matrix was read (a rotation of R^3 is often meant)."""
+    if n != 2:
+        return ""
+    if kind == "group":
+        return (
+            "; a 3x3 matrix is read as an element [[alpha R, w], [0, 1]] of SIM(2) (R a 2x2 "
+            "rotation): a rotation R of R^3 goes in as the 4x4 [[R, 0], [0, 1]]"
+        )
+    return (
+        "; a 3x3 matrix is read as an element [[lam I + Omega, u], [0, 0]] of sim(2): a "
+        "rotation vector w of R^3 goes in as simlie.hat((0, 0, 0, *w, 0))"
+    )
+
+
+def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatArray, ...]:
     """(lam, Omega, u) of the nearest sim(n) element, after the membership check.
 
     ``lam`` is the mean of the diagonal (exact when the diagonal entries are equal),
-    ``Omega`` the skew part of the n x n block; the symmetric part minus ``lam I`` and the
-    bottom row must be within ``tol * max|X|``.
+    ``Omega`` the skew part of the n x n block ``G``; the symmetric part minus ``lam I``
+    and the bottom row must be within ``tol * max|G|`` (docs' conventions page); the
+    translation column is not compared.
     """
     g = x[..., :n, :n]
     d = np.diagonal(g, axis1=-2, axis2=-1)
     lam = d[..., 0] + (d[..., 1:] - d[..., :1]).sum(axis=-1) / n
     sym = (g + np.swapaxes(g, -1, -2)) / 2 - lam[..., None, None] * np.eye(n)
-    off = np.maximum(np.abs(sym).max(axis=(-2, -1)), np.abs(x[..., n, :]).max(axis=-1))
-    size = np.abs(x).max(axis=(-2, -1))
+    with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
+        bound = tol * np.abs(g).max(axis=(-2, -1))
     require(
-        off <= tol * size,
+        np.abs(sym).max(axis=(-2, -1)) <= bound,
         NotInAlgebraError,
-        f"X{{where}} is not in sim({n}): the {n}x{n} block is not lam*I + skew or the bottom "
-        f"row is not zero (beyond tol={tol:g} relative)",
+        f"X{{where}} is not in sim({n}): the {n}x{n} block is not lam*I + skew (its "
+        f"symmetric part minus lam*I exceeds tol={tol:g} times the block's largest entry)" + note,
+    )
+    require(
+        np.abs(x[..., n, :]).max(axis=-1) <= bound,
+        NotInAlgebraError,
+        f"X{{where}} is not in sim({n}): the bottom row is not zero (beyond tol={tol:g} "
+        f"times the {n}x{n} block's largest entry; the translation column is not compared)" + note,
     )
     omega = (g - np.swapaxes(g, -1, -2)) / 2
     return lam, omega, x[..., :n, n]
@@ -128,12 +167,14 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Parameters
     ----------
     x : array_like, shape (..., n+1, n+1)
-        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(n), ``n >= 1``.  A float matrix off
-        the algebra by at most ``tol * max|X|`` (symmetric part of the n x n block minus
-        ``lam I``, bottom row) is replaced by its nearest element (``lam`` the mean of the
-        diagonal, ``Omega`` the skew part).
+        Elements ``[[lam*I + Omega, u], [0, 0]]`` of sim(n), ``n >= 1``.  A float matrix
+        whose n x n block ``G`` is off the algebra by at most ``tol * max|G|`` (symmetric
+        part of ``G`` minus ``lam I``, bottom row) is replaced by its nearest element
+        (``lam`` the mean of the diagonal, ``Omega`` the skew part); the translation
+        column takes no part in the check (docs' conventions page).
     tol : float
-        Membership tolerance, relative to the largest entry of each matrix.
+        Membership tolerance, finite and >= 0, relative to the largest entry of each
+        matrix's n x n block.
 
     Returns
     -------
@@ -147,7 +188,10 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     ResultOverflowError
         If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to 0.
     ShapeError, DTypeError, NonFiniteError
-        For malformed input (not square, smaller than 2x2, complex, NaN, ...).
+        For malformed input (not square, smaller than 2x2, complex, NaN, ragged, a
+        7-vector: the message points to :func:`simlie.hat`).
+    ParameterError
+        For a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -167,11 +211,13 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [ 1.        ,  0.        ,  0.63661977],
            [ 0.        ,  0.        ,  1.        ]])
     """
-    arr, n = _square_input(x, "X")
+    tol = check_tol(tol)
+    arr, n, dtype = _square_input(x, "X", vector_hint)
     if n == 3:
-        return sim3.exp(arr, tol=tol)
+        return sim3.exp(x if dtype != np.float64 else arr, tol=tol)
     batch = arr.shape[:-2]
-    lam, omega, u = _algebra_parts(arr, n, tol)
+    note = precision_note(dtype, tol, "X") + _sim2_note(n, "algebra")
+    lam, omega, u = _algebra_parts(arr, n, tol, note)
     require(
         lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
@@ -202,18 +248,23 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
 # --- log --------------------------------------------------------------------------------
 
 
-def _group_block(arr: FloatArray, n: int, tol: float) -> tuple[FloatArray, FloatArray]:
+def _group_block(arr: FloatArray, n: int, tol: float, note: str) -> tuple[FloatArray, FloatArray]:
     """(M / 2^e, e): the n x n block scaled by a power of two near 1/max|M|, after the
-    bottom-row, reflection and orthogonality checks of :func:`log`."""
+    bottom-row, reflection and orthogonality checks of :func:`log` (``note`` appended to
+    their messages)."""
     bottom = np.abs(arr[..., n, :] - np.eye(n + 1)[n]).max(axis=-1)
     require(
         bottom <= tol,
         NotInGroupError,
-        f"A{{where}} is not in SIM({n}): the bottom row is not (0, ..., 0, 1) (tol={tol:g})",
+        f"A{{where}} is not in SIM({n}): the bottom row is not (0, ..., 0, 1) (tol={tol:g})" + note,
     )
     m = arr[..., :n, :n]
     size = np.abs(m).max(axis=(-2, -1))
-    require(size > 0, NotInGroupError, f"A{{where}} is not in SIM({n}): its {n}x{n} block is zero")
+    require(
+        size > 0,
+        NotInGroupError,
+        f"A{{where}} is not in SIM({n}): its {n}x{n} block is zero" + note,
+    )
     e = np.rint(np.log2(np.where(size > 0, size, 1.0)))
     m1 = np.ldexp(m, -e.astype(int)[..., None, None])
     det = np.linalg.det(m1) if n > 1 else m1[..., 0, 0]
@@ -221,16 +272,16 @@ def _group_block(arr: FloatArray, n: int, tol: float) -> tuple[FloatArray, Float
         det > 0,
         NotInGroupError,
         f"A{{where}} is not in SIM({n}): det of the {n}x{n} block is not positive "
-        "(a reflection or a singular block)",
+        "(a reflection or a singular block)" + note,
     )
-    gram = np.einsum("...ki,...kj->...ij", m1, m1)
+    gram = np.swapaxes(m1, -1, -2) @ m1
     s2 = np.trace(gram, axis1=-2, axis2=-1) / n
     defect = np.abs(gram / s2[..., None, None] - np.eye(n)).max(axis=(-2, -1))
     require(
         defect <= tol,
         NotInGroupError,
         f"A{{where}} is not in SIM({n}): the {n}x{n} block is not a positive multiple of a "
-        f"rotation (orthogonality defect beyond tol={tol:g})",
+        f"rotation (orthogonality defect beyond tol={tol:g})" + note,
     )
     return m1, e
 
@@ -260,48 +311,70 @@ def _log_scale_n(r: FloatArray, m: FloatArray, n: int) -> FloatArray:
     return log_mean_diag(list(flat_r), list(flat_m))
 
 
-def _schur_planes(r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Rotation planes of each R (batch, n, n): (Z, angles, plane index pairs).
+def _no_select(re: float, im: float) -> int:  # pragma: no cover - never called (no sort)
+    return 0
 
-    Returns ``Z`` (batch, n, n) orthogonal and, per element, ``n // 2`` planes: angles
-    (batch, n // 2) in [0, pi] and index pairs (batch, n // 2, 2) ``(i, j)`` such that
-    ``log R = sum theta (z_j z_i^T - z_i z_j^T)``; unused planes have angle 0 and the
-    indices of a +1 eigenvalue (or of each other).  The 1x1 blocks of T near -1 (half-turns,
-    an even number since det R > 0) are paired in the order the Schur form lists them.
+
+def _real_schur(r: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Real Schur forms ``R = Z T Z^T`` of each R (k, n, n): (T, Z), both (k, n, n).
+
+    LAPACK's ``dgees``, one call per element (NumPy has no batched real Schur), called
+    directly: ``scipy.linalg.schur`` runs the same routine after a workspace query and
+    checks of its own, at about four times the cost per small matrix.  ``lwork = 3 n`` is
+    the minimum ``dgees`` accepts, enough for the unblocked code that small n takes.
     """
     try:
-        from scipy.linalg import schur
+        from scipy.linalg import lapack
     except ImportError as exc:  # pragma: no cover - scipy is a test dependency
-        raise ImportError("simlie.simn.log for n >= 4 needs scipy (scipy.linalg.schur)") from exc
-    batch, n = r.shape[:-2], r.shape[-1]
-    flat = r.reshape(-1, n, n)
-    zs = np.empty_like(flat)
-    angles = np.zeros((flat.shape[0], n // 2))
-    pairs = np.zeros((flat.shape[0], n // 2, 2), dtype=np.intp)
-    for b in range(flat.shape[0]):
-        t, zs[b] = schur(flat[b], output="real")
-        planes, halfturns, i = [], [], 0
-        while i < n:
-            if i + 1 < n and t[i + 1, i] != 0:
-                # Standardised block [[a, x], [y, a]], x y < 0: eigenvalues a +- i sqrt(-x y).
-                sin_t = math.sqrt(-t[i, i + 1] * t[i + 1, i])
-                angle = math.atan2(sin_t, 0.5 * (t[i, i] + t[i + 1, i + 1]))
-                planes.append((angle, (i, i + 1) if t[i + 1, i] > 0 else (i + 1, i)))
-                i += 2
-            else:
-                if t[i, i] < 0:
-                    halfturns.append(i)
-                i += 1
-        if len(halfturns) % 2:
-            raise NotInGroupError(
-                f"A{first_index(np.arange(flat.shape[0]).reshape(batch) == b)} is not in "
-                "SIM(n): an odd number of eigenvalues -1 (det <= 0)"
-            )
-        planes += [(math.pi, (halfturns[j], halfturns[j + 1])) for j in range(0, len(halfturns), 2)]
-        for j, (angle, ij) in enumerate(planes):
-            angles[b, j], pairs[b, j] = angle, ij
-    shape = (*batch, n // 2)
-    return zs.reshape(r.shape), angles.reshape(shape), pairs.reshape(*shape, 2)
+        raise ImportError(
+            "simlie.simn.log for n >= 4 needs scipy (scipy.linalg.lapack.dgees): "
+            "pip install 'simlie[simn]'"
+        ) from exc
+    gees = lapack.dgees
+    t, z = np.empty_like(r), np.empty_like(r)
+    # Each R as a Fortran-ordered matrix (the transpose of a C-ordered R^T) that dgees may
+    # overwrite, so that the wrapper makes no copy.
+    work = np.ascontiguousarray(np.swapaxes(r, -1, -2))
+    for b in range(r.shape[0]):
+        t[b], _, _, _, z[b], _, info = gees(_no_select, work[b].T, overwrite_a=1)
+        if info != 0:  # pragma: no cover - the QR iteration failed (not seen on rotations)
+            raise NotInGroupError(f"the real Schur form of element {b} did not converge")
+    return t, z
+
+
+def _schur_planes(
+    t: FloatArray, batch: tuple[int, ...]
+) -> tuple[Any, FloatArray, FloatArray, FloatArray]:
+    """Rotation planes of real Schur forms ``T`` (k, n, n) of rotations, as flat lists.
+
+    Returns ``(elem, i, j, theta)`` (P,) each: the element each plane belongs to, index
+    pairs ``(i, j)`` in the Schur basis such that ``log R = sum theta (z_j z_i^T - z_i
+    z_j^T)``, angles in (0, pi].  A standardised 2x2 block ``[[a, x], [y, a]]`` (``x y < 0``,
+    LAPACK's form: no two consecutive nonzero subdiagonal entries) has eigenvalues
+    ``a +- i sqrt(-x y)``; the 1x1 blocks ``-1`` (half-turns, an even number per element
+    since det R > 0) are paired in the order the Schur form lists them.  ``batch`` locates a
+    bad element in errors.
+    """
+    k, n = t.shape[0], t.shape[-1]
+    lower = np.arange(1, n), np.arange(n - 1)
+    starts = t[:, lower[0], lower[1]] != 0  # (k, n - 1): a 2x2 block starts at i
+    covered = np.zeros((k, n), dtype=bool)
+    covered[:, :-1] |= starts
+    covered[:, 1:] |= starts
+    halfturn = ~covered & (np.diagonal(t, axis1=-2, axis2=-1) < 0)
+    odd = (halfturn.sum(axis=-1) % 2 == 1).reshape(batch)
+    require(~odd, NotInGroupError, "A{where} is not in SIM(n): an odd number of eigenvalues -1")
+    be, bi = np.nonzero(starts)
+    x, y = t[be, bi, bi + 1], t[be, bi + 1, bi]
+    sin_t = np.sqrt(np.maximum(-x * y, 0.0))
+    angle = np.arctan2(sin_t, 0.5 * (t[be, bi, bi] + t[be, bi + 1, bi + 1]))
+    he, hi = np.nonzero(halfturn)  # row-major: each element's half-turns in order, even
+    elem = np.concatenate([be, he[0::2]])
+    i_ = np.concatenate([np.where(y > 0, bi, bi + 1), hi[0::2]])
+    j_ = np.concatenate([np.where(y > 0, bi + 1, bi), hi[1::2]])
+    theta = np.concatenate([angle, np.full(he.size // 2, math.pi)])
+    used = theta > 0  # a block whose sine underflows to 0 is no rotation
+    return elem[used], i_[used], j_[used], theta[used]
 
 
 def _polar_newton(m: FloatArray) -> FloatArray:
@@ -323,14 +396,18 @@ def _polar_newton(m: FloatArray) -> FloatArray:
 
 
 def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
-    """(lam, Omega, u) for n >= 4: polar factor by SVD, planes by real Schur, u = V^-1 w."""
-    r = _polar_newton(m1)
-    lam = e * _LN2 + _log_scale_n(r, m1, n)
-    z, angles, pairs = _schur_planes(r)
-    # Only the planes actually found (angle > 0) are written: unused slots hold index 0.
-    used = angles > 0
-    bi = tuple(ix[used] for ix in np.indices(angles.shape)[:-1])
-    i_, j_, th = pairs[..., 0][used], pairs[..., 1][used], angles[used]
+    """(lam, Omega, u) for n >= 4: polar factor by Newton, planes by real Schur, u = V^-1 w.
+
+    Everything after the per-element Schur decomposition is one array pass over all the
+    planes of the batch (``elem``, ``i_``, ``j_``, ``th`` flat over them).
+    """
+    batch = m1.shape[:-2]
+    r = _polar_newton(m1).reshape(-1, n, n)
+    lam = (e * _LN2 + _log_scale_n(r.reshape(m1.shape), m1, n)).reshape(-1)
+    t, z = _real_schur(r)
+    elem, i_, j_, th = _schur_planes(t, batch)
+    w = w.reshape(-1, n)
+    bi = (elem,)
     # The Schur block gives sin(theta) with an absolute error of an ulp of R, which is
     # all the relative accuracy lost for small angles.  The skew part (R - R^T)/2 holds
     # sin(theta) z_j z_i^T - ... with the digits of the small entries of R, so take the
@@ -341,7 +418,7 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     th = np.arctan2(skew[(*bi, j_, i_)], np.cos(th))
     flip = th < 0
     i_, j_, th = np.where(flip, j_, i_), np.where(flip, i_, j_), np.abs(th)
-    d = np.zeros((*angles.shape[:-1], n, n))
+    d = np.zeros((lam.shape[0], n, n))
     d[(*bi, j_, i_)] = th
     d[(*bi, i_, j_)] = -th
     omega = z @ d @ zt
@@ -354,9 +431,10 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     vinv[(*bi, j_, j_)] = g.real
     vinv[(*bi, j_, i_)] = g.imag
     vinv[(*bi, i_, j_)] = -g.imag
-    coords = np.einsum("...ij,...j->...i", zt, w)
-    u = np.einsum("...ij,...j->...i", z, np.einsum("...ij,...j->...i", vinv, coords))
-    return lam, omega, u
+    # Matrix products rather than einsum: NumPy's einsum is several times slower on
+    # stacks of small matrices.
+    u = (z @ (vinv @ (zt @ w[..., None])))[..., 0]
+    return lam.reshape(batch), omega.reshape(*batch, n, n), u.reshape(*batch, n)
 
 
 def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
@@ -367,9 +445,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     a : array_like, shape (..., n+1, n+1)
         Elements ``[[alpha*R, w], [0, 1]]`` of SIM(n), ``n >= 1``.
     tol : float
-        Membership tolerance: the bottom row may differ from ``(0, ..., 0, 1)`` by ``tol``
-        (absolute), and the n x n block ``M`` scaled to ``max|M| ~ 1`` may have
-        orthogonality defect ``max|M^T M / s^2 - I| <= tol``; ``det M`` must be positive.
+        Membership tolerance, finite and >= 0: the bottom row may differ from
+        ``(0, ..., 0, 1)`` by ``tol`` (absolute), and the n x n block ``M`` may have
+        orthogonality defect ``max|M^T M / s^2 - I| <= tol`` (``s^2 = tr(M^T M)/n``: about
+        twice the deviation of ``M`` from the nearest ``alpha R`` relative to ``alpha``);
+        ``det M`` must be positive.  The translation column takes no part (docs'
+        conventions page).
 
     Returns
     -------
@@ -387,6 +468,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If ``u = V^-1 w`` overflows float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
+    ParameterError
+        For a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -398,11 +481,11 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     * n = 1: ``lam = ln M``.  n = 2: ``R`` is the rotation by ``theta = atan2(c - b, a + d)``
       (``M = [[a, b], [c, d]]``), in ``(-pi, pi]`` (``theta = pi`` for a half-turn).
     * n = 3: :func:`simlie.sim3.log`.
-    * n >= 4: ``R = U W^T`` from the SVD of ``M``; the planes and angles from the real Schur
-      form (module docstring).  Where ``R`` has the eigenvalue -1 (half-turns, in any even
-      multiplicity) the principal log is not unique: the -1 eigenvectors that the Schur form
-      returns are paired in order into half-turn planes, each of angle pi.  Repeated angles
-      need no special treatment: each 2x2 Schur block is one plane.
+    * n >= 4: ``R`` by Newton's polar iteration on ``M``; the planes and angles from the
+      real Schur form (module docstring).  Where ``R`` has the eigenvalue -1 (half-turns, in
+      any even multiplicity) the principal log is not unique: the -1 eigenvectors that the
+      Schur form returns are paired in order into half-turn planes, each of angle pi.
+      Repeated angles need no special treatment: each 2x2 Schur block is one plane.
 
     Examples
     --------
@@ -413,11 +496,12 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> bool(np.allclose(simn.log(simn.exp(X)), X, rtol=0, atol=1e-13))
     True
     """
-    arr, n = _square_input(a, "A")
+    tol = check_tol(tol)
+    arr, n, dtype = _square_input(a, "A")
     if n == 3:
-        return sim3.log(arr, tol=tol)
+        return sim3.log(a if dtype != np.float64 else arr, tol=tol)
     batch = arr.shape[:-2]
-    m1, e = _group_block(arr, n, tol)
+    m1, e = _group_block(arr, n, tol, precision_note(dtype, tol, "A") + _sim2_note(n, "group"))
     w = arr[..., :n, n]
     out = np.zeros(arr.shape)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -482,12 +566,13 @@ def log_branch(
     a : array_like, shape (..., 4, 4)
         Elements of SIM(3), as in :func:`simlie.sim3.log`.
     k : int or array_like of int, shape broadcastable to (...)
-        Branch index, any integer (negative allowed); ``k = 0`` is the principal log.
+        Branch index: Python or NumPy integers in the int64 range (negative allowed);
+        ``k = 0`` is the principal log.
     axis : array_like, shape (3,)
         The rotation axis used where the rotation is the identity (``theta = 0``, every
         axis is a valid one for ``k != 0``); normalised.  Default ``e_z``.
     tol : float
-        Membership tolerance, as in :func:`simlie.sim3.log`.
+        Membership tolerance, finite and >= 0, as in :func:`simlie.sim3.log`.
     return_condition : bool
         Also return the 2-norm condition number of this branch's ``V``.
 
@@ -502,19 +587,21 @@ def log_branch(
         is ``max/min`` of the moduli of its eigenvalues ``phi(lam)`` (axis) and
         ``phi(lam +- i (theta + 2 k pi))`` (Prop. 5.1).  ``u_k`` carries a relative error of
         about ``cond * 2^-52`` in the directions V_k shrinks; ``cond >= 2^52`` means V_k
-        is singular to float64 precision.
+        is singular to float64 precision, and raises.
 
     Raises
     ------
     SingularVError
         Where ``V_k`` is singular: ``lam = 0`` and ``theta + 2 k pi`` in ``2 pi Z \\ {0}``,
         i.e. ``lam = 0``, ``R = I`` and ``k != 0`` (exactly: the principal angle is exactly
-        0 and the log-scale exactly 0).  Also where ``u_k`` is not representable because
-        ``V_k`` is singular to float64 precision.
+        0 and the log-scale exactly 0).  Also wherever ``V_k`` is singular to float64
+        precision: ``cond >= 2^52``, whether or not ``u_k`` would be finite.
     ResultOverflowError
-        If ``u_k`` overflows for another reason.
+        If ``u_k`` overflows with ``cond < 2^52`` (a huge ``w``).
     NotInGroupError, ShapeError, DTypeError, NonFiniteError
         As :func:`simlie.sim3.log`, and for a non-integer ``k`` or a bad ``axis``.
+    ParameterError
+        For a ``k`` outside the int64 range, or a ``tol`` that is negative or not finite.
 
     Notes
     -----
@@ -540,9 +627,10 @@ def log_branch(
     >>> bool(np.allclose(simlie.exp(X), A, rtol=0, atol=1e-14))
     True
     """
+    tol = check_tol(tol)
     arr = as_float_array(a, (4, 4), "A")
     batch = arr.shape[:-2]
-    kk = _branch_index(k, batch)
+    kk = check_integers(k, batch, "k")
     nvec = as_float_array(axis, (3,), "axis")
     if nvec.ndim != 1 or not np.any(nvec):
         raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
@@ -580,29 +668,26 @@ def log_branch(
         )
         eig_axis = np.abs(_k3.phi(_flat(lam)).reshape(batch))
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
+    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
+    # whether or not u_k happens to be finite.
+    require(
+        cond < 2**52,
+        SingularVError,
+        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
+    )
     finite = np.isfinite(u).all(axis=-1)
-    require(finite | (cond < 2**52), SingularVError, "V{where} is singular to float64 precision")
     require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")
     xi = np.concatenate([u, theta_k[..., None] * n, lam[..., None]], axis=-1)
     out = sim3.hat(xi)
     return (out, cond) if return_condition else out
 
 
-def _branch_index(k: Any, batch: tuple[int, ...]) -> Any:
-    kk = np.asarray(k)
-    if kk.dtype == np.bool_ or kk.dtype.kind not in "iu":
-        raise DTypeError(f"k must hold integers, got dtype {kk.dtype}")
-    try:
-        return np.broadcast_to(kk.astype(np.int64), batch)
-    except ValueError:
-        raise ShapeError(f"k of shape {kk.shape} does not broadcast to the batch {batch}") from None
-
-
 # --- invertibility of V -----------------------------------------------------------------
 
 
 def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArray, int]:
-    shape = np.shape(omega)
+    tol = check_tol(tol)
+    shape = as_array(omega, "Omega").shape
     if len(shape) < 2 or shape[-1] != shape[-2] or shape[-1] < 1:
         raise ShapeError(f"Omega must have shape (..., n, n), got {shape}")
     om = as_float_array(omega, tuple(shape[-2:]), "Omega")
@@ -613,8 +698,10 @@ def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArra
         raise ShapeError(f"Omega {om.shape} and lam {lm.shape} do not broadcast") from None
     n = shape[-1]
     sym = np.abs(om + np.swapaxes(om, -1, -2)).max(axis=(-2, -1)) / 2
+    with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
+        bound = tol * np.abs(om).max(axis=(-2, -1))
     require(
-        sym <= tol * np.abs(om).max(axis=(-2, -1)),
+        sym <= bound,
         NotInAlgebraError,
         f"Omega{{where}} is not skew-symmetric (beyond tol={tol:g} relative)",
     )
@@ -747,10 +834,12 @@ def is_v_invertible(
     >>> simn.is_v_invertible(om, [0.0, 0.1])
     array([False,  True])
     """
+    rtol = check_tol(rtol, "rtol")
     om, lm, n = _skew_input(omega, lam, tol)
     mu = _angles(om, lm, n)
     k = np.rint(mu / (2 * np.pi))
     k = np.where(k == 0, np.where(mu >= 0, 1.0, -1.0), k)
     dist = np.hypot(lm[..., None], mu - 2 * np.pi * k)
-    out = (dist > rtol * np.hypot(lm[..., None], mu)).all(axis=-1)
+    with np.errstate(over="ignore"):  # a huge rtol: the bound is inf, V counts as singular
+        out = (dist > rtol * np.hypot(lm[..., None], mu)).all(axis=-1)
     return out
