@@ -1161,7 +1161,9 @@ class SimSpline:
         # The keyframes are in SIM(3) within tol; their relative transforms have up to about
         # twice their defect, so they are not checked against tol again (the log is that
         # of the nearest similarity, as for any element).
-        rel = vee(log(_inverse_similarity(keys[:-1]) @ keys[1:], tol=np.inf))
+        rel = vee(
+            log(_inverse_similarity(keys[:-1]) @ keys[1:], tol=float(np.finfo(np.float64).max))
+        )
         theta = np.linalg.norm(rel[:, 3:6], axis=-1)
         half = np.flatnonzero(np.pi - theta <= 8 * _EPS * np.pi)
         if half.size:
