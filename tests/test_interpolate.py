@@ -336,48 +336,20 @@ def test_bad_options() -> None:
 
 
 def test_non_convergence_is_reported() -> None:
-    """The cap raises, naming the iterations and the last relative update (the residual)."""
+    """The cap raises, naming the iterations, the largest residual and its knot."""
     from simlie._errors_interp import SplineConvergenceError
 
     keys = random_keys(6, 3, spread=1.5)
-    with pytest.raises(SplineConvergenceError, match="did not converge in 1 iterations") as e:
+    with pytest.raises(SplineConvergenceError, match="in 1 Newton iterations") as e:
         SimSpline(keys, max_iter=1)
     assert e.value.iterations == 1
-    assert e.value.residual is not None and e.value.residual > 64 * EPS
+    assert e.value.residual is not None and e.value.residual > 32 * EPS
+    assert e.value.knot is not None and f"at knot {e.value.knot}" in str(e.value)
     converged = SimSpline(keys)
     assert 1 < converged.iterations <= 100
     with pytest.raises(SplineConvergenceError) as e:
         SimSpline(keys, max_iter=converged.iterations - 1)
     assert e.value.iterations == converged.iterations - 1
-
-
-def test_anderson_accelerates_a_linear_fixed_point() -> None:
-    """x = A x + b in 6 dimensions, spectral radius 0.95: the plain iteration (depth 0)
-    needs hundreds of steps to 1e-12; Anderson with depth 4 about a tenth of that, and with
-    depth 6 (the dimension) it is GMRES in exact arithmetic (Walker and Ni, Sec. 4), 7
-    steps and one to confirm."""
-    from simlie.interpolate import _Anderson
-
-    rng = np.random.default_rng(5)
-    q = np.linalg.qr(rng.normal(size=(6, 6)))[0]
-    a = q @ np.diag([0.95, -0.9, 0.8, 0.5, -0.3, 0.1]) @ q.T
-    b = rng.normal(size=6)
-    exact = np.linalg.solve(np.eye(6) - a, b)
-
-    def steps(depth: int) -> int:
-        accel, x = _Anderson(depth), np.zeros(6)
-        for k in range(1, 2000):
-            gx = a @ x + b
-            if depth == 0:
-                np.testing.assert_array_equal(accel.step(x, gx), gx)
-            if np.max(np.abs(gx - exact)) < 1e-12:
-                return k
-            x = accel.step(x, gx)
-        raise AssertionError("no convergence")
-
-    assert steps(0) > 400
-    assert steps(4) < 100
-    assert steps(6) <= 9
 
 
 def test_keyframes_near_the_tolerance_are_fitted() -> None:

@@ -6,7 +6,7 @@ from simlie._errors import SimlieError
 
 
 class KnotError(SimlieError):
-    """The knot times are not strictly increasing."""
+    """The knot times are not strictly increasing, or their spacing is out of range."""
 
 
 class OutOfRangeError(SimlieError):
@@ -14,29 +14,38 @@ class OutOfRangeError(SimlieError):
 
 
 class SplineConvergenceError(SimlieError, ArithmeticError):
-    """The iteration for the knot velocities of ``method="c2"`` did not converge.
+    """The knot velocities of ``method="c2"`` were not found, or the fit failed its check.
 
     Parameters
     ----------
     message : str
+        What stopped, where, and what to do.
     iterations : int, optional
-        Iterations done (the cap ``max_iter``).
+        Newton iterations done.
     residual : float, optional
-        The last update of the knot velocities, relative to the velocity scale (the
-        iteration stops below ``64 eps``).
+        The largest residual of the knot velocities' system, relative to the magnitudes
+        it is computed from (the iteration stops below ``32 eps``), or the measure that
+        failed the fit's self-check.
+    knot : int, optional
+        The knot where that residual (or failed measure) is largest.
 
     Attributes
     ----------
-    iterations : int or None
-    residual : float or None
+    iterations, residual, knot : int, float, int or None
     """
 
     def __init__(
-        self, message: str, *, iterations: int | None = None, residual: float | None = None
+        self,
+        message: str,
+        *,
+        iterations: int | None = None,
+        residual: float | None = None,
+        knot: int | None = None,
     ) -> None:
         super().__init__(message)
         self.iterations = iterations
         self.residual = residual
+        self.knot = knot
 
 
 class HalfTurnWarning(UserWarning):

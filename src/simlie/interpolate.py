@@ -32,7 +32,7 @@ import inspect
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -348,7 +348,13 @@ def _check_keyframes(keyframes: Any, tol: float) -> FloatArray:
     if arr.shape[0] < 2:
         raise ShapeError(f"at least 2 keyframes are needed, got {arr.shape[0]}")
     require_in_group(arr, tol)
-    return arr
+    return arr.copy()  # the spline keeps its own: the caller may change theirs
+
+
+#: Range of the knot spacings ``h_i``: the fits form ``h^3`` and ``1 / h^3`` (Hermite
+#: and de Boor weights, accelerations ``r / h^2``), which stay normal floats for ``h`` in
+#: ``[1e-100, 1e100]`` (``1e300`` and ``1e-300``) with room for the motion's own sizes.
+_SPACING_RANGE = (1e-100, 1e100)
 
 
 def _check_times(times: Any, count: int) -> FloatArray:
@@ -357,13 +363,37 @@ def _check_times(times: Any, count: int) -> FloatArray:
     t = as_float_array(times, (), "times")
     if t.shape != (count,):
         raise ShapeError(f"times must have shape ({count},) like the keyframes, got {t.shape}")
-    bad = np.flatnonzero(~(np.diff(t) > 0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        h = np.diff(t)
+    bad = np.flatnonzero(~(h > 0))
     if bad.size:
         i = int(bad[0])
         raise KnotError(f"times must be strictly increasing: times[{i}] >= times[{i + 1}]")
-    if not np.isfinite(np.diff(t)).all():
-        raise KnotError("times are too far apart: t_m - t_0 overflows float64")
-    return t
+    with np.errstate(over="ignore"):
+        span = t[-1] - t[0]
+    lo, hi = _SPACING_RANGE
+    bad = np.flatnonzero(~((h >= lo) & (h <= hi)))
+    if bad.size or not np.isfinite(span):
+        i = int(bad[0]) if bad.size else 0
+        raise KnotError(
+            f"the knot spacing times[{i + 1}] - times[{i}] = {h[i]:g} is outside "
+            f"[{lo:g}, {hi:g}] (its cube or inverse cube would overflow in the fit): "
+            "rescale the times"
+        )
+    return t.copy()
+
+
+def _check_options(tol: Any, max_iter: Any) -> None:
+    """``tol`` a non-negative number (inf allowed, as for :func:`simlie.log`), ``max_iter``
+    a positive integer."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
+        raise SimlieError(f"tol must be a real number, got {tol!r}")
+    if not tol >= 0:  # NaN too
+        raise SimlieError(f"tol must be >= 0, got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)):
+        raise SimlieError(f"max_iter must be an integer, got {max_iter!r}")
+    if max_iter < 1:
+        raise SimlieError(f"max_iter must be >= 1, got {max_iter}")
 
 
 def _check_end_values(values: Any, bc: str, method: str) -> FloatArray:
@@ -792,66 +822,228 @@ class _C2Weights:
         return out
 
 
-class _Anderson:
-    """Anderson acceleration (type II, depth ``depth``) of a fixed-point iteration x = G(x).
+#: Stopping level of the Newton iteration for the rotation velocities: every residual
+#: component within ``_NEWTON_TOL`` of the magnitudes it is computed from, ``|F| <=
+#: _NEWTON_TOL S`` with ``S = |M| |v| + |b| + |N|`` rowwise.  A component of F sums 19
+#: terms (three 3x3 block products, b, and N = C q / 2 with its 3x3 product), so its
+#: rounding alone is below ``19 eps S`` (first order); 32 eps leaves room for the
+#: curvature kernel's own error (measured at most 1.3 ulps).
+_NEWTON_TOL = 32 * _EPS
+#: Armijo's sufficient-decrease constant and the smallest step of the backtracking (a
+#: Newton direction of a nonsingular Jacobian always admits a step of about 1e-9 or
+#: more unless the residual is at its rounding level already).
+_ARMIJO, _MIN_STEP = 1e-4, 2.0**-30
 
-    From the last residuals ``f_j = G(x_j) - x_j`` it takes ``x+ = G(x) - dG gamma`` with
-    ``gamma`` the least-squares fit of ``f`` by the residual differences ``dF`` (Walker and
-    Ni, "Anderson acceleration for fixed-point iterations", SIAM J. Numer. Anal. 49 (2011),
-    Algorithm AA, mixing 1).  ``gamma`` solves the normal equations ``dF^T dF gamma =
-    dF^T f``, the small Gram matrix kept up to date one row per step and solved by SVD
-    with singular values below 4 eps of the largest cut (so columns of ``dF`` independent
-    to about 1e-8 relative are used): a rougher ``gamma`` only changes the step, never the
-    fixed point, which the caller's stopping test checks.  Safeguard: the history is
-    dropped when the residual grows, and the next step is the plain one.
+
+class _RotationSystem:
+    """The w rows of the knot velocities' system, ``F(v) = M v + N(J^-1 v) - b``.
+
+    ``M`` is block tridiagonal (3x3 blocks: :meth:`_C2Weights.blocks` of J_ww and its
+    inverse), ``N`` the w part of the curvature term on rows ``1..stop-1``, quadratic in
+    ``q = J_ww^-1 v`` (the end tangent of the row's previous segment).  ``N`` being
+    homogeneous of degree 2, ``N(q) = C(q) q / 2`` with ``C = dN/dq`` (Euler), so one
+    kernel call (:meth:`_Curvature.rotation_jacobian`) gives N and F's Jacobian
+    ``M + diag(C J_ww^-1)``.
     """
 
-    def __init__(self, depth: int) -> None:
-        self.depth = depth
-        self._last: tuple[FloatArray, FloatArray, float] | None = None  # G(x), f, |f|^2
-        self._dg: list[FloatArray] = []
-        self._df: list[FloatArray] = []
-        self._gram = np.zeros((0, 0))
+    def __init__(
+        self,
+        curvature: _Curvature,
+        weights: _C2Weights,
+        jb: dict[str, FloatArray],
+        b: FloatArray,
+        stop: int,
+    ) -> None:
+        self.curvature, self.stop, self.b = curvature, stop, b
+        self.weight = 1.0  # of N: < 1 in the continuation of _rotation_velocities
+        self.jinv = jb["jww_inv"]
+        self.blocks = weights.blocks(jb["jww"], self.jinv)
+        self.abs_blocks = tuple(np.abs(x) for x in self.blocks)
+        # Rows over their diagonal weight (about 1/h_{k-1} + 1/h_k): all in velocity units.
+        self.row_weight = 1.0 / np.abs(weights.diag)
 
-    def step(self, x: FloatArray, gx: FloatArray) -> FloatArray:
-        g = gx.reshape(-1)
-        f = g - x.reshape(-1)
-        size = float(f @ f)
-        last, self._last = self._last, (g, f, size)
-        if last is None or size > last[2] or self.depth == 0:
-            self._dg, self._df, self._gram = [], [], np.zeros((0, 0))
-            return gx
-        df = f - last[1]
-        if len(self._df) == self.depth:
-            del self._dg[0], self._df[0]
-            self._gram = self._gram[1:, 1:]
-        cross = np.array([d @ df for d in self._df])
-        k = len(self._df)
-        gram = np.empty((k + 1, k + 1))
-        gram[:k, :k], gram[:k, k], gram[k, :k], gram[k, k] = self._gram, cross, cross, df @ df
-        self._gram = gram
-        self._df.append(df)
-        self._dg.append(g - last[0])
-        gamma = np.linalg.lstsq(gram, np.array([d @ f for d in self._df]), rcond=None)[0]
-        out = g.copy()
-        for c, d in zip(gamma, self._dg, strict=True):
-            out -= c * d
-        return out.reshape(gx.shape)
+    @staticmethod
+    def _product(blocks: tuple[FloatArray, ...], v: FloatArray) -> FloatArray:
+        lower, diag, upper = blocks
+        out = _mv(diag, v)
+        out[:, 1:] += _mv(lower[..., 1:], v[:, :-1])
+        out[:, :-1] += _mv(upper[..., :-1], v[:, 1:])
+        return out
+
+    def evaluate(self, v: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Residual F (3, m+1), its rounding scale S (3, m+1) and the Jacobian's diagonal
+        addition ``C J_ww^-1`` (3, 3, stop-1), at velocities v (3, m+1)."""
+        s = self.stop
+        with np.errstate(over="ignore", invalid="ignore"):
+            q = _mv(self.jinv, v[:, 1:])
+            dn_dq = self.weight * self.curvature.rotation_jacobian(q)[..., : s - 1]
+            n_w = 0.5 * _mv(dn_dq, q[:, : s - 1])
+            f = self._product(self.blocks, v) - self.b
+            f[:, 1:s] += n_w
+            scale = self._product(self.abs_blocks, np.abs(v)) + np.abs(self.b)
+            scale[:, 1:s] += np.abs(n_w)
+            jac = _mm(dn_dq, self.jinv[..., : s - 1])
+        return f, scale, jac
+
+    def merit(self, f: FloatArray) -> float:
+        """``||W F||^2`` (W the fixed row weights); inf when F is not finite."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            g = f * self.row_weight
+            total = float(np.sum(g * g))
+        return total if np.isfinite(total) else np.inf
+
+    def direction(self, f: FloatArray, jac: FloatArray) -> FloatArray:
+        """The Newton direction ``-(M + diag(C J^-1))^-1 F`` (3, m+1)."""
+        lower, diag, upper = self.blocks
+        full = diag.copy()
+        full[..., 1 : self.stop] += jac
+        return _tridiagonal_solve(_tridiagonal_factor(lower, full, upper), -f)
 
 
-#: History kept by the Anderson acceleration of the "c2" iteration.  Measured (iterations
-#: of the w chord iteration to the stopping test, depth 0 / 2 / 4 / 8): benchmark motion,
-#: m = 10^4: 5 / 5 / 5 / 5; random_keys(40, 1) of tests/test_interpolate.py: 13 / 12 / 11 /
-#: 11; random_keys(6, 3, spread=1.5): 9 / 8 / 8 / 8 (the plain fixed-point iteration, before
-#: the chord matrix: 9, 21, 17 at depth 4).
-_ANDERSON_DEPTH = 4
+def _worst_knot(f: FloatArray, scale: FloatArray) -> tuple[int, float]:
+    """The knot whose residual is largest relative to its rounding scale, and that ratio."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.abs(f) > 0, np.abs(f) / scale, 0.0)
+    ratio = np.where(np.isfinite(ratio), ratio, np.inf).max(axis=0)
+    k = int(np.argmax(ratio))
+    return k, float(ratio[k])
+
+
+def _no_convergence(
+    why: str, advice: str, f: FloatArray, scale: FloatArray, iterations: int
+) -> NoReturn:
+    k, ratio = _worst_knot(f, scale)
+    raise SplineConvergenceError(
+        f"the knot velocities did not converge in {iterations} Newton iterations: {why}; "
+        f"the largest residual is at knot {k} ({ratio:.3g} relative to the magnitudes it "
+        f"is computed from, tolerance {_NEWTON_TOL:.3g}); {advice} between knots "
+        f"{max(k - 1, 0)} and {k + 1}, or make the knot spacing more even there",
+        iterations=iterations,
+        residual=ratio,
+        knot=k,
+    )
+
+
+class _Stalled(Exception):
+    """Newton's method stopped short (internal: the caller continues or reports)."""
+
+    def __init__(self, why: str, f: FloatArray, scale: FloatArray, iterations: int) -> None:
+        super().__init__(why)
+        self.why, self.f, self.scale, self.iterations = why, f, scale, iterations
+
+
+def _newton(
+    system: _RotationSystem, v: FloatArray, max_iter: int, tol: float
+) -> tuple[FloatArray, int]:
+    """Solve ``F(v) = 0`` by Newton's method with a backtracking (Armijo) line search on
+    ``||W F||^2`` from the estimate ``v`` (3, m+1); the solution and the iterations used.
+
+    The Newton direction is a descent direction of the merit function wherever the
+    Jacobian is nonsingular, so every iteration decreases it; near a solution the full
+    step is taken and convergence is quadratic.  Stops when ``|F| <= tol S`` everywhere;
+    raises :class:`_Stalled` at the cap, when no step decreases the merit (a critical
+    point of it that is not a zero), or when the Jacobian is singular or the iterate is
+    not finite.
+    """
+    f, scale, jac = system.evaluate(v)
+    phi = system.merit(f)
+    if not np.isfinite(phi):
+        raise _Stalled("the estimate overflows", f, scale, 0)
+    for iteration in range(max_iter + 1):
+        if _worst_knot(f, scale)[1] <= tol:
+            return v, iteration
+        if iteration == max_iter:
+            break
+        try:
+            step = system.direction(f, jac)
+        except SimlieError:
+            raise _Stalled("the Newton matrix is singular", f, scale, iteration) from None
+        if not np.isfinite(step).all():
+            raise _Stalled("the Newton step overflows", f, scale, iteration)
+        t = 1.0
+        while True:
+            trial = v + t * step
+            f_t, scale_t, jac_t = system.evaluate(trial)
+            phi_t = system.merit(f_t)
+            if phi_t <= (1 - 2 * _ARMIJO * t) * phi:
+                break
+            t /= 2
+            if t < _MIN_STEP:
+                raise _Stalled("no step decreases the residual", f, scale, iteration + 1)
+        v, f, scale, jac, phi = trial, f_t, scale_t, jac_t, phi_t
+    raise _Stalled(f"the cap max_iter={max_iter} was reached", f, scale, max_iter)
+
+
+#: Continuation in the weight s of the curvature term: first and smallest steps in s, and
+#: the looser tolerance of the intermediate solves (only the last one, at s = 1, must be
+#: at rounding level).
+_CONTINUATION_FIRST, _CONTINUATION_MIN, _CONTINUATION_TOL = 0.25, 2.0**-12, 1e-8
+
+
+def _rotation_velocities(
+    system: _RotationSystem, first: FloatArray, max_iter: int
+) -> tuple[FloatArray, int]:
+    """The rotation velocities and the Newton iterations used (at most ``max_iter``).
+
+    Newton from ``first`` (the solution without N).  If that stalls at a critical point
+    of the merit function, a continuation ``M v + s N - b = 0`` from s = 0 (where
+    ``first`` is the unique solution, M being block diagonally dominant) to s = 1, each
+    step a Newton solve from the last solution, the step in s divided by 4 when one
+    stalls: it follows the branch of solutions while its Jacobian stays nonsingular.
+    :class:`SplineConvergenceError` when the iterations run out or the step in s falls
+    below :data:`_CONTINUATION_MIN` (the branch folds).
+    """
+    try:
+        return _newton(system, first, max_iter, _NEWTON_TOL)
+    except _Stalled as exc:
+        used, last = exc.iterations, exc
+    s, ds, v = 0.0, _CONTINUATION_FIRST, first
+    while used < max_iter and ds >= _CONTINUATION_MIN:
+        target = min(1.0, s + ds)
+        system.weight = target
+        tol = _NEWTON_TOL if target == 1.0 else _CONTINUATION_TOL
+        try:
+            v_new, it = _newton(system, v, max_iter - used, tol)
+        except _Stalled as exc:
+            used, last, ds = used + exc.iterations, exc, ds / 4
+            continue
+        used += it
+        s, v, ds = target, v_new, min(2 * ds, 0.5)
+        if s == 1.0:
+            return v, used
+    system.weight = 1.0
+    if used >= max_iter:
+        why = f"the cap max_iter={max_iter} was reached"
+        advice = "raise max_iter, or insert a keyframe"
+    else:
+        why = f"{last.why} at every step in s"
+        advice = "insert a keyframe"
+    if s > 0 or used > last.iterations:
+        why += " (Newton's method, then a continuation in the curvature term's weight s, "
+        why += f"reached s = {s:.4g} of 1)"
+    _no_convergence(why, advice, last.f, last.scale, used)
+
+
+def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) -> FloatArray:
+    """A linear block-tridiagonal solve of the fit, its failures as SplineConvergenceError."""
+    try:
+        x = _tridiagonal_solve(_tridiagonal_factor(*blocks), rhs)
+    except SimlieError as exc:
+        raise SplineConvergenceError(
+            f"the {what} knot velocities' linear system is singular ({exc}); insert "
+            "keyframes or make the knot spacing more even"
+        ) from None
+    if not np.isfinite(x).all():
+        k = int(np.flatnonzero(~np.isfinite(x).all(axis=0))[0])
+        raise ResultOverflowError(f"the {what} knot velocities overflow float64 (knot {k})")
+    return x
 
 
 def _c2_velocities(
     rel: FloatArray, h: FloatArray, bc: str, end_values: FloatArray, max_iter: int
 ) -> tuple[FloatArray, FloatArray, int]:
     """Knot body velocities (m+1, 7) making the body acceleration continuous, the end
-    tangents ``q_i`` (m, 7) of the pieces and the iterations used.
+    tangents ``q_i`` (m, 7) of the pieces and the Newton iterations used.
 
     Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
     ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
@@ -862,17 +1054,13 @@ def _c2_velocities(
 
     J_r is block triangular, ``[[J_uu, J_ur], [0, J_ww (+) 1]]``: the w rows involve w
     only, the lam rows lam only; N's w part depends on w' only and its lam part is 0.  So
-    the lam velocities solve a linear tridiagonal system, and the w velocities a system of
-    their own: the chord iteration ``v <- (M + C)^-1 (b - N(v) + C v)`` (C the derivative
-    of N at the solution without N, block diagonal; M + C factored once, 3x3 blocks),
-    Anderson-accelerated, stopping when its update is at rounding level relative to the
-    rotation velocities (the cap raises :class:`SplineConvergenceError` with the last
-    update).  Its fixed points are those of ``v = M^-1 (b - N(v))``; C only speeds it up
-    (benchmark motion: 5 iterations instead of 9).  The u part of N is affine in q's u
-    part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u velocities then solve
-    one linear system (3x3 blocks).
-    The fit never forms the 7x7 J_r: only its diagonal blocks and J_ur times the (w, lam)
-    velocities (:meth:`_Curvature.jacobian_blocks`, :meth:`_Curvature.jacobian_ur`).
+    the lam velocities solve a linear tridiagonal system, and the w velocities a nonlinear
+    system of their own, solved by Newton's method with a line search
+    (:func:`_newton_rotation`) from the solution without N.  The u part of N is affine in
+    q's u part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u velocities then
+    solve one linear system (3x3 blocks).  The fit never forms the 7x7 J_r: only its
+    diagonal blocks and J_ur times the (w, lam) velocities
+    (:meth:`_Curvature.jacobian_blocks`, :meth:`_Curvature.jacobian_ur`).
     """
     m = rel.shape[0]
     # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
@@ -883,46 +1071,13 @@ def _c2_velocities(
     rhs0 = weights.rhs(rel, end_values)
     ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
-    vel_lam = _tridiagonal_solve(_tridiagonal_factor(*weights.blocks(ones, ones)), rhs0[6:7])
-    # w: M_ww v_w + N_w(J_ww^-1 v_w) = b_w, by the chord iteration
-    # v_w <- (M_ww + C)^-1 (b_w - N_w + C v_w), C = d N_w/d v_w at a first estimate (block
-    # diagonal: C_k = (d N_w/d w')(q_{k-1}) J_ww^-1 on row k), factored once.
-    jww_inv = jb["jww_inv"]
-    lower, diag, upper = weights.blocks(jb["jww"], jww_inv)
-    b_w = rhs0[3:6]
-    scale = float(np.max(np.abs(rel[:, 3:6]) / h[:, None]))
-    vel_w = _tridiagonal_solve(_tridiagonal_factor(lower, diag, upper), b_w)  # N_w = 0
-    chord = _mm(curvature.rotation_jacobian(_mv(jww_inv, vel_w[:, 1:])), jww_inv)
-    chord = chord[..., : stop - 1]
-    diag[..., 1:stop] += chord
-    factors = _tridiagonal_factor(lower, diag, upper)
-
-    def fixed_point_map(vel: FloatArray) -> FloatArray:
-        rhs = b_w.copy()
-        n_w = curvature.rotation(_mv(jww_inv, vel[:, 1:]))[:, : stop - 1]
-        rhs[:, 1:stop] -= n_w - _mv(chord, vel[:, 1:stop])
-        return _tridiagonal_solve(factors, rhs)
-
-    accel = _Anderson(_ANDERSON_DEPTH)
-    change = float("inf")
-    for iteration in range(1, max_iter + 1):
-        new = fixed_point_map(vel_w)
-        change = float(np.max(np.abs(new - vel_w)))
-        if change <= 64 * _EPS * max(scale, float(np.max(np.abs(new)))):
-            vel_r = np.concatenate([new, vel_lam])
-            vel_u, tangents = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
-            vel = np.concatenate([vel_u, vel_r]).T
-            return vel, tangents.T, iteration
-        vel_w = accel.step(vel_w, new)
-    size = max(scale, float(np.max(np.abs(vel_w))))
-    raise SplineConvergenceError(
-        f"the knot velocities did not converge in {max_iter} iterations: last update "
-        f"{change:.3g} ({change / size:.3g} relative to the velocity scale {size:.3g}, "
-        f"tolerance {64 * _EPS:.3g}); the keyframes are too far apart for the iteration: "
-        "insert keyframes or use smaller relative motions",
-        iterations=max_iter,
-        residual=change / size,
-    )
+    vel_lam = _linear_solve(weights.blocks(ones, ones), rhs0[6:7], "scale")
+    system = _RotationSystem(curvature, weights, jb, rhs0[3:6], stop)
+    first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
+    vel_w, iterations = _rotation_velocities(system, first, max_iter)
+    vel_r = np.concatenate([vel_w, vel_lam])
+    vel_u, tangents = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations
 
 
 def _c2_translation(
@@ -953,29 +1108,79 @@ def _c2_translation(
     # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
     diag[..., 1:stop] += _mm(l_mat, juu_inv)[..., : stop - 1]
     rhs[:, 1:stop] -= (n_0 - _mv(l_mat, c))[:, : stop - 1]
-    vel_u = _tridiagonal_solve(_tridiagonal_factor(lower, diag, upper), rhs)
+    vel_u = _linear_solve((lower, diag, upper), rhs, "translation")
     q_u = _mv(juu_inv, vel_u[:, 1:]) - c
     return vel_u, np.concatenate([q_u, q_r])
 
 
-def _hermite_coefficients(rel: FloatArray, vel: FloatArray, q: FloatArray, h: FloatArray) -> Any:
-    """Coefficients (m, 4, 7) of p_i(tau) = v tau + c2 tau^2 + c3 tau^3, from the knot
-    velocities (m+1, 7) and the end tangents q (m, 7)."""
-    v0 = vel[:-1]
-    c2, c3 = _kh.hermite_cubic(h[:, None], rel, v0, q)  # derivations/hermite.py
-    return np.stack([np.zeros_like(v0), v0, c2, c3], axis=1)
+def _scale_and_rotation(keys: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Log-scales ``lam`` (n,), rotation parts ``R = M / alpha`` and their inverses
+    (n, 3, 3) of keyframes ``[[alpha R, w], [0, 1]]`` (n, 4, 4), without forming
+    ``alpha^3`` (which overflows from ``|lam| > 236``): ``M`` is first divided by its
+    largest entry ``s``, so ``lam = ln s + ln det(M / s) / 3``.  The inverses are by
+    cofactors (exact inverses, also for keyframes off SIM(3) within the tolerance)."""
+    m = keys[:, :3, :3]
+    s = np.abs(m).max(axis=(1, 2))  # > 0: the keyframes passed the membership test
+    adj, det = _adjugate(_blocks(m / s[:, None, None]))
+    cube = np.cbrt(det)
+    lam = np.log(s) + np.log(det) / 3
+    rot = m / (s * cube)[:, None, None]
+    rot_inv = np.moveaxis(adj * cube / det, -1, 0)  # (R)^-1 = adj(M/s) cbrt(det) / det
+    return lam, rot, rot_inv
 
 
-def _inverse_similarity(a: FloatArray) -> FloatArray:
-    """A^-1 for A = [[M, w], [0, 1]], (n, 4, 4) (M^-1 by cofactors, entry-major: for
-    M = alpha R, det = alpha^3 > 0 and the cofactors are alpha^2 R, to rounding)."""
-    out = np.zeros_like(a)
-    cof, det = _adjugate(_blocks(a[:, :3, :3]))
-    minv = np.moveaxis(cof / det, -1, 0)
-    out[..., :3, :3] = minv
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", minv, a[..., :3, 3])
-    out[..., 3, 3] = 1.0
+def _relative_transforms(keys: FloatArray) -> FloatArray:
+    """``A_i^-1 A_{i+1}`` (m, 4, 4) in log-scale form: scale ``exp(lam_{i+1} - lam_i)``,
+    rotation ``R_i^-1 R_{i+1}``, translation ``R_i^-1 (w_{i+1} - w_i) / alpha_i``, so any
+    keyframes that :func:`simlie.log` accepts give finite relative transforms unless
+    these are not representable (:class:`ResultOverflowError`, naming the pair)."""
+    lam, rot, rot_inv = _scale_and_rotation(keys)
+    out = np.zeros((keys.shape[0] - 1, 4, 4))
+    with np.errstate(over="ignore", invalid="ignore"):
+        out[:, :3, :3] = (rot_inv[:-1] @ rot[1:]) * np.exp(np.diff(lam))[:, None, None]
+        du = keys[1:, :3, 3] - keys[:-1, :3, 3]
+        out[:, :3, 3] = np.einsum("nij,nj->ni", rot_inv[:-1], du) * np.exp(-lam[:-1])[:, None]
+    out[:, 3, 3] = 1.0
+    bad = ~np.isfinite(out).all(axis=(1, 2))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ResultOverflowError(
+            f"keyframes {i} and {i + 1}: their relative transform A_{i}^-1 A_{i + 1} "
+            "overflows float64 (the translation between them over the scale of the first)"
+        )
     return out
+
+
+def _rotation_angles(rel: FloatArray) -> FloatArray:
+    """Rotation angles (n,) of matrices ``beta Q`` (n, 3, 3), Q near a rotation, any beta >
+    0: atan2 of the skew part's norm and the trace part (accurate near pi)."""
+    q = rel / np.abs(rel).max(axis=(1, 2))[:, None, None]
+    sk = np.stack([q[:, 2, 1] - q[:, 1, 2], q[:, 0, 2] - q[:, 2, 0], q[:, 1, 0] - q[:, 0, 1]], -1)
+    # Q = c (cos I + sin [n] + (1 - cos) n n^T): skew part 2 c sin, trace c (1 + 2 cos).
+    c = np.cbrt(np.linalg.det(q))
+    angle: FloatArray = np.arctan2(
+        np.linalg.norm(sk, axis=-1) / 2, (np.trace(q, axis1=1, axis2=2) - c) / 2
+    )
+    return angle
+
+
+def _warn_half_turns(keys: FloatArray, rel: FloatArray | None = None) -> None:
+    """:class:`HalfTurnWarning` if consecutive keyframes differ by a rotation of pi (to
+    rounding): the short way (c2), and the principal log's axis (paper, principal) are
+    ambiguous there."""
+    if rel is None:
+        _, rot, rot_inv = _scale_and_rotation(keys)
+        theta = _rotation_angles(rot_inv[:-1] @ rot[1:])
+    else:
+        theta = np.linalg.norm(rel[:, 3:6], axis=-1)
+    half = np.flatnonzero(np.pi - theta <= 8 * _EPS * np.pi)
+    if half.size:
+        warnings.warn(
+            f"keyframes {int(half[0])} and {int(half[0]) + 1} differ by a rotation of "
+            "exactly pi: the way between them is ambiguous; following simlie.log's axis",
+            HalfTurnWarning,
+            stacklevel=4,
+        )
 
 
 #: Samples per pass of the evaluation: the exp kernel makes tens of temporaries of this
@@ -1105,6 +1310,7 @@ class SimSpline:
     ) -> None:
         if method not in ("c2", "paper", "principal"):
             raise SimlieError(f"method must be 'c2', 'paper' or 'principal', got {method!r}")
+        _check_options(tol, max_iter)
         keys = _check_keyframes(keyframes, tol)
         self.times = _check_times(times, keys.shape[0])
         ends = _check_end_values(end_values, bc, method)
@@ -1118,8 +1324,10 @@ class SimSpline:
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter, tol)
         else:
+            _warn_half_turns(keys)
             self._fit_log_space(vee(log(keys, tol=tol)), h, ends)
-        self._coef_rows = np.ascontiguousarray(self._coef.reshape(-1, 28).T)
+        self._h = h
+        self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = None if self._base is None else self._base_entries(self._base)
 
     def _fit_log_space(self, logs: FloatArray, h: FloatArray, ends: FloatArray) -> None:
@@ -1141,10 +1349,8 @@ class SimSpline:
         """See the class attributes (not ``"c2"``: the right limits, computed when asked)."""
         if self._knot_velocities is None:
             seg = np.arange(self.keyframes.shape[0] - 1)
-            right = self._chart(seg, np.zeros(seg.size))
-            last = self._chart(seg[-1:], np.diff(self.times)[-1:])
             self._knot_velocities = np.concatenate(
-                [_jacobian_times(*right[:2]), _jacobian_times(*last[:2])]
+                [self._jet(seg, np.zeros(seg.size), 1), self._jet(seg[-1:], self._h[-1:], 1)]
             )
         return self._knot_velocities
 
@@ -1161,19 +1367,12 @@ class SimSpline:
         # The keyframes are in SIM(3) within tol; their relative transforms have up to about
         # twice their defect, so they are not checked against tol again (the log is that
         # of the nearest similarity, as for any element).
-        rel = vee(log(_inverse_similarity(keys[:-1]) @ keys[1:], tol=np.inf))
-        theta = np.linalg.norm(rel[:, 3:6], axis=-1)
-        half = np.flatnonzero(np.pi - theta <= 8 * _EPS * np.pi)
-        if half.size:
-            warnings.warn(
-                f"keyframes {int(half[0])} and {int(half[0]) + 1} differ by a rotation of "
-                "exactly pi: the short way is ambiguous; following simlie.log's axis",
-                HalfTurnWarning,
-                stacklevel=3,
-            )
+        rel = vee(log(_relative_transforms(keys), tol=np.inf))
+        _warn_half_turns(keys, rel)
         vel, tangents, self.iterations = _c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self._knot_velocities = rel, vel
-        self._coef = _hermite_coefficients(rel, vel, tangents, h)
+        # Hermite data per segment (r_i, v_i, q_i): see _chart.
+        self._coef = np.stack([rel, vel[:-1], tangents], axis=1)
         self._base = keys[:-1]
 
     # -- evaluation -------------------------------------------------------------------
@@ -1189,12 +1388,31 @@ class SimSpline:
         return tt, idx, tt - self.times[idx]
 
     def _chart(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """P, P', P'' (..., 7) of the segments ``idx`` at local times ``tau``."""
+        """P, P', P'' (..., 7) of the segments ``idx`` at local times ``tau``.
+
+        The log-space methods store power-form coefficients.  ``"c2"`` stores the Hermite
+        data ``(r, v, q)`` and evaluates ``P = H01(s) r + h (H10(s) v + H11(s) q)``,
+        ``s = tau / h``, with ``H01 = s^2 (3 - 2 s)``, ``H10 = s (1 - s)^2``, ``H11 =
+        -s^2 (1 - s)``: at ``s = 1`` (``tau = h``) the factor ``1 - s`` is exactly 0, so
+        ``P(h) = r`` and ``P'(h) = q`` exactly, however large v and q are beside r
+        (the power form loses ``eps |v| h`` there: log-scale steps of 50 make the u
+        velocities 1e20 times the relative translation).
+        """
         c = self._coef[idx]
         ta = tau[..., None]
-        p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
-        dp = c[..., 1, :] + ta * (2 * c[..., 2, :] + 3 * ta * c[..., 3, :])
-        ddp = 2 * c[..., 2, :] + 6 * ta * c[..., 3, :]
+        if self._base is None:
+            p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
+            dp = c[..., 1, :] + ta * (2 * c[..., 2, :] + 3 * ta * c[..., 3, :])
+            ddp = 2 * c[..., 2, :] + 6 * ta * c[..., 3, :]
+            return p, dp, ddp
+        hh = self._h[idx][..., None]
+        r, v, q = c[..., 0, :], c[..., 1, :], c[..., 2, :]
+        with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
+            s = ta / hh
+            t = 1 - s
+            p = s * s * (3 - 2 * s) * r + hh * (s * t * t * v - s * s * t * q)
+            dp = 6 * s * t * (r / hh) + t * (1 - 3 * s) * v + s * (3 * s - 2) * q
+            ddp = ((6 - 12 * s) * (r / hh) + (6 * s - 4) * v + (6 * s - 2) * q) / hh
         return p, dp, ddp
 
     @staticmethod
@@ -1220,11 +1438,24 @@ class SimSpline:
             out[sl] = self._group_rows(flat_idx[sl], flat_tau[sl]).T
         return out.reshape(*tau.shape, 4, 4)
 
+    def _chart_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
+        """P (7, k) of segments ``idx`` (k,) at ``tau`` (k,), in entry rows (see _chart)."""
+        if self._base is None:
+            c = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
+            out: FloatArray = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
+            return out
+        c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
+        hh = np.take(self._h, idx)
+        s = tau / hh
+        t = 1 - s
+        s2 = s * s
+        out = (s2 * (3 - 2 * s)) * c[0] + (hh * s * t) * (t * c[1] - s * c[2])
+        return out
+
     def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
         """Entry rows (16, k) of the motion on segments ``idx`` (k,) at ``tau`` (k,)."""
-        c = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation: see below
-            p = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
+            p = self._chart_rows(idx, tau)
             theta, theta_lo = norm3(p[3], p[4], p[5])
             u0, u1, u2, w0, w1, w2, lam = p
             top = _kg.sim3_exp(u0, u1, u2, w0, w1, w2, theta, theta_lo, lam)
@@ -1247,11 +1478,46 @@ class SimSpline:
         out[15] = 1.0
         return out
 
+    def _jet(self, idx: Any, tau: FloatArray, order: int) -> FloatArray:
+        """Body velocity (order 1) or acceleration (order 2), shape ``tau.shape + (7,)``,
+        in chunks.  Where it is not finite, the evaluation there raises what it raises
+        (:meth:`_group`), else :class:`ResultOverflowError`: never NaN or inf."""
+        flat_idx = np.broadcast_to(idx, tau.shape).reshape(-1)
+        flat_tau = tau.reshape(-1)
+        out = np.empty((flat_tau.size, 7))
+        for start in range(0, flat_tau.size, _CHUNK):
+            sl = slice(start, start + _CHUNK)
+            with np.errstate(over="ignore", invalid="ignore"):
+                p, dp, ddp = self._chart(flat_idx[sl], flat_tau[sl])
+                part = _jacobian_times(p, dp) if order == 1 else _body_jet(p, dp, ddp)[1]
+            bad = ~np.isfinite(part).all(axis=-1)
+            if bad.any():
+                k = int(np.argmax(bad))
+                self._group(flat_idx[sl][k : k + 1], flat_tau[sl][k : k + 1])
+                what = "velocity" if order == 1 else "acceleration"
+                raise ResultOverflowError(
+                    f"the spline's body {what} overflows float64 at segment "
+                    f"{int(flat_idx[sl][k])}, local time {float(flat_tau[sl][k]):g}"
+                )
+            out[sl] = part
+        return out.reshape(*tau.shape, 7)
+
+    def _velocity_at(self, idx: Any, tau: FloatArray) -> FloatArray:
+        """Body velocities (..., 7) on segments ``idx`` at local times ``tau``."""
+        return self._jet(idx, tau, 1)
+
+    def _knot_limits(self) -> tuple[FloatArray, ...]:
+        """Value, body velocity and acceleration of the right limits at knots 0..m-1
+        (segment i at tau = 0) and of the left limits at knots 1..m (segment i at h_i)."""
+        seg = np.arange(self.times.size - 1)
+        out = []
+        for tau in (np.zeros(seg.size), self._h):
+            out += [self._group(seg, tau), self._jet(seg, tau, 1), self._jet(seg, tau, 2)]
+        return tuple(out)
+
     def _one_sided(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Value (..., 4, 4), body velocity and acceleration (..., 7) on segment ``idx``."""
-        p, dp, ddp = self._chart(idx, tau)
-        v, a = _body_jet(p, dp, ddp)
-        return self._group(idx, tau), v, a
+        return self._group(idx, tau), self._jet(idx, tau, 1), self._jet(idx, tau, 2)
 
     def __call__(self, t: Any) -> FloatArray:
         """The motion at ``t``.
@@ -1268,14 +1534,19 @@ class SimSpline:
         return self._group(idx, tau)
 
     def velocity(self, t: Any) -> FloatArray:
-        """Body velocity ``vee(c(t)^-1 dc/dt)``, shape ``S + (7,)`` for ``t`` of shape S."""
+        """Body velocity ``vee(c(t)^-1 dc/dt)``, shape ``S + (7,)`` for ``t`` of shape S.
+
+        Raises what evaluating ``c(t)`` raises where that fails, and
+        :class:`ResultOverflowError` where only the velocity overflows.
+        """
         _, idx, tau = self._locate(t)
-        return _body_jet(*self._chart(idx, tau))[0]
+        return self._jet(idx, tau, 1)
 
     def acceleration(self, t: Any) -> FloatArray:
-        """Body acceleration ``d/dt vee(c(t)^-1 dc/dt)``, shape ``S + (7,)``."""
+        """Body acceleration ``d/dt vee(c(t)^-1 dc/dt)``, shape ``S + (7,)`` (raises as
+        :meth:`velocity`)."""
         _, idx, tau = self._locate(t)
-        return _body_jet(*self._chart(idx, tau))[1]
+        return self._jet(idx, tau, 2)
 
 
 # ---------------------------------------------------------------------------
@@ -1289,7 +1560,10 @@ class SplineDiagnostics:
     Attributes
     ----------
     keyframe_error : ndarray, shape (m+1,)
-        ``max ||c(t_i^+-) - A_i||_F / ||A_i||_F`` over both one-sided limits.
+        Over both one-sided limits ``c(t_i^+-)``, the larger of ``||M_c - M_i||_F /
+        ||M_i||_F`` (3x3 blocks) and ``|w_c - w_i| / max(|w_i|, |w_j|)`` (translations;
+        ``w_j`` that of the keyframe at the piece's other end), see
+        :func:`keyframe_errors`.
     velocity_jump, acceleration_jump : ndarray, shape (m-1,)
         ``||v(t_k^+) - v(t_k^-)||`` and the same for the body acceleration, at the
         interior knots (absolute, 2-norm of the 7-vector).
@@ -1326,22 +1600,44 @@ class SplineDiagnostics:
     rotation_stray: FloatArray
 
 
+#: Largest ``nodes`` of :func:`diagnostics` (Gauss-Legendre nodes per segment: the rule
+#: is exact for polynomials of degree 2 nodes - 1; finding its nodes costs O(nodes^3)).
+MAX_NODES = 100
+
+
 def _gauss(nodes: int) -> tuple[FloatArray, FloatArray]:
     x, w = np.polynomial.legendre.leggauss(nodes)
     return (x + 1) / 2, w / 2
 
 
-def _rotation_angle(r: FloatArray) -> FloatArray:
-    """Angle of the rotation part of similarities (..., 4, 4), via atan2 (accurate near pi)."""
-    m = r[..., :3, :3]
-    s = np.cbrt(np.linalg.det(m))[..., None, None]
-    q = m / s
-    cos = (np.trace(q, axis1=-2, axis2=-1) - 1) / 2
-    sk = np.stack(
-        [q[..., 2, 1] - q[..., 1, 2], q[..., 0, 2] - q[..., 2, 0], q[..., 1, 0] - q[..., 0, 1]], -1
-    )
-    angle: FloatArray = np.arctan2(np.linalg.norm(sk, axis=-1) / 2, cos)
-    return angle
+def _safe_norm(x: FloatArray) -> FloatArray:
+    """The 2-norm along the last axis without overflow in the squares (scaled by the max)."""
+    big = np.abs(x).max(axis=-1, keepdims=True)
+    unit = x / np.where(big > 0, big, 1.0)
+    out: FloatArray = big[..., 0] * np.linalg.norm(unit, axis=-1)
+    return out
+
+
+def keyframe_errors(values: FloatArray, keys: FloatArray, other: FloatArray) -> FloatArray:
+    """How far one-sided limits ``values`` (n, 4, 4) miss the keyframes ``keys`` (n, 4, 4).
+
+    ``max(||M_c - M_i||_F / ||M_i||_F, |w_c - w_i| / max(|w_i|, |w_j|))`` with ``M`` the
+    3x3 blocks, ``w`` the translations and ``w_j`` (from ``other``, (n, 4, 4)) the
+    translation of the keyframe at the segment's other end: the limit's translation is
+    computed from both (``w_j + M_j t``), so their size is the scale of its rounding.  A
+    limit whose two translations are 0 is measured absolutely.
+    """
+    em = _safe_norm((values[:, :3, :3] - keys[:, :3, :3]).reshape(-1, 9))
+    em = em / _safe_norm(keys[:, :3, :3].reshape(-1, 9))
+    du = _safe_norm(values[:, :3, 3] - keys[:, :3, 3])
+    scale = np.maximum(_safe_norm(keys[:, :3, 3]), _safe_norm(other[:, :3, 3]))
+    out: FloatArray = np.maximum(em, du / np.where(scale > 0, scale, 1.0))
+    return out
+
+
+def _segment_chunks(m: int, per_segment: int) -> list[slice]:
+    step = max(1, _CHUNK // per_segment)
+    return [slice(k, min(k + step, m)) for k in range(0, m, step)]
 
 
 def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
@@ -1352,17 +1648,27 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     spline : SimSpline
     nodes : int
         Gauss-Legendre nodes per segment for the lengths and the stray maximum (the stray
-        is the maximum over the nodes and the segment ends).
+        is the maximum over the nodes and the segment ends), ``1 <= nodes <=``
+        :data:`MAX_NODES` (100).
 
     Returns
     -------
     SplineDiagnostics
 
+    Raises
+    ------
+    SimlieError
+        ``nodes`` not an integer in ``[1, 100]``.
+    ResultOverflowError
+        A value, velocity or acceleration of the spline overflows float64.
+
     Notes
     -----
     The one-sided limits are the two neighbouring pieces evaluated at the knot, with body
     velocity ``J_r(P) P'`` and acceleration ``J_r(P) P'' + (D J_r(P)[P']) P'`` in closed
-    (generated spectral) form; no finite differences.
+    (generated spectral) form; no finite differences.  Accelerations are computed at the
+    knots only; the nodes need values and velocities, in chunks of segments (memory
+    O(m), not O(m nodes)).
 
     Examples
     --------
@@ -1373,28 +1679,34 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     >>> d.velocity_jump.shape, bool(d.keyframe_error.max() < 1e-13)
     ((2,), True)
     """
+    if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)):
+        raise SimlieError(f"nodes must be an integer, got {nodes!r}")
+    if not 1 <= nodes <= MAX_NODES:
+        raise SimlieError(f"nodes must be in [1, {MAX_NODES}], got {nodes}")
     times, keys = spline.times, spline.keyframes
     m = len(times) - 1
     h = np.diff(times)
-    seg = np.arange(m)
-    g0, v0, a0 = spline._one_sided(seg, np.zeros(m))
-    g1, v1, a1 = spline._one_sided(seg, h)
-    nk = np.linalg.norm(keys, axis=(-2, -1))
+    g0, v0, a0, g1, v1, a1 = spline._knot_limits()
     err = np.zeros(m + 1)
-    err[:-1] = np.linalg.norm(g0 - keys[:-1], axis=(-2, -1)) / nk[:-1]
-    err[1:] = np.maximum(err[1:], np.linalg.norm(g1 - keys[1:], axis=(-2, -1)) / nk[1:])
-    vj = np.linalg.norm(v0[1:] - v1[:-1], axis=-1)
-    aj = np.linalg.norm(a0[1:] - a1[:-1], axis=-1)
+    err[:-1] = keyframe_errors(g0, keys[:-1], keys[1:])
+    err[1:] = np.maximum(err[1:], keyframe_errors(g1, keys[1:], keys[:-1]))
+    vj = _safe_norm(v0[1:] - v1[:-1])
+    aj = _safe_norm(a0[1:] - a1[:-1])
     x, w = _gauss(nodes)
-    tau = h[:, None] * x[None, :]
-    idx = np.broadcast_to(seg[:, None], tau.shape)
-    g, v, _ = spline._one_sided(idx, tau)
-    rot_len = h * (np.linalg.norm(v[..., 3:6], axis=-1) @ w)
-    length = h * (np.linalg.norm(v, axis=-1) @ w)
-    allg = np.concatenate([g0[:, None], g, g1[:, None]], axis=1)
-    inv0 = _inverse_similarity(keys[:-1])[:, None]
-    inv1 = _inverse_similarity(keys[1:])[:, None]
-    stray = np.minimum(_rotation_angle(inv0 @ allg), _rotation_angle(inv1 @ allg)).max(axis=1)
-    vs = float(np.linalg.norm(np.concatenate([v0, v1]), axis=-1).max())
-    acs = float(np.linalg.norm(np.concatenate([a0, a1]), axis=-1).max())
+    _, _, rot_inv = _scale_and_rotation(keys)
+    rot_len, length, stray = np.empty(m), np.empty(m), np.empty(m)
+    for sl in _segment_chunks(m, nodes + 2):
+        seg = np.arange(m)[sl]
+        tau = np.concatenate([np.zeros((seg.size, 1)), h[sl, None] * x, h[sl, None]], axis=1)
+        idx = np.broadcast_to(seg[:, None], tau.shape)
+        v = spline._velocity_at(idx[:, 1:-1], tau[:, 1:-1])
+        rot_len[sl] = h[sl] * (_safe_norm(v[..., 3:6]) @ w)
+        length[sl] = h[sl] * (_safe_norm(v) @ w)
+        _, rg, _ = _scale_and_rotation(spline._group(idx, tau).reshape(-1, 4, 4))
+        rg = rg.reshape(*tau.shape, 3, 3)
+        near0 = _rotation_angles((rot_inv[sl, None] @ rg).reshape(-1, 3, 3))
+        near1 = _rotation_angles((rot_inv[1:][sl, None] @ rg).reshape(-1, 3, 3))
+        stray[sl] = np.minimum(near0, near1).reshape(tau.shape).max(axis=1)
+    vs = float(_safe_norm(np.concatenate([v0, v1])).max())
+    acs = float(_safe_norm(np.concatenate([a0, a1])).max())
     return SplineDiagnostics(err, vj, aj, vs, acs, rot_len, length, stray)
