@@ -1024,6 +1024,23 @@ def _rotation_velocities(
     _no_convergence(why, advice, last.f, last.scale, used)
 
 
+#: Steps of iterative refinement of the u velocities' solve.  The block eliminations do
+#: not pivot between blocks; one refinement step in working precision brings the
+#: componentwise backward error to rounding level (Skeel, "Iterative refinement implies
+#: numerical stability for Gaussian elimination", Math. Comp. 35 (1980)).
+_REFINEMENT_STEPS = 2
+
+
+def _factor_or_fail(blocks: tuple[FloatArray, ...], what: str) -> _Factors:
+    try:
+        return _tridiagonal_factor(*blocks)
+    except SimlieError as exc:
+        raise SplineConvergenceError(
+            f"the {what} knot velocities' linear system is singular ({exc}); insert "
+            "keyframes or make the knot spacing more even"
+        ) from None
+
+
 def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) -> FloatArray:
     """A linear block-tridiagonal solve of the fit, its failures as SplineConvergenceError."""
     try:
@@ -1075,9 +1092,56 @@ def _c2_velocities(
     system = _RotationSystem(curvature, weights, jb, rhs0[3:6], stop)
     first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
     vel_w, iterations = _rotation_velocities(system, first, max_iter)
+    if bc == "clamped":  # the given end velocities exactly (the solves round them)
+        vel_w[:, [0, -1]] = end_values[:, 3:6].T
+        vel_lam[:, [0, -1]] = end_values[:, 6:].T
     vel_r = np.concatenate([vel_w, vel_lam])
     vel_u, tangents = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
     return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations
+
+
+def _log_sizes(blocks: FloatArray) -> FloatArray:
+    """``ln |det B|^(1/3)`` (n,) of 3x3 blocks (3, 3, n), overflow-free (scaled first)."""
+    big = np.abs(blocks).max(axis=(0, 1))
+    _, det = _adjugate(blocks / big)
+    out: FloatArray = np.log(big) + np.log(np.abs(det)) / 3
+    return out
+
+
+def _balanced_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, juu: FloatArray) -> FloatArray:
+    """The u velocities' block-tridiagonal solve, balanced: unknown k scaled by c_k and row
+    k by 1/c_k with ``c_k / c_{k-1} = |det J_uu(r_{k-1})|^(1/3)``.
+
+    The couplings are ``J_uu(r_{k-1})`` (lower) and ``J_uu(r_k)^-1`` (upper), whose sizes
+    are ``e^{-lam}``-like: a log-scale step of 50 makes them 1e20 and 1e-20, and the u
+    velocities follow (the body frame shrinks or grows).  Unbalanced, the elimination's
+    rounding, relative to the largest velocities, swamps the small ones (acceleration
+    jumps up to 1e-6 relative at steps of 20); balanced, the couplings are near-normal
+    blocks of size ~1 and the system is block diagonally dominant as the rotation one.
+    """
+    lower, diag, upper = blocks
+    log_c = np.concatenate([[0.0], np.cumsum(_log_sizes(juu))])
+    if not np.isfinite(log_c).all() or np.ptp(log_c) > 1400:
+        raise ResultOverflowError(
+            "the translation knot velocities span more than float64's range (log-scale "
+            "steps too large for the spline's velocities)"
+        )
+    c = np.exp(log_c - (log_c.max() + log_c.min()) / 2)
+    ratio_lower = np.concatenate([[1.0], c[:-1] / c[1:]])
+    ratio_upper = np.concatenate([c[1:] / c[:-1], [1.0]])
+    scaled = (lower * ratio_lower, diag, upper * ratio_upper)
+    b = rhs / c
+    factors = _factor_or_fail(scaled, "translation")
+    y = _tridiagonal_solve(factors, b)
+    for _ in range(_REFINEMENT_STEPS):  # iterative refinement: see the constant
+        if not np.isfinite(y).all():
+            break
+        y += _tridiagonal_solve(factors, b - _RotationSystem._product(scaled, y))
+    with np.errstate(over="ignore"):
+        out: FloatArray = y * c
+    if not np.isfinite(out).all():
+        raise ResultOverflowError("the translation knot velocities overflow float64")
+    return out
 
 
 def _c2_translation(
@@ -1108,7 +1172,9 @@ def _c2_translation(
     # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
     diag[..., 1:stop] += _mm(l_mat, juu_inv)[..., : stop - 1]
     rhs[:, 1:stop] -= (n_0 - _mv(l_mat, c))[:, : stop - 1]
-    vel_u = _linear_solve((lower, diag, upper), rhs, "translation")
+    vel_u = _balanced_solve((lower, diag, upper), rhs, juu)
+    if weights.clamped:  # the given end velocities exactly (the solve rounds them)
+        vel_u[:, [0, -1]] = rhs0[:, [0, -1]]
     q_u = _mv(juu_inv, vel_u[:, 1:]) - c
     return vel_u, np.concatenate([q_u, q_r])
 
@@ -1200,6 +1266,112 @@ def _compose(b: FloatArray, g: Any) -> tuple[FloatArray, ...]:
         row = b[3 * i : 3 * i + 3]
         out.append(row[0] * g[9] + row[1] * g[10] + row[2] * g[11] + b[9 + i])
     return tuple(out)
+
+
+#: The c2 fit's self-check (see :func:`_check_c2_fit`): the keyframe error allowed, and
+#: the rounding allowance, in units of eps, on the jumps of velocity and acceleration
+#: relative to the magnitudes they are computed from.  The velocity's left limit is
+#: ``J_r(r) q`` (7-term sums, the kernel's entries within 4 ulps: 11 eps of ``|J| |q|``)
+#: with ``q = J^-1 v`` from the fit (about as much again, of ``|v|`` through ``J J^-1``);
+#: the acceleration's is ``J p''(h) + N`` against ``p''(0)``, p'' a 3-term sum, plus the
+#: Newton residual (32 eps of its scale, which these magnitudes bound): below 64 eps.
+_KEYFRAME_TOL, _JUMP_ULPS = 1e-13, 64
+
+
+def _check_c2_fit(
+    spline: SimSpline,
+    keys: FloatArray,
+    rel: FloatArray,
+    vel: FloatArray,
+    q: FloatArray,
+    h: FloatArray,
+    ends: FloatArray,
+) -> None:
+    """The c2 fit's check of its own result, O(m): raises SplineConvergenceError unless
+
+    * every keyframe is hit by both one-sided limits within ``_KEYFRAME_TOL`` in the
+      measure of :func:`keyframe_errors` (the right limits ``A_i exp(0)`` are A_i
+      exactly; the left ones ``A_i exp(P_i(h_i))`` are evaluated as the spline does),
+      plus twice the two keyframes' orthogonality defects (keyframes within ``tol`` of
+      SIM(3) are fitted through their nearest similarities);
+    * the body velocity's left limit at each knot, ``J_r(r_i) q_i`` by the generic
+      kernels (not the fit's blocks), equals the right one ``v_{i+1}`` within
+      ``_JUMP_ULPS eps (|J| |q| + |v|)`` componentwise;
+    * the body acceleration's left limit ``J_r(r_i) P''(h_i) + (D J_r(r_i)[q_i]) q_i``
+      equals the right one ``P_{i+1}''(0)`` (the end conditions at the ends) within
+      ``_JUMP_ULPS eps`` of the magnitudes both are computed from.
+    """
+    m = h.size
+    left = spline._group(np.arange(m), h)
+    err = keyframe_errors(left, keys[1:], keys[:-1])
+    # Keyframes off SIM(3) within tol are fitted through their nearest similarities:
+    # each limit is off by up to its keyframes' defects (max |R^T R - I|, ~2x a stretch).
+    _, rot, _ = _scale_and_rotation(keys)
+    defect = np.abs(np.einsum("nji,njk->nik", rot, rot) - np.eye(3)).max(axis=(1, 2))
+    allowed = _KEYFRAME_TOL + 2 * (defect[1:] + defect[:-1])
+    bad = np.flatnonzero(~(err <= allowed))
+    if bad.size:
+        k = int(bad[np.argmax(err[bad])]) if np.isfinite(err[bad]).all() else int(bad[0])
+        _failed_check(f"keyframe {k + 1} is missed by {err[k]:.3g}", k + 1, float(err[k]))
+    seg = np.arange(m)
+    _, _, ddp_h = spline._chart(seg, h)
+    _, _, ddp_0 = spline._chart(seg, np.zeros(m))
+    # Right limits at knots 1..m of the acceleration, and the magnitudes they come from:
+    # P_{i+1}''(0) = (6 r / h - 4 v - 2 q) / h; at the last knot the end condition.
+    mag_0 = (6 * np.abs(rel) / h[:, None] + 4 * np.abs(vel[:-1]) + 2 * np.abs(q)) / h[:, None]
+    right = np.concatenate([ddp_0[1:], ends[1:]])
+    right_scale = np.concatenate([mag_0[1:], np.abs(ends[1:])])
+    check_a = np.ones(m, dtype=bool)
+    if spline.bc == "clamped":
+        check_a[-1] = False
+        for k, given in ((0, ends[0]), (m, ends[1])):
+            if not np.array_equal(vel[k], given):
+                _failed_check(f"the clamped velocity at knot {k} is not the one given", k, 1.0)
+    else:  # the first knot's right limit against the end condition
+        _check_jump("acceleration", ddp_0[:1], ends[:1], mag_0[:1] + np.abs(ends[:1]), -1)
+    for sl in _segment_chunks(m, 1):
+        jac = right_jacobian(rel[sl])
+        aj = np.abs(jac)
+        v_left = np.einsum("nij,nj->ni", jac, q[sl])
+        v_scale = np.einsum("nij,nj->ni", aj, np.abs(q[sl])) + np.abs(vel[1:][sl])
+        _check_jump("velocity", v_left, vel[1:][sl], v_scale, sl.start)
+        n = _curvature(rel[sl], q[sl])
+        a_left = np.einsum("nij,nj->ni", jac, ddp_h[sl]) + n
+        hh = h[sl, None]
+        magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * np.abs(q[sl])) / hh
+        a_scale = np.einsum("nij,nj->ni", aj, magnitude_h) + np.abs(n)
+        c = check_a[sl]
+        scale = a_scale + right_scale[sl]
+        _check_jump("acceleration", a_left[c], right[sl][c], scale[c], sl.start)
+
+
+def _check_jump(
+    what: str, left: FloatArray, right: FloatArray, scale: FloatArray, start: int
+) -> None:
+    """Raise unless ``|left - right| <= _JUMP_ULPS eps scale`` componentwise (rows: the
+    knots ``start + 1, ...``)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        ratio = np.abs(left - right) / (_JUMP_ULPS * _EPS * scale)
+    ratio = np.where(left == right, 0.0, ratio)  # 0 / 0 where both are 0
+    worst = np.where(np.isfinite(ratio), ratio, np.inf).max(axis=-1, initial=0.0)
+    if worst.size and not worst.max() <= 1.0:
+        k = int(np.argmax(worst))
+        _failed_check(
+            f"the body {what} jumps at knot {start + 1 + k} by "
+            f"{float(np.abs(left - right)[k].max()):.3g}, {float(worst[k]):.3g} times the "
+            f"rounding allowance ({_JUMP_ULPS} eps of the magnitudes it is computed from)",
+            start + 1 + k,
+            float(worst[k]),
+        )
+
+
+def _failed_check(what: str, knot: int, measure: float) -> NoReturn:
+    raise SplineConvergenceError(
+        f"the c2 fit failed its own check: {what}; the spline is not returned (please "
+        "report this input; method='paper' is an alternative)",
+        residual=measure,
+        knot=knot,
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -1374,6 +1546,10 @@ class SimSpline:
         # Hermite data per segment (r_i, v_i, q_i): see _chart.
         self._coef = np.stack([rel, vel[:-1], tangents], axis=1)
         self._base = keys[:-1]
+        self._h = h
+        self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
+        self._base_rows = self._base_entries(self._base)
+        _check_c2_fit(self, keys, rel, vel, tangents, h, ends)
 
     # -- evaluation -------------------------------------------------------------------
 
