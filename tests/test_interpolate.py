@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import math
+import os
+import warnings
 
 import mpmath as mp
 import numpy as np
 import pytest
 import reference
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 import simlie
@@ -15,6 +19,7 @@ from simlie._errors_interp import HalfTurnWarning, KnotError, OutOfRangeError
 from simlie.interpolate import (
     SimSpline,
     _body_jet,
+    _curvature,
     choose_logs,
     de_boor_points,
     diagnostics,
@@ -491,3 +496,295 @@ def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> No
     zeros = np.zeros((3, 3, n))
     with pytest.raises(simlie.SimlieError, match=f"singular in its elimination \\({where}"):
         _block_cr_factor(zeros, diag, zeros)
+
+
+# ---------------------------------------------------------------------------
+# Issue 16: the c2 fit converges or says why, and checks its own result
+
+THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    return simlie.exp(simlie.hat(np.r_[0.0, 0.0, 0.0, angle * axis / np.linalg.norm(axis), 0.0]))[
+        :3, :3
+    ]
+
+
+def motion_case(draw: st.DrawFn, max_m: int) -> tuple[np.ndarray, np.ndarray, str, object]:
+    """Keyframes, knots, end condition and end values from the issue's domain, each regime
+    reached on purpose: relative rotations up to pi - 1e-3 (small, medium, near the
+    half-turn), log-scale steps |dlam| <= 50 (0, small, large), translations of size
+    10^e, e in [-300, 300], neighbouring spacings in ratio up to 10^3."""
+    m = draw(st.integers(1, max_m))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    angle_regime = draw(st.sampled_from(["small", "medium", "half-turn"]))
+    lam_regime = draw(st.sampled_from(["none", "small", "large"]))
+    size = 10.0 ** draw(st.integers(-300, 300))
+    ratio_regime = draw(st.sampled_from(["even", "uneven"]))
+    bc = draw(st.sampled_from(["natural", "clamped", "acceleration"]))
+    angles = {
+        "small": rng.uniform(0, 1e-3, m),
+        "medium": rng.uniform(0, 2.5, m),
+        "half-turn": np.pi - 1e-3 * rng.uniform(1, 10, m),
+    }[angle_regime]
+    dlam = {"none": np.zeros(m), "small": rng.normal(0, 0.3, m), "large": rng.uniform(-50, 50, m)}[
+        lam_regime
+    ]
+    lam = np.concatenate([[0.0], np.cumsum(dlam)])
+    rot = [np.eye(3)]
+    for a in angles:
+        rot.append(rot[-1] @ _rotation(rng.normal(size=3), a))
+    keys = np.zeros((m + 1, 4, 4))
+    keys[:, :3, :3] = np.exp(lam)[:, None, None] * np.array(rot)
+    keys[:, :3, 3] = size * rng.normal(size=(m + 1, 3))
+    keys[:, 3, 3] = 1.0
+    logr = rng.uniform(-3, 3, m) if ratio_regime == "uneven" else np.zeros(m)
+    h = 10.0 ** (logr / 2)  # in [10^-1.5, 10^1.5]: neighbouring ratios up to 10^3
+    times = np.concatenate([[0.0], np.cumsum(h)])
+    # Representable: relative translations and the velocities/accelerations they make.
+    reach = size * np.exp(-lam.min() + np.abs(dlam).max(initial=0)) / min(h.min(), 1) ** 2
+    assume(reach < 1e290)
+    ends = None
+    if bc != "natural":
+        rel = simlie.vee(simlie.log(np.linalg.inv(keys[[0, -2]]) @ keys[[1, -1]], tol=np.inf))
+        power = 1 if bc == "clamped" else 2
+        ends = rng.normal(size=(2, 7)) * np.abs(rel) / h[[0, -1], None] ** power
+    return keys, times, bc, ends
+
+
+def assert_contract(s: SimSpline) -> dict[str, float]:
+    """Item 3's contract, measured independently of the fit's own check (the generic J_r
+    and the full curvature contraction of the spline's evaluation, not the fit's
+    kernels):
+
+    * every keyframe hit by both one-sided limits to 1e-13 (keyframe_errors' measure);
+    * at every knot the velocity's left limit ``J_r(r) q`` equals the right one ``v``
+      within 64 eps of ``|J_r(r)| |q| + |v|`` (the condition of computing it), and the
+      acceleration's ``J_r(r) p''(h) + N`` equals ``p''(0)`` of the next piece within
+      64 eps of ``|J_r| |p''(h)|_t + |N| + |p''(0)|_t``, ``|.|_t``
+      the sums of the absolute Hermite terms (``(6 |r| / h + 2 |v| + 4 |q|) / h``).
+
+    Returns the worst ratios (keyframe error; jumps in eps of those scales, and in eps
+    of the largest knot value of their group, u or (w, lam), for the report)."""
+    d = diagnostics(s, nodes=4)
+    out = {"keyframe": float(d.keyframe_error.max())}
+    assert out["keyframe"] <= 1e-13
+    _, v0, a0, _, v1, a1 = s._knot_limits()
+    r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
+    h = s._h[:, None]
+    aj = np.abs(right_jacobian(s._coef[:, 0]))
+    n = np.abs(_curvature(s._coef[:, 0], s._coef[:, 2]))
+    start = (6 * r / h + 4 * v + 2 * q) / h
+    end = (6 * r / h + 2 * v + 4 * q) / h
+    right_v = np.concatenate([v0[1:], [s.knot_velocities[-1]]])
+    scale_v = np.einsum("nij,nj->ni", aj, q) + np.abs(right_v)
+    # Interior knots (the end conditions: test_c2_is_c2_in_the_group).
+    right_a = a0[1:]
+    scale_a = (np.einsum("nij,nj->ni", aj, end) + n)[:-1] + start[1:]
+    for name, left, right, scale in (
+        ("velocity", v1, right_v, scale_v),
+        ("acceleration", a1[:-1], right_a, scale_a),
+    ):
+        jump = np.abs(left - right)
+        ratio = np.where(jump > 0, jump / np.where(scale > 0, scale, 1.0), 0.0).max(initial=0.0)
+        out[name] = float(ratio / EPS)
+        assert ratio <= 64 * EPS, (name, ratio / EPS)
+        for group in (slice(0, 3), slice(3, 7)):
+            size = np.abs(np.concatenate([left[:, group], right[:, group]])).max(initial=0.0)
+            rel = jump[:, group].max(initial=0.0) / size if size > 0 else 0.0
+            out[f"{name} vs max"] = max(out.get(f"{name} vs max", 0.0), float(rel / EPS))
+    return out
+
+
+@settings(max_examples=200 if THOROUGH else 30)
+@given(data=st.data())
+def test_c2_fit_contract_on_the_domain(data: st.DataObject) -> None:
+    keys, times, bc, ends = motion_case(data.draw, 40 if THOROUGH else 6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HalfTurnWarning)
+        s = SimSpline(keys, times, bc=bc, end_values=ends)  # type: ignore[arg-type]
+    got = assert_contract(s)
+    reference.record_ratio("c2 keyframe error", "issue-16 domain", got["keyframe"], 1e-13)
+    reference.record_ratio("c2 velocity jump (eps)", "issue-16 domain", got["velocity"], 64)
+    reference.record_ratio("c2 accel. jump (eps)", "issue-16 domain", got["acceleration"], 64)
+
+
+def test_uneven_knots_fit() -> None:
+    """Issue 16, row 1: five random keyframes on times [0, 1, 2.5, 3, 10] (Newton stalls
+    at a critical point of its merit function there; the continuation finds the
+    spline), for every end condition."""
+    keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(5, 7))))
+    for bc in ("natural", "clamped", "acceleration"):
+        ends = None if bc == "natural" else np.zeros((2, 7))
+        assert_contract(SimSpline(keys, [0, 1, 2.5, 3, 10], bc=bc, end_values=ends))
+
+
+def test_random_non_uniform_sets_fit() -> None:
+    """Issue 16, row 2: 40 random 6-keyframe sets on random non-uniform times."""
+    rng = np.random.default_rng(16)
+    for _ in range(40):
+        keys = simlie.exp(simlie.hat(rng.normal(size=(6, 7))))
+        times = np.cumsum(rng.uniform(0.1, 3.0, size=6))
+        assert_contract(SimSpline(keys, times))
+
+
+def test_end_value_rows() -> None:
+    """Issue 16, row 3: bc='acceleration' on times 0, 10, ..., 40 with end values 1 fits;
+    clamped end values 1e300 raise ResultOverflowError (accelerations beyond float64)."""
+    keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(5, 7))))
+    s = SimSpline(keys, np.arange(0, 50.0, 10), bc="acceleration", end_values=np.ones((2, 7)))
+    assert_contract(s)
+    assert all(np.isfinite(getattr(diagnostics(s), f)).all() for f in ("length", "rotation_stray"))
+    with pytest.raises(simlie.ResultOverflowError, match="overflow"):
+        SimSpline(keys, bc="clamped", end_values=np.full((2, 7), 1e300))
+
+
+@pytest.mark.parametrize("big", [20.0, 30.0, 50.0, 100.0, -100.0])
+def test_large_log_scale_steps_keep_the_keyframes(big: float) -> None:
+    """Issue 16, row 4: log-scale alternating 0 and L lost the keyframes (L = 50: 0.57)."""
+    xi = np.random.default_rng(1).normal(size=(6, 7))
+    xi[:, 6] = 0.0
+    xi[1::2, 6] = big
+    assert_contract(SimSpline(simlie.exp(simlie.hat(xi))))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("lam", [237.0, -250.0])
+def test_extreme_scales_fit(method: str, lam: float) -> None:
+    """Issue 16, row 5: a keyframe with lam = 237 or -250 (alpha^3 overflows or
+    underflows); diagnostics finite for every method (rotation_stray was NaN)."""
+    xi = np.random.default_rng(0).normal(size=(4, 7))
+    xi[2, 6] = lam
+    s = SimSpline(simlie.exp(simlie.hat(xi)), method=method)  # type: ignore[arg-type]
+    d = diagnostics(s)
+    assert d.keyframe_error.max() <= 1e-12
+    assert np.isfinite(d.rotation_stray).all() and np.isfinite(d.length).all()
+    if method == "c2":
+        assert_contract(s)
+
+
+def test_inputs_are_copied() -> None:
+    """Issue 16, row 6: changing the caller's arrays after construction changes nothing."""
+    keys = random_keys(4, 1)
+    times = np.arange(5.0)
+    s = SimSpline(keys, times)
+    before = s(np.linspace(0, 4, 9))
+    times *= 10
+    keys[:, :3, 3] += 1.0
+    np.testing.assert_array_equal(s(np.linspace(0, 4, 9)), before)
+    assert np.isfinite(diagnostics(s).keyframe_error).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_velocity_raises_like_evaluation(method: str) -> None:
+    """Issue 16, row 7: far extrapolation: velocity and acceleration raise what evaluation
+    raises (they returned NaN u components)."""
+    keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(5, 7))))
+    s = SimSpline(keys, extrapolate=True, method=method)  # type: ignore[arg-type]
+    try:
+        s(20.0)
+    except simlie.SimlieError as exc:
+        expected: type[Exception] = type(exc)
+    else:  # evaluation succeeds: so must the derivatives, finite
+        assert np.isfinite(s.velocity(20.0)).all() and np.isfinite(s.acceleration(20.0)).all()
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for fn in (s.velocity, s.acceleration):
+            with pytest.raises(expected):
+                fn(20.0)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_half_turn_warns_for_every_method(method: str) -> None:
+    """Issue 16, row 8."""
+    keys = np.stack([np.eye(4), rz(np.pi), rz(np.pi) @ rz(0.3)])
+    with pytest.warns(HalfTurnWarning, match="keyframes 0 and 1"):
+        SimSpline(keys, method=method)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(
+    "times", [[-1e308, 0, 1, 2, 1e308], [0, 1e-101, 1, 2, 3], [0, 1, 2, 3, 1e101]]
+)
+def test_overflowing_knot_spacing_is_a_knot_error(method: str, times: list[float]) -> None:
+    """Issue 16, row 9 (raw OverflowError from d0**2), and both sides of the range."""
+    keys = random_keys(4, 0)
+    with pytest.raises(KnotError, match="outside"):
+        SimSpline(keys, times, method=method)  # type: ignore[arg-type]
+    if times[0] == 0:  # the range's own ends are accepted
+        edge = [0, 1e-100, 1, 2, 3] if times[1] < 1 else [0, 1, 2, 3, 1 + 1e100]
+        SimSpline(keys, edge, method="paper")
+
+
+@pytest.mark.parametrize("nodes", [0, 101, 10**4, 2.5, True])
+def test_diagnostics_nodes_validated(nodes: object) -> None:
+    """Issue 16, row 10: nodes is an integer in [1, MAX_NODES] (leggauss is O(n^3))."""
+    from simlie.interpolate import MAX_NODES
+
+    s = SimSpline(random_keys(3, 0))
+    assert MAX_NODES == 100
+    with pytest.raises(simlie.SimlieError, match="nodes"):
+        diagnostics(s, nodes=nodes)  # type: ignore[arg-type]
+    assert diagnostics(s, nodes=MAX_NODES).length.shape == (3,)
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("max_iter", 0), ("max_iter", 2.5), ("max_iter", True), ("tol", -1.0), ("tol", np.nan)],
+)
+def test_options_validated(option: str, value: object) -> None:
+    """Issue 16: max_iter=0 said 'keyframes are too far apart'; tol=-1 was accepted."""
+    with pytest.raises(simlie.SimlieError, match=option):
+        SimSpline(random_keys(3, 0), **{option: value})  # type: ignore[arg-type]
+
+
+def test_diagnostics_memory_is_linear() -> None:
+    """Issue 16, row 11: diagnostics works in chunks of segments, so its peak memory
+    (tracemalloc) grows by at most 10x the keyframes' bytes per keyframe: what it keeps
+    per knot is 6 one-sided limits (2 x 16 + 4 x 7 floats, 3.75x) and its outputs; the
+    rest is bounded by the chunk (measured slope 7.7x; it was ~200x, every node's 7x7
+    Jacobian and acceleration at once)."""
+    import tracemalloc
+
+    peaks, sizes = [], []
+    for m in (4000, 16000):
+        s = SimSpline(random_keys(m, 3, spread=0.3), method="paper")
+        tracemalloc.start()
+        diagnostics(s)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        sizes.append(s.keyframes.nbytes)
+    slope = (peaks[1] - peaks[0]) / (sizes[1] - sizes[0])
+    assert slope <= 10, slope
+
+
+def test_self_check_refuses_a_wrong_fit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fit's own check can fail: a solve left one rounding step short (velocities
+    perturbed by 1e-9 relative) is refused with SplineConvergenceError naming a knot."""
+    import simlie.interpolate as si
+    from simlie._errors_interp import SplineConvergenceError
+
+    real = si._c2_velocities
+
+    def perturbed(*args: object) -> object:
+        vel, q, it, cur = real(*args)  # type: ignore[arg-type]
+        vel = vel.copy()
+        vel[2, 3] *= 1 + 1e-9
+        return vel, q, it, cur
+
+    monkeypatch.setattr(si, "_c2_velocities", perturbed)
+    with pytest.raises(SplineConvergenceError, match=r"failed its own check.*knot") as e:
+        SimSpline(random_keys(5, 1))
+    assert e.value.knot is not None
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not THOROUGH, reason="10^5 keyframes: thorough profile only")
+def test_c2_contract_at_a_hundred_thousand_keyframes() -> None:
+    rng = np.random.default_rng(5)
+    steps = rng.normal(size=(100_001, 7)) * np.array([0.3] * 6 + [0.05])
+    keys = simlie.exp(simlie.hat(steps))
+    times = np.cumsum(rng.uniform(0.5, 2.0, size=100_001))
+    assert_contract(SimSpline(keys, times))

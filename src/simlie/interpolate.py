@@ -824,8 +824,8 @@ class _C2Weights:
 
 #: Stopping level of the Newton iteration for the rotation velocities: every residual
 #: component within ``_NEWTON_TOL`` of the magnitudes it is computed from, ``|F| <=
-#: _NEWTON_TOL S`` with ``S = |M| |v| + |b| + |N|`` rowwise.  A component of F sums 19
-#: terms (three 3x3 block products, b, and N = C q / 2 with its 3x3 product), so its
+#: _NEWTON_TOL S`` with ``S = |M| |v| + |b| + |C| |J^-1| |v| / 2`` rowwise.  A component
+#: of F sums 19 terms (three 3x3 block products, b, and N = C q / 2 with its 3x3 product), so its
 #: rounding alone is below ``19 eps S`` (first order); 32 eps leaves room for the
 #: curvature kernel's own error (measured at most 1.3 ulps).
 _NEWTON_TOL = 32 * _EPS
@@ -856,6 +856,9 @@ class _RotationSystem:
     ) -> None:
         self.curvature, self.stop, self.b = curvature, stop, b
         self.weight = 1.0  # of N: < 1 in the continuation of _rotation_velocities
+        # Clamped ends: rows "v = given", kept exact (the solves round them by the
+        # couplings' eps, which their own rounding scale |v| would not allow).
+        self.fixed = [0, b.shape[1] - 1] if weights.clamped else []
         self.jinv = jb["jww_inv"]
         self.blocks = weights.blocks(jb["jww"], self.jinv)
         self.abs_blocks = tuple(np.abs(x) for x in self.blocks)
@@ -870,8 +873,14 @@ class _RotationSystem:
         out[:, :-1] += _mv(upper[..., :-1], v[:, 1:])
         return out
 
+    def project(self, v: FloatArray) -> FloatArray:
+        """v with the clamped ends' velocities set to the given ones."""
+        v[:, self.fixed] = self.b[:, self.fixed]
+        return v
+
     def evaluate(self, v: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Residual F (3, m+1), its rounding scale S (3, m+1) and the Jacobian's diagonal
+        """Residual F (3, m+1), its rounding scale S (3, m+1) (the magnitudes its terms are
+        computed from: :data:`_NEWTON_TOL`) and the Jacobian's diagonal
         addition ``C J_ww^-1`` (3, 3, stop-1), at velocities v (3, m+1)."""
         s = self.stop
         with np.errstate(over="ignore", invalid="ignore"):
@@ -881,15 +890,17 @@ class _RotationSystem:
             f = self._product(self.blocks, v) - self.b
             f[:, 1:s] += n_w
             scale = self._product(self.abs_blocks, np.abs(v)) + np.abs(self.b)
-            scale[:, 1:s] += np.abs(n_w)
+            # N = C q / 2 with q = J^-1 v rounds relative to |C| |J^-1| |v|, not |N|.
+            q_size = _mv(np.abs(self.jinv[..., : s - 1]), np.abs(v[:, 1:s]))
+            scale[:, 1:s] += 0.5 * _mv(np.abs(dn_dq), q_size)
             jac = _mm(dn_dq, self.jinv[..., : s - 1])
         return f, scale, jac
 
     def merit(self, f: FloatArray) -> float:
-        """``||W F||^2`` (W the fixed row weights); inf when F is not finite."""
+        """``||W F||_2`` (W the fixed row weights; scaled, so no overflow in the squares);
+        inf when F is not finite."""
         with np.errstate(over="ignore", invalid="ignore"):
-            g = f * self.row_weight
-            total = float(np.sum(g * g))
+            total = float(_safe_norm((f * self.row_weight).reshape(1, -1))[0])
         return total if np.isfinite(total) else np.inf
 
     def direction(self, f: FloatArray, jac: FloatArray) -> FloatArray:
@@ -945,10 +956,15 @@ def _newton(
     point of it that is not a zero), or when the Jacobian is singular or the iterate is
     not finite.
     """
+    v = system.project(v.copy())
     f, scale, jac = system.evaluate(v)
     phi = system.merit(f)
-    if not np.isfinite(phi):
-        raise _Stalled("the estimate overflows", f, scale, 0)
+    if not np.isfinite(phi) or not np.isfinite(scale).all():
+        k = int(np.argmax(~np.isfinite(f).all(axis=0) | ~np.isfinite(scale).all(axis=0)))
+        raise ResultOverflowError(
+            f"the c2 fit's acceleration terms overflow float64 at knot {k} (the "
+            "velocities there, from the keyframes' motion or the end values, are too large)"
+        )
     for iteration in range(max_iter + 1):
         if _worst_knot(f, scale)[1] <= tol:
             return v, iteration
@@ -962,10 +978,10 @@ def _newton(
             raise _Stalled("the Newton step overflows", f, scale, iteration)
         t = 1.0
         while True:
-            trial = v + t * step
+            trial = system.project(v + t * step)
             f_t, scale_t, jac_t = system.evaluate(trial)
             phi_t = system.merit(f_t)
-            if phi_t <= (1 - 2 * _ARMIJO * t) * phi:
+            if phi_t <= (1 - _ARMIJO * t) * phi:
                 break
             t /= 2
             if t < _MIN_STEP:
@@ -1058,9 +1074,10 @@ def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) ->
 
 def _c2_velocities(
     rel: FloatArray, h: FloatArray, bc: str, end_values: FloatArray, max_iter: int
-) -> tuple[FloatArray, FloatArray, int]:
+) -> tuple[FloatArray, FloatArray, int, _Curvature]:
     """Knot body velocities (m+1, 7) making the body acceleration continuous, the end
-    tangents ``q_i`` (m, 7) of the pieces and the Newton iterations used.
+    tangents ``q_i`` (m, 7) of the pieces, the Newton iterations used and the curvature
+    term's evaluator at the relative logs (its coefficients computed).
 
     Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
     ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
@@ -1097,7 +1114,7 @@ def _c2_velocities(
         vel_lam[:, [0, -1]] = end_values[:, 6:].T
     vel_r = np.concatenate([vel_w, vel_lam])
     vel_u, tangents = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
-    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations, curvature
 
 
 def _log_sizes(blocks: FloatArray) -> FloatArray:
@@ -1286,6 +1303,7 @@ def _check_c2_fit(
     q: FloatArray,
     h: FloatArray,
     ends: FloatArray,
+    curvature_terms: FloatArray,
 ) -> None:
     """The c2 fit's check of its own result, O(m): raises SplineConvergenceError unless
 
@@ -1297,7 +1315,9 @@ def _check_c2_fit(
     * the body velocity's left limit at each knot, ``J_r(r_i) q_i`` by the generic
       kernels (not the fit's blocks), equals the right one ``v_{i+1}`` within
       ``_JUMP_ULPS eps (|J| |q| + |v|)`` componentwise;
-    * the body acceleration's left limit ``J_r(r_i) P''(h_i) + (D J_r(r_i)[q_i]) q_i``
+    * the body acceleration's left limit ``J_r(r_i) P''(h_i) + N_i``, ``N_i = (D
+      J_r(r_i)[q_i]) q_i`` (``curvature_terms`` (m, 7), from the fit's kernels, whose
+      coefficients it has computed: the full contraction would double the fit's time),
       equals the right one ``P_{i+1}''(0)`` (the end conditions at the ends) within
       ``_JUMP_ULPS eps`` of the magnitudes both are computed from.
     """
@@ -1335,7 +1355,7 @@ def _check_c2_fit(
         v_left = np.einsum("nij,nj->ni", jac, q[sl])
         v_scale = np.einsum("nij,nj->ni", aj, np.abs(q[sl])) + np.abs(vel[1:][sl])
         _check_jump("velocity", v_left, vel[1:][sl], v_scale, sl.start)
-        n = _curvature(rel[sl], q[sl])
+        n = curvature_terms[sl]
         a_left = np.einsum("nij,nj->ni", jac, ddp_h[sl]) + n
         hh = h[sl, None]
         magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * np.abs(q[sl])) / hh
@@ -1343,6 +1363,17 @@ def _check_c2_fit(
         c = check_a[sl]
         scale = a_scale + right_scale[sl]
         _check_jump("acceleration", a_left[c], right[sl][c], scale[c], sl.start)
+
+
+def _curvature_terms(curvature: _Curvature, vel: FloatArray, q: FloatArray) -> FloatArray:
+    """``N_i = (D J_r(r_i)[q_i]) q_i`` (m, 7) at the fitted end tangents q (m, 7), from
+    the fit's evaluator: w part by its rotation kernel, u part ``L q_u + n_0``."""
+    qt, body = np.ascontiguousarray(q.T), np.ascontiguousarray(vel[1:, 3:].T)
+    n = np.zeros_like(qt)
+    n[3:6] = curvature.rotation(qt[3:6])
+    l_mat, n_0, _ = curvature.translation_affine(qt[3:], body)
+    n[:3] = _mv(l_mat, qt[:3]) + n_0
+    return np.ascontiguousarray(n.T)
 
 
 def _check_jump(
@@ -1541,7 +1572,7 @@ class SimSpline:
         # of the nearest similarity, as for any element).
         rel = vee(log(_relative_transforms(keys), tol=np.inf))
         _warn_half_turns(keys, rel)
-        vel, tangents, self.iterations = _c2_velocities(rel, h, self.bc, ends, max_iter)
+        vel, tangents, self.iterations, curvature = _c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self._knot_velocities = rel, vel
         # Hermite data per segment (r_i, v_i, q_i): see _chart.
         self._coef = np.stack([rel, vel[:-1], tangents], axis=1)
@@ -1549,7 +1580,9 @@ class SimSpline:
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = self._base_entries(self._base)
-        _check_c2_fit(self, keys, rel, vel, tangents, h, ends)
+        _check_c2_fit(
+            self, keys, rel, vel, tangents, h, ends, _curvature_terms(curvature, vel, tangents)
+        )
 
     # -- evaluation -------------------------------------------------------------------
 
