@@ -55,6 +55,71 @@ def keyframes(m: int, seed: int = 0) -> np.ndarray:
     return out
 
 
+def random_case(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A case of issue 16's domain (as tests/test_interpolate.py's property draws it):
+    keyframes with relative rotations up to pi - 1e-3 (small, medium or near the
+    half-turn), log-scale steps up to 50, translations of size 10^e (e in [-30, 30]),
+    knots with neighbouring spacings in ratio up to 10^3, m in [1, 40]; returns the
+    keyframes, the knots and the rotation matrices."""
+    m = int(rng.integers(1, 41))
+    regime = rng.integers(3)
+    angles = [rng.uniform(0, 1e-3, m), rng.uniform(0, 2.5, m), np.pi - rng.uniform(1e-3, 1e-2, m)]
+    dlam = [np.zeros(m), rng.normal(0, 0.3, m), rng.uniform(-50, 50, m)][int(rng.integers(3))]
+    lam = np.concatenate([[0.0], np.cumsum(dlam)])
+    lam -= (lam.max() + lam.min()) / 2
+    rots = [np.eye(3)]
+    for a in angles[int(regime)]:
+        axis = rng.normal(size=3)
+        rv = a * axis / np.linalg.norm(axis)
+        rots.append(rots[-1] @ Rotation.from_rotvec(rv).as_matrix())
+    keys = np.zeros((m + 1, 4, 4))
+    keys[:, :3, :3] = np.exp(lam)[:, None, None] * np.array(rots)
+    keys[:, :3, 3] = 10.0 ** rng.integers(-30, 31) * rng.normal(size=(m + 1, 3))
+    keys[:, 3, 3] = 1.0
+    h = 10.0 ** (rng.uniform(-3, 3, m) / 2)
+    return keys, np.concatenate([[0.0], np.cumsum(h)]), np.array(rots)
+
+
+def scipy_converged(times: np.ndarray, rots: np.ndarray) -> tuple[bool, float]:
+    """Whether RotationSpline's fixed-point iteration converged (it stops silently at
+    MAX_ITER = 10): its angular acceleration's largest jump at the interior knots
+    (left limit at the float just below the knot), relative to its largest knot value,
+    must be finite and <= 1e-6 (its TOL 1e-9 on the rates leaves jumps far below).  A
+    diverged iteration ends in SciPy's own ValueError (NaN into solve_banded)."""
+    with np.errstate(all="ignore"):
+        try:
+            spline = RotationSpline(times, Rotation.from_matrix(rots))
+        except (ValueError, np.linalg.LinAlgError):  # its iteration diverged to inf/NaN
+            return False, np.inf
+        right = spline(times[1:-1], 2)
+        left = spline(np.nextafter(times[1:-1], -np.inf), 2)
+        scale = np.abs(spline(times, 2)).max()
+        jump = float(np.abs(right - left).max(initial=0.0) / scale) if scale > 0 else 0.0
+    ok = bool(np.isfinite(jump) and np.isfinite(scale) and jump <= 1e-6)
+    return ok, jump
+
+
+def convergence_counts(cases: int) -> dict[str, Any]:
+    """simlie's c2 fit (a returned spline has passed its own check) and RotationSpline
+    (on the rotation parts) on the same random cases of issue 16's domain."""
+    rng = np.random.default_rng(16)
+    ours = theirs = 0
+    failures: list[str] = []
+    worst_jump = 0.0
+    for _ in range(cases):
+        keys, times, rots = random_case(rng)
+        try:
+            SimSpline(keys, times)
+            ours += 1
+        except simlie.SimlieError as exc:
+            failures.append(f"{type(exc).__name__}: {str(exc)[:120]}")
+        ok, jump = scipy_converged(times, rots)
+        theirs += ok
+        worst_jump = max(worst_jump, jump) if np.isfinite(jump) else np.inf
+    return {"cases": cases, "simlie_c2_fitted": ours, "scipy_rotation_spline_converged": theirs,
+            "scipy_worst_relative_jump": worst_jump, "simlie_failures": failures}  # fmt: skip
+
+
 def paired(
     ours: Callable[[], Any], theirs: Callable[[], Any], repeat: int, warm: bool = True
 ) -> tuple[float, float]:
@@ -79,8 +144,20 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--methods", nargs="+", default=["c2", "c2/C", "paper"])
     ap.add_argument("--save", action="store_true", help="write benchmarks/results/interpolate.json")
+    ap.add_argument("--cases", type=int, default=200, help="convergence cases (0: skip)")
     args = ap.parse_args()
     info = machine()
+    convergence = None
+    if args.cases:
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", simlie.HalfTurnWarning)
+            convergence = convergence_counts(args.cases)
+        print(f"convergence on {args.cases} random cases of issue 16's domain: simlie c2 "
+              f"{convergence['simlie_c2_fitted']}, RotationSpline "
+              f"{convergence['scipy_rotation_spline_converged']} (its worst relative "
+              f"acceleration jump {convergence['scipy_worst_relative_jump']:.3g})")  # fmt: skip
     rows = []
     load = " ".join(f"{x:.2f}" for x in os.getloadavg())
     print(f"load average (1, 5, 15 min): {load}; {os.cpu_count()} cores; best of {args.repeat}")
@@ -117,7 +194,8 @@ def main() -> None:
                          "fit_scipy_s": fit_sc, "eval_s": ev, "eval_scipy_s": ev_sc})  # fmt: skip
     if args.save:
         info["load_average_end"] = machine()["load_average"]
-        out = {"machine": info, "samples": args.samples, "repeat": args.repeat, "rows": rows}
+        out = {"machine": info, "samples": args.samples, "repeat": args.repeat, "rows": rows,
+               "convergence": convergence}  # fmt: skip
         with open(RESULTS, "w", encoding="utf-8") as f:
             f.write(json.dumps(out, indent=1) + "\n")
         print(f"wrote {RESULTS}")

@@ -24,6 +24,7 @@ from simlie.interpolate import (
     de_boor_points,
     diagnostics,
     right_jacobian,
+    right_jacobian_inverse,
 )
 
 EPS = float(np.finfo(np.float64).eps)
@@ -543,8 +544,8 @@ def motion_case(draw: st.DrawFn, max_m: int) -> tuple[np.ndarray, np.ndarray, st
     h = 10.0 ** (logr / 2)  # in [10^-1.5, 10^1.5]: neighbouring ratios up to 10^3
     times = np.concatenate([[0.0], np.cumsum(h)])
     # Representable: relative translations and the velocities/accelerations they make.
-    reach = size * np.exp(-lam.min() + np.abs(dlam).max(initial=0)) / min(h.min(), 1) ** 2
-    assume(reach < 1e290)
+    log_reach = np.log(size) - lam.min() + np.abs(dlam).max(initial=0) - 2 * np.log(h.min())
+    assume(log_reach < np.log(1e290))
     ends = None
     if bc != "natural":
         rel = simlie.vee(simlie.log(np.linalg.inv(keys[[0, -2]]) @ keys[[1, -1]], tol=np.inf))
@@ -560,10 +561,12 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
 
     * every keyframe hit by both one-sided limits to 1e-13 (keyframe_errors' measure);
     * at every knot the velocity's left limit ``J_r(r) q`` equals the right one ``v``
-      within 64 eps of ``|J_r(r)| |q| + |v|`` (the condition of computing it), and the
+      within 64 eps of ``|J_r(r)| |J_r(r)^-1| |v| + |v|`` (the condition of computing
+      it: q = J^-1 v), and the
       acceleration's ``J_r(r) p''(h) + N`` equals ``p''(0)`` of the next piece within
       64 eps of ``|J_r| |p''(h)|_t + |N| + |p''(0)|_t``, ``|.|_t``
-      the sums of the absolute Hermite terms (``(6 |r| / h + 2 |v| + 4 |q|) / h``).
+      the sums of the absolute Hermite terms (``(6 |r| / h + 2 |v| + 4 |q|) / h``, with
+      ``|J^-1| |v|`` for ``|q|``).
 
     Returns the worst ratios (keyframe error; jumps in eps of those scales, and in eps
     of the largest knot value of their group, u or (w, lam), for the report)."""
@@ -574,6 +577,8 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
     r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
     h = s._h[:, None]
     aj = np.abs(right_jacobian(s._coef[:, 0]))
+    # q = J^-1 v_{i+1} is known to eps |J^-1| |v_{i+1}|, which J carries into both sides.
+    q = np.einsum("nij,nj->ni", np.abs(right_jacobian_inverse(s._coef[:, 0])), np.abs(v1))
     n = np.abs(_curvature(s._coef[:, 0], s._coef[:, 2]))
     start = (6 * r / h + 4 * v + 2 * q) / h
     end = (6 * r / h + 2 * v + 4 * q) / h

@@ -1137,13 +1137,10 @@ def _balanced_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, juu: FloatA
     blocks of size ~1 and the system is block diagonally dominant as the rotation one.
     """
     lower, diag, upper = blocks
+    # Any positive scaling is exact algebra (only the rounding changes); clipped, so
+    # that long motions (whose log c_k drifts) keep c_k and v_k / c_k representable.
     log_c = np.concatenate([[0.0], np.cumsum(_log_sizes(juu))])
-    if not np.isfinite(log_c).all() or np.ptp(log_c) > 1400:
-        raise ResultOverflowError(
-            "the translation knot velocities span more than float64's range (log-scale "
-            "steps too large for the spline's velocities)"
-        )
-    c = np.exp(log_c - (log_c.max() + log_c.min()) / 2)
+    c = np.exp(np.clip(log_c - (log_c.max() + log_c.min()) / 2, -300, 300))
     ratio_lower = np.concatenate([[1.0], c[:-1] / c[1:]])
     ratio_upper = np.concatenate([c[1:] / c[:-1], [1.0]])
     scaled = (lower * ratio_lower, diag, upper * ratio_upper)
@@ -1303,7 +1300,8 @@ def _check_c2_fit(
     q: FloatArray,
     h: FloatArray,
     ends: FloatArray,
-    curvature_terms: FloatArray,
+    curvature_terms: tuple[FloatArray, FloatArray],
+    q_size: FloatArray,
 ) -> None:
     """The c2 fit's check of its own result, O(m): raises SplineConvergenceError unless
 
@@ -1314,7 +1312,8 @@ def _check_c2_fit(
       SIM(3) are fitted through their nearest similarities);
     * the body velocity's left limit at each knot, ``J_r(r_i) q_i`` by the generic
       kernels (not the fit's blocks), equals the right one ``v_{i+1}`` within
-      ``_JUMP_ULPS eps (|J| |q| + |v|)`` componentwise;
+      ``_JUMP_ULPS eps (|J| |q|_size + |v_{i+1}|)`` componentwise, ``|q|_size`` the
+      magnitudes q is computed from (:func:`_tangent_sizes`);
     * the body acceleration's left limit ``J_r(r_i) P''(h_i) + N_i``, ``N_i = (D
       J_r(r_i)[q_i]) q_i`` (``curvature_terms`` (m, 7), from the fit's kernels, whose
       coefficients it has computed: the full contraction would double the fit's time),
@@ -1338,7 +1337,7 @@ def _check_c2_fit(
     _, _, ddp_0 = spline._chart(seg, np.zeros(m))
     # Right limits at knots 1..m of the acceleration, and the magnitudes they come from:
     # P_{i+1}''(0) = (6 r / h - 4 v - 2 q) / h; at the last knot the end condition.
-    mag_0 = (6 * np.abs(rel) / h[:, None] + 4 * np.abs(vel[:-1]) + 2 * np.abs(q)) / h[:, None]
+    mag_0 = (6 * np.abs(rel) / h[:, None] + 4 * np.abs(vel[:-1]) + 2 * q_size) / h[:, None]
     right = np.concatenate([ddp_0[1:], ends[1:]])
     right_scale = np.concatenate([mag_0[1:], np.abs(ends[1:])])
     check_a = np.ones(m, dtype=bool)
@@ -1353,27 +1352,49 @@ def _check_c2_fit(
         jac = right_jacobian(rel[sl])
         aj = np.abs(jac)
         v_left = np.einsum("nij,nj->ni", jac, q[sl])
-        v_scale = np.einsum("nij,nj->ni", aj, np.abs(q[sl])) + np.abs(vel[1:][sl])
+        v_scale = np.einsum("nij,nj->ni", aj, q_size[sl]) + np.abs(vel[1:][sl])
         _check_jump("velocity", v_left, vel[1:][sl], v_scale, sl.start)
-        n = curvature_terms[sl]
+        n, n_scale = curvature_terms[0][sl], curvature_terms[1][sl]
         a_left = np.einsum("nij,nj->ni", jac, ddp_h[sl]) + n
         hh = h[sl, None]
-        magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * np.abs(q[sl])) / hh
-        a_scale = np.einsum("nij,nj->ni", aj, magnitude_h) + np.abs(n)
+        magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * q_size[sl]) / hh
+        a_scale = np.einsum("nij,nj->ni", aj, magnitude_h) + n_scale
         c = check_a[sl]
         scale = a_scale + right_scale[sl]
         _check_jump("acceleration", a_left[c], right[sl][c], scale[c], sl.start)
 
 
-def _curvature_terms(curvature: _Curvature, vel: FloatArray, q: FloatArray) -> FloatArray:
+def _tangent_sizes(rel: FloatArray, vel: FloatArray) -> FloatArray:
+    """The magnitudes (m, 7) that the end tangents ``q_i = J_i^-1 v_{i+1}`` are computed
+    from, as the fit computes them (:func:`_c2_translation`): ``|J_rr^-1| |v_r|`` for
+    (w, lam), ``|J_uu^-1| (|v_u| + |J_ur| |J_rr^-1| |v_r|)`` for u (generic kernels)."""
+    out = np.empty_like(rel)
+    for sl in _segment_chunks(rel.shape[0], 1):
+        jac, jinv = np.abs(right_jacobian(rel[sl])), np.abs(right_jacobian_inverse(rel[sl]))
+        v = np.abs(vel[1:][sl])
+        q_r = np.einsum("nij,nj->ni", jinv[:, 3:, 3:], v[:, 3:])
+        c = np.einsum("nij,nj->ni", jac[:, :3, 3:], q_r)
+        out[sl, 3:] = q_r
+        out[sl, :3] = np.einsum("nij,nj->ni", jinv[:, :3, :3], v[:, :3] + c)
+    return out
+
+
+def _curvature_terms(
+    curvature: _Curvature, vel: FloatArray, q: FloatArray, q_size: FloatArray
+) -> tuple[FloatArray, FloatArray]:
     """``N_i = (D J_r(r_i)[q_i]) q_i`` (m, 7) at the fitted end tangents q (m, 7), from
-    the fit's evaluator: w part by its rotation kernel, u part ``L q_u + n_0``."""
+    the fit's evaluator (w part ``C q_w / 2``, u part ``L q_u + n_0``), and the
+    magnitudes it is computed from (``|C| |q_w|_size / 2``, ``|L| |q_u|_size + |n_0|``)."""
     qt, body = np.ascontiguousarray(q.T), np.ascontiguousarray(vel[1:, 3:].T)
-    n = np.zeros_like(qt)
-    n[3:6] = curvature.rotation(qt[3:6])
+    size = np.ascontiguousarray(q_size.T)
+    n, scale = np.zeros_like(qt), np.zeros_like(qt)
+    dn_dq = curvature.rotation_jacobian(qt[3:6])
+    n[3:6] = 0.5 * _mv(dn_dq, qt[3:6])
+    scale[3:6] = 0.5 * _mv(np.abs(dn_dq), size[3:6])
     l_mat, n_0, _ = curvature.translation_affine(qt[3:], body)
     n[:3] = _mv(l_mat, qt[:3]) + n_0
-    return np.ascontiguousarray(n.T)
+    scale[:3] = _mv(np.abs(l_mat), size[:3]) + np.abs(n_0)
+    return np.ascontiguousarray(n.T), np.ascontiguousarray(scale.T)
 
 
 def _check_jump(
@@ -1437,9 +1458,11 @@ class SimSpline:
     tol : float
         Membership tolerance for the keyframes (as :func:`simlie.log`).
     max_iter : int
-        Cap of the ``"c2"`` fixed-point iteration (Anderson-accelerated); reaching it
-        raises :class:`SplineConvergenceError` with the last relative update (never a
-        silent stop).
+        Cap (>= 1) of the ``"c2"`` Newton iterations for the rotation velocities, counted
+        over the direct attempt and the continuation (see :func:`_rotation_velocities`;
+        smooth motions take 2-5, hard cases near half-turns with uneven knots up to
+        about 200).  Reaching it raises :class:`SplineConvergenceError` naming the knot
+        with the largest residual (never a silent stop).
 
     Attributes
     ----------
@@ -1458,21 +1481,30 @@ class SimSpline:
         Body velocities at the knots (``"c2"``: solved for; others: right limits,
         computed on first access).
     iterations : int
-        Chord iterations used by ``"c2"`` (0 for the others): each is one evaluation of
-        the rotation part of the curvature term at every segment and one
-        block-tridiagonal solve for the w velocities (with the matrix linearized once at
-        the first estimate); the lam and u velocities follow from one linear solve each.
+        Newton iterations used by ``"c2"`` (0 for the others): each is one evaluation of
+        the rotation part of the curvature term and its Jacobian at every segment, one
+        block-tridiagonal factorization and solve for the w velocities, and the line
+        search's trial evaluations; the lam and u velocities follow from one linear
+        solve each.  Before returning, the fit checks its result
+        (:func:`_check_c2_fit`): keyframes hit to 1e-13, velocity and acceleration
+        continuous to rounding.
 
     Warns
     -----
     HalfTurnWarning
-        ``"c2"`` only: two consecutive keyframes differ by a rotation of exactly pi (to
-        rounding); the axis of :func:`simlie.log` at a half-turn is followed.
+        Two consecutive keyframes differ by a rotation of exactly pi (to rounding), for
+        every method; the axis of :func:`simlie.log` at a half-turn is followed.
 
     Raises
     ------
     ShapeError, KnotError, NotInGroupError, NonFiniteError, DTypeError
-        For bad input; :class:`SplineConvergenceError` if ``"c2"`` does not converge.
+        For bad input (``KnotError`` also for knot spacings outside ``[1e-100, 1e100]``).
+    SplineConvergenceError
+        ``"c2"``: the knot velocities were not found within ``max_iter``, or the fit
+        failed its own check (the message names the knot and what to do).
+    ResultOverflowError
+        The relative transforms of two keyframes, or the fit's velocities or
+        accelerations, are not representable in float64.
 
     Notes
     -----
@@ -1509,7 +1541,7 @@ class SimSpline:
         end_values: Any = None,
         extrapolate: bool = False,
         tol: float = DEFAULT_TOL,
-        max_iter: int = 100,
+        max_iter: int = 500,
     ) -> None:
         if method not in ("c2", "paper", "principal"):
             raise SimlieError(f"method must be 'c2', 'paper' or 'principal', got {method!r}")
@@ -1580,9 +1612,9 @@ class SimSpline:
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = self._base_entries(self._base)
-        _check_c2_fit(
-            self, keys, rel, vel, tangents, h, ends, _curvature_terms(curvature, vel, tangents)
-        )
+        q_size = _tangent_sizes(rel, vel)
+        terms = _curvature_terms(curvature, vel, tangents, q_size)
+        _check_c2_fit(self, keys, rel, vel, tangents, h, ends, terms, q_size)
 
     # -- evaluation -------------------------------------------------------------------
 
