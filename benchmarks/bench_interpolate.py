@@ -137,6 +137,18 @@ def paired(
     return best[0], best[1]
 
 
+def fit_peak(fit: Callable[[], Any]) -> float:
+    """Peak bytes traced (tracemalloc) while ``fit`` runs (the result is dropped after)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        fit()
+        return float(tracemalloc.get_traced_memory()[1])
+    finally:
+        tracemalloc.stop()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
@@ -190,8 +202,13 @@ def main() -> None:
             print(f"{m:>7} {label:>9} {s.iterations:>4} {fit:>10.3f}s {fit_sc:>9.3f}s "
                   f"{fit / fit_sc:>6.2f} {ev:>11.3f}s {ev_sc:>10.3f}s "
                   f"{ev / ev_sc:>6.2f}")  # fmt: skip
+            peak = fit_peak(ours_fit) / keys.nbytes if m >= 100_000 else None
+            if peak is not None:
+                print(f"{'':>7} {label:>9} fit peak memory (tracemalloc) {peak:.2f}x the "
+                      "keyframes' bytes")  # fmt: skip
             rows.append({"m": m, "method": label, "iterations": s.iterations, "fit_s": fit,
-                         "fit_scipy_s": fit_sc, "eval_s": ev, "eval_scipy_s": ev_sc})  # fmt: skip
+                         "fit_scipy_s": fit_sc, "eval_s": ev, "eval_scipy_s": ev_sc,
+                         "fit_peak_over_keyframe_bytes": peak})  # fmt: skip
     if args.save:
         info["load_average_end"] = machine()["load_average"]
         out = {"machine": info, "samples": args.samples, "repeat": args.repeat, "rows": rows,

@@ -155,6 +155,14 @@ def _generated_jacobian(xi: Any, inverse: bool) -> FloatArray:
     return np.ascontiguousarray(rows.T).reshape(*v.shape[:-1], 7, 7)
 
 
+def _jacobian_entries(xi: FloatArray) -> FloatArray:
+    """J_r at points (n, 7), entry-major (7, 7, n) (for the blockwise products of _mv)."""
+    flat = np.ascontiguousarray(xi.T)
+    theta, _ = norm3(flat[3], flat[4], flat[5])
+    rows = _call_chunked(_kj.sim3_right_jacobian, [*flat[:6], theta, flat[6]], _JACOBIAN_CHUNK)
+    return rows.reshape(7, 7, -1)
+
+
 def right_jacobian(xi: Any) -> FloatArray:
     """The right Jacobian of exp on sim(3): ``J_r(xi) = sum_k (-ad_xi)^k / (k+1)!``.
 
@@ -1072,12 +1080,25 @@ def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) ->
     return x
 
 
+@dataclass(frozen=True)
+class _FitTerms:
+    """What the c2 fit computed at the relative logs that its check reuses: the
+    curvature evaluator (coefficients cached), the diagonal blocks of J_r and J_r^-1
+    (:meth:`_Curvature.jacobian_blocks`), and ``L`` (3, 3, m), ``n_0`` (3, m) of
+    ``N_u = L q_u + n_0`` at the fitted (w, lam) tangents."""
+
+    curvature: _Curvature
+    blocks: dict[str, FloatArray]
+    l_mat: FloatArray
+    n_0: FloatArray
+
+
 def _c2_velocities(
     rel: FloatArray, h: FloatArray, bc: str, end_values: FloatArray, max_iter: int
-) -> tuple[FloatArray, FloatArray, int, _Curvature]:
+) -> tuple[FloatArray, FloatArray, int, _FitTerms]:
     """Knot body velocities (m+1, 7) making the body acceleration continuous, the end
-    tangents ``q_i`` (m, 7) of the pieces, the Newton iterations used and the curvature
-    term's evaluator at the relative logs (its coefficients computed).
+    tangents ``q_i`` (m, 7) of the pieces, the Newton iterations used and what the fit
+    computed that its self-check reuses (:class:`_FitTerms`).
 
     Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
     ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
@@ -1113,8 +1134,9 @@ def _c2_velocities(
         vel_w[:, [0, -1]] = end_values[:, 3:6].T
         vel_lam[:, [0, -1]] = end_values[:, 6:].T
     vel_r = np.concatenate([vel_w, vel_lam])
-    vel_u, tangents = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
-    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations, curvature
+    vel_u, tangents, l_mat, n_0 = _c2_translation(rhs0[:3], weights, stop, vel_r, curvature, jb)
+    terms = _FitTerms(curvature, jb, l_mat, n_0)
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations, terms
 
 
 def _log_sizes(blocks: FloatArray) -> FloatArray:
@@ -1165,9 +1187,10 @@ def _c2_translation(
     vel_r: FloatArray,
     curvature: _Curvature,
     jb: dict[str, FloatArray],
-) -> tuple[FloatArray, FloatArray]:
-    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1), and the end tangents
-    ``q_i = J_i^-1 v_{i+1}`` (7, m): the u rows of the system of :func:`_c2_velocities`
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1), the end tangents
+    ``q_i = J_i^-1 v_{i+1}`` (7, m) and the ``L`` (3, 3, m), ``n_0`` (3, m) of
+    ``N_u = L q_u + n_0``: the u rows of the system of :func:`_c2_velocities`
     with ``N_u = L q_u + n_0`` are linear in the u velocities (3x3 blocks).
 
     With ``J_i^-1 = [[J_uu^-1, -J_uu^-1 J_ur J_rr^-1], [0, J_rr^-1]]`` (block triangular),
@@ -1190,7 +1213,7 @@ def _c2_translation(
     if weights.clamped:  # the given end velocities exactly (the solve rounds them)
         vel_u[:, [0, -1]] = rhs0[:, [0, -1]]
     q_u = _mv(juu_inv, vel_u[:, 1:]) - c
-    return vel_u, np.concatenate([q_u, q_r])
+    return vel_u, np.concatenate([q_u, q_r]), l_mat, n_0
 
 
 def _scale_and_rotation(keys: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -1300,8 +1323,7 @@ def _check_c2_fit(
     q: FloatArray,
     h: FloatArray,
     ends: FloatArray,
-    curvature_terms: tuple[FloatArray, FloatArray],
-    q_size: FloatArray,
+    terms: _FitTerms,
 ) -> None:
     """The c2 fit's check of its own result, O(m): raises SplineConvergenceError unless
 
@@ -1335,6 +1357,17 @@ def _check_c2_fit(
     seg = np.arange(m)
     _, _, ddp_h = spline._chart(seg, h)
     _, _, ddp_0 = spline._chart(seg, np.zeros(m))
+    n_all, dn_dq = _curvature_terms(terms, q)
+    jacs, q_size = [], np.empty_like(q)
+    for sl in _segment_chunks(m, 1):  # the generic J_r, and q's magnitudes, per chunk
+        jacs.append(_jacobian_entries(rel[sl]))
+        sliced = _FitTerms(
+            terms.curvature,
+            {k: b[..., sl] for k, b in terms.blocks.items()},
+            terms.l_mat,
+            terms.n_0,
+        )
+        q_size[sl] = _tangent_sizes(sliced, jacs[-1][:3, 3:], vel[1:][sl])
     # Right limits at knots 1..m of the acceleration, and the magnitudes they come from:
     # P_{i+1}''(0) = (6 r / h - 4 v - 2 q) / h; at the last knot the end condition.
     mag_0 = (6 * np.abs(rel) / h[:, None] + 4 * np.abs(vel[:-1]) + 2 * q_size) / h[:, None]
@@ -1348,53 +1381,46 @@ def _check_c2_fit(
                 _failed_check(f"the clamped velocity at knot {k} is not the one given", k, 1.0)
     else:  # the first knot's right limit against the end condition
         _check_jump("acceleration", ddp_0[:1], ends[:1], mag_0[:1] + np.abs(ends[:1]), -1)
-    for sl in _segment_chunks(m, 1):
-        jac = right_jacobian(rel[sl])
+    for sl, jac in zip(_segment_chunks(m, 1), jacs, strict=True):
         aj = np.abs(jac)
-        v_left = np.einsum("nij,nj->ni", jac, q[sl])
-        v_scale = np.einsum("nij,nj->ni", aj, q_size[sl]) + np.abs(vel[1:][sl])
+        v_left = _mv(jac, q[sl].T).T
+        v_scale = _mv(aj, q_size[sl].T).T + np.abs(vel[1:][sl])
         _check_jump("velocity", v_left, vel[1:][sl], v_scale, sl.start)
-        n, n_scale = curvature_terms[0][sl], curvature_terms[1][sl]
-        a_left = np.einsum("nij,nj->ni", jac, ddp_h[sl]) + n
+        # N's magnitudes: |dN_w/dq| |q_w|_size / 2 and |L| |q_u|_size + |n_0|.
+        n_scale = np.zeros((7, sl.stop - sl.start))
+        n_scale[3:6] = 0.5 * _mv(np.abs(dn_dq[..., sl]), q_size[sl, 3:6].T)
+        n_scale[:3] = _mv(np.abs(terms.l_mat[..., sl]), q_size[sl, :3].T) + np.abs(terms.n_0[:, sl])
+        a_left = _mv(jac, ddp_h[sl].T).T + n_all[sl]
         hh = h[sl, None]
         magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * q_size[sl]) / hh
-        a_scale = np.einsum("nij,nj->ni", aj, magnitude_h) + n_scale
+        a_scale = (_mv(aj, magnitude_h.T) + n_scale).T
         c = check_a[sl]
         scale = a_scale + right_scale[sl]
         _check_jump("acceleration", a_left[c], right[sl][c], scale[c], sl.start)
 
 
-def _tangent_sizes(rel: FloatArray, vel: FloatArray) -> FloatArray:
-    """The magnitudes (m, 7) that the end tangents ``q_i = J_i^-1 v_{i+1}`` are computed
-    from, as the fit computes them (:func:`_c2_translation`): ``|J_rr^-1| |v_r|`` for
-    (w, lam), ``|J_uu^-1| (|v_u| + |J_ur| |J_rr^-1| |v_r|)`` for u (generic kernels)."""
-    out = np.empty_like(rel)
-    for sl in _segment_chunks(rel.shape[0], 1):
-        jac, jinv = np.abs(right_jacobian(rel[sl])), np.abs(right_jacobian_inverse(rel[sl]))
-        v = np.abs(vel[1:][sl])
-        q_r = np.einsum("nij,nj->ni", jinv[:, 3:, 3:], v[:, 3:])
-        c = np.einsum("nij,nj->ni", jac[:, :3, 3:], q_r)
-        out[sl, 3:] = q_r
-        out[sl, :3] = np.einsum("nij,nj->ni", jinv[:, :3, :3], v[:, :3] + c)
-    return out
+def _tangent_sizes(terms: _FitTerms, jac_ur: FloatArray, vel: FloatArray) -> FloatArray:
+    """The magnitudes (n, 7) that the end tangents ``q = J^-1 v_{i+1}`` are computed from,
+    as :func:`_c2_translation` computes them: ``|J_rr^-1| |v_r|`` for (w, lam) and
+    ``|J_uu^-1| (|v_u| + |J_ur| |J_rr^-1| |v_r|)`` for u (``jac_ur`` (3, 4, n) from the
+    generic J_r; the inverse blocks (3, 3, n) from the fit, already sliced alike)."""
+    v = np.abs(vel).T
+    q_r = np.concatenate([_mv(np.abs(terms.blocks["jww_inv"]), v[3:6]), v[6:]])
+    c = _mv(np.abs(jac_ur), q_r)
+    q_u = _mv(np.abs(terms.blocks["juu_inv"]), v[:3] + c)
+    return np.concatenate([q_u, q_r]).T
 
 
-def _curvature_terms(
-    curvature: _Curvature, vel: FloatArray, q: FloatArray, q_size: FloatArray
-) -> tuple[FloatArray, FloatArray]:
+def _curvature_terms(terms: _FitTerms, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``N_i = (D J_r(r_i)[q_i]) q_i`` (m, 7) at the fitted end tangents q (m, 7), from
-    the fit's evaluator (w part ``C q_w / 2``, u part ``L q_u + n_0``), and the
-    magnitudes it is computed from (``|C| |q_w|_size / 2``, ``|L| |q_u|_size + |n_0|``)."""
-    qt, body = np.ascontiguousarray(q.T), np.ascontiguousarray(vel[1:, 3:].T)
-    size = np.ascontiguousarray(q_size.T)
-    n, scale = np.zeros_like(qt), np.zeros_like(qt)
-    dn_dq = curvature.rotation_jacobian(qt[3:6])
+    the fit's evaluator (w part ``C q_w / 2``, u part ``L q_u + n_0``), and ``dN_w/dq_w``
+    (3, 3, m)."""
+    qt = np.ascontiguousarray(q.T)
+    n = np.zeros_like(qt)
+    dn_dq = terms.curvature.rotation_jacobian(qt[3:6])
     n[3:6] = 0.5 * _mv(dn_dq, qt[3:6])
-    scale[3:6] = 0.5 * _mv(np.abs(dn_dq), size[3:6])
-    l_mat, n_0, _ = curvature.translation_affine(qt[3:], body)
-    n[:3] = _mv(l_mat, qt[:3]) + n_0
-    scale[:3] = _mv(np.abs(l_mat), size[:3]) + np.abs(n_0)
-    return np.ascontiguousarray(n.T), np.ascontiguousarray(scale.T)
+    n[:3] = _mv(terms.l_mat, qt[:3]) + terms.n_0
+    return np.ascontiguousarray(n.T), dn_dq
 
 
 def _check_jump(
@@ -1604,7 +1630,7 @@ class SimSpline:
         # of the nearest similarity, as for any element).
         rel = vee(log(_relative_transforms(keys), tol=np.inf))
         _warn_half_turns(keys, rel)
-        vel, tangents, self.iterations, curvature = _c2_velocities(rel, h, self.bc, ends, max_iter)
+        vel, tangents, self.iterations, terms = _c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self._knot_velocities = rel, vel
         # Hermite data per segment (r_i, v_i, q_i): see _chart.
         self._coef = np.stack([rel, vel[:-1], tangents], axis=1)
@@ -1612,9 +1638,7 @@ class SimSpline:
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = self._base_entries(self._base)
-        q_size = _tangent_sizes(rel, vel)
-        terms = _curvature_terms(curvature, vel, tangents, q_size)
-        _check_c2_fit(self, keys, rel, vel, tangents, h, ends, terms, q_size)
+        _check_c2_fit(self, keys, rel, vel, tangents, h, ends, terms)
 
     # -- evaluation -------------------------------------------------------------------
 
