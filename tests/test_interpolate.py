@@ -793,3 +793,35 @@ def test_c2_contract_at_a_hundred_thousand_keyframes() -> None:
     keys = simlie.exp(simlie.hat(steps))
     times = np.cumsum(rng.uniform(0.5, 2.0, size=100_001))
     assert_contract(SimSpline(keys, times))
+
+
+def test_hermite_basis_is_the_generated_cubic() -> None:
+    """The c2 pieces, evaluated in the Hermite basis, are the cubic of
+    derivations/hermite.py (generated power form v tau + c2 tau^2 + c3 tau^3) with its
+    derivatives, to rounding; at tau = h the basis gives r and q exactly, where the
+    power form loses eps |v| h (here |v| h = 1e20 |r|)."""
+    from simlie._generated.hermite import hermite_cubic
+
+    rng = np.random.default_rng(12)
+    keys = random_keys(5, 12)
+    s = SimSpline(keys, np.cumsum(rng.uniform(0.3, 2.0, size=6)))
+    r, v, q = s._coef[:, 0], s._coef[:, 1], s._coef[:, 2]
+    h = s._h[:, None]
+    c2, c3 = hermite_cubic(h, r, v, q)
+    seg = np.arange(5)
+    for frac in (0.0, 0.3, 0.7, 1.0):
+        tau = frac * s._h
+        p, dp, ddp = s._chart(seg, tau)
+        t = tau[:, None]
+        want = (v * t + c2 * t**2 + c3 * t**3, v + 2 * c2 * t + 3 * c3 * t**2, 2 * c2 + 6 * c3 * t)
+        for got, ref in zip((p, dp, ddp), want, strict=True):
+            assert np.abs(got - ref).max() <= 64 * EPS * np.abs(ref).max()
+    p, dp, _ = s._chart(seg, s._h)
+    np.testing.assert_array_equal(p, r)
+    np.testing.assert_array_equal(dp, q)
+    np.testing.assert_array_equal(s._chart_rows(seg, s._h), r.T)
+    # The power form at h with |v| h = 1e20 |r| misses r by ~eps 1e20.
+    big_v, big_q = 1e20 * np.abs(r).max() * np.sign(v), -1e20 * np.abs(r).max() * np.sign(v)
+    c2b, c3b = hermite_cubic(h, r, big_v / h, big_q / h)
+    power = big_v + c2b * h**2 + c3b * h**3
+    assert np.abs(power - r).max() > 1e-6 * np.abs(r).max()
