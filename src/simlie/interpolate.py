@@ -255,6 +255,10 @@ class _Curvature:
         self._u, self._w, self._lam, self._theta = flat[:3], flat[3:6], flat[6], theta
         self._coefs: dict[str, list[FloatArray]] = {}
 
+    def release(self) -> None:
+        """Drop the cached coefficients (they are recomputed if needed again)."""
+        self._coefs.clear()
+
     def _coefficients(self, source: str) -> list[FloatArray]:
         """The outputs of the coefficient kernel ``source`` at every chart point."""
         if source not in self._coefs:
@@ -869,7 +873,6 @@ class _RotationSystem:
         self.fixed = [0, b.shape[1] - 1] if weights.clamped else []
         self.jinv = jb["jww_inv"]
         self.blocks = weights.blocks(jb["jww"], self.jinv)
-        self.abs_blocks = tuple(np.abs(x) for x in self.blocks)
         # Rows over their diagonal weight (about 1/h_{k-1} + 1/h_k): all in velocity units.
         self.row_weight = 1.0 / np.abs(weights.diag)
 
@@ -897,7 +900,8 @@ class _RotationSystem:
             n_w = 0.5 * _mv(dn_dq, q[:, : s - 1])
             f = self._product(self.blocks, v) - self.b
             f[:, 1:s] += n_w
-            scale = self._product(self.abs_blocks, np.abs(v)) + np.abs(self.b)
+            scale = self._product(tuple(np.abs(x) for x in self.blocks), np.abs(v))
+            scale += np.abs(self.b)
             # N = C q / 2 with q = J^-1 v rounds relative to |C| |J^-1| |v|, not |N|.
             q_size = _mv(np.abs(self.jinv[..., : s - 1]), np.abs(v[:, 1:s]))
             scale[:, 1:s] += 0.5 * _mv(np.abs(dn_dq), q_size)
@@ -1130,6 +1134,7 @@ def _c2_velocities(
     system = _RotationSystem(curvature, weights, jb, rhs0[3:6], stop)
     first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
     vel_w, iterations = _rotation_velocities(system, first, max_iter)
+    del system, first  # its blocks (memory: the fit's peak is in the u solve next)
     if bc == "clamped":  # the given end velocities exactly (the solves round them)
         vel_w[:, [0, -1]] = end_values[:, 3:6].T
         vel_lam[:, [0, -1]] = end_values[:, 6:].T
@@ -1148,8 +1153,9 @@ def _log_sizes(blocks: FloatArray) -> FloatArray:
 
 
 def _balanced_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, juu: FloatArray) -> FloatArray:
-    """The u velocities' block-tridiagonal solve, balanced: unknown k scaled by c_k and row
-    k by 1/c_k with ``c_k / c_{k-1} = |det J_uu(r_{k-1})|^(1/3)``.
+    """The u velocities' block-tridiagonal solve, balanced (the blocks are scaled in
+    place): unknown k scaled by c_k and row k by 1/c_k, with ``c_k / c_{k-1} =
+    |det J_uu(r_{k-1})|^(1/3)``.
 
     The couplings are ``J_uu(r_{k-1})`` (lower) and ``J_uu(r_k)^-1`` (upper), whose sizes
     are ``e^{-lam}``-like: a log-scale step of 50 makes them 1e20 and 1e-20, and the u
@@ -1163,9 +1169,9 @@ def _balanced_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, juu: FloatA
     # that long motions (whose log c_k drifts) keep c_k and v_k / c_k representable.
     log_c = np.concatenate([[0.0], np.cumsum(_log_sizes(juu))])
     c = np.exp(np.clip(log_c - (log_c.max() + log_c.min()) / 2, -300, 300))
-    ratio_lower = np.concatenate([[1.0], c[:-1] / c[1:]])
-    ratio_upper = np.concatenate([c[1:] / c[:-1], [1.0]])
-    scaled = (lower * ratio_lower, diag, upper * ratio_upper)
+    lower *= np.concatenate([[1.0], c[:-1] / c[1:]])  # in place: the caller's blocks
+    upper *= np.concatenate([c[1:] / c[:-1], [1.0]])
+    scaled = (lower, diag, upper)
     b = rhs / c
     factors = _factor_or_fail(scaled, "translation")
     y = _tridiagonal_solve(factors, b)
@@ -1354,49 +1360,59 @@ def _check_c2_fit(
     if bad.size:
         k = int(bad[np.argmax(err[bad])]) if np.isfinite(err[bad]).all() else int(bad[0])
         _failed_check(f"keyframe {k + 1} is missed by {err[k]:.3g}", k + 1, float(err[k]))
-    seg = np.arange(m)
-    _, _, ddp_h = spline._chart(seg, h)
-    _, _, ddp_0 = spline._chart(seg, np.zeros(m))
+    # P'' at both ends in the Hermite form of SimSpline._chart (s = 1 and s = 0).
+    hh, r_h = h[:, None], rel / h[:, None]
+    ddp_h = (-6.0 * r_h + 2.0 * vel[:-1] + 4.0 * q) / hh
+    ddp_0 = (6.0 * r_h - 4.0 * vel[:-1] - 2.0 * q) / hh
+    del r_h
     n_all, dn_dq = _curvature_terms(terms, q)
-    jacs, q_size = [], np.empty_like(q)
-    for sl in _segment_chunks(m, 1):  # the generic J_r, and q's magnitudes, per chunk
-        jacs.append(_jacobian_entries(rel[sl]))
-        sliced = _FitTerms(
-            terms.curvature,
-            {k: b[..., sl] for k, b in terms.blocks.items()},
-            terms.l_mat,
-            terms.n_0,
-        )
-        q_size[sl] = _tangent_sizes(sliced, jacs[-1][:3, 3:], vel[1:][sl])
-    # Right limits at knots 1..m of the acceleration, and the magnitudes they come from:
-    # P_{i+1}''(0) = (6 r / h - 4 v - 2 q) / h; at the last knot the end condition.
-    mag_0 = (6 * np.abs(rel) / h[:, None] + 4 * np.abs(vel[:-1]) + 2 * q_size) / h[:, None]
-    right = np.concatenate([ddp_0[1:], ends[1:]])
-    right_scale = np.concatenate([mag_0[1:], np.abs(ends[1:])])
     check_a = np.ones(m, dtype=bool)
     if spline.bc == "clamped":
         check_a[-1] = False
         for k, given in ((0, ends[0]), (m, ends[1])):
             if not np.array_equal(vel[k], given):
                 _failed_check(f"the clamped velocity at knot {k} is not the one given", k, 1.0)
-    else:  # the first knot's right limit against the end condition
-        _check_jump("acceleration", ddp_0[:1], ends[:1], mag_0[:1] + np.abs(ends[:1]), -1)
-    for sl, jac in zip(_segment_chunks(m, 1), jacs, strict=True):
+    for sl in _segment_chunks(m, 1):
+        # The generic J_r on the chunk and one segment past it (whose q's magnitudes the
+        # right limit at the chunk's last knot needs), never kept beyond the chunk.
+        ext = slice(sl.start, min(sl.stop + 1, m))
+        jac = _jacobian_entries(rel[ext])
+        sliced = _FitTerms(
+            terms.curvature,
+            {k: b[..., ext] for k, b in terms.blocks.items()},
+            terms.l_mat,
+            terms.n_0,
+        )
+        q_size = _tangent_sizes(sliced, jac[:3, 3:], vel[1:][ext])
+        # P_i''(0) = (6 r / h - 4 v - 2 q) / h and the magnitudes it comes from.
+        hx = h[ext, None]
+        mag_0 = (6 * np.abs(rel[ext]) / hx + 4 * np.abs(vel[:-1][ext]) + 2 * q_size) / hx
+        if sl.start == 0 and spline.bc != "clamped":  # the first knot's end condition
+            _check_jump("acceleration", ddp_0[:1], ends[:1], mag_0[:1] + np.abs(ends[:1]), -1)
+        # Right limits at knots sl.start + 1 .. sl.stop: the next piece's P''(0), and at
+        # the last knot the end condition.
+        right = ddp_0[sl.start + 1 : sl.stop + 1]
+        right_scale = mag_0[1:]
+        if sl.stop == m:
+            right = np.concatenate([right, ends[1:]])
+            right_scale = np.concatenate([right_scale, np.abs(ends[1:])])
+        n = sl.stop - sl.start
+        jac, q_size = jac[..., :n], q_size[:n]
         aj = np.abs(jac)
         v_left = _mv(jac, q[sl].T).T
-        v_scale = _mv(aj, q_size[sl].T).T + np.abs(vel[1:][sl])
+        v_scale = _mv(aj, q_size.T).T + np.abs(vel[1:][sl])
         _check_jump("velocity", v_left, vel[1:][sl], v_scale, sl.start)
         # N's magnitudes: |dN_w/dq| |q_w|_size / 2 and |L| |q_u|_size + |n_0|.
-        n_scale = np.zeros((7, sl.stop - sl.start))
-        n_scale[3:6] = 0.5 * _mv(np.abs(dn_dq[..., sl]), q_size[sl, 3:6].T)
-        n_scale[:3] = _mv(np.abs(terms.l_mat[..., sl]), q_size[sl, :3].T) + np.abs(terms.n_0[:, sl])
+        n_scale = np.zeros((7, n))
+        n_scale[3:6] = 0.5 * _mv(np.abs(dn_dq[..., sl]), q_size[:, 3:6].T)
+        n_scale[:3] = _mv(np.abs(terms.l_mat[..., sl]), q_size[:, :3].T) + np.abs(terms.n_0[:, sl])
         a_left = _mv(jac, ddp_h[sl].T).T + n_all[sl]
         hh = h[sl, None]
-        magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * q_size[sl]) / hh
+        magnitude_h = (6 * np.abs(rel[sl]) / hh + 2 * np.abs(vel[:-1][sl]) + 4 * q_size) / hh
         a_scale = (_mv(aj, magnitude_h.T) + n_scale).T
         c = check_a[sl]
-        scale = a_scale + right_scale[sl]
-        _check_jump("acceleration", a_left[c], right[sl][c], scale[c], sl.start)
+        scale = a_scale + right_scale
+        _check_jump("acceleration", a_left[c], right[c], scale[c], sl.start)
 
 
 def _tangent_sizes(terms: _FitTerms, jac_ur: FloatArray, vel: FloatArray) -> FloatArray:
@@ -1418,6 +1434,9 @@ def _curvature_terms(terms: _FitTerms, q: FloatArray) -> tuple[FloatArray, Float
     qt = np.ascontiguousarray(q.T)
     n = np.zeros_like(qt)
     dn_dq = terms.curvature.rotation_jacobian(qt[3:6])
+    terms.curvature.release()  # its coefficients: not needed again (memory)
+    for name in ("juu", "jww"):  # nor these blocks (the check uses the inverses)
+        terms.blocks.pop(name, None)
     n[3:6] = 0.5 * _mv(dn_dq, qt[3:6])
     n[:3] = _mv(terms.l_mat, qt[:3]) + terms.n_0
     return np.ascontiguousarray(n.T), dn_dq
