@@ -564,22 +564,40 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
       within 64 eps of ``|J_r(r)| |J_r(r)^-1| |v| + |v|`` (the condition of computing
       it: q = J^-1 v), and the
       acceleration's ``J_r(r) p''(h) + N`` equals ``p''(0)`` of the next piece within
-      64 eps of ``|J_r| |p''(h)|_t + |N| + |p''(0)|_t``, ``|.|_t``
+      64 eps of ``|J_r| |p''(h)|_t + |N|_t + |p''(0)|_t``, ``|.|_t``
       the sums of the absolute Hermite terms (``(6 |r| / h + 2 |v| + 4 |q|) / h``, with
-      ``|J^-1| |v|`` for ``|q|``).
+      ``|J^-1| |v|`` for ``|q|``; ``|N|_t`` from N's split form, see below).
 
     Returns the worst ratios (keyframe error; jumps in eps of those scales, and in eps
     of the largest knot value of their group, u or (w, lam), for the report)."""
-    d = diagnostics(s, nodes=4)
-    out = {"keyframe": float(d.keyframe_error.max())}
+    from simlie.interpolate import keyframe_errors
+
+    g0, v0, a0, g1, v1, a1 = s._knot_limits()  # the knots only: item 3 is about them
+    keys = s.keyframes
+    err = max(
+        keyframe_errors(g0, keys[:-1], keys[1:]).max(),
+        keyframe_errors(g1, keys[1:], keys[:-1]).max(),
+    )
+    out = {"keyframe": float(err)}
     assert out["keyframe"] <= 1e-13
-    _, v0, a0, _, v1, a1 = s._knot_limits()
     r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
     h = s._h[:, None]
     aj = np.abs(right_jacobian(s._coef[:, 0]))
     # q = J^-1 v_{i+1} is known to eps |J^-1| |v_{i+1}|, which J carries into both sides.
     q = np.einsum("nij,nj->ni", np.abs(right_jacobian_inverse(s._coef[:, 0])), np.abs(v1))
-    n = np.abs(_curvature(s._coef[:, 0], s._coef[:, 2]))
+    # N's magnitudes from its split form (N_w = C q_w / 2, N_u = L q_u + n_0, recomputed
+    # here): |C| |q_w| / 2 and |L| |q_u| + |n_0|, with q's magnitudes; |N| alone is no
+    # bound on the rounding of its cancelling terms.
+    from simlie.interpolate import _Curvature
+
+    split = _Curvature(s._coef[:, 0])
+    qt = np.ascontiguousarray(s._coef[:, 2].T)
+    c_w = split.rotation_jacobian(qt[3:6])
+    l_mat, n_0, _ = split.translation_affine(qt[3:], np.ascontiguousarray(v1[:, 3:].T))
+    n = np.zeros_like(qt)
+    n[3:6] = 0.5 * np.einsum("ijn,jn->in", np.abs(c_w), q.T[3:6])
+    n[:3] = np.einsum("ijn,jn->in", np.abs(l_mat), q.T[:3]) + np.abs(n_0)
+    n = n.T + np.abs(_curvature(s._coef[:, 0], s._coef[:, 2]))
     start = (6 * r / h + 4 * v + 2 * q) / h
     end = (6 * r / h + 2 * v + 4 * q) / h
     right_v = np.concatenate([v0[1:], [s.knot_velocities[-1]]])

@@ -1273,7 +1273,7 @@ def _rotation_angles(rel: FloatArray) -> FloatArray:
     return angle
 
 
-def _warn_half_turns(keys: FloatArray, rel: FloatArray | None = None) -> None:
+def _warn_half_turns(keys: FloatArray, rel: FloatArray | None = None, stacklevel: int = 4) -> None:
     """:class:`HalfTurnWarning` if consecutive keyframes differ by a rotation of pi (to
     rounding): the short way (c2), and the principal log's axis (paper, principal) are
     ambiguous there."""
@@ -1288,7 +1288,7 @@ def _warn_half_turns(keys: FloatArray, rel: FloatArray | None = None) -> None:
             f"keyframes {int(half[0])} and {int(half[0]) + 1} differ by a rotation of "
             "exactly pi: the way between them is ambiguous; following simlie.log's axis",
             HalfTurnWarning,
-            stacklevel=4,
+            stacklevel=stacklevel,  # the caller of SimSpline
         )
 
 
@@ -1604,7 +1604,7 @@ class SimSpline:
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter, tol)
         else:
-            _warn_half_turns(keys)
+            _warn_half_turns(keys, stacklevel=3)
             self._fit_log_space(vee(log(keys, tol=tol)), h, ends)
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
