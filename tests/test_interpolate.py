@@ -515,7 +515,9 @@ def motion_case(draw: st.DrawFn, max_m: int) -> tuple[np.ndarray, np.ndarray, st
     """Keyframes, knots, end condition and end values from the issue's domain, each regime
     reached on purpose: relative rotations up to pi - 1e-3 (small, medium, near the
     half-turn), log-scale steps |dlam| <= 50 (0, small, large), translations of size
-    10^e, e in [-300, 300], neighbouring spacings in ratio up to 10^3."""
+    10^e, e in [-300, 300], neighbouring spacings in ratio up to 10^3; cases whose
+    relative translations or accelerations leave float64's normal range (beyond 1e+-290)
+    are not representable and skipped."""
     m = draw(st.integers(1, max_m))
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
@@ -546,6 +548,9 @@ def motion_case(draw: st.DrawFn, max_m: int) -> tuple[np.ndarray, np.ndarray, st
     # Representable: relative translations and the velocities/accelerations they make.
     log_reach = np.log(size) - lam.min() + np.abs(dlam).max(initial=0) - 2 * np.log(h.min())
     assume(log_reach < np.log(1e290))
+    # ... and normal: relative translations |w| / alpha below 1e-290 are subnormal (or 0),
+    # with fewer digits than the contract asks for.
+    assume(np.log(size) - lam.max() - np.abs(dlam).max(initial=0) > np.log(1e-290))
     ends = None
     if bc != "natural":
         rel = simlie.vee(simlie.log(np.linalg.inv(keys[[0, -2]]) @ keys[[1, -1]], tol=np.inf))
@@ -582,9 +587,15 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
     assert out["keyframe"] <= 1e-13
     r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
     h = s._h[:, None]
-    aj = np.abs(right_jacobian(s._coef[:, 0]))
+    from simlie.interpolate import _block_max
+
+    # The generated J_r is accurate to ulps of each (u | w | lam) block's largest entry.
+    def sizes(a: np.ndarray) -> np.ndarray:
+        return np.moveaxis(_block_max(np.ascontiguousarray(np.moveaxis(a, 0, -1))), -1, 0)
+
+    aj = sizes(right_jacobian(s._coef[:, 0]))
     # q = J^-1 v_{i+1} is known to eps |J^-1| |v_{i+1}|, which J carries into both sides.
-    q = np.einsum("nij,nj->ni", np.abs(right_jacobian_inverse(s._coef[:, 0])), np.abs(v1))
+    q = np.einsum("nij,nj->ni", sizes(right_jacobian_inverse(s._coef[:, 0])), np.abs(v1))
     # N's magnitudes from its split form (N_w = C q_w / 2, N_u = L q_u + n_0, recomputed
     # here): |C| |q_w| / 2 and |L| |q_u| + |n_0|, with q's magnitudes; |N| alone is no
     # bound on the rounding of its cancelling terms.

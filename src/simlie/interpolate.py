@@ -1340,8 +1340,9 @@ def _check_c2_fit(
       SIM(3) are fitted through their nearest similarities);
     * the body velocity's left limit at each knot, ``J_r(r_i) q_i`` by the generic
       kernels (not the fit's blocks), equals the right one ``v_{i+1}`` within
-      ``_JUMP_ULPS eps (|J| |q|_size + |v_{i+1}|)`` componentwise, ``|q|_size`` the
-      magnitudes q is computed from (:func:`_tangent_sizes`);
+      ``_JUMP_ULPS eps (|J|_b |q|_size + |v_{i+1}|)`` componentwise, ``|q|_size`` the
+      magnitudes q is computed from (:func:`_tangent_sizes`) and ``|J|_b`` the blocks'
+      largest entries (:func:`_block_max`: the kernels are accurate normwise);
     * the body acceleration's left limit ``J_r(r_i) P''(h_i) + N_i``, ``N_i = (D
       J_r(r_i)[q_i]) q_i`` (``curvature_terms`` (m, 7), from the fit's kernels, whose
       coefficients it has computed: the full contraction would double the fit's time),
@@ -1398,7 +1399,7 @@ def _check_c2_fit(
             right_scale = np.concatenate([right_scale, np.abs(ends[1:])])
         n = sl.stop - sl.start
         jac, q_size = jac[..., :n], q_size[:n]
-        aj = np.abs(jac)
+        aj = _block_max(jac)
         v_left = _mv(jac, q[sl].T).T
         v_scale = _mv(aj, q_size.T).T + np.abs(vel[1:][sl])
         _check_jump("velocity", v_left, vel[1:][sl], v_scale, sl.start)
@@ -1415,15 +1416,34 @@ def _check_c2_fit(
         _check_jump("acceleration", a_left[c], right[c], scale[c], sl.start)
 
 
+#: The (u | w | lam) blocks of J_r, whose generated kernels are accurate to a few ulps of
+#: each block's largest entry (normwise, as the tests hold them), not of each entry.
+_BLOCKS = (slice(0, 3), slice(3, 6), slice(6, 7))
+
+
+def _block_max(a: FloatArray) -> FloatArray:
+    """|a| (k, l, n) with each entry replaced by its (u | w | lam) block's largest one:
+    ``_block_max(J) |x|`` bounds the rounding of ``J x`` by a normwise-accurate J."""
+    out = np.empty_like(a)
+    rows = _BLOCKS if a.shape[0] == 7 else (slice(0, a.shape[0]),)
+    cols = _BLOCKS if a.shape[1] == 7 else (slice(0, a.shape[1]),)
+    if a.shape[1] == 4:
+        cols = (slice(0, 3), slice(3, 4))
+    for r in rows:
+        for c in cols:
+            out[r, c] = np.abs(a[r, c]).max(axis=(0, 1))
+    return out
+
+
 def _tangent_sizes(terms: _FitTerms, jac_ur: FloatArray, vel: FloatArray) -> FloatArray:
     """The magnitudes (n, 7) that the end tangents ``q = J^-1 v_{i+1}`` are computed from,
     as :func:`_c2_translation` computes them: ``|J_rr^-1| |v_r|`` for (w, lam) and
     ``|J_uu^-1| (|v_u| + |J_ur| |J_rr^-1| |v_r|)`` for u (``jac_ur`` (3, 4, n) from the
     generic J_r; the inverse blocks (3, 3, n) from the fit, already sliced alike)."""
     v = np.abs(vel).T
-    q_r = np.concatenate([_mv(np.abs(terms.blocks["jww_inv"]), v[3:6]), v[6:]])
-    c = _mv(np.abs(jac_ur), q_r)
-    q_u = _mv(np.abs(terms.blocks["juu_inv"]), v[:3] + c)
+    q_r = np.concatenate([_mv(_block_max(terms.blocks["jww_inv"]), v[3:6]), v[6:]])
+    c = _mv(_block_max(jac_ur), q_r)
+    q_u = _mv(_block_max(terms.blocks["juu_inv"]), v[:3] + c)
     return np.concatenate([q_u, q_r]).T
 
 
