@@ -1425,9 +1425,9 @@ def _block_max(a: FloatArray) -> FloatArray:
     """|a| (k, l, n) with each entry replaced by its (u | w | lam) block's largest one:
     ``_block_max(J) |x|`` bounds the rounding of ``J x`` by a normwise-accurate J."""
     out = np.empty_like(a)
-    rows = _BLOCKS if a.shape[0] == 7 else (slice(0, a.shape[0]),)
-    cols = _BLOCKS if a.shape[1] == 7 else (slice(0, a.shape[1]),)
-    if a.shape[1] == 4:
+    rows: tuple[slice, ...] = _BLOCKS if a.shape[0] == 7 else (slice(0, a.shape[0]),)
+    cols: tuple[slice, ...] = _BLOCKS if a.shape[1] == 7 else (slice(0, a.shape[1]),)
+    if a.shape[1] == 4:  # J_ur: the (w | lam) columns
         cols = (slice(0, 3), slice(3, 4))
     for r in rows:
         for c in cols:
