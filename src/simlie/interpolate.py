@@ -1006,6 +1006,9 @@ def _newton(
 #: the looser tolerance of the intermediate solves (only the last one, at s = 1, must be
 #: at rounding level).
 _CONTINUATION_FIRST, _CONTINUATION_MIN, _CONTINUATION_TOL = 0.25, 2.0**-12, 1e-8
+#: Newton iterations of the direct attempt before the continuation takes over (smooth
+#: motions converge in 2-5; a stalled attempt creeps along a critical point's valley).
+_DIRECT_ITER = 30
 
 
 def _rotation_velocities(
@@ -1022,20 +1025,24 @@ def _rotation_velocities(
     below :data:`_CONTINUATION_MIN` (the branch folds).
     """
     try:
-        return _newton(system, first, max_iter, _NEWTON_TOL)
+        return _newton(system, first, min(max_iter, _DIRECT_ITER), _NEWTON_TOL)
     except _Stalled as exc:
         used, last = exc.iterations, exc
     s, ds, v = 0.0, _CONTINUATION_FIRST, first
+    s_prev, v_prev = 0.0, first
     while used < max_iter and ds >= _CONTINUATION_MIN:
         target = min(1.0, s + ds)
         system.weight = target
         tol = _NEWTON_TOL if target == 1.0 else _CONTINUATION_TOL
+        # Secant predictor along the branch (the last two solutions), then Newton.
+        guess = v if s == s_prev else v + (target - s) / (s - s_prev) * (v - v_prev)
         try:
-            v_new, it = _newton(system, v, max_iter - used, tol)
+            v_new, it = _newton(system, guess, max_iter - used, tol)
         except _Stalled as exc:
             used, last, ds = used + exc.iterations, exc, ds / 4
             continue
         used += it
+        s_prev, v_prev = s, v
         s, v, ds = target, v_new, min(2 * ds, 0.5)
         if s == 1.0:
             return v, used
