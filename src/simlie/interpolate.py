@@ -1531,7 +1531,7 @@ class SimSpline:
         Membership tolerance for the keyframes (as :func:`simlie.log`).
     max_iter : int
         Cap (>= 1) of the ``"c2"`` Newton iterations for the rotation velocities, counted
-        over the direct attempt and the continuation (see :func:`_rotation_velocities`;
+        over the direct attempt and the continuation (see ``_rotation_velocities``;
         smooth motions take 2-5, hard cases near half-turns with uneven knots up to
         about 200).  Reaching it raises :class:`SplineConvergenceError` naming the knot
         with the largest residual (never a silent stop).
@@ -1558,7 +1558,7 @@ class SimSpline:
         block-tridiagonal factorization and solve for the w velocities, and the line
         search's trial evaluations; the lam and u velocities follow from one linear
         solve each.  Before returning, the fit checks its result
-        (:func:`_check_c2_fit`): keyframes hit to 1e-13, velocity and acceleration
+        (``_check_c2_fit``): keyframes hit to 1e-13, velocity and acceleration
         continuous to rounding.
 
     Warns
@@ -1873,8 +1873,8 @@ class SplineDiagnostics:
     keyframe_error : ndarray, shape (m+1,)
         Over both one-sided limits ``c(t_i^+-)``, the larger of ``||M_c - M_i||_F /
         ||M_i||_F`` (3x3 blocks) and ``|w_c - w_i| / max(|w_i|, |w_j|)`` (translations;
-        ``w_j`` that of the keyframe at the piece's other end), see
-        :func:`keyframe_errors`.
+        ``w_j`` that of the keyframe at the piece's other end), as
+        ``simlie.interpolate.keyframe_errors`` measures it.
     velocity_jump, acceleration_jump : ndarray, shape (m-1,)
         ``||v(t_k^+) - v(t_k^-)||`` and the same for the body acceleration, at the
         interior knots (absolute, 2-norm of the 7-vector).
@@ -1959,8 +1959,8 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     spline : SimSpline
     nodes : int
         Gauss-Legendre nodes per segment for the lengths and the stray maximum (the stray
-        is the maximum over the nodes and the segment ends), ``1 <= nodes <=``
-        :data:`MAX_NODES` (100).
+        is the maximum over the nodes and the segment ends), ``1 <= nodes <= 100``
+        (``simlie.interpolate.MAX_NODES``).
 
     Returns
     -------
