@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import math
+import os
+import warnings
 
 import mpmath as mp
 import numpy as np
 import pytest
 import reference
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 import simlie
@@ -15,10 +19,12 @@ from simlie._errors_interp import HalfTurnWarning, KnotError, OutOfRangeError
 from simlie.interpolate import (
     SimSpline,
     _body_jet,
+    _curvature,
     choose_logs,
     de_boor_points,
     diagnostics,
     right_jacobian,
+    right_jacobian_inverse,
 )
 
 EPS = float(np.finfo(np.float64).eps)
@@ -336,48 +342,20 @@ def test_bad_options() -> None:
 
 
 def test_non_convergence_is_reported() -> None:
-    """The cap raises, naming the iterations and the last relative update (the residual)."""
+    """The cap raises, naming the iterations, the largest residual and its knot."""
     from simlie._errors_interp import SplineConvergenceError
 
     keys = random_keys(6, 3, spread=1.5)
-    with pytest.raises(SplineConvergenceError, match="did not converge in 1 iterations") as e:
+    with pytest.raises(SplineConvergenceError, match="in 1 Newton iterations") as e:
         SimSpline(keys, max_iter=1)
     assert e.value.iterations == 1
-    assert e.value.residual is not None and e.value.residual > 64 * EPS
+    assert e.value.residual is not None and e.value.residual > 32 * EPS
+    assert e.value.knot is not None and f"at knot {e.value.knot}" in str(e.value)
     converged = SimSpline(keys)
     assert 1 < converged.iterations <= 100
     with pytest.raises(SplineConvergenceError) as e:
         SimSpline(keys, max_iter=converged.iterations - 1)
     assert e.value.iterations == converged.iterations - 1
-
-
-def test_anderson_accelerates_a_linear_fixed_point() -> None:
-    """x = A x + b in 6 dimensions, spectral radius 0.95: the plain iteration (depth 0)
-    needs hundreds of steps to 1e-12; Anderson with depth 4 about a tenth of that, and with
-    depth 6 (the dimension) it is GMRES in exact arithmetic (Walker and Ni, Sec. 4), 7
-    steps and one to confirm."""
-    from simlie.interpolate import _Anderson
-
-    rng = np.random.default_rng(5)
-    q = np.linalg.qr(rng.normal(size=(6, 6)))[0]
-    a = q @ np.diag([0.95, -0.9, 0.8, 0.5, -0.3, 0.1]) @ q.T
-    b = rng.normal(size=6)
-    exact = np.linalg.solve(np.eye(6) - a, b)
-
-    def steps(depth: int) -> int:
-        accel, x = _Anderson(depth), np.zeros(6)
-        for k in range(1, 2000):
-            gx = a @ x + b
-            if depth == 0:
-                np.testing.assert_array_equal(accel.step(x, gx), gx)
-            if np.max(np.abs(gx - exact)) < 1e-12:
-                return k
-            x = accel.step(x, gx)
-        raise AssertionError("no convergence")
-
-    assert steps(0) > 400
-    assert steps(4) < 100
-    assert steps(6) <= 9
 
 
 def test_keyframes_near_the_tolerance_are_fitted() -> None:
@@ -519,3 +497,364 @@ def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> No
     zeros = np.zeros((3, 3, n))
     with pytest.raises(simlie.SimlieError, match=f"singular in its elimination \\({where}"):
         _block_cr_factor(zeros, diag, zeros)
+
+
+# ---------------------------------------------------------------------------
+# Issue 16: the c2 fit converges or says why, and checks its own result
+
+THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    return simlie.exp(simlie.hat(np.r_[0.0, 0.0, 0.0, angle * axis / np.linalg.norm(axis), 0.0]))[
+        :3, :3
+    ]
+
+
+def motion_case(draw: st.DrawFn, max_m: int) -> tuple[np.ndarray, np.ndarray, str, object]:
+    """Keyframes, knots, end condition and end values from the issue's domain, each regime
+    reached on purpose: relative rotations up to pi - 1e-3 (small, medium, near the
+    half-turn), log-scale steps |dlam| <= 50 (0, small, large), translations of size
+    10^e, e in [-300, 300], neighbouring spacings in ratio up to 10^3; cases whose
+    relative translations or accelerations leave float64's normal range (beyond 1e+-290)
+    are not representable and skipped."""
+    m = draw(st.integers(1, max_m))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    angle_regime = draw(st.sampled_from(["small", "medium", "half-turn"]))
+    lam_regime = draw(st.sampled_from(["none", "small", "large"]))
+    size = 10.0 ** draw(st.integers(-300, 300))
+    ratio_regime = draw(st.sampled_from(["even", "uneven"]))
+    bc = draw(st.sampled_from(["natural", "clamped", "acceleration"]))
+    angles = {
+        "small": rng.uniform(0, 1e-3, m),
+        "medium": rng.uniform(0, 2.5, m),
+        "half-turn": np.pi - 1e-3 * rng.uniform(1, 10, m),
+    }[angle_regime]
+    dlam = {"none": np.zeros(m), "small": rng.normal(0, 0.3, m), "large": rng.uniform(-50, 50, m)}[
+        lam_regime
+    ]
+    lam = np.concatenate([[0.0], np.cumsum(dlam)])
+    rot = [np.eye(3)]
+    for a in angles:
+        rot.append(rot[-1] @ _rotation(rng.normal(size=3), a))
+    keys = np.zeros((m + 1, 4, 4))
+    keys[:, :3, :3] = np.exp(lam)[:, None, None] * np.array(rot)
+    keys[:, :3, 3] = size * rng.normal(size=(m + 1, 3))
+    keys[:, 3, 3] = 1.0
+    logr = rng.uniform(-3, 3, m) if ratio_regime == "uneven" else np.zeros(m)
+    h = 10.0 ** (logr / 2)  # in [10^-1.5, 10^1.5]: neighbouring ratios up to 10^3
+    times = np.concatenate([[0.0], np.cumsum(h)])
+    # Representable: relative translations and the velocities/accelerations they make.
+    log_reach = np.log(size) - lam.min() + np.abs(dlam).max(initial=0) - 2 * np.log(h.min())
+    assume(log_reach < np.log(1e290))
+    # ... and normal: relative translations |w| / alpha below 1e-290 are subnormal (or 0),
+    # with fewer digits than the contract asks for.
+    assume(np.log(size) - lam.max() - np.abs(dlam).max(initial=0) > np.log(1e-290))
+    ends = None
+    if bc != "natural":
+        rel = simlie.vee(
+            simlie.log(
+                np.linalg.inv(keys[[0, -2]]) @ keys[[1, -1]], tol=float(np.finfo(np.float64).max)
+            )
+        )
+        power = 1 if bc == "clamped" else 2
+        ends = rng.normal(size=(2, 7)) * np.abs(rel) / h[[0, -1], None] ** power
+    return keys, times, bc, ends
+
+
+def assert_contract(s: SimSpline) -> dict[str, float]:
+    """Item 3's contract, measured independently of the fit's own check (the generic J_r
+    and the full curvature contraction of the spline's evaluation, not the fit's
+    kernels):
+
+    * every keyframe hit by both one-sided limits to 1e-13 (keyframe_errors' measure);
+    * at every knot the velocity's left limit ``J_r(r) q`` equals the right one ``v``
+      within 64 eps of ``|J_r(r)| |J_r(r)^-1| |v| + |v|`` (the condition of computing
+      it: q = J^-1 v), and the
+      acceleration's ``J_r(r) p''(h) + N`` equals ``p''(0)`` of the next piece within
+      64 eps of ``|J_r| |p''(h)|_t + |N|_t + |p''(0)|_t``, ``|.|_t``
+      the sums of the absolute Hermite terms (``(6 |r| / h + 2 |v| + 4 |q|) / h``, with
+      ``|J^-1| |v|`` for ``|q|``; ``|N|_t`` from N's split form, see below).
+
+    Returns the worst ratios (keyframe error; jumps in eps of those scales, and in eps
+    of the largest knot value of their group, u or (w, lam), for the report)."""
+    from simlie.interpolate import keyframe_errors
+
+    g0, v0, a0, g1, v1, a1 = s._knot_limits()  # the knots only: item 3 is about them
+    keys = s.keyframes
+    err = max(
+        keyframe_errors(g0, keys[:-1], keys[1:]).max(),
+        keyframe_errors(g1, keys[1:], keys[:-1]).max(),
+    )
+    out = {"keyframe": float(err)}
+    assert out["keyframe"] <= 1e-13
+    r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
+    h = s._h[:, None]
+    from simlie.interpolate import _block_max
+
+    # The generated J_r is accurate to ulps of each (u | w | lam) block's largest entry.
+    def sizes(a: np.ndarray) -> np.ndarray:
+        return np.moveaxis(_block_max(np.ascontiguousarray(np.moveaxis(a, 0, -1))), -1, 0)
+
+    aj = sizes(right_jacobian(s._coef[:, 0]))
+    # q = J^-1 v_{i+1} is known to eps |J^-1| |v_{i+1}|, which J carries into both sides.
+    q = np.einsum("nij,nj->ni", sizes(right_jacobian_inverse(s._coef[:, 0])), np.abs(v1))
+    # N's magnitudes from its split form (N_w = C q_w / 2, N_u = L q_u + n_0, recomputed
+    # here): |C| |q_w| / 2 and |L| |q_u| + |n_0|, with q's magnitudes; |N| alone is no
+    # bound on the rounding of its cancelling terms.
+    from simlie.interpolate import _Curvature
+
+    split = _Curvature(s._coef[:, 0])
+    qt = np.ascontiguousarray(s._coef[:, 2].T)
+    c_w = split.rotation_jacobian(qt[3:6])
+    l_mat, n_0, _ = split.translation_affine(qt[3:], np.ascontiguousarray(v1[:, 3:].T))
+    n = np.zeros_like(qt)
+    n[3:6] = 0.5 * np.einsum("ijn,jn->in", np.abs(c_w), q.T[3:6])
+    n[:3] = np.einsum("ijn,jn->in", np.abs(l_mat), q.T[:3]) + np.abs(n_0)
+    n = n.T + np.abs(_curvature(s._coef[:, 0], s._coef[:, 2]))
+    start = (6 * r / h + 4 * v + 2 * q) / h
+    end = (6 * r / h + 2 * v + 4 * q) / h
+    right_v = np.concatenate([v0[1:], [s.knot_velocities[-1]]])
+    scale_v = np.einsum("nij,nj->ni", aj, q) + np.abs(right_v)
+    # Interior knots (the end conditions: test_c2_is_c2_in_the_group).
+    right_a = a0[1:]
+    scale_a = (np.einsum("nij,nj->ni", aj, end) + n)[:-1] + start[1:]
+    for name, left, right, scale in (
+        ("velocity", v1, right_v, scale_v),
+        ("acceleration", a1[:-1], right_a, scale_a),
+    ):
+        jump = np.abs(left - right)
+        ratio = np.where(jump > 0, jump / np.where(scale > 0, scale, 1.0), 0.0).max(initial=0.0)
+        out[name] = float(ratio / EPS)
+        assert ratio <= 64 * EPS, (name, ratio / EPS)
+        for group in (slice(0, 3), slice(3, 7)):
+            size = np.abs(np.concatenate([left[:, group], right[:, group]])).max(initial=0.0)
+            rel = jump[:, group].max(initial=0.0) / size if size > 0 else 0.0
+            out[f"{name} vs max"] = max(out.get(f"{name} vs max", 0.0), float(rel / EPS))
+    return out
+
+
+@settings(max_examples=200 if THOROUGH else 30)
+@given(data=st.data())
+def test_c2_fit_contract_on_the_domain(data: st.DataObject) -> None:
+    keys, times, bc, ends = motion_case(data.draw, 40 if THOROUGH else 6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HalfTurnWarning)
+        s = SimSpline(keys, times, bc=bc, end_values=ends)  # type: ignore[arg-type]
+    got = assert_contract(s)
+    reference.record_ratio("c2 keyframe error", "issue-16 domain", got["keyframe"], 1e-13)
+    reference.record_ratio("c2 velocity jump (eps)", "issue-16 domain", got["velocity"], 64)
+    reference.record_ratio("c2 accel. jump (eps)", "issue-16 domain", got["acceleration"], 64)
+
+
+def test_uneven_knots_fit() -> None:
+    """Issue 16, row 1: five random keyframes on times [0, 1, 2.5, 3, 10] (Newton stalls
+    at a critical point of its merit function there; the continuation finds the
+    spline), for every end condition."""
+    keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(5, 7))))
+    for bc in ("natural", "clamped", "acceleration"):
+        ends = None if bc == "natural" else np.zeros((2, 7))
+        assert_contract(SimSpline(keys, [0, 1, 2.5, 3, 10], bc=bc, end_values=ends))
+
+
+def test_random_non_uniform_sets_fit() -> None:
+    """Issue 16, row 2: 40 random 6-keyframe sets on random non-uniform times."""
+    rng = np.random.default_rng(16)
+    for _ in range(40):
+        keys = simlie.exp(simlie.hat(rng.normal(size=(6, 7))))
+        times = np.cumsum(rng.uniform(0.1, 3.0, size=6))
+        assert_contract(SimSpline(keys, times))
+
+
+def test_end_value_rows() -> None:
+    """Issue 16, row 3: bc='acceleration' on times 0, 10, ..., 40 with end values 1 fits;
+    clamped end values 1e300 raise ResultOverflowError (accelerations beyond float64)."""
+    keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(5, 7))))
+    s = SimSpline(keys, np.arange(0, 50.0, 10), bc="acceleration", end_values=np.ones((2, 7)))
+    assert_contract(s)
+    assert all(np.isfinite(getattr(diagnostics(s), f)).all() for f in ("length", "rotation_stray"))
+    with pytest.raises(simlie.ResultOverflowError, match="overflow"):
+        SimSpline(keys, bc="clamped", end_values=np.full((2, 7), 1e300))
+
+
+@pytest.mark.parametrize("big", [20.0, 30.0, 50.0, 100.0, -100.0])
+def test_large_log_scale_steps_keep_the_keyframes(big: float) -> None:
+    """Issue 16, row 4: log-scale alternating 0 and L lost the keyframes (L = 50: 0.57)."""
+    xi = np.random.default_rng(1).normal(size=(6, 7))
+    xi[:, 6] = 0.0
+    xi[1::2, 6] = big
+    assert_contract(SimSpline(simlie.exp(simlie.hat(xi))))
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("lam", [237.0, -250.0])
+def test_extreme_scales_fit(method: str, lam: float) -> None:
+    """Issue 16, row 5: a keyframe with lam = 237 or -250 (alpha^3 overflows or
+    underflows); diagnostics finite for every method (rotation_stray was NaN)."""
+    xi = np.random.default_rng(0).normal(size=(4, 7))
+    xi[2, 6] = lam
+    s = SimSpline(simlie.exp(simlie.hat(xi)), method=method)  # type: ignore[arg-type]
+    d = diagnostics(s)
+    assert d.keyframe_error.max() <= 1e-12
+    assert np.isfinite(d.rotation_stray).all() and np.isfinite(d.length).all()
+    if method == "c2":
+        assert_contract(s)
+
+
+def test_inputs_are_copied() -> None:
+    """Issue 16, row 6: changing the caller's arrays after construction changes nothing."""
+    keys = random_keys(4, 1)
+    times = np.arange(5.0)
+    s = SimSpline(keys, times)
+    before = s(np.linspace(0, 4, 9))
+    times *= 10
+    keys[:, :3, 3] += 1.0
+    np.testing.assert_array_equal(s(np.linspace(0, 4, 9)), before)
+    assert np.isfinite(diagnostics(s).keyframe_error).all()
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_velocity_raises_like_evaluation(method: str) -> None:
+    """Issue 16, row 7: far extrapolation: velocity and acceleration raise what evaluation
+    raises (they returned NaN u components)."""
+    keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(5, 7))))
+    s = SimSpline(keys, extrapolate=True, method=method)  # type: ignore[arg-type]
+    try:
+        s(20.0)
+    except simlie.SimlieError as exc:
+        expected: type[Exception] = type(exc)
+    else:  # evaluation succeeds: so must the derivatives, finite
+        assert np.isfinite(s.velocity(20.0)).all() and np.isfinite(s.acceleration(20.0)).all()
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for fn in (s.velocity, s.acceleration):
+            with pytest.raises(expected):
+                fn(20.0)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_half_turn_warns_for_every_method(method: str) -> None:
+    """Issue 16, row 8."""
+    keys = np.stack([np.eye(4), rz(np.pi), rz(np.pi) @ rz(0.3)])
+    with pytest.warns(HalfTurnWarning, match="keyframes 0 and 1"):
+        SimSpline(keys, method=method)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize(
+    "times", [[-1e308, 0, 1, 2, 1e308], [0, 1e-101, 1, 2, 3], [0, 1, 2, 3, 1e101]]
+)
+def test_overflowing_knot_spacing_is_a_knot_error(method: str, times: list[float]) -> None:
+    """Issue 16, row 9 (raw OverflowError from d0**2), and both sides of the range."""
+    keys = random_keys(4, 0)
+    with pytest.raises(KnotError, match="outside"):
+        SimSpline(keys, times, method=method)  # type: ignore[arg-type]
+    if times[0] == 0:  # the range's own ends are accepted
+        edge = [0, 1e-100, 1, 2, 3] if times[1] < 1 else [0, 1, 2, 3, 1 + 1e100]
+        SimSpline(keys, edge, method="paper")
+
+
+@pytest.mark.parametrize("nodes", [0, 101, 10**4, 2.5, True])
+def test_diagnostics_nodes_validated(nodes: object) -> None:
+    """Issue 16, row 10: nodes is an integer in [1, MAX_NODES] (leggauss is O(n^3))."""
+    from simlie.interpolate import MAX_NODES
+
+    s = SimSpline(random_keys(3, 0))
+    assert MAX_NODES == 100
+    with pytest.raises(simlie.SimlieError, match="nodes"):
+        diagnostics(s, nodes=nodes)  # type: ignore[arg-type]
+    assert diagnostics(s, nodes=MAX_NODES).length.shape == (3,)
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("max_iter", 0), ("max_iter", 2.5), ("max_iter", True), ("tol", -1.0), ("tol", np.nan)],
+)
+def test_options_validated(option: str, value: object) -> None:
+    """Issue 16: max_iter=0 said 'keyframes are too far apart'; tol=-1 was accepted."""
+    with pytest.raises(simlie.SimlieError, match=option):
+        SimSpline(random_keys(3, 0), **{option: value})  # type: ignore[arg-type]
+
+
+def test_diagnostics_memory_is_linear() -> None:
+    """Issue 16, row 11: diagnostics works in chunks of segments, so its peak memory
+    (tracemalloc) grows by at most 10x the keyframes' bytes per keyframe: what it keeps
+    per knot is 6 one-sided limits (2 x 16 + 4 x 7 floats, 3.75x) and its outputs; the
+    rest is bounded by the chunk (measured slope 7.7x; it was ~200x, every node's 7x7
+    Jacobian and acceleration at once)."""
+    import tracemalloc
+
+    peaks, sizes = [], []
+    for m in (4000, 16000):
+        s = SimSpline(random_keys(m, 3, spread=0.3), method="paper")
+        tracemalloc.start()
+        diagnostics(s)
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        sizes.append(s.keyframes.nbytes)
+    slope = (peaks[1] - peaks[0]) / (sizes[1] - sizes[0])
+    assert slope <= 10, slope
+
+
+def test_self_check_refuses_a_wrong_fit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fit's own check can fail: a solve left one rounding step short (velocities
+    perturbed by 1e-9 relative) is refused with SplineConvergenceError naming a knot."""
+    import simlie.interpolate as si
+    from simlie._errors_interp import SplineConvergenceError
+
+    real = si._c2_velocities
+
+    def perturbed(*args: object) -> object:
+        vel, q, it, cur = real(*args)  # type: ignore[arg-type]
+        vel = vel.copy()
+        vel[2, 3] *= 1 + 1e-9
+        return vel, q, it, cur
+
+    monkeypatch.setattr(si, "_c2_velocities", perturbed)
+    with pytest.raises(SplineConvergenceError, match=r"failed its own check.*knot") as e:
+        SimSpline(random_keys(5, 1))
+    assert e.value.knot is not None
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not THOROUGH, reason="10^5 keyframes: thorough profile only")
+def test_c2_contract_at_a_hundred_thousand_keyframes() -> None:
+    rng = np.random.default_rng(5)
+    steps = rng.normal(size=(100_001, 7)) * np.array([0.3] * 6 + [0.05])
+    keys = simlie.exp(simlie.hat(steps))
+    times = np.cumsum(rng.uniform(0.5, 2.0, size=100_001))
+    assert_contract(SimSpline(keys, times))
+
+
+def test_hermite_basis_is_the_generated_cubic() -> None:
+    """The c2 pieces, evaluated in the Hermite basis, are the cubic of
+    derivations/hermite.py (generated power form v tau + c2 tau^2 + c3 tau^3) with its
+    derivatives, to rounding; at tau = h the basis gives r and q exactly, where the
+    power form loses eps |v| h (here |v| h = 1e20 |r|)."""
+    from simlie._generated.hermite import hermite_cubic
+
+    rng = np.random.default_rng(12)
+    keys = random_keys(5, 12)
+    s = SimSpline(keys, np.cumsum(rng.uniform(0.3, 2.0, size=6)))
+    r, v, q = s._coef[:, 0], s._coef[:, 1], s._coef[:, 2]
+    h = s._h[:, None]
+    c2, c3 = hermite_cubic(h, r, v, q)
+    seg = np.arange(5)
+    for frac in (0.0, 0.3, 0.7, 1.0):
+        tau = frac * s._h
+        p, dp, ddp = s._chart(seg, tau)
+        t = tau[:, None]
+        want = (v * t + c2 * t**2 + c3 * t**3, v + 2 * c2 * t + 3 * c3 * t**2, 2 * c2 + 6 * c3 * t)
+        for got, ref in zip((p, dp, ddp), want, strict=True):
+            assert np.abs(got - ref).max() <= 64 * EPS * np.abs(ref).max()
+    p, dp, _ = s._chart(seg, s._h)
+    np.testing.assert_array_equal(p, r)
+    np.testing.assert_array_equal(dp, q)
+    np.testing.assert_array_equal(s._chart_rows(seg, s._h), r.T)
+    # The power form at h with |v| h = 1e20 |r| misses r by ~eps 1e20.
+    big_v, big_q = 1e20 * np.abs(r).max() * np.sign(v), -1e20 * np.abs(r).max() * np.sign(v)
+    c2b, c3b = hermite_cubic(h, r, big_v / h, big_q / h)
+    power = big_v + c2b * h**2 + c3b * h**3
+    assert np.abs(power - r).max() > 1e-6 * np.abs(r).max()
