@@ -24,6 +24,7 @@ import csv
 import errno
 import io
 import json
+import math
 import os
 import re
 import select
@@ -59,6 +60,8 @@ __all__ = [
 
 STDIO = "-"
 EXTENSIONS = {".npy": "npy", ".json": "json", ".csv": "csv"}
+#: The most dimensions a NumPy array can have (NPY_MAXDIMS), so the deepest JSON nesting.
+MAX_DIMS = 64
 
 Kind = Literal["matrices", "vectors", "times"]
 Locate = Callable[[tuple[int, ...]], str]
@@ -142,9 +145,38 @@ def _decode(raw: bytes, name: str) -> str:
         raise CLIError(f"{name}: not UTF-8 text (byte {exc.start}); is it a .npy file?") from None
 
 
+def _check_npy_header(raw: bytes, name: str) -> None:
+    """Refuse object arrays and data shorter than the header declares, before loading.
+
+    ``np.load`` allocates the declared shape before reading: a header claiming terabytes
+    would be reported as running out of memory instead of as a truncated file.
+    """
+    buf = io.BytesIO(raw)
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(buf)
+        read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+        shape, _, dtype = read_header(buf)
+    except (ValueError, OSError, EOFError) as exc:
+        raise CLIError(f"{name}: not a valid .npy file ({exc})") from None
+    if dtype.hasobject:
+        raise CLIError(
+            f"{name}: holds Python objects (dtype {dtype}), which only unpickling could "
+            "read; simlie reads arrays of numbers only"
+        )
+    declared = math.prod(shape) * dtype.itemsize
+    present = len(raw) - buf.tell()
+    if present < declared:
+        raise CLIError(
+            f"{name}: truncated .npy file: its header declares shape {shape} of {dtype} "
+            f"({declared} bytes of data), but only {present} bytes follow"
+        )
+
+
 def _parse_npy(raw: bytes, name: str) -> tuple[Any, Locate]:
     if not raw.startswith(b"\x93NUMPY"):
         raise CLIError(f"{name}: not a .npy file (no NUMPY header)")
+    _check_npy_header(raw, name)
     try:
         arr = np.load(io.BytesIO(raw), allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
@@ -166,6 +198,11 @@ def _json_path(path: Sequence[int]) -> str:
 
 def _json_shape(node: Any, path: tuple[int, ...], name: str) -> tuple[int, ...]:
     """Shape of a regular nested list of numbers (errors name the element)."""
+    if isinstance(node, list) and len(path) == MAX_DIMS:
+        raise CLIError(
+            f"{name}: {_json_path(path)}: lists nested deeper than {MAX_DIMS} levels "
+            "(the most dimensions an array can have)"
+        )
     if isinstance(node, list):
         if not node:
             where = f"{_json_path(path)}: " if path else ""
@@ -180,22 +217,34 @@ def _json_shape(node: Any, path: tuple[int, ...], name: str) -> tuple[int, ...]:
                 )
         return (len(node), *first)
     if isinstance(node, bool) or not isinstance(node, int | float):
-        shown = json.dumps(node)
-        shown = shown if len(shown) <= 30 else shown[:27] + "..."
+        shown = _shorten(json.dumps(node))
         where = f"{_json_path(path)}: " if path else ""
         raise CLIError(f"{name}: {where}not a number: {shown}")
-    if isinstance(node, int):
-        try:
-            float(node)
-        except OverflowError:
-            raise CLIError(f"{name}: {_json_path(path)}: integer overflows float64") from None
     return ()
+
+
+class _Overflow(Exception):
+    """A JSON number beyond float64's range (raised by :func:`_json_number`)."""
+
+
+def _json_number(text: str) -> float:
+    """A JSON number literal as a float; never through ``int`` (limited to 4300 digits)."""
+    value = float(text)
+    if math.isinf(value):
+        raise _Overflow(text)
+    return value
+
+
+def _shorten(text: str) -> str:
+    return text if len(text) <= 30 else text[:27] + "..."
 
 
 def _parse_json(raw: bytes, name: str) -> tuple[Any, Locate]:
     text = _decode(raw, name)
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_float=_json_number, parse_int=_json_number)
+    except _Overflow as exc:
+        raise CLIError(f"{name}: the number {_shorten(str(exc))} overflows float64") from None
     except json.JSONDecodeError as exc:
         raise CLIError(
             f"{name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
@@ -230,11 +279,14 @@ def _parse_csv(raw: bytes, name: str) -> tuple[Any, list[int]]:
         label = row_label(len(rows), lineno)
         for col, cell in enumerate(cells, start=1):
             try:
-                row.append(float(cell))
+                value = float(cell)
             except ValueError:
-                shown = cell.strip()
-                shown = shown if len(shown) <= 30 else shown[:27] + "..."
+                shown = _shorten(cell.strip())
                 raise CLIError(f"{name}: {label}: column {col}: not a number: {shown!r}") from None
+            if math.isinf(value) and "inf" not in cell.lower():  # 1e400, not "inf"
+                shown = _shorten(cell.strip())
+                raise CLIError(f"{name}: {label}: column {col}: {shown} overflows float64")
+            row.append(value)
         if rows and len(row) != len(rows[0]):
             raise CLIError(
                 f"{name}: {label}: {len(row)} values, but {row_label(0, lines[0])} has "
@@ -310,10 +362,25 @@ def read_array(path: str, fmt: str | None, kind: Kind, hint: str = "") -> Loaded
         loaded = Loaded(arr, name, csv_locate)
     else:
         data, locate = (_parse_npy if form == "npy" else _parse_json)(raw, name)
-        loaded = Loaded(np.asarray(data, dtype=np.float64), name, locate)
+        loaded = Loaded(_as_float64(data, name, locate), name, locate)
     _check_shape(loaded, kind, hint)
     _check_finite(loaded, kind)
     return loaded
+
+
+def _as_float64(data: Any, name: str, locate: Locate) -> FloatArray:
+    """``data`` as float64; a finite value beyond its range (long double) is an error."""
+    with np.errstate(over="ignore"):
+        arr: FloatArray = np.asarray(data, dtype=np.float64)
+    source = np.asarray(data)
+    if source.dtype.kind == "f" and source.dtype.itemsize > 8:
+        lost = np.isfinite(source) & ~np.isfinite(arr)
+        if lost.any():
+            index = tuple(int(i) for i in np.argwhere(lost)[0])
+            place = locate(index)
+            where = f"{name}: {place}" if place else name
+            raise CLIError(f"{where}: {source[index]!s} overflows float64")
+    return arr
 
 
 def _check_shape(loaded: Loaded, kind: Kind, hint: str) -> None:
@@ -339,8 +406,9 @@ def _check_finite(loaded: Loaded, kind: Kind) -> None:
     arr = loaded.array
     bad = np.asarray(~np.isfinite(arr))
     axes = trailing(kind)
-    if axes:
-        bad = np.asarray(bad.reshape(*arr.shape[: arr.ndim - axes], -1).any(axis=-1))
+    if axes:  # one flag per element (the cell size is explicit: the batch may be empty)
+        cell = math.prod(arr.shape[arr.ndim - axes :])
+        bad = np.asarray(bad.reshape(*arr.shape[: arr.ndim - axes], cell).any(axis=-1))
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         raise CLIError(f"{loaded.where(index)}: holds NaN or infinity")

@@ -1,0 +1,176 @@
+"""The ``simlie`` command line under hostile use: inputs, paths, streams and signals.
+
+Each test is a case that once gave a traceback, a misleading message, a lost output, a
+leftover temporary file or a silently wrong result.  Device nodes, FIFOs and mounts are
+never the real ones: everything lives in ``tmp_path``.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import simlie
+from simlie import cli
+
+SIMLIE = [sys.executable, "-m", "simlie"]
+
+
+def run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    code = cli.main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_error_line(err: str, *parts: str) -> None:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    for part in parts:
+        assert part in lines[0], (part, lines[0])
+
+
+def leftovers(directory: Path) -> list[str]:
+    return sorted(p.name for p in directory.iterdir() if p.name.endswith(".tmp"))
+
+
+def sim3(count: int = 3, seed: int = 0) -> np.ndarray:
+    xi = np.random.default_rng(seed).normal(size=(count, 7))
+    xi[:, 3:6] *= 0.5
+    return simlie.hat(xi)
+
+
+def keyframes(count: int = 4) -> np.ndarray:
+    xi = np.random.default_rng(3).normal(size=(count, 7)) * 0.5
+    return simlie.exp(simlie.hat(xi))
+
+
+def default_signals() -> None:
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
+
+
+# -- malformed input: one line naming the problem, never a traceback --------------------
+
+
+@pytest.mark.parametrize("depth", [65, 200, 985])
+def test_json_nested_deeper_than_an_array_can_be(depth: int, tmp_path: Path, capsys: Any) -> None:
+    # json.loads accepts these (up to about the recursion limit); NumPy has 64 dimensions.
+    src = tmp_path / "deep.json"
+    src.write_text("[" * depth + "1" + "]" * depth)
+    code, out, err = run(["exp", str(src)], capsys)
+    assert code == 2 and out == ""
+    # Past about 980 levels json.loads itself gives up (RecursionError), which is one line too.
+    one_error_line(err, "simlie exp: error:", "deep.json", "nested")
+
+
+def test_json_nesting_of_64_levels_is_read(tmp_path: Path, capsys: Any) -> None:
+    src = tmp_path / "deep.json"
+    src.write_text("[" * 62 + "[[0, 0], [0, 0]]" + "]" * 62)
+    code, out, err = run(["exp", str(src)], capsys)
+    assert (code, err) == (0, "")
+    assert np.array(json.loads(out)).shape == (1,) * 62 + (2, 2)
+
+
+@pytest.mark.parametrize(
+    ("text", "shown"),
+    [("1" * 5000, "1111"), ("1" * 400, "1111"), ("1e400", "1e400"), ("-2.5e999", "-2.5e999")],
+)
+def test_json_number_beyond_float64(text: str, shown: str, tmp_path: Path, capsys: Any) -> None:
+    # 5000 digits exceed Python's int-conversion limit (4300): a ValueError, once a traceback.
+    src = tmp_path / "big.json"
+    src.write_text(f"[[{text}, 0], [0, 0]]")
+    code, out, err = run(["exp", str(src)], capsys)
+    assert code == 2 and out == ""
+    one_error_line(err, "big.json", shown, "overflows float64")
+
+
+def test_json_nan_literal_is_still_named_as_such(tmp_path: Path, capsys: Any) -> None:
+    src = tmp_path / "nan.json"
+    src.write_text("[[[0, 0], [0, 0]], [[NaN, 0], [0, 0]]]")
+    code, _, err = run(["exp", str(src)], capsys)
+    assert code == 2
+    one_error_line(err, "nan.json: element [1]", "NaN or infinity")
+
+
+def test_csv_number_beyond_float64(tmp_path: Path, capsys: Any) -> None:
+    src = tmp_path / "big.csv"
+    src.write_text("0,0,0,0\n0,1e400,0,0\n")
+    code, _, err = run(["exp", str(src)], capsys)
+    assert code == 2
+    one_error_line(err, "big.csv: row 2: column 2: 1e400 overflows float64")
+    src.write_text("0,0,0,0\n0,-inf,0,0\n")  # a literal infinity is what it says
+    code, _, err = run(["exp", str(src)], capsys)
+    assert code == 2
+    one_error_line(err, "big.csv: row 2: holds NaN or infinity")
+
+
+WIDE_LONG_DOUBLE = np.finfo(np.longdouble).max > np.finfo(np.float64).max
+
+
+@pytest.mark.skipif(not WIDE_LONG_DOUBLE, reason="long double is float64 here")
+def test_long_double_beyond_float64(tmp_path: Path, capsys: Any) -> None:
+    # The cast used to print NumPy's RuntimeWarning and then call the value "infinity".
+    arr = np.zeros((2, 2, 2), dtype=np.longdouble)
+    arr[1, 0, 1] = np.longdouble("1e4000")
+    np.save(tmp_path / "ld.npy", arr)
+    code, _, err = run(["exp", str(tmp_path / "ld.npy")], capsys)
+    assert code == 2
+    one_error_line(err, "ld.npy: element (1, 0, 1): 1e+4000 overflows float64")
+
+
+def npy_with_header(shape: tuple[int, ...], data: bytes, descr: str = "<f8") -> bytes:
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": descr, "fortran_order": False, "shape": shape}
+    )
+    return header.getvalue() + data
+
+
+@pytest.mark.parametrize("rows", [10**11, 10**6, 3])
+def test_npy_header_declaring_more_than_the_file_holds(
+    rows: int, tmp_path: Path, capsys: Any
+) -> None:
+    # np.load allocates the declared shape first: 10**11 rows was "out of memory".
+    src = tmp_path / "t.npy"
+    src.write_bytes(npy_with_header((rows, 4, 4), bytes(128)))
+    code, out, err = run(["exp", str(src)], capsys)
+    assert code == 2 and out == ""
+    one_error_line(err, "t.npy: truncated .npy file", f"({rows}, 4, 4)", "only 128 bytes")
+
+
+def test_npy_of_python_objects(tmp_path: Path, capsys: Any) -> None:
+    np.save(tmp_path / "o.npy", np.array([1, "a", None], dtype=object), allow_pickle=True)
+    code, _, err = run(["exp", str(tmp_path / "o.npy")], capsys)
+    assert code == 2
+    one_error_line(err, "o.npy: holds Python objects", "numbers only")
+
+
+@pytest.mark.parametrize("shape", [(0, 4, 4), (3, 0, 4, 4), (0, 3, 3)])
+@pytest.mark.parametrize("command", ["exp", "log"])
+def test_empty_batch(shape: tuple[int, ...], command: str, tmp_path: Path, capsys: Any) -> None:
+    # The finiteness check reshaped the empty batch with -1: a ValueError traceback.
+    np.save(tmp_path / "e.npy", np.zeros(shape))
+    out = tmp_path / "out.npy"
+    assert run([command, str(tmp_path / "e.npy"), "-o", str(out)], capsys) == (0, "", "")
+    assert np.load(out).shape == shape
+    code, text, _ = run([command, str(tmp_path / "e.npy"), "--format", "json"], capsys)
+    assert code == 0 and json.loads(text) == np.zeros(shape).tolist()
+
+
+def test_empty_batch_of_vectors_and_of_times(tmp_path: Path, capsys: Any) -> None:
+    np.save(tmp_path / "v.npy", np.zeros((0, 7)))
+    out = tmp_path / "m.npy"
+    assert run(["exp", str(tmp_path / "v.npy"), "--vectors", "-o", str(out)], capsys)[0] == 0
+    assert np.load(out).shape == (0, 4, 4)
+    np.save(tmp_path / "k.npy", keyframes())
+    np.save(tmp_path / "t.npy", np.zeros(0))
+    argv = ["interpolate", str(tmp_path / "k.npy"), "--times", str(tmp_path / "t.npy")]
+    assert run([*argv, "-o", str(out)], capsys) == (0, "", "")
+    assert np.load(out).shape == (0, 4, 4)
