@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import io
 import json
+import os
+import shutil
 import signal
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -174,3 +178,120 @@ def test_empty_batch_of_vectors_and_of_times(tmp_path: Path, capsys: Any) -> Non
     argv = ["interpolate", str(tmp_path / "k.npy"), "--times", str(tmp_path / "t.npy")]
     assert run([*argv, "-o", str(out)], capsys) == (0, "", "")
     assert np.load(out).shape == (0, 4, 4)
+
+
+# -- output paths ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["a" * 250 + ".json", "é" * 125 + ".json"])
+def test_output_name_of_nearly_name_max_bytes(name: str, tmp_path: Path, capsys: Any) -> None:
+    # A legal name (<= 255 bytes) failed with "File name too long": the temporary file
+    # beside it adds about 14 bytes.
+    assert len(os.fsencode(name)) <= 255
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    target = tmp_path / name
+    target.write_text("old")
+    assert run(["exp", str(src), "-o", str(target)], capsys) == (0, "", "")
+    np.testing.assert_array_equal(np.array(json.loads(target.read_text())), simlie.exp(sim3()))
+    assert leftovers(tmp_path) == []
+
+
+def test_output_in_a_deleted_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any
+) -> None:
+    # os.getcwd() raised inside destination(): an UnboundLocalError traceback.
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    gone = tmp_path / "gone"
+    gone.mkdir()
+    monkeypatch.chdir(gone)
+    gone.rmdir()
+    code, out, err = run(["exp", str(src), "-o", "out.json"], capsys)
+    assert code == 1 and out == ""
+    one_error_line(err, "out.json: cannot write", "current directory no longer exists")
+    monkeypatch.chdir(tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.json"]
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_output_path_ending_in_a_slash(existing: bool, tmp_path: Path, capsys: Any) -> None:
+    # "out.json/" created (or replaced) the file out.json; the shell says "Not a directory".
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    if existing:
+        (tmp_path / "out.json").write_text("keep")
+    code, out, err = run(["exp", str(src), "-o", f"{tmp_path}/out.json/"], capsys)
+    assert code == 1 and out == ""
+    one_error_line(err, "out.json/: cannot write", "names a directory")
+    assert (tmp_path / "out.json").exists() == existing
+    if existing:
+        assert (tmp_path / "out.json").read_text() == "keep"
+
+
+def test_empty_output_path(tmp_path: Path, capsys: Any) -> None:
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    code, _, err = run(["exp", str(src), "-o", ""], capsys)
+    assert code == 2
+    one_error_line(err, "simlie exp: error: the output path is empty")
+
+
+def test_unwritable_directory_is_named(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any
+) -> None:
+    # A writable file in a read-only directory: "out.json: Permission denied" sent the user
+    # to the file's permissions; the directory (for the temporary file) is what matters.
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    target = tmp_path / "out.json"
+    target.write_text("keep")
+
+    def refused(*args: Any, **kwargs: Any) -> Any:
+        raise PermissionError(13, "Permission denied", str(tmp_path / ".out.json.x.tmp"))
+
+    monkeypatch.setattr(tempfile, "mkstemp", refused)
+    code, _, err = run(["exp", str(src), "-o", str(target)], capsys)
+    assert code == 1
+    one_error_line(
+        err, "out.json: cannot write", f"temporary file in {tmp_path}", "Permission denied"
+    )
+    assert target.read_text() == "keep"
+
+
+SETPRIV = shutil.which("setpriv")
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or SETPRIV is None, reason="needs root and setpriv")
+def test_read_only_directory_as_another_user(tmp_path: Path) -> None:
+    # The real case of the test above: uid 65534 owns nothing here, out.json is mode 666.
+    assert SETPRIV is not None
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "in.json").write_text(json.dumps(sim3().tolist()))
+    (work / "out.json").write_text("keep")
+    os.chmod(work / "out.json", 0o666)
+    os.chmod(work, 0o555)
+    parents = [p for p in tmp_path.parents if p != Path("/")]
+    modes = {p: p.stat().st_mode for p in [tmp_path, *parents]}
+    nobody = [SETPRIV, "--reuid=65534", "--regid=65534", "--clear-groups"]
+    try:
+        for p in modes:  # let the other user reach work/
+            os.chmod(p, modes[p] | 0o001)
+        proc = subprocess.run(
+            [*nobody, sys.executable, "-m", "simlie", "exp", "in.json", "-o", "out.json"],
+            cwd=work,
+            capture_output=True,
+            text=True,
+            check=False,
+            timeout=120,
+        )
+    finally:
+        for p in modes:
+            os.chmod(p, modes[p])
+        os.chmod(work, 0o755)
+    if "in.json" in proc.stderr or "No module named" in proc.stderr:
+        pytest.skip(f"the other user cannot run simlie here: {proc.stderr[-200:]}")
+    assert proc.returncode == 1, proc.stderr
+    one_error_line(proc.stderr, "out.json: cannot write", f"temporary file in {work}")
+    assert (work / "out.json").read_text() == "keep"

@@ -593,7 +593,12 @@ def _follow(path: str) -> tuple[str, int | None, bool]:
     if os.name != "posix":  # no /proc, no /dev/fd: links are followed as the OS does
         return os.path.realpath(path), None, False
     pending = list(reversed(path.split("/")))
-    resolved = "/" if path.startswith("/") else os.getcwd()
+    try:
+        resolved = "/" if path.startswith("/") else os.getcwd()
+    except FileNotFoundError:
+        raise OSError(
+            errno.ENOENT, "the current directory no longer exists (give an absolute path)"
+        ) from None
     links = 0
     while pending:
         part = pending.pop()
@@ -624,14 +629,21 @@ def destination(path: str | None) -> Destination:
     """Classify the output ``path`` (``None`` or ``-``: stdout); see the module docstring."""
     if path is None or path == STDIO:
         return Destination("stdout", "<stdout>")
+    if not path:
+        raise CLIError("the output path is empty (-o '')")
+    if path.endswith("/"):  # names a directory: never a file created or replaced under it
+        raise CLIError(f"{path}: cannot write: a path ending in '/' names a directory", 1)
     try:
         resolved, fd, own = _follow(path)
-        if fd is not None and own:
-            if fd == 1:
-                return Destination("stdout", "<stdout>")
-            return Destination("descriptor", path, fd=fd)
-        if fd is not None:  # another process's descriptor: never truncate what it holds
-            return Destination("in place", path, target=path, append=True)
+    except OSError as exc:
+        raise CLIError(f"{path}: cannot write: {exc.strerror or exc}", 1) from None
+    if fd is not None and own:
+        if fd == 1:
+            return Destination("stdout", "<stdout>")
+        return Destination("descriptor", path, fd=fd)
+    if fd is not None:  # another process's descriptor: never truncate what it holds
+        return Destination("in place", path, target=path, append=True)
+    try:
         mode = os.stat(resolved).st_mode
     except FileNotFoundError:
         return Destination("file", path, target=resolved)
@@ -708,6 +720,43 @@ def _mode_for(path: Path) -> int:
         return 0o666 & ~umask
 
 
+TEMP_SUFFIX = ".tmp"
+#: Length of the random part of a ``tempfile.mkstemp`` name.
+TEMP_RANDOM = 8
+
+
+def _temp_prefix(path: Path) -> str:
+    """``.NAME.``, with NAME cut so that the temporary file's name is a legal name too.
+
+    A name of up to NAME_MAX (255) bytes is a valid output; its temporary sibling adds
+    about 14 bytes, which must not make the write fail with "File name too long".
+    """
+    try:
+        name_max = os.pathconf(path.parent, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):  # no pathconf, or a missing directory
+        name_max = 255
+    room = name_max - TEMP_RANDOM - len(TEMP_SUFFIX)
+    name = path.name
+    while name and len(os.fsencode(f".{name}.")) > room:
+        name = name[:-1]
+    return f".{name}."
+
+
+def _create_temp(path: Path) -> tuple[int, str]:
+    """A new temporary file beside ``path``; the error names its directory."""
+    try:
+        return tempfile.mkstemp(dir=path.parent, prefix=_temp_prefix(path), suffix=TEMP_SUFFIX)
+    except OSError as exc:
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            raise
+        raise OSError(
+            exc.errno,
+            f"cannot create a temporary file in {path.parent} ({exc.strerror}): a file is "
+            "replaced through a temporary file beside it, so its directory must be "
+            "writable (or write to stdout and redirect it)",
+        ) from None
+
+
 def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
     """Write ``chunks`` to a temporary file beside ``path``, then rename it onto ``path``.
 
@@ -718,7 +767,7 @@ def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
     tmp: str | None = None
     try:
         with _signals_deferred():  # a signal between mkstemp and the assignment: no leak
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            fd, tmp = _create_temp(path)
         with os.fdopen(fd, "wb") as handle:
             for chunk in chunks:
                 handle.write(chunk)
