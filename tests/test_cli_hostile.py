@@ -295,3 +295,45 @@ def test_read_only_directory_as_another_user(tmp_path: Path) -> None:
     assert proc.returncode == 1, proc.stderr
     one_error_line(proc.stderr, "out.json: cannot write", f"temporary file in {work}")
     assert (work / "out.json").read_text() == "keep"
+
+
+# -- streams --------------------------------------------------------------------------------
+
+
+def test_broken_stderr_does_not_lose_the_output(tmp_path: Path) -> None:
+    # A warning written to a stderr pipe whose reader left raised BrokenPipeError, and the
+    # command exited 1 without writing its output.
+    keys = simlie.exp(simlie.hat([[0.0] * 7, [0, 0, 0, 0, 0, np.pi, 0]]))  # warns: half turn
+    (tmp_path / "k.json").write_text(json.dumps(keys.tolist()))
+    out = tmp_path / "out.json"
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            [*SIMLIE, "interpolate", "k.json", "--samples", "3", "-o", str(out), "--progress"],
+            cwd=tmp_path,
+            stderr=write_end,
+            check=False,
+            timeout=120,
+        )
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 0
+    assert np.array(json.loads(out.read_text())).shape == (3, 4, 4)
+
+
+def test_broken_stderr_keeps_the_error_status(tmp_path: Path) -> None:
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "simlie", "exp", "missing.json"],
+            cwd=tmp_path,
+            stderr=write_end,
+            stdout=subprocess.PIPE,
+            check=False,
+            timeout=120,
+        )
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 2 and proc.stdout == b""

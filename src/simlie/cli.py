@@ -74,9 +74,14 @@ EXTRAS = {"scipy": "simn", "matplotlib": "docs", "sympy": "derive", "mpmath": "d
 
 
 def note(line: str) -> None:
-    """``line`` on stderr; nothing if stderr is closed (``print`` would use stdout then)."""
+    """``line`` on stderr; nothing if stderr is closed (``print`` would use stdout then).
+
+    A diagnostic that cannot be delivered (stderr a pipe whose reader left, a full disk)
+    is dropped: it must not stop the command or take the place of its real status.
+    """
     if sys.stderr is not None:
-        print(line, file=sys.stderr)
+        with contextlib.suppress(OSError, ValueError):
+            print(line, file=sys.stderr, flush=True)
 
 
 # --------------------------------------------------------------------------------------
@@ -152,14 +157,20 @@ class Progress:
             return
         pct = 100 * done // max(self.total, 1)
         elapsed = time.perf_counter() - self.start
-        sys.stderr.write(f"\r{PROG} {self.label}: {pct:3d}% ({done}/{self.total}, {elapsed:.1f} s)")
-        sys.stderr.flush()
+        line = f"\r{PROG} {self.label}: {pct:3d}% ({done}/{self.total}, {elapsed:.1f} s)"
+        try:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+        except (OSError, ValueError):  # stderr went away: stop reporting, keep working
+            self.enabled = False
+            return
         self.shown = True
 
     def close(self) -> None:
         if self.shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+            with contextlib.suppress(OSError, ValueError):
+                sys.stderr.write("\n")
+                sys.stderr.flush()
 
 
 # --------------------------------------------------------------------------------------
