@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +23,7 @@ import numpy as np
 import pytest
 
 import simlie
-from simlie import cli
+from simlie import _formats, cli
 
 SIMLIE = [sys.executable, "-m", "simlie"]
 
@@ -337,3 +338,87 @@ def test_broken_stderr_keeps_the_error_status(tmp_path: Path) -> None:
     finally:
         os.close(write_end)
     assert proc.returncode == 2 and proc.stdout == b""
+
+
+# -- signals ------------------------------------------------------------------------------
+
+
+def test_sighup_removes_the_temporary_file(tmp_path: Path) -> None:
+    # A closed terminal or a dropped ssh session: SIGHUP's default action left the
+    # temporary file (tens of MB) behind.
+    np.save(tmp_path / "keys.npy", keyframes())
+    target = tmp_path / "out.npy"
+    target.write_bytes(b"old")
+    args = [sys.executable, "-m", "simlie", "interpolate", "keys.npy", "--samples", "3000000"]
+    proc = subprocess.Popen(
+        [*args, "-o", str(target)],
+        cwd=tmp_path,
+        stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
+    )
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            temps = list(tmp_path.glob(".out.npy.*.tmp"))
+            if temps and temps[0].stat().st_size > 2**20:
+                break
+            time.sleep(0.005)
+        assert proc.poll() is None, "the write finished before the signal could be sent"
+        proc.send_signal(signal.SIGHUP)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 128 + signal.SIGHUP, err
+    one_error_line(err.decode(), "simlie interpolate:", "SIGHUP", "no output written")
+    assert leftovers(tmp_path) == []
+    assert target.read_bytes() == b"old"
+
+
+def test_sighup_ignored_by_the_caller_stays_ignored() -> None:
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        with _formats.signals_raise():
+            assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGHUP, previous)
+    with _formats.signals_raise():
+        assert signal.getsignal(signal.SIGHUP) is not signal.SIG_DFL
+    assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
+
+
+BLOCKED_IN_FIFO_OPEN = ("wait_for_partner", "fifo_open")  # Linux's /proc/PID/wchan
+
+
+def test_interrupt_before_a_fifo_reader_claims_no_output(tmp_path: Path) -> None:
+    # Blocked opening a FIFO nobody reads, SIGINT said "part of the output was written".
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "simlie", "exp", str(src), "-o", str(fifo), "--format", "json"],
+        stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
+    )
+    try:
+        wchan = Path(f"/proc/{proc.pid}/wchan")
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            state = wchan.read_text() if wchan.exists() else ""
+            if state in BLOCKED_IN_FIFO_OPEN:
+                break
+            time.sleep(0.01)
+        if state not in BLOCKED_IN_FIFO_OPEN:
+            pytest.skip(f"cannot see the child block in open() (wchan {state!r})")
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        assert proc.stderr is not None
+        proc.stderr.close()
+    assert proc.returncode == 130
+    one_error_line(err.decode(), "interrupted (SIGINT)", "no output written")

@@ -660,8 +660,15 @@ def destination(path: str | None) -> Destination:
 # Writing
 
 
+#: Signals that stop a command cleanly (SIGINT already raises ``KeyboardInterrupt``):
+#: SIGHUP comes with a closed terminal or a dropped ssh session.
+STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+
 class Terminated(BaseException):
-    """Raised in the main thread by SIGTERM (while :func:`signals_raise` is active).
+    """Raised in the main thread by SIGTERM or SIGHUP (while :func:`signals_raise` is active).
 
     A ``BaseException``, as ``KeyboardInterrupt``: cleanup (``finally``, the temporary
     file's removal) runs, and no ``except Exception`` swallows it.
@@ -678,32 +685,32 @@ def _raise_terminated(signum: int, frame: FrameType | None) -> None:
 
 @contextlib.contextmanager
 def signals_raise() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` (SIGINT already raises ``KeyboardInterrupt``).
+    """SIGTERM and SIGHUP raise :class:`Terminated` (SIGINT raises ``KeyboardInterrupt``).
 
-    Only in the main thread, and only where SIGTERM has its default action (a caller who
-    ignores it keeps ignoring it).  The previous handler is restored on exit.
+    Only in the main thread, and only for a signal at its default action (a caller who
+    ignores one, as ``nohup`` does SIGHUP, keeps ignoring it).  The previous handlers are
+    restored on exit.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.getsignal(signal.SIGTERM)
-    if previous is not signal.SIG_DFL:
-        yield
-        return
-    signal.signal(signal.SIGTERM, _raise_terminated)
+    installed = [s for s in STOP_SIGNALS if signal.getsignal(s) is signal.SIG_DFL]
+    for signum in installed:
+        signal.signal(signum, _raise_terminated)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum in installed:
+            signal.signal(signum, signal.SIG_DFL)
 
 
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
-    """Hold SIGTERM and SIGINT until the block ends (so a temporary file is not lost)."""
+    """Hold SIGINT, SIGTERM, SIGHUP until the block ends (so a temporary file is not lost)."""
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    held = {signal.SIGTERM, signal.SIGINT}
+    held = {signal.SIGINT, *STOP_SIGNALS}
     old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
         yield
@@ -843,11 +850,25 @@ def emit(chunks: Iterable[bytes], path: str | None, fmt: str) -> None:
     ``BrokenPipeError`` on stdout passes through (the reader went away).
     """
     dest = destination(path)
+    handed = False  # whether any bytes went to the writer (a stream keeps them)
+
+    def tracked() -> Iterator[bytes]:
+        nonlocal handed
+        for chunk in chunks:
+            handed = handed or bool(chunk)
+            yield chunk
+
     try:
-        _write(dest, chunks, fmt)
+        _write(dest, tracked(), fmt)
     except (KeyboardInterrupt, Terminated) as exc:
-        if dest.kind != "file":  # a stream or device may hold the output's beginning
+        if dest.kind != "file" and handed:  # a stream or device holds the output's beginning
             setattr(exc, "partial_output", dest.name)  # noqa: B010 (an attribute of its own)
+        raise
+    except CLIError as exc:
+        if dest.kind != "file" and handed:
+            raise CLIError(
+                f"{exc}; part of the output was already written to {dest.name}", exc.code
+            ) from None
         raise
 
 

@@ -30,6 +30,7 @@ import contextlib
 import importlib
 import importlib.util
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -712,7 +713,8 @@ def _run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as exc:
         return fail(_stopped(exc, "interrupted (SIGINT)"), 128 + 2)
     except Terminated as exc:
-        return fail(_stopped(exc, "terminated (SIGTERM)"), 128 + exc.signum)
+        name = signal.Signals(exc.signum).name
+        return fail(_stopped(exc, f"terminated ({name})"), 128 + exc.signum)
     except BrokenPipeError:
         _abandon_stdout()  # the reader went away (e.g. `| head`): quiet, as other tools are
         return 1
