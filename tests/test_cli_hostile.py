@@ -422,3 +422,105 @@ def test_interrupt_before_a_fifo_reader_claims_no_output(tmp_path: Path) -> None
         proc.stderr.close()
     assert proc.returncode == 130
     one_error_line(err.decode(), "interrupted (SIGINT)", "no output written")
+
+
+# -- interpolate at the edges of the float range -------------------------------------------
+
+
+def test_knot_range_wider_than_the_largest_float(tmp_path: Path, capsys: Any) -> None:
+    # hi - lo = inf made every sample time NaN (with NumPy's RuntimeWarning on stderr).
+    np.save(tmp_path / "k.npy", keyframes())
+    (tmp_path / "knots.json").write_text(json.dumps([-1.7e308, 0.0, 1e308, 1.7e308]))
+    argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
+    code, out, err = run([*argv, "--samples", "3", "--format", "json"], capsys)
+    assert code != 0 and out == ""
+    assert "NaN" not in err
+    assert len(err.strip().splitlines()) == 1, err
+
+
+def test_knot_steps_that_overflow_a_difference(tmp_path: Path, capsys: Any) -> None:
+    # np.diff of [-1e308, 1e308] overflows: a RuntimeWarning before any check.
+    np.save(tmp_path / "k.npy", keyframes(2))
+    (tmp_path / "knots.json").write_text(json.dumps([1e308, -1e308]))
+    argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
+    code, _, err = run([*argv, "--samples", "3"], capsys)
+    assert code == 2
+    one_error_line(err, "knots.json: element [1]: knot times must be strictly increasing")
+
+
+def test_a_fit_that_overflows_is_refused(tmp_path: Path, capsys: Any) -> None:
+    # Knots up to 1.7e308: the fit overflows (RuntimeWarnings, shown as "warning:") and the
+    # spline returned keyframe 0 for t = 0.85e308, inside segment [0, 1e308]; exit 0.
+    np.save(tmp_path / "k.npy", keyframes())
+    (tmp_path / "knots.json").write_text(json.dumps([0.0, 1e308, 1.5e308, 1.7e308]))
+    argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
+    code, out, err = run([*argv, "--samples", "3", "--format", "json"], capsys)
+    assert code == 1 and out == ""
+    one_error_line(err, "k.npy: numerical failure while fitting the spline", "overflow")
+
+
+@pytest.mark.parametrize("output", ["stdout", "file"])
+def test_an_extrapolated_time_that_overflows_is_named(
+    output: str, tmp_path: Path, capsys: Any
+) -> None:
+    # The error blamed the keyframe file ("keys.npy: exp(X) overflows"), after the .npy
+    # header had gone to stdout.
+    np.save(tmp_path / "keys.npy", keyframes())
+    (tmp_path / "t.json").write_text(json.dumps([0.5, 2.0, 1e20, 1.0]))
+    argv = ["interpolate", str(tmp_path / "keys.npy"), "--times", str(tmp_path / "t.json")]
+    argv += ["--extrapolate", "--format", "npy"]
+    target = tmp_path / "out.npy"
+    if output == "file":
+        argv += ["-o", str(target)]
+    code, out, err = run(argv, capsys)
+    assert code == 2 and out == ""
+    one_error_line(err, "t.json: element [2]: at time 1e+20:", "overflows")
+    assert not target.exists() and leftovers(tmp_path) == []
+
+
+def test_a_failure_after_output_began_says_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any
+) -> None:
+    # A failure in a later chunk, with part of the output already on stdout: the message
+    # must not leave the reader to think stdout holds a whole result.
+    np.save(tmp_path / "keys.npy", keyframes())
+    n = cli.CHUNK * 3
+    t = np.linspace(0.0, 3.0, n)
+    t[2 * cli.CHUNK + 5] = 1e20  # neither the earliest nor the latest time: in the stream
+    t[-1] = 3.0
+    np.save(tmp_path / "t.npy", t)
+    spline = simlie.SimSpline(keyframes(), extrapolate=True)
+    monkeypatch.setattr(cli, "_check_extremes", lambda *args: None)
+    argv = ["interpolate", str(tmp_path / "keys.npy"), "--times", str(tmp_path / "t.npy")]
+    code, out, err = run([*argv, "--extrapolate", "--format", "csv"], capsys)
+    assert code == 2
+    one_error_line(
+        err,
+        f"t.npy: element ({2 * cli.CHUNK + 5},): at time 1e+20",
+        "part of the output was already written to <stdout>",
+    )
+    rows = np.loadtxt(io.StringIO(out), delimiter=",", ndmin=2)
+    assert rows.shape[0] == 2 * cli.CHUNK  # the chunks before the failing one, whole
+    np.testing.assert_array_equal(rows[:3].reshape(-1, 4, 4), spline(t[:3]))
+
+
+def test_a_runtime_warning_in_exp_is_an_error_at_its_element(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: Any
+) -> None:
+    # A NumPy overflow inside the library means a result that may be wrong: before, it was
+    # a two-line RuntimeWarning on stderr and the result was written anyway.
+    real_exp = simlie.exp
+
+    def overflowing_exp(x: np.ndarray, **kwargs: Any) -> np.ndarray:
+        np.asarray(x)[..., 0, 0] * 1e308  # overflows where X[0, 0] is huge
+        return real_exp(x, **kwargs)
+
+    x = np.zeros((3, 4, 4))
+    x[2, 0, 0] = x[2, 1, 1] = x[2, 2, 2] = 700.0
+    (tmp_path / "x.json").write_text(json.dumps(x.tolist()))
+    monkeypatch.setattr(simlie, "exp", overflowing_exp)
+    out = tmp_path / "out.json"
+    code, _, err = run(["exp", str(tmp_path / "x.json"), "-o", str(out)], capsys)
+    assert code == 1
+    one_error_line(err, "x.json: element [2]: numerical failure (overflow", "may be wrong")
+    assert not out.exists()

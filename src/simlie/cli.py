@@ -85,6 +85,30 @@ def note(line: str) -> None:
             print(line, file=sys.stderr, flush=True)
 
 
+class NumericalFailure(SimlieError):
+    """A computation raised a floating-point RuntimeWarning (overflow, invalid value)."""
+
+
+def checked(func: Callable[[FloatArray], FloatArray]) -> Callable[[FloatArray], FloatArray]:
+    """``func`` with NumPy's RuntimeWarnings turned into :class:`NumericalFailure`.
+
+    Such a warning means an overflow or an invalid operation inside the library: the
+    result may be silently wrong, so it is refused rather than written.
+    """
+
+    def call(x: FloatArray) -> FloatArray:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            try:
+                return func(x)
+            except RuntimeWarning as exc:
+                raise NumericalFailure(
+                    f"numerical failure ({exc}); refusing to write a result that may be wrong"
+                ) from None
+
+    return call
+
+
 # --------------------------------------------------------------------------------------
 # Library calls on loaded input
 
@@ -95,8 +119,10 @@ def apply_located(
     """``func(loaded.array)``; a :class:`SimlieError` is reported at the first bad element.
 
     The element is found by bisection over the batch (each half evaluated vectorized), so a
-    failure costs about twice the successful call.
+    failure costs about twice the successful call.  A floating-point RuntimeWarning counts
+    as a failure (:func:`checked`).
     """
+    func = checked(func)
     arr = loaded.array
     try:
         return func(arr)
@@ -107,14 +133,7 @@ def apply_located(
     if not batch:
         raise CLIError(f"{loaded.name}: {first_error}", _code(first_error)) from None
     flat = arr.reshape(-1, *arr.shape[arr.ndim - axes :])
-    lo, hi = 0, flat.shape[0]
-    while hi - lo > 1:  # a failure lies in [lo, hi)
-        mid = (lo + hi) // 2
-        try:
-            func(flat[lo:mid])
-            lo = mid
-        except SimlieError:
-            hi = mid
+    lo = first_failure(func, flat)
     try:
         func(flat[lo])
     except SimlieError as exc:
@@ -124,7 +143,23 @@ def apply_located(
 
 
 def _code(exc: SimlieError) -> int:
-    return 1 if isinstance(exc, SplineConvergenceError) else 2
+    return 1 if isinstance(exc, SplineConvergenceError | NumericalFailure) else 2
+
+
+def first_failure(func: Callable[[FloatArray], FloatArray], part: FloatArray) -> int:
+    """Index of the first element of ``part`` (along axis 0) on which ``func`` raises.
+
+    By bisection, each half evaluated vectorized (about twice the cost of one call).
+    """
+    lo, hi = 0, part.shape[0]
+    while hi - lo > 1:  # a failure lies in [lo, hi)
+        mid = (lo + hi) // 2
+        try:
+            func(part[lo:mid])
+            lo = mid
+        except SimlieError:
+            hi = mid
+    return lo
 
 
 def _output_format(args: argparse.Namespace, source: str) -> str:
@@ -280,6 +315,8 @@ class Samples:
 
     shape: tuple[int, ...]
     part: Callable[[int, int], FloatArray]  # the flat times [start, stop)
+    where: Callable[[int], str]  # flat index -> "t.json: element [3]" / "sample 4"
+    extremes: tuple[int, ...]  # flat indices of the earliest and the latest time
 
     @property
     def count(self) -> int:
@@ -313,9 +350,9 @@ def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
             raise CLIError(
                 f"{knot_file.name}: {knots.shape[0]} knot times for {keys.shape[0]} keyframes"
             )
-        steps = np.diff(knots)
-        if (steps <= 0).any():
-            i = int(np.argmax(steps <= 0)) + 1
+        not_increasing = knots[1:] <= knots[:-1]  # not np.diff: 1e308 - (-1e308) overflows
+        if not_increasing.any():
+            i = int(np.argmax(not_increasing)) + 1
             raise CLIError(f"{knot_file.where((i,))}: knot times must be strictly increasing")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -326,6 +363,13 @@ def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
         except SimlieError as exc:
             raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
     for w in caught:
+        if issubclass(w.category, RuntimeWarning):  # an overflow in the fit: a wrong spline
+            raise CLIError(
+                f"{loaded.name}: numerical failure while fitting the spline ({w.message}); "
+                "refusing to write a result that may be wrong",
+                1,
+            )
+    for w in caught:
         note(f"{PROG} interpolate: warning: {w.message}")
     return loaded, spline
 
@@ -334,7 +378,17 @@ def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
     """--samples N (computed a chunk at a time) or the times read from --times FILE."""
     if args.times is None:
         num = int(args.samples)
-        return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b))
+        if not np.isfinite(hi - lo):
+            raise CLIError(
+                f"--samples: the knot range [{lo:g}, {hi:g}] is wider than the largest "
+                "float, so equally spaced times cannot be computed; pass them with --times"
+            )
+
+        def sample(i: int) -> str:
+            return f"sample {i} of {num}"
+
+        ends: tuple[int, ...] = (0, num - 1)
+        return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b), sample, ends)
     times_file = read_array(args.times, None, "times")
     t = times_file.array
     if not args.extrapolate:
@@ -346,7 +400,43 @@ def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
                 f"range [{lo:g}, {hi:g}] (pass --extrapolate)"
             )
     flat = t.reshape(-1)
-    return Samples(t.shape, lambda a, b: flat[a:b])
+
+    def element(i: int) -> str:
+        return times_file.where(tuple(int(j) for j in np.unravel_index(i, t.shape)))
+
+    ends = (int(np.argmin(flat)), int(np.argmax(flat))) if flat.size else ()
+    return Samples(t.shape, lambda a, b: flat[a:b], element, ends)
+
+
+def evaluate_located(
+    func: Callable[[FloatArray], FloatArray], part: FloatArray, start: int, samples: Samples
+) -> FloatArray:
+    """``func(part)``, the times ``part`` being samples ``start, ...``; errors name the time."""
+    func = checked(func)
+    try:
+        return func(part)
+    except SimlieError as exc:
+        first: SimlieError = exc
+    i = first_failure(func, part)
+    try:
+        func(part[i : i + 1])
+    except SimlieError as exc:
+        first = exc
+    where = samples.where(start + i)
+    raise CLIError(f"{where}: at time {float(part[i]):g}: {first}", _code(first)) from None
+
+
+def _check_extremes(spline: Any, samples: Samples, velocities: bool) -> None:
+    """Evaluate at the earliest and latest sample times before anything is written.
+
+    Extrapolation far outside the knots is what overflows; found here, the error leaves
+    no partial output on a stream.
+    """
+    for index in samples.extremes:
+        t = samples.part(index, index + 1)
+        evaluate_located(spline, t, index, samples)
+        if velocities:
+            evaluate_located(spline.velocity, t, index, samples)
 
 
 def _cmd_interpolate(args: argparse.Namespace) -> int:
@@ -368,14 +458,17 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     def evaluated(func: Callable[[FloatArray], FloatArray]) -> Callable[[], Iterator[FloatArray]]:
         def chunks() -> Iterator[FloatArray]:
             nonlocal done
+            start = 0
             for part in samples.chunks():
-                values = func(part)
+                values = evaluate_located(func, part, start, samples)
+                start += part.shape[0]
                 done += part.shape[0]
                 progress.update(done)
                 yield values
 
         return chunks
 
+    _check_extremes(spline, samples, args.velocities)
     velocities = evaluated(spline.velocity) if args.velocities else None
     motion = encode_motion(samples.shape, samples.chunks, evaluated(spline), velocities, out_fmt)
     try:
