@@ -536,7 +536,7 @@ def test_output_through_symlink(tmp_path: Path, capsys: Any) -> None:
         ({"t.json": "[0, NaN]"}, ["--times", "t.json"], ["t.json", "element [1]", "NaN"]),
         ({"n.json": "[0, 2, 1]"}, ["--knots", "n.json"], ["n.json", "element [2]", "increasing"]),
         ({"n.json": "[0, 1]"}, ["--knots", "n.json"], ["n.json", "2 knot times for 3"]),
-        ({}, ["--samples", "0"], ["--samples must be >= 1"]),
+        ({}, ["--samples", "0"], ["--samples must be between 1 and"]),
     ],
 )
 def test_interpolate_bad_input(

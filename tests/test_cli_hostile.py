@@ -524,3 +524,16 @@ def test_a_runtime_warning_in_exp_is_an_error_at_its_element(
     assert code == 1
     one_error_line(err, "x.json: element [2]: numerical failure (overflow", "may be wrong")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("samples", [0, -3, 2**53 + 1, 10**19, 2**64 + 1])
+def test_sample_counts_out_of_range(samples: int, tmp_path: Path, capsys: Any) -> None:
+    # 1e19 wrapped the int64 sample count to a negative: exit 0 and a 128-byte .npy whose
+    # header claimed 1e19 frames; 2^64 + 1 was an OverflowError traceback.
+    np.save(tmp_path / "k.npy", keyframes())
+    out = tmp_path / "out.npy"
+    argv = ["interpolate", str(tmp_path / "k.npy"), "--samples", str(samples), "-o", str(out)]
+    code, _, err = run(argv, capsys)
+    assert code == 2
+    one_error_line(err, "--samples must be between 1 and 2^53", str(samples))
+    assert not out.exists()

@@ -70,6 +70,9 @@ PROG = "simlie"
 FORMATS = ("npy", "json", "csv")
 #: Samples evaluated per step of ``interpolate`` (one progress update, one write each).
 CHUNK = 4096
+#: The most samples: past 2^53 the sample indices, floats in linspace, are no longer
+#: distinct (and the sample count no longer fits the int64 products of the shapes).
+MAX_SAMPLES = 2**53
 #: The optional extra that installs each optional dependency.
 EXTRAS = {"scipy": "simn", "matplotlib": "docs", "sympy": "derive", "mpmath": "derive"}
 
@@ -442,8 +445,8 @@ def _check_extremes(spline: Any, samples: Samples, velocities: bool) -> None:
 def _cmd_interpolate(args: argparse.Namespace) -> int:
     out_fmt = _output_format(args, args.keyframes)
     tol = _tol(args.tol)
-    if args.samples is not None and args.samples < 1:
-        raise CLIError(f"--samples must be >= 1, got {args.samples}")
+    if args.samples is not None and not 1 <= args.samples <= MAX_SAMPLES:
+        raise CLIError(f"--samples must be between 1 and 2^53 = {MAX_SAMPLES}, got {args.samples}")
     loaded, spline = _fit_spline(args, tol)
     samples = _sample_times(args, float(spline.times[0]), float(spline.times[-1]))
     passes = 2 if args.velocities else 1  # evaluations per sample: frame, velocity
