@@ -20,7 +20,9 @@ Large outputs are streamed (:mod:`simlie._formats`).
 Exit status: 0 success; 1 a check failed (``verify``, ``generate --check``, a figure
 script), an output could not be written or memory ran out; 2 usage errors, bad input and
 missing optional dependencies (one line on stderr naming the file, the row or element, and
-the problem, or the ``pip install`` that fixes it); 128 + N on signal N (SIGINT, SIGTERM).
+the problem, or the ``pip install`` that fixes it); 128 + N on signal N (SIGINT, SIGTERM,
+SIGHUP).  A floating-point overflow inside the library is an error (1), never a written
+result.
 """
 
 from __future__ import annotations
@@ -648,7 +650,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Symbolically verified exp/log for SIM(n) and SIM(3) interpolation.",
         epilog="Run 'simlie COMMAND --help' for each command. Exit status: 0 ok; 1 a check "
         "failed, an output could not be written or memory ran out; 2 usage error, bad input "
-        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM).",
+        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM, SIGHUP).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {simlie.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -851,8 +853,8 @@ def _after_help(status: int, error: OSError | None = None) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (never raises SystemExit).
 
-    SIGTERM, like SIGINT, stops the command cleanly while it runs (a temporary output
-    file is removed) and gives 128 + the signal number.
+    SIGTERM and SIGHUP, like SIGINT, stop the command cleanly while it runs (a temporary
+    output file is removed) and give 128 + the signal number.
     """
     parser = build_parser()
     try:
