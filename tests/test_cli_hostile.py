@@ -537,3 +537,19 @@ def test_sample_counts_out_of_range(samples: int, tmp_path: Path, capsys: Any) -
     assert code == 2
     one_error_line(err, "--samples must be between 1 and 2^53", str(samples))
     assert not out.exists()
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="only root can give a file to another user")
+def test_replacing_keeps_the_owner(tmp_path: Path, capsys: Any) -> None:
+    # As root the replacement belonged to root: with mode 0640 the owner could no longer
+    # read their own file.
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    target = tmp_path / "out.json"
+    target.write_text("old")
+    os.chown(target, 65534, 65534)
+    os.chmod(target, 0o640)
+    assert run(["exp", str(src), "-o", str(target)], capsys) == (0, "", "")
+    st = target.stat()
+    assert (st.st_uid, st.st_gid, st.st_mode & 0o7777) == (65534, 65534, 0o640)
+    np.testing.assert_array_equal(np.array(json.loads(target.read_text())), simlie.exp(sim3()))

@@ -727,6 +727,23 @@ def _mode_for(path: Path) -> int:
         return 0o666 & ~umask
 
 
+def _keep_owner(tmp: str, path: Path) -> None:
+    """Give ``tmp`` the owner and group of the file it replaces, where permitted.
+
+    Run as root (``sudo simlie ... -o ~user/out.json``), the replacement would otherwise
+    belong to root, and a mode such as 0640 would lock the user out of their own file.
+    Others may only give a file away to a group they belong to; there it stays theirs.
+    """
+    try:
+        old = path.stat()
+        new = os.stat(tmp)
+    except OSError:  # a new path: nothing to keep
+        return
+    if (old.st_uid, old.st_gid) != (new.st_uid, new.st_gid):
+        with contextlib.suppress(PermissionError):
+            os.chown(tmp, old.st_uid, old.st_gid)
+
+
 TEMP_SUFFIX = ".tmp"
 #: Length of the random part of a ``tempfile.mkstemp`` name.
 TEMP_RANDOM = 8
@@ -780,6 +797,7 @@ def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
                 handle.write(chunk)
             handle.flush()
             os.fsync(handle.fileno())
+        _keep_owner(tmp, path)  # before chmod: chown clears the set-id bits
         os.chmod(tmp, _mode_for(path))
         os.replace(tmp, path)
     except BaseException:
