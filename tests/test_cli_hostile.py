@@ -553,3 +553,16 @@ def test_replacing_keeps_the_owner(tmp_path: Path, capsys: Any) -> None:
     st = target.stat()
     assert (st.st_uid, st.st_gid, st.st_mode & 0o7777) == (65534, 65534, 0o640)
     np.testing.assert_array_equal(np.array(json.loads(target.read_text())), simlie.exp(sim3()))
+
+
+@pytest.mark.skipif(not Path("/dev/fd").is_dir(), reason="no /dev/fd here")
+def test_a_write_that_fails_at_once_claims_no_output(tmp_path: Path, capsys: Any) -> None:
+    # -o /dev/fd/N for a closed N: the first write fails (EBADF); nothing reached it.
+    src = tmp_path / "in.json"
+    src.write_text(json.dumps(sim3().tolist()))
+    fd = os.open(os.devnull, os.O_RDONLY)
+    os.close(fd)  # a descriptor number that is not open
+    code, _, err = run(["exp", str(src), "-o", f"/dev/fd/{fd}", "--format", "json"], capsys)
+    assert code == 1
+    one_error_line(err, f"/dev/fd/{fd}: cannot write: Bad file descriptor")
+    assert "part of the output" not in err

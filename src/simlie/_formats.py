@@ -807,7 +807,14 @@ def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
         raise
 
 
-def _write_fd(fd: int, chunks: Iterable[bytes]) -> None:
+@dataclass
+class Sent:
+    """How many bytes reached a stream or device (they stay there if the command fails)."""
+
+    count: int = 0
+
+
+def _write_fd(fd: int, chunks: Iterable[bytes], sent: Sent) -> None:
     """Write every chunk to ``fd`` (unbuffered: nothing is left to flush at exit).
 
     A descriptor left non-blocking by the parent (a pipe, say) is waited on, not failed.
@@ -816,9 +823,12 @@ def _write_fd(fd: int, chunks: Iterable[bytes]) -> None:
         view = memoryview(chunk)
         while view:
             try:
-                view = view[os.write(fd, view) :]
+                written = os.write(fd, view)
             except BlockingIOError:
                 select.select([], [fd], [])
+                continue
+            sent.count += written
+            view = view[written:]
 
 
 def _stdout_fd() -> int | None:
@@ -829,7 +839,7 @@ def _stdout_fd() -> int | None:
         return None
 
 
-def _write_stdout(chunks: Iterable[bytes], fmt: str) -> None:
+def _write_stdout(chunks: Iterable[bytes], fmt: str, sent: Sent) -> None:
     if sys.stdout is None:  # started with stdout closed (`>&-`)
         raise CLIError("stdout is closed: pass -o FILE", 1)
     if fmt == "npy" and sys.stdout.isatty():
@@ -837,7 +847,7 @@ def _write_stdout(chunks: Iterable[bytes], fmt: str) -> None:
     sys.stdout.flush()
     fd = _stdout_fd()
     if fd is not None:
-        _write_fd(fd, chunks)
+        _write_fd(fd, chunks, sent)
         return
     stream = getattr(sys.stdout, "buffer", None)
     if stream is None and fmt == "npy":
@@ -847,16 +857,17 @@ def _write_stdout(chunks: Iterable[bytes], fmt: str) -> None:
             sys.stdout.write(chunk.decode())
         else:
             stream.write(chunk)
+        sent.count += len(chunk)  # buffered, so perhaps not yet: counted as reached
     (stream or sys.stdout).flush()
 
 
-def _write_in_place(dest: Destination, chunks: Iterable[bytes], fmt: str) -> None:
+def _write_in_place(dest: Destination, chunks: Iterable[bytes], fmt: str, sent: Sent) -> None:
     flags = os.O_WRONLY | getattr(os, "O_NOCTTY", 0) | (os.O_APPEND if dest.append else 0)
     fd = os.open(dest.target, flags)
     try:
         if fmt == "npy" and os.isatty(fd):
             raise CLIError(f"{dest.name}: refusing to write binary .npy to a terminal")
-        _write_fd(fd, chunks)
+        _write_fd(fd, chunks, sent)
     finally:
         os.close(fd)
 
@@ -868,36 +879,30 @@ def emit(chunks: Iterable[bytes], path: str | None, fmt: str) -> None:
     ``BrokenPipeError`` on stdout passes through (the reader went away).
     """
     dest = destination(path)
-    handed = False  # whether any bytes went to the writer (a stream keeps them)
-
-    def tracked() -> Iterator[bytes]:
-        nonlocal handed
-        for chunk in chunks:
-            handed = handed or bool(chunk)
-            yield chunk
-
+    sent = Sent()
     try:
-        _write(dest, tracked(), fmt)
+        _write(dest, chunks, fmt, sent)
     except (KeyboardInterrupt, Terminated) as exc:
-        if dest.kind != "file" and handed:  # a stream or device holds the output's beginning
+        if sent.count:  # a stream or device holds the output's beginning
             setattr(exc, "partial_output", dest.name)  # noqa: B010 (an attribute of its own)
         raise
     except CLIError as exc:
-        if dest.kind != "file" and handed:
+        if sent.count:
             raise CLIError(
                 f"{exc}; part of the output was already written to {dest.name}", exc.code
             ) from None
         raise
 
 
-def _write(dest: Destination, chunks: Iterable[bytes], fmt: str) -> None:
+def _write(dest: Destination, chunks: Iterable[bytes], fmt: str, sent: Sent) -> None:
+    """Write to ``dest``; ``sent`` counts the bytes that reached a stream or device."""
     try:
         if dest.kind == "stdout":
-            _write_stdout(chunks, fmt)
+            _write_stdout(chunks, fmt, sent)
         elif dest.kind == "descriptor":
-            _write_fd(dest.fd, chunks)
+            _write_fd(dest.fd, chunks, sent)
         elif dest.kind == "in place":
-            _write_in_place(dest, chunks, fmt)
+            _write_in_place(dest, chunks, fmt, sent)
         else:
             write_atomic(Path(dest.target), chunks)
     except BrokenPipeError:
