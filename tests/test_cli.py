@@ -1200,7 +1200,13 @@ def test_sigterm_handler_is_installed_only_over_the_default() -> None:
             with pytest.raises(_formats.Terminated):
                 os.kill(os.getpid(), signal.SIGTERM)
                 time.sleep(1)  # the handler runs at the next bytecode
-        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+            # the first stop signal makes further ones ignored, so the cleanup completes
+            assert signal.getsignal(signal.SIGTERM) is _formats.ignore_signal
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN  # the command is exiting
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        with _formats.signals_raise():
+            pass
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # no signal: restored
         signal.signal(signal.SIGTERM, signal.SIG_IGN)  # e.g. started under nohup-like rules
         with _formats.signals_raise():
             assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN

@@ -376,6 +376,40 @@ def test_sighup_removes_the_temporary_file(tmp_path: Path) -> None:
     assert target.read_bytes() == b"old"
 
 
+def test_a_burst_of_signals_still_cleans_up(tmp_path: Path) -> None:
+    # A second signal (Ctrl-C twice, kill twice) interrupted the cleanup of the first:
+    # in 6 trials of 4 signals each, 2 left the temporary file and 3 ended in a traceback.
+    np.save(tmp_path / "keys.npy", keyframes())
+    target = tmp_path / "out.npy"
+    args = [*SIMLIE, "interpolate", "keys.npy", "--samples", "3000000", "-o", str(target)]
+    for trial in range(4):
+        target.write_bytes(b"old")
+        proc = subprocess.Popen(
+            args, cwd=tmp_path, stderr=subprocess.PIPE, preexec_fn=default_signals
+        )
+        deadline = time.monotonic() + 120
+        try:
+            while time.monotonic() < deadline and proc.poll() is None:
+                temps = list(tmp_path.glob(".out.npy.*.tmp"))
+                if temps and temps[0].stat().st_size > (trial + 1) * 2**20:
+                    break
+                time.sleep(0.002)
+            assert proc.poll() is None, "the write finished before the signals could be sent"
+            for signum in (signal.SIGTERM, signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                proc.send_signal(signum)
+                time.sleep(0.0005)  # each one lands in the cleanup the previous one began
+            _, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        # Python runs pending handlers in signal-number order: any of them may be first.
+        assert proc.returncode in [128 + s for s in (1, 2, 15)], err
+        one_error_line(err.decode(), "simlie interpolate:", "no output written")
+        assert leftovers(tmp_path) == []
+        assert target.read_bytes() == b"old"
+
+
 def test_sighup_ignored_by_the_caller_stays_ignored() -> None:
     previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
     try:
