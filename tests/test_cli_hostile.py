@@ -600,3 +600,15 @@ def test_a_write_that_fails_at_once_claims_no_output(tmp_path: Path, capsys: Any
     assert code == 1
     one_error_line(err, f"/dev/fd/{fd}: cannot write: Bad file descriptor")
     assert "part of the output" not in err
+
+
+@pytest.mark.parametrize("other", [["--times", "-"], ["--knots", "-", "--samples", "3"]])
+def test_stdin_named_twice(other: list[str], monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
+    # The keyframes consumed stdin; the second '-' read nothing: "<stdin>: invalid JSON at
+    # line 1 column 1", which sent the user to check a file that was fine.
+    monkeypatch.setattr(
+        sys, "stdin", io.TextIOWrapper(io.BytesIO(json.dumps(keyframes().tolist()).encode()))
+    )
+    code, out, err = run(["interpolate", "-", *other], capsys)
+    assert code == 2 and out == ""
+    one_error_line(err, f"KEYFRAMES and {other[0]} are both '-'", "read only once")

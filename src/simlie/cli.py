@@ -449,6 +449,17 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     tol = _tol(args.tol)
     if args.samples is not None and not 1 <= args.samples <= MAX_SAMPLES:
         raise CLIError(f"--samples must be between 1 and 2^53 = {MAX_SAMPLES}, got {args.samples}")
+    from_stdin = [
+        name
+        for name, path in (
+            ("KEYFRAMES", args.keyframes),
+            ("--times", args.times),
+            ("--knots", args.knots),
+        )
+        if path == STDIO
+    ]
+    if len(from_stdin) > 1:  # the second would read an empty stdin: "invalid JSON"
+        raise CLIError(f"{' and '.join(from_stdin)} are both '-': stdin can be read only once")
     loaded, spline = _fit_spline(args, tol)
     samples = _sample_times(args, float(spline.times[0]), float(spline.times[-1]))
     passes = 2 if args.velocities else 1  # evaluations per sample: frame, velocity
