@@ -536,7 +536,7 @@ def test_output_through_symlink(tmp_path: Path, capsys: Any) -> None:
         ({"t.json": "[0, NaN]"}, ["--times", "t.json"], ["t.json", "element [1]", "NaN"]),
         ({"n.json": "[0, 2, 1]"}, ["--knots", "n.json"], ["n.json", "element [2]", "increasing"]),
         ({"n.json": "[0, 1]"}, ["--knots", "n.json"], ["n.json", "2 knot times for 3"]),
-        ({}, ["--samples", "0"], ["--samples must be >= 1"]),
+        ({}, ["--samples", "0"], ["--samples must be between 1 and"]),
     ],
 )
 def test_interpolate_bad_input(
@@ -1200,7 +1200,13 @@ def test_sigterm_handler_is_installed_only_over_the_default() -> None:
             with pytest.raises(_formats.Terminated):
                 os.kill(os.getpid(), signal.SIGTERM)
                 time.sleep(1)  # the handler runs at the next bytecode
-        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+            # the first stop signal makes further ones ignored, so the cleanup completes
+            assert signal.getsignal(signal.SIGTERM) is _formats.ignore_signal
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN  # the command is exiting
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        with _formats.signals_raise():
+            pass
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # no signal: restored
         signal.signal(signal.SIGTERM, signal.SIG_IGN)  # e.g. started under nohup-like rules
         with _formats.signals_raise():
             assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN

@@ -24,6 +24,7 @@ import csv
 import errno
 import io
 import json
+import math
 import os
 import re
 import select
@@ -59,6 +60,8 @@ __all__ = [
 
 STDIO = "-"
 EXTENSIONS = {".npy": "npy", ".json": "json", ".csv": "csv"}
+#: The most dimensions a NumPy array can have (NPY_MAXDIMS), so the deepest JSON nesting.
+MAX_DIMS = 64
 
 Kind = Literal["matrices", "vectors", "times"]
 Locate = Callable[[tuple[int, ...]], str]
@@ -142,9 +145,38 @@ def _decode(raw: bytes, name: str) -> str:
         raise CLIError(f"{name}: not UTF-8 text (byte {exc.start}); is it a .npy file?") from None
 
 
+def _check_npy_header(raw: bytes, name: str) -> None:
+    """Refuse object arrays and data shorter than the header declares, before loading.
+
+    ``np.load`` allocates the declared shape before reading: a header claiming terabytes
+    would be reported as running out of memory instead of as a truncated file.
+    """
+    buf = io.BytesIO(raw)
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(buf)
+        read_header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+        shape, _, dtype = read_header(buf)
+    except (ValueError, OSError, EOFError) as exc:
+        raise CLIError(f"{name}: not a valid .npy file ({exc})") from None
+    if dtype.hasobject:
+        raise CLIError(
+            f"{name}: holds Python objects (dtype {dtype}), which only unpickling could "
+            "read; simlie reads arrays of numbers only"
+        )
+    declared = math.prod(shape) * dtype.itemsize
+    present = len(raw) - buf.tell()
+    if present < declared:
+        raise CLIError(
+            f"{name}: truncated .npy file: its header declares shape {shape} of {dtype} "
+            f"({declared} bytes of data), but only {present} bytes follow"
+        )
+
+
 def _parse_npy(raw: bytes, name: str) -> tuple[Any, Locate]:
     if not raw.startswith(b"\x93NUMPY"):
         raise CLIError(f"{name}: not a .npy file (no NUMPY header)")
+    _check_npy_header(raw, name)
     try:
         arr = np.load(io.BytesIO(raw), allow_pickle=False)
     except (ValueError, OSError, EOFError) as exc:
@@ -166,6 +198,11 @@ def _json_path(path: Sequence[int]) -> str:
 
 def _json_shape(node: Any, path: tuple[int, ...], name: str) -> tuple[int, ...]:
     """Shape of a regular nested list of numbers (errors name the element)."""
+    if isinstance(node, list) and len(path) == MAX_DIMS:
+        raise CLIError(
+            f"{name}: {_json_path(path)}: lists nested deeper than {MAX_DIMS} levels "
+            "(the most dimensions an array can have)"
+        )
     if isinstance(node, list):
         if not node:
             where = f"{_json_path(path)}: " if path else ""
@@ -180,22 +217,34 @@ def _json_shape(node: Any, path: tuple[int, ...], name: str) -> tuple[int, ...]:
                 )
         return (len(node), *first)
     if isinstance(node, bool) or not isinstance(node, int | float):
-        shown = json.dumps(node)
-        shown = shown if len(shown) <= 30 else shown[:27] + "..."
+        shown = _shorten(json.dumps(node))
         where = f"{_json_path(path)}: " if path else ""
         raise CLIError(f"{name}: {where}not a number: {shown}")
-    if isinstance(node, int):
-        try:
-            float(node)
-        except OverflowError:
-            raise CLIError(f"{name}: {_json_path(path)}: integer overflows float64") from None
     return ()
+
+
+class _Overflow(Exception):
+    """A JSON number beyond float64's range (raised by :func:`_json_number`)."""
+
+
+def _json_number(text: str) -> float:
+    """A JSON number literal as a float; never through ``int`` (limited to 4300 digits)."""
+    value = float(text)
+    if math.isinf(value):
+        raise _Overflow(text)
+    return value
+
+
+def _shorten(text: str) -> str:
+    return text if len(text) <= 30 else text[:27] + "..."
 
 
 def _parse_json(raw: bytes, name: str) -> tuple[Any, Locate]:
     text = _decode(raw, name)
     try:
-        data = json.loads(text)
+        data = json.loads(text, parse_float=_json_number, parse_int=_json_number)
+    except _Overflow as exc:
+        raise CLIError(f"{name}: the number {_shorten(str(exc))} overflows float64") from None
     except json.JSONDecodeError as exc:
         raise CLIError(
             f"{name}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
@@ -230,11 +279,14 @@ def _parse_csv(raw: bytes, name: str) -> tuple[Any, list[int]]:
         label = row_label(len(rows), lineno)
         for col, cell in enumerate(cells, start=1):
             try:
-                row.append(float(cell))
+                value = float(cell)
             except ValueError:
-                shown = cell.strip()
-                shown = shown if len(shown) <= 30 else shown[:27] + "..."
+                shown = _shorten(cell.strip())
                 raise CLIError(f"{name}: {label}: column {col}: not a number: {shown!r}") from None
+            if math.isinf(value) and "inf" not in cell.lower():  # 1e400, not "inf"
+                shown = _shorten(cell.strip())
+                raise CLIError(f"{name}: {label}: column {col}: {shown} overflows float64")
+            row.append(value)
         if rows and len(row) != len(rows[0]):
             raise CLIError(
                 f"{name}: {label}: {len(row)} values, but {row_label(0, lines[0])} has "
@@ -310,10 +362,25 @@ def read_array(path: str, fmt: str | None, kind: Kind, hint: str = "") -> Loaded
         loaded = Loaded(arr, name, csv_locate)
     else:
         data, locate = (_parse_npy if form == "npy" else _parse_json)(raw, name)
-        loaded = Loaded(np.asarray(data, dtype=np.float64), name, locate)
+        loaded = Loaded(_as_float64(data, name, locate), name, locate)
     _check_shape(loaded, kind, hint)
     _check_finite(loaded, kind)
     return loaded
+
+
+def _as_float64(data: Any, name: str, locate: Locate) -> FloatArray:
+    """``data`` as float64; a finite value beyond its range (long double) is an error."""
+    with np.errstate(over="ignore"):
+        arr: FloatArray = np.asarray(data, dtype=np.float64)
+    source = np.asarray(data)
+    if source.dtype.kind == "f" and source.dtype.itemsize > 8:
+        lost = np.isfinite(source) & ~np.isfinite(arr)
+        if lost.any():
+            index = tuple(int(i) for i in np.argwhere(lost)[0])
+            place = locate(index)
+            where = f"{name}: {place}" if place else name
+            raise CLIError(f"{where}: {source[index]!s} overflows float64")
+    return arr
 
 
 def _check_shape(loaded: Loaded, kind: Kind, hint: str) -> None:
@@ -339,8 +406,9 @@ def _check_finite(loaded: Loaded, kind: Kind) -> None:
     arr = loaded.array
     bad = np.asarray(~np.isfinite(arr))
     axes = trailing(kind)
-    if axes:
-        bad = np.asarray(bad.reshape(*arr.shape[: arr.ndim - axes], -1).any(axis=-1))
+    if axes:  # one flag per element (the cell size is explicit: the batch may be empty)
+        cell = math.prod(arr.shape[arr.ndim - axes :])
+        bad = np.asarray(bad.reshape(*arr.shape[: arr.ndim - axes], cell).any(axis=-1))
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         raise CLIError(f"{loaded.where(index)}: holds NaN or infinity")
@@ -525,7 +593,12 @@ def _follow(path: str) -> tuple[str, int | None, bool]:
     if os.name != "posix":  # no /proc, no /dev/fd: links are followed as the OS does
         return os.path.realpath(path), None, False
     pending = list(reversed(path.split("/")))
-    resolved = "/" if path.startswith("/") else os.getcwd()
+    try:
+        resolved = "/" if path.startswith("/") else os.getcwd()
+    except FileNotFoundError:
+        raise OSError(
+            errno.ENOENT, "the current directory no longer exists (give an absolute path)"
+        ) from None
     links = 0
     while pending:
         part = pending.pop()
@@ -556,14 +629,21 @@ def destination(path: str | None) -> Destination:
     """Classify the output ``path`` (``None`` or ``-``: stdout); see the module docstring."""
     if path is None or path == STDIO:
         return Destination("stdout", "<stdout>")
+    if not path:
+        raise CLIError("the output path is empty (-o '')")
+    if path.endswith("/"):  # names a directory: never a file created or replaced under it
+        raise CLIError(f"{path}: cannot write: a path ending in '/' names a directory", 1)
     try:
         resolved, fd, own = _follow(path)
-        if fd is not None and own:
-            if fd == 1:
-                return Destination("stdout", "<stdout>")
-            return Destination("descriptor", path, fd=fd)
-        if fd is not None:  # another process's descriptor: never truncate what it holds
-            return Destination("in place", path, target=path, append=True)
+    except OSError as exc:
+        raise CLIError(f"{path}: cannot write: {exc.strerror or exc}", 1) from None
+    if fd is not None and own:
+        if fd == 1:
+            return Destination("stdout", "<stdout>")
+        return Destination("descriptor", path, fd=fd)
+    if fd is not None:  # another process's descriptor: never truncate what it holds
+        return Destination("in place", path, target=path, append=True)
+    try:
         mode = os.stat(resolved).st_mode
     except FileNotFoundError:
         return Destination("file", path, target=resolved)
@@ -580,8 +660,15 @@ def destination(path: str | None) -> Destination:
 # Writing
 
 
+#: Signals that stop a command cleanly (SIGINT already raises ``KeyboardInterrupt``):
+#: SIGHUP comes with a closed terminal or a dropped ssh session.
+STOP_SIGNALS = tuple(
+    getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name)
+)
+
+
 class Terminated(BaseException):
-    """Raised in the main thread by SIGTERM (while :func:`signals_raise` is active).
+    """Raised in the main thread by SIGTERM or SIGHUP (while :func:`signals_raise` is active).
 
     A ``BaseException``, as ``KeyboardInterrupt``: cleanup (``finally``, the temporary
     file's removal) runs, and no ``except Exception`` swallows it.
@@ -592,38 +679,75 @@ class Terminated(BaseException):
         self.signum = signum
 
 
+def ignore_signal(signum: int, frame: FrameType | None) -> None:
+    """The handler of stop signals once one has arrived: nothing more happens.
+
+    A Python handler, not ``SIG_IGN``: signals already caught by the C handler but not yet
+    run would each print "Signal N ignored due to race condition" if it were SIG_IGN.
+    """
+
+
+def _ignore_further_signals() -> None:
+    """After the first stop signal, ignore the rest (see :func:`signals_raise`).
+
+    A second Ctrl-C or SIGTERM (impatient users, ``kill`` twice, a supervisor's retry)
+    would otherwise interrupt the cleanup itself: the temporary file was left behind and
+    the exception escaped as a traceback.
+    """
+    for signum in (signal.SIGINT, *STOP_SIGNALS):
+        signal.signal(signum, ignore_signal)
+
+
 def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    _ignore_further_signals()
     raise Terminated(signum)
+
+
+def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
+    _ignore_further_signals()
+    raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
 def signals_raise() -> Iterator[None]:
-    """SIGTERM raises :class:`Terminated` (SIGINT already raises ``KeyboardInterrupt``).
+    """SIGTERM and SIGHUP raise :class:`Terminated`, SIGINT ``KeyboardInterrupt``, once.
 
-    Only in the main thread, and only where SIGTERM has its default action (a caller who
-    ignores it keeps ignoring it).  The previous handler is restored on exit.
+    Only in the main thread, and only for a signal at its default action (a caller who
+    ignores one, as ``nohup`` does SIGHUP, keeps ignoring it).  The first of them makes
+    the others ignored, so that the cleanup it starts runs to its end, and they stay
+    ignored after the block (the command is exiting); otherwise the previous handlers are
+    restored on exit.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.getsignal(signal.SIGTERM)
-    if previous is not signal.SIG_DFL:
-        yield
-        return
-    signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, *STOP_SIGNALS)}
+    ours = {s: _raise_terminated for s in STOP_SIGNALS if previous[s] is signal.SIG_DFL}
+    if previous[signal.SIGINT] is signal.default_int_handler:
+        ours[signal.SIGINT] = _raise_interrupt
+    for signum, handler in ours.items():
+        signal.signal(signum, handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if any(signal.getsignal(s) is ignore_signal for s in ours):
+            # Stopped: the process is on its way out. SIG_IGN now (the pending handlers have
+            # run), since at exit Python resets its own handlers to the default action.
+            for signum in ours:
+                signal.signal(signum, signal.SIG_IGN)
+        else:
+            for signum, before in previous.items():
+                if before is not None:  # None: a handler not set from Python, left alone
+                    signal.signal(signum, before)
 
 
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
-    """Hold SIGTERM and SIGINT until the block ends (so a temporary file is not lost)."""
+    """Hold SIGINT, SIGTERM, SIGHUP until the block ends (so a temporary file is not lost)."""
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
-    held = {signal.SIGTERM, signal.SIGINT}
+    held = {signal.SIGINT, *STOP_SIGNALS}
     old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
         yield
@@ -640,6 +764,60 @@ def _mode_for(path: Path) -> int:
         return 0o666 & ~umask
 
 
+def _keep_owner(tmp: str, path: Path) -> None:
+    """Give ``tmp`` the owner and group of the file it replaces, where permitted.
+
+    Run as root (``sudo simlie ... -o ~user/out.json``), the replacement would otherwise
+    belong to root, and a mode such as 0640 would lock the user out of their own file.
+    Others may only give a file away to a group they belong to; there it stays theirs.
+    """
+    try:
+        old = path.stat()
+        new = os.stat(tmp)
+    except OSError:  # a new path: nothing to keep
+        return
+    if (old.st_uid, old.st_gid) != (new.st_uid, new.st_gid):
+        with contextlib.suppress(PermissionError):
+            os.chown(tmp, old.st_uid, old.st_gid)
+
+
+TEMP_SUFFIX = ".tmp"
+#: Length of the random part of a ``tempfile.mkstemp`` name.
+TEMP_RANDOM = 8
+
+
+def _temp_prefix(path: Path) -> str:
+    """``.NAME.``, with NAME cut so that the temporary file's name is a legal name too.
+
+    A name of up to NAME_MAX (255) bytes is a valid output; its temporary sibling adds
+    about 14 bytes, which must not make the write fail with "File name too long".
+    """
+    try:
+        name_max = os.pathconf(path.parent, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):  # no pathconf, or a missing directory
+        name_max = 255
+    room = name_max - TEMP_RANDOM - len(TEMP_SUFFIX)
+    name = path.name
+    while name and len(os.fsencode(f".{name}.")) > room:
+        name = name[:-1]
+    return f".{name}."
+
+
+def _create_temp(path: Path) -> tuple[int, str]:
+    """A new temporary file beside ``path``; the error names its directory."""
+    try:
+        return tempfile.mkstemp(dir=path.parent, prefix=_temp_prefix(path), suffix=TEMP_SUFFIX)
+    except OSError as exc:
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            raise
+        raise OSError(
+            exc.errno,
+            f"cannot create a temporary file in {path.parent} ({exc.strerror}): a file is "
+            "replaced through a temporary file beside it, so its directory must be "
+            "writable (or write to stdout and redirect it)",
+        ) from None
+
+
 def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
     """Write ``chunks`` to a temporary file beside ``path``, then rename it onto ``path``.
 
@@ -650,12 +828,13 @@ def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
     tmp: str | None = None
     try:
         with _signals_deferred():  # a signal between mkstemp and the assignment: no leak
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            fd, tmp = _create_temp(path)
         with os.fdopen(fd, "wb") as handle:
             for chunk in chunks:
                 handle.write(chunk)
             handle.flush()
             os.fsync(handle.fileno())
+        _keep_owner(tmp, path)  # before chmod: chown clears the set-id bits
         os.chmod(tmp, _mode_for(path))
         os.replace(tmp, path)
     except BaseException:
@@ -665,7 +844,14 @@ def write_atomic(path: Path, chunks: Iterable[bytes]) -> None:
         raise
 
 
-def _write_fd(fd: int, chunks: Iterable[bytes]) -> None:
+@dataclass
+class Sent:
+    """How many bytes reached a stream or device (they stay there if the command fails)."""
+
+    count: int = 0
+
+
+def _write_fd(fd: int, chunks: Iterable[bytes], sent: Sent) -> None:
     """Write every chunk to ``fd`` (unbuffered: nothing is left to flush at exit).
 
     A descriptor left non-blocking by the parent (a pipe, say) is waited on, not failed.
@@ -674,9 +860,12 @@ def _write_fd(fd: int, chunks: Iterable[bytes]) -> None:
         view = memoryview(chunk)
         while view:
             try:
-                view = view[os.write(fd, view) :]
+                written = os.write(fd, view)
             except BlockingIOError:
                 select.select([], [fd], [])
+                continue
+            sent.count += written
+            view = view[written:]
 
 
 def _stdout_fd() -> int | None:
@@ -687,7 +876,7 @@ def _stdout_fd() -> int | None:
         return None
 
 
-def _write_stdout(chunks: Iterable[bytes], fmt: str) -> None:
+def _write_stdout(chunks: Iterable[bytes], fmt: str, sent: Sent) -> None:
     if sys.stdout is None:  # started with stdout closed (`>&-`)
         raise CLIError("stdout is closed: pass -o FILE", 1)
     if fmt == "npy" and sys.stdout.isatty():
@@ -695,7 +884,7 @@ def _write_stdout(chunks: Iterable[bytes], fmt: str) -> None:
     sys.stdout.flush()
     fd = _stdout_fd()
     if fd is not None:
-        _write_fd(fd, chunks)
+        _write_fd(fd, chunks, sent)
         return
     stream = getattr(sys.stdout, "buffer", None)
     if stream is None and fmt == "npy":
@@ -705,16 +894,17 @@ def _write_stdout(chunks: Iterable[bytes], fmt: str) -> None:
             sys.stdout.write(chunk.decode())
         else:
             stream.write(chunk)
+        sent.count += len(chunk)  # buffered, so perhaps not yet: counted as reached
     (stream or sys.stdout).flush()
 
 
-def _write_in_place(dest: Destination, chunks: Iterable[bytes], fmt: str) -> None:
+def _write_in_place(dest: Destination, chunks: Iterable[bytes], fmt: str, sent: Sent) -> None:
     flags = os.O_WRONLY | getattr(os, "O_NOCTTY", 0) | (os.O_APPEND if dest.append else 0)
     fd = os.open(dest.target, flags)
     try:
         if fmt == "npy" and os.isatty(fd):
             raise CLIError(f"{dest.name}: refusing to write binary .npy to a terminal")
-        _write_fd(fd, chunks)
+        _write_fd(fd, chunks, sent)
     finally:
         os.close(fd)
 
@@ -726,22 +916,30 @@ def emit(chunks: Iterable[bytes], path: str | None, fmt: str) -> None:
     ``BrokenPipeError`` on stdout passes through (the reader went away).
     """
     dest = destination(path)
+    sent = Sent()
     try:
-        _write(dest, chunks, fmt)
+        _write(dest, chunks, fmt, sent)
     except (KeyboardInterrupt, Terminated) as exc:
-        if dest.kind != "file":  # a stream or device may hold the output's beginning
+        if sent.count:  # a stream or device holds the output's beginning
             setattr(exc, "partial_output", dest.name)  # noqa: B010 (an attribute of its own)
+        raise
+    except CLIError as exc:
+        if sent.count:
+            raise CLIError(
+                f"{exc}; part of the output was already written to {dest.name}", exc.code
+            ) from None
         raise
 
 
-def _write(dest: Destination, chunks: Iterable[bytes], fmt: str) -> None:
+def _write(dest: Destination, chunks: Iterable[bytes], fmt: str, sent: Sent) -> None:
+    """Write to ``dest``; ``sent`` counts the bytes that reached a stream or device."""
     try:
         if dest.kind == "stdout":
-            _write_stdout(chunks, fmt)
+            _write_stdout(chunks, fmt, sent)
         elif dest.kind == "descriptor":
-            _write_fd(dest.fd, chunks)
+            _write_fd(dest.fd, chunks, sent)
         elif dest.kind == "in place":
-            _write_in_place(dest, chunks, fmt)
+            _write_in_place(dest, chunks, fmt, sent)
         else:
             write_atomic(Path(dest.target), chunks)
     except BrokenPipeError:

@@ -20,7 +20,9 @@ Large outputs are streamed (:mod:`simlie._formats`).
 Exit status: 0 success; 1 a check failed (``verify``, ``generate --check``, a figure
 script), an output could not be written or memory ran out; 2 usage errors, bad input and
 missing optional dependencies (one line on stderr naming the file, the row or element, and
-the problem, or the ``pip install`` that fixes it); 128 + N on signal N (SIGINT, SIGTERM).
+the problem, or the ``pip install`` that fixes it); 128 + N on signal N (SIGINT, SIGTERM,
+SIGHUP).  A floating-point overflow inside the library is an error (1), never a written
+result.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import contextlib
 import importlib
 import importlib.util
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -69,14 +72,46 @@ PROG = "simlie"
 FORMATS = ("npy", "json", "csv")
 #: Samples evaluated per step of ``interpolate`` (one progress update, one write each).
 CHUNK = 4096
+#: The most samples: past 2^53 the sample indices, floats in linspace, are no longer
+#: distinct (and the sample count no longer fits the int64 products of the shapes).
+MAX_SAMPLES = 2**53
 #: The optional extra that installs each optional dependency.
 EXTRAS = {"scipy": "simn", "matplotlib": "docs", "sympy": "derive", "mpmath": "derive"}
 
 
 def note(line: str) -> None:
-    """``line`` on stderr; nothing if stderr is closed (``print`` would use stdout then)."""
+    """``line`` on stderr; nothing if stderr is closed (``print`` would use stdout then).
+
+    A diagnostic that cannot be delivered (stderr a pipe whose reader left, a full disk)
+    is dropped: it must not stop the command or take the place of its real status.
+    """
     if sys.stderr is not None:
-        print(line, file=sys.stderr)
+        with contextlib.suppress(OSError, ValueError):
+            print(line, file=sys.stderr, flush=True)
+
+
+class NumericalFailure(SimlieError):
+    """A computation raised a floating-point RuntimeWarning (overflow, invalid value)."""
+
+
+def checked(func: Callable[[FloatArray], FloatArray]) -> Callable[[FloatArray], FloatArray]:
+    """``func`` with NumPy's RuntimeWarnings turned into :class:`NumericalFailure`.
+
+    Such a warning means an overflow or an invalid operation inside the library: the
+    result may be silently wrong, so it is refused rather than written.
+    """
+
+    def call(x: FloatArray) -> FloatArray:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            try:
+                return func(x)
+            except RuntimeWarning as exc:
+                raise NumericalFailure(
+                    f"numerical failure ({exc}); refusing to write a result that may be wrong"
+                ) from None
+
+    return call
 
 
 # --------------------------------------------------------------------------------------
@@ -89,8 +124,10 @@ def apply_located(
     """``func(loaded.array)``; a :class:`SimlieError` is reported at the first bad element.
 
     The element is found by bisection over the batch (each half evaluated vectorized), so a
-    failure costs about twice the successful call.
+    failure costs about twice the successful call.  A floating-point RuntimeWarning counts
+    as a failure (:func:`checked`).
     """
+    func = checked(func)
     arr = loaded.array
     try:
         return func(arr)
@@ -101,14 +138,7 @@ def apply_located(
     if not batch:
         raise CLIError(f"{loaded.name}: {first_error}", _code(first_error)) from None
     flat = arr.reshape(-1, *arr.shape[arr.ndim - axes :])
-    lo, hi = 0, flat.shape[0]
-    while hi - lo > 1:  # a failure lies in [lo, hi)
-        mid = (lo + hi) // 2
-        try:
-            func(flat[lo:mid])
-            lo = mid
-        except SimlieError:
-            hi = mid
+    lo = first_failure(func, flat)
     try:
         func(flat[lo])
     except SimlieError as exc:
@@ -118,7 +148,23 @@ def apply_located(
 
 
 def _code(exc: SimlieError) -> int:
-    return 1 if isinstance(exc, SplineConvergenceError) else 2
+    return 1 if isinstance(exc, SplineConvergenceError | NumericalFailure) else 2
+
+
+def first_failure(func: Callable[[FloatArray], FloatArray], part: FloatArray) -> int:
+    """Index of the first element of ``part`` (along axis 0) on which ``func`` raises.
+
+    By bisection, each half evaluated vectorized (about twice the cost of one call).
+    """
+    lo, hi = 0, part.shape[0]
+    while hi - lo > 1:  # a failure lies in [lo, hi)
+        mid = (lo + hi) // 2
+        try:
+            func(part[lo:mid])
+            lo = mid
+        except SimlieError:
+            hi = mid
+    return lo
 
 
 def _output_format(args: argparse.Namespace, source: str) -> str:
@@ -152,14 +198,20 @@ class Progress:
             return
         pct = 100 * done // max(self.total, 1)
         elapsed = time.perf_counter() - self.start
-        sys.stderr.write(f"\r{PROG} {self.label}: {pct:3d}% ({done}/{self.total}, {elapsed:.1f} s)")
-        sys.stderr.flush()
+        line = f"\r{PROG} {self.label}: {pct:3d}% ({done}/{self.total}, {elapsed:.1f} s)"
+        try:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+        except (OSError, ValueError):  # stderr went away: stop reporting, keep working
+            self.enabled = False
+            return
         self.shown = True
 
     def close(self) -> None:
         if self.shown:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+            with contextlib.suppress(OSError, ValueError):
+                sys.stderr.write("\n")
+                sys.stderr.flush()
 
 
 # --------------------------------------------------------------------------------------
@@ -268,6 +320,8 @@ class Samples:
 
     shape: tuple[int, ...]
     part: Callable[[int, int], FloatArray]  # the flat times [start, stop)
+    where: Callable[[int], str]  # flat index -> "t.json: element [3]" / "sample 4"
+    extremes: tuple[int, ...]  # flat indices of the earliest and the latest time
 
     @property
     def count(self) -> int:
@@ -301,9 +355,9 @@ def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
             raise CLIError(
                 f"{knot_file.name}: {knots.shape[0]} knot times for {keys.shape[0]} keyframes"
             )
-        steps = np.diff(knots)
-        if (steps <= 0).any():
-            i = int(np.argmax(steps <= 0)) + 1
+        not_increasing = knots[1:] <= knots[:-1]  # not np.diff: 1e308 - (-1e308) overflows
+        if not_increasing.any():
+            i = int(np.argmax(not_increasing)) + 1
             raise CLIError(f"{knot_file.where((i,))}: knot times must be strictly increasing")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -314,6 +368,13 @@ def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
         except SimlieError as exc:
             raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
     for w in caught:
+        if issubclass(w.category, RuntimeWarning):  # an overflow in the fit: a wrong spline
+            raise CLIError(
+                f"{loaded.name}: numerical failure while fitting the spline ({w.message}); "
+                "refusing to write a result that may be wrong",
+                1,
+            )
+    for w in caught:
         note(f"{PROG} interpolate: warning: {w.message}")
     return loaded, spline
 
@@ -322,7 +383,17 @@ def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
     """--samples N (computed a chunk at a time) or the times read from --times FILE."""
     if args.times is None:
         num = int(args.samples)
-        return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b))
+        if not np.isfinite(hi - lo):
+            raise CLIError(
+                f"--samples: the knot range [{lo:g}, {hi:g}] is wider than the largest "
+                "float, so equally spaced times cannot be computed; pass them with --times"
+            )
+
+        def sample(i: int) -> str:
+            return f"sample {i} of {num}"
+
+        ends: tuple[int, ...] = (0, num - 1)
+        return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b), sample, ends)
     times_file = read_array(args.times, None, "times")
     t = times_file.array
     if not args.extrapolate:
@@ -334,14 +405,61 @@ def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
                 f"range [{lo:g}, {hi:g}] (pass --extrapolate)"
             )
     flat = t.reshape(-1)
-    return Samples(t.shape, lambda a, b: flat[a:b])
+
+    def element(i: int) -> str:
+        return times_file.where(tuple(int(j) for j in np.unravel_index(i, t.shape)))
+
+    ends = (int(np.argmin(flat)), int(np.argmax(flat))) if flat.size else ()
+    return Samples(t.shape, lambda a, b: flat[a:b], element, ends)
+
+
+def evaluate_located(
+    func: Callable[[FloatArray], FloatArray], part: FloatArray, start: int, samples: Samples
+) -> FloatArray:
+    """``func(part)``, the times ``part`` being samples ``start, ...``; errors name the time."""
+    func = checked(func)
+    try:
+        return func(part)
+    except SimlieError as exc:
+        first: SimlieError = exc
+    i = first_failure(func, part)
+    try:
+        func(part[i : i + 1])
+    except SimlieError as exc:
+        first = exc
+    where = samples.where(start + i)
+    raise CLIError(f"{where}: at time {float(part[i]):g}: {first}", _code(first)) from None
+
+
+def _check_extremes(spline: Any, samples: Samples, velocities: bool) -> None:
+    """Evaluate at the earliest and latest sample times before anything is written.
+
+    Extrapolation far outside the knots is what overflows; found here, the error leaves
+    no partial output on a stream.
+    """
+    for index in samples.extremes:
+        t = samples.part(index, index + 1)
+        evaluate_located(spline, t, index, samples)
+        if velocities:
+            evaluate_located(spline.velocity, t, index, samples)
 
 
 def _cmd_interpolate(args: argparse.Namespace) -> int:
     out_fmt = _output_format(args, args.keyframes)
     tol = _tol(args.tol)
-    if args.samples is not None and args.samples < 1:
-        raise CLIError(f"--samples must be >= 1, got {args.samples}")
+    if args.samples is not None and not 1 <= args.samples <= MAX_SAMPLES:
+        raise CLIError(f"--samples must be between 1 and 2^53 = {MAX_SAMPLES}, got {args.samples}")
+    from_stdin = [
+        name
+        for name, path in (
+            ("KEYFRAMES", args.keyframes),
+            ("--times", args.times),
+            ("--knots", args.knots),
+        )
+        if path == STDIO
+    ]
+    if len(from_stdin) > 1:  # the second would read an empty stdin: "invalid JSON"
+        raise CLIError(f"{' and '.join(from_stdin)} are both '-': stdin can be read only once")
     loaded, spline = _fit_spline(args, tol)
     samples = _sample_times(args, float(spline.times[0]), float(spline.times[-1]))
     passes = 2 if args.velocities else 1  # evaluations per sample: frame, velocity
@@ -356,14 +474,17 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     def evaluated(func: Callable[[FloatArray], FloatArray]) -> Callable[[], Iterator[FloatArray]]:
         def chunks() -> Iterator[FloatArray]:
             nonlocal done
+            start = 0
             for part in samples.chunks():
-                values = func(part)
+                values = evaluate_located(func, part, start, samples)
+                start += part.shape[0]
                 done += part.shape[0]
                 progress.update(done)
                 yield values
 
         return chunks
 
+    _check_extremes(spline, samples, args.velocities)
     velocities = evaluated(spline.velocity) if args.velocities else None
     motion = encode_motion(samples.shape, samples.chunks, evaluated(spline), velocities, out_fmt)
     try:
@@ -540,7 +661,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Symbolically verified exp/log for SIM(n) and SIM(3) interpolation.",
         epilog="Run 'simlie COMMAND --help' for each command. Exit status: 0 ok; 1 a check "
         "failed, an output could not be written or memory ran out; 2 usage error, bad input "
-        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM).",
+        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM, SIGHUP).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {simlie.__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -701,7 +822,8 @@ def _run(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as exc:
         return fail(_stopped(exc, "interrupted (SIGINT)"), 128 + 2)
     except Terminated as exc:
-        return fail(_stopped(exc, "terminated (SIGTERM)"), 128 + exc.signum)
+        name = signal.Signals(exc.signum).name
+        return fail(_stopped(exc, f"terminated ({name})"), 128 + exc.signum)
     except BrokenPipeError:
         _abandon_stdout()  # the reader went away (e.g. `| head`): quiet, as other tools are
         return 1
@@ -742,8 +864,8 @@ def _after_help(status: int, error: OSError | None = None) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (never raises SystemExit).
 
-    SIGTERM, like SIGINT, stops the command cleanly while it runs (a temporary output
-    file is removed) and gives 128 + the signal number.
+    SIGTERM and SIGHUP, like SIGINT, stop the command cleanly while it runs (a temporary
+    output file is removed) and give 128 + the signal number.
     """
     parser = build_parser()
     try:
