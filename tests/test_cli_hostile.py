@@ -411,15 +411,18 @@ def test_a_burst_of_signals_still_cleans_up(tmp_path: Path) -> None:
 
 
 def test_sighup_ignored_by_the_caller_stays_ignored() -> None:
-    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    # The test process's own disposition may be either (nohup, xdist workers): set each.
+    previous = signal.getsignal(signal.SIGHUP)
     try:
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
         with _formats.signals_raise():
             assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+        with _formats.signals_raise():
+            assert signal.getsignal(signal.SIGHUP) is not signal.SIG_DFL
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
     finally:
         signal.signal(signal.SIGHUP, previous)
-    with _formats.signals_raise():
-        assert signal.getsignal(signal.SIGHUP) is not signal.SIG_DFL
-    assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
 
 
 BLOCKED_IN_FIFO_OPEN = ("wait_for_partner", "fifo_open")  # Linux's /proc/PID/wchan
@@ -483,14 +486,15 @@ def test_knot_steps_that_overflow_a_difference(tmp_path: Path, capsys: Any) -> N
 
 
 def test_a_fit_that_overflows_is_refused(tmp_path: Path, capsys: Any) -> None:
-    # Knots up to 1.7e308: the fit overflows (RuntimeWarnings, shown as "warning:") and the
-    # spline returned keyframe 0 for t = 0.85e308, inside segment [0, 1e308]; exit 0.
+    # Knots up to 1.7e308: the fit overflowed (RuntimeWarnings, shown as "warning:") and the
+    # spline returned keyframe 0 for t = 0.85e308, inside segment [0, 1e308]; exit 0.  The
+    # spline now refuses such spacings (KnotError), a usage error.
     np.save(tmp_path / "k.npy", keyframes())
     (tmp_path / "knots.json").write_text(json.dumps([0.0, 1e308, 1.5e308, 1.7e308]))
     argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
     code, out, err = run([*argv, "--samples", "3", "--format", "json"], capsys)
-    assert code == 1 and out == ""
-    one_error_line(err, "k.npy: numerical failure while fitting the spline", "overflow")
+    assert code == 2 and out == ""
+    one_error_line(err, "k.npy: the knot spacing", "rescale the times")
 
 
 @pytest.mark.parametrize("output", ["stdout", "file"])
