@@ -270,6 +270,23 @@ def render_sim3() -> str:
     return render_module(*FILES["sim3.py"])
 
 
+def render_angle() -> str:
+    """The text of ``_generated/angle.py``: the constants of the angle reduction."""
+    from derivations import angle_reduction
+
+    body = [
+        HEADER.format(
+            title="Constants of the reduction of the rotation angle mod 2 pi.",
+            source="derivations.angle_reduction",
+            sympy=sp.__version__,
+            regen=REGENERATE,
+        )
+    ]
+    for name, (value, comment) in angle_reduction.generated_constants().items():
+        body.append(f"#: {comment}\n{name} = {value!r}\n")
+    return "".join(body)
+
+
 def render_init() -> str:
     return HEADER.format(
         title="Kernels generated from the derivations.",
@@ -307,6 +324,7 @@ def render_all() -> dict[str, str]:
     from derivations import generate_c
 
     out = {"__init__.py": ruff_format(render_init(), "__init__.py")}
+    out["angle.py"] = ruff_format(render_angle(), "angle.py")
     for name, (title, module) in FILES.items():
         if _present(module):
             out[name] = ruff_format(render_module(title, module), name)

@@ -38,7 +38,7 @@ HEADER_NAME = "simlie_sim3.h"
 SOURCE_NAME = "simlie_sim3.c"
 REGENERATE = "make generate  (or: simlie generate --target c --out DIR)"
 #: The scalar functions generated in a real and a complex variant, called by name.
-SCALAR_FUNCTIONS = ("phi", "psi", "dphi", "dpsi")
+SCALAR_FUNCTIONS = ("phi", "psi", "phi_reduced", "psi_reduced", "dphi_reduced", "dpsi_reduced")
 #: The divided-difference functions of the Jacobian kernels: complex only (a real
 #: argument converts), as the NumPy kernels call them on complex arrays.
 COMPLEX_FUNCTIONS = (
@@ -357,10 +357,19 @@ def render_kernels() -> tuple[str, str, str]:
         for source, table in (
             ("derivations.kernel_series", constants),
             ("derivations.jacobians", jacobian_constants),
+            ("derivations.angle_reduction", _angle_constants()),
         )
         for n, v in sorted(table.items())
     )
     return consts, "\n".join([*helpers, *scalars, *main, jacobian_functions]), decls
+
+
+def _angle_constants() -> dict[str, float]:
+    """The float constants of the angle reduction (the integer 2 pi is Python's only)."""
+    from derivations import angle_reduction
+
+    table = angle_reduction.generated_constants()
+    return {n: v for n, (v, _) in table.items() if isinstance(v, float)}
 
 
 def emit_batch(kernel: K.Kernel, cname: str) -> tuple[str, str]:
@@ -450,7 +459,11 @@ def render() -> dict[str, str]:
     log_max = math.log(sys.float_info.max)
     header = _fill(
         (RUNTIME_DIR / "simlie_sim3.h.in").read_text(),
-        {"BANNER": _banner("h"), "JACOBIAN_DECLARATIONS": decls.rstrip("\n")},
+        {
+            "BANNER": _banner("h"),
+            "JACOBIAN_DECLARATIONS": decls.rstrip("\n"),
+            "ANGLE_DD_LIMIT": repr(_angle_constants()["ANGLE_DD_LIMIT"]),
+        },
     )
     source = _fill(
         (RUNTIME_DIR / "simlie_sim3.c.in").read_text(),

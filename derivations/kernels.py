@@ -26,8 +26,9 @@ from dataclasses import dataclass, field
 
 import mpmath as mp
 import sympy as sp
+from sympy.codegen.cfunctions import expm1
 
-from derivations import kernel_series
+from derivations import angle_reduction, kernel_series
 from derivations._report import Check
 from derivations.common import hat3
 
@@ -57,9 +58,13 @@ class quotient(sp.Function):
 
 phi = sp.Function("phi")
 psi = sp.Function("psi")
-dphi = sp.Function("dphi")
-dpsi = sp.Function("dpsi")
-DERIVATIVE = {phi: dphi, psi: dpsi}
+#: f(z) with e^z taken at zr = z - 2 pi k i (the reduced angle), for f = phi, psi.
+phi_reduced = sp.Function("phi_reduced")
+psi_reduced = sp.Function("psi_reduced")
+#: Their first-order corrections in the low parts of rho and theta (divided by i).
+dphi_reduced = sp.Function("dphi_reduced")
+dpsi_reduced = sp.Function("dpsi_reduced")
+REDUCED = {phi: (phi_reduced, dphi_reduced), psi: (psi_reduced, dpsi_reduced)}
 
 
 @dataclass(frozen=True)
@@ -119,30 +124,89 @@ def _derivative_polynomial(branch: kernel_series.SeriesBranch, zz: sp.Symbol) ->
     return sp.horner(sp.Poly(sum(terms[:keep]), zz))
 
 
-def _scalar_kernel(
-    name: str, branch: kernel_series.SeriesBranch, closed: sp.Expr, derivative: bool = False
-) -> Kernel:
-    """f(z) (or f'(z)) with the series of ``branch`` inside its radius, ``closed`` beyond.
-
-    The derivative is only ever multiplied by the rounding error of theta (see
-    :func:`exp_kernel`), so the derivative of the truncated series is accurate enough.
-    """
+def _scalar_kernel(name: str, branch: kernel_series.SeriesBranch, closed: sp.Expr) -> Kernel:
+    """f(z) with the series of ``branch`` inside its radius, ``closed`` beyond."""
     zz, f = sp.Symbol("z"), sp.Symbol("f")
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
-    series = branch.polynomial(zz)
-    if derivative:
-        series = _derivative_polynomial(branch, zz)
-    what = f"the derivative of {branch.name}" if derivative else f"{branch.name}"
     return Kernel(
         name=name,
-        summary=f"{what}(z), with the derived series branch for |z| <= {radius}.",
+        summary=f"{branch.name}(z), with the derived series branch for |z| <= {radius}.",
         source="derivations.kernel_series",
-        inputs=(zz, sp.Symbol("f_z")) if derivative else (zz,),
+        inputs=(zz,),
         steps=(
             Branch(
                 cond=sp.Le(sp.Abs(zz), radius),
                 targets=(f,),
-                then_exprs=(series,),
+                then_exprs=(branch.polynomial(zz),),
+                else_exprs=(closed,),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={radius.name: branch.radius},
+    )
+
+
+def _reduced_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool) -> Kernel:
+    """f(z) = phi(z) (or psi(z)) for z = lam + i theta, with e^z taken at zr = lam + i rho
+    (rho = theta - 2 pi k, so e^zr = e^z exactly while e^z of the float theta would not
+    be): the series in zr inside the radius (there theta < pi, k = 0 and zr = z), beyond
+    it expm1(zr) / z (phi) or z / expm1(zr) (psi)."""
+    zz, zr, f = sp.Symbol("z"), sp.Symbol("zr"), sp.Symbol("f")
+    radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
+    closed = zz / expm1(zr) if inverse else expm1(zr) / zz
+    return Kernel(
+        name=name,
+        summary=(
+            f"{branch.name}(z) with e^z taken at zr (z - zr in 2 pi i Z), "
+            f"the derived series branch for |z| <= {radius}."
+        ),
+        source="derivations.kernel_series, derivations.angle_reduction",
+        inputs=(zz, zr),
+        steps=(
+            Branch(
+                cond=sp.Le(sp.Abs(zz), radius),
+                targets=(f,),
+                then_exprs=(branch.polynomial(zr),),
+                else_exprs=(closed,),
+            ),
+        ),
+        outputs=(f,),
+        output_names=("f",),
+        constants={radius.name: branch.radius},
+    )
+
+
+def _correction_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool) -> Kernel:
+    """The first-order correction, divided by i, of f = phi (psi) for the low parts:
+    f(z_true) = f + i * this, z_true = z + i theta_lo, zr_true = zr + i rho_lo.
+
+    From f = expm1(zr)/z: df = (rho_lo e^zr - theta_lo f) / z with e^zr = 1 + z f, that
+    is rho_lo f + (rho_lo - theta_lo f) / z; from f = z/expm1(zr): df = f (theta_lo -
+    rho_lo f) / z - rho_lo f (e^zr = 1 + z/f).  Inside the series radius theta < pi, so
+    rho_lo = theta_lo and df = rho_lo f'(z), with the derivative of the series: the
+    correction is at most 2^-53 |z f'|, so 2^-DERIVATIVE_BITS relative accuracy is enough.
+    """
+    zz, fv, f = sp.Symbol("z"), sp.Symbol("f_z"), sp.Symbol("f")
+    r_lo, t_lo = sp.Symbol("rho_lo"), sp.Symbol("theta_lo")
+    radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
+    if inverse:
+        closed = fv * (t_lo - r_lo * fv) / zz - r_lo * fv
+    else:
+        closed = r_lo * fv + (r_lo - t_lo * fv) / zz
+    return Kernel(
+        name=name,
+        summary=(
+            f"the first-order correction of {branch.name} in the low parts rho_lo, theta_lo "
+            f"(divided by i), the derived series branch for |z| <= {radius}."
+        ),
+        source="derivations.kernel_series, derivations.angle_reduction",
+        inputs=(zz, fv, r_lo, t_lo),
+        steps=(
+            Branch(
+                cond=sp.Le(sp.Abs(zz), radius),
+                targets=(f,),
+                then_exprs=(r_lo * _derivative_polynomial(branch, zz),),
                 else_exprs=(closed,),
             ),
         ),
@@ -184,39 +248,49 @@ def _spectral_matrix(f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple) ->
 
 
 def _phi_steps(
-    lam: sp.Symbol, th: sp.Symbol, fn: sp.Function, tag: str, th_lo: sp.Symbol | None = None
+    lam: sp.Symbol, th: sp.Symbol, fn: sp.Function, tag: str, low: tuple | None = None
 ) -> tuple[list, tuple]:
-    """f(lam), Re f(z), Im f(z) for z = lam + i (th + th_lo), to first order in th_lo."""
+    """f(lam), Re f(z), Im f(z) for z = lam + i theta.
+
+    ``low = (theta_lo, rho, rho_lo)``: theta is the high part of a double-double and rho
+    + rho_lo the reduced angle (:mod:`derivations.angle_reduction`); f(z) is then taken
+    with e^z at lam + i rho and corrected to first order in theta_lo and rho_lo.
+    """
     f0, fz, fr, fi = sp.symbols(f"{tag}_axis {tag}_z {tag}_re {tag}_im")
     zz = lam + sp.I * th
     steps: list[Step] = [(f0, fn(lam))]
-    if th_lo is None:
+    if low is None:
         steps.append((fz, fn(zz)))
     else:
+        th_lo, rho, rho_lo = low
+        value, correction = REDUCED[fn]
         fz0 = sp.Symbol(f"{tag}_z0")
-        steps += [(fz0, fn(zz)), (fz, fz0 + sp.I * th_lo * DERIVATIVE[fn](zz, fz0))]
+        steps += [
+            (fz0, value(zz, lam + sp.I * rho)),
+            (fz, fz0 + sp.I * correction(zz, fz0, rho_lo, th_lo)),
+        ]
     steps += [(fr, sp.re(fz)), (fi, sp.im(fz))]
     return steps, (f0, fr, fi)
 
 
-def _theta_precise_steps(th: sp.Symbol, th_lo: sp.Symbol) -> tuple[list[Step], tuple]:
-    """cos, sin and 1 - cos of theta = th + th_lo (th_lo the rounding error of |w|).
+def _theta_precise_steps(rho: sp.Symbol, rho_lo: sp.Symbol) -> tuple[list[Step], tuple]:
+    """cos, sin and 1 - cos of theta from its reduced angle rho + rho_lo = theta - 2 pi k.
 
-    |w| rounded to float64 is off by up to half an ulp of theta, which moves cos and sin by
-    theta * 2^-53: for theta beyond 2 pi that alone exceeds the accuracy target, so the
-    caller passes the error th_lo (from a double-double norm) and the first-order Taylor
-    term is added; the second-order term is (theta * 2^-53)^2 / 2, negligible.
+    rho is a double-double within 2^-58 of theta mod 2 pi (``simlie._precise.reduce_angle``,
+    :mod:`derivations.angle_reduction`), |rho_lo| <= ulp(rho)/2 <= 2^-51: the first-order
+    Taylor term in rho_lo is added; the second-order term, rho_lo^2 / 2 <= 2^-103, is
+    negligible.
     """
     cth, sth, vers = sp.symbols("cos_t sin_t vers_t", real=True)
     eps = sp.Symbol("eps")
     first = {}
-    for target, f in ((cth, sp.cos(th + eps)), (sth, sp.sin(th + eps))):
-        first[target] = sp.series(f, eps, 0, 2).removeO().subs(eps, th_lo)
+    for target, f in ((cth, sp.cos(rho + eps)), (sth, sp.sin(rho + eps))):
+        first[target] = sp.series(f, eps, 0, 2).removeO().subs(eps, rho_lo)
     steps: list[Step] = [
         (cth, first[cth]),
         (sth, first[sth]),
-        # 1 - cos(th + eps) = 2 sin^2(th/2) + sin(th) eps: no cancellation at small theta.
-        (vers, 2 * sp.sin(th / 2) ** 2 + sp.sin(th) * th_lo),
+        # 1 - cos(rho + eps) = 2 sin^2(rho/2) + sin(rho) eps: no cancellation at small rho.
+        (vers, 2 * sp.sin(rho / 2) ** 2 + sp.sin(rho) * rho_lo),
     ]
     return steps, (cth, sth, vers)
 
@@ -225,12 +299,12 @@ def _theta_precise_steps(th: sp.Symbol, th_lo: sp.Symbol) -> tuple[list[Step], t
 def exp_kernel() -> Kernel:
     """exp of hat(u, omega, lambda): the 3x4 top block [e^lambda R, V u] (Theorem 4.3)."""
     u, w, (lam,) = _syms("u0:3"), _syms("w0:3"), _syms("lam")
-    th, th_lo = _syms("theta theta_lo")
+    th, th_lo, rho, rho_lo = _syms("theta theta_lo rho rho_lo")
     steps, _, n = _unit_axis(w, "n", norm=th)
-    trig, (cth, sth, vers) = _theta_precise_steps(th, th_lo)
+    trig, (cth, sth, vers) = _theta_precise_steps(rho, rho_lo)
     scale = sp.Symbol("scale", real=True)
     steps += [*trig, (scale, sp.exp(lam))]
-    phi_steps, (f0, fr, fi) = _phi_steps(lam, th, phi, "phi", th_lo)
+    phi_steps, (f0, fr, fi) = _phi_steps(lam, th, phi, "phi", (th_lo, rho, rho_lo))
     steps += phi_steps
     nv = sp.Matrix(n)
     rot = cth * sp.eye(3) + vers * nv * nv.T + sth * hat3(n)
@@ -241,10 +315,10 @@ def exp_kernel() -> Kernel:
         name="sim3_exp",
         summary=(
             "Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; "
-            "theta + theta_lo = |w| in double-double."
+            "theta + theta_lo = |w| and rho + rho_lo = |w| mod 2 pi in double-double."
         ),
         source="derivations.kernels.exp_kernel (Theorem 4.3, Rodrigues (15), Prop. 5.1)",
-        inputs=(*u, *w, th, th_lo, lam),
+        inputs=(*u, *w, th, th_lo, rho, rho_lo, lam),
         steps=tuple(steps),
         outputs=tuple(outputs),
         output_names=tuple(names),
@@ -276,16 +350,16 @@ def log_kernel() -> Kernel:
 
 def _v_kernel(name: str, fn: sp.Function, summary: str) -> Kernel:
     w, (lam,) = _syms("w0:3"), _syms("lam")
-    th, th_lo = _syms("theta theta_lo")
+    th, th_lo, rho, rho_lo = _syms("theta theta_lo rho rho_lo")
     steps, _, n = _unit_axis(w, "n", norm=th)
-    f_steps, (f0, fr, fi) = _phi_steps(lam, th, fn, name, th_lo)
+    f_steps, (f0, fr, fi) = _phi_steps(lam, th, fn, name, (th_lo, rho, rho_lo))
     steps += f_steps
     mat = _spectral_matrix(f0, fr, fi, n)
     return Kernel(
         name=f"sim3_{name}",
         summary=summary,
         source=f"derivations.kernels ({'Theorem 4.3' if fn is phi else 'V^-1'}, spectral form)",
-        inputs=(*w, th, th_lo, lam),
+        inputs=(*w, th, th_lo, rho, rho_lo, lam),
         steps=tuple(steps),
         outputs=tuple(mat[i, j] for i in range(3) for j in range(3)),
         output_names=tuple(f"m{i}{j}" for i in range(3) for j in range(3)),
@@ -300,19 +374,19 @@ def generated_kernels() -> tuple[Kernel, ...]:
 @functools.cache
 def all_kernels() -> tuple[Kernel, ...]:
     """Every kernel of ``simlie/_generated/sim3.py``, in file order."""
-    zz, fv = sp.Symbol("z"), sp.Symbol("f_z")
+    zz = sp.Symbol("z")
     phi_b, psi_b = kernel_series.phi_branch(), kernel_series.psi_branch()
     return (
         _scalar_kernel("phi", phi_b, kernel_series.phi_closed(zz)),
         _scalar_kernel("psi", psi_b, kernel_series.psi_closed(zz)),
-        # Beyond the radius, from the value f already computed (e^z = 1 + z phi = 1 + z/psi):
-        # phi' = (e^z - phi)/z = phi + (1 - phi)/z and psi' = psi (1 - psi)/z - psi.
-        _scalar_kernel("dphi", phi_b, fv + (1 - fv) / zz, derivative=True),
-        _scalar_kernel("dpsi", psi_b, fv * (1 - fv) / zz - fv, derivative=True),
+        _reduced_kernel("phi_reduced", phi_b, inverse=False),
+        _reduced_kernel("psi_reduced", psi_b, inverse=True),
+        _correction_kernel("dphi_reduced", phi_b, inverse=False),
+        _correction_kernel("dpsi_reduced", psi_b, inverse=True),
         exp_kernel(),
         log_kernel(),
-        _v_kernel("v", phi, "V(omega, lam) of Theorem 4.3, row major."),
-        _v_kernel("v_inv", psi, "V(omega, lam)^-1, row major."),
+        _v_kernel("v", phi, "V(omega, lam) of Theorem 4.3, row major; theta, rho as for sim3_exp."),
+        _v_kernel("v_inv", psi, "V(omega, lam)^-1, row major; theta, rho as for sim3_exp."),
     )
 
 
@@ -325,8 +399,11 @@ def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
     impl = {
         "phi": lambda x: mp.mpf(1) if x == 0 else mp.expm1(x) / x,
         "psi": lambda x: mp.mpf(1) if x == 0 else x / mp.expm1(x),
-        "dphi": lambda x, _f: mp.diff(lambda y: mp.expm1(y) / y, x),
-        "dpsi": lambda x, _f: mp.diff(lambda y: y / mp.expm1(y), x),
+        "phi_reduced": lambda x, xr: mp.mpf(1) if x == 0 else mp.expm1(xr) / x,
+        "psi_reduced": lambda x, xr: mp.mpf(1) if x == 0 else x / mp.expm1(xr),
+        # The low parts are 0 in these checks (the inputs are exact): no correction.
+        "dphi_reduced": lambda x, _f, r_lo, t_lo: r_lo + t_lo,
+        "dpsi_reduced": lambda x, _f, r_lo, t_lo: r_lo + t_lo,
         "hypot": mp.hypot,
         "quotient": lambda a, b: a / b,
         "re": mp.re,
@@ -351,14 +428,20 @@ def _check_exp_against_expm() -> tuple[str, mp.mpf]:
     """exp kernel == 50-digit matrix exponential of the 4x4 algebra element."""
     kernel = exp_kernel()
     worst = mp.mpf(0)
-    rng = [(0.3, -0.7, 1.1, 0.5, -1.3, 2.2, 0.4), (1, 2, 3, 0, 0, 0, 0), (1, 2, 3, 2.9, 1, -3, -2)]
+    rng = [
+        (0.3, -0.7, 1.1, 0.5, -1.3, 2.2, 0.4),
+        (1, 2, 3, 0, 0, 0, 0),
+        (1, 2, 3, 2.9, 1, -3, -2),
+        (1, 2, 3, 12.5, -9, 7, 0.3),  # theta = 17, reduced by 2 pi k, k = 3
+    ]
     with mp.workdps(50):
         for vals in rng:
             u0, u1, u2, w0, w1, w2, lm = (mp.mpf(v) for v in vals)
             x = mp.matrix([[lm, -w2, w1, u0], [w2, lm, -w0, u1], [-w1, w0, lm, u2], [0, 0, 0, 0]])
             ref = mp.expm(x)
             th = mp.sqrt(w0**2 + w1**2 + w2**2)
-            args = (u0, u1, u2, w0, w1, w2, th, mp.mpf(0), lm)
+            rho = th - 2 * mp.pi * mp.nint(th / (2 * mp.pi))
+            args = (u0, u1, u2, w0, w1, w2, th, mp.mpf(0), rho, mp.mpf(0), lm)
             got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
             want = [ref[i, j] for i in range(3) for j in range(3)] + [ref[i, 3] for i in range(3)]
             worst = max(worst, max(abs(g - h) for g, h in zip(got, want, strict=True)))
@@ -437,7 +520,8 @@ def _deviation(worst: mp.mpf, got: sp.Expr, want: sp.Expr) -> str:
 
 
 def checks() -> list[Check]:
-    """The generated kernels compute what the paper's formulas define."""
+    """The generated kernels compute what the paper's formulas define (and the angle
+    reduction's constants and switch point, :mod:`derivations.angle_reduction`)."""
     spectral, residual = _check_spectral_v_symbolic()
     exp_detail, exp_worst = _check_exp_against_expm()
     log_detail, log_worst = _check_log_inverts_exp()
@@ -445,7 +529,9 @@ def checks() -> list[Check]:
     abc = sp.symbols("a b c")
     ek, lk = exp_kernel(), log_kernel()
     rot = sp.Matrix(3, 3, ek.outputs[:9])
+    # The angle reduction the kernels rely on (rho, rho_lo) is derived beside them.
     return [
+        *angle_reduction.checks(),
         Check(
             "kernel-spectral-v",
             "spectral V == (20)",
@@ -480,7 +566,7 @@ def checks() -> list[Check]:
                     )
                 ),
                 "with": _steps(ek, ("vers_t", "phi_z", "phi_re", "phi_im")),
-                "measured against the 50-digit expm, 3 points": _deviation(
+                "measured against the 50-digit expm, 4 points": _deviation(
                     exp_worst, sp.Symbol("E"), sp.Function(r"\operatorname{expm}")(sp.Symbol("B"))
                 ),
             },

@@ -14,6 +14,7 @@ See ``simlie.sim3`` for the conventions.
 """
 
 from simlie._errors import (
+    AngleOverflowError,
     DTypeError,
     NonFiniteError,
     NotInAlgebraError,
@@ -37,6 +38,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DEFAULT_TOL",
+    "AngleOverflowError",
     "DTypeError",
     "HalfTurnWarning",
     "KnotError",

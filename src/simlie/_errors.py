@@ -33,3 +33,8 @@ class SingularVError(SimlieError, ArithmeticError):
 
 class ResultOverflowError(SimlieError, OverflowError):
     """The result is not representable in float64 (overflow, or a scale underflowing to 0)."""
+
+
+class AngleOverflowError(ResultOverflowError):
+    """theta = |omega| exceeds the largest float64 (each component finite, the norm not):
+    simlie's documented limit for exp, V and V^-1 (the angle reduction needs theta)."""

@@ -1,16 +1,20 @@
-"""Extra-precise primitives: double-double norms and dot products.
+"""Extra-precise primitives: double-double norms, the angle reduction, dot products.
 
-``exp`` needs theta = |w| to more than float64 precision once theta is large: a half-ulp
-error in theta moves cos(theta) and sin(theta) by theta * 2^-53.  The kernels take theta
-as ``hi + lo`` and add the first-order correction (see ``derivations/kernels.py``).
+``exp`` needs theta = |w| mod 2 pi to an absolute error far below 2^-52, while theta itself
+may be as large as the largest float: :func:`reduce_angle` gives the reduced angle as a
+double-double (``derivations/angle_reduction.py`` derives its two paths and the switch
+point), and the kernels add the first-order correction in its low part
+(``derivations/kernels.py``).
 """
 
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 
+from simlie._generated import angle as _angle
 from simlie._validate import FloatArray
 
 _SPLIT = 134217729.0  # 2^27 + 1, Dekker's splitting constant
@@ -47,10 +51,12 @@ def _two_sum(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def norm3(x: FloatArray, y: FloatArray, z: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """(hi, lo) with hi + lo = sqrt(x^2 + y^2 + z^2) to about 1e-24 relative (measured).
+    """(hi, lo) with hi + lo = sqrt(x^2 + y^2 + z^2) to 61 * 2^-106 relative
+    (``derivations.angle_reduction.norm3_rel_bound``), |lo| <= ulp(hi) / 2.
 
     The vector is first scaled by a power of two (exact) so that the squares neither
-    overflow nor underflow; ``hi`` is the correctly rounded-ish float64 norm.
+    overflow nor underflow; ``hi`` is the float64 norm (faithfully rounded), inf where the
+    norm exceeds the largest float.
     """
     m = np.maximum(np.maximum(np.abs(x), np.abs(y)), np.abs(z))
     _, e = np.frexp(np.where(m > 0, m, 1.0))
@@ -66,7 +72,100 @@ def norm3(x: FloatArray, y: FloatArray, z: FloatArray) -> tuple[FloatArray, Floa
     p, pe = _two_square(hi)
     with np.errstate(invalid="ignore", divide="ignore"):
         lo = np.where(hi > 0, ((s - p) - pe + lo_sum) / (2 * hi), 0.0)
-    return np.ldexp(hi, e), np.ldexp(lo, e)
+    hi, lo = _fast_two_sum(hi, lo)  # normalized: theta <= pi reduces to exactly (hi, lo)
+    with np.errstate(over="ignore"):  # |w| beyond the largest float: hi = inf (refused)
+        return np.ldexp(hi, e), np.ldexp(lo, e)
+
+
+def angle_parts(
+    w0: FloatArray, w1: FloatArray, w2: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(theta, theta_lo, rho, rho_lo): |w| and |w| mod 2 pi as double-doubles, the
+    arguments the exp, V and V^-1 kernels take (:func:`norm3`, :func:`reduce_angle`).
+
+    Where |w| overflows float64 theta is inf and rho, rho_lo are 0 (the callers refuse
+    those elements with ``AngleOverflowError``).
+    """
+    th, th_lo = norm3(w0, w1, w2)
+    finite = np.isfinite(th)
+    if finite.all():
+        return (th, th_lo, *reduce_angle(th, th_lo, (w0, w1, w2)))
+    rho, rho_lo = np.zeros_like(th), np.zeros_like(th)
+    rho[finite], rho_lo[finite] = reduce_angle(
+        th[finite], th_lo[finite], (w0[finite], w1[finite], w2[finite])
+    )
+    return th, th_lo, rho, rho_lo
+
+
+def _fast_two_sum(a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """a + b = s + e exactly, for |a| >= |b| (Dekker)."""
+    s = a + b
+    return s, b - (s - a)
+
+
+def reduce_angle(
+    hi: FloatArray, lo: FloatArray, w: tuple[FloatArray, FloatArray, FloatArray]
+) -> tuple[FloatArray, FloatArray]:
+    """rho = theta - 2 pi k as a double-double (rho_hi, rho_lo), k = round(theta / 2 pi).
+
+    Parameters
+    ----------
+    hi, lo : ndarray, shape (n,)
+        theta = |w| from :func:`norm3` (finite).
+    w : three ndarrays, shape (n,)
+        The components of w (the exact integer path starts from them).
+
+    Returns
+    -------
+    rho_hi, rho_lo : ndarray, shape (n,)
+        ``rho_hi + rho_lo`` within 2^-58 of theta mod 2 pi (|rho| <= pi (1 + 2^-12));
+        exactly ``(hi, lo)`` where theta <= pi.  theta <= ``ANGLE_DD_LIMIT`` (2^41) is
+        reduced in double-double (Cody-Waite, a triple-double 2 pi), larger theta with
+        Python integers, elementwise (``derivations/angle_reduction.py``).
+    """
+    rho_hi, rho_lo = hi.copy(), lo.copy()
+    wide = hi > math.pi
+    if not wide.any():
+        return rho_hi, rho_lo
+    huge = hi > _angle.ANGLE_DD_LIMIT
+    mid = wide & ~huge
+    if mid.any():
+        rho_hi[mid], rho_lo[mid] = _cody_waite(hi[mid], lo[mid])
+    for i in np.flatnonzero(huge):
+        rho_hi[i], rho_lo[i] = _reduce_exactly(float(w[0][i]), float(w[1][i]), float(w[2][i]))
+    return rho_hi, rho_lo
+
+
+def _cody_waite(hi: FloatArray, lo: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(hi + lo) - k (C1 + C2 + C3), k = rint(hi / 2 pi), for theta <= 2^41: k C1 and k C2
+    are formed and subtracted exactly, the small rest summed in float64."""
+    k = np.rint(hi * (1 / _angle.TWO_PI_HI))
+    p1, e1 = two_product(k, np.full_like(k, _angle.TWO_PI_HI))
+    p2, e2 = two_product(k, np.full_like(k, _angle.TWO_PI_MID))
+    s, t1 = _two_sum(hi, -p1)  # t1 = 0: the difference is exact (|s| < 4)
+    s, t2 = _two_sum(s, -p2)
+    rest = ((((lo - e1) - e2) - k * _angle.TWO_PI_LO) + t2) + t1
+    return _two_sum(s, rest)
+
+
+def _reduce_exactly(x: float, y: float, z: float) -> tuple[float, float]:
+    """theta mod 2 pi for theta = |(x, y, z)| from the exact sum of squares (integers).
+
+    With den the largest denominator (a power of two) of x, y, z, theta^2 den^2 = s is an
+    integer, and floor(theta 2^G) = isqrt(floor(s 2^(2G) / den^2)) exactly; k and rho
+    follow from TWO_PI_FIXED = round(2 pi 2^G), G = TWO_PI_FIXED_BITS.
+    """
+    ratios = [v.as_integer_ratio() for v in (x, y, z)]
+    den = max(d for _, d in ratios)
+    s = sum((n * (den // d)) ** 2 for n, d in ratios)
+    g = _angle.TWO_PI_FIXED_BITS
+    shift = 2 * g - 2 * (den.bit_length() - 1)  # den = 2^(bit_length - 1)
+    theta_g = math.isqrt(s << shift if shift >= 0 else s >> -shift)
+    p = _angle.TWO_PI_FIXED
+    k = (2 * theta_g + p) // (2 * p)
+    rho = Fraction(theta_g - k * p, 1 << g)
+    rho_hi = float(rho)
+    return rho_hi, float(rho - Fraction(rho_hi))
 
 
 def _split(a: FloatArray) -> tuple[FloatArray, FloatArray]:

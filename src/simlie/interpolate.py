@@ -48,7 +48,7 @@ from simlie._errors_interp import (
 from simlie._generated import hermite as _kh
 from simlie._generated import sim3 as _kg
 from simlie._generated import sim3_jacobians as _kj
-from simlie._precise import norm3
+from simlie._precise import angle_parts, norm3
 from simlie._validate import FloatArray, as_float_array
 from simlie.sim3 import (
     _LOG_UNDER,
@@ -1225,9 +1225,9 @@ class SimSpline:
         c = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation: see below
             p = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
-            theta, theta_lo = norm3(p[3], p[4], p[5])
+            angle = angle_parts(p[3], p[4], p[5])
             u0, u1, u2, w0, w1, w2, lam = p
-            top = _kg.sim3_exp(u0, u1, u2, w0, w1, w2, theta, theta_lo, lam)
+            top = _kg.sim3_exp(u0, u1, u2, w0, w1, w2, *angle, lam)
         # e^lam underflowing to 0 leaves a finite but singular result: simlie.exp refuses it.
         ok = np.logical_and.reduce([np.isfinite(t) for t in top]) & (lam >= _LOG_UNDER)
         if not ok.all():

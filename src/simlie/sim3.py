@@ -23,6 +23,7 @@ import numpy as np
 
 from simlie import backend
 from simlie._errors import (
+    AngleOverflowError,
     NotInAlgebraError,
     NotInGroupError,
     ResultOverflowError,
@@ -30,7 +31,7 @@ from simlie._errors import (
     SingularVError,
 )
 from simlie._generated import sim3 as _k
-from simlie._precise import log_mean_diag, norm3
+from simlie._precise import angle_parts, log_mean_diag
 from simlie._rotation import (
     nearest_rotation,
     orthogonality_defect,
@@ -260,9 +261,10 @@ def _exp_rows(e: FloatArray, tol: float, rows: Rows) -> FloatArray:
         ResultOverflowError,
         "exp(X){where} is not representable: e^lam underflows to 0",
     )
-    th, th_lo = norm3(w0, w1, w2)
+    angle = angle_parts(w0, w1, w2)
+    rows.require(np.isfinite(angle[0]), AngleOverflowError, _ANGLE_OVERFLOW.format("X"))
     with np.errstate(over="ignore", invalid="ignore"):
-        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, th, th_lo, lam)
+        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, *angle, lam)
     rows.require(_all_finite(top), ResultOverflowError, "exp(X){where} overflows float64")
     return _group_rows(top)
 
@@ -427,7 +429,17 @@ def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:
     w = np.broadcast_to(w, (*batch, 3))
     lm = np.broadcast_to(lm, batch)
     w0, w1, w2, lm = _flat((*np.moveaxis(w, -1, 0), lm))
-    return [w0, w1, w2, *norm3(w0, w1, w2), lm], batch
+    angle = angle_parts(w0, w1, w2)
+    finite = np.isfinite(angle[0]).reshape(batch)
+    require(finite, AngleOverflowError, _ANGLE_OVERFLOW.format("omega"))
+    return [w0, w1, w2, *angle, lm], batch
+
+
+#: simlie's one limit on the rotation angle: theta must be a finite float64.
+_ANGLE_OVERFLOW = (
+    "|omega| of {}{{where}} exceeds the largest float64 (theta = |omega| overflows; each "
+    "component is finite): beyond simlie's documented range"
+)
 
 
 def v_matrix(omega: Any, lam: Any) -> FloatArray:

@@ -223,14 +223,14 @@ def psi(z: Any) -> Any:
 PSI_OUTPUTS = ("f",)
 
 
-def dphi(z: Any, f_z: Any) -> Any:
-    """the derivative of phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
+def phi_reduced(z: Any, zr: Any) -> Any:
+    """phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS.
 
-    From ``derivations.kernel_series``.
+    From ``derivations.kernel_series, derivations.angle_reduction``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
-    _key = ("dphi", z.dtype, f_z.dtype)
+    _key = ("phi_reduced", z.dtype, zr.dtype)
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
@@ -238,8 +238,215 @@ def dphi(z: Any, f_z: Any) -> Any:
     _t0 = _known is None or _n0 > 0
     _f0 = _known is None or _n0 < _mask0.size
     if _t0:
-        _z_t0 = z[_mask0]
+        _zr_t0 = zr[_mask0]
         _v0t0 = (
+            _zr_t0
+            * (
+                _zr_t0
+                * (
+                    _zr_t0
+                    * (
+                        _zr_t0
+                        * (
+                            _zr_t0
+                            * (
+                                _zr_t0
+                                * (
+                                    _zr_t0
+                                    * (
+                                        _zr_t0
+                                        * (
+                                            _zr_t0
+                                            * (
+                                                _zr_t0
+                                                * (
+                                                    _zr_t0
+                                                    * (
+                                                        _zr_t0
+                                                        * (
+                                                            _zr_t0
+                                                            * (
+                                                                _zr_t0
+                                                                * (
+                                                                    _zr_t0
+                                                                    * (
+                                                                        _zr_t0
+                                                                        * (
+                                                                            _zr_t0
+                                                                            * (
+                                                                                _zr_t0
+                                                                                * (
+                                                                                    (
+                                                                                        4.110317623312165e-19
+                                                                                    )
+                                                                                    * _zr_t0
+                                                                                    + 8.22063524662433e-18
+                                                                                )
+                                                                                + 1.5619206968586225e-16
+                                                                            )
+                                                                            + 2.8114572543455206e-15
+                                                                        )
+                                                                        + 4.779477332387385e-14
+                                                                    )
+                                                                    + 7.647163731819816e-13
+                                                                )
+                                                                + 1.1470745597729725e-11
+                                                            )
+                                                            + 1.6059043836821613e-10
+                                                        )
+                                                        + 2.08767569878681e-09
+                                                    )
+                                                    + 2.505210838544172e-08
+                                                )
+                                                + 2.755731922398589e-07
+                                            )
+                                            + 2.7557319223985893e-06
+                                        )
+                                        + 2.48015873015873e-05
+                                    )
+                                    + 0.0001984126984126984
+                                )
+                                + 0.001388888888888889
+                            )
+                            + 0.008333333333333333
+                        )
+                        + 0.041666666666666664
+                    )
+                    + 0.16666666666666666
+                )
+                + 0.5
+            )
+            + 1
+        )
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _zr_f0 = zr[_not0]
+        _v0f0 = numpy.expm1(_zr_f0) / _z_f0
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
+    return f
+
+
+#: The names of what phi_reduced returns, in order.
+PHI_REDUCED_OUTPUTS = ("f",)
+
+
+def psi_reduced(z: Any, zr: Any) -> Any:
+    """psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS.
+
+    From ``derivations.kernel_series, derivations.angle_reduction``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``f``.
+    """
+    _key = ("psi_reduced", z.dtype, zr.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
+    _mask0 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _zr_t0 = zr[_mask0]
+        _c0t0 = _zr_t0**2
+        _v0t0 = (
+            _zr_t0
+            * (
+                _zr_t0
+                * (
+                    _c0t0
+                    * (
+                        _c0t0
+                        * (
+                            _c0t0
+                            * (
+                                _c0t0
+                                * (
+                                    _c0t0
+                                    * (
+                                        _c0t0
+                                        * (
+                                            _c0t0
+                                            * (
+                                                _c0t0
+                                                * (
+                                                    _c0t0
+                                                    * (
+                                                        _c0t0
+                                                        * (
+                                                            5.5090028283602295e-18
+                                                            - 1.3954464685812522e-19 * _c0t0
+                                                        )
+                                                        - 2.174868698558062e-16
+                                                    )
+                                                    + 8.586062056277845e-15
+                                                )
+                                                - 3.3896802963225827e-13
+                                            )
+                                            + 1.3382536530684679e-11
+                                        )
+                                        - 5.284190138687493e-10
+                                    )
+                                    + 2.08767569878681e-08
+                                )
+                                - 8.267195767195768e-07
+                            )
+                            + 3.306878306878307e-05
+                        )
+                        - 0.001388888888888889
+                    )
+                    + 0.08333333333333333
+                )
+                - 0.5
+            )
+            + 1
+        )
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _zr_f0 = zr[_not0]
+        _v0f0 = _z_f0 / numpy.expm1(_zr_f0)
+    if _known is None:
+        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
+    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
+    if _t0:
+        f[_mask0] = _v0t0
+    if _f0:
+        f[_not0] = _v0f0
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
+    return f
+
+
+#: The names of what psi_reduced returns, in order.
+PSI_REDUCED_OUTPUTS = ("f",)
+
+
+def dphi_reduced(z: Any, f_z: Any, rho_lo: Any, theta_lo: Any) -> Any:
+    """the first-order correction of phi in the low parts rho_lo, theta_lo (divided by i), the derived series branch for |z| <= PHI_SERIES_RADIUS.
+
+    From ``derivations.kernel_series, derivations.angle_reduction``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``f``.
+    """
+    _key = ("dphi_reduced", z.dtype, f_z.dtype, rho_lo.dtype, theta_lo.dtype)
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
+    _mask0 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
+    _n0 = numpy.count_nonzero(_mask0)
+    _t0 = _known is None or _n0 > 0
+    _f0 = _known is None or _n0 < _mask0.size
+    if _t0:
+        _rho_lo_t0 = rho_lo[_mask0]
+        _z_t0 = z[_mask0]
+        _v0t0 = _rho_lo_t0 * (
             _z_t0
             * (
                 _z_t0 * (_z_t0 * ((0.006944444444444444) * _z_t0 + 0.03333333333333333) + 0.125)
@@ -250,8 +457,10 @@ def dphi(z: Any, f_z: Any) -> Any:
     if _f0:
         _not0 = ~_mask0
         _f_z_f0 = f_z[_not0]
+        _rho_lo_f0 = rho_lo[_not0]
+        _theta_lo_f0 = theta_lo[_not0]
         _z_f0 = z[_not0]
-        _v0f0 = _f_z_f0 + (1 - _f_z_f0) / _z_f0
+        _v0f0 = _f_z_f0 * _rho_lo_f0 + (-_f_z_f0 * _theta_lo_f0 + _rho_lo_f0) / _z_f0
     if _known is None:
         _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
     f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
@@ -264,18 +473,18 @@ def dphi(z: Any, f_z: Any) -> Any:
     return f
 
 
-#: The names of what dphi returns, in order.
-DPHI_OUTPUTS = ("f",)
+#: The names of what dphi_reduced returns, in order.
+DPHI_REDUCED_OUTPUTS = ("f",)
 
 
-def dpsi(z: Any, f_z: Any) -> Any:
-    """the derivative of psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
+def dpsi_reduced(z: Any, f_z: Any, rho_lo: Any, theta_lo: Any) -> Any:
+    """the first-order correction of psi in the low parts rho_lo, theta_lo (divided by i), the derived series branch for |z| <= PSI_SERIES_RADIUS.
 
-    From ``derivations.kernel_series``.
+    From ``derivations.kernel_series, derivations.angle_reduction``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
-    _key = ("dpsi", z.dtype, f_z.dtype)
+    _key = ("dpsi_reduced", z.dtype, f_z.dtype, rho_lo.dtype, theta_lo.dtype)
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
     _mask0 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
@@ -283,13 +492,17 @@ def dpsi(z: Any, f_z: Any) -> Any:
     _t0 = _known is None or _n0 > 0
     _f0 = _known is None or _n0 < _mask0.size
     if _t0:
+        _rho_lo_t0 = rho_lo[_mask0]
         _z_t0 = z[_mask0]
-        _v0t0 = _z_t0 * (0.16666666666666666 - 0.005555555555555556 * _z_t0**2) - 0.5
+        _v0t0 = _rho_lo_t0 * (_z_t0 * (0.16666666666666666 - 0.005555555555555556 * _z_t0**2) - 0.5)
     if _f0:
         _not0 = ~_mask0
         _f_z_f0 = f_z[_not0]
+        _rho_lo_f0 = rho_lo[_not0]
+        _theta_lo_f0 = theta_lo[_not0]
         _z_f0 = z[_not0]
-        _v0f0 = -_f_z_f0 + _f_z_f0 * (1 - _f_z_f0) / _z_f0
+        _c0f0 = _f_z_f0 * _rho_lo_f0
+        _v0f0 = -_c0f0 + _f_z_f0 * (-_c0f0 + _theta_lo_f0) / _z_f0
     if _known is None:
         _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
     f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
@@ -302,14 +515,24 @@ def dpsi(z: Any, f_z: Any) -> Any:
     return f
 
 
-#: The names of what dpsi returns, in order.
-DPSI_OUTPUTS = ("f",)
+#: The names of what dpsi_reduced returns, in order.
+DPSI_REDUCED_OUTPUTS = ("f",)
 
 
 def sim3_exp(
-    u0: Any, u1: Any, u2: Any, w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any
+    u0: Any,
+    u1: Any,
+    u2: Any,
+    w0: Any,
+    w1: Any,
+    w2: Any,
+    theta: Any,
+    theta_lo: Any,
+    rho: Any,
+    rho_lo: Any,
+    lam: Any,
 ) -> Any:
-    """Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; theta + theta_lo = |w| in double-double.
+    """Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; theta + theta_lo = |w| and rho + rho_lo = |w| mod 2 pi in double-double.
 
     From ``derivations.kernels.exp_kernel (Theorem 4.3, Rodrigues (15), Prop. 5.1)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -325,6 +548,8 @@ def sim3_exp(
         w2.dtype,
         theta.dtype,
         theta_lo.dtype,
+        rho.dtype,
+        rho_lo.dtype,
         lam.dtype,
     )
     _known = _BRANCH_DTYPES.get(_key)
@@ -346,22 +571,22 @@ def sim3_exp(
         n_safe[_mask0] = _v0t0
     if _f0:
         n_safe[_not0] = _v0f0
-    _s13_0 = numpy.sin(theta)
-    _s13_1 = _s13_0 * theta_lo
-    _s13_2 = numpy.cos(theta)
+    _s13_0 = numpy.sin(rho)
+    _s13_1 = _s13_0 * rho_lo
+    _s13_2 = numpy.cos(rho)
     _s13_3 = lam + 1j * theta
-    _s13_4 = phi(_s13_3)
-    _s13_5 = dphi(_s13_3, _s13_4)
+    _s13_4 = phi_reduced(_s13_3, lam + 1j * rho)
+    _s13_5 = dphi_reduced(_s13_3, _s13_4, rho_lo, theta_lo)
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     cos_t = -_s13_1 + _s13_2
-    sin_t = _s13_0 + _s13_2 * theta_lo
-    vers_t = _s13_1 + 2 * numpy.sin((0.5) * theta) ** 2
+    sin_t = _s13_0 + _s13_2 * rho_lo
+    vers_t = _s13_1 + 2 * numpy.sin((0.5) * rho) ** 2
     scale = numpy.exp(lam)
     phi_axis = phi(lam)
-    phi_re = -theta_lo * numpy.imag(_s13_5) + numpy.real(_s13_4)
-    phi_im = theta_lo * numpy.real(_s13_5) + numpy.imag(_s13_4)
+    phi_re = numpy.real(_s13_4) - numpy.imag(_s13_5)
+    phi_im = numpy.real(_s13_5) + numpy.imag(_s13_4)
     _x0 = n2 * sin_t
     _x1 = n0 * vers_t
     _x2 = _x1 * n1
@@ -483,14 +708,26 @@ SIM3_LOG_OUTPUTS = (
 )
 
 
-def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> Any:
-    """V(omega, lam) of Theorem 4.3, row major.
+def sim3_v(
+    w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, rho: Any, rho_lo: Any, lam: Any
+) -> Any:
+    """V(omega, lam) of Theorem 4.3, row major; theta, rho as for sim3_exp.
 
     From ``derivations.kernels (Theorem 4.3, spectral form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(m00, m01, m02, m10, m11, m12, m20, m21, m22)``.
     """
-    _key = ("sim3_v", w0.dtype, w1.dtype, w2.dtype, theta.dtype, theta_lo.dtype, lam.dtype)
+    _key = (
+        "sim3_v",
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        theta_lo.dtype,
+        rho.dtype,
+        rho_lo.dtype,
+        lam.dtype,
+    )
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
@@ -511,14 +748,14 @@ def sim3_v(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> An
     if _f0:
         n_safe[_not0] = _v0f0
     _s9_0 = lam + 1j * theta
-    _s9_1 = phi(_s9_0)
-    _s9_2 = dphi(_s9_0, _s9_1)
+    _s9_1 = phi_reduced(_s9_0, lam + 1j * rho)
+    _s9_2 = dphi_reduced(_s9_0, _s9_1, rho_lo, theta_lo)
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     v_axis = phi(lam)
-    v_re = -theta_lo * numpy.imag(_s9_2) + numpy.real(_s9_1)
-    v_im = theta_lo * numpy.real(_s9_2) + numpy.imag(_s9_1)
+    v_re = numpy.real(_s9_1) - numpy.imag(_s9_2)
+    v_im = numpy.real(_s9_2) + numpy.imag(_s9_1)
     _x0 = n0**2
     _x1 = n2 * v_im
     _x2 = n0 * n1
@@ -560,14 +797,26 @@ SIM3_V_OUTPUTS = (
 )
 
 
-def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -> Any:
-    """V(omega, lam)^-1, row major.
+def sim3_v_inv(
+    w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, rho: Any, rho_lo: Any, lam: Any
+) -> Any:
+    """V(omega, lam)^-1, row major; theta, rho as for sim3_exp.
 
     From ``derivations.kernels (V^-1, spectral form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(m00, m01, m02, m10, m11, m12, m20, m21, m22)``.
     """
-    _key = ("sim3_v_inv", w0.dtype, w1.dtype, w2.dtype, theta.dtype, theta_lo.dtype, lam.dtype)
+    _key = (
+        "sim3_v_inv",
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        theta_lo.dtype,
+        rho.dtype,
+        rho_lo.dtype,
+        lam.dtype,
+    )
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
     _mask0 = numpy.greater(theta, 0)
@@ -588,14 +837,14 @@ def sim3_v_inv(w0: Any, w1: Any, w2: Any, theta: Any, theta_lo: Any, lam: Any) -
     if _f0:
         n_safe[_not0] = _v0f0
     _s9_0 = lam + 1j * theta
-    _s9_1 = psi(_s9_0)
-    _s9_2 = dpsi(_s9_0, _s9_1)
+    _s9_1 = psi_reduced(_s9_0, lam + 1j * rho)
+    _s9_2 = dpsi_reduced(_s9_0, _s9_1, rho_lo, theta_lo)
     n0 = (w0) / (n_safe)
     n1 = (w1) / (n_safe)
     n2 = (w2) / (n_safe)
     v_inv_axis = psi(lam)
-    v_inv_re = -theta_lo * numpy.imag(_s9_2) + numpy.real(_s9_1)
-    v_inv_im = theta_lo * numpy.real(_s9_2) + numpy.imag(_s9_1)
+    v_inv_re = numpy.real(_s9_1) - numpy.imag(_s9_2)
+    v_inv_im = numpy.real(_s9_2) + numpy.imag(_s9_1)
     _x0 = n0**2
     _x1 = n2 * v_inv_im
     _x2 = n0 * n1

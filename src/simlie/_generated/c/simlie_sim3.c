@@ -73,6 +73,14 @@ static const double PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300025300924;
 static const double PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645123543;
 /* derived in derivations.jacobians */
 static const double PHI_DIVIDED_SERIES_RADIUS = 1.3713270670110536;
+/* derived in derivations.angle_reduction */
+static const double ANGLE_DD_LIMIT = 2199023255552.0;
+/* derived in derivations.angle_reduction */
+static const double TWO_PI_HI = 6.283185307179586;
+/* derived in derivations.angle_reduction */
+static const double TWO_PI_LO = -5.989539619436679e-33;
+/* derived in derivations.angle_reduction */
+static const double TWO_PI_MID = 2.4492935982947064e-16;
 
 static double complex simlie_sq_c(double complex z)
 {
@@ -151,38 +159,68 @@ static double complex simlie_psi_c(double complex z)
     return f;
 }
 
-/* the derivative of phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
- * From derivations.kernel_series.
+/* phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS.
+ * From derivations.kernel_series, derivations.angle_reduction.
  * Returns f. */
-static double complex simlie_dphi_c(double complex z, double complex f_z)
+static double complex simlie_phi_reduced_c(double complex z, double complex zr)
 {
     double complex f;
     if (cabs(z) <= PHI_SERIES_RADIUS) {
-        f = z*(z*(z*((0.006944444444444444)*z + 0.03333333333333333) + 0.125) + 0.3333333333333333) + 0.5;
+        f = zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*((4.110317623312165e-19)*zr + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
     } else {
-        f = f_z + simlie_cdiv((1 - f_z), z);
+        f = simlie_cdiv(simlie_cexpm1(zr), z);
     }
     return f;
 }
 
-/* the derivative of psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
- * From derivations.kernel_series.
+/* psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS.
+ * From derivations.kernel_series, derivations.angle_reduction.
  * Returns f. */
-static double complex simlie_dpsi_c(double complex z, double complex f_z)
+static double complex simlie_psi_reduced_c(double complex z, double complex zr)
 {
     double complex f;
     if (cabs(z) <= PSI_SERIES_RADIUS) {
-        f = z*(0.16666666666666666 - 0.005555555555555556*simlie_sq_c(z)) - 0.5;
+        const double complex _c0t0 = simlie_sq_c(zr);
+        f = zr*(zr*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c0t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
     } else {
-        f = -f_z + simlie_cdiv(f_z*(1 - f_z), z);
+        f = simlie_cdiv(z, simlie_cexpm1(zr));
     }
     return f;
 }
 
-/* Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; theta + theta_lo = |w| in double-double.
+/* the first-order correction of phi in the low parts rho_lo, theta_lo (divided by i), the derived series branch for |z| <= PHI_SERIES_RADIUS.
+ * From derivations.kernel_series, derivations.angle_reduction.
+ * Returns f. */
+static double complex simlie_dphi_reduced_c(double complex z, double complex f_z, double complex rho_lo, double complex theta_lo)
+{
+    double complex f;
+    if (cabs(z) <= PHI_SERIES_RADIUS) {
+        f = rho_lo*(z*(z*(z*((0.006944444444444444)*z + 0.03333333333333333) + 0.125) + 0.3333333333333333) + 0.5);
+    } else {
+        f = f_z*rho_lo + simlie_cdiv((-f_z*theta_lo + rho_lo), z);
+    }
+    return f;
+}
+
+/* the first-order correction of psi in the low parts rho_lo, theta_lo (divided by i), the derived series branch for |z| <= PSI_SERIES_RADIUS.
+ * From derivations.kernel_series, derivations.angle_reduction.
+ * Returns f. */
+static double complex simlie_dpsi_reduced_c(double complex z, double complex f_z, double complex rho_lo, double complex theta_lo)
+{
+    double complex f;
+    if (cabs(z) <= PSI_SERIES_RADIUS) {
+        f = rho_lo*(z*(0.16666666666666666 - 0.005555555555555556*simlie_sq_c(z)) - 0.5);
+    } else {
+        const double complex _c0f0 = f_z*rho_lo;
+        f = -_c0f0 + simlie_cdiv(f_z*(-_c0f0 + theta_lo), z);
+    }
+    return f;
+}
+
+/* Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; theta + theta_lo = |w| and rho + rho_lo = |w| mod 2 pi in double-double.
  * From derivations.kernels.exp_kernel (Theorem 4.3, Rodrigues (15), Prop. 5.1).
  * out = (a00, a01, a02, a10, a11, a12, a20, a21, a22, t0, t1, t2). */
-static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double w1, double w2, double theta, double theta_lo, double lam, double out[12])
+static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[12])
 {
     double n_safe;
     if (theta > 0) {
@@ -190,22 +228,22 @@ static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double
     } else {
         n_safe = 1;
     }
-    const double _s13_0 = sin(theta);
-    const double _s13_1 = _s13_0*theta_lo;
-    const double _s13_2 = cos(theta);
+    const double _s13_0 = sin(rho);
+    const double _s13_1 = _s13_0*rho_lo;
+    const double _s13_2 = cos(rho);
     const double complex _s13_3 = lam + I*theta;
-    const double complex _s13_4 = simlie_phi_c(_s13_3);
-    const double complex _s13_5 = simlie_dphi_c(_s13_3, _s13_4);
+    const double complex _s13_4 = simlie_phi_reduced_c(_s13_3, lam + I*rho);
+    const double complex _s13_5 = simlie_dphi_reduced_c(_s13_3, _s13_4, rho_lo, theta_lo);
     const double n0 = (w0)/(n_safe);
     const double n1 = (w1)/(n_safe);
     const double n2 = (w2)/(n_safe);
     const double cos_t = -_s13_1 + _s13_2;
-    const double sin_t = _s13_0 + _s13_2*theta_lo;
-    const double vers_t = _s13_1 + 2*simlie_sq_r(sin((0.5)*theta));
+    const double sin_t = _s13_0 + _s13_2*rho_lo;
+    const double vers_t = _s13_1 + 2*simlie_sq_r(sin((0.5)*rho));
     const double scale = exp(lam);
     const double phi_axis = simlie_phi_r(lam);
-    const double phi_re = -theta_lo*cimag(_s13_5) + creal(_s13_4);
-    const double phi_im = theta_lo*creal(_s13_5) + cimag(_s13_4);
+    const double phi_re = creal(_s13_4) - cimag(_s13_5);
+    const double phi_im = creal(_s13_5) + cimag(_s13_4);
     const double _x0 = n2*sin_t;
     const double _x1 = n0*vers_t;
     const double _x2 = _x1*n1;
@@ -264,10 +302,10 @@ static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double
     out[6] = lam;
 }
 
-/* V(omega, lam) of Theorem 4.3, row major.
+/* V(omega, lam) of Theorem 4.3, row major; theta, rho as for sim3_exp.
  * From derivations.kernels (Theorem 4.3, spectral form).
  * out = (m00, m01, m02, m10, m11, m12, m20, m21, m22). */
-static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, double theta_lo, double lam, double out[9])
+static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[9])
 {
     double n_safe;
     if (theta > 0) {
@@ -276,14 +314,14 @@ static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, doubl
         n_safe = 1;
     }
     const double complex _s9_0 = lam + I*theta;
-    const double complex _s9_1 = simlie_phi_c(_s9_0);
-    const double complex _s9_2 = simlie_dphi_c(_s9_0, _s9_1);
+    const double complex _s9_1 = simlie_phi_reduced_c(_s9_0, lam + I*rho);
+    const double complex _s9_2 = simlie_dphi_reduced_c(_s9_0, _s9_1, rho_lo, theta_lo);
     const double n0 = (w0)/(n_safe);
     const double n1 = (w1)/(n_safe);
     const double n2 = (w2)/(n_safe);
     const double v_axis = simlie_phi_r(lam);
-    const double v_re = -theta_lo*cimag(_s9_2) + creal(_s9_1);
-    const double v_im = theta_lo*creal(_s9_2) + cimag(_s9_1);
+    const double v_re = creal(_s9_1) - cimag(_s9_2);
+    const double v_im = creal(_s9_2) + cimag(_s9_1);
     const double _x0 = simlie_sq_r(n0);
     const double _x1 = n2*v_im;
     const double _x2 = n0*n1;
@@ -307,10 +345,10 @@ static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, doubl
     out[8] = _x11*v_axis + v_re*(1 - _x11);
 }
 
-/* V(omega, lam)^-1, row major.
+/* V(omega, lam)^-1, row major; theta, rho as for sim3_exp.
  * From derivations.kernels (V^-1, spectral form).
  * out = (m00, m01, m02, m10, m11, m12, m20, m21, m22). */
-static void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, double theta_lo, double lam, double out[9])
+static void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[9])
 {
     double n_safe;
     if (theta > 0) {
@@ -319,14 +357,14 @@ static void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, d
         n_safe = 1;
     }
     const double complex _s9_0 = lam + I*theta;
-    const double complex _s9_1 = simlie_psi_c(_s9_0);
-    const double complex _s9_2 = simlie_dpsi_c(_s9_0, _s9_1);
+    const double complex _s9_1 = simlie_psi_reduced_c(_s9_0, lam + I*rho);
+    const double complex _s9_2 = simlie_dpsi_reduced_c(_s9_0, _s9_1, rho_lo, theta_lo);
     const double n0 = (w0)/(n_safe);
     const double n1 = (w1)/(n_safe);
     const double n2 = (w2)/(n_safe);
     const double v_inv_axis = simlie_psi_r(lam);
-    const double v_inv_re = -theta_lo*cimag(_s9_2) + creal(_s9_1);
-    const double v_inv_im = theta_lo*creal(_s9_2) + cimag(_s9_1);
+    const double v_inv_re = creal(_s9_1) - cimag(_s9_2);
+    const double v_inv_im = creal(_s9_2) + cimag(_s9_1);
     const double _x0 = simlie_sq_r(n0);
     const double _x1 = n2*v_inv_im;
     const double _x2 = n0*n1;
@@ -2749,7 +2787,8 @@ static double simlie_max(double a, double b)
     return a > b ? a : b;
 }
 
-/* (hi, lo), hi + lo = sqrt(x^2 + y^2 + z^2) to about 1e-24 relative (norm3). */
+/* (hi, lo), hi + lo = sqrt(x^2 + y^2 + z^2) to 61 * 2^-106 relative, normalized (norm3;
+ * the bound: derivations/angle_reduction.py).  hi = inf where the norm overflows. */
 static void simlie_norm3(double x, double y, double z, double *hi, double *lo)
 {
     const double m = simlie_max(simlie_max(fabs(x), fabs(y)), fabs(z));
@@ -2766,8 +2805,60 @@ static void simlie_norm3(double x, double y, double z, double *hi, double *lo)
     h = sqrt(s);
     simlie_two_square(h, &p, &pe);
     l = h > 0 ? ((s - p) - pe + lo_sum) / (2 * h) : 0.0;
-    *hi = ldexp(h, e);
+    s = h + l; /* normalized (Dekker's fast two-sum), as norm3 */
+    l = l - (s - h);
+    *hi = ldexp(s, e);
     *lo = ldexp(l, e);
+}
+
+/* a*b = p + e exactly (Dekker), for moderate |a|, |b|. */
+static void simlie_two_product(double a, double b, double *p, double *e)
+{
+    double ah, al, bh, bl;
+    *p = a * b;
+    simlie_split(a, &ah, &al);
+    simlie_split(b, &bh, &bl);
+    *e = ((ah * bh - *p) + ah * bl + al * bh) + al * bl;
+}
+
+static const double SIMLIE_PI = 3.141592653589793; /* float64 pi, as Python's math.pi */
+
+/* rho + rho_lo = theta - 2 pi k, k = round(theta / 2 pi), for theta = hi + lo (norm3)
+ * <= ANGLE_DD_LIMIT: exactly (hi, lo) for theta <= pi, else Cody-Waite with the
+ * triple-double 2 pi, k C1 and k C2 formed and subtracted exactly (reduce_angle in
+ * simlie/_precise.py; its error bound and the limit: derivations/angle_reduction.py). */
+static void simlie_reduce_angle(double hi, double lo, double *rho, double *rho_lo)
+{
+    double k, p1, e1, p2, e2, s, t1, t2, rest;
+    if (!(hi > SIMLIE_PI)) {
+        *rho = hi;
+        *rho_lo = lo;
+        return;
+    }
+    k = rint(hi * (1 / TWO_PI_HI));
+    simlie_two_product(k, TWO_PI_HI, &p1, &e1);
+    simlie_two_product(k, TWO_PI_MID, &p2, &e2);
+    simlie_two_sum(hi, -p1, &s, &t1);
+    simlie_two_sum(s, -p2, &s, &t2);
+    rest = ((((lo - e1) - e2) - k * TWO_PI_LO) + t2) + t1;
+    simlie_two_sum(s, rest, rho, rho_lo);
+}
+
+/* theta = |w| and its reduction, as the kernels take them: SIMLIE_E_OVERFLOW where |w|
+ * overflows float64, SIMLIE_E_ANGLE_RANGE where theta > ANGLE_DD_LIMIT (the Python
+ * package reduces those exactly with integers; simlie.exp on the C backend hands them to
+ * NumPy). */
+static int simlie_angle(const double w[3], double angle[4])
+{
+    simlie_norm3(w[0], w[1], w[2], &angle[0], &angle[1]);
+    if (!isfinite(angle[0])) {
+        return SIMLIE_E_OVERFLOW;
+    }
+    if (angle[0] > ANGLE_DD_LIMIT) {
+        return SIMLIE_E_ANGLE_RANGE;
+    }
+    simlie_reduce_angle(angle[0], angle[1], &angle[2], &angle[3]);
+    return SIMLIE_OK;
 }
 
 /* log(tr(R*^T M) / 3), R* the exact polar factor of M, r its float64 rounding
@@ -2928,6 +3019,8 @@ const char *simlie_status_name(int status)
         return "SIMLIE_E_SINGULAR_V";
     case SIMLIE_E_SINGULAR_SYSTEM:
         return "SIMLIE_E_SINGULAR_SYSTEM";
+    case SIMLIE_E_ANGLE_RANGE:
+        return "SIMLIE_E_ANGLE_RANGE";
     default:
         return "unknown";
     }
@@ -2969,13 +3062,17 @@ static int simlie_algebra_parts(const double e[16], double tol, double xi[7])
 static int simlie_exp_parts(const double xi[7], double a[16])
 {
     static const int slot[12] = {0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11};
-    double th, th_lo, top[12];
-    int k;
+    double angle[4], top[12];
+    int k, status;
     if (!(xi[6] <= SIMLIE_LOG_MAX) || !(xi[6] >= SIMLIE_LOG_UNDER)) {
         return SIMLIE_E_OVERFLOW;
     }
-    simlie_norm3(xi[3], xi[4], xi[5], &th, &th_lo);
-    simlie_k_sim3_exp(xi[0], xi[1], xi[2], xi[3], xi[4], xi[5], th, th_lo, xi[6], top);
+    status = simlie_angle(xi + 3, angle);
+    if (status != SIMLIE_OK) {
+        return status;
+    }
+    simlie_k_sim3_exp(xi[0], xi[1], xi[2], xi[3], xi[4], xi[5], angle[0], angle[1], angle[2],
+                      angle[3], xi[6], top);
     if (!simlie_all_finite(top, 12)) {
         return SIMLIE_E_OVERFLOW;
     }
@@ -3072,16 +3169,19 @@ int simlie_sim3_log(const double a[16], double x[16], double tol)
 /* V (inverse = 0) or V^-1 (inverse = 1) at (w, lam). */
 static int simlie_v_any(const double w[3], double lam, double out[9], int inverse)
 {
-    double th, th_lo, v[9];
-    int k;
+    double angle[4], v[9];
+    int k, status;
     if (!simlie_all_finite(w, 3) || !isfinite(lam)) {
         return SIMLIE_E_NONFINITE;
     }
-    simlie_norm3(w[0], w[1], w[2], &th, &th_lo);
+    status = simlie_angle(w, angle);
+    if (status != SIMLIE_OK) {
+        return status;
+    }
     if (inverse) {
-        simlie_k_sim3_v_inv(w[0], w[1], w[2], th, th_lo, lam, v);
+        simlie_k_sim3_v_inv(w[0], w[1], w[2], angle[0], angle[1], angle[2], angle[3], lam, v);
     } else {
-        simlie_k_sim3_v(w[0], w[1], w[2], th, th_lo, lam, v);
+        simlie_k_sim3_v(w[0], w[1], w[2], angle[0], angle[1], angle[2], angle[3], lam, v);
     }
     if (!simlie_all_finite(v, 9)) {
         return inverse ? SIMLIE_E_SINGULAR_V : SIMLIE_E_OVERFLOW;

@@ -59,8 +59,16 @@ enum simlie_status {
     SIMLIE_E_SINGULAR_V = 5,
     /* block_tridiagonal_factor: a pivot block of the elimination is singular or not
      * finite (simlie.interpolate raises SimlieError). */
-    SIMLIE_E_SINGULAR_SYSTEM = 6
+    SIMLIE_E_SINGULAR_SYSTEM = 6,
+    /* exp, v, v_inv: theta = |w| above SIMLIE_ANGLE_DD_LIMIT (defined below), beyond which
+     * reducing theta mod 2 pi to the accuracy contract needs more than double-double
+     * arithmetic (derivations/angle_reduction.py); the Python package reduces such angles
+     * exactly (simlie.exp on the C backend hands them to NumPy). */
+    SIMLIE_E_ANGLE_RANGE = 7
 };
+
+/* The largest theta = |w| the C kernel reduces mod 2 pi (SIMLIE_E_ANGLE_RANGE above). */
+#define SIMLIE_ANGLE_DD_LIMIT 2199023255552.0
 
 /* The name of a status code, e.g. "SIMLIE_E_OVERFLOW" ("unknown" for others). */
 const char *simlie_status_name(int status);
@@ -68,11 +76,12 @@ const char *simlie_status_name(int status);
 /* exp: sim(3) -> SIM(3) (Theorem 4.3), a = exp(x), as simlie.exp(x, tol=tol).
  * x off the algebra by at most tol * max|x| (symmetric traceless part of the 3x3 block,
  * bottom row) is replaced by its nearest element.  Errors: SIMLIE_E_NONFINITE,
- * SIMLIE_E_NOT_IN_ALGEBRA, SIMLIE_E_OVERFLOW (e^lam or V u overflows, e^lam underflows). */
+ * SIMLIE_E_NOT_IN_ALGEBRA, SIMLIE_E_OVERFLOW (e^lam or V u overflows, e^lam underflows,
+ * or |w| overflows), SIMLIE_E_ANGLE_RANGE (|w| > SIMLIE_ANGLE_DD_LIMIT). */
 int simlie_sim3_exp(const double x[16], double a[16], double tol);
 
 /* exp of the 7-vector xi = (u, w, lam): a = exp(hat(xi)) (no membership test).
- * Errors: SIMLIE_E_NONFINITE, SIMLIE_E_OVERFLOW. */
+ * Errors: SIMLIE_E_NONFINITE, SIMLIE_E_OVERFLOW, SIMLIE_E_ANGLE_RANGE (as simlie_sim3_exp). */
 int simlie_sim3_exp_xi(const double xi[7], double a[16]);
 
 /* log: SIM(3) -> sim(3), the principal logarithm (rotation angle in [0, pi]) of the
@@ -86,11 +95,12 @@ int simlie_sim3_log(const double a[16], double x[16], double tol);
 int simlie_sim3_log_xi(const double a[16], double xi[7], double tol);
 
 /* V(w, lam) of Theorem 4.3 (exp(hat(u, w, lam)) has translation V u), row major, as
- * simlie.v_matrix.  Errors: SIMLIE_E_NONFINITE, SIMLIE_E_OVERFLOW. */
+ * simlie.v_matrix.  Errors: SIMLIE_E_NONFINITE, SIMLIE_E_OVERFLOW, SIMLIE_E_ANGLE_RANGE
+ * (|w| > SIMLIE_ANGLE_DD_LIMIT). */
 int simlie_sim3_v(const double w[3], double lam, double v[9]);
 
 /* V(w, lam)^-1, row major, as simlie.v_inverse.  Errors: SIMLIE_E_NONFINITE,
- * SIMLIE_E_SINGULAR_V. */
+ * SIMLIE_E_SINGULAR_V, SIMLIE_E_OVERFLOW (|w| overflows), SIMLIE_E_ANGLE_RANGE. */
 int simlie_sim3_v_inv(const double w[3], double lam, double v_inv[9]);
 
 /* Batch versions: element k of x is x[16*k .. 16*k + 15] (w: 3 doubles, lam: 1, v: 9).
