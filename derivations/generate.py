@@ -40,7 +40,8 @@ class KernelPrinter(NumPyPrinter):
         return f"numpy.hypot({self._print(expr.args[0])}, {self._print(expr.args[1])})"
 
     def _print_quotient(self, expr: sp.Expr) -> str:
-        return f"({self._print(expr.args[0])}) / ({self._print(expr.args[1])})"
+        # Parenthesized whole: in a product a * quotient(b, c) the division comes first.
+        return f"(({self._print(expr.args[0])}) / ({self._print(expr.args[1])}))"
 
     def _print_Rational(self, expr: sp.Rational) -> str:
         # Correctly rounded: Python's int / int true division.

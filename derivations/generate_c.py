@@ -136,7 +136,7 @@ class CKernelPrinter(C99CodePrinter):
         if self._cplx(num) or self._cplx(den):
             self.used.add("cdiv")
             return f"simlie_cdiv({self._print(num)}, {self._print(den)})"
-        return f"({self._print(num)})/({self._print(den)})"
+        return f"(({self._print(num)})/({self._print(den)}))"
 
     def _print_Mul(self, expr: sp.Mul) -> str:
         # As CodePrinter._print_Mul (the factor order of the NumPy printer: a*b/c is

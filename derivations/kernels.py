@@ -191,7 +191,8 @@ def _correction_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: b
     r_lo, t_lo = sp.Symbol("rho_lo"), sp.Symbol("theta_lo")
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
     if inverse:
-        closed = fv * (t_lo - r_lo * fv) / zz - r_lo * fv
+        # f / z first: |psi| grows like |z| (up to 1e308), and f^2 would overflow.
+        closed = quotient(fv, zz) * (t_lo - r_lo * fv) - r_lo * fv
     else:
         closed = r_lo * fv + (r_lo - t_lo * fv) / zz
     return Kernel(

@@ -88,6 +88,10 @@ EXP_REGIMES: dict[str, tuple[str, Callable[[Rng], tuple[np.ndarray, float, float
         "theta in [pi, 50], lambda in [-3, 3]",
         lambda g: (g.normal(size=3), g.uniform(math.pi, 50), g.uniform(-3, 3)),
     ),
+    "huge_theta": (
+        "theta log-uniform in [50, 1e300], lambda in [-3, 3] (exact reduction mod 2 pi)",
+        lambda g: (g.normal(size=3), _logu(g, math.log10(50), 300), g.uniform(-3, 3)),
+    ),
     "large_lam": (
         "|lambda| in [10, 700], theta in [0, 3]",
         lambda g: (
@@ -205,14 +209,40 @@ def _summary(description: str, errors: list[float]) -> dict[str, Any]:
     }
 
 
+#: Regimes also measured with the C backend (rows "<name>, C backend"), where a compiler
+#: is present: huge angles take the C kernel's reduction up to its limit and the NumPy
+#: path (exact integers) beyond.
+C_BACKEND_REGIMES = ("generic", "large_theta", "huge_theta")
+
+
+def _exp_rows(rng: Rng, sample: Callable[[Rng], tuple[np.ndarray, float, float]]) -> list:
+    """N_EXP errors of simlie.exp (current backend) on one regime's inputs."""
+    errs = []
+    for _ in range(N_EXP):
+        u, theta, lam = sample(rng)
+        errs.append(exp_error(_algebra(u, theta, lam, rng)))
+    return errs
+
+
+def _c_backend_rows(rng: Rng, exp_table: dict[str, Any]) -> None:
+    """The C_BACKEND_REGIMES again on the C backend (skipped without a compiler)."""
+    try:
+        simlie.backend.set_backend("c")
+    except simlie.backend.BackendUnavailableError:
+        return
+    try:
+        for name in C_BACKEND_REGIMES:
+            desc, sample = EXP_REGIMES[name]
+            exp_table[f"{name}, C backend"] = _summary(desc, _exp_rows(rng, sample))
+    finally:
+        simlie.backend.set_backend("numpy")
+
+
 def regime_tables(rng: Rng) -> tuple[dict[str, Any], dict[str, Any]]:
     exp_table = {}
     for name, (desc, sample) in EXP_REGIMES.items():
-        errs = []
-        for _ in range(N_EXP):
-            u, theta, lam = sample(rng)
-            errs.append(exp_error(_algebra(u, theta, lam, rng)))
-        exp_table[name] = _summary(desc, errs)
+        exp_table[name] = _summary(desc, _exp_rows(rng, sample))
+    _c_backend_rows(rng, exp_table)
     log_table = {
         name: _summary(desc, [log_error(sample(rng)) for _ in range(N_LOG)])
         for name, (desc, sample) in LOG_REGIMES.items()

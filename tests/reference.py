@@ -18,6 +18,17 @@ closed forms):
   ``u``; its value at ``u = e_j`` is column ``j`` of ``V`` (Prop. 4.2 of the paper,
   which is just this series).
 
+Large rotation angles.  Above ``CLOSED_FORM_THETA`` the exp and V references do not call
+``mp.expm`` (its scaling and squaring would need ~log2(theta) squarings, and theta =
+|omega| must be known to ~log10(theta) + 50 digits for its cosine to have 50): they
+evaluate the definitions in closed form, e^Gamma = e^lam (cos theta I + (1 - cos theta)
+n n^T + sin theta [n]) (Rodrigues) and V = int_0^1 e^{lam t} e^{t Omega} dt integrated on
+the axis and in the plane normal to it (int_0^1 e^{(lam + i theta) t} dt = (e^{lam + i
+theta} - 1) / (lam + i theta)), with theta = sqrt(omega . omega) and its trigonometric
+functions at ``_angle_digits`` = 50 + 10 + log10(theta) digits (mpmath reduces an exact
+argument mod 2 pi itself).  ``tests/test_exp.py`` checks these closed forms against
+``mp.expm`` where both are affordable.
+
 Why ``ref_log`` does not call ``mp.logm`` on the 4x4 matrix: measured with mpmath
 1.3.0, ``mp.logm`` (inverse scaling and squaring over a Denman-Beavers ``sqrtm``)
 returns a complex, non-principal logarithm for rotation angles near pi (the
@@ -200,6 +211,59 @@ def expm_4x4_mp(xm: mp.matrix) -> mp.matrix:
     return e
 
 
+#: Above this |omega| the exp and V references use the closed forms (see the module doc).
+CLOSED_FORM_THETA = 64.0
+
+
+def _angle_digits(omega: list[mp.mpf]) -> int:
+    """Working digits for theta = |omega|: 50 + 10 + the digits of theta's integer part."""
+    big = max(abs(v) for v in omega)
+    return DPS + 10 + (int(mp.ceil(mp.log10(big))) if big > 1 else 0)
+
+
+def _theta_of(omega: list[mp.mpf]) -> mp.mpf:
+    return mp.sqrt(mp.fsum(v * v for v in omega))
+
+
+def _closed_form_parts(omega: list[mp.mpf], lam: mp.mpf) -> tuple[mp.matrix, mp.matrix]:
+    """(e^Gamma, V) for Gamma = lam I + hat3(omega), omega != 0, in closed form at the
+    current precision (Rodrigues; V integrated on the axis and across it)."""
+    theta = _theta_of(omega)
+    n = mp.matrix([v / theta for v in omega])
+    nnt = n * n.T
+    eye = mp.eye(3)
+    nhat = _hat3_mp([n[0], n[1], n[2]])
+    c, s = mp.cos(theta), mp.sin(theta)
+    rot = c * eye + (1 - c) * nnt + s * nhat
+    z = mp.mpc(lam, theta)
+    plane = (mp.exp(z) - 1) / z  # int_0^1 e^{(lam + i theta) t} dt
+    axis = mp.expm1(lam) / lam if lam != 0 else mp.mpf(1)
+    v = axis * nnt + mp.re(plane) * (eye - nnt) + mp.im(plane) * nhat
+    return mp.exp(lam) * rot, v
+
+
+def _large_angle(omega: Any) -> bool:
+    return max(abs(float(v)) for v in omega) > CLOSED_FORM_THETA
+
+
+def exp_closed_form_mp(x: Any) -> mp.matrix:
+    """exp of one float 4x4 element of sim(3) with omega != 0, in closed form (see the
+    module doc), at ``_angle_digits`` digits."""
+    arr = _as_4x4(x)
+    omega = [mp.mpf(float(arr[2, 1])), mp.mpf(float(arr[0, 2])), mp.mpf(float(arr[1, 0]))]
+    with mp.workdps(_angle_digits(omega)):
+        lam = mp.mpf(float(arr[0, 0]))
+        block, v = _closed_form_parts(omega, lam)
+        u = mp.matrix([mp.mpf(float(arr[i, 3])) for i in range(3)])
+        t = v * u
+        e = mp.eye(4)
+        for i in range(3):
+            for j in range(3):
+                e[i, j] = block[i, j]
+            e[i, 3] = t[i]
+        return e
+
+
 def _as_4x4(x: Any) -> np.ndarray:
     arr = np.asarray(x, dtype=np.float64)
     if arr.shape != (4, 4):
@@ -224,6 +288,8 @@ def _exp_working_digits(x: np.ndarray) -> int:
 def ref_exp_mp(x: Any) -> mp.matrix:
     """exp of one float 4x4 matrix, as an mp matrix (50 digits, more for tiny X)."""
     arr = _as_4x4(x)
+    if _large_angle((arr[2, 1], arr[0, 2], arr[1, 0])):
+        return exp_closed_form_mp(arr)
     with mp.workdps(_exp_working_digits(arr)):
         return expm_4x4_mp(to_mp(arr))
 
@@ -281,15 +347,26 @@ def v_from_gamma_mp(g: mp.matrix) -> mp.matrix:
     return v
 
 
+def v_closed_form_mp(omega: Any, lam: float) -> mp.matrix:
+    """V(omega, lam), omega != 0, in closed form at ``_angle_digits`` digits."""
+    w = [mp.mpf(float(v)) for v in omega]
+    with mp.workdps(_angle_digits(w)):
+        return _closed_form_parts(w, mp.mpf(float(lam)))[1]
+
+
 def ref_v_matrix_mp(omega: Any, lam: float) -> mp.matrix:
-    """V(omega, lam) for float inputs (omega (3,), lam scalar), 50 digits."""
+    """V(omega, lam) for float inputs (omega (3,), lam scalar), 50 digits (closed form at
+    more digits for |omega| > CLOSED_FORM_THETA)."""
+    if _large_angle(omega):
+        return v_closed_form_mp(omega, lam)
     with mp.workdps(DPS):
         return v_from_gamma_mp(gamma_mp([float(v) for v in omega], float(lam)))
 
 
 def ref_v_inverse_mp(omega: Any, lam: float) -> mp.matrix:
-    """V^-1 by mp.inverse of the 50-digit V."""
-    with mp.workdps(DPS):
+    """V^-1 by mp.inverse of the reference V (at the digits V was computed with)."""
+    digits = _angle_digits([mp.mpf(float(v)) for v in omega]) if _large_angle(omega) else DPS
+    with mp.workdps(digits):
         return mp.inverse(ref_v_matrix_mp(omega, lam))
 
 

@@ -17,6 +17,10 @@ for ``sim3_group``):
   read when the example is drawn; directions lam-dominated, theta-dominated, mixed.
 * ``near_pi``: theta = pi - 10^-k (k = 1..16), float(pi) and its float neighbours.
 * ``large_theta`` (algebra only): theta in (pi, 2 pi), near 2 pi k, up to 50.
+* ``huge_theta`` (algebra only): theta log-uniform in [50, 1e300] and up to the largest
+  float, along random or exact axes; float(2 pi k) on an exact axis (k log-uniform up to
+  2^50: the reduced angle is tiny); theta at and beside the double-double reduction's
+  switch point ``simlie._generated.angle.ANGLE_DD_LIMIT`` (read at draw time).
 * ``large_lam`` (algebra) / ``large_scale`` (group): |lam| up to the float64 edge
   (exp: lam <= 709, e^lam finite with room for V u; group: s = e^lam in
   [1e-300, 1e300]).
@@ -52,6 +56,7 @@ ALGEBRA_REGIMES = (
     "psi_above",
     "near_pi",
     "large_theta",
+    "huge_theta",
     "large_lam",
     "extreme_translation",
 )
@@ -145,6 +150,36 @@ def large_thetas() -> st.SearchStrategy[float]:
         st.floats(TWO_PI, 50.0),
         st.sampled_from(near_multiples + near_two_pi + [50.0]),
     )
+
+
+LARGEST_FLOAT = 1.7976931348623157e308
+
+
+def angle_switch() -> float:
+    """The double-double reduction's switch point, from the generated constants."""
+    module = importlib.import_module("simlie._generated.angle")
+    return float(module.ANGLE_DD_LIMIT)
+
+
+@st.composite
+def huge_angles(draw: st.DrawFn) -> tuple[float, tuple[float, float, float] | None]:
+    """(theta, axis or None): theta for the huge_theta regime; an exact axis is returned
+    where theta must be |omega| exactly (multiples of 2 pi, the switch point)."""
+    kind = draw(st.sampled_from(["log_uniform", "multiple", "switch", "largest"]))
+    exact = draw(st.sampled_from([(1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, 1.0)]))
+    if kind == "log_uniform":
+        return draw(_log_uniform(50.0, 1e300)), None
+    if kind == "multiple":
+        k = draw(st.one_of(st.integers(1, 2**50), _log_uniform(1.0, 2.0**50).map(round)))
+        return TWO_PI * k, exact
+    if kind == "switch":
+        limit = angle_switch()
+        steps = draw(st.integers(0, 3))
+        theta = limit
+        for _ in range(steps):
+            theta = math.nextafter(theta, draw(st.sampled_from([0.0, math.inf])))
+        return theta, exact
+    return draw(st.sampled_from([LARGEST_FLOAT, math.nextafter(LARGEST_FLOAT, 0.0)])), exact
 
 
 # ---------------------------------------------------------------------------
@@ -264,8 +299,8 @@ def tangent_params(
     ``max_theta`` (for round trips through the principal log) caps theta; it must be
     >= 3 except for ``near_pi``, where it removes the angles above it.
     """
-    if regime == "large_theta" and max_theta <= PI:
-        raise ValueError("large_theta has no angle below max_theta")
+    if regime in ("large_theta", "huge_theta") and max_theta <= PI:
+        raise ValueError(f"{regime} has no angle below max_theta")
     u = draw(generic_translations())
     axis = draw(unit_axes())
     if regime == "generic":
@@ -283,6 +318,10 @@ def tangent_params(
         lam = draw(st.one_of(st.just(0.0), generic_lam(), _signed(tiny_magnitudes())))
     elif regime == "large_theta":
         theta = draw(large_thetas())
+        lam = draw(st.one_of(st.just(0.0), generic_lam(), _signed(tiny_magnitudes())))
+    elif regime == "huge_theta":
+        theta, exact_axis = draw(huge_angles())
+        axis = exact_axis or axis
         lam = draw(st.one_of(st.just(0.0), generic_lam(), _signed(tiny_magnitudes())))
     elif regime == "large_lam":
         lam = draw(

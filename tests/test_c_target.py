@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import mpmath as mp
 import numpy as np
 import pytest
 from hypothesis import given
@@ -38,10 +39,13 @@ from reference import (
     ref_log_details,
     ref_v_inverse_mp,
     ref_v_matrix_mp,
+    rel_err,
+    strict_call,
     to_mp,
 )
 from strategies import (
     ALGEBRA_REGIMES,
+    angle_switch,
     group_matrix,
     hat_np,
     sim3_algebra,
@@ -49,7 +53,7 @@ from strategies import (
     sim3_tangent,
 )
 from test_exp import EDGE_TANGENTS, switch_point_tangent
-from test_hat_v import V_INVERSE_REGIMES
+from test_hat_v import V_INVERSE_REGIMES, v_inverse_allowance
 from test_log import (
     FORWARD_REGIMES,
     LOG_EDGE_CASES,
@@ -79,6 +83,7 @@ TOL = simlie.DEFAULT_TOL
 AGREEMENT_ULPS = 8
 
 OK, NONFINITE, NOT_IN_ALGEBRA, NOT_IN_GROUP, OVERFLOW, SINGULAR_V, SINGULAR_SYSTEM = range(7)
+ANGLE_RANGE = 7
 #: The Python exception of each status code.
 EXCEPTION_OF = {
     NONFINITE: NonFiniteError,
@@ -198,7 +203,77 @@ def _agreement(quantity: str, regime: str, c_out: np.ndarray, np_out: np.ndarray
 # accuracy, regime by regime
 
 
-@pytest.mark.parametrize("regime", ALGEBRA_REGIMES)
+def _reduced_in_c(omega: np.ndarray) -> bool:
+    """Whether the C kernel reduces this angle itself: theta = fl(|omega|) <= its limit
+    (SIMLIE_ANGLE_DD_LIMIT; above it returns SIMLIE_E_ANGLE_RANGE)."""
+    with mp.workdps(40):
+        theta = float(mp.sqrt(mp.fsum(mp.mpf(float(v)) ** 2 for v in omega)))
+    return theta <= angle_switch()
+
+
+@given(data=st.data())
+def test_c_huge_theta_status(clib: CKernel, data: st.DataObject) -> None:
+    """huge_theta, element by element: up to SIMLIE_ANGLE_DD_LIMIT the C kernel meets the
+    4-ulp bound (exp and V; V^-1 with the reduced angle's sensitivity), above it returns
+    SIMLIE_E_ANGLE_RANGE for exp, V and V^-1 and writes nothing; the Python C backend then
+    hands the batch to NumPy, which is accurate there (test_exp, test_hat_v)."""
+    xi = data.draw(sim3_tangent("huge_theta", shape=()), label="xi")
+    omega, lam = xi[3:6], xi[6]
+    results = {
+        "exp": clib.exp(hat_np(xi)),
+        "v": clib.v(omega, lam),
+        "v_inv": clib.v_inv(omega, lam),
+    }
+    if not _reduced_in_c(omega):
+        for name, (status, _, out) in results.items():
+            assert status == ANGLE_RANGE, f"C {name}: status {status} above the angle limit"
+            assert np.isnan(out).all()
+        assert clib.lib.simlie_status_name(ANGLE_RANGE) == b"SIMLIE_E_ANGLE_RANGE"
+        return
+    good, err = check_close(ok(results["exp"]), ref_exp_mp(hat_np(xi)))
+    record_error("C exp normwise", "huge_theta", err)
+    assert good, f"C exp, huge_theta: {err / EPS:.3g} ulps; {describe_algebra(hat_np(xi))}"
+    good, err = check_close(ok(results["v"]), ref_v_matrix_mp(omega, lam))
+    record_error("C v_matrix", "huge_theta", err)
+    assert good, f"C V, huge_theta: {err / EPS:.3g} ulps; omega={omega!r}, lam={lam!r}"
+    ref = ref_v_inverse_mp(omega, lam)
+    if results["v_inv"][0] == SINGULAR_V:  # V^-1 overflows
+        assert max(abs(v) for v in ref) > 1.7976931348623157e308
+        return
+    err = rel_err(ok(results["v_inv"]), ref)
+    record_error("C v_inverse", "huge_theta", err)
+    assert err <= v_inverse_allowance(omega, float(lam)), f"C V^-1: {err / EPS:.3g} ulps"
+
+
+@pytest.mark.parametrize("theta", ["below", "at", "above"])
+def test_c_angle_limit_both_sides(clib: CKernel, theta: str) -> None:
+    """At and one float below SIMLIE_ANGLE_DD_LIMIT the C kernel reduces (accurately),
+    one float above it returns SIMLIE_E_ANGLE_RANGE; simlie.exp on the C backend gives
+    the accurate NumPy result on both sides."""
+    limit = angle_switch()
+    value = {
+        "below": math.nextafter(limit, 0),
+        "at": limit,
+        "above": math.nextafter(limit, 4 * limit),
+    }
+    xi = np.array([1.0, -0.5, 2.0, 0.0, value[theta], 0.0, 0.25])
+    status, _, e = clib.exp(hat_np(xi))
+    ref = ref_exp_mp(hat_np(xi))
+    if theta == "above":
+        assert status == ANGLE_RANGE
+    else:
+        good, err = check_close(ok((status, 0, e)), ref)
+        assert good, f"C exp at the limit ({theta}): {err / EPS:.3g} ulps"
+    previous = simlie.backend.get_backend()
+    try:
+        simlie.backend.set_backend("c")
+        good, err = check_close(strict_call(simlie.exp, hat_np(xi)), ref)
+    finally:
+        simlie.backend.set_backend(previous)
+    assert good, f"simlie.exp (C backend) at the limit ({theta}): {err / EPS:.3g} ulps"
+
+
+@pytest.mark.parametrize("regime", [r for r in ALGEBRA_REGIMES if r != "huge_theta"])
 @given(data=st.data())
 def test_c_exp_accuracy(clib: CKernel, regime: str, data: st.DataObject) -> None:
     x = data.draw(sim3_algebra(regime), label="X")
@@ -241,7 +316,7 @@ def _v_parts(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array(xi[..., 3:6]), np.array(xi[..., 6])
 
 
-@pytest.mark.parametrize("regime", ALGEBRA_REGIMES)
+@pytest.mark.parametrize("regime", [r for r in ALGEBRA_REGIMES if r != "huge_theta"])
 @given(data=st.data())
 def test_c_v_accuracy(clib: CKernel, regime: str, data: st.DataObject) -> None:
     omega, lam = _v_parts(data.draw(sim3_tangent(regime), label="xi"))
@@ -408,19 +483,21 @@ BAD_INPUTS: dict[str, tuple[str, Any, Any, int]] = {
     "v NaN": ("v", (np.array([0.0, math.nan, 0.0]), 0.0), simlie.v_matrix, NONFINITE),
     "v overflows": ("v", (np.array([0.0, 0.0, 1.0]), 800.0), simlie.v_matrix, OVERFLOW),
     "v_inv inf": ("v_inv", (np.zeros(3), math.inf), simlie.v_inverse, NONFINITE),
-    # V^-1 not finite: NumPy's SingularVError (V exactly singular, lam = 0 and |omega| in
-    # 2 pi Z, is never hit in float64: 2 pi is not a float).
-    "v_inv not finite": (
-        "v_inv",
-        (np.array([0.0, 0.0, 1.0]), -1e200),
-        simlie.v_inverse,
-        SINGULAR_V,
+    # V^-1 not finite (SingularVError) is out of the C kernel's reach: within its angle
+    # range |w| mod 2 pi is never small enough (test_hat_v.test_v_inverse_overflow_raises).
+    # |w| beyond the largest float (components finite): AngleOverflowError, a
+    # ResultOverflowError.
+    "v |w| overflows": (
+        "v",
+        (np.array([1.7976931348623157e308, 1.7976931348623157e308, 0.0]), 0.0),
+        simlie.v_matrix,
+        OVERFLOW,
     ),
-    "v_inv at huge theta": (
+    "v_inv |w| overflows": (
         "v_inv",
-        (np.array([0.0, 0.0, 1e300]), 0.0),
+        (np.array([0.0, 1.7976931348623157e308, -1.7976931348623157e308]), 0.5),
         simlie.v_inverse,
-        SINGULAR_V,
+        OVERFLOW,
     ),
 }
 
@@ -443,7 +520,8 @@ def test_c_status_codes(clib: CKernel, name: str) -> None:
     assert np.isnan(out).all(), f"{name}: output written on error"
     assert clib.lib.simlie_status_name(code).decode() == [
         "SIMLIE_OK", "SIMLIE_E_NONFINITE", "SIMLIE_E_NOT_IN_ALGEBRA", "SIMLIE_E_NOT_IN_GROUP",
-        "SIMLIE_E_OVERFLOW", "SIMLIE_E_SINGULAR_V",
+        "SIMLIE_E_OVERFLOW", "SIMLIE_E_SINGULAR_V", "SIMLIE_E_SINGULAR_SYSTEM",
+        "SIMLIE_E_ANGLE_RANGE",
     ][code]  # fmt: skip
 
 

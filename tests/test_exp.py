@@ -16,22 +16,33 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from reference import (
+    CLOSED_FORM_THETA,
     DPS,
     EPS,
     check_close,
     describe_algebra,
+    exp_closed_form_mp,
     expm_4x4_mp,
     fro,
-    gamma_of,
     record_error,
     ref_exp_mp,
+    ref_v_matrix_mp,
     strict_call,
     to_mp,
-    v_from_gamma_mp,
 )
-from strategies import ALGEBRA_REGIMES, batch_shapes, hat_np, series_radius, sim3_algebra
+from strategies import (
+    ALGEBRA_REGIMES,
+    LARGEST_FLOAT,
+    angle_switch,
+    batch_shapes,
+    hat_np,
+    series_radius,
+    sim3_algebra,
+    unit_axes,
+)
 
 import simlie
+from simlie._precise import angle_parts
 
 BOUND = 4 * EPS
 
@@ -75,7 +86,8 @@ def test_exp_blocks(regime: str, data: st.DataObject) -> None:
     record_error("exp block e^Gamma", regime, err)
     assert ok, _fail_msg(regime, (), x, err, "exp 3x3 block")
     with mp.workdps(DPS):
-        scale = fro(v_from_gamma_mp(gamma_of(x))) * fro(to_mp(x[:3, 3]))
+        v_ref = ref_v_matrix_mp([x[2, 1], x[0, 2], x[1, 0]], x[0, 0])  # closed form if large
+        scale = fro(v_ref) * fro(to_mp(x[:3, 3]))
     ok, err = check_close(e[:3, 3], ref[0:3, 3], scale=scale)
     record_error("exp translation", regime, err)
     assert ok, _fail_msg(regime, (), x, err, "exp translation (/|V||u|)")
@@ -93,7 +105,9 @@ def _se3_exp_mp(x: np.ndarray) -> mp.matrix:
     C = (t - sin t) / t^3 (t = theta, K = hat3(omega)); Taylor series for t < 1e-3
     (terms up to t^40: remainder < 1e-120), the closed forms otherwise at 50 digits.
     """
-    with mp.workdps(DPS):
+    big = float(np.abs(x[:3, :3]).max())
+    digits = DPS + 10 + (math.ceil(math.log10(big)) if big > 1 else 0)  # theta's cosine
+    with mp.workdps(digits):
         k = to_mp(x[:3, :3])
         u = to_mp(x[:3, 3])
         t = mp.sqrt(k[2, 1] ** 2 + k[0, 2] ** 2 + k[1, 0] ** 2)
@@ -124,6 +138,7 @@ SE3_REGIMES = (
     "phi_above",
     "near_pi",
     "large_theta",
+    "huge_theta",
     "extreme_translation",
 )
 
@@ -253,3 +268,112 @@ def test_reference_exp_is_converged(regime: str, data: st.DataObject) -> None:
         hi = expm_4x4_mp(to_mp(x))
         diff = fro(hi - ref) / fro(hi)
     assert diff <= mp.mpf(10) ** -40, f"{regime}: reference off by {mp.nstr(diff, 3)}"
+
+
+# ---------------------------------------------------------------------------
+# the reduced angle (rho = theta mod 2 pi) and the closed-form reference of large angles
+
+
+@given(
+    theta=st.floats(CLOSED_FORM_THETA, 1e4),
+    axis=unit_axes(),
+    lam=st.floats(-3.0, 3.0),
+    u=st.tuples(*[st.floats(-2.0, 2.0)] * 3),
+)
+def test_reference_closed_form_matches_expm(
+    theta: float, axis: tuple, lam: float, u: tuple
+) -> None:
+    """Above CLOSED_FORM_THETA the reference is the closed form (Rodrigues and the
+    integral of e^{(lam + i theta) t}); where mp.expm is still affordable they agree."""
+    x = hat_np(np.array([*u, *(theta * c for c in axis), lam]))
+    closed = exp_closed_form_mp(x)
+    with mp.workdps(DPS + 10):
+        full = expm_4x4_mp(to_mp(x))
+        diff = fro(full - closed) / fro(full)
+    assert diff <= mp.mpf(10) ** -40, f"closed form off by {mp.nstr(diff, 3)}"
+
+
+@given(data=st.data())
+def test_reference_closed_form_is_converged(data: st.DataObject) -> None:
+    """The huge-angle reference's entry (0, 0) equals e^lam (cos t + (1 - cos t) n_0^2)
+    evaluated at 40 more digits than the reference uses (theta's digits suffice)."""
+    x = data.draw(sim3_algebra("huge_theta", shape=()), label="X")
+    ref = ref_exp_mp(x)
+    omega = [mp.mpf(float(x[2, 1])), mp.mpf(float(x[0, 2])), mp.mpf(float(x[1, 0]))]
+    digits = math.ceil(math.log10(float(max(abs(v) for v in omega)))) + DPS + 50
+    with mp.workdps(digits):
+        theta = mp.sqrt(mp.fsum(v * v for v in omega))
+        lam = mp.mpf(float(x[0, 0]))
+        rot = mp.exp(lam) * mp.cos(theta)  # the (1 - cos) n n^T part enters every entry
+        diag = rot + mp.exp(lam) * (1 - mp.cos(theta)) * (omega[0] / theta) ** 2
+        diff = abs(diag - ref[0, 0])
+    assert diff <= mp.mpf(10) ** -45 * max(1, abs(diag)), f"{mp.nstr(diff, 3)}"
+
+
+def _reduction_error(w: tuple[float, float, float], rho: mp.mpf) -> mp.mpf:
+    """The distance of rho from |w| + 2 pi Z, at digits grown with |w| (independent of
+    simlie; which multiple is subtracted is free where theta / 2 pi is near a half)."""
+    big = max(abs(c) for c in w)
+    with mp.workdps(DPS + 20 + (math.ceil(math.log10(big)) if big > 1 else 0)):
+        theta = mp.sqrt(mp.fsum(mp.mpf(c) ** 2 for c in w))
+        k = mp.nint((theta - rho) / (2 * mp.pi))
+        return abs(rho - (theta - 2 * mp.pi * k))
+
+
+def _switch_angles() -> list[float]:
+    """theta = pi (no reduction at or below) and the double-double switch point, with
+    three float neighbours on each side."""
+    out = []
+    for centre in (math.pi, angle_switch()):
+        below, above = [centre], [centre]
+        for _ in range(3):
+            below.append(math.nextafter(below[-1], 0.0))
+            above.append(math.nextafter(above[-1], math.inf))
+        out += below[::-1] + above[1:]
+    return out
+
+
+@pytest.mark.parametrize("theta", _switch_angles())
+@pytest.mark.parametrize("axis", [(1.0, 0.0, 0.0), (0.6, 0.0, -0.8), (0.48, 0.6, 0.64)])
+def test_reduced_angle_on_both_sides_of_each_switch(theta: float, axis: tuple) -> None:
+    """rho + rho_lo within the derived 2^-58 of |w| mod 2 pi on both sides of theta = pi
+    (identity / Cody-Waite) and of ANGLE_DD_LIMIT (Cody-Waite / exact integers), and
+    rho = theta (both parts) where theta <= pi."""
+    w = tuple(theta * c for c in axis)
+    th, th_lo, rho, rho_lo = (float(a[0]) for a in angle_parts(*(np.array([c]) for c in w)))
+    with mp.workdps(40):
+        err = _reduction_error(w, mp.mpf(rho) + mp.mpf(rho_lo))
+    assert err <= mp.mpf(2) ** -58, f"theta {theta!r}: rho off by 2^{float(mp.log(err, 2)):.1f}"
+    assert abs(rho) <= math.pi * (1 + 2**-12)
+    if th <= math.pi:
+        assert (rho, rho_lo) == (th, th_lo)
+
+
+@pytest.mark.parametrize(
+    "w",
+    [
+        (LARGEST_FLOAT, 0.0, 0.0),
+        (0.0, -LARGEST_FLOAT, 0.0),
+        (LARGEST_FLOAT / 2, LARGEST_FLOAT / 2, LARGEST_FLOAT / 2),  # |w| = 0.87 DBL_MAX
+    ],
+)
+def test_exp_at_the_largest_angle(w: tuple) -> None:
+    """theta up to the largest float: accurate (exact integer reduction)."""
+    x = hat_np(np.array([1.0, -2.0, 0.5, *w, 0.3]))
+    ok, err = check_close(strict_call(simlie.exp, x), ref_exp_mp(x))
+    assert ok, _fail_msg("largest angle", (), x, err)
+
+
+@pytest.mark.parametrize(
+    "w", [(LARGEST_FLOAT, LARGEST_FLOAT, 0.0), (LARGEST_FLOAT, 0.0, 2.0**1000)]
+)
+def test_exp_refuses_an_angle_beyond_the_largest_float(w: tuple) -> None:
+    """|w| above DBL_MAX (components finite): the documented AngleOverflowError, for
+    exp, V and V^-1 (the other side of the limit: test_exp_at_the_largest_angle)."""
+    x = hat_np(np.array([0.0, 0.0, 0.0, *w, 0.0]))
+    with pytest.raises(simlie.AngleOverflowError, match="exceeds the largest float64"):
+        strict_call(simlie.exp, x)
+    with pytest.raises(simlie.AngleOverflowError, match="exceeds the largest float64"):
+        strict_call(simlie.v_matrix, np.array([w, (1.0, 0.0, 0.0)]), 0.0)
+    with pytest.raises(simlie.AngleOverflowError, match=r"omega at batch element \(0,\)"):
+        strict_call(simlie.v_inverse, np.array([w]), 0.5)

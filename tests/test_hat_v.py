@@ -23,6 +23,7 @@ from reference import (
     record_error,
     ref_v_inverse_mp,
     ref_v_matrix_mp,
+    rel_err,
     strict_call,
     to_mp,
 )
@@ -125,7 +126,45 @@ def test_v_matrix_accuracy(regime: str, data: st.DataObject) -> None:
 
 # V^-1 is what log needs (theta <= pi); large_theta includes lam = 0, theta = 2 pi k,
 # where V is singular, so it is left out; large_lam is restricted to theta <= 3.
-V_INVERSE_REGIMES = tuple(r for r in ALGEBRA_REGIMES if r != "large_theta")
+V_INVERSE_REGIMES = tuple(r for r in ALGEBRA_REGIMES if r not in ("large_theta", "huge_theta"))
+#: The derived absolute error bound of the reduced angle (derivations/angle_reduction.py).
+RHO_ERROR = mp.mpf(2) ** -58
+
+
+def v_inverse_allowance(omega: np.ndarray, lam: float) -> float:
+    """4 ulps plus the sensitivity of V^-1 to an error RHO_ERROR in the reduced angle:
+    d psi / d rho = -i psi e^zr / expm1(zr) (zr = lam + i rho), on the plane part, whose
+    Frobenius norm sqrt(2) |psi| is at most ||V^-1||_F: relative RHO_ERROR |e^zr / expm1(zr)|.
+    Near lam = 0, theta = 2 pi k V is nearly singular and this dominates."""
+    w = [float(v) for v in omega]
+    big = max(abs(v) for v in w)
+    with mp.workdps(DPS + 20 + math.ceil(math.log10(big))):
+        theta = mp.sqrt(mp.fsum(mp.mpf(v) ** 2 for v in w))
+        rho = theta - 2 * mp.pi * mp.nint(theta / (2 * mp.pi))
+        zr = mp.mpc(lam, rho)
+        sensitivity = abs(mp.exp(zr) / mp.expm1(zr))
+    return float(BOUND + RHO_ERROR * sensitivity)
+
+
+@given(data=st.data())
+def test_v_inverse_huge_theta(data: st.DataObject) -> None:
+    """V^-1 at huge angles (theta up to the largest float, multiples of 2 pi, both sides of
+    the reduction's switch) within :func:`v_inverse_allowance` of mp.inverse(V_ref)."""
+    xi = data.draw(sim3_tangent("huge_theta"), label="xi")
+    omega, lam = _split(xi)
+    for idx in np.ndindex(xi.shape[:-1]):
+        ref = ref_v_inverse_mp(omega[idx], lam[idx])
+        if max(abs(v) for v in ref) > 1.7976931348623157e308:  # V^-1 not representable
+            with pytest.raises(simlie.SingularVError):
+                strict_call(simlie.v_inverse, omega[idx], lam[idx])
+            continue
+        w = strict_call(simlie.v_inverse, omega[idx], lam[idx])
+        allowed = v_inverse_allowance(omega[idx], float(lam[idx]))
+        err = rel_err(w, ref)
+        record_error("v_inverse", "huge_theta", err)
+        assert err <= allowed, _msg("v_inverse", "huge_theta", idx, xi[idx], err) + (
+            f"; allowed {allowed / EPS:.3g} ulps"
+        )
 
 
 @pytest.mark.parametrize("regime", V_INVERSE_REGIMES)
@@ -178,3 +217,25 @@ def test_v_at_zero_is_identity() -> None:
         eye = np.broadcast_to(np.eye(3), (*shape, 3, 3))
         assert np.array_equal(strict_call(simlie.v_matrix, omega, lam), eye)
         assert np.array_equal(strict_call(simlie.v_inverse, omega, lam), eye)
+
+
+@pytest.mark.parametrize(
+    ("w", "representable"),
+    [
+        # |w| mod 2 pi = 8.5e-4: |psi| = theta / |e^{i rho} - 1| = 1.7e311.
+        ((1.4346290474510378e308, 0.0, 0.0), False),
+        # |w| mod 2 pi = 0.86: entries up to 1.62e308, representable.
+        ((1.5e308, 0.0, 0.0), True),
+    ],
+)
+def test_v_inverse_overflow_raises(w: tuple, representable: bool) -> None:
+    """V^-1 beyond the largest float raises SingularVError; just below it is accurate."""
+    omega = np.array(w)
+    ref = ref_v_inverse_mp(omega, 0.0)
+    assert (max(abs(v) for v in ref) <= 1.7976931348623157e308) == representable
+    if not representable:
+        with pytest.raises(simlie.SingularVError):
+            strict_call(simlie.v_inverse, omega, 0.0)
+        return
+    err = rel_err(strict_call(simlie.v_inverse, omega, 0.0), ref)
+    assert err <= v_inverse_allowance(omega, 0.0), f"{err / EPS:.3g} ulps"

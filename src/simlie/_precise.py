@@ -119,18 +119,20 @@ def reduce_angle(
     -------
     rho_hi, rho_lo : ndarray, shape (n,)
         ``rho_hi + rho_lo`` within 2^-58 of theta mod 2 pi (|rho| <= pi (1 + 2^-12));
-        exactly ``(hi, lo)`` where theta <= pi.  theta <= ``ANGLE_DD_LIMIT`` (2^41) is
+        exactly ``(hi, lo)`` where theta <= pi (the arrays themselves when every theta
+        is).  theta <= ``ANGLE_DD_LIMIT`` (2^41) is
         reduced in double-double (Cody-Waite, a triple-double 2 pi), larger theta with
         Python integers, elementwise (``derivations/angle_reduction.py``).
     """
-    rho_hi, rho_lo = hi.copy(), lo.copy()
-    wide = hi > math.pi
-    if not wide.any():
-        return rho_hi, rho_lo
+    if not (hi > math.pi).any():
+        return hi, lo  # no reduction (the kernels do not write their arguments)
+    # Cody-Waite on every element: for theta < pi, k = 0 and it returns (hi, lo) exactly,
+    # which is cheaper than selecting the elements that need it.  Huge theta is replaced
+    # by 0 on that side (k theta would overflow the Dekker split) and reduced exactly.
     huge = hi > _angle.ANGLE_DD_LIMIT
-    mid = wide & ~huge
-    if mid.any():
-        rho_hi[mid], rho_lo[mid] = _cody_waite(hi[mid], lo[mid])
+    if huge.any():
+        hi, lo = np.where(huge, 0.0, hi), np.where(huge, 0.0, lo)
+    rho_hi, rho_lo = _cody_waite(hi, lo)
     for i in np.flatnonzero(huge):
         rho_hi[i], rho_lo[i] = _reduce_exactly(float(w[0][i]), float(w[1][i]), float(w[2][i]))
     return rho_hi, rho_lo
@@ -140,12 +142,22 @@ def _cody_waite(hi: FloatArray, lo: FloatArray) -> tuple[FloatArray, FloatArray]
     """(hi + lo) - k (C1 + C2 + C3), k = rint(hi / 2 pi), for theta <= 2^41: k C1 and k C2
     are formed and subtracted exactly, the small rest summed in float64."""
     k = np.rint(hi * (1 / _angle.TWO_PI_HI))
-    p1, e1 = two_product(k, np.full_like(k, _angle.TWO_PI_HI))
-    p2, e2 = two_product(k, np.full_like(k, _angle.TWO_PI_MID))
+    p1, e1 = _product_by_constant(k, _angle.TWO_PI_HI)
+    p2, e2 = _product_by_constant(k, _angle.TWO_PI_MID)
     s, t1 = _two_sum(hi, -p1)  # t1 = 0: the difference is exact (|s| < 4)
     s, t2 = _two_sum(s, -p2)
     rest = ((((lo - e1) - e2) - k * _angle.TWO_PI_LO) + t2) + t1
     return _two_sum(s, rest)
+
+
+def _product_by_constant(a: FloatArray, c: float) -> tuple[FloatArray, FloatArray]:
+    """a*c = p + e exactly (Dekker), c a float constant (split once, in Python)."""
+    t = _SPLIT * c
+    ch = t - (t - c)
+    cl = c - ch
+    p = a * c
+    ah, al = _split(a)
+    return p, ((ah * ch - p) + ah * cl + al * ch) + al * cl
 
 
 def _reduce_exactly(x: float, y: float, z: float) -> tuple[float, float]:

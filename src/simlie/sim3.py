@@ -143,7 +143,20 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows) -> tuple[FloatArray, .
         "X{where} is not in sim(3): the 3x3 block is not lam*I + skew or the bottom row is "
         f"not zero (beyond tol={tol:g} relative)",
     )
-    return (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
+    w = (_half_difference(e[9], e[6]), _half_difference(e[2], e[8]), _half_difference(e[4], e[1]))
+    return (e[3], e[7], e[11], *w, lam)
+
+
+def _half_difference(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(a - b) / 2 (exact for a = -b, subnormals included), without overflow beyond
+    2^1022: there a/2 - b/2 (exact, the halves being normal)."""
+    big = np.maximum(np.abs(a), np.abs(b)) > 2.0**1022
+    if not big.any():
+        return (a - b) / 2
+    out = np.empty_like(a)
+    out[~big] = (a[~big] - b[~big]) / 2
+    out[big] = a[big] / 2 - b[big] / 2
+    return out
 
 
 #: Batch elements per pass of exp and log.  One pass makes tens of temporaries of this

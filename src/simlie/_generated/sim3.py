@@ -502,7 +502,7 @@ def dpsi_reduced(z: Any, f_z: Any, rho_lo: Any, theta_lo: Any) -> Any:
         _theta_lo_f0 = theta_lo[_not0]
         _z_f0 = z[_not0]
         _c0f0 = _f_z_f0 * _rho_lo_f0
-        _v0f0 = -_c0f0 + _f_z_f0 * (-_c0f0 + _theta_lo_f0) / _z_f0
+        _v0f0 = -_c0f0 + (-_c0f0 + _theta_lo_f0) * ((_f_z_f0) / (_z_f0))
     if _known is None:
         _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
     f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])

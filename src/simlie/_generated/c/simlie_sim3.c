@@ -212,7 +212,7 @@ static double complex simlie_dpsi_reduced_c(double complex z, double complex f_z
         f = rho_lo*(z*(0.16666666666666666 - 0.005555555555555556*simlie_sq_c(z)) - 0.5);
     } else {
         const double complex _c0f0 = f_z*rho_lo;
-        f = -_c0f0 + simlie_cdiv(f_z*(-_c0f0 + theta_lo), z);
+        f = -_c0f0 + (-_c0f0 + theta_lo)*simlie_cdiv(f_z, z);
     }
     return f;
 }
@@ -234,9 +234,9 @@ static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double
     const double complex _s13_3 = lam + I*theta;
     const double complex _s13_4 = simlie_phi_reduced_c(_s13_3, lam + I*rho);
     const double complex _s13_5 = simlie_dphi_reduced_c(_s13_3, _s13_4, rho_lo, theta_lo);
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double cos_t = -_s13_1 + _s13_2;
     const double sin_t = _s13_0 + _s13_2*rho_lo;
     const double vers_t = _s13_1 + 2*simlie_sq_r(sin((0.5)*rho));
@@ -282,9 +282,9 @@ static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double
     }
     const double _s10_0 = 2*atan2(n_norm, qw);
     const double complex _s10_1 = simlie_psi_c(I*_s10_0 + lam);
-    const double n0 = (qx)/(n_safe);
-    const double n1 = (qy)/(n_safe);
-    const double n2 = (qz)/(n_safe);
+    const double n0 = ((qx)/(n_safe));
+    const double n1 = ((qy)/(n_safe));
+    const double n2 = ((qz)/(n_safe));
     const double theta = _s10_0;
     const double psi_axis = simlie_psi_r(lam);
     const double psi_re = creal(_s10_1);
@@ -316,9 +316,9 @@ static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, doubl
     const double complex _s9_0 = lam + I*theta;
     const double complex _s9_1 = simlie_phi_reduced_c(_s9_0, lam + I*rho);
     const double complex _s9_2 = simlie_dphi_reduced_c(_s9_0, _s9_1, rho_lo, theta_lo);
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double v_axis = simlie_phi_r(lam);
     const double v_re = creal(_s9_1) - cimag(_s9_2);
     const double v_im = creal(_s9_2) + cimag(_s9_1);
@@ -359,9 +359,9 @@ static void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, d
     const double complex _s9_0 = lam + I*theta;
     const double complex _s9_1 = simlie_psi_reduced_c(_s9_0, lam + I*rho);
     const double complex _s9_2 = simlie_dpsi_reduced_c(_s9_0, _s9_1, rho_lo, theta_lo);
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double v_inv_axis = simlie_psi_r(lam);
     const double v_inv_re = creal(_s9_1) - cimag(_s9_2);
     const double v_inv_im = creal(_s9_2) + cimag(_s9_1);
@@ -641,9 +641,9 @@ static void simlie_k_sim3_right_jacobian(double u0, double u1, double u2, double
     const double complex _s24_7 = simlie_phi_divided_c(_s24_0, _s24_4);
     const double complex _s24_8 = simlie_phi_divided_c(_s24_2, _s24_4);
     const double complex _s24_9 = simlie_phi_divided_c(_s24_2, _s24_1);
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double phi_a0 = simlie_phi_r(_s24_0);
     const double phi_ap_re = creal(_s24_3);
     const double phi_ap_im = cimag(_s24_3);
@@ -931,9 +931,9 @@ static void simlie_k_sim3_right_jacobian_inverse(double u0, double u1, double u2
     const double complex _s24_7 = simlie_phi_divided_c(_s24_0, _s24_4);
     const double complex _s24_8 = simlie_phi_divided_c(_s24_2, _s24_4);
     const double complex _s24_9 = simlie_phi_divided_c(_s24_2, _s24_1);
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double psi_a0 = simlie_psi_r(_s24_0);
     const double psi_ap_re = creal(_s24_3);
     const double psi_ap_im = cimag(_s24_3);
@@ -1426,9 +1426,9 @@ static void simlie_k_sim3_right_jacobian_curvature(double u0, double u1, double 
     } else {
         n_safe = 1;
     }
-    const double _s313_0 = (w0)/(n_safe);
-    const double _s313_1 = (w1)/(n_safe);
-    const double _s313_2 = (w2)/(n_safe);
+    const double _s313_0 = ((w0)/(n_safe));
+    const double _s313_1 = ((w1)/(n_safe));
+    const double _s313_2 = ((w2)/(n_safe));
     const double _s313_3 = (0.5)*e0;
     const double _s313_4 = _s313_2*e1;
     const double complex _s313_5 = (0.5)*I;
@@ -2092,9 +2092,9 @@ static void simlie_k_sim3_curvature_rotation(double w0, double w1, double w2, do
     } else {
         n_safe = 1;
     }
-    const double _s10_0 = (w0)/(n_safe);
-    const double _s10_1 = (w1)/(n_safe);
-    const double _s10_2 = (w2)/(n_safe);
+    const double _s10_0 = ((w0)/(n_safe));
+    const double _s10_1 = ((w1)/(n_safe));
+    const double _s10_2 = ((w2)/(n_safe));
     const double _s10_3 = -c_dmdm_im;
     const double n0 = _s10_0;
     const double n1 = _s10_1;
@@ -2243,9 +2243,9 @@ static void simlie_k_sim3_curvature_translation_affine(double u0, double u1, dou
     } else {
         n_safe = 1;
     }
-    const double _s39_0 = (w0)/(n_safe);
-    const double _s39_1 = (w1)/(n_safe);
-    const double _s39_2 = (w2)/(n_safe);
+    const double _s39_0 = ((w0)/(n_safe));
+    const double _s39_1 = ((w1)/(n_safe));
+    const double _s39_2 = ((w2)/(n_safe));
     const double _s39_3 = exp(-lam);
     const double _s39_4 = cos(theta);
     const double _s39_5 = sin(theta);
@@ -2510,9 +2510,9 @@ static void simlie_k_sim3_fit_jacobians(double w0, double w1, double w2, double 
     } else {
         n_safe = 1;
     }
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double _x0 = simlie_sq_r(n0);
     const double _x1 = 1 - _x0;
     const double _x2 = n2*phi_ap_im;
@@ -2618,9 +2618,9 @@ static void simlie_k_sim3_jacobian_ur_times(double u0, double u1, double u2, dou
     const double _s14_4 = _s14_0*c_opop_re;
     const double _s14_5 = _s14_0*c_o0op_re;
     const double _s14_6 = _s14_0*c_o0op_im;
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double c_o0o0_l0_re = _s14_0*c_o0o0_re;
     const double c_opop_lp_re = _s14_1*_s14_4 + _s14_2*_s14_3;
     const double c_opop_lp_im = _s14_1*_s14_3 - _s14_2*_s14_4;
@@ -2696,9 +2696,9 @@ static void simlie_k_sim3_curvature_rotation_jacobian(double w0, double w1, doub
         n_safe = 1;
     }
     const double _s8_0 = -c_dmdm_im;
-    const double n0 = (w0)/(n_safe);
-    const double n1 = (w1)/(n_safe);
-    const double n2 = (w2)/(n_safe);
+    const double n0 = ((w0)/(n_safe));
+    const double n1 = ((w1)/(n_safe));
+    const double n2 = ((w2)/(n_safe));
     const double k1 = c_dmd0_re - c_dmdm_re;
     const double k2 = -_s8_0 - 2*c_dmd0_im;
     const double k3 = _s8_0 + c_dmd0_im;
@@ -2809,6 +2809,15 @@ static void simlie_norm3(double x, double y, double z, double *hi, double *lo)
     l = l - (s - h);
     *hi = ldexp(s, e);
     *lo = ldexp(l, e);
+}
+
+/* (a - b) / 2 without overflow (a/2 - b/2 beyond 2^1022; _half_difference in sim3.py). */
+static double simlie_half_difference(double a, double b)
+{
+    if (simlie_max(fabs(a), fabs(b)) > 0x1p1022) {
+        return a / 2 - b / 2;
+    }
+    return (a - b) / 2;
 }
 
 /* a*b = p + e exactly (Dekker), for moderate |a|, |b|. */
@@ -3051,9 +3060,9 @@ static int simlie_algebra_parts(const double e[16], double tol, double xi[7])
     xi[0] = e[3];
     xi[1] = e[7];
     xi[2] = e[11];
-    xi[3] = (e[9] - e[6]) / 2;
-    xi[4] = (e[2] - e[8]) / 2;
-    xi[5] = (e[4] - e[1]) / 2;
+    xi[3] = simlie_half_difference(e[9], e[6]);
+    xi[4] = simlie_half_difference(e[2], e[8]);
+    xi[5] = simlie_half_difference(e[4], e[1]);
     xi[6] = lam;
     return SIMLIE_OK;
 }
