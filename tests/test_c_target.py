@@ -539,7 +539,7 @@ def test_c_batch_reports_first_bad_index(clib: CKernel, fn: str) -> None:
         "exp": "exp NaN",
         "log": "log reflection",
         "v": "v overflows",
-        "v_inv": "v_inv not finite",
+        "v_inv": "v_inv |w| overflows",
     }[fn]
     _, bad_arg, _, code = BAD_INPUTS[name]
     rng = np.random.default_rng(7)

@@ -236,14 +236,17 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     NotInAlgebraError
         If an element is not in sim(3) within ``tol``.
     ResultOverflowError
-        If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero.
+        If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero;
+        :class:`AngleOverflowError` (a subclass) if ``|w|`` exceeds the largest float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
 
     Notes
     -----
     ``R = cos(t) I + (1 - cos t) n n^T + sin(t) [n]`` (Rodrigues (15), unit axis ``n``,
-    angle ``t = |w|``) and ``V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n]``
+    angle ``t = |w|``, reduced mod 2 pi exactly for every finite ``|w|``:
+    ``derivations/angle_reduction.py``) and
+    ``V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n]``
     with ``phi(z) = (e^z - 1)/z``, ``z = lam + i t``: the paper's (20) in the eigenbasis of
     Prop. 5.1, with series branches for ``|z|`` below the switch radius derived in
     ``derivations/kernel_series.py``.
