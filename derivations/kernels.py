@@ -14,6 +14,11 @@ overflow from a discarded side).  The expressions come from the derivations:
   (:mod:`derivations.v_inverse`);
 * phi and psi themselves, with the series branches of :mod:`derivations.kernel_series`.
 
+The periodic parts (cos, sin, and e^z inside phi and psi) take the reduced angle rho =
+theta - 2 pi k (a double-double from :mod:`derivations.angle_reduction`), the rest
+(1/theta, z = lam + i theta in denominators, the axis w/theta) theta itself; both with
+the first-order correction in their low parts.
+
 In the spectral form the only removable singularity left is z = 0 (in phi and psi); the
 axis n is undefined at theta = 0, where every formula above is independent of n, so n = 0
 is used there.
