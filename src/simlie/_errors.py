@@ -36,5 +36,6 @@ class ResultOverflowError(SimlieError, OverflowError):
 
 
 class AngleOverflowError(ResultOverflowError):
-    """theta = |omega| exceeds the largest float64 (each component finite, the norm not):
-    simlie's documented limit for exp, V and V^-1 (the angle reduction needs theta)."""
+    """The rotation angle ``theta = |omega|`` exceeds the largest float64 (each component
+    finite, the norm not): simlie's documented limit for exp, V and V^-1 (the angle
+    reduction needs theta)."""

@@ -237,7 +237,7 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If an element is not in sim(3) within ``tol``.
     ResultOverflowError
         If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero;
-        :class:`AngleOverflowError` (a subclass) if ``|w|`` exceeds the largest float64.
+        :class:`~simlie.AngleOverflowError` (a subclass) if ``|w|`` exceeds the largest float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
 
