@@ -38,3 +38,9 @@ class ResultOverflowError(SimlieError, OverflowError):
 class ParameterError(SimlieError):
     """A parameter other than the data is out of its domain (a ``tol`` that is negative or
     not finite, a branch index ``k`` that is not an integer or does not fit in 64 bits)."""
+
+
+class AngleOverflowError(ResultOverflowError):
+    """The rotation angle ``theta = |omega|`` exceeds the largest float64 (each component
+    finite, the norm not): simlie's documented limit for exp, V and V^-1 (the angle
+    reduction needs theta)."""

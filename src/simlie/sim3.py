@@ -23,6 +23,7 @@ import numpy as np
 
 from simlie import backend
 from simlie._errors import (
+    AngleOverflowError,
     NotInAlgebraError,
     NotInGroupError,
     ResultOverflowError,
@@ -30,7 +31,7 @@ from simlie._errors import (
     SingularVError,
 )
 from simlie._generated import sim3 as _k
-from simlie._precise import log_mean_diag, norm3
+from simlie._precise import angle_parts, log_mean_diag
 from simlie._rotation import (
     nearest_rotation,
     orthogonality_defect,
@@ -163,7 +164,20 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[Fl
         f"X{{where}} is not in sim(3): the bottom row is not zero (beyond tol={tol:g} times "
         f"the 3x3 block's largest entry; the translation column is not compared){note}",
     )
-    return (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
+    w = (_half_difference(e[9], e[6]), _half_difference(e[2], e[8]), _half_difference(e[4], e[1]))
+    return (e[3], e[7], e[11], *w, lam)
+
+
+def _half_difference(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(a - b) / 2 (exact for a = -b, subnormals included), without overflow beyond
+    2^1022: there a/2 - b/2 (exact, the halves being normal)."""
+    big = np.maximum(np.abs(a), np.abs(b)) > 2.0**1022
+    if not big.any():
+        return (a - b) / 2
+    out = np.empty_like(a)
+    out[~big] = (a[~big] - b[~big]) / 2
+    out[big] = a[big] / 2 - b[big] / 2
+    return out
 
 
 def require_in_algebra(x: FloatArray, tol: float, note: str = "") -> None:
@@ -256,7 +270,8 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     NotInAlgebraError
         If an element is not in sim(3) within ``tol``.
     ResultOverflowError
-        If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero.
+        If ``e^lam`` or ``V u`` overflow float64, or ``e^lam`` underflows to zero;
+        :class:`~simlie.AngleOverflowError` (a subclass) if ``|w|`` exceeds the largest float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input (a 7-vector: the message points to :func:`hat`).
     ParameterError
@@ -265,7 +280,9 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Notes
     -----
     ``R = cos(t) I + (1 - cos t) n n^T + sin(t) [n]`` (Rodrigues (15), unit axis ``n``,
-    angle ``t = |w|``) and ``V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n]``
+    angle ``t = |w|``, reduced mod 2 pi exactly for every finite ``|w|``:
+    ``derivations/angle_reduction.py``) and
+    ``V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n]``
     with ``phi(z) = (e^z - 1)/z``, ``z = lam + i t``: the paper's (20) in the eigenbasis of
     Prop. 5.1, with series branches for ``|z|`` below the switch radius derived in
     ``derivations/kernel_series.py``.
@@ -302,9 +319,10 @@ def _exp_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
         ResultOverflowError,
         "exp(X){where} is not representable: e^lam underflows to 0",
     )
-    th, th_lo = norm3(w0, w1, w2)
+    angle = angle_parts(w0, w1, w2)
+    rows.require(np.isfinite(angle[0]), AngleOverflowError, _ANGLE_OVERFLOW.format("X"))
     with np.errstate(over="ignore", invalid="ignore"):
-        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, th, th_lo, lam)
+        top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, *angle, lam)
     rows.require(_all_finite(top), ResultOverflowError, "exp(X){where} overflows float64")
     return _group_rows(top)
 
@@ -479,7 +497,17 @@ def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:
     w = np.broadcast_to(w, (*batch, 3))
     lm = np.broadcast_to(lm, batch)
     w0, w1, w2, lm = _flat((*np.moveaxis(w, -1, 0), lm))
-    return [w0, w1, w2, *norm3(w0, w1, w2), lm], batch
+    angle = angle_parts(w0, w1, w2)
+    finite = np.isfinite(angle[0]).reshape(batch)
+    require(finite, AngleOverflowError, _ANGLE_OVERFLOW.format("omega"))
+    return [w0, w1, w2, *angle, lm], batch
+
+
+#: simlie's one limit on the rotation angle: theta must be a finite float64.
+_ANGLE_OVERFLOW = (
+    "|omega| of {}{{where}} exceeds the largest float64 (theta = |omega| overflows; each "
+    "component is finite): beyond simlie's documented range"
+)
 
 
 def v_matrix(omega: Any, lam: Any) -> FloatArray:
