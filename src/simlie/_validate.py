@@ -10,7 +10,9 @@ whose rounding alone can exceed the tolerance.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
+from decimal import Decimal
 from typing import Any
 
 import numpy as np
@@ -79,24 +81,63 @@ def float_input(
     """``x`` as a float64 array whose last dimensions are ``trailing``, and the dtype it
     came in.
 
-    Integers and lower-precision floats are converted; booleans, complex numbers, objects
-    and strings are refused, as are NaN and infinity and ragged nested sequences.
-    ``hint(shape)`` is appended to the shape error (a pointer to the function the caller
-    probably meant).
+    Integers and other-precision floats are converted; booleans, complex numbers, strings
+    and objects (exact Python numbers too, with a pointer to the conversion) are refused,
+    as are NaN, infinity, values beyond the float64 range (long double), masked entries
+    of a masked array and ragged nested sequences.  ``hint(shape)`` is appended to the
+    shape error (a pointer to the function the caller probably meant).
     """
     arr = as_array(x, name)
+    if arr.dtype == object:
+        raise DTypeError(_object_message(arr, name))
     if arr.dtype == np.bool_ or arr.dtype.kind not in "iuf":
         raise DTypeError(f"{name} must hold real numbers, got dtype {arr.dtype}")
     want = "(..., " + ", ".join(map(str, trailing)) + ")"
     if arr.ndim < len(trailing) or arr.shape[arr.ndim - len(trailing) :] != trailing:
         raise ShapeError(f"{name} must have shape {want}, got {arr.shape}{hint(arr.shape)}")
+    batch = arr.shape[: arr.ndim - len(trailing)]
+
+    def per_element(mask: NDArray[np.bool_]) -> str:
+        return first_index(np.asarray(mask.reshape(*batch, -1).any(axis=-1)))
+
+    if isinstance(x, np.ma.MaskedArray) and np.ma.getmaskarray(x).any():
+        # np.asarray keeps the data under the mask, which is no value of the user's.
+        where = per_element(np.ma.getmaskarray(x))
+        raise NonFiniteError(f"{name}{where} has masked (missing) entries")
     dtype = arr.dtype
-    arr = arr.astype(np.float64, copy=False)
+    finite_in = np.isfinite(arr)
+    with np.errstate(over="ignore"):  # long double beyond float64: inf, reported below
+        arr = arr.astype(np.float64, copy=False)
     bad = ~np.isfinite(arr)
     if bad.any():
-        where = first_index(bad.reshape(*arr.shape[: arr.ndim - len(trailing)], -1).any(axis=-1))
-        raise NonFiniteError(f"{name}{where} holds NaN or infinity")
+        beyond = bad & finite_in
+        if beyond.any():
+            where = per_element(beyond)
+            raise NonFiniteError(
+                f"{name}{where} holds a value beyond the float64 range (|x| > 1.8e308)"
+            )
+        raise NonFiniteError(f"{name}{per_element(bad)} holds NaN or infinity")
     return arr, dtype
+
+
+def _object_message(arr: NDArray[Any], name: str) -> str:
+    """Why an object array is refused, and for one of exact Python numbers (``Fraction``,
+    ``Decimal``, integers beyond int64) how to pass it: NumPy makes such arrays, and
+    their values are real, so 'must hold real numbers' alone would mislead."""
+    flat = arr.reshape(-1)
+    if flat.size == 0 or not all(_is_real_number(v) for v in flat):
+        return f"{name} must hold real numbers, got dtype object"
+    kinds = sorted({type(v).__name__ for v in flat})
+    return (
+        f"{name} is an object array of Python numbers ({', '.join(kinds)}), not a numeric "
+        f"array: convert it first, e.g. numpy.asarray({name}, dtype=float)"
+    )
+
+
+def _is_real_number(v: Any) -> bool:
+    if isinstance(v, (bool, np.bool_)):
+        return False
+    return isinstance(v, (numbers.Real, Decimal))
 
 
 def as_float_array(x: Any, trailing: tuple[int, ...], name: str) -> FloatArray:
@@ -115,17 +156,31 @@ def vector_hint(shape: tuple[int, ...]) -> str:
 
 
 def check_tol(tol: Any, name: str = "tol") -> float:
-    """``tol`` as a float after checking that it is a real number, finite and >= 0."""
-    arr = np.asarray(tol)
-    if arr.ndim != 0 or arr.dtype == np.bool_ or arr.dtype.kind not in "iuf":
-        raise ParameterError(f"{name} must be a real number, got {tol!r}")
-    value = float(arr)
+    """``tol`` as a float after checking that it is a real number, finite and >= 0.
+
+    Python and NumPy real numbers are accepted (``Fraction`` and ``Decimal`` included);
+    booleans, complex numbers, strings, arrays and ``numpy.ma.masked`` are not.
+    """
+    if tol is np.ma.masked or isinstance(tol, np.ma.MaskedArray):
+        raise ParameterError(f"{name} must be a real number, got a masked value")
+    if _is_real_number(tol):
+        try:
+            value = float(tol)
+        except OverflowError:  # an integer beyond the float64 range
+            value = math.inf
+        except ValueError:  # a signalling Decimal NaN
+            value = math.nan
+    else:
+        arr = np.asarray(tol)
+        if arr.ndim != 0 or arr.dtype == np.bool_ or arr.dtype.kind not in "iuf":
+            raise ParameterError(f"{name} must be a real number, got {tol!r}")
+        value = float(arr)
     if not (math.isfinite(value) and value >= 0):
         raise ParameterError(
             f"{name} must be finite and >= 0 (it bounds a relative deviation; 0 asks for "
             f"exact membership), got {value!r}"
         )
-    return value
+    return value + 0.0  # -0.0 as 0.0 (messages print it)
 
 
 def precision_note(dtype: np.dtype[Any], tol: float, name: str) -> str:
