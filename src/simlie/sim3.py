@@ -58,6 +58,17 @@ _LOG_MAX = float(np.log(np.finfo(np.float64).max))
 # e^lam rounds to 0 below -1075 ln 2 (half the smallest subnormal); this bound is just
 # above it, so e^lam >= 2^-1074 for lam >= _LOG_UNDER.
 _LOG_UNDER = -745.13
+# psi(z) = z / (e^z - 1) is a complex division whose intermediate (Smith's algorithm:
+# |Re| + |Im| ratio <= sqrt(2) |e^z|) overflows for lam > ln(max / sqrt 2); beyond it the
+# generated kernels return a wrong V^-1 w without a non-finite value (u = (0, 0, 3) for
+# (1, 2, 3) at lam = 709.7, angle 1).  1e-9 of margin covers the rounding of e^lam and of
+# the division's sums (a few units of 2^-52).
+PSI_LAM_MAX = _LOG_MAX - 0.5 * float(np.log(2.0)) - 1e-9
+#: The message where the log-scale is beyond :data:`PSI_LAM_MAX`.
+PSI_LIMIT_MESSAGE = (
+    "{what}{{where}} is not computed: lam = ln(alpha) > {limit:.6f} (alpha > 2^1023.5), "
+    "where psi(z) = z/(e^z - 1) of V^-1 overflows inside its complex division"
+)
 
 
 def hat(xi: Any) -> FloatArray:
@@ -338,7 +349,9 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If an element is not in SIM(3) within ``tol``: a reflection (``det M < 0``), a
         singular block, a shear or non-uniform scaling, or a wrong bottom row.
     ResultOverflowError
-        If ``u = V^-1 w`` overflows float64.
+        If ``u = V^-1 w`` overflows float64, or the scale is beyond ``e^PSI_LAM_MAX``
+        (``alpha > 2^1023.5``), where ``V^-1`` is not computed reliably (its ``psi``
+        overflows inside a complex division).
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
     ParameterError
@@ -369,8 +382,16 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     # The C kernel checks membership by the same per-block rule (bottom row absolute,
     # orthogonality defect of the scaled block); on a refusal NumPy raises the error.
     fast = backend.c_log(arr, tol)  # None unless the C backend is on and accepted all
+    if fast is not None:
+        # The C kernel's psi has the same complex division: the same limit on lam.
+        require(
+            fast[..., 0, 0] <= PSI_LAM_MAX,
+            ResultOverflowError,
+            PSI_LIMIT_MESSAGE.format(what="log(A)", limit=PSI_LAM_MAX),
+        )
+        return fast
     note = precision_note(dtype, tol, "A")
-    return fast if fast is not None else _by_chunks(_log_rows, arr, tol, note)
+    return _by_chunks(_log_rows, arr, tol, note)
 
 
 def _member_rows(
@@ -435,6 +456,11 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     r = nearest_rotation(m1, s1, polar_iterations(worst))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
     lam = expo * np.log(2.0) + log_mean_diag(r, m1)
+    rows.require(
+        lam <= PSI_LAM_MAX,
+        ResultOverflowError,
+        PSI_LIMIT_MESSAGE.format(what="log(A)", limit=PSI_LAM_MAX),
+    )
     qw, qx, qy, qz = rotation_to_quaternion(r)
     with np.errstate(over="ignore", invalid="ignore"):
         parts = _k.sim3_log(qw, qx, qy, qz, lam, e[3], e[7], e[11])
@@ -531,7 +557,12 @@ def v_inverse(omega: Any, lam: Any) -> FloatArray:
     ------
     SingularVError
         Where V is singular: ``lam = 0`` and ``|omega|`` a nonzero multiple of ``2 pi``
-        (Prop. 5.1), to float64 precision.
+        (Prop. 5.1) as far as the kernel can tell (the inverse is not finite; at
+        ``|omega| = fl(2 pi)`` it is finite, about ``2.6e16``).
+    ResultOverflowError
+        Where ``lam > PSI_LAM_MAX`` (``ln(max float / sqrt 2)``, about 709.436), whose
+        ``psi`` overflows inside its complex division, or where the inverse overflows
+        with ``lam != 0``.
 
     Examples
     --------
@@ -541,8 +572,25 @@ def v_inverse(omega: Any, lam: Any) -> FloatArray:
     True
     """
     args, batch = _v_args(omega, lam)
+    lm = args[-1].reshape(batch)
+    require(
+        lm <= PSI_LAM_MAX,
+        ResultOverflowError,
+        PSI_LIMIT_MESSAGE.format(what="V^-1", limit=PSI_LAM_MAX),
+    )
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         out = np.stack(_k.sim3_v_inv(*args), axis=-1).reshape(*batch, 3, 3)
     ok = np.isfinite(out.reshape(*batch, 9)).all(axis=-1)
-    require(ok, SingularVError, "V{where} is singular (lam = 0, |omega| in 2 pi Z \\ {{0}})")
+    # V is singular only at lam = 0 (Prop. 5.1); elsewhere a non-finite entry is an
+    # overflow (of psi's intermediates at a very negative lam).
+    require(
+        ok | (lm != 0),
+        SingularVError,
+        "V{where} is singular (lam = 0, |omega| in 2 pi Z \\ {{0}})",
+    )
+    require(
+        ok,
+        ResultOverflowError,
+        "V^-1{where} overflows float64 (lam != 0, so V is invertible: Prop. 5.1)",
+    )
     return out

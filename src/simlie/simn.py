@@ -395,6 +395,16 @@ def _polar_newton(m: FloatArray) -> FloatArray:
     return out
 
 
+def _require_psi_range(lam: FloatArray) -> None:
+    """Refuse log-scales beyond :data:`simlie.sim3.PSI_LAM_MAX`, where psi(z) of V^-1
+    overflows inside its complex division and returns a wrong value."""
+    require(
+        lam <= sim3.PSI_LAM_MAX,
+        ResultOverflowError,
+        sim3.PSI_LIMIT_MESSAGE.format(what="log(A)", limit=sim3.PSI_LAM_MAX),
+    )
+
+
 def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
     """(lam, Omega, u) for n >= 4: polar factor by Newton, planes by real Schur, u = V^-1 w.
 
@@ -404,6 +414,7 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     batch = m1.shape[:-2]
     r = _polar_newton(m1).reshape(-1, n, n)
     lam = (e * _LN2 + _log_scale_n(r.reshape(m1.shape), m1, n)).reshape(-1)
+    _require_psi_range(lam.reshape(batch))
     t, z = _real_schur(r)
     elem, i_, j_, th = _schur_planes(t, batch)
     w = w.reshape(-1, n)
@@ -465,7 +476,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         every n, e.g. ``alpha < 0`` for n = 1), a singular block, a shear or non-uniform
         scaling, or a wrong bottom row.
     ResultOverflowError
-        If ``u = V^-1 w`` overflows float64.
+        If ``u = V^-1 w`` overflows float64, or (n >= 2) the scale is beyond
+        ``e^PSI_LAM_MAX`` as in :func:`simlie.sim3.log`.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
     ParameterError
@@ -515,6 +527,7 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
             theta = np.arctan2(q, p)
             theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
             lam = e * _LN2 + _log_scale_2(p, q, pl, ql)
+            _require_psi_range(lam)
             u = _k2.sim2_log(_flat(theta), _flat(lam), _flat(w[..., 0]), _flat(w[..., 1]))
             out[..., 0, 0] = out[..., 1, 1] = lam
             out[..., 1, 0], out[..., 0, 1] = theta, -theta
@@ -628,14 +641,18 @@ def log_branch(
     True
     """
     tol = check_tol(tol)
-    arr = as_float_array(a, (4, 4), "A")
+    arr, dtype = float_input(a, (4, 4), "A")
     batch = arr.shape[:-2]
     kk = check_integers(k, batch, "k")
     nvec = as_float_array(axis, (3,), "axis")
     if nvec.ndim != 1 or not np.any(nvec):
         raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
+    # Scaled by its largest entry first: the squared norm of (1e308, 1e308, 0) overflows,
+    # that of (5e-324, 0, 0) underflows.
+    nvec = nvec / np.abs(nvec).max()
     nvec = nvec / np.linalg.norm(nvec)
-    x0 = sim3.log(arr, tol=tol)
+    # sim3.log sees the input dtype, for the precision note of its membership errors.
+    x0 = sim3.log(a if dtype != np.float64 else arr, tol=tol)
     lam = x0[..., 0, 0]
     omega0 = np.stack([x0[..., 2, 1], x0[..., 0, 2], x0[..., 1, 0]], axis=-1)
     # Scaled norm: squares of angles below 1e-154 would underflow in numpy.linalg.norm.

@@ -1,0 +1,239 @@
+"""Hostile inputs to the public functions: each case here was found wrong once.
+
+Every call runs with warnings turned into errors (``strict_call``).  The cases: long
+double values beyond the float64 range, exact Python numbers (Fraction, Decimal, integers
+beyond int64: refused, saying how to convert), masked arrays with masked entries, a
+masked ``tol``, rotation axes whose squared norm over- or underflows, float16 data to
+``log_branch``, and log-scales where ``psi(z) = z / (e^z - 1)`` overflows inside the
+complex division (a silently wrong translation before).
+"""
+
+from __future__ import annotations
+
+import math
+from decimal import Decimal
+from fractions import Fraction
+
+import mpmath as mp
+import numpy as np
+import pytest
+from reference import strict_call
+
+import simlie
+from simlie import simn
+
+LOG_MAX = math.log(np.finfo(np.float64).max)
+# Smith's complex division of z by e^z - 1 forms |Re| + |Im| * (ratio) <= sqrt(2) e^lam.
+PSI_LAM_MAX = LOG_MAX - 0.5 * math.log(2.0)
+
+
+def _sim3(xi: list[float]) -> np.ndarray:
+    return simlie.hat(np.array(xi, dtype=float))
+
+
+# --- values float64 cannot hold ----------------------------------------------------------
+
+
+def _longdouble_beyond_float64() -> np.ndarray:
+    if np.finfo(np.longdouble).max <= np.finfo(np.float64).max:
+        pytest.skip("long double is float64 here")
+    x = np.zeros((2, 4, 4), dtype=np.longdouble)
+    x[1, 0, 3] = np.longdouble(10) ** 400
+    return x
+
+
+@pytest.mark.parametrize("fname", ["exp", "vee", "simn.exp n=5"])
+def test_longdouble_beyond_float64_is_refused_without_warning(fname: str) -> None:
+    x = _longdouble_beyond_float64()
+    if fname == "simn.exp n=5":
+        x = np.pad(x, ((0, 0), (0, 2), (0, 2)))
+    fn = {"exp": simlie.exp, "vee": simlie.vee, "simn.exp n=5": simn.exp}[fname]
+    with pytest.raises(simlie.NonFiniteError, match=r"batch element \(1,\).*float64 range"):
+        strict_call(fn, x)
+
+
+def test_longdouble_group_beyond_float64_is_refused_without_warning() -> None:
+    a = _longdouble_beyond_float64()
+    a[:] += np.eye(4, dtype=np.longdouble)
+    with pytest.raises(simlie.NonFiniteError, match=r"batch element \(1,\)"):
+        strict_call(simlie.log, a)
+
+
+@pytest.mark.parametrize(
+    "kind", ["Fraction", "Decimal", "int beyond int64"], ids=lambda k: k.replace(" ", "_")
+)
+def test_python_numbers_are_refused_with_the_conversion(kind: str) -> None:
+    """NumPy keeps them as objects; the message must not say they are not real numbers."""
+    x = _sim3([1, 2, 3, 0.25, -0.5, 0.125, 0.3])
+    rows = x.tolist()
+    if kind == "Fraction":
+        rows = [[Fraction(v) for v in row] for row in rows]
+    elif kind == "Decimal":
+        rows = [[Decimal(v) for v in row] for row in rows]
+    else:
+        rows[0][3] = 10**30
+    with pytest.raises(simlie.DTypeError) as info:
+        strict_call(simlie.exp, rows)
+    msg = str(info.value)
+    assert "Python numbers" in msg and "numpy.asarray(X, dtype=float)" in msg, msg
+    assert np.isfinite(simlie.exp(np.asarray(rows, dtype=float))).all()
+
+
+def test_object_array_of_other_things_is_refused_as_before() -> None:
+    for bad in ("a", True, 1j, None):
+        x = np.zeros((4, 4), dtype=object)
+        x[0, 0] = bad
+        with pytest.raises(simlie.DTypeError, match="must hold real numbers, got dtype object"):
+            strict_call(simlie.exp, x)
+
+
+# --- masked arrays -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fname", ["exp", "log", "vee", "log_branch", "simn.log n=4"])
+def test_masked_entries_are_refused_with_their_element(fname: str) -> None:
+    """NumPy's asarray drops the mask: the masked entries' stale data must not be used."""
+    if fname in ("exp", "vee"):
+        data = np.broadcast_to(_sim3([1, 2, 3, 0.1, 0.2, 0.3, 0.4]), (3, 4, 4)).copy()
+    elif fname == "simn.log n=4":
+        data = np.broadcast_to(np.eye(5), (3, 5, 5)).copy()
+    else:
+        data = np.broadcast_to(simlie.exp(_sim3([1, 2, 3, 0.1, 0.2, 0.3, 0.4])), (3, 4, 4))
+    mask = np.zeros(data.shape, dtype=bool)
+    mask[2, 1, 1] = True
+    x = np.ma.masked_array(data, mask=mask)
+    fn = {
+        "exp": simlie.exp,
+        "log": simlie.log,
+        "vee": simlie.vee,
+        "log_branch": lambda a: simlie.log_branch(a, 1),
+        "simn.log n=4": simn.log,
+    }[fname]
+    with pytest.raises(simlie.NonFiniteError, match=r"batch element \(2,\).*masked"):
+        strict_call(fn, x)
+    # Without masked entries a masked array is its data.
+    assert np.array_equal(
+        strict_call(fn, np.ma.masked_array(data, mask=False)), strict_call(fn, data)
+    )
+
+
+def test_masked_tol_is_refused() -> None:
+    a = simlie.exp(_sim3([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    with pytest.raises(simlie.ParameterError, match="tol"):
+        strict_call(lambda: simlie.log(a, tol=np.ma.masked))
+
+
+# --- tol given as an exact number ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("tol", [Fraction(1, 10**6), Decimal("1e-6")], ids=repr)
+def test_exact_number_tol_is_accepted(tol: object) -> None:
+    a = simlie.exp(_sim3([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    assert np.array_equal(strict_call(lambda: simlie.log(a, tol=tol)), simlie.log(a))
+
+
+def test_integer_tol_beyond_float64_is_refused_as_not_finite() -> None:
+    with pytest.raises(simlie.ParameterError, match="finite"):
+        strict_call(lambda: simlie.exp(np.zeros((4, 4)), tol=2**2000))
+
+
+def test_negative_zero_tol_prints_as_zero() -> None:
+    a = simlie.exp(_sim3([1, 2, 3, 0.1, 0.2, 0.3, 0.4]))
+    with pytest.raises(simlie.NotInGroupError) as info:
+        strict_call(lambda: simlie.log(a, tol=-0.0))
+    assert "tol=0)" in str(info.value) and "tol=-0" not in str(info.value)
+
+
+# --- log_branch's axis and precision note -------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "axis", [[1e308, 1e308, 0.0], [5e-324, 0.0, 0.0], [1e-320, -1e-320, 0.0], [0.0, 0.0, 1e200]]
+)
+def test_log_branch_axis_of_extreme_length(axis: list[float]) -> None:
+    """The axis is normalised without its squared norm over- or underflowing (R = I,
+    scale 2: the axis is the one given)."""
+    x = strict_call(lambda: simlie.log_branch(np.diag([2.0, 2.0, 2.0, 1.0]), 1, axis=axis))
+    w = np.array([x[2, 1], x[0, 2], x[1, 0]])
+    a = np.array(axis)
+    want = 2 * np.pi * (a / np.max(np.abs(a))) / np.linalg.norm(a / np.max(np.abs(a)))
+    assert np.allclose(w, want, rtol=4e-16, atol=0)
+
+
+def test_log_branch_float16_blames_precision() -> None:
+    a = simlie.exp(_sim3([1, 2, 3, 0.1, 0.2, 0.3, 0.4])).astype(np.float16)
+    with pytest.raises(simlie.NotInGroupError, match=r"float16.*precision is the likely cause"):
+        strict_call(lambda: simlie.log_branch(a, 1))
+
+
+# --- log-scales where psi's complex division overflows ------------------------------------
+
+
+def _log_cases(lam: float) -> dict[str, tuple[object, np.ndarray, np.ndarray]]:
+    """(function, A, the exact u) for SIM(3), SIM(2), SIM(5) and log_branch at log-scale
+    lam, rotation angle 1 (where e^z has |Re| ~ |Im|), u = (1, 2, ...)."""
+    x3 = _sim3([1, 2, 3, 0, 0, 1.0, lam])
+    x2 = np.array([[lam, -1.0, 1.0], [1.0, lam, 2.0], [0, 0, 0]])
+    x5 = np.zeros((6, 6))
+    x5[:5, :5] = lam * np.eye(5)
+    x5[0, 1], x5[1, 0] = -1.0, 1.0
+    x5[:5, 5] = [1, 2, 3, 4, 5]
+    return {
+        "log": (simlie.log, simlie.exp(x3), x3[:3, 3]),
+        "sim3.log": (simlie.sim3.log, simlie.exp(x3), x3[:3, 3]),
+        "simn.log n=2": (simn.log, simn.exp(x2), x2[:2, 2]),
+        "simn.log n=5": (simn.log, simn.exp(x5), x5[:5, 5]),
+        "log_branch k=0": (lambda a: simlie.log_branch(a, 0), simlie.exp(x3), x3[:3, 3]),
+    }
+
+
+@pytest.mark.parametrize("fname", sorted(_log_cases(0.0)))
+def test_log_below_the_psi_limit_is_accurate(fname: str) -> None:
+    fn, a, u = _log_cases(PSI_LAM_MAX - 1e-8)[fname]
+    got = strict_call(fn, a)
+    n = a.shape[-1] - 1
+    assert np.allclose(got[:n, n], u, rtol=1e-12, atol=0), got[:n, n]
+
+
+@pytest.mark.parametrize("fname", sorted(_log_cases(0.0)))
+@pytest.mark.parametrize("lam", [PSI_LAM_MAX + 1e-8, 709.5, 709.7, 709.78])
+def test_log_beyond_the_psi_limit_raises(fname: str, lam: float) -> None:
+    """Before: u = (0, 0, 3) for (1, 2, 3) at lam = 709.7, silently."""
+    fn, a, _ = _log_cases(lam)[fname]
+    with pytest.raises(simlie.ResultOverflowError, match="psi"):
+        strict_call(fn, np.stack([np.eye(a.shape[-1]), a]))
+
+
+def test_c_backend_log_beyond_the_psi_limit_raises() -> None:
+    """The C kernel returned the same wrong u = (0, 0, 3) at lam = 709.7."""
+    from simlie import backend
+
+    try:
+        backend.set_backend("c")
+    except backend.BackendUnavailableError:
+        pytest.skip("no C compiler")
+    try:
+        fn, a, u = _log_cases(PSI_LAM_MAX - 1e-8)["log"]
+        assert np.allclose(strict_call(fn, a)[:3, 3], u, rtol=1e-12, atol=0)
+        fn, a, _ = _log_cases(709.7)["log"]
+        with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\).*psi"):
+            strict_call(fn, np.stack([np.eye(4), a]))
+    finally:
+        backend.set_backend("numpy")
+
+
+def test_v_inverse_beyond_the_psi_limit_raises_overflow_not_singular() -> None:
+    """Before: zeros at lam = 709.7 (exact entries ~1e-306), and 'singular (lam = 0 ...)'
+    for lam = 710 or -1e300, where V is invertible (Prop. 5.1)."""
+    got = strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], PSI_LAM_MAX - 1e-9)
+    with mp.workdps(30):
+        z = mp.mpc(PSI_LAM_MAX - 1e-9, 1.0)
+        psi = z / (mp.exp(z) - 1)
+    assert math.isclose(got[0, 0], float(psi.real), rel_tol=1e-13)
+    for lam in (709.7, 710.0, 800.0):
+        with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
+            strict_call(simlie.v_inverse, [[0.0, 0.0, 1.0]] * 2, [0.0, lam])
+    with pytest.raises(simlie.ResultOverflowError):
+        strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], -1e300)
+    with pytest.raises(simlie.SingularVError):
+        strict_call(simlie.v_inverse, [1e300, 1e300, 0.0], 0.0)
