@@ -237,3 +237,42 @@ def test_v_inverse_beyond_the_psi_limit_raises_overflow_not_singular() -> None:
         strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], -1e300)
     with pytest.raises(simlie.SingularVError):
         strict_call(simlie.v_inverse, [1e300, 1e300, 0.0], 0.0)
+
+
+# --- entries near the largest float ------------------------------------------------------
+
+
+def test_vee_of_entries_near_the_largest_float_is_exact() -> None:
+    """(X[2, 1] - X[1, 2]) / 2 overflowed (RuntimeWarning, then inf) for |w| > 0.9e308."""
+    xi = np.array([1e308, -1.7e308, 0.0, 1e308, -1.7e308, 1.5e308, 1.7e308])
+    assert np.array_equal(strict_call(simlie.vee, simlie.hat(xi)), xi)
+    tiny = np.array([5e-324, 0.0, 0.0, 5e-324, -5e-324, 1e-323, 5e-324])
+    assert np.array_equal(strict_call(simlie.vee, simlie.hat(tiny)), tiny)
+
+
+@pytest.mark.parametrize("n", [2, 4])
+def test_simn_skew_part_of_huge_entries_is_exact(n: int) -> None:
+    x = np.zeros((n + 1, n + 1))
+    x[0, 1], x[1, 0] = -1.7e308, 1.7e308
+    got = strict_call(simn.exp, x)  # a rotation by 1.7e308 (angle reduction: elsewhere)
+    c = math.cos(1.7e308)
+    assert math.isclose(got[0, 0], c, rel_tol=1e-12), (got[0, 0], c)
+    cond = strict_call(lambda: simn.v_condition(x[:n, :n], 0.0))
+    # n = 2: V is conformal; n = 4: phi(0) = 1 against |phi(i theta)| <= 2 / theta.
+    assert cond == 1.0 if n == 2 else cond >= 1.7e308 / 2, cond
+    assert not strict_call(lambda: simn.is_v_invertible(x[:n, :n], 0.0))
+
+
+@pytest.mark.parametrize("fname", ["vee", "exp", "simn.exp n=4"])
+def test_diagonal_of_opposite_huge_entries_is_refused_without_warning(fname: str) -> None:
+    """diag(1e308, -1e308, 1e308): the differences overflow; the verdict stays 'not in
+    the algebra', and with a huge tol lam is the mean, not -inf."""
+    n = 4 if fname == "simn.exp n=4" else 3
+    x = np.zeros((n + 1, n + 1))
+    x[:n, :n] = np.diag([1e308, -1e308] + [1e308] * (n - 2))
+    fn = {"vee": simlie.vee, "exp": simlie.exp, "simn.exp n=4": simn.exp}[fname]
+    with pytest.raises(simlie.NotInAlgebraError):
+        strict_call(fn, x)
+    if fname == "vee":
+        lam = strict_call(lambda: simlie.vee(x, tol=1e300))[6]
+        assert math.isclose(lam, 1e308 / 3, rel_tol=1e-15), lam

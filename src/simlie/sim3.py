@@ -136,6 +136,15 @@ def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     return np.stack(parts, axis=-1).reshape(*batch, 7)
 
 
+def half_sum(a: Any, b: Any) -> Any:
+    """``(a + b) / 2`` without overflow: halves first where ``|a| > 1`` or ``|b| > 1``
+    (exact there), the sum first elsewhere (exact halving of subnormals)."""
+    with np.errstate(over="ignore"):
+        small = (a + b) / 2
+    big = (np.abs(a) > 1) | (np.abs(b) > 1)
+    return np.where(big, a / 2 + b / 2, small)
+
+
 _BLOCK = (0, 1, 2, 4, 5, 6, 8, 9, 10)  # entries of the 3x3 block in the 16 entry rows
 
 
@@ -153,11 +162,20 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[Fl
     symmetric traceless part of the 3x3 block and the bottom row within ``tol`` times the
     block's largest entry; the translation column is not compared."""
     d0, d1, d2 = e[0], e[5], e[10]
-    # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not).
-    lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
-    off = np.abs(d0 - lam)
-    for resid in (d1 - lam, d2 - lam, (e[1] + e[4]) / 2, (e[2] + e[8]) / 2, (e[6] + e[9]) / 2):
-        off = np.maximum(off, np.abs(resid))
+    # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not); entries near the largest
+    # float overflow the differences (inf off the algebra, refused unless tol is huge).
+    with np.errstate(over="ignore", invalid="ignore"):
+        lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
+        lam = np.where(np.isfinite(lam), lam, d0 / 3 + d1 / 3 + d2 / 3)
+        off = np.abs(d0 - lam)
+        for resid in (
+            d1 - lam,
+            d2 - lam,
+            half_sum(e[1], e[4]),
+            half_sum(e[2], e[8]),
+            half_sum(e[6], e[9]),
+        ):
+            off = np.maximum(off, np.abs(resid))
     bottom = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.abs(e[14]))
     bottom = np.maximum(bottom, np.abs(e[15]))
     with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
@@ -174,7 +192,8 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[Fl
         f"X{{where}} is not in sim(3): the bottom row is not zero (beyond tol={tol:g} times "
         f"the 3x3 block's largest entry; the translation column is not compared){note}",
     )
-    return (e[3], e[7], e[11], (e[9] - e[6]) / 2, (e[2] - e[8]) / 2, (e[4] - e[1]) / 2, lam)
+    w = (half_sum(e[9], -e[6]), half_sum(e[2], -e[8]), half_sum(e[4], -e[1]))
+    return (e[3], e[7], e[11], *w, lam)
 
 
 def require_in_algebra(x: FloatArray, tol: float, note: str = "") -> None:

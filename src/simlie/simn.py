@@ -118,9 +118,13 @@ def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
     translation column is not compared.
     """
     g = x[..., :n, :n]
+    gt = np.swapaxes(g, -1, -2)
     d = np.diagonal(g, axis1=-2, axis2=-1)
-    lam = d[..., 0] + (d[..., 1:] - d[..., :1]).sum(axis=-1) / n
-    sym = (g + np.swapaxes(g, -1, -2)) / 2 - lam[..., None, None] * np.eye(n)
+    # Entries near the largest float overflow the differences: inf off the algebra.
+    with np.errstate(over="ignore", invalid="ignore"):
+        lam = d[..., 0] + (d[..., 1:] - d[..., :1]).sum(axis=-1) / n
+        lam = np.where(np.isfinite(lam), lam, (d / n).sum(axis=-1))
+        sym = sim3.half_sum(g, gt) - lam[..., None, None] * np.eye(n)
     with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
         bound = tol * np.abs(g).max(axis=(-2, -1))
     require(
@@ -135,7 +139,7 @@ def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
         f"X{{where}} is not in sim({n}): the bottom row is not zero (beyond tol={tol:g} "
         f"times the {n}x{n} block's largest entry; the translation column is not compared)" + note,
     )
-    omega = (g - np.swapaxes(g, -1, -2)) / 2
+    omega = sim3.half_sum(g, -gt)
     return lam, omega, x[..., :n, n]
 
 
@@ -714,7 +718,8 @@ def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArra
     except ValueError:
         raise ShapeError(f"Omega {om.shape} and lam {lm.shape} do not broadcast") from None
     n = shape[-1]
-    sym = np.abs(om + np.swapaxes(om, -1, -2)).max(axis=(-2, -1)) / 2
+    omt = np.swapaxes(om, -1, -2)
+    sym = np.abs(sim3.half_sum(om, omt)).max(axis=(-2, -1))
     with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
         bound = tol * np.abs(om).max(axis=(-2, -1))
     require(
@@ -722,7 +727,7 @@ def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArra
         NotInAlgebraError,
         f"Omega{{where}} is not skew-symmetric (beyond tol={tol:g} relative)",
     )
-    om = np.broadcast_to((om - np.swapaxes(om, -1, -2)) / 2, (*batch, n, n))
+    om = np.broadcast_to(sim3.half_sum(om, -omt), (*batch, n, n))
     return om, np.broadcast_to(lm, batch), n
 
 
@@ -799,7 +804,7 @@ def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray
     Returns
     -------
     cond : ndarray, shape (...)
-        ``>= 1``; ``inf`` where an eigenvalue is exactly 0.
+        ``>= 1``; ``inf`` where an eigenvalue is exactly 0 or the ratio overflows.
 
     Examples
     --------
@@ -810,7 +815,7 @@ def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray
     True
     """
     mag = np.abs(v_eigenvalues(omega, lam, tol=tol))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         cond = mag.max(axis=-1) / mag.min(axis=-1)
     out: FloatArray = np.where(mag.min(axis=-1) > 0, cond, np.inf)
     return out
