@@ -276,3 +276,17 @@ def test_diagonal_of_opposite_huge_entries_is_refused_without_warning(fname: str
     if fname == "vee":
         lam = strict_call(lambda: simlie.vee(x, tol=1e300))[6]
         assert math.isclose(lam, 1e308 / 3, rel_tol=1e-15), lam
+
+
+def test_v_eigenvalues_that_overflow_raise() -> None:
+    """Before: inf+nanj eigenvalues and a NaN condition number at lam = 800."""
+    om = np.array([[0.0, -1.0], [1.0, 0.0]])
+    with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
+        strict_call(lambda: simn.v_eigenvalues(om, [0.0, 800.0]))
+    with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
+        strict_call(lambda: simn.v_condition(om, [0.0, 800.0]))
+    with pytest.raises(simlie.ResultOverflowError):
+        strict_call(lambda: simn.v_eigenvalues(np.zeros((5, 5)), 1e300))
+    # Just representable: phi(709.78) = (e^709.78 - 1) / 709.78 ~ 2.5e305.
+    eig = strict_call(lambda: simn.v_eigenvalues(om, 709.78))
+    assert np.isfinite(eig).all() and abs(eig[0]) > 2e305

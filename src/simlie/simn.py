@@ -770,6 +770,14 @@ def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
         The angles are exact input entries for n = 2, ``|omega|`` for n = 3, and from
         ``numpy.linalg.eigvalsh(i Omega)`` for n >= 4.
 
+    Raises
+    ------
+    ResultOverflowError
+        Where an eigenvalue overflows float64 (``lam`` beyond about 709.78 plus
+        ``ln |lam + i mu|``); :func:`v_condition` raises likewise.
+    NotInAlgebraError, ShapeError, DTypeError, NonFiniteError, ParameterError
+        For a non-skew ``omega`` or malformed input.
+
     Examples
     --------
     >>> import numpy as np
@@ -782,7 +790,13 @@ def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
     mu = _angles(om, lm, n)
     zz = np.broadcast_to(lm[..., None], mu.shape) + 1j * mu
     with np.errstate(over="ignore", invalid="ignore"):
-        return _k3.phi(_flat(zz)).reshape(mu.shape)
+        eig = _k3.phi(_flat(zz)).reshape(mu.shape)
+    require(
+        np.isfinite(eig).all(axis=-1),
+        ResultOverflowError,
+        "the eigenvalues of V{where} overflow float64 (phi(lam + i mu) ~ e^lam / |lam + i mu|)",
+    )
+    return eig
 
 
 def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
