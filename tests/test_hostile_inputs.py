@@ -290,3 +290,37 @@ def test_v_eigenvalues_that_overflow_raise() -> None:
     # Just representable: phi(709.78) = (e^709.78 - 1) / 709.78 ~ 2.5e305.
     eig = strict_call(lambda: simn.v_eigenvalues(om, 709.78))
     assert np.isfinite(eig).all() and abs(eig[0]) > 2e305
+
+
+# --- a tol that admits far-from-orthogonal blocks ----------------------------------------
+
+
+@pytest.mark.parametrize("n", [3, 4, 5])
+@pytest.mark.parametrize(
+    ("shear", "diag"), [(5.0, 0.2), (1e8, 1.0), (1.0, 1e-12)], ids=["shear", "huge", "thin"]
+)
+def test_log_with_a_huge_tol_uses_the_converged_polar_factor(
+    n: int, shear: float, diag: float
+) -> None:
+    """The Newton step count came from a first-order model of the defect, valid below 1:
+    defect = 2 divided by zero, larger ones gave 2 steps (RuntimeWarning in log1p for
+    n = 3, a NaN scale reported as 'lam > 709.4' for n >= 4).  The result must be the log
+    of the nearest similarity s R (R the polar factor, s = tr(R^T M) / n)."""
+    from scipy.linalg import polar
+
+    a = np.eye(n + 1)
+    a[0, 1], a[1, 1] = shear, diag
+    a[:n, n] = 1.0
+    x = strict_call(lambda: simn.log(a, tol=1e300))
+    r, _ = polar(a[:n, :n])
+    s = np.trace(r.T @ a[:n, :n]) / n
+    e = simn.exp(x)
+    assert np.allclose(e[:n, :n], s * r, rtol=0, atol=8e-16 * s * n), e[:n, :n] - s * r
+    assert np.allclose(e[:n, n], a[:n, n], rtol=1e-9, atol=0)
+
+
+def test_polar_step_count_at_defect_two_does_not_divide_by_zero() -> None:
+    from simlie._rotation import polar_iterations
+
+    assert polar_iterations(2.0) is None and polar_iterations(1.0) is None
+    assert isinstance(polar_iterations(0.999), int)

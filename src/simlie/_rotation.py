@@ -10,6 +10,8 @@ faster in NumPy than reductions over small trailing axes.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from simlie._validate import FloatArray
@@ -19,14 +21,25 @@ _U = np.finfo(np.float64).eps / 2  # unit roundoff
 Entries = list[FloatArray]
 
 
-def polar_iterations(defect: float) -> int:
+#: Newton steps that bring any nonsingular float64 matrix to its polar factor: a step maps
+#: each singular value sigma (scaled so their mean square is 1) to (sigma + 1/sigma) / 2,
+#: which at least halves a sigma > 1 and lifts a sigma < 1 above 1; the singular values
+#: span at most 2^-1074..2^1024, so about 2100 halvings, then the quadratic phase.
+MAX_POLAR_STEPS = 2200
+
+
+def polar_iterations(defect: float) -> int | None:
     """Newton steps that take a matrix with orthogonality defect ``defect`` to its polar
-    factor.
+    factor; None for ``defect >= 1``, where no count follows from the defect (a nearly
+    singular block has defect about 1 whatever its condition): iterate until the iterates
+    stop changing (:func:`newton_converged`), at most :data:`MAX_POLAR_STEPS` times.
 
     With X = R (I + E), E symmetric, one Newton step X <- (X + X^-T)/2 maps E to about
     E^2 (I + E)^-1 / 2; the defect ||X^T X - I|| is about 2 ||E||.  Count the steps until the
     bound is below a quarter of the unit roundoff, then one more to settle rounding.
     """
+    if not defect < 1:
+        return None
     e = max(defect, _U) / 2
     steps = 1
     while e > _U / 4:
@@ -75,13 +88,27 @@ def orthogonality_defect(m: Entries) -> tuple[FloatArray, FloatArray, FloatArray
     return np.where(s2 > 0, defect, np.inf), det, np.sqrt(s2)
 
 
-def nearest_rotation(m: Entries, s: FloatArray, steps: int) -> Entries:
-    """Polar factor of M (det M > 0, small defect), by Newton's iteration from M / s."""
+def newton_converged(old: Any, new: Any) -> bool:
+    """Whether a Newton polar step changed no entry by more than 8 units of roundoff
+    (the iterates have entries <= 1 once near convergence): one more step then settles
+    rounding."""
+    return bool(np.all(np.abs(np.asarray(new) - np.asarray(old)) <= 8 * _U))
+
+
+def nearest_rotation(m: Entries, s: FloatArray, steps: int | None) -> Entries:
+    """Polar factor of M (det M > 0), by Newton's iteration from M / s: ``steps`` steps,
+    or (None) until converged (:func:`polar_iterations`)."""
     x = [entry / s for entry in m]
-    for _ in range(steps):
+    for _ in range(MAX_POLAR_STEPS if steps is None else steps):
         cof, det = _cofactors(x)
         inv = 1 / det
-        x = [(xe + ce * inv) / 2 for xe, ce in zip(x, cof, strict=True)]
+        new = [(xe + ce * inv) / 2 for xe, ce in zip(x, cof, strict=True)]
+        done = steps is None and newton_converged(x, new)
+        x = new
+        if done:
+            cof, det = _cofactors(x)
+            x = [(xe + ce / det) / 2 for xe, ce in zip(x, cof, strict=True)]
+            break
     return x
 
 

@@ -48,7 +48,7 @@ from simlie._errors import (
 from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._precise import log_mean_diag, norm3, two_product, two_sum
-from simlie._rotation import polar_iterations
+from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
 from simlie._validate import (
     FloatArray,
     as_array,
@@ -393,8 +393,14 @@ def _polar_newton(m: FloatArray) -> FloatArray:
     s = np.sqrt(np.trace(gram, axis1=-2, axis2=-1) / n)
     x = m / s[..., None, None]
     defect = np.abs(np.swapaxes(x, -1, -2) @ x - np.eye(n)).max(initial=0.0)
-    for _ in range(polar_iterations(float(defect))):
-        x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+    steps = polar_iterations(float(defect))
+    for _ in range(MAX_POLAR_STEPS if steps is None else steps):
+        new = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+        done = steps is None and newton_converged(x, new)
+        x = new
+        if done:  # one more step settles rounding
+            x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+            break
     out: FloatArray = x
     return out
 
