@@ -59,6 +59,17 @@ _LOG_MAX = float(np.log(np.finfo(np.float64).max))
 # e^lam rounds to 0 below -1075 ln 2 (half the smallest subnormal); this bound is just
 # above it, so e^lam >= 2^-1074 for lam >= _LOG_UNDER.
 _LOG_UNDER = -745.13
+# psi(z) = z / (e^z - 1) is a complex division whose intermediate (Smith's algorithm:
+# |Re| + |Im| ratio <= sqrt(2) |e^z|) overflows for lam > ln(max / sqrt 2); beyond it the
+# generated kernels return a wrong V^-1 w without a non-finite value (u = (0, 0, 3) for
+# (1, 2, 3) at lam = 709.7, angle 1).  1e-9 of margin covers the rounding of e^lam and of
+# the division's sums (a few units of 2^-52).
+PSI_LAM_MAX = _LOG_MAX - 0.5 * float(np.log(2.0)) - 1e-9
+#: The message where the log-scale is beyond :data:`PSI_LAM_MAX`.
+PSI_LIMIT_MESSAGE = (
+    "{what}{{where}} is not computed: lam = ln(alpha) > {limit:.6f} (alpha > 2^1023.5), "
+    "where psi(z) = z/(e^z - 1) of V^-1 overflows inside its complex division"
+)
 
 
 def hat(xi: Any) -> FloatArray:
@@ -126,6 +137,15 @@ def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     return np.stack(parts, axis=-1).reshape(*batch, 7)
 
 
+def half_sum(a: Any, b: Any) -> Any:
+    """``(a + b) / 2`` without overflow: halves first where ``|a| > 1`` or ``|b| > 1``
+    (exact there), the sum first elsewhere (exact halving of subnormals)."""
+    with np.errstate(over="ignore"):
+        small = (a + b) / 2
+    big = (np.abs(a) > 1) | (np.abs(b) > 1)
+    return np.where(big, a / 2 + b / 2, small)
+
+
 _BLOCK = (0, 1, 2, 4, 5, 6, 8, 9, 10)  # entries of the 3x3 block in the 16 entry rows
 
 
@@ -143,11 +163,20 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[Fl
     symmetric traceless part of the 3x3 block and the bottom row within ``tol`` times the
     block's largest entry; the translation column is not compared."""
     d0, d1, d2 = e[0], e[5], e[10]
-    # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not).
-    lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
-    off = np.abs(d0 - lam)
-    for resid in (d1 - lam, d2 - lam, (e[1] + e[4]) / 2, (e[2] + e[8]) / 2, (e[6] + e[9]) / 2):
-        off = np.maximum(off, np.abs(resid))
+    # Exact when d0 = d1 = d2 (the mean (d0+d1+d2)/3 is not); entries near the largest
+    # float overflow the differences (inf off the algebra, refused unless tol is huge).
+    with np.errstate(over="ignore", invalid="ignore"):
+        lam = d0 + ((d1 - d0) + (d2 - d0)) / 3
+        lam = np.where(np.isfinite(lam), lam, d0 / 3 + d1 / 3 + d2 / 3)
+        off = np.abs(d0 - lam)
+        for resid in (
+            d1 - lam,
+            d2 - lam,
+            half_sum(e[1], e[4]),
+            half_sum(e[2], e[8]),
+            half_sum(e[6], e[9]),
+        ):
+            off = np.maximum(off, np.abs(resid))
     bottom = np.maximum(np.maximum(np.abs(e[12]), np.abs(e[13])), np.abs(e[14]))
     bottom = np.maximum(bottom, np.abs(e[15]))
     with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
@@ -164,20 +193,8 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[Fl
         f"X{{where}} is not in sim(3): the bottom row is not zero (beyond tol={tol:g} times "
         f"the 3x3 block's largest entry; the translation column is not compared){note}",
     )
-    w = (_half_difference(e[9], e[6]), _half_difference(e[2], e[8]), _half_difference(e[4], e[1]))
+    w = (half_sum(e[9], -e[6]), half_sum(e[2], -e[8]), half_sum(e[4], -e[1]))
     return (e[3], e[7], e[11], *w, lam)
-
-
-def _half_difference(a: FloatArray, b: FloatArray) -> FloatArray:
-    """(a - b) / 2 (exact for a = -b, subnormals included), without overflow beyond
-    2^1022: there a/2 - b/2 (exact, the halves being normal)."""
-    big = np.maximum(np.abs(a), np.abs(b)) > 2.0**1022
-    if not big.any():
-        return (a - b) / 2
-    out = np.empty_like(a)
-    out[~big] = (a[~big] - b[~big]) / 2
-    out[big] = a[big] / 2 - b[big] / 2
-    return out
 
 
 def require_in_algebra(x: FloatArray, tol: float, note: str = "") -> None:
@@ -356,7 +373,9 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If an element is not in SIM(3) within ``tol``: a reflection (``det M < 0``), a
         singular block, a shear or non-uniform scaling, or a wrong bottom row.
     ResultOverflowError
-        If ``u = V^-1 w`` overflows float64.
+        If ``u = V^-1 w`` overflows float64, or the scale is beyond ``e^PSI_LAM_MAX``
+        (``alpha > 2^1023.5``), where ``V^-1`` is not computed reliably (its ``psi``
+        overflows inside a complex division).
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
     ParameterError
@@ -387,8 +406,16 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     # The C kernel checks membership by the same per-block rule (bottom row absolute,
     # orthogonality defect of the scaled block); on a refusal NumPy raises the error.
     fast = backend.c_log(arr, tol)  # None unless the C backend is on and accepted all
+    if fast is not None:
+        # The C kernel's psi has the same complex division: the same limit on lam.
+        require(
+            fast[..., 0, 0] <= PSI_LAM_MAX,
+            ResultOverflowError,
+            PSI_LIMIT_MESSAGE.format(what="log(A)", limit=PSI_LAM_MAX),
+        )
+        return fast
     note = precision_note(dtype, tol, "A")
-    return fast if fast is not None else _by_chunks(_log_rows, arr, tol, note)
+    return _by_chunks(_log_rows, arr, tol, note)
 
 
 def _member_rows(
@@ -453,6 +480,11 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     r = nearest_rotation(m1, s1, polar_iterations(worst))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
     lam = expo * np.log(2.0) + log_mean_diag(r, m1)
+    rows.require(
+        lam <= PSI_LAM_MAX,
+        ResultOverflowError,
+        PSI_LIMIT_MESSAGE.format(what="log(A)", limit=PSI_LAM_MAX),
+    )
     qw, qx, qy, qz = rotation_to_quaternion(r)
     with np.errstate(over="ignore", invalid="ignore"):
         parts = _k.sim3_log(qw, qx, qy, qz, lam, e[3], e[7], e[11])
@@ -559,7 +591,12 @@ def v_inverse(omega: Any, lam: Any) -> FloatArray:
     ------
     SingularVError
         Where V is singular: ``lam = 0`` and ``|omega|`` a nonzero multiple of ``2 pi``
-        (Prop. 5.1), to float64 precision.
+        (Prop. 5.1) as far as the kernel can tell (the inverse is not finite; at
+        ``|omega| = fl(2 pi)`` it is finite, about ``2.6e16``).
+    ResultOverflowError
+        Where ``lam > PSI_LAM_MAX`` (``ln(max float / sqrt 2)``, about 709.436), whose
+        ``psi`` overflows inside its complex division, or where the inverse overflows
+        with ``lam != 0``.
 
     Examples
     --------
@@ -569,8 +606,25 @@ def v_inverse(omega: Any, lam: Any) -> FloatArray:
     True
     """
     args, batch = _v_args(omega, lam)
+    lm = args[-1].reshape(batch)
+    require(
+        lm <= PSI_LAM_MAX,
+        ResultOverflowError,
+        PSI_LIMIT_MESSAGE.format(what="V^-1", limit=PSI_LAM_MAX),
+    )
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         out = np.stack(_k.sim3_v_inv(*args), axis=-1).reshape(*batch, 3, 3)
     ok = np.isfinite(out.reshape(*batch, 9)).all(axis=-1)
-    require(ok, SingularVError, "V{where} is singular (lam = 0, |omega| in 2 pi Z \\ {{0}})")
+    # V is singular only at lam = 0 (Prop. 5.1); elsewhere a non-finite entry is an
+    # overflow (of psi's intermediates at a very negative lam).
+    require(
+        ok | (lm != 0),
+        SingularVError,
+        "V{where} is singular (lam = 0, |omega| in 2 pi Z \\ {{0}})",
+    )
+    require(
+        ok,
+        ResultOverflowError,
+        "V^-1{where} overflows float64 (lam != 0, so V is invertible: Prop. 5.1)",
+    )
     return out

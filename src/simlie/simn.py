@@ -48,7 +48,7 @@ from simlie._errors import (
 from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._precise import log_mean_diag, norm3, two_product, two_sum
-from simlie._rotation import polar_iterations
+from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
 from simlie._validate import (
     FloatArray,
     as_array,
@@ -118,9 +118,13 @@ def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
     translation column is not compared.
     """
     g = x[..., :n, :n]
+    gt = np.swapaxes(g, -1, -2)
     d = np.diagonal(g, axis1=-2, axis2=-1)
-    lam = d[..., 0] + (d[..., 1:] - d[..., :1]).sum(axis=-1) / n
-    sym = (g + np.swapaxes(g, -1, -2)) / 2 - lam[..., None, None] * np.eye(n)
+    # Entries near the largest float overflow the differences: inf off the algebra.
+    with np.errstate(over="ignore", invalid="ignore"):
+        lam = d[..., 0] + (d[..., 1:] - d[..., :1]).sum(axis=-1) / n
+        lam = np.where(np.isfinite(lam), lam, (d / n).sum(axis=-1))
+        sym = sim3.half_sum(g, gt) - lam[..., None, None] * np.eye(n)
     with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
         bound = tol * np.abs(g).max(axis=(-2, -1))
     require(
@@ -135,7 +139,7 @@ def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
         f"X{{where}} is not in sim({n}): the bottom row is not zero (beyond tol={tol:g} "
         f"times the {n}x{n} block's largest entry; the translation column is not compared)" + note,
     )
-    omega = (g - np.swapaxes(g, -1, -2)) / 2
+    omega = sim3.half_sum(g, -gt)
     return lam, omega, x[..., :n, n]
 
 
@@ -389,10 +393,26 @@ def _polar_newton(m: FloatArray) -> FloatArray:
     s = np.sqrt(np.trace(gram, axis1=-2, axis2=-1) / n)
     x = m / s[..., None, None]
     defect = np.abs(np.swapaxes(x, -1, -2) @ x - np.eye(n)).max(initial=0.0)
-    for _ in range(polar_iterations(float(defect))):
-        x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+    steps = polar_iterations(float(defect))
+    for _ in range(MAX_POLAR_STEPS if steps is None else steps):
+        new = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+        done = steps is None and newton_converged(x, new)
+        x = new
+        if done:  # one more step settles rounding
+            x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+            break
     out: FloatArray = x
     return out
+
+
+def _require_psi_range(lam: FloatArray) -> None:
+    """Refuse log-scales beyond :data:`simlie.sim3.PSI_LAM_MAX`, where psi(z) of V^-1
+    overflows inside its complex division and returns a wrong value."""
+    require(
+        lam <= sim3.PSI_LAM_MAX,
+        ResultOverflowError,
+        sim3.PSI_LIMIT_MESSAGE.format(what="log(A)", limit=sim3.PSI_LAM_MAX),
+    )
 
 
 def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
@@ -404,6 +424,7 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     batch = m1.shape[:-2]
     r = _polar_newton(m1).reshape(-1, n, n)
     lam = (e * _LN2 + _log_scale_n(r.reshape(m1.shape), m1, n)).reshape(-1)
+    _require_psi_range(lam.reshape(batch))
     t, z = _real_schur(r)
     elem, i_, j_, th = _schur_planes(t, batch)
     w = w.reshape(-1, n)
@@ -465,7 +486,8 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         every n, e.g. ``alpha < 0`` for n = 1), a singular block, a shear or non-uniform
         scaling, or a wrong bottom row.
     ResultOverflowError
-        If ``u = V^-1 w`` overflows float64.
+        If ``u = V^-1 w`` overflows float64, or (n >= 2) the scale is beyond
+        ``e^PSI_LAM_MAX`` as in :func:`simlie.sim3.log`.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
     ParameterError
@@ -515,6 +537,7 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
             theta = np.arctan2(q, p)
             theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
             lam = e * _LN2 + _log_scale_2(p, q, pl, ql)
+            _require_psi_range(lam)
             u = _k2.sim2_log(_flat(theta), _flat(lam), _flat(w[..., 0]), _flat(w[..., 1]))
             out[..., 0, 0] = out[..., 1, 1] = lam
             out[..., 1, 0], out[..., 0, 1] = theta, -theta
@@ -628,14 +651,18 @@ def log_branch(
     True
     """
     tol = check_tol(tol)
-    arr = as_float_array(a, (4, 4), "A")
+    arr, dtype = float_input(a, (4, 4), "A")
     batch = arr.shape[:-2]
     kk = check_integers(k, batch, "k")
     nvec = as_float_array(axis, (3,), "axis")
     if nvec.ndim != 1 or not np.any(nvec):
         raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
+    # Scaled by its largest entry first: the squared norm of (1e308, 1e308, 0) overflows,
+    # that of (5e-324, 0, 0) underflows.
+    nvec = nvec / np.abs(nvec).max()
     nvec = nvec / np.linalg.norm(nvec)
-    x0 = sim3.log(arr, tol=tol)
+    # sim3.log sees the input dtype, for the precision note of its membership errors.
+    x0 = sim3.log(a if dtype != np.float64 else arr, tol=tol)
     lam = x0[..., 0, 0]
     omega0 = np.stack([x0[..., 2, 1], x0[..., 0, 2], x0[..., 1, 0]], axis=-1)
     # Scaled norm: squares of angles below 1e-154 would underflow in numpy.linalg.norm.
@@ -697,7 +724,8 @@ def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArra
     except ValueError:
         raise ShapeError(f"Omega {om.shape} and lam {lm.shape} do not broadcast") from None
     n = shape[-1]
-    sym = np.abs(om + np.swapaxes(om, -1, -2)).max(axis=(-2, -1)) / 2
+    omt = np.swapaxes(om, -1, -2)
+    sym = np.abs(sim3.half_sum(om, omt)).max(axis=(-2, -1))
     with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
         bound = tol * np.abs(om).max(axis=(-2, -1))
     require(
@@ -705,7 +733,7 @@ def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArra
         NotInAlgebraError,
         f"Omega{{where}} is not skew-symmetric (beyond tol={tol:g} relative)",
     )
-    om = np.broadcast_to((om - np.swapaxes(om, -1, -2)) / 2, (*batch, n, n))
+    om = np.broadcast_to(sim3.half_sum(om, -omt), (*batch, n, n))
     return om, np.broadcast_to(lm, batch), n
 
 
@@ -748,6 +776,14 @@ def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
         The angles are exact input entries for n = 2, ``|omega|`` for n = 3, and from
         ``numpy.linalg.eigvalsh(i Omega)`` for n >= 4.
 
+    Raises
+    ------
+    ResultOverflowError
+        Where an eigenvalue overflows float64 (``lam`` beyond about 709.78 plus
+        ``ln |lam + i mu|``); :func:`v_condition` raises likewise.
+    NotInAlgebraError, ShapeError, DTypeError, NonFiniteError, ParameterError
+        For a non-skew ``omega`` or malformed input.
+
     Examples
     --------
     >>> import numpy as np
@@ -760,7 +796,13 @@ def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
     mu = _angles(om, lm, n)
     zz = np.broadcast_to(lm[..., None], mu.shape) + 1j * mu
     with np.errstate(over="ignore", invalid="ignore"):
-        return _k3.phi(_flat(zz)).reshape(mu.shape)
+        eig = _k3.phi(_flat(zz)).reshape(mu.shape)
+    require(
+        np.isfinite(eig).all(axis=-1),
+        ResultOverflowError,
+        "the eigenvalues of V{where} overflow float64 (phi(lam + i mu) ~ e^lam / |lam + i mu|)",
+    )
+    return eig
 
 
 def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
@@ -782,7 +824,7 @@ def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray
     Returns
     -------
     cond : ndarray, shape (...)
-        ``>= 1``; ``inf`` where an eigenvalue is exactly 0.
+        ``>= 1``; ``inf`` where an eigenvalue is exactly 0 or the ratio overflows.
 
     Examples
     --------
@@ -793,7 +835,7 @@ def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray
     True
     """
     mag = np.abs(v_eigenvalues(omega, lam, tol=tol))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         cond = mag.max(axis=-1) / mag.min(axis=-1)
     out: FloatArray = np.where(mag.min(axis=-1) > 0, cond, np.inf)
     return out
