@@ -443,7 +443,8 @@ def test_far_extrapolation_raises_like_exp() -> None:
     s = SimSpline(random_keys(3, 2), extrapolate=True)
     with pytest.raises(simlie.ResultOverflowError):
         s(1e6)
-    with pytest.raises(simlie.NonFiniteError):
+    # The chart point itself overflows there: a result overflow, not a non-finite input.
+    with pytest.raises(simlie.ResultOverflowError, match="chart overflows"):
         s([1.0, 1e120])
 
 

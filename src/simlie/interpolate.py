@@ -396,12 +396,12 @@ def _check_times(times: Any, count: int) -> FloatArray:
 
 
 def _check_options(tol: Any, max_iter: Any) -> None:
-    """``tol`` a non-negative number (inf allowed, as for :func:`simlie.log`), ``max_iter``
+    """``tol`` a finite non-negative number (as :func:`simlie.log` requires), ``max_iter``
     a positive integer."""
     if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
         raise SimlieError(f"tol must be a real number, got {tol!r}")
-    if not tol >= 0:  # NaN too
-        raise SimlieError(f"tol must be >= 0, got {tol!r}")
+    if not 0 <= tol < np.inf:  # NaN too
+        raise SimlieError(f"tol must be finite and >= 0, got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)):
         raise SimlieError(f"max_iter must be an integer, got {max_iter!r}")
     if max_iter < 1:
@@ -1618,6 +1618,10 @@ class SimSpline:
         if method not in ("c2", "paper", "principal"):
             raise SimlieError(f"method must be 'c2', 'paper' or 'principal', got {method!r}")
         _check_options(tol, max_iter)
+        if not isinstance(extrapolate, (bool, np.bool_)):
+            # A truthy string or an array would pass or fail later, at evaluation.
+            raise SimlieError(f"extrapolate must be True or False, got {extrapolate!r}")
+        extrapolate = bool(extrapolate)
         keys = _check_keyframes(keyframes, tol)
         self.times = _check_times(times, keys.shape[0])
         ends = _check_end_values(end_values, bc, method)
@@ -1773,21 +1777,40 @@ class SimSpline:
         # e^lam underflowing to 0 leaves a finite but singular result: simlie.exp refuses it.
         ok = np.logical_and.reduce([np.isfinite(t) for t in top]) & (lam >= _LOG_UNDER)
         if not ok.all():
-            # simlie.exp raises what it raises for this chart point (NonFiniteError,
-            # ResultOverflowError); the kernel alone would return inf, nan or 0.
+            self._refuse_chart(p, idx, tau)
+            # simlie.exp raises what it raises for this finite chart point
+            # (ResultOverflowError); the kernel alone would return inf, nan or 0.
             exp(hat(p[:, int(np.argmin(ok))]))
         if self._base_rows is not None:
             with np.errstate(over="ignore", invalid="ignore"):
                 top = _compose(np.take(self._base_rows, idx, axis=1), top)
-            if not np.logical_and.reduce([np.isfinite(t) for t in top]).all():
+            finite = np.logical_and.reduce([np.isfinite(t) for t in top])
+            if not finite.all():
+                k = int(np.argmin(finite))
                 raise ResultOverflowError(
-                    "the spline's value overflows float64 (far extrapolation beyond the keyframes)"
+                    f"the spline's value overflows float64 at {self._where(idx[k], tau[k])}"
                 )
         out = np.zeros((16, tau.size))
         for k, value in zip((0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11), top, strict=True):
             out[k] = value
         out[15] = 1.0
         return out
+
+    def _where(self, seg: Any, tau: Any) -> str:
+        """'segment i, local time tau', and whether that is an extrapolation."""
+        seg, tau = int(seg), float(tau)
+        outside = tau < 0 or tau > self._h[seg]
+        return f"segment {seg}, local time {tau:g}" + (" (extrapolated)" if outside else "")
+
+    def _refuse_chart(self, p: FloatArray, idx: NDArray[np.intp], tau: FloatArray) -> None:
+        """Raise for the first chart point of ``p`` (7, k) whose exp is not a finite
+        similarity: ResultOverflowError where the chart itself overflows (far
+        extrapolation: the caller's t is finite), else what :func:`simlie.exp` raises."""
+        k = int(np.argmin(np.isfinite(p).all(axis=0)))
+        if not np.isfinite(p[:, k]).all():
+            raise ResultOverflowError(
+                f"the spline's chart overflows float64 at {self._where(idx[k], tau[k])}"
+            )
 
     def _jet(self, idx: Any, tau: FloatArray, order: int) -> FloatArray:
         """Body velocity (order 1) or acceleration (order 2), shape ``tau.shape + (7,)``,
