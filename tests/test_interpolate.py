@@ -143,7 +143,18 @@ def test_de_boor_spline_matches_cubic_spline() -> None:
             given = None if bc == "natural" else ends
             s = SimSpline(keys, t[:n], method="principal", bc=bc, end_values=given)
             cs = CubicSpline(t[:n], s.logs, bc_type=sbc)
-            got = s._coef[:, ::-1].transpose(1, 0, 2)
+            # The fit stores Bezier points b (m, 4, 7); their power-form coefficients:
+            b, hh = s._coef, np.diff(t[:n])[:, None]
+            power = np.stack(
+                [
+                    b[:, 0],
+                    3 * (b[:, 1] - b[:, 0]) / hh,
+                    3 * (b[:, 2] - 2 * b[:, 1] + b[:, 0]) / hh**2,
+                    (b[:, 3] - 3 * b[:, 2] + 3 * b[:, 1] - b[:, 0]) / hh**3,
+                ],
+                axis=1,
+            )
+            got = power[:, ::-1].transpose(1, 0, 2)
             assert np.abs(got - cs.c).max() < 1e3 * EPS * np.abs(cs.c).max()
             assert de_boor_points(s.logs, t[:n], bc, ends).shape == (n + 2, 7)
 

@@ -139,20 +139,18 @@ def test_mutating_inputs_after_construction_changes_nothing() -> None:
 # -- known defects left open (strict xfail: they must start passing when fixed) -----------
 
 
-@pytest.mark.xfail(strict=True, reason="log-space methods lose the last keyframe in power form")
 @pytest.mark.parametrize("method", ["paper", "principal"])
 def test_log_space_last_knot_is_hit_with_large_end_values(method: str) -> None:
-    # The power form c0 + h (c1 + h (c2 + h c3)) at tau = h cancels |c1 h| ~ 1e14 down to
-    # the keyframe: the last keyframe is missed by ~1e-2, silently (measured 9.7e-3).
+    # The power form c0 + h (c1 + h (c2 + h c3)) at tau = h cancelled |c1 h| ~ 1e14 down
+    # to the keyframe: the last keyframe was missed by 9.7e-3, silently.
     keys = base_keys()
     s = SimSpline(keys, method=method, bc="clamped", end_values=np.full((2, 7), 1e14))
     assert limit_errors(s, keys).max() <= 1e-13
 
 
-@pytest.mark.xfail(strict=True, reason="log-space methods lose the last keyframe in power form")
 @pytest.mark.parametrize("method", ["paper", "principal"])
 def test_log_space_last_knot_is_hit_with_uneven_knots(method: str) -> None:
-    # Spacing ratio 1e6: the last keyframe is missed by 1.3e-10.
+    # Spacing ratio 1e6: the power form missed the last keyframe by 1.3e-10.
     keys = base_keys()
     s = SimSpline(keys, [0, 1e-6, 1, 1 + 1e-6, 2], method=method)
     assert limit_errors(s, keys).max() <= 1e-13

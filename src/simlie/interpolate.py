@@ -559,19 +559,18 @@ def _bezier_from_de_boor(data: FloatArray, d: FloatArray, times: FloatArray) -> 
     return np.stack([data[:-1], b1, b2, data[1:]], axis=1)
 
 
-def _power_from_bezier(b: FloatArray, h: FloatArray) -> FloatArray:
-    """Coefficients (N, 4, 7) of c0 + c1 tau + c2 tau^2 + c3 tau^3, tau = t - t_i."""
-    b0, b1, b2, b3 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-    hh = h[:, None]
-    return np.stack(
-        [
-            b0,
-            3 * (b1 - b0) / hh,
-            3 * (b2 - 2 * b1 + b0) / hh**2,
-            (b3 - 3 * b2 + 3 * b1 - b0) / hh**3,
-        ],
-        axis=1,
-    )
+def _bernstein_jet(
+    b: FloatArray, s: FloatArray, h: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """P, P', P'' (..., 7) of cubics with Bezier points ``b`` (..., 4, 7) at ``s = tau / h``
+    (..., 1), ``h`` the segments' lengths (..., 1): exactly ``b_0`` at ``s = 0`` and
+    ``b_3`` at ``s = 1`` (the factors ``1 - s`` and ``s`` vanish there)."""
+    b0, b1, b2, b3 = b[..., 0, :], b[..., 1, :], b[..., 2, :], b[..., 3, :]
+    t = 1 - s
+    p = (t * t) * (t * b0 + (3 * s) * b1) + (s * s) * ((3 * t) * b2 + s * b3)
+    dp = (3 / h) * ((t * t) * (b1 - b0) + (2 * s * t) * (b2 - b1) + (s * s) * (b3 - b2))
+    ddp = (6 / (h * h)) * (t * (b2 - 2 * b1 + b0) + s * (b3 - 2 * b2 + b1))
+    return p, dp, ddp
 
 
 # ---------------------------------------------------------------------------
@@ -1649,10 +1648,13 @@ class SimSpline:
         self.logs, self._arrival_logs = logs, arrival
         data = logs + offsets  # continuous ("unwrapped") data through Y_j = X_j + jump
         d = de_boor_points(data, self.times, self.bc, ends)
-        coef = _power_from_bezier(_bezier_from_de_boor(data, d, self.times), h)
-        # Segment i starts at X_i: remove the offset accumulated up to knot i.
-        coef[:, 0] -= offsets[:-1]
-        self._coef = coef
+        # Bezier points, not power-form coefficients: the Bernstein form is exactly b_0
+        # and b_3 at the segment's ends, where the power form c0 + h (c1 + ...) cancels
+        # |c1 h| (end values 1e14 missed the last keyframe by 1e-2).  Segment i starts at
+        # X_i: the offset accumulated up to knot i is removed from all four points.
+        bez = _bezier_from_de_boor(data, d, self.times)
+        bez -= offsets[:-1, None, :]
+        self._coef = bez
         self._base: FloatArray | None = None
 
     @property
@@ -1715,12 +1717,9 @@ class SimSpline:
         """
         c = self._coef[idx]
         ta = tau[..., None]
-        if self._base is None:
-            p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
-            dp = c[..., 1, :] + ta * (2 * c[..., 2, :] + 3 * ta * c[..., 3, :])
-            ddp = 2 * c[..., 2, :] + 6 * ta * c[..., 3, :]
-            return p, dp, ddp
         hh = self._h[idx][..., None]
+        if self._base is None:
+            return _bernstein_jet(c, ta / hh, hh)
         r, v, q = c[..., 0, :], c[..., 1, :], c[..., 2, :]
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
             s = ta / hh
@@ -1755,15 +1754,17 @@ class SimSpline:
 
     def _chart_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
         """P (7, k) of segments ``idx`` (k,) at ``tau`` (k,), in entry rows (see _chart)."""
-        if self._base is None:
-            c = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
-            out: FloatArray = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
-            return out
-        c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
         hh = np.take(self._h, idx)
         s = tau / hh
         t = 1 - s
         s2 = s * s
+        if self._base is None:
+            b = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
+            out: FloatArray = (t * t) * (t * b[0] + (3 * s) * b[1]) + s2 * (
+                (3 * t) * b[2] + s * b[3]
+            )
+            return out
+        c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
         out = (s2 * (3 - 2 * s)) * c[0] + (hh * s * t) * (t * c[1] - s * c[2])
         return out
 
