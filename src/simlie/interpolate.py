@@ -1707,13 +1707,14 @@ class SimSpline:
     def _chart(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """P, P', P'' (..., 7) of the segments ``idx`` at local times ``tau``.
 
-        The log-space methods store power-form coefficients.  ``"c2"`` stores the Hermite
-        data ``(r, v, q)`` and evaluates ``P = H01(s) r + h (H10(s) v + H11(s) q)``,
-        ``s = tau / h``, with ``H01 = s^2 (3 - 2 s)``, ``H10 = s (1 - s)^2``, ``H11 =
-        -s^2 (1 - s)``: at ``s = 1`` (``tau = h``) the factor ``1 - s`` is exactly 0, so
-        ``P(h) = r`` and ``P'(h) = q`` exactly, however large v and q are beside r
-        (the power form loses ``eps |v| h`` there: log-scale steps of 50 make the u
-        velocities 1e20 times the relative translation).
+        The log-space methods store Bezier points (:func:`_bernstein_jet`).  ``"c2"``
+        stores the Hermite data ``(r, v, q)`` and evaluates
+        ``P = H01(s) r + h (H10(s) v + H11(s) q)``, ``s = tau / h``, with
+        ``H01 = s^2 (3 - 2 s)``, ``H10 = s (1 - s)^2``, ``H11 = -s^2 (1 - s)``: at
+        ``s = 1`` (``tau = h``) the factor ``1 - s`` is exactly 0, so ``P(h) = r`` and
+        ``P'(h) = q`` exactly, however large v and q are beside r (the power form loses
+        ``eps |v| h`` there: log-scale steps of 50 make the u velocities 1e20 times the
+        relative translation).
         """
         c = self._coef[idx]
         ta = tau[..., None]
