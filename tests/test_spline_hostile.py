@@ -172,3 +172,22 @@ def test_tol_must_be_finite_and_non_negative(tol: float) -> None:
     # refused later by simlie.log with a different message.
     with pytest.raises(SimlieError, match="tol must be finite and >= 0"):
         SimSpline(base_keys(), tol=tol)
+
+
+@pytest.mark.xfail(strict=True, reason="exp of the chart overflows before the base scales it")
+def test_c2_velocity_raises_where_evaluation_raises() -> None:
+    # Documented: velocity "raises what evaluating c(t) raises where that fails". On the
+    # log-scale-300 spline c(3.75) raises ResultOverflowError (chart u ~ 1e235, lam 174:
+    # exp(P) overflows though A_3 exp(P), scaled by e^-300, is representable) while
+    # velocity(3.75) returns a finite vector.
+    xi = np.random.default_rng(0).normal(size=(5, 7)) * 0.5
+    xi[1::2, 6] -= 300
+    s = SimSpline(keys_from(xi))
+    outcomes = []
+    for f in (s, s.velocity, s.acceleration):
+        try:
+            f(3.75)
+            outcomes.append(None)
+        except SimlieError as e:
+            outcomes.append(type(e))
+    assert outcomes[0] is outcomes[1] is outcomes[2]
