@@ -396,12 +396,12 @@ def _check_times(times: Any, count: int) -> FloatArray:
 
 
 def _check_options(tol: Any, max_iter: Any) -> None:
-    """``tol`` a non-negative number (inf allowed, as for :func:`simlie.log`), ``max_iter``
+    """``tol`` a finite non-negative number (as :func:`simlie.log` requires), ``max_iter``
     a positive integer."""
     if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
         raise SimlieError(f"tol must be a real number, got {tol!r}")
-    if not tol >= 0:  # NaN too
-        raise SimlieError(f"tol must be >= 0, got {tol!r}")
+    if not 0 <= tol < np.inf:  # NaN too
+        raise SimlieError(f"tol must be finite and >= 0, got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)):
         raise SimlieError(f"max_iter must be an integer, got {max_iter!r}")
     if max_iter < 1:
@@ -559,19 +559,18 @@ def _bezier_from_de_boor(data: FloatArray, d: FloatArray, times: FloatArray) -> 
     return np.stack([data[:-1], b1, b2, data[1:]], axis=1)
 
 
-def _power_from_bezier(b: FloatArray, h: FloatArray) -> FloatArray:
-    """Coefficients (N, 4, 7) of c0 + c1 tau + c2 tau^2 + c3 tau^3, tau = t - t_i."""
-    b0, b1, b2, b3 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-    hh = h[:, None]
-    return np.stack(
-        [
-            b0,
-            3 * (b1 - b0) / hh,
-            3 * (b2 - 2 * b1 + b0) / hh**2,
-            (b3 - 3 * b2 + 3 * b1 - b0) / hh**3,
-        ],
-        axis=1,
-    )
+def _bernstein_jet(
+    b: FloatArray, s: FloatArray, h: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """P, P', P'' (..., 7) of cubics with Bezier points ``b`` (..., 4, 7) at ``s = tau / h``
+    (..., 1), ``h`` the segments' lengths (..., 1): exactly ``b_0`` at ``s = 0`` and
+    ``b_3`` at ``s = 1`` (the factors ``1 - s`` and ``s`` vanish there)."""
+    b0, b1, b2, b3 = b[..., 0, :], b[..., 1, :], b[..., 2, :], b[..., 3, :]
+    t = 1 - s
+    p = (t * t) * (t * b0 + (3 * s) * b1) + (s * s) * ((3 * t) * b2 + s * b3)
+    dp = (3 / h) * ((t * t) * (b1 - b0) + (2 * s * t) * (b2 - b1) + (s * s) * (b3 - b2))
+    ddp = (6 / (h * h)) * (t * (b2 - 2 * b1 + b0) + s * (b3 - 2 * b2 + b1))
+    return p, dp, ddp
 
 
 # ---------------------------------------------------------------------------
@@ -1618,6 +1617,10 @@ class SimSpline:
         if method not in ("c2", "paper", "principal"):
             raise SimlieError(f"method must be 'c2', 'paper' or 'principal', got {method!r}")
         _check_options(tol, max_iter)
+        if not isinstance(extrapolate, (bool, np.bool_)):
+            # A truthy string or an array would pass or fail later, at evaluation.
+            raise SimlieError(f"extrapolate must be True or False, got {extrapolate!r}")
+        extrapolate = bool(extrapolate)
         keys = _check_keyframes(keyframes, tol)
         self.times = _check_times(times, keys.shape[0])
         ends = _check_end_values(end_values, bc, method)
@@ -1645,10 +1648,13 @@ class SimSpline:
         self.logs, self._arrival_logs = logs, arrival
         data = logs + offsets  # continuous ("unwrapped") data through Y_j = X_j + jump
         d = de_boor_points(data, self.times, self.bc, ends)
-        coef = _power_from_bezier(_bezier_from_de_boor(data, d, self.times), h)
-        # Segment i starts at X_i: remove the offset accumulated up to knot i.
-        coef[:, 0] -= offsets[:-1]
-        self._coef = coef
+        # Bezier points, not power-form coefficients: the Bernstein form is exactly b_0
+        # and b_3 at the segment's ends, where the power form c0 + h (c1 + ...) cancels
+        # |c1 h| (end values 1e14 missed the last keyframe by 1e-2).  Segment i starts at
+        # X_i: the offset accumulated up to knot i is removed from all four points.
+        bez = _bezier_from_de_boor(data, d, self.times)
+        bez -= offsets[:-1, None, :]
+        self._coef = bez
         self._base: FloatArray | None = None
 
     @property
@@ -1701,22 +1707,20 @@ class SimSpline:
     def _chart(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """P, P', P'' (..., 7) of the segments ``idx`` at local times ``tau``.
 
-        The log-space methods store power-form coefficients.  ``"c2"`` stores the Hermite
-        data ``(r, v, q)`` and evaluates ``P = H01(s) r + h (H10(s) v + H11(s) q)``,
-        ``s = tau / h``, with ``H01 = s^2 (3 - 2 s)``, ``H10 = s (1 - s)^2``, ``H11 =
-        -s^2 (1 - s)``: at ``s = 1`` (``tau = h``) the factor ``1 - s`` is exactly 0, so
-        ``P(h) = r`` and ``P'(h) = q`` exactly, however large v and q are beside r
-        (the power form loses ``eps |v| h`` there: log-scale steps of 50 make the u
-        velocities 1e20 times the relative translation).
+        The log-space methods store Bezier points (:func:`_bernstein_jet`).  ``"c2"``
+        stores the Hermite data ``(r, v, q)`` and evaluates
+        ``P = H01(s) r + h (H10(s) v + H11(s) q)``, ``s = tau / h``, with
+        ``H01 = s^2 (3 - 2 s)``, ``H10 = s (1 - s)^2``, ``H11 = -s^2 (1 - s)``: at
+        ``s = 1`` (``tau = h``) the factor ``1 - s`` is exactly 0, so ``P(h) = r`` and
+        ``P'(h) = q`` exactly, however large v and q are beside r (the power form loses
+        ``eps |v| h`` there: log-scale steps of 50 make the u velocities 1e20 times the
+        relative translation).
         """
         c = self._coef[idx]
         ta = tau[..., None]
-        if self._base is None:
-            p = c[..., 0, :] + ta * (c[..., 1, :] + ta * (c[..., 2, :] + ta * c[..., 3, :]))
-            dp = c[..., 1, :] + ta * (2 * c[..., 2, :] + 3 * ta * c[..., 3, :])
-            ddp = 2 * c[..., 2, :] + 6 * ta * c[..., 3, :]
-            return p, dp, ddp
         hh = self._h[idx][..., None]
+        if self._base is None:
+            return _bernstein_jet(c, ta / hh, hh)
         r, v, q = c[..., 0, :], c[..., 1, :], c[..., 2, :]
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
             s = ta / hh
@@ -1751,15 +1755,17 @@ class SimSpline:
 
     def _chart_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
         """P (7, k) of segments ``idx`` (k,) at ``tau`` (k,), in entry rows (see _chart)."""
-        if self._base is None:
-            c = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
-            out: FloatArray = c[0] + tau * (c[1] + tau * (c[2] + tau * c[3]))
-            return out
-        c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
         hh = np.take(self._h, idx)
         s = tau / hh
         t = 1 - s
         s2 = s * s
+        if self._base is None:
+            b = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
+            out: FloatArray = (t * t) * (t * b[0] + (3 * s) * b[1]) + s2 * (
+                (3 * t) * b[2] + s * b[3]
+            )
+            return out
+        c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
         out = (s2 * (3 - 2 * s)) * c[0] + (hh * s * t) * (t * c[1] - s * c[2])
         return out
 
@@ -1773,21 +1779,40 @@ class SimSpline:
         # e^lam underflowing to 0 leaves a finite but singular result: simlie.exp refuses it.
         ok = np.logical_and.reduce([np.isfinite(t) for t in top]) & (lam >= _LOG_UNDER)
         if not ok.all():
-            # simlie.exp raises what it raises for this chart point (NonFiniteError,
-            # ResultOverflowError); the kernel alone would return inf, nan or 0.
+            self._refuse_chart(p, idx, tau)
+            # simlie.exp raises what it raises for this finite chart point
+            # (ResultOverflowError); the kernel alone would return inf, nan or 0.
             exp(hat(p[:, int(np.argmin(ok))]))
         if self._base_rows is not None:
             with np.errstate(over="ignore", invalid="ignore"):
                 top = _compose(np.take(self._base_rows, idx, axis=1), top)
-            if not np.logical_and.reduce([np.isfinite(t) for t in top]).all():
+            finite = np.logical_and.reduce([np.isfinite(t) for t in top])
+            if not finite.all():
+                k = int(np.argmin(finite))
                 raise ResultOverflowError(
-                    "the spline's value overflows float64 (far extrapolation beyond the keyframes)"
+                    f"the spline's value overflows float64 at {self._where(idx[k], tau[k])}"
                 )
         out = np.zeros((16, tau.size))
         for k, value in zip((0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11), top, strict=True):
             out[k] = value
         out[15] = 1.0
         return out
+
+    def _where(self, seg: Any, tau: Any) -> str:
+        """'segment i, local time tau', and whether that is an extrapolation."""
+        seg, tau = int(seg), float(tau)
+        outside = tau < 0 or tau > self._h[seg]
+        return f"segment {seg}, local time {tau:g}" + (" (extrapolated)" if outside else "")
+
+    def _refuse_chart(self, p: FloatArray, idx: NDArray[np.intp], tau: FloatArray) -> None:
+        """Raise for the first chart point of ``p`` (7, k) whose exp is not a finite
+        similarity: ResultOverflowError where the chart itself overflows (far
+        extrapolation: the caller's t is finite), else what :func:`simlie.exp` raises."""
+        k = int(np.argmin(np.isfinite(p).all(axis=0)))
+        if not np.isfinite(p[:, k]).all():
+            raise ResultOverflowError(
+                f"the spline's chart overflows float64 at {self._where(idx[k], tau[k])}"
+            )
 
     def _jet(self, idx: Any, tau: FloatArray, order: int) -> FloatArray:
         """Body velocity (order 1) or acceleration (order 2), shape ``tau.shape + (7,)``,
