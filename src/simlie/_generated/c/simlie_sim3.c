@@ -2811,7 +2811,7 @@ static void simlie_norm3(double x, double y, double z, double *hi, double *lo)
     *lo = ldexp(l, e);
 }
 
-/* (a - b) / 2 without overflow (a/2 - b/2 beyond 2^1022; _half_difference in sim3.py). */
+/* (a - b) / 2 without overflow (a/2 - b/2 beyond 2^1022; the half_sum of sim3.py). */
 static double simlie_half_difference(double a, double b)
 {
     if (simlie_max(fabs(a), fabs(b)) > 0x1p1022) {
