@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: verify test test-thorough lint generate bench bench-peers results docs clean-venv
+.PHONY: verify verify-fresh clean-cache test test-thorough lint generate bench bench-peers results docs clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -14,13 +14,20 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 ## verify: run every derivation and its checks, regenerate the kernels and
-## confirm they are unchanged, print the report.
+## confirm they are unchanged, print the report.  Results for the current sources and
+## pinned versions are read from .cache/derivations (written by the first of verify, docs
+## or test to need them); `make verify-fresh` computes everything anew.
 verify: $(STAMP)
 	$(PY) -m derivations
 
+verify-fresh: $(STAMP)
+	$(PY) -m derivations --fresh
+
 ## test: lint, type-check, then the test suite (warnings are errors), one worker per
-## core, each test file on one worker (module fixtures such as the docs build run once).
-PYTEST := $(PY) -m pytest -W error -n auto --dist loadfile
+## core, each test file on one worker (module fixtures such as the docs build run once)
+## unless an xdist_group mark joins files (tests/conftest.py: the derivations' real run,
+## then the docs build that reads its results from .cache/derivations), long groups first.
+PYTEST := $(PY) -m pytest -W error -n auto --dist loadgroup --no-loadscope-reorder
 
 test: $(STAMP) lint
 	$(PYTEST)
@@ -73,3 +80,7 @@ docs: $(STAMP)
 
 clean-venv:
 	rm -rf $(VENV)
+
+## clean-cache: forget the stored derivation results (they are recomputed when needed).
+clean-cache:
+	rm -rf .cache/derivations

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Iterable
 
+from derivations import _cache
 from derivations._report import Check, Erratum, Noted
 
 MODULES = (
@@ -25,18 +25,20 @@ MODULES = (
 )
 
 
-def all_checks() -> list[Check]:
-    """Every module's checks(), in MODULES order."""
+def all_checks(*, fresh: bool = False) -> list[Check]:
+    """Every module's checks(), in MODULES order, through :mod:`derivations._cache`
+    (``fresh``: computed anew, and the cache refreshed)."""
     out: list[Check] = []
     for name in MODULES:
-        out.extend(importlib.import_module(f"derivations.{name}").checks())
+        out.extend(_cache.module_checks(name, fresh=fresh))
     return out
 
 
 def collect(checks: Iterable[Check] | None = None) -> list[Erratum]:
     """Errata recorded by the checks, first occurrence of each key, in module order.
 
-    Pass ``checks`` (e.g. from a report run) to avoid re-running all derivations (~30 s).
+    Pass ``checks`` (e.g. from a report run) to avoid reading them again;
+    otherwise they come from the cache (computed there if missing, a few minutes).
     """
     seen: dict[str, Erratum] = {}
     for check in all_checks() if checks is None else checks:

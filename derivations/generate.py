@@ -4,6 +4,10 @@ Usage::
 
     python -m derivations.generate          # rewrite the generated files
     python -m derivations.generate --check  # exit 1 with a diff if they would change
+    python -m derivations.generate --check --fresh  # the same, rendering anew
+
+``--check`` compares the committed files with the rendering kept by
+:mod:`derivations._cache` for the current sources (rendered there if missing).
 
 Output is deterministic: SymPy is pinned (pyproject.toml), common subexpressions are
 eliminated in canonical order, and the result is passed through the pinned ruff formatter.
@@ -318,14 +322,28 @@ def render_all() -> dict[str, str]:
 C_DIR = "c"
 
 
-def target_files(target: str | None = None) -> dict[str, str]:
+def cached_render_all(*, fresh: bool = False) -> dict[str, str]:
+    """:func:`render_all` through :mod:`derivations._cache` (``fresh``: rendered anew and
+    the cache refreshed)."""
+    from derivations import _cache
+
+    return _cache.cached("render-all", render_all, fresh=fresh)
+
+
+def target_files(target: str | None = None, *, cached: bool = False) -> dict[str, str]:
     """The files of one target, named relative to its folder: ``"numpy"`` (the modules,
-    in ``OUT_DIR``), ``"c"`` (in ``OUT_DIR / C_DIR``), or ``None`` for all of them."""
-    if target == "c":
+    in ``OUT_DIR``), ``"c"`` (in ``OUT_DIR / C_DIR``), or ``None`` for all of them;
+    ``cached``: from :func:`cached_render_all`."""
+    if cached:
+        files = cached_render_all()
+        if target == "c":
+            return {n.split("/", 1)[1]: t for n, t in files.items() if n.startswith(f"{C_DIR}/")}
+    elif target == "c":
         from derivations import generate_c
 
         return generate_c.render()
-    files = render_all()
+    else:
+        files = render_all()
     return files if target is None else {n: t for n, t in files.items() if "/" not in n}
 
 
@@ -354,11 +372,14 @@ def present_files(out_dir: Path = OUT_DIR, target: str | None = None) -> set[str
     return names if target is None else {n for n in names if "/" not in n}
 
 
-def diff_against(out_dir: Path = OUT_DIR, target: str | None = None) -> str:
+def diff_against(
+    out_dir: Path = OUT_DIR, target: str | None = None, *, cached: bool = False
+) -> str:
     """Unified diff between the committed files and a fresh generation ('' if equal);
-    ``target`` as in :func:`target_files` (``out_dir`` is then that target's folder).
-    A file in ``out_dir`` that the generator does not produce shows as deleted."""
-    expected = target_files(target)
+    ``target`` and ``cached`` as in :func:`target_files` (``out_dir`` is then that
+    target's folder). A file in ``out_dir`` that the generator does not produce shows as
+    deleted."""
+    expected = target_files(target, cached=cached)
     chunks = []
     for name in sorted(present_files(out_dir, target) - set(expected)):
         chunks += difflib.unified_diff(
@@ -383,9 +404,13 @@ def diff_against(out_dir: Path = OUT_DIR, target: str | None = None) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="fail with a diff if stale")
+    parser.add_argument(
+        "--fresh", action="store_true", help="with --check: render anew, not from the cache"
+    )
     args = parser.parse_args(argv)
     if args.check:
-        diff = diff_against()
+        cached_render_all(fresh=args.fresh)  # --fresh: render now, then diff that
+        diff = diff_against(cached=True)
         if diff:
             sys.stdout.write(diff)
             print(f"\nGenerated code is stale: run {REGENERATE}", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""pytest configuration: hypothesis profiles, the ``slow`` marker, the error table.
+"""pytest configuration: hypothesis profiles, the ``slow`` marker, xdist groups, the error table.
 
 Profiles (select with the environment variable ``SIMLIE_PROFILE``):
 
@@ -48,6 +48,38 @@ settings.load_profile(os.environ.get("SIMLIE_PROFILE", "default"))
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "slow: long-running test (deselect with -m 'not slow')")
+    # Registered by pytest-xdist too; here for runs without it (-p no:xdist).
+    config.addinivalue_line("markers", "xdist_group(name): run these tests on one worker")
+
+
+#: xdist groups (``--dist loadgroup``) that run longest, longest first: they are handed
+#: out first so that the short files fill the other worker's time around them.  A test
+#: without an ``xdist_group`` mark is grouped with its file (as ``--dist loadfile`` does:
+#: module fixtures such as the docs build run once).
+LONG_GROUPS = (
+    "derivations-then-docs",
+    "test_cli",
+    "test_mutations",
+    "test_generated",
+    "test_c_target",
+    "test_interpolate",
+)
+
+
+def _group(item: pytest.Item) -> str:
+    mark = item.get_closest_marker("xdist_group")
+    if mark is None:
+        return item.path.stem
+    return str(mark.args[0] if mark.args else mark.kwargs.get("name", "default"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Group each test with its file unless marked, and put the long groups first."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.path.stem))
+    rank = {name: i for i, name in enumerate(LONG_GROUPS)}
+    items.sort(key=lambda item: rank.get(_group(item), len(rank)))  # stable: file order kept
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:

@@ -1,17 +1,25 @@
-"""Every derivation's checks run in the suite; errata and noted slips are well-formed data."""
+"""Every derivation's checks run in the suite; errata and noted slips are well-formed data.
+
+This file is the suite's real run of the derivations: every module's ``checks()`` is
+computed here (``fresh``, never read from :mod:`derivations._cache`) and the results are
+stored in the cache, which the docs build of ``tests/test_docs.py`` then reads (the two
+files share an xdist group, so they run on one worker, this one first).
+"""
 
 from __future__ import annotations
 
-import importlib
-
 import pytest
 
+from derivations import _cache
 from derivations.errata import MODULES, collect, noted
+
+pytestmark = pytest.mark.xdist_group("derivations-then-docs")
 
 
 @pytest.fixture(scope="module")
 def all_checks() -> dict[str, list]:
-    return {name: importlib.import_module(f"derivations.{name}").checks() for name in MODULES}
+    # The docs' tables too (free here: the checks have computed them in this process).
+    return _cache.docs_results(fresh=True)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -1,7 +1,10 @@
 """The Sphinx site builds offline with no warnings, and the built pages hold what they must.
 
-One build per session (``make docs``'s command into a temporary folder, ~1.5 min: the
-derivations and ``docs/accuracy.py`` run during the build), then checks on the HTML:
+One build per session (``make docs``'s command into a temporary folder, ~1.5 min:
+``docs/accuracy.py`` runs during the build, and the derivations' checks are read from
+:mod:`derivations._cache`, where ``tests/test_derivations.py`` (same xdist group, so the
+same worker, run first) has just stored them; alone, the build computes them), then
+checks on the HTML:
 every derivation page shows the LaTeX of each of its checks as math, the errata page
 lists every erratum key, the accuracy page shows its figure, the figures and interpolation
 pages their images (drawn by ``paper_figures/`` through the plot directive), the API page
@@ -32,6 +35,8 @@ MATH = 'class="math notranslate nohighlight"'
 
 pytest.importorskip("sphinx")
 pytest.importorskip("furo")
+
+pytestmark = pytest.mark.xdist_group("derivations-then-docs")
 
 
 @pytest.fixture(scope="module")
@@ -83,11 +88,12 @@ def test_derivation_pages_show_their_equations(site: Path, manifest: dict[str, A
 
 
 def test_errata_page_lists_every_erratum(site: Path, manifest: dict[str, Any]) -> None:
-    from derivations import paper_claims
+    from derivations import _cache
 
     text = _page(site, "errata")
-    # Independently of the manifest, the errata of one module recomputed here.
-    direct = {c.erratum.key for c in paper_claims.checks() if c.erratum is not None}
+    # Independently of the manifest, the errata of one module (from the suite's run).
+    checks = _cache.module_checks("paper_claims")
+    direct = {c.erratum.key for c in checks if c.erratum is not None}
     keys = set(manifest["errata"]) | direct
     assert direct <= set(manifest["errata"])
     for key in keys:
@@ -98,10 +104,10 @@ def test_errata_page_lists_every_erratum(site: Path, manifest: dict[str, Any]) -
 def test_errata_page_lists_the_noted_slips_apart(site: Path, manifest: dict[str, Any]) -> None:
     # The noted slips (not checks) have their own anchors after the errata, and no
     # erratum anchor.
-    from derivations import paper_claims
+    from derivations import _cache
 
     text = _page(site, "errata")
-    direct = {c.note.key for c in paper_claims.checks() if c.note is not None}
+    direct = {c.note.key for c in _cache.module_checks("paper_claims") if c.note is not None}
     assert direct and direct <= set(manifest["noted"])
     assert not direct & set(manifest["errata"])
     slips = text.index(f'id="{make_id("noted-slips")}"')

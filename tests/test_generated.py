@@ -17,13 +17,35 @@ from derivations import generate
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_generated_code_is_up_to_date() -> None:
+@pytest.fixture(scope="module")
+def rendered() -> dict[str, str]:
+    """Every generated file, rendered once for this file (about a minute), for real.
+
+    The rendering is also stored in :mod:`derivations._cache`, where the ``--check``
+    entry point below (and ``make verify``) read it instead of rendering again.
+    """
+    return generate.cached_render_all(fresh=True)
+
+
+@pytest.fixture
+def render_once(rendered: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
+    """The rendering above stands in for the generator's (no second rendering)."""
+    from derivations import generate_c
+
+    c_files = {n.split("/", 1)[1]: t for n, t in rendered.items() if "/" in n}
+    monkeypatch.setattr(generate, "render_all", lambda: rendered)
+    monkeypatch.setattr(generate_c, "render", lambda: c_files)
+    return rendered
+
+
+def test_generated_code_is_up_to_date(render_once: dict[str, str]) -> None:
     diff = generate.diff_against()
     assert not diff, f"src/simlie/_generated is stale; run `{generate.REGENERATE}`:\n{diff}"
 
 
-def test_generate_check_entry_point(tmp_path: Path) -> None:
-    # The command-line entry point agrees (exit 0) and writes nothing in --check mode.
+def test_generate_check_entry_point(rendered: dict[str, str]) -> None:
+    # The command-line entry point agrees (exit 0) and writes nothing in --check mode; it
+    # reads the rendering the fixture stored in the cache for these sources.
     before = {p: p.read_text() for p in generate.OUT_DIR.glob("*.py")}
     proc = subprocess.run(
         [sys.executable, "-m", "derivations.generate", "--check"],
@@ -36,7 +58,22 @@ def test_generate_check_entry_point(tmp_path: Path) -> None:
     assert before == {p: p.read_text() for p in generate.OUT_DIR.glob("*.py")}
 
 
-def test_stale_file_is_reported(tmp_path: Path) -> None:
+def test_generate_check_reports_a_stale_file(tmp_path: Path, rendered: dict[str, str]) -> None:
+    # The cached comparison (what --check and `make verify` use) catches a hand edit too.
+    from derivations import _cache
+
+    assert _cache.is_cached("render-all") or not _cache.enabled()
+    expected = generate.target_files(cached=True)
+    assert expected == rendered
+    edited = {**expected, "sim3.py": expected["sim3.py"].replace("numpy.expm1", "numpy.exp", 1)}
+    for name, text in edited.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(text)
+    diff = generate.diff_against(tmp_path, cached=True)
+    assert "regenerated/sim3.py" in diff and "numpy.expm1" in diff
+
+
+def test_stale_file_is_reported(tmp_path: Path, render_once: dict[str, str]) -> None:
     # A hand edit must be caught, with a diff naming the file.
     for name, text in generate.render_all().items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
@@ -47,16 +84,10 @@ def test_stale_file_is_reported(tmp_path: Path) -> None:
     assert "regenerated/sim3.py" in diff and "numpy.expm1" in diff
 
 
-def test_stray_file_is_reported(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_stray_file_is_reported(tmp_path: Path, render_once: dict[str, str]) -> None:
     # A file the generator does not produce (hand-written, or left by a removed kernel)
     # fails the check, at the top level and in the C folder; byte-code caches do not.
-    from derivations import generate_c
-
-    files = generate.render_all()  # rendered once (about a minute), then reused below
-    c_files = {n.split("/", 1)[1]: t for n, t in files.items() if "/" in n}
-    monkeypatch.setattr(generate, "render_all", lambda: files)
-    monkeypatch.setattr(generate_c, "render", lambda: c_files)
-    for name, text in files.items():
+    for name, text in render_once.items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text)
     (tmp_path / "__pycache__").mkdir()

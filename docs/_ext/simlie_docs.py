@@ -20,6 +20,10 @@ Directives (each renders data computed during the build; nothing is typed):
 
 At ``builder-inited`` the accuracy script starts in a subprocess while the derivations
 run in this process (two cores: the build takes about as long as the slower of the two).
+The derivations' checks come from :mod:`derivations._cache` when a run for the current
+sources stored them (``make verify``, the test suite), and are computed otherwise; so
+does the accuracy script's output (keyed also by the script, ``tests/reference.py`` and
+matplotlib's version).
 When the build ends, every check must have been rendered on exactly one page, and a
 manifest ``_simlie/checks.json`` (keys, pages, LaTeX) is written next to the HTML for the
 tests.
@@ -27,6 +31,7 @@ tests.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import json
 import os
@@ -107,16 +112,20 @@ def _artifact_dir(app: Sphinx) -> Path:
 
 
 def _run_derivations() -> None:
+    # Through the cache that `make verify` and the test suite share: computed here only if
+    # no run for the current sources and versions has stored them.
+    from derivations import _cache
     from derivations.errata import MODULES
 
     for name in MODULES:
         t0 = time.perf_counter()
-        _CHECKS[name] = importlib.import_module(f"derivations.{name}").checks()
+        reused = _cache.is_cached(f"checks-{name}")
+        _CHECKS[name] = _cache.module_checks(name)
         logger.info(
-            "simlie: derivations.%s: %d checks (%.1f s)",
+            "simlie: derivations.%s: %d checks (%s)",
             name,
             len(_CHECKS[name]),
-            time.perf_counter() - t0,
+            "cached" if reused else f"{time.perf_counter() - t0:.1f} s",
         )
 
 
@@ -126,15 +135,44 @@ def _start_accuracy(out: Path) -> subprocess.Popen[bytes]:
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
-def _builder_inited(app: Sphinx) -> None:
-    out = _artifact_dir(app)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    proc = _start_accuracy(out)
-    _run_derivations()
+#: What the accuracy script writes, restored from the cache when its inputs are unchanged.
+_ACCURACY_FILES = ("accuracy.json", "accuracy.png")
+
+
+def _accuracy_entry() -> str:
+    """The cache entry of the accuracy script's output: besides the sources and versions
+    of the cache key, the script itself, its mpmath reference and matplotlib's version."""
+    from derivations import _cache
+
+    digest = hashlib.sha256(_cache.tool_version("matplotlib").encode())
+    for path in (DOCS / "accuracy.py", ROOT / "tests" / "reference.py"):
+        digest.update(path.read_bytes())
+    return f"accuracy-{digest.hexdigest()[:16]}"
+
+
+def _finish_accuracy(proc: subprocess.Popen[bytes] | None, out: Path) -> dict[str, bytes]:
+    """Wait for the accuracy script (started now if ``proc`` is None); its files' bytes."""
+    proc = proc or _start_accuracy(out)
     log, _ = proc.communicate()
     if proc.returncode != 0:
         raise ExtensionError(f"docs/accuracy.py failed:\n{log.decode(errors='replace')}")
+    return {name: (out / name).read_bytes() for name in _ACCURACY_FILES}
+
+
+def _builder_inited(app: Sphinx) -> None:
+    from derivations import _cache
+
+    out = _artifact_dir(app)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    entry = _accuracy_entry()
+    proc = None if _cache.is_cached(entry) else _start_accuracy(out)
+    _run_derivations()
+    files = _cache.cached(entry, lambda: _finish_accuracy(proc, out))
+    if proc is not None and proc.returncode is None:  # another build stored it meanwhile
+        proc.communicate()
+    for name, data in files.items():
+        (out / name).write_bytes(data)
     _ACCURACY.update(json.loads((out / "accuracy.json").read_text()))
     logger.info("simlie: derivations and accuracy script done in %.0f s", time.perf_counter() - t0)
     if not hasattr(app.env, "simlie_rendered"):
@@ -236,11 +274,11 @@ def _g(x: float | None, fmt: str = ".4g") -> str:
 
 class SwitchTableDirective(_GeneratedDirective):
     def run(self) -> list[nodes.Node]:
-        from derivations import paper_series
+        from derivations import _cache
 
         self.depend_on_derivations()
         rows = []
-        for e in paper_series.switch_table():
+        for e in _cache.switch_table():
             rows.append(
                 [
                     f"``{e['function']}``",
@@ -266,11 +304,11 @@ class SwitchTableDirective(_GeneratedDirective):
 
 class KernelBranchesDirective(_GeneratedDirective):
     def run(self) -> list[nodes.Node]:
-        from derivations import kernel_series
+        from derivations import _cache, kernel_series
 
         self.depend_on_derivations()
         rows = []
-        for b in (kernel_series.phi_branch(), kernel_series.psi_branch()):
+        for b in _cache.kernel_branches():
             rows.append(
                 [
                     f"``{b.name}``",
@@ -356,7 +394,7 @@ class AccuracyDirective(_GeneratedDirective):
         self.env.note_dependency(str(out / "accuracy.json"))
         meta = acc["meta"]
         lines = [
-            f"Measured in this build by ``docs/accuracy.py`` in {meta['seconds']:.0f} s: "
+            f"Measured by ``docs/accuracy.py`` in {meta['seconds']:.0f} s: "
             f"seed {meta['seed']}, NumPy {meta['numpy']}, mpmath {meta['mpmath']}, "
             f"reference at {meta['dps']} digits (``tests/reference.py``). Errors are "
             "normwise, :math:`\\|\\hat A - A\\|_F / \\|A\\|_F`, in units of "
