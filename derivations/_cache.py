@@ -2,7 +2,8 @@
 
 Every derivation module's ``checks()`` and the generator's rendering are pure functions of
 the sources (``derivations/``, including ``c_runtime/``, and ``src/simlie/``, which some
-checks evaluate) and of the pinned tools (Python, SymPy, mpmath, NumPy, ruff).  A result is
+checks evaluate), of the pinned tools (Python, SymPy, mpmath, NumPy, ruff) and of the
+``SIMLIE_*`` environment (``SIMLIE_BACKEND``).  A result is
 stored under ``.cache/derivations/<key>/<name>.pkl``, where ``key`` hashes all of these:
 any change to a source file or a version gives a new key, so a stale result is never read.
 
@@ -44,6 +45,8 @@ SOURCES = (ROOT / "derivations", ROOT / "src" / "simlie")
 #: The distributions whose versions enter the key.
 TOOLS = ("sympy", "mpmath", "numpy", "ruff")
 ENV = "SIMLIE_DERIVATION_CACHE"
+#: SIMLIE_* variables that no derivation reads (the others, e.g. SIMLIE_BACKEND, are keyed).
+UNKEYED = (ENV, "SIMLIE_PROFILE")
 
 T = TypeVar("T")
 
@@ -76,11 +79,15 @@ def tool_version(dist: str) -> str:
 
 
 def source_key() -> str:
-    """The hash of every source file (path and bytes) and of the tools' versions."""
+    """The hash of every source file (path and bytes), of the tools' versions and of the
+    ``SIMLIE_*`` environment variables (but :data:`UNKEYED`)."""
     digest = hashlib.sha256()
     digest.update(f"python {sys.version}\n".encode())
     for dist in TOOLS:
         digest.update(f"{dist} {tool_version(dist)}\n".encode())
+    for name in sorted(os.environ):  # e.g. SIMLIE_BACKEND, which checks of simlie see
+        if name.startswith("SIMLIE_") and name not in UNKEYED:
+            digest.update(f"{name}={os.environ[name]}\n".encode())
     for path in _source_files():
         data = path.read_bytes()
         digest.update(f"{path.relative_to(ROOT).as_posix()} {len(data)}\n".encode())

@@ -69,6 +69,15 @@ def test_a_tool_version_enters_the_key(sandbox: Path, monkeypatch: pytest.Monkey
     assert _cache.source_key() != key
 
 
+def test_the_backend_setting_enters_the_key(sandbox: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("SIMLIE_BACKEND", raising=False)
+    key = _cache.source_key()
+    monkeypatch.setenv("SIMLIE_PROFILE", "thorough")
+    assert _cache.source_key() == key
+    monkeypatch.setenv("SIMLIE_BACKEND", "c")
+    assert _cache.source_key() != key
+
+
 def test_a_corrupted_entry_is_recomputed(sandbox: Path) -> None:
     calls, compute = _counter()
     _cache.cached("entry", compute)

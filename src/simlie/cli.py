@@ -15,7 +15,7 @@ or one 7-vector ``(u, w, lam)`` per row); the format is taken from the extension
 regular file (or does not exist yet) is written to a temporary file beside it and renamed,
 so a failure or a signal never leaves a partial file; anything else (a device, a FIFO,
 ``/dev/stdout``, a pipe) is written in place, appending where it was opened to append.
-Large outputs are streamed (:mod:`simlie._formats`).
+Large outputs are streamed (``simlie._formats``).
 
 Exit status: 0 success; 1 a check failed (``verify``, ``generate --check``, a figure
 script), an output could not be written or memory ran out; 2 usage errors, bad input and
