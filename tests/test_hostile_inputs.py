@@ -224,7 +224,8 @@ def test_c_backend_log_beyond_the_psi_limit_raises() -> None:
 
 def test_v_inverse_beyond_the_psi_limit_raises_overflow_not_singular() -> None:
     """Before: zeros at lam = 709.7 (exact entries ~1e-306), and 'singular (lam = 0 ...)'
-    for lam = 710 or -1e300, where V is invertible (Prop. 5.1)."""
+    for lam = 710 or -1e300, where V is invertible (Prop. 5.1); beyond PSI_LAM_MAX an
+    overflow error, below it (lam = -1e300, or lam = 0 at a huge angle) the value."""
     got = strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], PSI_LAM_MAX - 1e-9)
     with mp.workdps(30):
         z = mp.mpc(PSI_LAM_MAX - 1e-9, 1.0)
@@ -233,10 +234,21 @@ def test_v_inverse_beyond_the_psi_limit_raises_overflow_not_singular() -> None:
     for lam in (709.7, 710.0, 800.0):
         with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
             strict_call(simlie.v_inverse, [[0.0, 0.0, 1.0]] * 2, [0.0, lam])
-    with pytest.raises(simlie.ResultOverflowError):
-        strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], -1e300)
-    with pytest.raises(simlie.SingularVError):
-        strict_call(simlie.v_inverse, [1e300, 1e300, 0.0], 0.0)
+    # At lam = -1e300, psi(z) ~ -z: V^-1 ~ 1e300 is representable and returned.
+    got = strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], -1e300)
+    assert got[0, 0] == 1e300 and got[0, 1] == 1.0
+    # With the angle reduced exactly, lam = 0 and theta = 1.4e300 is not singular: V^-1
+    # (entries ~5e299) against the closed form of V inverted at 340 digits.
+    w = [1e300, 1e300, 0.0]
+    with mp.workdps(340):
+        x, y, z3 = (mp.mpf(c) for c in w)
+        th = mp.sqrt(x * x + y * y + z3 * z3)
+        om = mp.matrix([[0, -z3, y], [z3, 0, -x], [-y, x, 0]])
+        v = mp.eye(3) + (1 - mp.cos(th)) / th**2 * om + (th - mp.sin(th)) / th**3 * (om * om)
+        vi = v**-1
+        ref = np.array([[float(vi[i, j]) for j in range(3)] for i in range(3)])
+    got = strict_call(simlie.v_inverse, w, 0.0)
+    assert np.abs(got - ref).max() <= 4 * 2.0**-52 * np.abs(ref).max()
 
 
 # --- entries near the largest float ------------------------------------------------------
