@@ -921,16 +921,18 @@ def test_interpolate_streams_in_bounded_memory(tmp_path: Path) -> None:
 
 
 def default_signals() -> None:
-    """In the child: SIGINT and SIGTERM at their default actions.
+    """In the child: SIGINT, SIGTERM and SIGHUP at their default actions.
 
-    Even where this run ignores them (a shell's background job ignores SIGINT), so that
-    the CLI's own handling is what is tested.
+    Even where this run ignores them (a shell's background job ignores SIGINT, nohup
+    SIGHUP), so that the CLI's own handling is what is tested.
     """
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+# SIGHUP: a closed terminal or a dropped ssh session (its default action left the
+# temporary file, tens of MB, behind).
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP])
 def test_signal_mid_write_removes_the_temporary_file(signum: int, tmp_path: Path) -> None:
     src = save(tmp_path / "keys.npy", keyframes(4))
     target = tmp_path / "out.npy"
@@ -955,7 +957,8 @@ def test_signal_mid_write_removes_the_temporary_file(signum: int, tmp_path: Path
             proc.wait()
     assert proc.returncode == 128 + signum, err
     no_traceback(err.decode())
-    one_error_line(err.decode(), "simlie interpolate:", "no output written")
+    name = signal.Signals(signum).name
+    one_error_line(err.decode(), "simlie interpolate:", name, "no output written")
     assert leftovers(tmp_path) == []
     assert target.read_bytes() == b"old"
 

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from test_cli import default_signals
 
 import simlie
 from simlie import _formats, cli
@@ -54,11 +55,6 @@ def sim3(count: int = 3, seed: int = 0) -> np.ndarray:
 def keyframes(count: int = 4) -> np.ndarray:
     xi = np.random.default_rng(3).normal(size=(count, 7)) * 0.5
     return simlie.exp(simlie.hat(xi))
-
-
-def default_signals() -> None:
-    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, signal.SIG_DFL)
 
 
 # -- malformed input: one line naming the problem, never a traceback --------------------
@@ -341,39 +337,6 @@ def test_broken_stderr_keeps_the_error_status(tmp_path: Path) -> None:
 
 
 # -- signals ------------------------------------------------------------------------------
-
-
-def test_sighup_removes_the_temporary_file(tmp_path: Path) -> None:
-    # A closed terminal or a dropped ssh session: SIGHUP's default action left the
-    # temporary file (tens of MB) behind.
-    np.save(tmp_path / "keys.npy", keyframes())
-    target = tmp_path / "out.npy"
-    target.write_bytes(b"old")
-    args = [sys.executable, "-m", "simlie", "interpolate", "keys.npy", "--samples", "3000000"]
-    proc = subprocess.Popen(
-        [*args, "-o", str(target)],
-        cwd=tmp_path,
-        stderr=subprocess.PIPE,
-        preexec_fn=default_signals,
-    )
-    deadline = time.monotonic() + 120
-    try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            temps = list(tmp_path.glob(".out.npy.*.tmp"))
-            if temps and temps[0].stat().st_size > 2**20:
-                break
-            time.sleep(0.005)
-        assert proc.poll() is None, "the write finished before the signal could be sent"
-        proc.send_signal(signal.SIGHUP)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 128 + signal.SIGHUP, err
-    one_error_line(err.decode(), "simlie interpolate:", "SIGHUP", "no output written")
-    assert leftovers(tmp_path) == []
-    assert target.read_bytes() == b"old"
 
 
 def test_a_burst_of_signals_still_cleans_up(tmp_path: Path) -> None:
