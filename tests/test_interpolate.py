@@ -414,9 +414,9 @@ def test_evaluation_matches_public_exp(method: str) -> None:
     t = np.random.default_rng(2).uniform(0, 7, size=2 * _CHUNK + 17)
     t[:8] = np.arange(8.0)
     _, idx, tau = s._locate(t)
-    # The chart as evaluation computes it (entry rows); _chart's P agrees to rounding.
+    # The chart as evaluation computes it (entry rows): one expression with _chart's P.
     p = s._chart_rows(idx, tau).T
-    assert np.abs(p - s._chart(idx, tau)[0]).max() <= 4 * EPS * np.abs(p).max()
+    np.testing.assert_array_equal(p, s._chart(idx, tau)[0])
     want = simlie.exp(simlie.hat(p))
     if method == "c2":
         want = keys[idx] @ want

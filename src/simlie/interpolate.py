@@ -559,6 +559,24 @@ def _bezier_from_de_boor(data: FloatArray, d: FloatArray, times: FloatArray) -> 
     return np.stack([data[:-1], b1, b2, data[1:]], axis=1)
 
 
+def _bernstein_value(
+    b0: FloatArray, b1: FloatArray, b2: FloatArray, b3: FloatArray, s: FloatArray, t: FloatArray
+) -> FloatArray:
+    """The cubic with Bezier points b0..b3 at s (t = 1 - s): the one expression that both
+    the jet and the evaluation's entry rows use, so that they agree bit for bit."""
+    out: FloatArray = (t * t) * (t * b0 + (3 * s) * b1) + (s * s) * ((3 * t) * b2 + s * b3)
+    return out
+
+
+def _hermite_value(
+    r: FloatArray, v: FloatArray, q: FloatArray, s: FloatArray, t: FloatArray, h: FloatArray
+) -> FloatArray:
+    """c2's piece H01(s) r + h (H10(s) v + H11(s) q) at s (t = 1 - s), exactly r at s = 1
+    (see SimSpline._chart); shared by the jet and the entry rows."""
+    out: FloatArray = ((s * s) * (3 - 2 * s)) * r + (h * s * t) * (t * v - s * q)
+    return out
+
+
 def _bernstein_jet(
     b: FloatArray, s: FloatArray, h: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -567,7 +585,7 @@ def _bernstein_jet(
     ``b_3`` at ``s = 1`` (the factors ``1 - s`` and ``s`` vanish there)."""
     b0, b1, b2, b3 = b[..., 0, :], b[..., 1, :], b[..., 2, :], b[..., 3, :]
     t = 1 - s
-    p = (t * t) * (t * b0 + (3 * s) * b1) + (s * s) * ((3 * t) * b2 + s * b3)
+    p = _bernstein_value(b0, b1, b2, b3, s, t)
     dp = (3 / h) * ((t * t) * (b1 - b0) + (2 * s * t) * (b2 - b1) + (s * s) * (b3 - b2))
     ddp = (6 / (h * h)) * (t * (b2 - 2 * b1 + b0) + s * (b3 - 2 * b2 + b1))
     return p, dp, ddp
@@ -1725,7 +1743,7 @@ class SimSpline:
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
             s = ta / hh
             t = 1 - s
-            p = s * s * (3 - 2 * s) * r + hh * (s * t * t * v - s * s * t * q)
+            p = _hermite_value(r, v, q, s, t, hh)
             dp = 6 * s * t * (r / hh) + t * (1 - 3 * s) * v + s * (3 * s - 2) * q
             ddp = ((6 - 12 * s) * (r / hh) + (6 * s - 4) * v + (6 * s - 2) * q) / hh
         return p, dp, ddp
@@ -1758,16 +1776,11 @@ class SimSpline:
         hh = np.take(self._h, idx)
         s = tau / hh
         t = 1 - s
-        s2 = s * s
         if self._base is None:
             b = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
-            out: FloatArray = (t * t) * (t * b[0] + (3 * s) * b[1]) + s2 * (
-                (3 * t) * b[2] + s * b[3]
-            )
-            return out
+            return _bernstein_value(b[0], b[1], b[2], b[3], s, t)
         c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
-        out = (s2 * (3 - 2 * s)) * c[0] + (hh * s * t) * (t * c[1] - s * c[2])
-        return out
+        return _hermite_value(c[0], c[1], c[2], s, t, hh)
 
     def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
         """Entry rows (16, k) of the motion on segments ``idx`` (k,) at ``tau`` (k,)."""
