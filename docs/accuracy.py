@@ -7,6 +7,9 @@ Writes ``DIR/accuracy.json`` (max and median normwise error per regime, in units
 points, log-log).  The inputs are drawn with NumPy from a fixed seed, with plain NumPy
 (no simlie call), in the regimes of ``tests/strategies.py``; the reference is
 ``tests/reference.py`` (50 digits, the log of the nearest similarity for float input).
+The figure also shows, as a baseline, the error of exp computed by the paper's printed
+formulas, Rodrigues (15) and Eq. (20), evaluated in float64 on the same inputs: what the
+series branches of simlie's kernels buy.
 """
 
 from __future__ import annotations
@@ -24,12 +27,13 @@ import mpmath as mp
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path[:0] = [str(ROOT / "tests"), str(ROOT)]
 
 import reference  # noqa: E402
 
 import simlie  # noqa: E402
 from simlie._generated import sim3 as kernels  # noqa: E402
+from simlie.sim3 import hat3  # noqa: E402
 
 SEED = 20261213
 N_EXP = 100  # inputs per exp regime
@@ -250,6 +254,56 @@ def regime_tables(rng: Rng) -> tuple[dict[str, Any], dict[str, Any]]:
     return exp_table, log_table
 
 
+# --- the printed formulas in float64 (the figure's baseline) ----------------------------
+
+
+def _printed_coefficients() -> Callable[[float, float], tuple[float, ...]]:
+    """(A, B, a, b, c) of Rodrigues (15) and Eq. (20) as float64 functions of (lam, theta).
+
+    The SymPy expressions are the derivations' transcriptions of the printed formulas
+    (``derivations.rodrigues``, ``derivations.theorem43.paper_v_coefficients``), each
+    checked there against the definition.  At lam = 0, the paper's own convention
+    (e^lam - 1)/lam = 1 (after Theorem 4.3) stands in for the 0/0 of (20).
+    """
+    import sympy as sp
+
+    from derivations.common import lam, theta
+    from derivations.rodrigues import rodrigues_coefficients
+    from derivations.theorem43 import paper_v_coefficients
+
+    a_sym = sp.Symbol("a_printed")
+    exprs = [*rodrigues_coefficients(), *paper_v_coefficients()]
+    exprs = [e.subs((sp.exp(lam) - 1) / lam, a_sym) for e in exprs]
+    funcs = sp.lambdify((a_sym, lam, theta), exprs, modules="math")
+
+    def coefficients(lam_v: float, theta_v: float) -> tuple[float, ...]:
+        a_v = 1.0 if lam_v == 0 else math.expm1(lam_v) / lam_v
+        return tuple(float(x) for x in funcs(a_v, lam_v, theta_v))
+
+    return coefficients
+
+
+def printed_exp(x: np.ndarray) -> np.ndarray:
+    """exp of a 4x4 sim(3) matrix by (15) and (20) in float64 (theta > 0)."""
+    w = np.array([x[2, 1], x[0, 2], x[1, 0]])
+    lam, theta = float(x[0, 0]), float(np.linalg.norm(w))
+    big_a, big_b, a, b, c = _PRINTED(lam, theta)
+    om = hat3(w)
+    om2 = om @ om
+    out = np.eye(4)
+    out[:3, :3] = math.exp(lam) * (np.eye(3) + big_a * om + big_b * om2)
+    out[:3, 3] = (a * np.eye(3) + b * om + c * om2) @ x[:3, 3]
+    return out
+
+
+def printed_exp_error(x: np.ndarray) -> float:
+    """Normwise error of :func:`printed_exp` in units of 2^-52."""
+    return reference.rel_err(printed_exp(x), reference.ref_exp_mp(x)) / reference.EPS
+
+
+_PRINTED = _printed_coefficients()
+
+
 # --- sweeps across the switch points ----------------------------------------------------
 
 
@@ -272,6 +326,7 @@ def sweeps(rng: Rng) -> dict[str, Any]:
     out["theta"] = {
         "x": thetas.tolist(),
         "exp": [exp_error(simlie.hat(np.r_[u, th * n, lam_fixed])) for th in thetas],
+        "printed": [printed_exp_error(simlie.hat(np.r_[u, th * n, lam_fixed])) for th in thetas],
         # the principal log needs theta <= pi
         "log": [
             log_error(_group(th, lam_fixed, w, np.random.default_rng(SEED))) if th < 3.1 else None
@@ -283,6 +338,9 @@ def sweeps(rng: Rng) -> dict[str, Any]:
     for sign, tag in ((1, "+"), (-1, "-")):
         out["lam"][f"exp{tag}"] = [
             exp_error(simlie.hat(np.r_[u, theta_fixed * n, sign * lm])) for lm in lams
+        ]
+        out["lam"][f"printed{tag}"] = [
+            printed_exp_error(simlie.hat(np.r_[u, theta_fixed * n, sign * lm])) for lm in lams
         ]
         out["lam"][f"log{tag}"] = [
             log_error(_group(theta_fixed, sign * lm, w, np.random.default_rng(SEED))) for lm in lams
@@ -310,6 +368,8 @@ def plot(data: dict[str, Any], path: Path) -> tuple[int, int]:
     th = data["theta"]
     curve(left, th["x"], th["exp"], marker=".", lw=0.8, label="exp")
     curve(left, th["x"], th["log"], marker="x", ms=4, lw=0.8, label="log")
+    printed = {"color": "0.35", "lw": 1.2}
+    curve(left, th["x"], th["printed"], label="exp by the printed (15), (20)", **printed)
     left.set_xlabel(r"$\theta$")
     left.set_ylabel(r"normwise error / $2^{-52}$")
     lm = data["lam"]
@@ -317,6 +377,8 @@ def plot(data: dict[str, Any], path: Path) -> tuple[int, int]:
     curve(right, lm["x"], lm["exp-"], marker=".", lw=0.8, label=r"exp, $\lambda < 0$")
     curve(right, lm["x"], lm["log+"], marker="x", ms=4, lw=0.8, label=r"log, $\lambda > 0$")
     curve(right, lm["x"], lm["log-"], marker="x", ms=4, lw=0.8, label=r"log, $\lambda < 0$")
+    curve(right, lm["x"], lm["printed+"], label=r"printed (20), $\lambda > 0$", **printed)
+    curve(right, lm["x"], lm["printed-"], ls="--", label=r"printed (20), $\lambda < 0$", **printed)
     right.set_xlabel(r"$|\lambda|$")
     for ax in (left, right):
         ax.axvline(PHI_R, ls="--", color="0.4", lw=0.8)

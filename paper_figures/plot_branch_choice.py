@@ -81,12 +81,6 @@ def make_figure() -> Any:
     ax2.set_yticks([-2 / 3, 0, 2 / 3, 1, 4 / 3], ["-2/3", "0", "2/3", "1", "4/3"])
     ax2.legend(fontsize=8, loc="lower left")
     ax2.set_title("angle of R(t)", fontsize=10)
-    fig.suptitle(
-        "Rotations by 2π/3 and 4π/3 about z (eqs. (34)-(38)): arrows at t = 0, 1/8, ..., 1 "
-        "(keyframes red), seen from above",
-        fontsize=11,
-        y=0.99,
-    )
     return fig
 
 

@@ -13,7 +13,8 @@ The principal log of ``A_2``'s rotation is the 0.7 pi turn the other way; the pa
 branch rule (Section VI, eq. (42)) picks the 1.3 pi log, nearer to ``A_1``'s, so the torus
 keeps turning the same way.  Interpolated with ``SimSpline(method="paper")`` at
 ``t = 0, 1/4, ..., 2``; the keyframes are drawn in red, the frames between them in colours
-graded by ``t``, the path of the centre as a grey line.
+graded by ``t`` (the colour bar at the top), the path of the centre as a grey line.  The
+figure has no title: the docs give it a caption (``docs/figures.rst``).
 """
 
 from __future__ import annotations
@@ -42,18 +43,29 @@ PER_SEGMENT = 4
 VIEWS = [(10.0, -90.0, "front", 0.82), (30.0, -60.0, "oblique", 0.82), (90.0, -90.0, "top", 0.82)]
 
 
+#: The part of the frame colour map used for t in [0, t_end]: its ends are too light or too
+#: dark to read on a shaded surface.
+CMAP_RANGE = (0.1, 0.85)
+
+
+def time_colormap() -> Any:
+    """The colours of the frames, t = 0 .. t_end mapped onto :data:`CMAP_RANGE`."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap
+
+    return ListedColormap(colormaps[c.FRAME_CMAP](np.linspace(*CMAP_RANGE, 256)))
+
+
 def frames() -> tuple[np.ndarray, list[c.Mesh]]:
     """The centre path (200, 3) and the coloured torus meshes along the interpolation."""
-    from matplotlib import colormaps
-
     spline = SimSpline(KEYFRAMES, method="paper")
     t = c.samples(spline.times, PER_SEGMENT)
     body = c.torus()
-    cmap = colormaps[c.FRAME_CMAP]
+    cmap = time_colormap()
     meshes = []
     for ti, pose in zip(t, spline(t), strict=True):
         key = ti in spline.times
-        color = c.KEY_COLOR if key else cmap(0.1 + 0.75 * ti / t[-1])
+        color = c.KEY_COLOR if key else cmap(ti / t[-1])
         meshes.append(c.tint(body, color).moved(pose))
     path = spline(np.linspace(spline.times[0], spline.times[-1], 200))[:, :3, 3]
     return path, meshes
@@ -66,7 +78,7 @@ def make_figure() -> Any:
     path, meshes = frames()
     lo, hi = c.bounds(meshes)
     width, heights = 10.0, [2.3, 3.1, 3.2]  # inches: the strip each view needs
-    fig = plt.figure(figsize=(width, sum(heights) + 0.5))
+    fig = plt.figure(figsize=(width, sum(heights) + 0.9))
     top = sum(heights)
     for (elev, azim, name, zoom), h in zip(VIEWS, heights, strict=True):
         # mplot3d draws in a square: a full-width square centred on the strip, transparent.
@@ -79,13 +91,25 @@ def make_figure() -> Any:
         c.frame_axes(ax, lo, hi, zoom=zoom)
         fig.text(0.01, (top - 0.1) / fig.get_figheight(), f"{name} view", fontsize=10, va="top")
         top -= h
-    fig.suptitle(
-        "Fig. 1: a torus interpolated between three deformations (red) by the paper's "
-        f"method, t = 0, 1/{PER_SEGMENT}, ..., 2",
-        fontsize=12,
-        y=0.99,
-    )
+    _time_colorbar(fig, float(KEYFRAMES.shape[0] - 1))
     return fig
+
+
+def _time_colorbar(fig: Any, t_end: float) -> None:
+    """The legend of the frame colours: a horizontal colour bar for t across the top."""
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+
+    height = 0.16 / fig.get_figheight()  # inches, as a fraction of the figure
+    cax = fig.add_axes((0.3, 1.0 - 0.32 / fig.get_figheight() - height, 0.4, height))
+    bar = fig.colorbar(
+        ScalarMappable(Normalize(0.0, t_end), time_colormap()), cax=cax, orientation="horizontal"
+    )
+    ticks = np.arange(0.0, t_end + 0.5 / PER_SEGMENT, 1.0 / PER_SEGMENT)
+    bar.set_ticks(ticks, labels=[f"{x:g}" for x in ticks])
+    bar.ax.tick_params(labelsize=9)
+    label = "time t of the interpolated frames (keyframes at t = 0, 1, 2 in red)"
+    cax.set_title(label, fontsize=10)
 
 
 def figures() -> dict[str, Any]:

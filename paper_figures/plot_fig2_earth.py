@@ -74,12 +74,6 @@ def make_figure() -> Any:
         below = pose[:3, 3] - [0.0, 0.0, 0.78 * scale + 0.45]
         ax.text(*below, f"$A_{i}$ (t = {i})", ha="center", va="top", fontsize=11)
     c.frame_axes(ax, lo - [0.0, 0.0, 0.8], hi, zoom=0.95)
-    fig.suptitle(
-        "Fig. 2: an ellipsoidal earth model interpolated between three deformations\n"
-        "(the size decreases, then grows back; paper's method, t = 0, 1/2, ..., 2)",
-        fontsize=11,
-        y=0.98,
-    )
     return fig
 
 

@@ -59,12 +59,6 @@ def make_figure() -> Any:
             )
             fig.add_artist(box)
         fig.text(x0 + cell_w / 2, y0 + 0.02, label, ha="center", fontsize=9.5)
-    fig.suptitle(
-        "Fig. 3: the interpolated motion sequence of the earth model of Fig. 2\n"
-        "(the same scale in every panel; the given deformations framed)",
-        fontsize=11,
-        y=0.995,
-    )
     return fig
 
 

@@ -12,7 +12,10 @@ angular velocity ``omega``, its derivative, the body translational velocity, the
 knots (grey lines; the junction dashed), with the jump in the 7-vector body velocity and
 acceleration measured by :func:`simlie.interpolate.diagnostics` printed at each knot.
 ``velocity_figure`` and ``motion_figure`` draw any methods (the docs' interpolation page
-shows all three).
+shows all three).  The figures have no titles (the docs give them captions) and are sized
+for the docs' column: at most :data:`MAX_WIDTH` inches wide with no text below
+:data:`MIN_FONT` points, so that their text is at least 10 px as displayed in a 736 px
+column at 110 dpi (``docs/conf.py``).
 """
 
 from __future__ import annotations
@@ -59,6 +62,10 @@ ROWS = [
     ("its derivative d²λ/dt²", slice(6, 7), True),
 ]
 COMPONENT_COLORS = ["#c0392b", "#27ae60", "#2e6fbd"]
+#: Widest figure (inches) and smallest text (points): 8 pt at 110 dpi in 7.5 in shown at
+#: 736 px is 8 * 110 / 72 * 736 / 825 = 10.9 px.
+MAX_WIDTH = 7.5
+MIN_FONT = 8.0
 
 
 def splines(methods: Sequence[str]) -> dict[str, SimSpline]:
@@ -74,7 +81,7 @@ def velocity_figure(methods: Sequence[str] = ("paper", "c2")) -> Any:
     fig, axes = plt.subplots(
         len(ROWS),
         len(methods),
-        figsize=(4.2 * len(methods) + 0.6, 10.5),
+        figsize=(min(MAX_WIDTH, 0.9 + 2.2 * len(methods)), 10.0),
         sharex=True,
         sharey="row",
         squeeze=False,
@@ -93,47 +100,50 @@ def velocity_figure(methods: Sequence[str] = ("paper", "c2")) -> Any:
                 junction = i in spline.junctions
                 ax.axvline(knot, color="0.45", lw=0.9, ls="--" if junction else ":")
             if row == 0:
-                ax.set_title(LABELS[method], fontsize=10)
-                for i, knot in enumerate(spline.times[1:-1], start=1):
-                    dv, da = diag.velocity_jump[i - 1], diag.acceleration_jump[i - 1]
-                    jump = f"Δv = {dv:.2g}\nΔa = {da:.2g}"
-                    if i in spline.junctions:
-                        jump = "junction\n" + jump
-                    ax.annotate(
-                        jump,
-                        (knot, 1.0),
-                        xycoords=("data", "axes fraction"),
-                        xytext=(3, -3),
-                        textcoords="offset points",
-                        va="top",
-                        fontsize=7.5,
-                    )
+                ax.set_title(LABELS[method], fontsize=9)
+                _annotate_jumps(ax, spline, diag)
             if col == 0:
-                ax.set_ylabel(title, fontsize=9)
+                ax.set_ylabel(title, fontsize=MIN_FONT)
+            ax.tick_params(labelsize=MIN_FONT)
             ax.grid(alpha=0.25)
     for ax in axes[-1]:
-        ax.set_xlabel("t  (knots at 0, 1, 2, 3)")
+        ax.set_xlabel("t", fontsize=MIN_FONT)
         ax.set_xticks(curves[methods[0]].times)
     handles = [plt.Line2D([], [], color=col, lw=1.3) for col in COMPONENT_COLORS]
     fig.legend(
         handles,
         ["x", "y", "z"],
-        loc="upper right",
+        loc="upper center",
         ncol=3,
-        fontsize=8,
+        fontsize=MIN_FONT,
         title="component (body frame)",
-        title_fontsize=8,
+        title_fontsize=MIN_FONT,
     )
-    fig.suptitle(
-        "Body velocity and acceleration through the knots (dotted; the paper's junction "
-        "dashed).\nΔv, Δa: jumps of the 7-vector body velocity and acceleration "
-        "(simlie.interpolate.diagnostics)",
-        fontsize=10,
-        x=0.02,
-        ha="left",
-    )
-    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.05, top=0.9, hspace=0.12, wspace=0.08)
+    fig.subplots_adjust(left=0.14, right=0.98, bottom=0.05, top=0.91, hspace=0.12, wspace=0.1)
     return fig
+
+
+def _annotate_jumps(ax: Any, spline: SimSpline, diag: Any) -> None:
+    """The measured jumps of the body velocity and acceleration at each interior knot."""
+    for i, knot in enumerate(spline.times[1:-1], start=1):
+        dv, da = diag.velocity_jump[i - 1], diag.acceleration_jump[i - 1]
+        jump = f"Δv {_short(dv)}\nΔa {_short(da)}"
+        if i in spline.junctions:
+            jump = "junction\n" + jump
+        ax.annotate(
+            jump,
+            (knot, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(2, -2),
+            textcoords="offset points",
+            va="top",
+            fontsize=MIN_FONT,
+        )
+
+
+def _short(x: float) -> str:
+    """A jump in few characters: rounding-level ones by their order of magnitude."""
+    return f"{x:.2g}" if x >= 1e-3 else f"{x:.0e}"
 
 
 def motion_figure(
@@ -144,7 +154,7 @@ def motion_figure(
 
     curves = splines(methods)
     n = len(methods)
-    fig = plt.figure(figsize=(4.4 * n, 4.2))
+    fig = plt.figure(figsize=(MAX_WIDTH, 2.9))
     frame = c.triad(0.8)
     all_meshes = {}
     for method, spline in curves.items():
@@ -158,14 +168,10 @@ def motion_figure(
         ax.plot(*path.T, color="0.4", lw=1.0, zorder=0.5)
         c.draw_meshes(ax, meshes)
         for i, key in enumerate(KEYFRAMES):
-            ax.text(*(key[:3, 3] + [0.0, 0.0, -0.9]), f"$A_{i}$", fontsize=9, ha="center", va="top")
+            where = key[:3, 3] + [0.0, 0.0, -0.9]
+            ax.text(*where, f"$A_{i}$", fontsize=9, ha="center", va="top")
         c.frame_axes(ax, lo, hi, zoom=1.4)
-        ax.set_title(LABELS[method], fontsize=10, y=0.98)
-    fig.suptitle(
-        f"Body axes (x red, y green, z blue) at t = 0, 1/{per_segment}, ..., 3; "
-        "keyframes A0..A3 at t = 0, 1, 2, 3",
-        fontsize=10,
-    )
+        ax.set_title(LABELS[method], fontsize=9, y=0.98)
     return fig
 
 
