@@ -378,7 +378,8 @@ def plot(data: dict[str, Any], path: Path) -> tuple[int, int]:
     curve(right, lm["x"], lm["log+"], marker="x", ms=4, lw=0.8, label=r"log, $\lambda > 0$")
     curve(right, lm["x"], lm["log-"], marker="x", ms=4, lw=0.8, label=r"log, $\lambda < 0$")
     curve(right, lm["x"], lm["printed+"], label=r"printed (20), $\lambda > 0$", **printed)
-    curve(right, lm["x"], lm["printed-"], ls="--", label=r"printed (20), $\lambda < 0$", **printed)
+    lighter = {**printed, "color": "0.65"}
+    curve(right, lm["x"], lm["printed-"], label=r"printed (20), $\lambda < 0$", **lighter)
     right.set_xlabel(r"$|\lambda|$")
     for ax in (left, right):
         ax.axvline(PHI_R, ls="--", color="0.4", lw=0.8)

@@ -25,6 +25,7 @@ extensions = [
     "sphinx.ext.napoleon",
     "mathjax_local",
     "simlie_docs",
+    "simlie_pages",
     "matplotlib.sphinxext.plot_directive",
 ]
 

@@ -256,3 +256,178 @@ def test_no_page_loads_from_a_remote_host(site: Path) -> None:
         text = page.read_text(encoding="utf-8")
         if MATH in text:
             assert re.search(r'<script[^>]*src="(\.\./)*_static/mathjax/startup\.js', text), page
+
+
+# --- the landing page, the equation index, figures, glossary, benchmarks, citation ----------
+
+#: The paper numbers its equations (1) to (43) (its last, eq. (43), the junction identity
+#: of Section VI) and has five propositions and theorems: a fact read from its text.
+PAPER_EQUATIONS = 43
+PAPER_STATEMENTS = [
+    "Proposition 4.1",
+    "Proposition 4.2",
+    "Theorem 4.3",
+    "Proposition 5.1",
+    "Theorem 5.2",
+]
+
+
+def test_landing_example_runs() -> None:
+    """The ten-line example of docs/index.rst, run as a doctest (its outputs compared)."""
+    import doctest
+
+    text = (DOCS / "index.rst").read_text(encoding="utf-8")
+    test = doctest.DocTestParser().get_doctest(text, {}, "docs/index.rst", "index.rst", 0)
+    assert len(test.examples) >= 8, "the landing page's example is missing"
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    result = runner.run(test)
+    assert result.failed == 0 and result.attempted == len(test.examples)
+
+
+def test_landing_page_has_three_doors_and_no_toctree(site: Path) -> None:
+    text = _page(site, "index")
+    main = text[text.index('<article role="main"') :]
+    for door, target in [
+        ("Verify the paper", "equations.html"),
+        ("Use the code", "api.html"),
+        ("Take the code", "c_target.html"),
+    ]:
+        assert door in main, door
+        assert f'href="{target}' in main, target
+    assert "toctree-wrapper" not in main, "the toctree is shown on the landing page"
+    assert "pip install" in main
+
+
+def _equation_rows(site: Path) -> list[dict[str, Any]]:
+    rows: list[dict[str, Any]] = json.loads((site / "_simlie" / "equations.json").read_text())[
+        "rows"
+    ]
+    return rows
+
+
+def test_equation_index_lists_every_numbered_item(site: Path) -> None:
+    labels = [r["label"] for r in _equation_rows(site)]
+    expected = [f"Eq. ({k})" for k in range(1, PAPER_EQUATIONS + 1)] + PAPER_STATEMENTS
+    assert labels == expected
+    text = _page(site, "equations")
+    cells = re.findall(r"<td><p>([^<]+)</p></td>", text)
+    for label in expected:
+        assert label in cells, f"{label} is not a row of the equation index"
+
+
+def _names(title: str, number: int) -> bool:
+    """Whether a check title names eq. (number) directly (not a range, not SIM(3))."""
+    return re.search(rf"(?<![\w^)])\({number}\)", title) is not None
+
+
+def test_equation_index_verdicts_come_from_the_checks(site: Path, manifest: dict[str, Any]) -> None:
+    from derivations import _cache
+    from derivations.errata import MODULES
+
+    status = {c["key"]: c["status"] for c in manifest["checks"]}
+    text = _page(site, "equations")
+    titles = [c.title for m in MODULES for c in _cache.module_checks(m)]
+    for row in _equation_rows(site):
+        assert set(row["verdicts"]) == {status[k] for k in row["checks"]}, row
+        for key in row["checks"]:
+            assert f'#{make_id("check-" + key)}"' in text, (row["label"], key)
+        if not row["checks"] and row["label"].startswith("Eq. ("):
+            number = int(row["label"][5:-1])
+            named = [t for t in titles if _names(t, number)]
+            assert not named, f"{row['label']} is listed as not checked but named by {named}"
+    # The converse, on the equations named directly: each one has the check naming it.
+    by_label = {r["label"]: r for r in _equation_rows(site)}
+    for m in MODULES:
+        for check in _cache.module_checks(m):
+            for number in range(1, PAPER_EQUATIONS + 1):
+                if _names(check.title, number):
+                    assert check.key in by_label[f"Eq. ({number})"]["checks"], check.key
+
+
+@pytest.mark.parametrize("docname", sorted(FIGURE_PAGES))
+def test_figures_have_captions_and_open_full_size(site: Path, docname: str) -> None:
+    text = _page(site, docname)
+    figures = re.findall(r"<figure[^>]*>(.*?)</figure>", text, re.S)
+    assert len(figures) == len(FIGURE_PAGES[docname])
+    for fig in figures:
+        caption = re.search(r"<figcaption>(.*?)</figcaption>", fig, re.S)
+        assert caption and re.sub(r"<[^>]+>", "", caption.group(1)).strip(), fig[:200]
+        link = re.search(r'<a[^>]*href="([^"]+\.png)"[^>]*>\s*<img', fig)
+        assert link, f"{docname}: a figure is not a link to its full-size image"
+
+
+def test_figure_scripts_draw_no_titles() -> None:
+    """Titles belong in the docs' captions, not in the images."""
+    for script in sorted((ROOT / "paper_figures").glob("*.py")):
+        assert "suptitle(" not in script.read_text(encoding="utf-8"), script.name
+
+
+def test_glossary_names_exist() -> None:
+    """Every code name on the glossary page resolves (roles and ``dotted.names``)."""
+    text = (DOCS / "glossary.rst").read_text(encoding="utf-8")
+    names = re.findall(r":(?:func|class|meth):`~?([\w.]+)`", text)
+    names += re.findall(r"``((?:simlie|derivations)\.[\w.]+)", text)
+    names += [f"simlie.SimSpline.{a}" for a in re.findall(r"``SimSpline\.(\w+)``", text)]
+    assert len(names) >= 20
+    for name in names:
+        assert _resolves(name), f"glossary: {name} does not exist"
+
+
+def _resolves(name: str) -> bool:
+    """Whether ``name`` is a module, or an attribute (of a SimSpline instance too)."""
+    import importlib
+
+    import numpy as np
+
+    parts = name.split(".")
+    split = len(parts)
+    while split:
+        try:
+            obj: Any = importlib.import_module(".".join(parts[:split]))
+            break
+        except ImportError:
+            split -= 1
+    else:
+        return False
+    for attr in parts[split:]:
+        if obj is simlie.SimSpline and not hasattr(obj, attr):
+            keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(3, 7))))
+            obj = simlie.SimSpline(keys, method="paper")
+        if not hasattr(obj, attr):
+            return False
+        obj = getattr(obj, attr)
+    return True
+
+
+def test_benchmarks_page_shows_the_results_files(site: Path) -> None:
+    text = _page(site, "benchmarks")
+    results = ROOT / "benchmarks" / "results"
+    interp = json.loads((results / "interpolate.json").read_text())
+    for r in interp["rows"]:
+        assert f"{r['fit_s'] / r['fit_scipy_s']:.2f}" in text, r
+    sim3 = json.loads((results / "sim3.json").read_text())
+    for r in sim3["rows"]:
+        assert f"{r['simlie_ns'] / r['baseline_ns']:.2f}" in text, r
+    for name in ("sim3.json", "interpolate.json", "simn.json", "huge_theta_accuracy.json"):
+        assert name in text, name
+    assert interp["machine"]["date"] in text
+    # The dated measurements left the interpolation page for this one.
+    assert "17 December 2026" not in _page(site, "interpolation")
+
+
+def test_citation_file_names_this_version_and_invents_nothing() -> None:
+    import tomllib
+
+    cff = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert re.search(r"^cff-version: 1\.2\.0$", cff, re.M)
+    assert re.search(rf'^version: "{re.escape(version)}"$', cff, re.M)
+    for key in ("title", "authors", "message", "license"):
+        assert re.search(rf"^{key}:", cff, re.M), key
+    assert not re.search(r"^\s*(doi|url|repository-code|date-released):", cff, re.M)
+
+
+def test_licence_page_shows_the_licence(site: Path) -> None:
+    text = html.unescape(re.sub(r"<[^>]+>", "", _page(site, "licence")))
+    first = (ROOT / "LICENSE").read_text().splitlines()
+    assert first[0] in text and "Redistribution and use in source and binary forms" in text

@@ -431,7 +431,10 @@ class AccuracyDirective(_GeneratedDirective):
             f" Right: error against :math:`|\\lambda|` at :math:`\\theta = "
             f"{sweep['theta_fixed']}`. Dashed: the kernels' switch radii "
             f"(:math:`|z| = {sweep['phi_radius']:.6g}` for exp, "
-            f":math:`{sweep['psi_radius']:.6g}` for log). {sweep['zeros']} of "
+            f":math:`{sweep['psi_radius']:.6g}` for log). Grey: exp by the paper's printed "
+            "formulas, Rodrigues (15) and Eq. (20), in float64 on the same inputs (at "
+            ":math:`\\lambda = 0` with the paper's convention :math:`(e^\\lambda - 1)/\\lambda "
+            f"= 1`): what the series branches buy. {sweep['zeros']} of "
             f"{sweep['points']} errors were exactly zero and are drawn at "
             f":math:`{sweep['floor']:g}`.",
             "",
