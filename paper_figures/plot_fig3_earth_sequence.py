@@ -34,11 +34,11 @@ def make_figure() -> Any:
     curve = fig2.spline()
     t = np.linspace(curve.times[0], curve.times[-1], ROWS * COLS)
     body = c.earth()
-    fig = plt.figure(figsize=(8.4, 8.9))
-    cell_w, cell_h = 1.0 / COLS, 0.93 / ROWS
+    fig = plt.figure(figsize=(8.4, 8.3))  # square cells; no title above (a caption)
+    cell_w, cell_h = 1.0 / COLS, 1.0 / ROWS
     for k, (ti, pose) in enumerate(zip(t, curve(t), strict=True)):
         row, col = divmod(k, COLS)
-        x0, y0 = col * cell_w, 0.93 - (row + 1) * cell_h
+        x0, y0 = col * cell_w, 1.0 - (row + 1) * cell_h
         ax = c.new_3d(fig, elev=fig2.VIEW[0], azim=fig2.VIEW[1], position=(x0, y0, cell_w, cell_h))
         centre = pose[:3, 3]
         c.draw_meshes(ax, [body.moved(pose)])

@@ -294,7 +294,8 @@ def test_landing_page_has_three_doors_and_no_toctree(site: Path) -> None:
     ]:
         assert door in main, door
         assert f'href="{target}' in main, target
-    assert "toctree-wrapper" not in main, "the toctree is shown on the landing page"
+    # A hidden toctree leaves an empty wrapper and no entries.
+    assert "toctree-l1" not in main, "the toctree is shown on the landing page"
     assert "pip install" in main
 
 

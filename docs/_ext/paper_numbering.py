@@ -1,3 +1,4 @@
+# ruff: noqa: E501  (a table: the LaTeX of one numbered item of the paper a line)
 """What the paper numbers: its equations (1)-(43) and its propositions and theorems.
 
 This is a description of the paper's layout (where each numbered item is, what it is), read
@@ -22,16 +23,33 @@ class Numbered(NamedTuple):
 #: The paper's numbered equations, in order: (1) to (43), none missing.
 EQUATIONS: tuple[Numbered, ...] = (
     Numbered("Eq. (1)", "II", r"the rotation group :math:`SO(n)`"),
-    Numbered("Eq. (2)", "II", r"a similarity as the matrix :math:`[[\alpha R, u], [0, 1]]`"),
+    Numbered(
+        "Eq. (2)",
+        "II",
+        r"a similarity as the matrix :math:`\left(\begin{smallmatrix} \alpha R & u \\ 0 & 1 \end{smallmatrix}\right)`",
+    ),
     Numbered("Eq. (3)", "III", r"the Lie algebra :math:`\mathrm{sim}(n)`"),
-    Numbered("Eq. (4)", "IV", r":math:`B = [[\Gamma, u], [0, 0]]`", "Proposition 4.1"),
-    Numbered("Eq. (5)", "IV", r":math:`e^B = [[e^\Gamma, V u], [0, 1]]`", "Proposition 4.1"),
+    Numbered(
+        "Eq. (4)",
+        "IV",
+        r":math:`B = \left(\begin{smallmatrix} \Gamma & u \\ 0 & 0 \end{smallmatrix}\right)`",
+        "Proposition 4.1",
+    ),
+    Numbered(
+        "Eq. (5)",
+        "IV",
+        r":math:`e^B = \left(\begin{smallmatrix} e^\Gamma & V u \\ 0 & 1 \end{smallmatrix}\right)`",
+        "Proposition 4.1",
+    ),
     Numbered("Eq. (6)", "IV", r"the powers :math:`B^n`", "Proposition 4.1 (proof)"),
     Numbered(
         "Eq. (7)", "IV", r":math:`B` with :math:`\Gamma = \lambda I + \Omega`", "Proposition 4.2"
     ),
     Numbered(
-        "Eq. (8)", "IV", r":math:`e^B = [[e^\lambda e^\Omega, V u], [0, 1]]`", "Proposition 4.2"
+        "Eq. (8)",
+        "IV",
+        r":math:`e^B = \left(\begin{smallmatrix} e^\lambda e^\Omega & V u \\ 0 & 1 \end{smallmatrix}\right)`",
+        "Proposition 4.2",
     ),
     Numbered("Eq. (9)", "IV", r":math:`V` as a series and as an integral", "Proposition 4.2"),
     Numbered("Eq. (10)", "IV", r":math:`B \in \mathrm{sim}(n)`"),
@@ -41,7 +59,12 @@ EQUATIONS: tuple[Numbered, ...] = (
     Numbered("Eq. (14)", "IV", r":math:`\Omega \in \mathrm{so}(3)` from :math:`(a, b, c)`"),
     Numbered("Eq. (15)", "IV", "Rodrigues' formula for :math:`e^\\Omega`"),
     Numbered("Eq. (16)", "IV", r":math:`B \in \mathrm{sim}(3)`", "Theorem 4.3"),
-    Numbered("Eq. (17)", "IV", r":math:`e^B = [[e^\lambda e^\Omega, V u], [0, 1]]`", "Theorem 4.3"),
+    Numbered(
+        "Eq. (17)",
+        "IV",
+        r":math:`e^B = \left(\begin{smallmatrix} e^\lambda e^\Omega & V u \\ 0 & 1 \end{smallmatrix}\right)`",
+        "Theorem 4.3",
+    ),
     Numbered("Eq. (18)", "IV", r":math:`\Omega` from :math:`(a, b, c)`", "Theorem 4.3"),
     Numbered("Eq. (19)", "IV", r":math:`V` for :math:`\theta \ne 0, \lambda = 0`", "Theorem 4.3"),
     Numbered("Eq. (20)", "IV", r":math:`V` for :math:`\theta \ne 0, \lambda \ne 0`", "Theorem 4.3"),
@@ -66,10 +89,16 @@ EQUATIONS: tuple[Numbered, ...] = (
     ),
     Numbered("Eq. (27)", "V", r"the series of :math:`(e^z - 1)/z`"),
     Numbered(
-        "Eq. (28)", "V", r"a similarity :math:`A = [[\alpha R, w], [0, 1]]`", "Theorem 5.2 (proof)"
+        "Eq. (28)",
+        "V",
+        r"a similarity :math:`A = \left(\begin{smallmatrix} \alpha R & w \\ 0 & 1 \end{smallmatrix}\right)`",
+        "Theorem 5.2 (proof)",
     ),
     Numbered(
-        "Eq. (29)", "V", r"the log sought, :math:`B = [[\Gamma, u], [0, 0]]`", "Theorem 5.2 (proof)"
+        "Eq. (29)",
+        "V",
+        r"the log sought, :math:`B = \left(\begin{smallmatrix} \Gamma & u \\ 0 & 0 \end{smallmatrix}\right)`",
+        "Theorem 5.2 (proof)",
     ),
     Numbered("Eq. (30)", "V", r":math:`A = e^B`", "Theorem 5.2 (proof)"),
     Numbered("Eq. (31)", "V", r":math:`e^\Gamma = e^\lambda e^\Omega`", "Theorem 5.2 (proof)"),
@@ -90,7 +119,9 @@ EQUATIONS: tuple[Numbered, ...] = (
 #: The paper's propositions and theorems (it has no lemmas or corollaries).
 STATEMENTS: tuple[Numbered, ...] = (
     Numbered(
-        "Proposition 4.1", "IV", r":math:`e^B` for :math:`B = [[\Gamma, u], [0, 0]]`, eqs. (4)-(6)"
+        "Proposition 4.1",
+        "IV",
+        r":math:`e^B` for :math:`B = \left(\begin{smallmatrix} \Gamma & u \\ 0 & 0 \end{smallmatrix}\right)`, eqs. (4)-(6)",
     ),
     Numbered(
         "Proposition 4.2", "IV", r"the same for :math:`\Gamma = \lambda I + \Omega`, eqs. (7)-(9)"

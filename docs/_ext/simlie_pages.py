@@ -139,6 +139,12 @@ def _num(x: float | None, fmt: str) -> str:
     return format(x, fmt)
 
 
+def _count(n: int) -> str:
+    """A batch or keyframe count: a power of ten as one."""
+    k = len(str(n)) - 1
+    return f":math:`10^{{{k}}}`" if n == 10**k and k > 1 else str(n)
+
+
 def _section(title: str, file: str) -> list[str]:
     return [title, "-" * len(title), "", f"From ``benchmarks/results/{file}``.", ""]
 
@@ -150,7 +156,7 @@ def _sim3() -> list[str]:
         rows.append(
             [
                 r["op"],
-                f"{r['batch']:.0e}",
+                _count(r["batch"]),
                 _num(r["simlie_ns"], ".0f"),
                 _num(r["simlie_ns"] / r["baseline_ns"], ".2f"),
                 _num(r["simlie_ns"] / r["baseline_in_passes_ns"], ".2f"),
@@ -191,7 +197,7 @@ def _interpolate() -> list[str]:
     for r in res["rows"]:
         rows.append(
             [
-                str(r["m"]),
+                _count(r["m"]),
                 f"``{r['method']}``",
                 str(r["iterations"]),
                 _num(r["fit_s"], ".3g"),
@@ -214,7 +220,7 @@ def _interpolate() -> list[str]:
         ":class:`simlie.SimSpline` against SciPy's ``RotationSpline`` fitted to the rotation "
         "part of the same keyframes (``benchmarks/bench_interpolate.py``): the two timed in "
         f"alternation in one process, each warm, best of {res['repeat']}; evaluation of "
-        f"{res['samples']:.0e} samples; ``c2/C`` is ``c2`` with the C backend "
+        f"{_count(res['samples'])} samples; ``c2/C`` is ``c2`` with the C backend "
         "(:func:`simlie.backend.set_backend`).  A ratio below 1: simlie faster.",
         "",
         *_table(header, rows),
@@ -246,21 +252,22 @@ def _targets(rows: list[dict[str, Any]]) -> list[str]:
             continue
         ratios = [r["fit_s"] / r["fit_scipy_s"] for r in mine]
         verdict = "met" if max(ratios) <= bound else "not met"
-        sizes = ", ".join(f"{r['m']:.0e}: {x:.2f}" for r, x in zip(mine, ratios, strict=True))
+        sizes = ", ".join(f"{_count(r['m'])}: {x:.2f}" for r, x in zip(mine, ratios, strict=True))
+        where = f"from {_count(int(m_from))} keyframes" if m_from else "at every size"
         out.append(
-            f"* ``{method}`` fit at most {bound:g} x RotationSpline's time from "
-            f"{m_from:.0e} keyframes: **{verdict}** ({sizes})."
+            f"* ``{method}`` fit at most {bound:g} x RotationSpline's time {where}: "
+            f"**{verdict}** ({sizes})."
         )
     peaks = [
         r["fit_peak_over_keyframe_bytes"]
         for r in rows
-        if r.get("fit_peak_over_keyframe_bytes") is not None
+        if r["method"].startswith("c2") and r.get("fit_peak_over_keyframe_bytes") is not None
     ]
     if peaks:
         verdict = "met" if max(peaks) <= PEAK_TARGET else "not met"
         out.append(
-            f"* fit peak memory at most {PEAK_TARGET:g} x the keyframes' bytes at "
-            f"10^5 keyframes: **{verdict}** (measured {max(peaks):.1f})."
+            f"* ``c2`` fit peak memory at most {PEAK_TARGET:g} x the keyframes' bytes at "
+            f":math:`10^5` keyframes: **{verdict}** (measured {max(peaks):.1f})."
         )
     return ["Against the targets of issue 16:", "", *out, ""] if out else []
 
@@ -270,7 +277,7 @@ def _simn() -> list[str]:
     rows = [
         [
             str(r["n"]),
-            f"{r['batch']:.0e}",
+            _count(r["batch"]),
             _num(r["new_us_per_element"], ".1f"),
             _num(r["old_us_per_element"], ".1f"),
             _num(r["old_over_new"], ".2f"),
