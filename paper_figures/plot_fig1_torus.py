@@ -107,7 +107,7 @@ def _time_colorbar(fig: Any, t_end: float) -> None:
     )
     ticks = np.arange(0.0, t_end + 0.5 / PER_SEGMENT, 1.0 / PER_SEGMENT)
     bar.set_ticks(ticks, labels=[f"{x:g}" for x in ticks])
-    bar.ax.tick_params(labelsize=9)
+    bar.ax.tick_params(labelsize=10)
     label = "time t of the interpolated frames (keyframes at t = 0, 1, 2 in red)"
     cax.set_title(label, fontsize=10)
 

@@ -9,7 +9,11 @@ every derivation page shows the LaTeX of each of its checks as math, the errata 
 lists every erratum key, the accuracy page shows its figure, the figures and interpolation
 pages their images (drawn by ``paper_figures/`` through the plot directive), the API page
 every public name, and no page, style sheet or script loads anything from a remote host
-(math is served by the site's own MathJax).
+(math is served by the site's own MathJax).  The landing page's example runs as a doctest;
+the equation index lists every numbered equation of the paper with the verdicts of the
+checks naming it; every figure has a caption, links to its full-size image and has no text
+below 10 px as displayed; the glossary's code names exist; the benchmarks page shows the
+results files; CITATION.cff names this version.
 """
 
 from __future__ import annotations
@@ -432,3 +436,45 @@ def test_licence_page_shows_the_licence(site: Path) -> None:
     text = html.unescape(re.sub(r"<[^>]+>", "", _page(site, "licence")))
     first = (ROOT / "LICENSE").read_text().splitlines()
     assert first[0] in text and "Redistribution and use in source and binary forms" in text
+
+
+#: The width of furo's content column (46em at 16 px) that images are shown at, at most.
+COLUMN_PX = 736
+#: Every figure of the figures and interpolation pages: (module, function, arguments).
+FIGURE_CALLS = [
+    ("plot_fig1_torus", "make_figure", ()),
+    ("plot_fig2_earth", "make_figure", ()),
+    ("plot_fig3_earth_sequence", "make_figure", ()),
+    ("plot_branch_choice", "make_figure", ()),
+    ("plot_junction", "make_figure", ()),
+    ("plot_junction", "motion_figure", (("principal", "paper", "c2"),)),
+    ("plot_junction", "velocity_figure", (("principal", "paper", "c2"),)),
+]
+
+
+@pytest.mark.parametrize(("module", "function", "args"), FIGURE_CALLS)
+def test_figure_text_is_at_least_10_px_as_displayed(
+    module: str, function: str, args: tuple[Any, ...]
+) -> None:
+    """At the docs' dpi and rcParams, scaled to the column, no text is below 10 px."""
+    import importlib
+    import runpy
+
+    matplotlib = pytest.importorskip("matplotlib")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Text
+
+    conf = runpy.run_path(str(DOCS / "conf.py"))
+    dpi = conf["plot_formats"][0][1]
+    with matplotlib.rc_context(conf["plot_rcparams"]):
+        fig = getattr(importlib.import_module(f"paper_figures.{module}"), function)(*args)
+        fig.canvas.draw()  # tick labels exist once drawn
+        scale = min(1.0, COLUMN_PX / (fig.get_figwidth() * dpi))
+        small = [
+            (t.get_text(), round(t.get_fontsize() * dpi / 72 * scale, 1))
+            for t in fig.findobj(Text)
+            if t.get_visible() and t.get_text().strip() and t.get_fontsize() * dpi / 72 * scale < 10
+        ]
+        plt.close(fig)
+    assert not small, f"{module}.{function}: text below 10 px as displayed: {small[:5]}"
