@@ -300,7 +300,7 @@ def test_landing_page_has_three_doors_and_no_toctree(site: Path) -> None:
         assert f'href="{target}' in main, target
     # A hidden toctree leaves an empty wrapper and no entries.
     assert "toctree-l1" not in main, "the toctree is shown on the landing page"
-    assert "pip install" in main
+    assert "pip install ." in re.sub(r"<[^>]+>", "", main)
 
 
 def _equation_rows(site: Path) -> list[dict[str, Any]]:
