@@ -227,6 +227,11 @@ def _interpolate() -> list[str]:
         _machine(res["machine"]),
         "",
         *_targets(res["rows"]),
+        "Where the ``c2`` fit's time goes: it factors the rotation system at every Newton "
+        "iteration (the iterations column), solves the translation system with two "
+        "refinement steps, and checks its own result before returning it (the generic "
+        r":math:`J_r` at every segment, the left limits and their rounding scales).",
+        "",
     ]
     conv = res.get("convergence")
     if conv:
