@@ -4,7 +4,8 @@ Every derivation module's ``checks()`` and the generator's rendering are pure fu
 the sources (``derivations/``, including ``c_runtime/``, and ``src/simlie/``, which some
 checks evaluate), of the pinned tools (Python, SymPy, mpmath, NumPy, ruff) and of the
 ``SIMLIE_*`` environment (``SIMLIE_BACKEND``).  A result is
-stored under ``.cache/derivations/<key>/<name>.pkl``, where ``key`` hashes all of these:
+stored under ``.cache/derivations/<key>/<name>.pkl`` (installed: in the user's cache
+folder, :func:`default_base`), where ``key`` hashes all of these:
 any change to a source file or a version gives a new key, so a stale result is never read.
 
 * A file that cannot be read back (truncated, corrupted, from another layout) counts as
@@ -37,11 +38,11 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
+from derivations import CHECKOUT, ROOT, SIMLIE_DIR
 from derivations._report import Check
 
-ROOT = Path(__file__).resolve().parent.parent
 #: The sources a derivation result may depend on (hashed file by file).
-SOURCES = (ROOT / "derivations", ROOT / "src" / "simlie")
+SOURCES = (ROOT / "derivations", SIMLIE_DIR)
 #: The distributions whose versions enter the key.
 TOOLS = ("sympy", "mpmath", "numpy", "ruff")
 ENV = "SIMLIE_DERIVATION_CACHE"
@@ -103,8 +104,17 @@ def enabled() -> bool:
 def cache_dir() -> Path:
     """The folder of the current key's entries (created on first use)."""
     setting = os.environ.get(ENV, "")
-    base = Path(setting) if setting and enabled() else ROOT / ".cache" / "derivations"
+    base = Path(setting) if setting and enabled() else default_base()
     return base / source_key()
+
+
+def default_base() -> Path:
+    """``.cache/derivations`` in a checkout; installed, the user's cache folder
+    (``$XDG_CACHE_HOME/simlie/derivations``, default ``~/.cache``), not site-packages."""
+    if CHECKOUT:
+        return ROOT / ".cache" / "derivations"
+    user = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(user) / "simlie" / "derivations"
 
 
 def _read(path: Path) -> tuple[bool, Any]:

@@ -26,12 +26,22 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
+from derivations import ROOT, SIMLIE_DIR
 from derivations import kernels as K
 
-ROOT = Path(__file__).resolve().parent.parent
-OUT_DIR = ROOT / "src" / "simlie" / "_generated"
+OUT_DIR = SIMLIE_DIR / "_generated"
 REGENERATE = "make generate"
 RUFF = (sys.executable, "-m", "ruff")
+#: The settings of [tool.ruff] in pyproject.toml, given explicitly and no configuration
+#: file read: run from an installation (no pyproject.toml), ruff would otherwise format
+#: to its defaults and sort every package of site-packages as first-party.
+RUFF_SETTINGS = (
+    "--isolated",
+    "--line-length=100",
+    "--target-version=py311",
+    "--config=lint.isort.known-first-party=['simlie', 'derivations']",
+    "--config=lint.isort.known-third-party=['numpy']",
+)
 
 
 class KernelPrinter(NumPyPrinter):
@@ -303,8 +313,9 @@ def render_init() -> str:
 
 def ruff_format(source: str, filename: str) -> str:
     """Format with the pinned ruff (same result everywhere)."""
+    stdin = ("--stdin-filename", filename, "-")
     proc = subprocess.run(
-        [sys.executable, "-m", "ruff", "format", "--stdin-filename", filename, "-"],
+        [*RUFF, "format", *RUFF_SETTINGS[:3], *stdin],
         input=source,
         capture_output=True,
         text=True,
@@ -314,7 +325,7 @@ def ruff_format(source: str, filename: str) -> str:
     # Import sorting is a lint rule, not a format rule: apply it too, so the output is
     # exactly what `ruff check` accepts.
     fixed = subprocess.run(
-        [*RUFF, "check", "--select", "I", "--fix", "--quiet", "--stdin-filename", filename, "-"],
+        [*RUFF, "check", *RUFF_SETTINGS, "--select=I", "--fix", "--quiet", *stdin],
         input=proc.stdout,
         capture_output=True,
         text=True,

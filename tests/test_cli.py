@@ -581,7 +581,8 @@ def _stub(name: str, **attrs: Any) -> types.ModuleType:
 def test_verify_runs_the_report(status: int, monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
     seen = []
 
-    def fake_main() -> int:
+    def fake_main(argv: list[str]) -> int:
+        assert argv == []  # not sys.argv, which holds "verify"
         print("simlie derivation report")
         return status
 
@@ -600,23 +601,25 @@ def test_derivations_not_importable(monkeypatch: pytest.MonkeyPatch, capsys: Any
     for name in [m for m in sys.modules if m.startswith("derivations.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "derivations", None)  # import fails
-    monkeypatch.setattr(cli, "find_root", lambda marker: None)  # and no checkout is found
     for command in (["verify"], ["generate", "--check"]):
         code, out, err = run(command, capsys)
         assert code == 2 and out == ""
-        one_error_line(err, "derivations package is not importable", "source checkout")
+        one_error_line(err, "installation is incomplete", "pip install 'simlie[derive]'")
 
 
-def test_derivations_found_from_the_checkout(
+def test_derivations_are_installed_not_searched(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    # As for the console script: the checkout root is not on sys.path, cwd is elsewhere.
+    # As for the console script: the checkout root is not on sys.path, cwd is elsewhere;
+    # the derivations come from the installation (here the editable one), sys.path as it was.
     for name in [m for m in sys.modules if m == "derivations" or m.startswith("derivations.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setattr(sys, "path", [p for p in sys.path if Path(p or ".").resolve() != ROOT])
     monkeypatch.chdir(tmp_path)
+    path = list(sys.path)
     module = cli.import_derivations("derivations")
     assert Path(module.__file__ or "").resolve() == ROOT / "derivations" / "__init__.py"
+    assert sys.path == path
 
 
 def test_missing_derive_dependency(monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
@@ -643,7 +646,7 @@ def test_verify_real(capsys: Any) -> None:
 @pytest.mark.parametrize("check", [False, True])
 def test_generate_delegates(check: bool, monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
     calls = []
-    stub = _stub("derivations.generate", main=lambda argv: calls.append(argv) or 0)
+    stub = _stub("derivations.generate", CHECKOUT=True, main=lambda argv: calls.append(argv) or 0)
     monkeypatch.setattr(cli, "import_derivations", lambda module: stub)
     assert run(["generate", *(["--check"] if check else [])], capsys)[0] == 0
     assert calls == [["--check"] if check else []]
@@ -670,24 +673,27 @@ def test_generate_numpy_out_dir(
 
 def test_figures(tmp_path: Path, capsys: Any) -> None:
     figs = tmp_path / "paper_figures"
-    code, _, err = run(["figures", "--dir", str(figs)], capsys)
+    png = ["--out", str(tmp_path / "png")]
+    code, _, err = run(["figures", "--dir", str(figs), *png], capsys)
     assert code == 2
     one_error_line(err, "paper_figures", "no such directory")
     figs.mkdir()
-    code, _, err = run(["figures", "--dir", str(figs)], capsys)
+    code, _, err = run(["figures", "--dir", str(figs), *png], capsys)
     assert code == 2
     one_error_line(err, "no plot_*.py scripts")
-    (figs / "plot_ok.py").write_text(  # run from the parent of paper_figures/
-        "import os, pathlib\n"
-        "pathlib.Path('paper_figures/ok.png').write_text(os.environ['MPLBACKEND'])\n"
+    (figs / "plot_ok.py").write_text(  # given --out DIR
+        "import os, pathlib, sys\n"
+        "out = pathlib.Path(sys.argv[sys.argv.index('--out') + 1])\n"
+        "out.mkdir(exist_ok=True)\n"
+        "(out / 'ok.png').write_text(os.environ['MPLBACKEND'])\n"
     )
-    assert run(["figures", "--dir", str(figs)], capsys)[0] == 0
-    assert (figs / "ok.png").read_text() == "Agg"
+    assert run(["figures", "--dir", str(figs), *png], capsys)[0] == 0
+    assert (tmp_path / "png" / "ok.png").read_text() == "Agg"
     (figs / "plot_bad.py").write_text("raise SystemExit(3)\n")
-    code, out, err = run(["figures", "--dir", str(figs)], capsys)
+    code, out, err = run(["figures", "--dir", str(figs), *png], capsys)
     assert code == 1 and "FAILED (exit 3) plot_bad.py" in out and "plot_bad.py" in err
-    assert run(["figures", "--dir", str(figs), "plot_ok"], capsys)[0] == 0
-    code, _, err = run(["figures", "--dir", str(figs), "plot_nope"], capsys)
+    assert run(["figures", "--dir", str(figs), "plot_ok", *png], capsys)[0] == 0
+    code, _, err = run(["figures", "--dir", str(figs), "plot_nope", *png], capsys)
     assert code == 2 and "plot_nope" in err
 
 

@@ -2,12 +2,12 @@
 
 ::
 
-    simlie verify                                  run the derivations, print the report
+    simlie verify [--fresh]                        run the derivations, print the report
     simlie exp  [INPUT] [-o OUTPUT] [--vectors]    sim(n) -> SIM(n)
     simlie log  [INPUT] [-o OUTPUT] [--vectors]    SIM(n) -> sim(n) (principal log)
     simlie interpolate KEYFRAMES --samples N       sample a SimSpline (or --times FILE)
-    simlie generate [--check] [--target numpy --out DIR]
-    simlie figures                                 run paper_figures/plot_*.py
+    simlie generate [--check] [--target {numpy,c}] [--out DIR]
+    simlie figures [NAME ...] [--out DIR]          run paper_figures/plot_*.py
 
 Files are ``.npy``, JSON (nested lists) or CSV (one matrix per row, flattened row-major,
 or one 7-vector ``(u, w, lam)`` per row); the format is taken from the extension, or from
@@ -76,7 +76,13 @@ CHUNK = 4096
 #: distinct (and the sample count no longer fits the int64 products of the shapes).
 MAX_SAMPLES = 2**53
 #: The optional extra that installs each optional dependency.
-EXTRAS = {"scipy": "simn", "matplotlib": "docs", "sympy": "derive", "mpmath": "derive"}
+EXTRAS = {
+    "scipy": "simn",
+    "matplotlib": "docs",
+    "sympy": "derive",
+    "mpmath": "derive",
+    "ruff": "derive",
+}
 
 
 def note(line: str) -> None:
@@ -496,58 +502,115 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     return 0
 
 
-# -- the repository-level tools (derivations, figures) ---------------------------------
+# -- the derivations and the figure scripts (shipped in the wheel) ---------------------
 
-
-def _candidate_roots() -> list[Path]:
-    here = Path(__file__).resolve().parents[2]  # src/simlie/cli.py -> checkout root
-    cwd = Path.cwd().resolve()
-    return [cwd, *cwd.parents, here]
-
-
-def find_root(marker: str) -> Path | None:
-    """The first of cwd, its parents and simlie's checkout holding ``marker``."""
-    for root in _candidate_roots():
-        if (root / marker).exists():
-            return root
-    return None
+#: The derivations' code generator: the one module the ``generate`` command calls
+#: (``target_files``, ``diff_against``, ``main``, ``OUT_DIR``, ``C_DIR``).
+GENERATOR = "derivations.generate"
+#: The derivation report, run by ``verify`` (``main(argv)``).
+REPORT = "derivations.__main__"
+#: What the derivations import beyond simlie's own dependencies (the ``derive`` extra).
+DERIVE_MODULES = ("sympy", "mpmath")
+#: The shipped kernels of each target: subfolder of the installed ``simlie/_generated``.
+SHIPPED = {"numpy": "", "c": "c"}
 
 
 def import_derivations(module: str) -> ModuleType:
-    """Import ``derivations.<...>`` (repository root, not part of the installed package)."""
-    for attempt in range(2):
-        try:
-            return importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            missing = exc.name or ""
-            if missing.split(".")[0] != "derivations":
-                raise CLIError(
-                    f"the derivations need the module {missing!r}, which is not installed: "
-                    "pip install 'simlie[derive]'"
-                ) from None
-            root = find_root("derivations/__init__.py") if attempt == 0 else None
-            if root is None or str(root) in sys.path:
-                break
-            sys.path.insert(0, str(root))
-            importlib.invalidate_caches()
-    raise CLIError(
-        "the derivations package is not importable: it lives at the root of a simlie "
-        "source checkout (derivations/), not in the installed package; run this command "
-        "from the checkout"
-    )
+    """Import ``derivations.<...>``, installed with simlie (its ``derive`` extra)."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        missing = exc.name or ""
+        if missing.partition(".")[0] == "derivations":
+            raise CLIError(
+                f"the module {missing!r} is missing: simlie's installation is incomplete "
+                "(the derivations ship in its wheel); reinstall: pip install 'simlie[derive]'"
+            ) from None
+        raise CLIError(
+            f"the derivations need the module {missing!r}, which is not installed: "
+            "pip install 'simlie[derive]'"
+        ) from None
+
+
+def _generator() -> ModuleType:
+    """The code generator (:data:`GENERATOR`); the generate command's only way to it."""
+    return import_derivations(GENERATOR)
+
+
+def _in_checkout() -> bool:
+    """Whether the derivations run from a source checkout (``src/simlie`` beside them)."""
+    return bool(import_derivations("derivations").CHECKOUT)
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    report = import_derivations("derivations.__main__")
-    status: int = report.main()
+    report = import_derivations(REPORT)
+    status: int = report.main(["--fresh"] if args.fresh else [])
     return status
 
 
+def _derive_missing(target: str) -> str | None:
+    """The first module of the derive extra that ``target``'s generation lacks, if any."""
+    needed = (*DERIVE_MODULES, "ruff") if target == "numpy" else DERIVE_MODULES
+    return next((m for m in needed if not _installed(m)), None)
+
+
+def _write_files(out: Path, files: dict[str, str], target: str) -> None:
+    """Write ``files`` (name -> text) into ``out``, each atomically; one line per file."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CLIError(f"{out}: cannot create directory: {exc.strerror or exc}", 1) from None
+    for name, text in files.items():
+        emit([text.encode()], str(out / name), "py" if target == "numpy" else "c")
+        print(f"wrote {out / name}")
+
+
+def shipped_files(target: str) -> dict[str, str]:
+    """The generated files of ``target`` installed with simlie: name -> text.
+
+    ``"numpy"``: the modules of ``simlie/_generated``; ``"c"``: ``simlie_sim3.h`` and
+    ``simlie_sim3.c`` from its ``c/`` folder.
+    """
+    import simlie._generated
+
+    folder = Path(simlie._generated.__file__).parent / SHIPPED[target]
+    suffixes = (".py",) if target == "numpy" else (".h", ".c")
+    return {
+        p.name: p.read_text(encoding="utf-8")
+        for p in sorted(folder.iterdir())
+        if p.is_file() and p.suffix in suffixes
+    }
+
+
+def _write_shipped(out: Path, target: str, missing: str) -> int:
+    """Without the derive extra: copy the kernels simlie shipped with, and say so."""
+    import simlie
+
+    what = "C kernel" if target == "c" else "NumPy kernels"
+    _write_files(out, shipped_files(target), target)
+    note(
+        f"{PROG} generate: {missing} is not installed, so the derivations cannot run: "
+        f"wrote the {what} shipped with simlie {simlie.__version__} (not regenerated); "
+        f"to regenerate: {_fix(missing)}"
+    )
+    return 0
+
+
 def _cmd_generate(args: argparse.Namespace) -> int:
-    gen = import_derivations("derivations.generate")
+    if args.out is not None and not args.check:
+        missing = _derive_missing(args.target)
+        if missing is not None:
+            return _write_shipped(Path(args.out), args.target, missing)
+    gen = _generator()
+    if args.out is None and not args.check and not _in_checkout():
+        raise CLIError(
+            f"this simlie is installed ({gen.OUT_DIR.parent}), not a source checkout: its "
+            "generated code is not rewritten; pass --out DIR to write it elsewhere, or "
+            "--check to compare it with the derivations"
+        )
     if args.out is None and args.target == "numpy":
         return int(gen.main(["--check"] if args.check else []))
-    # --target c without --out: the committed copy, src/simlie/_generated/c/.
+    # --target c without --out: the package's copy, src/simlie/_generated/c/.
     out = Path(args.out) if args.out is not None else gen.OUT_DIR / gen.C_DIR
     if args.check:
         diff = gen.diff_against(out, target=args.target)
@@ -557,14 +620,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             return 1
         print(f"{out}: up to date")
         return 0
-    files = gen.target_files(args.target)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CLIError(f"{out}: cannot create directory: {exc.strerror or exc}", 1) from None
-    for name, text in files.items():
-        emit([text.encode()], str(out / name), "py" if args.target == "numpy" else "c")
-        print(f"wrote {out / name}")
+    _write_files(out, gen.target_files(args.target), args.target)
     return 0
 
 
@@ -575,14 +631,18 @@ def _installed(module: str) -> bool:
         return False
 
 
+def _fix(module: str) -> str:
+    """The command that installs ``module``: its simlie extra if it has one."""
+    extra = EXTRAS.get(module)
+    return f"pip install 'simlie[{extra}]'" if extra else f"pip install {module}"
+
+
 def _missing(module: str, needs: str) -> CLIError:
     """The one-line error for an optional dependency that is not installed.
 
     ``needs`` says what needs it and ends with the module's name ("... needs scipy").
     """
-    extra = EXTRAS.get(module)
-    fix = f"pip install 'simlie[{extra}]'" if extra else f"pip install {module}"
-    return CLIError(f"{needs}, which is not installed: {fix}")
+    return CLIError(f"{needs}, which is not installed: {_fix(module)}")
 
 
 def _require(module: str, user: str) -> None:
@@ -601,17 +661,19 @@ def _missing_module(exc: ImportError) -> str | None:
     return None
 
 
+def figures_dir() -> Path:
+    """The installed figure scripts: ``paper_figures/`` of the repository, shipped in the
+    wheel as ``simlie._figures``."""
+    spec = importlib.util.find_spec("simlie._figures")
+    if spec is None or spec.origin is None:
+        raise CLIError("the figure scripts (simlie._figures) are not installed: reinstall simlie")
+    return Path(spec.origin).parent
+
+
 def _cmd_figures(args: argparse.Namespace) -> int:
-    if args.dir is not None:
-        directory = Path(args.dir)
-    else:
-        root = find_root("paper_figures")
-        directory = (root or Path.cwd()) / "paper_figures"
+    directory = Path(args.dir) if args.dir is not None else figures_dir()
     if not directory.is_dir():
-        raise CLIError(
-            f"{directory}: no such directory (the paper_figures/ scripts live in a simlie "
-            "source checkout; run from there or pass --dir)"
-        )
+        raise CLIError(f"{directory}: no such directory")
     scripts = sorted(directory.glob("plot_*.py"))
     if args.names:
         wanted = set(args.names)
@@ -623,12 +685,13 @@ def _cmd_figures(args: argparse.Namespace) -> int:
     if not scripts:
         raise CLIError(f"{directory}: no plot_*.py scripts to run")
     _require("matplotlib", "the figure scripts")
+    out = Path(args.out).resolve()
     env = {**os.environ, "MPLBACKEND": "Agg"}
     failed = []
     for script in scripts:
         t0 = time.perf_counter()
         proc = subprocess.run(
-            [sys.executable, str(script)], cwd=directory.parent, env=env, check=False
+            [sys.executable, str(script), "--out", str(out)], env=env, check=False
         )
         status = "ok" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"
         print(f"{status:8s} {script.name} ({time.perf_counter() - t0:.1f} s)")
@@ -670,9 +733,11 @@ def build_parser() -> argparse.ArgumentParser:
         "verify",
         help="run every derivation and its checks, print the report",
         description="Run the derivations (python -m derivations): every formula derived and "
-        "checked against the paper, the generated code confirmed up to date. Needs a source "
-        "checkout and the 'derive' extra. Exit 1 if a check fails or the code is stale.",
+        "checked against the paper, simlie's generated code confirmed up to date. Needs the "
+        "'derive' extra (pip install 'simlie[derive]'). Results are cached for the sources "
+        "and versions they were computed from. Exit 1 if a check fails or the code is stale.",
     )
+    p.add_argument("--fresh", action="store_true", help="compute every result anew")
     p.set_defaults(func=_cmd_verify)
 
     for which, func, summary, vec_help, inp in (
@@ -747,11 +812,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "generate",
         help="generate the kernels from the derivations",
-        description="Regenerate src/simlie/_generated from the derivations (make generate), "
-        "or with --check exit 1 with a diff if it is stale. --target numpy --out DIR writes "
-        "the generated NumPy modules to DIR instead; --target c [--out DIR] writes the "
-        "standalone C99 kernel (simlie_sim3.h, simlie_sim3.c) to DIR (default: "
-        "src/simlie/_generated/c). Needs a source checkout.",
+        description="Generate the kernels from the derivations (the 'derive' extra). "
+        "--target numpy --out DIR writes the NumPy modules to DIR, --target c --out DIR the "
+        "standalone C99 kernel (simlie_sim3.h, simlie_sim3.c); without the derive extra "
+        "these write the kernels shipped with simlie instead, and say so. --check exits 1 "
+        "with a diff if DIR (default: simlie's own generated code) differs from a fresh "
+        "generation. Without --out and --check, in a source checkout: rewrite "
+        "src/simlie/_generated (make generate), or its c/ folder with --target c.",
     )
     p.add_argument("--check", action="store_true", help="exit 1 with a diff if stale")
     p.add_argument(
@@ -766,12 +833,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "figures",
         help="run the paper_figures/plot_*.py scripts",
-        description="Run every paper_figures/plot_*.py script (or those named), each in its "
-        "own Python process with the Agg backend. Needs matplotlib (pip install "
-        "'simlie[docs]'). Exit 1 if any fails.",
+        description="Run every figure script (paper_figures/plot_*.py, installed with "
+        "simlie) or those named, each in its own Python process with the Agg backend, "
+        "writing PNG files to --out. Needs matplotlib (pip install 'simlie[docs]'). Exit 1 "
+        "if any fails.",
     )
     p.add_argument("names", nargs="*", metavar="NAME", help="only these scripts (plot_x)")
-    p.add_argument("--dir", metavar="DIR", help="the figures directory (default: found)")
+    p.add_argument(
+        "--out", metavar="DIR", default="figures", help="output directory (default: ./figures)"
+    )
+    p.add_argument("--dir", metavar="DIR", help="run the scripts of DIR (default: those installed)")
     p.set_defaults(func=_cmd_figures)
     return parser
 
