@@ -174,6 +174,32 @@ def test_the_installed_package_is_the_wheel(installed: Installed) -> None:
         assert Path(line).is_relative_to(installed.venv), line
 
 
+def test_the_installed_derivations_use_the_installed_package(installed: Installed) -> None:
+    # What they check and where they cache: the installed simlie, the user's cache folder.
+    code = (
+        "import derivations, simlie; from derivations import _cache, generate\n"
+        "print(derivations.CHECKOUT)\n"
+        "print(generate.OUT_DIR == __import__('pathlib').Path(simlie.__file__).parent / "
+        "'_generated')\n"
+        "print(_cache.default_base())\n"
+    )
+    env = {**os.environ, "XDG_CACHE_HOME": str(installed.work / "xdg")}
+    proc = subprocess.run(
+        [str(installed.python), "-c", code],
+        cwd=installed.work,
+        capture_output=True,
+        text=True,
+        check=False,
+        env=env,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [
+        "False",
+        "True",
+        str(installed.work / "xdg/simlie/derivations"),
+    ]
+
+
 def test_every_readme_command_is_run_here() -> None:
     readme = (ROOT / "README.md").read_text()
     block = readme.split("## Install, command line and C", 1)[1].split("```sh\n", 1)[1]
