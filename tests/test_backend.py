@@ -38,22 +38,27 @@ def c_backend(_fresh_cache: str, monkeypatch: pytest.MonkeyPatch) -> Iterator[No
     if not HAS_CC:
         pytest.skip("no C compiler ($CC, cc, gcc, clang): the C backend is untested here")
     monkeypatch.setenv("SIMLIE_CACHE_DIR", _fresh_cache)
-    monkeypatch.setattr(backend._STATE, "lib", None)
-    backend.set_backend("c")
+    backend.set_backend("c", reload=True)
     yield
     backend.set_backend("numpy")
 
 
 def _calls(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Records each call of the C entry points and whether C (or NumPy) computed it."""
     seen: list[str] = []
-    run = backend._run
 
-    def spy(function: str, arr: Any, tol: float) -> Any:
-        out = run(function, arr, tol)
-        seen.append(f"{function}:{'c' if out is not None else 'numpy'}")
-        return out
+    def spy(name: str) -> Any:
+        run = getattr(backend, name)
 
-    monkeypatch.setattr(backend, "_run", spy)
+        def call(arr: Any, tol: float) -> Any:
+            out = run(arr, tol)
+            seen.append(f"{name}:{'c' if out is not None else 'numpy'}")
+            return out
+
+        return call
+
+    for name in ("c_exp", "c_log"):
+        monkeypatch.setattr(backend, name, spy(name))
     return seen
 
 
@@ -64,8 +69,9 @@ def _rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def test_default_backend_is_numpy() -> None:
     assert backend.get_backend() == "numpy"
-    with pytest.raises(ValueError, match="unknown backend 'fortran'"):
+    with pytest.raises(simlie.ParameterError, match="unknown backend 'fortran'"):
         backend.set_backend("fortran")
+    assert backend.get_backend() == "numpy"
 
 
 @pytest.mark.parametrize("shape", [(), (1,), (3, 1, 2), (20000,)])
@@ -80,7 +86,7 @@ def test_c_backend_matches_numpy(
     seen = _calls(monkeypatch)
     a_c = strict_call(simlie.exp, x)
     l_c = strict_call(simlie.log, a_c)
-    assert seen == ["simlie_sim3_exp_batch:c", "simlie_sim3_log_batch:c"]
+    assert seen == ["c_exp:c", "c_log:c"]
     backend.set_backend("numpy")
     a_np = strict_call(simlie.exp, x)
     l_np = strict_call(simlie.log, a_c)
@@ -236,10 +242,9 @@ def test_c_backend_raises_numpy_errors(c_backend: None, case: str) -> None:
 
 
 def test_no_compiler(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(backend._STATE, "lib", None)
     monkeypatch.setattr(backend.shutil, "which", lambda name: None)
-    with pytest.raises(backend.BackendUnavailableError, match="no C compiler"):
-        backend.set_backend("c")
+    with pytest.raises(simlie.BackendUnavailableError, match="no C compiler"):
+        backend.set_backend("c", reload=True)
     assert backend.get_backend() == "numpy"
     assert np.all(np.isfinite(simlie.exp(np.zeros((4, 4)))))
 
@@ -248,11 +253,10 @@ def test_compiler_that_fails(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) ->
     false = shutil.which("false")
     if false is None:
         pytest.skip("no 'false' program to stand in for a failing compiler")
-    monkeypatch.setattr(backend._STATE, "lib", None)
     monkeypatch.setenv("CC", false)
     monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path))
-    with pytest.raises(backend.BackendUnavailableError, match="did not build"):
-        backend.set_backend("c")
+    with pytest.raises(simlie.BackendUnavailableError, match="did not build"):
+        backend.set_backend("c", reload=True)
     assert backend.get_backend() == "numpy"
     assert not list(tmp_path.glob("*.so"))  # nothing half-built left in the cache
 
@@ -261,11 +265,14 @@ def test_cache_is_reused(monkeypatch: pytest.MonkeyPatch, _fresh_cache: str) -> 
     if not HAS_CC:
         pytest.skip("no C compiler")
     monkeypatch.setenv("SIMLIE_CACHE_DIR", _fresh_cache)
-    backend._load()
-    (lib,) = Path(_fresh_cache).glob("libsimlie_sim3-*.so")
-    stamp = lib.stat().st_mtime_ns
-    monkeypatch.setattr(backend.subprocess, "run", None)  # a rebuild would fail
-    backend._load()
+    try:
+        backend.set_backend("c", reload=True)
+        (lib,) = Path(_fresh_cache).glob("libsimlie_sim3-*.so")
+        stamp = lib.stat().st_mtime_ns
+        monkeypatch.setattr(backend.subprocess, "run", None)  # a rebuild would fail
+        backend.set_backend("c", reload=True)
+    finally:
+        backend.set_backend("numpy")
     assert lib.stat().st_mtime_ns == stamp
 
 

@@ -22,7 +22,7 @@ from strategies import GROUP_REGIMES, sim3_group
 
 import simlie
 from simlie import simn
-from simlie._errors import DTypeError, ParameterError, ShapeError, SingularVError
+from simlie.errors import DTypeError, ParameterError, ShapeError, SingularVError
 
 EPS = H.EPS
 BOUND = 4 * EPS

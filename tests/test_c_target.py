@@ -65,7 +65,7 @@ from test_log import (
 
 import simlie
 from simlie import cli
-from simlie._errors import (
+from simlie.errors import (
     NonFiniteError,
     NotInAlgebraError,
     NotInGroupError,

@@ -7,12 +7,15 @@ import doctest
 import pytest
 
 import simlie.backend
+import simlie.errors
 import simlie.interpolate
 import simlie.sim3
 import simlie.simn
 
 
-@pytest.mark.parametrize("module", [simlie.sim3, simlie.simn, simlie.interpolate, simlie.backend])
+@pytest.mark.parametrize(
+    "module", [simlie.sim3, simlie.simn, simlie.interpolate, simlie.backend, simlie.errors]
+)
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0, "no examples found"

@@ -42,6 +42,63 @@ def test_error_hierarchy(name: str) -> None:
     assert issubclass(simlie.SimlieError, ValueError)
 
 
+#: Built-in exceptions that code catching simlie's errors may rely on, beside ValueError.
+BUILTIN_BASES = {
+    "DTypeError": TypeError,
+    "SingularVError": ArithmeticError,
+    "ResultOverflowError": OverflowError,
+    "AngleOverflowError": OverflowError,
+    "SplineConvergenceError": ArithmeticError,
+    "BackendUnavailableError": RuntimeError,
+}
+
+
+def test_simlie_errors_holds_every_error_under_simlie_error() -> None:
+    """Each class of simlie.errors is defined there; errors derive from SimlieError (and
+    keep their built-in bases), warnings from UserWarning; the top level and the old
+    homes (simlie.backend, the shims) give the very same classes."""
+    import simlie.backend
+    from simlie import _errors, _errors_interp, errors
+
+    for name in errors.__all__:
+        cls = getattr(errors, name)
+        assert cls.__module__ == "simlie.errors", name
+        if issubclass(cls, Warning):
+            assert issubclass(cls, UserWarning) and not issubclass(cls, simlie.SimlieError)
+            continue
+        assert issubclass(cls, simlie.SimlieError), name
+        assert issubclass(cls, BUILTIN_BASES.get(name, ValueError)), name
+        if name != "NumericalFailure":  # the command line's own
+            assert getattr(simlie, name) is cls, name
+    assert simlie.backend.BackendUnavailableError is errors.BackendUnavailableError
+    for shim in (_errors, _errors_interp):
+        for name in shim.__all__:
+            assert getattr(shim, name) is getattr(errors, name), name
+
+
+def test_no_error_class_outside_simlie_errors() -> None:
+    """No module of simlie defines a public exception or warning class of its own, except
+    the command line's exit-status carriers (which never leave simlie.cli.main)."""
+    import importlib
+    import pkgutil
+
+    cli_carriers = {"CLIError", "Terminated"}
+    found = []
+    for info in pkgutil.walk_packages(simlie.__path__, "simlie."):
+        if info.name in ("simlie.__main__", "simlie.errors"):
+            continue
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if (
+                isinstance(obj, type)
+                and issubclass(obj, BaseException)
+                and obj.__module__ == module.__name__
+                and not name.startswith("_")
+            ):
+                found.append(name)
+    assert set(found) <= cli_carriers, found
+
+
 def names_index(message: str, idx: tuple[int, ...]) -> bool:
     """Does the message name the batch index idx, as (2, 1), [2, 1], (2,1) or [2][1]?"""
     inner = r"\s*,\s*".join(str(i) for i in idx)
@@ -352,8 +409,7 @@ def each_backend(
         if not HAS_CC:
             pytest.skip("no C compiler: the C backend is untested here")
         monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "c"))
-        monkeypatch.setattr(backend._STATE, "lib", None)
-    backend.set_backend(request.param)
+    backend.set_backend(request.param, reload=request.param == "c")
     yield request.param
     backend.set_backend("numpy")
 

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 import simlie
-from simlie._errors_interp import HalfTurnWarning, KnotError, OutOfRangeError
+from simlie.errors import HalfTurnWarning, KnotError, OutOfRangeError
 from simlie.interpolate import (
     SimSpline,
     _body_jet,
@@ -354,7 +354,7 @@ def test_bad_options() -> None:
 
 def test_non_convergence_is_reported() -> None:
     """The cap raises, naming the iterations, the largest residual and its knot."""
-    from simlie._errors_interp import SplineConvergenceError
+    from simlie.errors import SplineConvergenceError
 
     keys = random_keys(6, 3, spread=1.5)
     with pytest.raises(SplineConvergenceError, match="in 1 Newton iterations") as e:
@@ -816,7 +816,7 @@ def test_self_check_refuses_a_wrong_fit(monkeypatch: pytest.MonkeyPatch) -> None
     """The fit's own check can fail: a solve left one rounding step short (velocities
     perturbed by 1e-9 relative) is refused with SplineConvergenceError naming a knot."""
     import simlie.interpolate as si
-    from simlie._errors_interp import SplineConvergenceError
+    from simlie.errors import SplineConvergenceError
 
     real = si._c2_velocities
 

@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 from reference import record_error
 
 from simlie import simn
-from simlie._errors import (
+from simlie.errors import (
     DTypeError,
     NonFiniteError,
     NotInAlgebraError,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import simlie
-from simlie._errors import ResultOverflowError, SimlieError
+from simlie.errors import ResultOverflowError, SimlieError
 from simlie.interpolate import SimSpline
 
 METHODS = ("c2", "paper", "principal")

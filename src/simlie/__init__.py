@@ -10,25 +10,25 @@ Public names::
     SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
     diagnostics         what a spline really delivers (jumps at knots, length, ...)
 
-See ``simlie.sim3`` for the conventions.
+Every exception and warning class is in ``simlie.errors``; all but the command line's
+are also exported here.  See ``simlie.sim3`` for the conventions.
 """
 
-from simlie._errors import (
+from simlie.errors import (
     AngleOverflowError,
+    BackendUnavailableError,
     DTypeError,
+    HalfTurnWarning,
+    KnotError,
     NonFiniteError,
     NotInAlgebraError,
     NotInGroupError,
+    OutOfRangeError,
     ParameterError,
     ResultOverflowError,
     ShapeError,
     SimlieError,
     SingularVError,
-)
-from simlie._errors_interp import (
-    HalfTurnWarning,
-    KnotError,
-    OutOfRangeError,
     SplineConvergenceError,
 )
 from simlie.interpolate import SimSpline, SplineDiagnostics, diagnostics
@@ -40,6 +40,7 @@ __version__ = "0.1.0"
 __all__ = [
     "DEFAULT_TOL",
     "AngleOverflowError",
+    "BackendUnavailableError",
     "DTypeError",
     "HalfTurnWarning",
     "KnotError",

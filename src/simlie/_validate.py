@@ -5,6 +5,9 @@ numbers and strings refused, NaN and infinity refused); the tolerance and the br
 index of :func:`simlie.log_branch` by :func:`check_tol` and :func:`check_integers`.
 Membership messages gain :func:`precision_note` when the input was stored in a format
 whose rounding alone can exceed the tolerance.
+
+Internal: the names in ``__all__`` are the interface the other modules and the tests
+use (CONTRIBUTING.md, "Internal interfaces").
 """
 
 from __future__ import annotations
@@ -18,7 +21,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from simlie._errors import DTypeError, NonFiniteError, ParameterError, ShapeError
+from simlie.errors import DTypeError, NonFiniteError, ParameterError, ShapeError
+
+__all__ = [
+    "FloatArray",
+    "Rows",
+    "as_array",
+    "as_float_array",
+    "check_integers",
+    "check_tol",
+    "first_index",
+    "float_input",
+    "no_hint",
+    "precision_note",
+    "require",
+    "vector_hint",
+]
 
 FloatArray = NDArray[np.float64]
 

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from simlie._validate import FloatArray
+from simlie.errors import BackendUnavailableError, ParameterError
 
 __all__ = ["BACKENDS", "CFLAGS", "BackendUnavailableError", "get_backend", "set_backend"]
 
@@ -49,10 +50,6 @@ BACKENDS = ("numpy", "c")
 CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fPIC", "-shared")
 
 _SOURCES = ("simlie_sim3.c", "simlie_sim3.h")
-
-
-class BackendUnavailableError(RuntimeError):
-    """The C backend cannot be used here: no C compiler, or the kernel did not build."""
 
 
 class _State:
@@ -75,21 +72,24 @@ def get_backend() -> str:
     return _STATE.name
 
 
-def set_backend(name: str) -> None:
+def set_backend(name: str, *, reload: bool = False) -> None:
     """Select the backend of SIM(3) :func:`~simlie.sim3.exp` and :func:`~simlie.sim3.log`.
 
     Parameters
     ----------
     name : {"numpy", "c"}
         ``"c"`` compiles the generated C99 kernel on first use (cached) and loads it.
+    reload : bool
+        With ``"c"``: load the kernel anew even if one is loaded, as ``CC`` and
+        ``SIMLIE_CACHE_DIR`` say now (compiling it unless that cache holds this build).
 
     Raises
     ------
-    ValueError
-        For an unknown name.
+    ParameterError
+        For an unknown name (a :class:`~simlie.errors.SimlieError`, a ``ValueError``).
     BackendUnavailableError
         For ``"c"`` when no C compiler is found or the kernel does not build; the backend
-        is then left unchanged.
+        (and the kernel loaded before, if any) is then left unchanged.
 
     Examples
     --------
@@ -97,8 +97,8 @@ def set_backend(name: str) -> None:
     >>> simlie.backend.set_backend("numpy")
     """
     if name not in BACKENDS:
-        raise ValueError(f"unknown backend {name!r}: choose one of {', '.join(BACKENDS)}")
-    if name == "c" and _STATE.lib is None:
+        raise ParameterError(f"unknown backend {name!r}: choose one of {', '.join(BACKENDS)}")
+    if name == "c" and (reload or _STATE.lib is None):
         _STATE.lib = _load()
     _STATE.name = name
 

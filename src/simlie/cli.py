@@ -45,8 +45,6 @@ from typing import Any, Literal
 
 import numpy as np
 
-from simlie._errors import SimlieError
-from simlie._errors_interp import SplineConvergenceError
 from simlie._formats import (
     EXTENSIONS,
     STDIO,
@@ -64,6 +62,7 @@ from simlie._formats import (
     trailing,
 )
 from simlie._validate import FloatArray
+from simlie.errors import NumericalFailure, SimlieError, SplineConvergenceError
 from simlie.sim3 import DEFAULT_TOL
 
 __all__ = ["main"]
@@ -88,10 +87,6 @@ def note(line: str) -> None:
     if sys.stderr is not None:
         with contextlib.suppress(OSError, ValueError):
             print(line, file=sys.stderr, flush=True)
-
-
-class NumericalFailure(SimlieError):
-    """A computation raised a floating-point RuntimeWarning (overflow, invalid value)."""
 
 
 def checked(func: Callable[[FloatArray], FloatArray]) -> Callable[[FloatArray], FloatArray]:
