@@ -16,21 +16,25 @@ in ``derivations/kernels.py``; the arithmetic is generated into ``simlie._genera
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from simlie import backend
-from simlie._errors import (
-    AngleOverflowError,
-    NotInAlgebraError,
-    NotInGroupError,
-    ResultOverflowError,
-    ShapeError,
-    SingularVError,
-)
 from simlie._generated import sim3 as _k
+from simlie._layout import (
+    BLOCK,
+    LOG_MAX,
+    LOG_UNDER,
+    algebra_rows,
+    all_finite,
+    entry_rows,
+    entry_runs,
+    flat,
+    group_rows,
+)
+from simlie._layout import CHUNK as CHUNK  # sim3.CHUNK: the pass length, read per call
 from simlie._precise import angle_parts, log_mean_diag
 from simlie._rotation import (
     nearest_rotation,
@@ -48,23 +52,33 @@ from simlie._validate import (
     require,
     vector_hint,
 )
+from simlie.errors import (
+    AngleOverflowError,
+    NotInAlgebraError,
+    NotInGroupError,
+    ResultOverflowError,
+    ShapeError,
+    SingularVError,
+)
 
 __all__ = ["DEFAULT_TOL", "exp", "hat", "log", "v_inverse", "v_matrix", "vee"]
 
 #: Default tolerance for membership tests (per block; docs' conventions page).
 DEFAULT_TOL = 1e-6
 
-# e^lam is finite for lam <= this (float64).
-_LOG_MAX = float(np.log(np.finfo(np.float64).max))
-# e^lam rounds to 0 below -1075 ln 2 (half the smallest subnormal); this bound is just
-# above it, so e^lam >= 2^-1074 for lam >= _LOG_UNDER.
-_LOG_UNDER = -745.13
+# The old names of what simlie._layout now holds, for the spline modules until they
+# import it themselves (then delete these).
+_LOG_UNDER = LOG_UNDER
+_BLOCK = BLOCK
+_all_finite = all_finite
+_group_rows = group_rows
+
 # psi(z) = z / (e^z - 1) is a complex division whose intermediate (Smith's algorithm:
 # |Re| + |Im| ratio <= sqrt(2) |e^z|) overflows for lam > ln(max / sqrt 2); beyond it the
 # generated kernels return a wrong V^-1 w without a non-finite value (u = (0, 0, 3) for
 # (1, 2, 3) at lam = 709.7, angle 1).  1e-9 of margin covers the rounding of e^lam and of
 # the division's sums (a few units of 2^-52).
-PSI_LAM_MAX = _LOG_MAX - 0.5 * float(np.log(2.0)) - 1e-9
+PSI_LAM_MAX = LOG_MAX - 0.5 * float(np.log(2.0)) - 1e-9
 #: The message where the log-scale is beyond :data:`PSI_LAM_MAX`.
 PSI_LIMIT_MESSAGE = (
     "{what}{{where}} is not computed: lam = ln(alpha) > {limit:.6f} (alpha > 2^1023.5), "
@@ -133,7 +147,7 @@ def vee(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     tol = check_tol(tol)
     arr, dtype = float_input(x, (4, 4), "X")
     batch = arr.shape[:-2]
-    parts = _algebra_parts(_entry_rows(arr), tol, Rows(batch), precision_note(dtype, tol, "X"))
+    parts = _algebra_parts(entry_rows(arr), tol, Rows(batch), precision_note(dtype, tol, "X"))
     return np.stack(parts, axis=-1).reshape(*batch, 7)
 
 
@@ -146,13 +160,10 @@ def half_sum(a: Any, b: Any) -> Any:
     return np.where(big, a / 2 + b / 2, small)
 
 
-_BLOCK = (0, 1, 2, 4, 5, 6, 8, 9, 10)  # entries of the 3x3 block in the 16 entry rows
-
-
 def _block_size(e: FloatArray) -> FloatArray:
     """max |entry| of the 3x3 block of each matrix of the entry rows ``e`` (16, k)."""
     size: FloatArray = np.abs(e[0])
-    for k in _BLOCK[1:]:
+    for k in BLOCK[1:]:
         size = np.maximum(size, np.abs(e[k]))
     return size
 
@@ -200,14 +211,8 @@ def _algebra_parts(e: FloatArray, tol: float, rows: Rows, note: str) -> tuple[Fl
 def require_in_algebra(x: FloatArray, tol: float, note: str = "") -> None:
     """Raise as :func:`exp` does if an element of ``x`` (..., 4, 4) is not in sim(3) within
     ``tol``, without computing the exponentials."""
-    for _, e, rows in _entry_runs(x):
+    for _, e, rows in entry_runs(x, CHUNK):
         _algebra_parts(e, tol, rows, note)
-
-
-#: Batch elements per pass of exp and log.  One pass makes tens of temporaries of this
-#: length; beyond the core's cache they cost memory traffic, and time per element grew by
-#: 1.5-2x from 10^4 to 10^6 elements (benchmarks/bench_sim3.py --chunk sweeps this).
-CHUNK = 8192
 
 
 def _by_chunks(
@@ -217,42 +222,12 @@ def _by_chunks(
     note: str,
 ) -> FloatArray:
     """``core`` (entry rows (16, k) -> result rows (16, k)) over runs of CHUNK elements;
-    ``note`` is appended to its membership errors."""
+    ``note`` is appended to its membership errors.  ``simlie.sim3.CHUNK`` is read at each
+    call (``benchmarks/bench_sim3.py --chunk`` sets it)."""
     out = np.empty((int(np.prod(arr.shape[:-2])), 16))
-    for run, e, rows in _entry_runs(arr):
+    for run, e, rows in entry_runs(arr, CHUNK):
         out[run] = core(e, tol, rows, note).T
     return out.reshape(*arr.shape[:-2], 4, 4)
-
-
-def _entry_runs(arr: FloatArray) -> Iterator[tuple[slice, FloatArray, Rows]]:
-    """Runs of CHUNK elements of ``arr`` (..., 4, 4): the run's slice of the flattened
-    batch, its entry rows (16, k) and where it sits in the batch (one empty run if the
-    batch is empty)."""
-    flat = arr.reshape(-1, 16)
-    for start in range(0, max(flat.shape[0], 1), CHUNK):
-        run = slice(start, start + CHUNK)
-        yield run, np.ascontiguousarray(flat[run].T), Rows(arr.shape[:-2], start)
-
-
-def _flat(parts: tuple[FloatArray, ...]) -> list[FloatArray]:
-    return [np.ascontiguousarray(p).reshape(-1) for p in parts]
-
-
-def _group_rows(top: tuple[FloatArray, ...]) -> FloatArray:
-    """Entry rows (16, k) of [[a, t], [0, 0, 0, 1]] from the 12 kernel outputs (a row
-    major, then t)."""
-    out = np.zeros((16, top[0].shape[0]))
-    for k, value in zip((0, 1, 2, 4, 5, 6, 8, 9, 10, 3, 7, 11), top, strict=True):
-        out[k] = value
-    out[15] = 1.0
-    return out
-
-
-def _all_finite(parts: tuple[FloatArray, ...]) -> FloatArray:
-    ok = np.isfinite(parts[0])
-    for part in parts[1:]:
-        ok &= np.isfinite(part)
-    return ok
 
 
 def _require_finite(result: FloatArray, batch: tuple[int, ...], what: str) -> None:
@@ -329,10 +304,10 @@ def _exp_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     """:func:`exp` on entry rows (16, k)."""
     u0, u1, u2, w0, w1, w2, lam = _algebra_parts(e, tol, rows, note)
     rows.require(
-        lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
+        lam <= LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
     rows.require(
-        lam >= _LOG_UNDER,
+        lam >= LOG_UNDER,
         ResultOverflowError,
         "exp(X){where} is not representable: e^lam underflows to 0",
     )
@@ -340,8 +315,8 @@ def _exp_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     rows.require(np.isfinite(angle[0]), AngleOverflowError, _ANGLE_OVERFLOW.format("X"))
     with np.errstate(over="ignore", invalid="ignore"):
         top = _k.sim3_exp(u0, u1, u2, w0, w1, w2, *angle, lam)
-    rows.require(_all_finite(top), ResultOverflowError, "exp(X){where} overflows float64")
-    return _group_rows(top)
+    rows.require(all_finite(top), ResultOverflowError, "exp(X){where} overflows float64")
+    return group_rows(top)
 
 
 def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
@@ -431,7 +406,7 @@ def _member_rows(
         NotInGroupError,
         f"A{{where}} is not in SIM(3): the bottom row is not (0, 0, 0, 1) (tol={tol:g})" + note,
     )
-    m = [e[0], e[1], e[2], e[4], e[5], e[6], e[8], e[9], e[10]]
+    m = [e[k] for k in BLOCK]
     size = np.abs(m[0])
     for entry in m[1:]:
         size = np.maximum(size, np.abs(entry))
@@ -468,7 +443,7 @@ def require_in_group(a: FloatArray, tol: float, note: str = "") -> None:
     """Raise as :func:`log` does if an element of ``a`` (..., 4, 4) is not in SIM(3) within
     ``tol`` (checked first: finite, >= 0), without computing the logs."""
     tol = check_tol(tol)
-    for _, e, rows in _entry_runs(a):
+    for _, e, rows in entry_runs(a, CHUNK):
         _member_rows(e, tol, rows, note)
 
 
@@ -488,33 +463,12 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     qw, qx, qy, qz = rotation_to_quaternion(r)
     with np.errstate(over="ignore", invalid="ignore"):
         parts = _k.sim3_log(qw, qx, qy, qz, lam, e[3], e[7], e[11])
-    finite = np.isfinite(parts[0])
-    for part in parts[1:]:
-        finite &= np.isfinite(part)
     rows.require(
-        finite,
+        all_finite(parts),
         ResultOverflowError,
         "log(A){where} overflows float64 (u = V^-1 w)",
     )
-    return _algebra_rows(parts)
-
-
-def _entry_rows(x: FloatArray) -> FloatArray:
-    """The 16 entries of each 4x4 matrix as 16 contiguous rows over the flattened batch."""
-    return np.ascontiguousarray(x.reshape(-1, 16).T)
-
-
-def _algebra_rows(parts: tuple[FloatArray, ...]) -> FloatArray:
-    """Entry rows (16, k) of hat(u0, u1, u2, w0, w1, w2, lam) from seven 1-D arrays."""
-    u0, u1, u2, w0, w1, w2, lam = parts
-    out = np.zeros((16, u0.shape[0]))
-    for k, value in (
-        (0, lam), (1, -w2), (2, w1), (3, u0),
-        (4, w2), (5, lam), (6, -w0), (7, u1),
-        (8, -w1), (9, w0), (10, lam), (11, u2),
-    ):  # fmt: skip
-        out[k] = value
-    return out
+    return algebra_rows(parts)
 
 
 def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:
@@ -528,7 +482,7 @@ def _v_args(omega: Any, lam: Any) -> tuple[list[FloatArray], tuple[int, ...]]:
         ) from None
     w = np.broadcast_to(w, (*batch, 3))
     lm = np.broadcast_to(lm, batch)
-    w0, w1, w2, lm = _flat((*np.moveaxis(w, -1, 0), lm))
+    w0, w1, w2, lm = (flat(p) for p in (*np.moveaxis(w, -1, 0), lm))
     angle = angle_parts(w0, w1, w2)
     finite = np.isfinite(angle[0]).reshape(batch)
     require(finite, AngleOverflowError, _ANGLE_OVERFLOW.format("omega"))

@@ -38,15 +38,9 @@ from typing import Any, Literal, overload
 import numpy as np
 
 from simlie import sim3
-from simlie._errors import (
-    NotInAlgebraError,
-    NotInGroupError,
-    ResultOverflowError,
-    ShapeError,
-    SingularVError,
-)
 from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
+from simlie._layout import LOG_MAX, flat
 from simlie._precise import log_mean_diag, norm3, two_product, two_sum
 from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
 from simlie._validate import (
@@ -61,6 +55,13 @@ from simlie._validate import (
     require,
     vector_hint,
 )
+from simlie.errors import (
+    NotInAlgebraError,
+    NotInGroupError,
+    ResultOverflowError,
+    ShapeError,
+    SingularVError,
+)
 
 __all__ = [
     "DEFAULT_TOL",
@@ -73,7 +74,6 @@ __all__ = [
 ]
 
 DEFAULT_TOL = sim3.DEFAULT_TOL
-_LOG_MAX = float(np.log(np.finfo(np.float64).max))
 _LN2 = math.log(2.0)
 _EPS = float(np.finfo(np.float64).eps)
 
@@ -116,6 +116,10 @@ def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
     ``Omega`` the skew part of the n x n block ``G``; the symmetric part minus ``lam I``
     and the bottom row must be within ``tol * max|G|`` (docs' conventions page); the
     translation column is not compared.
+
+    The rule of :mod:`simlie.sim3` too, which applies it to n = 3 on entry rows, a pass at
+    a time; one function for both would change this one's rounding (NumPy's pairwise sums
+    over the diagonal) or slow that pass, so each layout keeps its own.
     """
     g = x[..., :n, :n]
     gt = np.swapaxes(g, -1, -2)
@@ -143,10 +147,6 @@ def _algebra_parts(x: FloatArray, n: int, tol: float, note: str) -> tuple[FloatA
     return lam, omega, x[..., :n, n]
 
 
-def _flat(a: Any) -> Any:
-    return np.ascontiguousarray(a).reshape(-1)
-
-
 # --- exp --------------------------------------------------------------------------------
 
 
@@ -156,7 +156,7 @@ def _exp_spectral(lam: FloatArray, omega: FloatArray, u: FloatArray) -> tuple[An
     vh = np.conj(np.swapaxes(vecs, -1, -2))
     rot = np.real((vecs * np.exp(-1j * mu)[..., None, :]) @ vh)
     # The eigenvalues of V: phi at the eigenvalues lam - i mu of Gamma = lam I + Omega.
-    eig_v = _k3.phi(_flat(lam[..., None] - 1j * mu)).reshape(mu.shape)
+    eig_v = _k3.phi(flat(lam[..., None] - 1j * mu)).reshape(mu.shape)
     # u scaled by a power of two first, so that no partial sum overflows.
     _, e = np.frexp(np.where(np.abs(u).max(axis=-1) > 0, np.abs(u).max(axis=-1), 1.0))
     us = np.ldexp(u, -e[..., None])
@@ -223,19 +223,17 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     note = precision_note(dtype, tol, "X") + _sim2_note(n, "algebra")
     lam, omega, u = _algebra_parts(arr, n, tol, note)
     require(
-        lam <= _LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
+        lam <= LOG_MAX, ResultOverflowError, "exp(X){where} overflows float64: e^lam is too large"
     )
     out = np.zeros(arr.shape)
     out[..., n, n] = 1.0
     with np.errstate(over="ignore", invalid="ignore"):
         if n == 1:
-            a, t = _k2.sim1_exp(_flat(u[..., 0]), _flat(lam))
+            a, t = _k2.sim1_exp(flat(u[..., 0]), flat(lam))
             out[..., 0, 0] = a.reshape(batch)
             out[..., 0, 1] = t.reshape(batch)
         elif n == 2:
-            top = _k2.sim2_exp(
-                _flat(u[..., 0]), _flat(u[..., 1]), _flat(omega[..., 1, 0]), _flat(lam)
-            )
+            top = _k2.sim2_exp(flat(u[..., 0]), flat(u[..., 1]), flat(omega[..., 1, 0]), flat(lam))
             out[..., :2, :2] = np.stack(top[:4], axis=-1).reshape(*batch, 2, 2)
             out[..., :2, 2] = np.stack(top[4:], axis=-1).reshape(*batch, 2)
         else:
@@ -445,9 +443,9 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     omega = z @ d @ zt
     omega = (omega - np.swapaxes(omega, -1, -2)) / 2
     # V^-1 in the Schur basis: psi(lam) on the kernel, Re psi(z) I + Im psi(z) J per plane.
-    g = _k3.psi(_flat(lam[bi] + 1j * th)) if th.size else np.zeros(0, complex)
+    g = _k3.psi(flat(lam[bi] + 1j * th)) if th.size else np.zeros(0, complex)
     vinv = np.zeros_like(d)
-    vinv[..., np.arange(n), np.arange(n)] = _k3.psi(_flat(lam)).reshape(lam.shape)[..., None]
+    vinv[..., np.arange(n), np.arange(n)] = _k3.psi(flat(lam)).reshape(lam.shape)[..., None]
     vinv[(*bi, i_, i_)] = g.real
     vinv[(*bi, j_, j_)] = g.real
     vinv[(*bi, j_, i_)] = g.imag
@@ -529,7 +527,7 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     with np.errstate(over="ignore", invalid="ignore"):
         if n == 1:
             lam = e * _LN2 + np.log(m1[..., 0, 0])
-            out[..., 0, 1] = _k2.sim1_log(_flat(lam), _flat(w[..., 0])).reshape(batch)
+            out[..., 0, 1] = _k2.sim1_log(flat(lam), flat(w[..., 0])).reshape(batch)
             out[..., 0, 0] = lam
         elif n == 2:
             p, pl = two_sum(m1[..., 0, 0], m1[..., 1, 1])
@@ -538,7 +536,7 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
             theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
             lam = e * _LN2 + _log_scale_2(p, q, pl, ql)
             _require_psi_range(lam)
-            u = _k2.sim2_log(_flat(theta), _flat(lam), _flat(w[..., 0]), _flat(w[..., 1]))
+            u = _k2.sim2_log(flat(theta), flat(lam), flat(w[..., 0]), flat(w[..., 1]))
             out[..., 0, 0] = out[..., 1, 1] = lam
             out[..., 1, 0], out[..., 0, 1] = theta, -theta
             out[..., :2, 2] = np.stack(u, axis=-1).reshape(*batch, 2)
@@ -666,7 +664,7 @@ def log_branch(
     lam = x0[..., 0, 0]
     omega0 = np.stack([x0[..., 2, 1], x0[..., 0, 2], x0[..., 1, 0]], axis=-1)
     # Scaled norm: squares of angles below 1e-154 would underflow in numpy.linalg.norm.
-    theta = norm3(*(_flat(omega0[..., i]) for i in range(3)))[0].reshape(batch)
+    theta = norm3(*(flat(omega0[..., i]) for i in range(3)))[0].reshape(batch)
     safe = np.where(theta > 0, theta, 1.0)
     n = np.where((theta > 0)[..., None], omega0 / safe[..., None], nvec)
     require(
@@ -681,8 +679,8 @@ def log_branch(
         z0 = lam + 1j * theta
         zk = lam + 1j * theta_k
         d = np.expm1(z0)
-        psi_k = np.where(kk == 0, _k3.psi(_flat(z0)).reshape(batch), zk / np.where(d != 0, d, 1))
-        psi_ax = _k3.psi(_flat(lam)).reshape(batch)
+        psi_k = np.where(kk == 0, _k3.psi(flat(z0)).reshape(batch), zk / np.where(d != 0, d, 1))
+        psi_ax = _k3.psi(flat(lam)).reshape(batch)
         along = np.einsum("...i,...i->...", n, w)
         u = (
             (psi_ax * along)[..., None] * n
@@ -691,9 +689,9 @@ def log_branch(
         )
         u = np.where((kk == 0)[..., None], x0[..., :3, 3], u)
         eig_plane = np.where(
-            kk == 0, np.abs(_k3.phi(_flat(z0)).reshape(batch)), np.abs(d) / np.abs(zk)
+            kk == 0, np.abs(_k3.phi(flat(z0)).reshape(batch)), np.abs(d) / np.abs(zk)
         )
-        eig_axis = np.abs(_k3.phi(_flat(lam)).reshape(batch))
+        eig_axis = np.abs(_k3.phi(flat(lam)).reshape(batch))
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
     # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
     # whether or not u_k happens to be finite.
@@ -746,7 +744,7 @@ def _angles(om: FloatArray, lm: FloatArray, n: int) -> Any:
         th = om[..., 1, 0]
         mu = np.stack([th, -th], axis=-1)
     elif n == 3:
-        th, _ = norm3(*(_flat(om[..., i, j]) for i, j in ((2, 1), (0, 2), (1, 0))))
+        th, _ = norm3(*(flat(om[..., i, j]) for i, j in ((2, 1), (0, 2), (1, 0))))
         th = th.reshape(lm.shape)
         mu = np.stack([np.zeros_like(th), th, -th], axis=-1)
     else:
@@ -796,7 +794,7 @@ def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
     mu = _angles(om, lm, n)
     zz = np.broadcast_to(lm[..., None], mu.shape) + 1j * mu
     with np.errstate(over="ignore", invalid="ignore"):
-        eig = _k3.phi(_flat(zz)).reshape(mu.shape)
+        eig = _k3.phi(flat(zz)).reshape(mu.shape)
     require(
         np.isfinite(eig).all(axis=-1),
         ResultOverflowError,
