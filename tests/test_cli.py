@@ -28,7 +28,11 @@ import numpy as np
 import pytest
 
 import simlie
-from simlie import _formats, cli
+from simlie import cli
+from simlie._cli_encode import Chunks, encode, encode_cells, encode_motion
+from simlie._cli_exits import CLIError, Terminated
+from simlie._cli_output import destination, emit, write_atomic
+from simlie._cli_signals import ignore_signal, signals_raise
 
 ROOT = Path(__file__).resolve().parent.parent
 FORMATS = ("npy", "json", "csv")
@@ -420,7 +424,7 @@ def test_failure_before_rename_leaves_nothing(
     monkeypatch.setattr(os, "fsync", fail)
     target = tmp_path / "out.json"
     with pytest.raises(OSError, match="Input/output"):
-        _formats.write_atomic(target, [b"[1, 2", b", 3]"])
+        write_atomic(target, [b"[1, 2", b", 3]"])
     assert list(tmp_path.iterdir()) == []
 
 
@@ -430,7 +434,7 @@ def test_interrupt_mid_write_leaves_nothing(tmp_path: Path) -> None:
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        _formats.write_atomic(tmp_path / "out.npy", chunks())
+        write_atomic(tmp_path / "out.npy", chunks())
     assert list(tmp_path.iterdir()) == []
 
 
@@ -438,7 +442,7 @@ def test_atomic_write_replaces_and_keeps_mode(tmp_path: Path) -> None:
     target = tmp_path / "out.json"
     target.write_text("old")
     target.chmod(0o640)
-    _formats.write_atomic(target, [b"new"])
+    write_atomic(target, [b"new"])
     assert target.read_text() == "new" and (target.stat().st_mode & 0o777) == 0o640
     assert list(tmp_path.iterdir()) == [target]
 
@@ -889,7 +893,7 @@ def test_out_of_memory_is_one_line(
 # the check does not depend on the machine's baseline.
 LIMITED = """
 import re, resource, sys
-from simlie import _formats, cli
+from simlie import cli
 status = open("/proc/self/status").read()
 used = int(re.search(r"VmSize:\\s+(\\d+) kB", status).group(1)) * 1024
 resource.setrlimit(resource.RLIMIT_AS, (used + {headroom}, used + {headroom}))
@@ -1096,10 +1100,10 @@ def test_chunked_encoding_matches_the_whole_array(shape: tuple[int, ...], fmt: s
         "json": json_reference(arr),
         "csv": csv_reference(arr, width),
     }[fmt]
-    assert b"".join(_formats.encode(arr, fmt, cell_ndim)) == expected
+    assert b"".join(encode(arr, fmt, cell_ndim)) == expected
     flat = arr.reshape(-1, *cell)
     chunks = in_chunks(flat, [2, 1, 3])
-    assert b"".join(_formats.encode_cells(shape, cell_ndim, chunks, fmt)) == expected
+    assert b"".join(encode_cells(shape, cell_ndim, chunks, fmt)) == expected
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
@@ -1107,10 +1111,10 @@ def test_chunked_motion_records_match_the_whole_arrays(fmt: str) -> None:
     rng = np.random.default_rng(6)
     t, f, v = rng.normal(size=9), rng.normal(size=(9, 4, 4)), rng.normal(size=(9, 7))
 
-    def chunked(arr: np.ndarray) -> _formats.Chunks:
+    def chunked(arr: np.ndarray) -> Chunks:
         return lambda: in_chunks(arr, [4])
 
-    got = b"".join(_formats.encode_motion((9,), chunked(t), chunked(f), chunked(v), fmt))
+    got = b"".join(encode_motion((9,), chunked(t), chunked(f), chunked(v), fmt))
     if fmt == "npy":
         rec = np.zeros(9, dtype=[("t", "f8"), ("frame", "f8", (4, 4)), ("velocity", "f8", (7,))])
         rec["t"], rec["frame"], rec["velocity"] = t, f, v
@@ -1168,7 +1172,7 @@ def test_destination_of_each_kind(tmp_path: Path) -> None:
     os.mkfifo(tmp_path / "fifo")
     (tmp_path / "fifo-link").symlink_to("fifo")  # relative
     (tmp_path / "sub").mkdir()
-    dest = _formats.destination
+    dest = destination
     assert dest(None).kind == dest("-").kind == "stdout"
     assert (dest(str(regular)).kind, dest(str(regular)).target) == ("file", str(regular))
     assert dest(str(tmp_path / "chain")).target == str(regular)  # the file, not the link
@@ -1187,7 +1191,7 @@ def test_destination_of_each_kind(tmp_path: Path) -> None:
             assert (own.kind, own.fd) == ("descriptor", handle.fileno())
         parent = dest(f"/proc/{os.getppid()}/fd/0")  # another process's descriptor
         assert (parent.kind, parent.append) == ("in place", True)
-    with pytest.raises(_formats.CLIError, match="it is a directory"):
+    with pytest.raises(CLIError, match="it is a directory"):
         dest(str(tmp_path / "sub"))
     with contextlib.suppress(PermissionError):  # a block device node (classified, not opened)
         os.mknod(tmp_path / "blk", stat.S_IFBLK | 0o600, os.makedev(7, 250))
@@ -1198,20 +1202,20 @@ def test_sigterm_handler_is_installed_only_over_the_default() -> None:
     before = signal.getsignal(signal.SIGTERM)
     try:
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        with _formats.signals_raise():
+        with signals_raise():
             assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN)
-            with pytest.raises(_formats.Terminated):
+            with pytest.raises(Terminated):
                 os.kill(os.getpid(), signal.SIGTERM)
                 time.sleep(1)  # the handler runs at the next bytecode
             # the first stop signal makes further ones ignored, so the cleanup completes
-            assert signal.getsignal(signal.SIGTERM) is _formats.ignore_signal
+            assert signal.getsignal(signal.SIGTERM) is ignore_signal
         assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN  # the command is exiting
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        with _formats.signals_raise():
+        with signals_raise():
             pass
         assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # no signal: restored
         signal.signal(signal.SIGTERM, signal.SIG_IGN)  # e.g. started under nohup-like rules
-        with _formats.signals_raise():
+        with signals_raise():
             assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGTERM, before)
@@ -1231,7 +1235,7 @@ def test_non_blocking_pipe_is_waited_on() -> None:
     thread = threading.Thread(target=drain, daemon=True)
     thread.start()
     try:
-        _formats.emit([data[:100_000], data[100_000:]], f"/dev/fd/{write_end}", "json")
+        emit([data[:100_000], data[100_000:]], f"/dev/fd/{write_end}", "json")
     finally:
         os.close(write_end)
         thread.join(timeout=30)

@@ -24,7 +24,8 @@ import pytest
 from test_cli import default_signals
 
 import simlie
-from simlie import _formats, cli
+from simlie import cli
+from simlie._cli_signals import signals_raise
 
 SIMLIE = [sys.executable, "-m", "simlie"]
 
@@ -378,10 +379,10 @@ def test_sighup_ignored_by_the_caller_stays_ignored() -> None:
     previous = signal.getsignal(signal.SIGHUP)
     try:
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
-        with _formats.signals_raise():
+        with signals_raise():
             assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
         signal.signal(signal.SIGHUP, signal.SIG_DFL)
-        with _formats.signals_raise():
+        with signals_raise():
             assert signal.getsignal(signal.SIGHUP) is not signal.SIG_DFL
         assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
     finally:

@@ -15,7 +15,7 @@ or one 7-vector ``(u, w, lam)`` per row); the format is taken from the extension
 regular file (or does not exist yet) is written to a temporary file beside it and renamed,
 so a failure or a signal never leaves a partial file; anything else (a device, a FIFO,
 ``/dev/stdout``, a pipe) is written in place, appending where it was opened to append.
-Large outputs are streamed (``simlie._formats``).
+Large outputs are streamed (``simlie._cli_encode``, ``simlie._cli_output``).
 
 Exit status: 0 success; 1 a check failed (``verify``, ``generate --check``, a figure
 script), an output could not be written or memory ran out; 2 usage errors, bad input and
@@ -45,22 +45,11 @@ from typing import Any, Literal
 
 import numpy as np
 
-from simlie._formats import (
-    EXTENSIONS,
-    STDIO,
-    CLIError,
-    Kind,
-    Loaded,
-    Terminated,
-    destination,
-    emit,
-    encode,
-    encode_motion,
-    format_of,
-    read_array,
-    signals_raise,
-    trailing,
-)
+from simlie._cli_encode import encode, encode_motion
+from simlie._cli_exits import CLIError, Terminated
+from simlie._cli_output import destination, emit
+from simlie._cli_read import EXTENSIONS, STDIO, Kind, Loaded, format_of, read_array, trailing
+from simlie._cli_signals import signals_raise
 from simlie._validate import FloatArray
 from simlie.errors import NumericalFailure, SimlieError, SplineConvergenceError
 from simlie.sim3 import DEFAULT_TOL
