@@ -5,6 +5,9 @@ may be as large as the largest float: :func:`reduce_angle` gives the reduced ang
 double-double (``derivations/angle_reduction.py`` derives its two paths and the switch
 point), and the kernels add the first-order correction in its low part
 (``derivations/kernels.py``).
+
+Internal: the names in ``__all__`` are the interface the other modules and the tests
+use (CONTRIBUTING.md, "Internal interfaces").
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import numpy as np
 
 from simlie._generated import angle as _angle
 from simlie._validate import FloatArray
+
+__all__ = ["angle_parts", "log_mean_diag", "norm3", "reduce_angle", "two_product", "two_sum"]
 
 _SPLIT = 134217729.0  # 2^27 + 1, Dekker's splitting constant
 

@@ -6,6 +6,9 @@ the data the generated log kernel takes (unit quaternion, log-scale).
 A 3x3 matrix is handled as its nine entries ``m[3*i + j]``, each a 1-D array over the
 batch: every operation is then one contiguous elementwise pass, which is several times
 faster in NumPy than reductions over small trailing axes.
+
+Internal: the names in ``__all__`` are the interface the other modules and the tests
+use (CONTRIBUTING.md, "Internal interfaces").
 """
 
 from __future__ import annotations
@@ -15,6 +18,16 @@ from typing import Any
 import numpy as np
 
 from simlie._validate import FloatArray
+
+__all__ = [
+    "MAX_POLAR_STEPS",
+    "Entries",
+    "nearest_rotation",
+    "newton_converged",
+    "orthogonality_defect",
+    "polar_iterations",
+    "rotation_to_quaternion",
+]
 
 _U = np.finfo(np.float64).eps / 2  # unit roundoff
 
