@@ -6,6 +6,8 @@ import doctest
 
 import pytest
 
+import simlie._log_branch
+import simlie._v_invertibility
 import simlie.backend
 import simlie.errors
 import simlie.interpolate
@@ -14,7 +16,16 @@ import simlie.simn
 
 
 @pytest.mark.parametrize(
-    "module", [simlie.sim3, simlie.simn, simlie.interpolate, simlie.backend, simlie.errors]
+    "module",
+    [
+        simlie.sim3,
+        simlie.simn,
+        simlie._log_branch,  # simn.log_branch
+        simlie._v_invertibility,  # simn.v_eigenvalues, v_condition, is_v_invertible
+        simlie.interpolate,
+        simlie.backend,
+        simlie.errors,
+    ],
 )
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)

@@ -57,8 +57,10 @@ def test_simlie_errors_holds_every_error_under_simlie_error() -> None:
     """Each class of simlie.errors is defined there; errors derive from SimlieError (and
     keep their built-in bases), warnings from UserWarning; the top level and the old
     homes (simlie.backend, the shims) give the very same classes."""
+    import importlib
+
     import simlie.backend
-    from simlie import _errors, _errors_interp, errors
+    from simlie import errors
 
     for name in errors.__all__:
         cls = getattr(errors, name)
@@ -71,7 +73,11 @@ def test_simlie_errors_holds_every_error_under_simlie_error() -> None:
         if name != "NumericalFailure":  # the command line's own
             assert getattr(simlie, name) is cls, name
     assert simlie.backend.BackendUnavailableError is errors.BackendUnavailableError
-    for shim in (_errors, _errors_interp):
+    for old in ("simlie._errors", "simlie._errors_interp"):  # shims, until they go
+        try:
+            shim = importlib.import_module(old)
+        except ModuleNotFoundError:
+            continue
         for name in shim.__all__:
             assert getattr(shim, name) is getattr(errors, name), name
 

@@ -27,13 +27,17 @@ How each n is computed
   NumPy has no real Schur decomposition; ``eigh`` of ``i Omega`` or of
   ``-Omega^2`` either mixes those conjugate eigenvectors (no real log) or squares small
   angles away.  scipy is imported only there (never for n <= 3).
+
+The branch logs of SIM(3) (:func:`log_branch`) and the invertibility of V
+(:func:`v_eigenvalues`, :func:`v_condition`, :func:`is_v_invertible`) are exported here;
+they are defined in ``simlie._log_branch`` and ``simlie._v_invertibility``.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, Literal, overload
+from typing import Any
 
 import numpy as np
 
@@ -41,13 +45,13 @@ from simlie import sim3
 from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._layout import LOG_MAX, flat
-from simlie._precise import log_mean_diag, norm3, two_product, two_sum
+from simlie._log_branch import log_branch
+from simlie._precise import log_mean_diag, two_product, two_sum
 from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
+from simlie._v_invertibility import is_v_invertible, v_condition, v_eigenvalues
 from simlie._validate import (
     FloatArray,
     as_array,
-    as_float_array,
-    check_integers,
     check_tol,
     float_input,
     no_hint,
@@ -60,7 +64,6 @@ from simlie.errors import (
     NotInGroupError,
     ResultOverflowError,
     ShapeError,
-    SingularVError,
 )
 
 __all__ = [
@@ -75,7 +78,6 @@ __all__ = [
 
 DEFAULT_TOL = sim3.DEFAULT_TOL
 _LN2 = math.log(2.0)
-_EPS = float(np.finfo(np.float64).eps)
 
 
 # --- input ------------------------------------------------------------------------------
@@ -549,337 +551,4 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         ResultOverflowError,
         "log(A){where} overflows float64 (u = V^-1 w)",
     )
-    return out
-
-
-# --- branch logarithms of SIM(3) --------------------------------------------------------
-
-
-@overload
-def log_branch(
-    a: Any,
-    k: Any,
-    *,
-    axis: Any = ...,
-    tol: float = ...,
-    return_condition: Literal[False] = ...,
-) -> FloatArray: ...
-
-
-@overload
-def log_branch(
-    a: Any, k: Any, *, axis: Any = ..., tol: float = ..., return_condition: Literal[True]
-) -> tuple[FloatArray, FloatArray]: ...
-
-
-def log_branch(
-    a: Any,
-    k: Any,
-    *,
-    axis: Any = (0.0, 0.0, 1.0),
-    tol: float = DEFAULT_TOL,
-    return_condition: bool = False,
-) -> FloatArray | tuple[FloatArray, FloatArray]:
-    """The logarithm of SIM(3) on branch ``k``: rotation angle ``theta + 2 k pi``.
-
-    Parameters
-    ----------
-    a : array_like, shape (..., 4, 4)
-        Elements of SIM(3), as in :func:`simlie.sim3.log`.
-    k : int or array_like of int, shape broadcastable to (...)
-        Branch index: Python or NumPy integers in the int64 range (negative allowed);
-        ``k = 0`` is the principal log.
-    axis : array_like, shape (3,)
-        The rotation axis used where the rotation is the identity (``theta = 0``, every
-        axis is a valid one for ``k != 0``); normalised.  Default ``e_z``.
-    tol : float
-        Membership tolerance, finite and >= 0, as in :func:`simlie.sim3.log`.
-    return_condition : bool
-        Also return the 2-norm condition number of this branch's ``V``.
-
-    Returns
-    -------
-    X : ndarray, shape (..., 4, 4)
-        ``[[lam*I + hat3((theta + 2 k pi) n), u_k], [0, 0]]`` with ``(theta, n)`` the
-        principal angle in [0, pi] and axis of :func:`simlie.sim3.log`, and
-        ``u_k = V_k^-1 w`` for this branch's ``V_k``; ``exp(X) = A`` (nearest similarity).
-    cond : ndarray, shape (...)
-        Only with ``return_condition``: ``|V_k|_2 |V_k^-1|_2``.  ``V_k`` is normal, so this
-        is ``max/min`` of the moduli of its eigenvalues ``phi(lam)`` (axis) and
-        ``phi(lam +- i (theta + 2 k pi))`` (Prop. 5.1).  ``u_k`` carries a relative error of
-        about ``cond * 2^-52`` in the directions V_k shrinks; ``cond >= 2^52`` means V_k
-        is singular to float64 precision, and raises.
-
-    Raises
-    ------
-    SingularVError
-        Where ``V_k`` is singular: ``lam = 0`` and ``theta + 2 k pi`` in ``2 pi Z \\ {0}``,
-        i.e. ``lam = 0``, ``R = I`` and ``k != 0`` (exactly: the principal angle is exactly
-        0 and the log-scale exactly 0).  Also wherever ``V_k`` is singular to float64
-        precision: ``cond >= 2^52``, whether or not ``u_k`` would be finite.
-    ResultOverflowError
-        If ``u_k`` overflows with ``cond < 2^52`` (a huge ``w``).
-    NotInGroupError, ShapeError, DTypeError, NonFiniteError
-        As :func:`simlie.sim3.log`, and for a non-integer ``k`` or a bad ``axis``.
-    ParameterError
-        For a ``k`` outside the int64 range, or a ``tol`` that is negative or not finite.
-
-    Notes
-    -----
-    The paper's other candidate, eq. (42), ``B'' = -(2 pi - theta) B' / theta``, is the
-    rotation by ``2 pi - theta`` about ``-n``, i.e. ``(theta - 2 pi) n``: branch ``k = -1``.
-    In general the rotation vector is ``(theta + 2 k pi) n``; for ``k < 0`` it is the
-    rotation by ``|theta + 2 k pi|`` about ``-n``.  At ``theta = pi`` the axis sign follows
-    :func:`simlie.sim3.log` (then ``k = -1`` is the principal log with the other sign).
-
-    The translation part uses ``V_k^-1 = psi(lam) n n^T + Re psi_k (I - n n^T) + Im psi_k
-    [n]`` with ``psi_k = z_k / (e^(z_0) - 1)``, ``z_k = lam + i (theta + 2 k pi)``: the
-    exponential is taken of the principal ``z_0`` (``e^(z_k) = e^(z_0)`` exactly), so the
-    rounding of ``theta + 2 k pi`` does not enter the nearly singular factor.
-
-    Examples
-    --------
-    >>> import numpy as np, simlie
-    >>> from simlie import simn
-    >>> A = simlie.exp(simlie.hat([1.0, 2.0, 3.0, 0.0, 0.0, 0.5, 0.2]))
-    >>> X, cond = simn.log_branch(A, -1, return_condition=True)
-    >>> float(X[1, 0]) / (0.5 - 2 * np.pi)  # omega_z = theta - 2 pi
-    1.0
-    >>> bool(np.allclose(simlie.exp(X), A, rtol=0, atol=1e-14))
-    True
-    """
-    tol = check_tol(tol)
-    arr, dtype = float_input(a, (4, 4), "A")
-    batch = arr.shape[:-2]
-    kk = check_integers(k, batch, "k")
-    nvec = as_float_array(axis, (3,), "axis")
-    if nvec.ndim != 1 or not np.any(nvec):
-        raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
-    # Scaled by its largest entry first: the squared norm of (1e308, 1e308, 0) overflows,
-    # that of (5e-324, 0, 0) underflows.
-    nvec = nvec / np.abs(nvec).max()
-    nvec = nvec / np.linalg.norm(nvec)
-    # sim3.log sees the input dtype, for the precision note of its membership errors.
-    x0 = sim3.log(a if dtype != np.float64 else arr, tol=tol)
-    lam = x0[..., 0, 0]
-    omega0 = np.stack([x0[..., 2, 1], x0[..., 0, 2], x0[..., 1, 0]], axis=-1)
-    # Scaled norm: squares of angles below 1e-154 would underflow in numpy.linalg.norm.
-    theta = norm3(*(flat(omega0[..., i]) for i in range(3)))[0].reshape(batch)
-    safe = np.where(theta > 0, theta, 1.0)
-    n = np.where((theta > 0)[..., None], omega0 / safe[..., None], nvec)
-    require(
-        ~((lam == 0) & (theta == 0) & (kk != 0)),
-        SingularVError,
-        "V{where} is singular on this branch: lam = 0 and the branch angle 2 k pi, k != 0 "
-        "(Prop. 5.1)",
-    )
-    theta_k = theta + 2 * np.pi * kk
-    w = arr[..., :3, 3]
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        z0 = lam + 1j * theta
-        zk = lam + 1j * theta_k
-        d = np.expm1(z0)
-        psi_k = np.where(kk == 0, _k3.psi(flat(z0)).reshape(batch), zk / np.where(d != 0, d, 1))
-        psi_ax = _k3.psi(flat(lam)).reshape(batch)
-        along = np.einsum("...i,...i->...", n, w)
-        u = (
-            (psi_ax * along)[..., None] * n
-            + psi_k.real[..., None] * (w - along[..., None] * n)
-            + psi_k.imag[..., None] * np.cross(n, w)
-        )
-        u = np.where((kk == 0)[..., None], x0[..., :3, 3], u)
-        eig_plane = np.where(
-            kk == 0, np.abs(_k3.phi(flat(z0)).reshape(batch)), np.abs(d) / np.abs(zk)
-        )
-        eig_axis = np.abs(_k3.phi(flat(lam)).reshape(batch))
-        cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
-    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
-    # whether or not u_k happens to be finite.
-    require(
-        cond < 2**52,
-        SingularVError,
-        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
-    )
-    finite = np.isfinite(u).all(axis=-1)
-    require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")
-    xi = np.concatenate([u, theta_k[..., None] * n, lam[..., None]], axis=-1)
-    out = sim3.hat(xi)
-    return (out, cond) if return_condition else out
-
-
-# --- invertibility of V -----------------------------------------------------------------
-
-
-def _skew_input(omega: Any, lam: Any, tol: float) -> tuple[FloatArray, FloatArray, int]:
-    tol = check_tol(tol)
-    shape = as_array(omega, "Omega").shape
-    if len(shape) < 2 or shape[-1] != shape[-2] or shape[-1] < 1:
-        raise ShapeError(f"Omega must have shape (..., n, n), got {shape}")
-    om = as_float_array(omega, tuple(shape[-2:]), "Omega")
-    lm = as_float_array(lam, (), "lam")
-    try:
-        batch = np.broadcast_shapes(om.shape[:-2], lm.shape)
-    except ValueError:
-        raise ShapeError(f"Omega {om.shape} and lam {lm.shape} do not broadcast") from None
-    n = shape[-1]
-    omt = np.swapaxes(om, -1, -2)
-    sym = np.abs(sim3.half_sum(om, omt)).max(axis=(-2, -1))
-    with np.errstate(over="ignore"):  # tol * size may overflow to inf: then no bound
-        bound = tol * np.abs(om).max(axis=(-2, -1))
-    require(
-        sym <= bound,
-        NotInAlgebraError,
-        f"Omega{{where}} is not skew-symmetric (beyond tol={tol:g} relative)",
-    )
-    om = np.broadcast_to(sim3.half_sum(om, -omt), (*batch, n, n))
-    return om, np.broadcast_to(lm, batch), n
-
-
-def _angles(om: FloatArray, lm: FloatArray, n: int) -> Any:
-    """mu (..., n): the eigenvalues of Omega are i mu (exact entries for n = 2, |omega| in
-    double-double for n = 3, eigvalsh(i Omega) for n >= 4)."""
-    if n == 1:
-        mu = np.zeros((*lm.shape, 1))
-    elif n == 2:
-        th = om[..., 1, 0]
-        mu = np.stack([th, -th], axis=-1)
-    elif n == 3:
-        th, _ = norm3(*(flat(om[..., i, j]) for i, j in ((2, 1), (0, 2), (1, 0))))
-        th = th.reshape(lm.shape)
-        mu = np.stack([np.zeros_like(th), th, -th], axis=-1)
-    else:
-        mu = -np.linalg.eigvalsh(1j * om)
-    return mu
-
-
-def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
-    """The eigenvalues of ``V = int_0^1 e^(lam t) e^(t Omega) dt`` (Prop. 5.1, derived).
-
-    Parameters
-    ----------
-    omega : array_like, shape (..., n, n)
-        Skew matrices ``Omega`` (for SIM(3), ``hat3(omega)``).
-    lam : array_like, shape (...)
-        Log-scales, broadcast against ``omega[..., 0, 0]``.
-    tol : float
-        Skew-symmetry tolerance, relative to ``max|Omega|``.
-
-    Returns
-    -------
-    eig : ndarray of complex, shape (..., n)
-        ``phi(lam + i mu_j)`` for the eigenvalues ``i mu_j`` of ``Omega``
-        (``phi(z) = (e^z - 1)/z``, ``phi(0) = 1``): ``phi(lam)`` on the kernel of
-        ``Omega``, ``phi(lam +- i theta_j)`` on the rotation planes.  Not 1 and
-        ``lam +- i theta_j`` as Section V of the paper says (erratum "eigenvalues-of-V").
-        The angles are exact input entries for n = 2, ``|omega|`` for n = 3, and from
-        ``numpy.linalg.eigvalsh(i Omega)`` for n >= 4.
-
-    Raises
-    ------
-    ResultOverflowError
-        Where an eigenvalue overflows float64 (``lam`` beyond about 709.78 plus
-        ``ln |lam + i mu|``); :func:`v_condition` raises likewise.
-    NotInAlgebraError, ShapeError, DTypeError, NonFiniteError, ParameterError
-        For a non-skew ``omega`` or malformed input.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from simlie import simn
-    >>> om = np.array([[0.0, -2 * np.pi], [2 * np.pi, 0.0]])
-    >>> bool(np.abs(simn.v_eigenvalues(om, 0.0)).max() < 1e-15)  # V singular, Prop. 5.1
-    True
-    """
-    om, lm, n = _skew_input(omega, lam, tol)
-    mu = _angles(om, lm, n)
-    zz = np.broadcast_to(lm[..., None], mu.shape) + 1j * mu
-    with np.errstate(over="ignore", invalid="ignore"):
-        eig = _k3.phi(flat(zz)).reshape(mu.shape)
-    require(
-        np.isfinite(eig).all(axis=-1),
-        ResultOverflowError,
-        "the eigenvalues of V{where} overflow float64 (phi(lam + i mu) ~ e^lam / |lam + i mu|)",
-    )
-    return eig
-
-
-def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
-    """2-norm condition number of V(lam, Omega), from its derived eigenvalues.
-
-    V is a normal matrix (a function of the normal ``lam I + Omega``), so
-    ``cond_2(V) = max_j |phi(z_j)| / min_j |phi(z_j)|`` over the eigenvalues of
-    :func:`v_eigenvalues`; no inverse is formed.
-
-    Parameters
-    ----------
-    omega : array_like, shape (..., n, n)
-        Skew matrices.
-    lam : array_like, shape (...)
-        Log-scales.
-    tol : float
-        Skew-symmetry tolerance.
-
-    Returns
-    -------
-    cond : ndarray, shape (...)
-        ``>= 1``; ``inf`` where an eigenvalue is exactly 0 or the ratio overflows.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from simlie import simn
-    >>> om = np.zeros((4, 4)); om[0, 1], om[1, 0] = -2.0, 2.0
-    >>> float(simn.v_condition(om, 0.0)) > 1.0
-    True
-    """
-    mag = np.abs(v_eigenvalues(omega, lam, tol=tol))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        cond = mag.max(axis=-1) / mag.min(axis=-1)
-    out: FloatArray = np.where(mag.min(axis=-1) > 0, cond, np.inf)
-    return out
-
-
-def is_v_invertible(
-    omega: Any, lam: Any, *, rtol: float = 4 * _EPS, tol: float = DEFAULT_TOL
-) -> Any:
-    """Whether V(lam, Omega) is invertible to float64 precision (Prop. 5.1).
-
-    V is singular exactly when an eigenvalue ``z_j = lam + i mu_j`` of ``lam I + Omega``
-    lies in ``2 pi i Z \\ {0}`` (its eigenvalue ``phi(z_j)`` vanishes).  A float angle is
-    never exactly such a multiple, so V counts as singular when some ``z_j`` is within
-    relative distance ``rtol`` of that set (``|z_j - 2 pi i k| <= rtol |z_j|``, k != 0): the
-    rounding of the inputs then decides whether V is invertible.  This is not the condition
-    number: for n = 2, V is conformal (``cond = 1``) even next to its singular points.
-
-    Parameters
-    ----------
-    omega : array_like, shape (..., n, n)
-        Skew matrices.
-    lam : array_like, shape (...)
-        Log-scales.
-    rtol : float
-        Relative distance from the singular set below which V counts as singular.
-    tol : float
-        Skew-symmetry tolerance.
-
-    Returns
-    -------
-    ok : ndarray of bool, shape (...)
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from simlie import simn
-    >>> om = np.zeros((3, 3)); om[0, 1], om[1, 0] = -2 * np.pi, 2 * np.pi
-    >>> simn.is_v_invertible(om, [0.0, 0.1])
-    array([False,  True])
-    """
-    rtol = check_tol(rtol, "rtol")
-    om, lm, n = _skew_input(omega, lam, tol)
-    mu = _angles(om, lm, n)
-    k = np.rint(mu / (2 * np.pi))
-    k = np.where(k == 0, np.where(mu >= 0, 1.0, -1.0), k)
-    dist = np.hypot(lm[..., None], mu - 2 * np.pi * k)
-    with np.errstate(over="ignore"):  # a huge rtol: the bound is inf, V counts as singular
-        out = (dist > rtol * np.hypot(lm[..., None], mu)).all(axis=-1)
     return out
