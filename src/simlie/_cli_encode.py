@@ -27,7 +27,7 @@ __all__ = [
     "npy_header",
 ]
 
-
+#: One pass over an output, in flat chunks (a fresh iterator each call).
 Chunks = Callable[[], Iterator[FloatArray]]
 
 

@@ -45,7 +45,6 @@ MAX_DIMS = 64
 
 Kind = Literal["matrices", "vectors", "times"]
 Locate = Callable[[tuple[int, ...]], str]
-#: One pass over an output, in flat chunks (a fresh iterator each call).
 
 
 @dataclass
