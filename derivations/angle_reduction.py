@@ -136,7 +136,8 @@ def integer_bound() -> Fraction:
     to a double-double): floor(theta 2^G) is off by < 2^-G, k TWO_PI_FIXED by
     k 2^-(G+1) <= (THETA_MAX / 6 + 1) 2^-(G+1)."""
     k_max = THETA_MAX / 6 + 1
-    return Fraction(1, 2**TWO_PI_BITS) + k_max / 2 ** (TWO_PI_BITS + 1)
+    bound: Fraction = Fraction(1, 2**TWO_PI_BITS) + k_max / 2 ** (TWO_PI_BITS + 1)
+    return bound
 
 
 def generated_constants() -> dict[str, tuple[object, str]]:

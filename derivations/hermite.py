@@ -29,7 +29,8 @@ import functools
 import sympy as sp
 
 from derivations._report import Check
-from derivations.kernels import Kernel
+from derivations.codegen.ir import Kernel
+from derivations.common import tex
 
 h, r, v, q, tau = sp.symbols("h r v q tau", real=True)
 
@@ -101,8 +102,9 @@ def generated_kernels() -> tuple[Kernel, ...]:
 Latex = dict[str, str]
 
 
-def _tex(expr: sp.Basic) -> str:
-    return sp.latex(expr)
+def _latex(expr: sp.Basic) -> str:
+    """LaTeX with matrices in brackets (SymPy's default), as this module's report shows them."""
+    return tex(expr, mat_delim="[")
 
 
 def _check_interpolation() -> tuple[str, Latex]:
@@ -113,10 +115,10 @@ def _check_interpolation() -> tuple[str, Latex]:
     assert all(sp.simplify(c) == 0 for c in conds), conds
     c2, c3 = hermite_cubic_kernel().outputs
     latex = {
-        "the piece": _tex(sp.Eq(sp.Function("p")(tau), p.collect(tau), evaluate=False)),
-        "coefficients": _tex(sp.Eq(sp.Symbol("c_2"), c2, evaluate=False))
+        "the piece": _latex(sp.Eq(sp.Function("p")(tau), p.collect(tau), evaluate=False)),
+        "coefficients": _latex(sp.Eq(sp.Symbol("c_2"), c2, evaluate=False))
         + r",\quad "
-        + _tex(sp.Eq(sp.Symbol("c_3"), c3, evaluate=False)),
+        + _latex(sp.Eq(sp.Symbol("c_3"), c3, evaluate=False)),
     }
     return "p(0) = 0, p'(0) = v, p(h) = r, p'(h) = q hold exactly", latex
 
@@ -161,12 +163,12 @@ def _check_knot_rows() -> tuple[str, Latex]:
         assert all(sp.simplify(x - y) == 0 for x, y in zip(got, want, strict=True)), got
     lhs = sp.Symbol(r"\mathrm{row}_k")
     latex = {
-        "end accelerations": _tex(
+        "end accelerations": _latex(
             sp.Eq(sp.Symbol("p''(0)"), s_v * v + s_q * q + s_r * r, evaluate=False)
         )
         + r",\quad "
-        + _tex(sp.Eq(sp.Symbol("p''(h)"), e_v * v + e_q * q + e_r * r, evaluate=False)),
-        "interior knot row (weights)": _tex(sp.Eq(lhs, sp.Matrix([documented]), evaluate=False)),
+        + _latex(sp.Eq(sp.Symbol("p''(h)"), e_v * v + e_q * q + e_r * r, evaluate=False)),
+        "interior knot row (weights)": _latex(sp.Eq(lhs, sp.Matrix([documented]), evaluate=False)),
     }
     detail = (
         "J p''_{k-1}(h) + N = p''_k(0) is the assembled row (J a free matrix symbol); the "

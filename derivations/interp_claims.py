@@ -96,7 +96,7 @@ def _spline_latex(f: dict[str, dict[str, Any]]) -> dict[str, str]:
     worst = sp.Function(r"\max")
 
     def measured(v: float, a: float) -> str:
-        return (
+        return str(
             sp.latex(sp.Eq(worst(dv), sp.Float(v, 3), evaluate=False))
             + r",\quad "
             + sp.latex(sp.Eq(worst(da), sp.Float(a, 3), evaluate=False))

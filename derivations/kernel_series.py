@@ -34,11 +34,15 @@ import mpmath as mp
 import sympy as sp
 
 from derivations._report import Check
+from derivations.common import largest_radius, phi_mp, psi_mp
 
 #: The closed form may lose at most this many bits to cancellation where it is used.
 LOSS_BITS = 2
 #: Half an ulp, relative, in float64.
 HALF_ULP = mp.mpf(2) ** -54
+#: The switch radius is bisected to 2^-64 of its bracket [rho, 2 rho], beyond float64's
+#: 53 bits, so that its float, rounded down, is decided.
+SWITCH_BITS = 64
 
 z = sp.Symbol("z")
 
@@ -155,15 +159,6 @@ def _minima_on_disk(f: Callable[[mp.mpc], mp.mpc], r: mp.mpf) -> tuple[mp.mpf, m
     return value_min, imag_min
 
 
-def _largest_radius(pred: Callable[[mp.mpf], bool], lo: mp.mpf, hi: mp.mpf) -> mp.mpf:
-    """Largest r in [lo, hi] with pred(r) (pred monotone: true below, false above)."""
-    assert pred(lo) and not pred(hi)
-    for _ in range(64):
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if pred(mid) else (lo, mid)
-    return lo
-
-
 # --- cancellation of the closed forms ---------------------------------------------------
 
 
@@ -210,8 +205,11 @@ def _derive_branch(
 ) -> SeriesBranch:
     with mp.workdps(50):
         limit = mp.mpf(2) ** LOSS_BITS
-        rho = _largest_radius(
-            lambda r: max_cancellation(kappa, r) > limit, mp.mpf("1e-4"), mp.mpf(2)
+        rho = largest_radius(
+            lambda r: max_cancellation(kappa, r) > limit,
+            mp.mpf("1e-4"),
+            mp.mpf(2),
+            bits=SWITCH_BITS,
         )
         # The predicate above is "closed form too lossy"; rho is the edge of that region.
         n = 1
@@ -219,10 +217,11 @@ def _derive_branch(
             n += 1
             if n > 60:
                 raise ArithmeticError(f"{name}: no series order reaches half an ulp at {rho}")
-        radius = _largest_radius(
+        radius = largest_radius(
             lambda r: _relative_remainder(majorant, function, n, r) <= HALF_ULP,
             rho,
             2 * rho,
+            bits=SWITCH_BITS,
         )
         # Round the switch point down to a float, so the float test |z| <= radius is on
         # the safe side of the bound.
@@ -239,24 +238,16 @@ def _derive_branch(
         )
 
 
-def _phi_mp(zz: mp.mpc) -> mp.mpc:
-    return mp.expm1(zz) / zz
-
-
-def _psi_mp(zz: mp.mpc) -> mp.mpc:
-    return zz / mp.expm1(zz)
-
-
 @functools.cache
 def phi_branch() -> SeriesBranch:
     """The derived series branch of phi(z) = (e^z - 1)/z."""
-    return _derive_branch("phi", phi_coefficient, _phi_abs, _phi_mp, _kappa_phi)
+    return _derive_branch("phi", phi_coefficient, _phi_abs, phi_mp, _kappa_phi)
 
 
 @functools.cache
 def psi_branch() -> SeriesBranch:
     """The derived series branch of psi(z) = z/(e^z - 1)."""
-    return _derive_branch("psi", psi_coefficient, _psi_abs, _psi_mp, _kappa_psi)
+    return _derive_branch("psi", psi_coefficient, _psi_abs, psi_mp, _kappa_psi)
 
 
 def _check_series(branch: SeriesBranch, closed: sp.Expr) -> None:

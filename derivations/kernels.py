@@ -27,7 +27,6 @@ is used there.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
 
 import mpmath as mp
 import sympy as sp
@@ -35,31 +34,8 @@ from sympy.codegen.cfunctions import expm1
 
 from derivations import angle_reduction, kernel_series
 from derivations._report import Check
+from derivations.codegen.ir import Branch, Kernel, Step, hypot, quotient
 from derivations.common import hat3
-
-
-class hypot(sp.Function):
-    """sqrt(x^2 + y^2) without overflow or underflow (numpy.hypot)."""
-
-    nargs = 2
-
-    def _eval_evalf(self, prec: int) -> sp.Expr:
-        x, y = self.args
-        return sp.sqrt(x**2 + y**2)._eval_evalf(prec)
-
-    def fdiff(self, argindex: int = 1) -> sp.Expr:
-        return self.args[argindex - 1] / self
-
-
-class quotient(sp.Function):
-    """a / b kept as one division: SymPy would write a * b**-1, and the reciprocal of a
-    subnormal b overflows although a / b is fine."""
-
-    nargs = 2
-
-    def _eval_evalf(self, prec: int) -> sp.Expr:
-        return (self.args[0] / self.args[1])._eval_evalf(prec)
-
 
 phi = sp.Function("phi")
 psi = sp.Function("psi")
@@ -70,42 +46,6 @@ psi_reduced = sp.Function("psi_reduced")
 dphi_reduced = sp.Function("dphi_reduced")
 dpsi_reduced = sp.Function("dpsi_reduced")
 REDUCED = {phi: (phi_reduced, dphi_reduced), psi: (psi_reduced, dpsi_reduced)}
-
-
-@dataclass(frozen=True)
-class Branch:
-    """``targets = then_exprs if cond else else_exprs``, elementwise, each side evaluated
-    only on its own elements."""
-
-    cond: sp.Basic
-    targets: tuple[sp.Symbol, ...]
-    then_exprs: tuple[sp.Expr, ...]
-    else_exprs: tuple[sp.Expr, ...]
-
-
-Step = tuple[sp.Symbol, sp.Expr] | Branch
-
-
-def step_expressions(step: Step) -> list[sp.Basic]:
-    """The expressions a step reads: an assignment's right side, a branch's condition and
-    both sides."""
-    if isinstance(step, Branch):
-        return [step.cond, *step.then_exprs, *step.else_exprs]
-    return [step[1]]
-
-
-@dataclass(frozen=True)
-class Kernel:
-    """A generated function: ``name(*inputs) -> outputs``."""
-
-    name: str
-    summary: str
-    source: str
-    inputs: tuple[sp.Symbol, ...]
-    steps: tuple[Step, ...]
-    outputs: tuple[sp.Expr, ...]
-    output_names: tuple[str, ...]
-    constants: dict[str, float] = field(default_factory=dict)
 
 
 def _syms(names: str) -> tuple[sp.Symbol, ...]:

@@ -21,7 +21,7 @@ import sympy as sp
 
 from derivations._algebra import matrix_is_zero
 from derivations._report import Check, Erratum, Noted
-from derivations.common import hat3, theta
+from derivations.common import hat3, tex, theta
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
 from simlie import exp, hat, log, vee
 from simlie.interpolate import SimSpline, choose_logs
@@ -69,7 +69,7 @@ def _fmt(v: MpVec) -> str:
 # --- what the report renders (LaTeX from SymPy objects) ------------------------------
 
 
-class _Norm(sp.Function):
+class _Norm(sp.Function):  # type: ignore[misc]  # SymPy is untyped (Any)
     """||x||, for rendering only."""
 
     nargs = 1
@@ -86,10 +86,6 @@ def _num(x: Any, digits: int = 6) -> sp.Float:
 def _row(xs: Any, digits: int = 5) -> sp.Matrix:
     """A measured vector or list as a SymPy row matrix."""
     return sp.Matrix([[_num(x, digits) for x in xs]])
-
-
-def _tex(expr: Any) -> str:
-    return sp.latex(expr, mat_delim="(")
 
 
 def _right_jacobian_formula() -> sp.Eq:
@@ -125,15 +121,15 @@ def check_inner_product(printed: Callable[..., sp.Expr] = printed_inner_product)
         "verified",
         "polynomial identity",
         latex={
-            "paper (39)": _tex(
+            "paper (39)": tex(
                 sp.Eq(sp.Trace(b1.T * b2) / 2, -sp.Trace(b1 * b2) / 2, evaluate=False)
             ),
-            "B1 = hat(x), B2 = hat(y) as in (40)": _tex(sp.Eq(b1, hu))
+            "B1 = hat(x), B2 = hat(y) as in (40)": tex(sp.Eq(b1, hu))
             + r",\quad "
-            + _tex(sp.Eq(b2, hv)),
-            "computed": _tex(sp.Eq(sp.Trace(b1.T * b2) / 2, half_tr, evaluate=False))
+            + tex(sp.Eq(b2, hv)),
+            "computed": tex(sp.Eq(sp.Trace(b1.T * b2) / 2, half_tr, evaluate=False))
             + r",\quad "
-            + _tex(sp.Eq(-sp.Trace(b1 * b2) / 2, minus_half_tr, evaluate=False)),
+            + tex(sp.Eq(-sp.Trace(b1 * b2) / 2, minus_half_tr, evaluate=False)),
         },
     )
 
@@ -160,21 +156,21 @@ def check_example_34_38(b2_prime: sp.Expr = 4 * sp.pi / 3) -> Check:
         "B2' = (4 pi/3) hat(e_z) is a log of R2; the principal interpolant passes "
         "through I, the other through the half-turn about e_z",
         latex={
-            "paper (34), (37)": _tex(sp.Eq(sp.Symbol("B_1"), b1 * ez))
+            "paper (34), (37)": tex(sp.Eq(sp.Symbol("B_1"), b1 * ez))
             + r",\quad "
-            + _tex(sp.Eq(sp.Symbol("B_2"), -b1 * ez))
+            + tex(sp.Eq(sp.Symbol("B_2"), -b1 * ez))
             + r",\quad "
-            + _tex(sp.Eq(sp.Symbol("B'_2"), 4 * sp.pi / 3 * ez)),
-            "R2 by (15) from B2 and from B2'": _tex(sp.Eq(r_of(-b1 * ez), rot(-b1), evaluate=False))
+            + tex(sp.Eq(sp.Symbol("B'_2"), 4 * sp.pi / 3 * ez)),
+            "R2 by (15) from B2 and from B2'": tex(sp.Eq(r_of(-b1 * ez), rot(-b1), evaluate=False))
             + r",\quad "
-            + _tex(sp.Eq(r_of(4 * sp.pi / 3 * ez), rot(4 * sp.pi / 3), evaluate=False)),
-            "angle of (35)-(36) at t = 1/2 (R = I)": _tex(
+            + tex(sp.Eq(r_of(4 * sp.pi / 3 * ez), rot(4 * sp.pi / 3), evaluate=False)),
+            "angle of (35)-(36) at t = 1/2 (R = I)": tex(
                 sp.Eq(sp.Subs((1 - 2 * tt) * b1, tt, t_mid), (1 - 2 * t_mid) * b1)
             ),
-            "angle of (38) at t = 1/2": _tex(
+            "angle of (38) at t = 1/2": tex(
                 sp.Eq(sp.Subs((1 + tt) * b1, tt, t_mid), (1 + t_mid) * b1)
             ),
-            "the half-turn": _tex(sp.Eq(r_of(sp.pi * ez), rot(sp.pi), evaluate=False)),
+            "the half-turn": tex(sp.Eq(r_of(sp.pi * ez), rot(sp.pi), evaluate=False)),
         },
     )
 
@@ -210,9 +206,9 @@ def check_eq42(printed: Callable[[sp.Expr], sp.Expr] = printed_eq42) -> Check:
         "verified",
         "Rodrigues of -(2 pi - theta) n equals Rodrigues of theta n (unit axis)",
         latex={
-            "paper (42)": _tex(sp.Eq(b_two, -angle * b_one / theta)),
-            "by (15), B' = theta hat(n)": _tex(sp.Eq(sp.exp(b_one), rodrigues_in_n(theta, theta))),
-            "by (15), B'' = -(2 pi - theta) hat(n)": _tex(
+            "paper (42)": tex(sp.Eq(b_two, -angle * b_one / theta)),
+            "by (15), B' = theta hat(n)": tex(sp.Eq(sp.exp(b_one), rodrigues_in_n(theta, theta))),
+            "by (15), B'' = -(2 pi - theta) hat(n)": tex(
                 sp.Eq(sp.exp(b_two), rodrigues_in_n(angle, -angle))
             ),
         },
@@ -272,21 +268,21 @@ def check_length() -> Check:
     length = sp.Function("L")(gamma(tt))
     jr = sp.Function("J_r", commutative=False)(sp.Function("x")(tt))
     latex = {
-        "paper (Sec. VI, after (41))": _tex(sp.Eq(length, _Norm(b2 - b1))),
-        "derived, x(t) = (1 - t) b1 + t b2": _tex(
+        "paper (Sec. VI, after (41))": tex(sp.Eq(length, _Norm(b2 - b1))),
+        "derived, x(t) = (1 - t) b1 + t b2": tex(
             sp.Eq(length, sp.Integral(_Norm(jr * (b2 - b1)), (tt, 0, 1)))
         ),
-        "right Jacobian": _tex(_right_jacobian_formula()),
-        f"measured, B1 = {_fmt(f['B1'])}, B2 = {_fmt(f['B2'])}": _tex(
+        "right Jacobian": tex(_right_jacobian_formula()),
+        f"measured, B1 = {_fmt(f['B1'])}, B2 = {_fmt(f['B2'])}": tex(
             sp.Eq(length, _num(f["length"]))
         )
         + r",\quad "
-        + _tex(sp.Eq(_Norm(b2 - b1), _num(f["norm"]), evaluate=False)),
-        f"measured, parallel B1 = {_fmt(f['P1'])}, B2 = {_fmt(f['P2'])}": _tex(
+        + tex(sp.Eq(_Norm(b2 - b1), _num(f["norm"]), evaluate=False)),
+        f"measured, parallel B1 = {_fmt(f['P1'])}, B2 = {_fmt(f['P2'])}": tex(
             sp.Eq(length, _num(f["par_length"]))
         )
         + r",\quad "
-        + _tex(sp.Eq(_Norm(b2 - b1), _num(f["par_norm"]), evaluate=False)),
+        + tex(sp.Eq(_Norm(b2 - b1), _num(f["par_norm"]), evaluate=False)),
     }
     return Check(
         "curve-length", "Sec. VI: L(gamma) = ||B2 - B1||", "erratum", derived, err, latex=latex
@@ -329,19 +325,19 @@ def check_junction() -> Check:
     xs, ys = sp.Symbol("X"), sp.Symbol("Y")
     jr, vs = sp.Function("J_r", commutative=False), sp.Symbol("v", commutative=False)
     latex = {
-        "paper (43)": _tex(
+        "paper (43)": tex(
             sp.Eq(sp.exp(sp.Symbol("Y_{m_1}")), sp.exp(sp.Symbol("X_{m_1}")), evaluate=False)
         ),
-        "body angular velocity": _tex(sp.Eq(sp.Symbol("omega"), jr(sp.Symbol("x")) * vs)),
-        "right Jacobian": _tex(_right_jacobian_formula()),
+        "body angular velocity": tex(sp.Eq(sp.Symbol("omega"), jr(sp.Symbol("x")) * vs)),
+        "right Jacobian": tex(_right_jacobian_formula()),
         "the junction": r",\quad ".join(
-            _tex(sp.Eq(sym, _row(f[key]).T, evaluate=False))
+            tex(sp.Eq(sym, _row(f[key]).T, evaluate=False))
             for sym, key in ((xs, "X"), (ys, "Y"), (vs, "v"))
         ),
-        "measured": _tex(sp.Eq(jr(xs) * vs, _row(f["wX"]).T, evaluate=False))
+        "measured": tex(sp.Eq(jr(xs) * vs, _row(f["wX"]).T, evaluate=False))
         + r",\quad "
-        + _tex(sp.Eq(jr(ys) * vs, _row(f["wY"]).T, evaluate=False)),
-        "jump": _tex(sp.Eq(_Norm(jr(xs) * vs - jr(ys) * vs), _num(f["gap"]), evaluate=False)),
+        + tex(sp.Eq(jr(ys) * vs, _row(f["wY"]).T, evaluate=False)),
+        "jump": tex(sp.Eq(_Norm(jr(xs) * vs - jr(ys) * vs), _num(f["gap"]), evaluate=False)),
     }
     return Check(
         "c2-at-junctions",
@@ -449,7 +445,10 @@ def nearest_branch_lemma() -> dict[str, sp.Expr]:
     j = sp.Symbol("j", integer=True, nonnegative=True)
     p, q = sp.symbols("p q", nonnegative=True)
     s_, th, r = sp.symbols("s theta r", real=True)
-    sq = lambda k: (s_ - th - 2 * k * sp.pi) ** 2  # noqa: E731
+
+    def sq(k: Any) -> Any:
+        return (s_ - th - 2 * k * sp.pi) ** 2
+
     up = sp.factor(sp.expand((sq(1 + j) - sq(0)).subs({s_: sp.pi - p})))  # s = pi - p
     down = sp.factor(sp.expand((sq(-2 - j) - sq(-1)).subs({s_: p - sp.pi, th: sp.pi - q})))
     # R = I: |B - 2 k pi m|^2 - |B|^2 >= (2 |k| pi - |B|)^2 - |B|^2, |B| = r = pi - p.
@@ -531,7 +530,7 @@ LAMS = (1e-3, 1e-2, 1e-1, 1.0)
 def _abs_phi(lam_val: float, angle: float) -> float:
     """|phi(lam + i angle)|, phi(z) = (e^z - 1)/z (|z| >= pi here: no cancellation)."""
     z = complex(lam_val, angle)
-    return abs((np.exp(z) - 1) / z)
+    return float(abs((np.exp(z) - 1) / z))
 
 
 def _pair(theta: float, lam1: float = 0.0) -> np.ndarray:
@@ -567,7 +566,7 @@ def translation_figures(method: str = "paper") -> dict[str, Any]:
             float(np.linalg.norm(x[1, 3:6] - x[0, 3:6])),
             float(np.linalg.norm(y[3:6] - x[0, 3:6])),
         )
-        row = {
+        row: dict[str, Any] = {
             "theta": th,
             "arcs": arcs,
             "u": float(np.linalg.norm(y[:3])),
@@ -618,7 +617,7 @@ def check_branch_rule_minimal(rule: Rule = choose_logs) -> Check:
     lem = f["lemma"]
     sq = sp.Function("d")
     latex = {
-        "paper (Sec. VI, after (42))": _tex(
+        "paper (Sec. VI, after (42))": tex(
             sp.Eq(
                 sp.Symbol("B_{i+1}"),
                 sp.Function("argmin")(
@@ -627,17 +626,17 @@ def check_branch_rule_minimal(rule: Rule = choose_logs) -> Check:
                 ),
             )
         ),
-        "d(k) = (s - theta - 2 k pi)^2, s = n . B_i = pi - p, k = 1 + j": _tex(
+        "d(k) = (s - theta - 2 k pi)^2, s = n . B_i = pi - p, k = 1 + j": tex(
             sp.Eq(sq(1 + sp.Symbol("j")) - sq(0), lem["up"], evaluate=False)
         ),
-        "s = p - pi, theta = pi - q, k = -2 - j": _tex(
+        "s = p - pi, theta = pi - q, k = -2 - j": tex(
             sp.Eq(sq(-2 - sp.Symbol("j")) - sq(-1), lem["down"], evaluate=False)
         ),
-        "R = I, |B_i| = pi - p, k = 1 + j": _tex(lem["identity"]),
-        "k 1.9 about e_z: Y_i (angles)": _tex(_row(f["wrap"]["arrival"], 5)),
-        "its steps, and the nearest logs' steps": _tex(_row(f["wrap"]["steps"], 5))
+        "R = I, |B_i| = pi - p, k = 1 + j": tex(lem["identity"]),
+        "k 1.9 about e_z: Y_i (angles)": tex(_row(f["wrap"]["arrival"], 5)),
+        "its steps, and the nearest logs' steps": tex(_row(f["wrap"]["steps"], 5))
         + r",\quad "
-        + _tex(_row(f["wrap"]["best"], 5)),
+        + tex(_row(f["wrap"]["best"], 5)),
     }
     return Check(
         "branch-rule-minimal",
@@ -676,10 +675,10 @@ def check_branch_chained_reading() -> Check:
         "paper_claims.chained_figures",
     )
     latex = {
-        "chained reading, k 1.9 about e_z (angles)": _tex(_row(f["wrap"]["chosen"], 5)),
-        "its steps, and the nearest logs' steps": _tex(_row(f["wrap"]["steps"], 5))
+        "chained reading, k 1.9 about e_z (angles)": tex(_row(f["wrap"]["chosen"], 5)),
+        "its steps, and the nearest logs' steps": tex(_row(f["wrap"]["steps"], 5))
         + r",\quad "
-        + _tex(_row(f["wrap"]["best"], 5)),
+        + tex(_row(f["wrap"]["best"], 5)),
     }
     return Check(
         "branch-rule-chained-reading",
@@ -730,19 +729,19 @@ def check_branch_translation(method: str = "paper") -> Check:
     )
     th_s, u_s = sp.Symbol("theta"), sp.Symbol("u")
     latex = {
-        "eigenvalues of V at the picked branch (lam = 0)": _tex(
+        "eigenvalues of V at the picked branch (lam = 0)": tex(
             sp.Eq(
                 sp.Abs(sp.Function(r"\varphi")(sp.I * (2 * sp.pi - th_s))),
                 2 * sp.sin(th_s / 2) / (2 * sp.pi - th_s),
             )
         ),
-        "measured |u| of Y_1 by theta": _tex(
+        "measured |u| of Y_1 by theta": tex(
             sp.Matrix([[_num(r["theta"], 2) for r in rows], [_num(r["u"], 5) for r in rows]])
         ),
-        "largest translation of the paper's spline by theta": _tex(
+        "largest translation of the paper's spline by theta": tex(
             sp.Matrix([[_num(r["path"][method][0], 5) for r in rows]])
         ),
-        "the same keyframes, principal logs and c2": _tex(
+        "the same keyframes, principal logs and c2": tex(
             sp.Matrix(
                 [
                     [_num(r["path"]["principal"][0], 5) for r in rows],
@@ -750,7 +749,7 @@ def check_branch_translation(method: str = "paper") -> Check:
                 ]
             )
         ),
-        "translation of Y": _tex(sp.Eq(u_s, sp.Symbol("V^{-1}") * sp.Symbol("w"))),
+        "translation of Y": tex(sp.Eq(u_s, sp.Symbol("V^{-1}") * sp.Symbol("w"))),
     }
     return Check(
         "branch-rule-translation",
@@ -790,16 +789,16 @@ def check_subsequence_rule(claimed_last: Callable[[int], int] = lambda m1: m1) -
         "paper_claims.check_subsequence_rule",
     )
     latex = {
-        "paper (Sec. VI), for i = 1, ..., m1": _tex(sp.Eq(sp.Symbol("Y_i"), sp.Symbol("X_i"))),
-        "rotation angles": _tex(_row(angles, 4)),
-        "Y_i (the rule), X_i (principal), i = 0..3": _tex(
+        "paper (Sec. VI), for i = 1, ..., m1": tex(sp.Eq(sp.Symbol("Y_i"), sp.Symbol("X_i"))),
+        "rotation angles": tex(_row(angles, 4)),
+        "Y_i (the rule), X_i (principal), i = 0..3": tex(
             sp.Eq(sp.Symbol("Y_i"), _row(chosen), evaluate=False)
         )
         + r",\quad "
-        + _tex(sp.Eq(sp.Symbol("X_i"), _row(principal), evaluate=False)),
-        "at i = m1 = 3": _tex(sp.Eq(sp.Symbol(f"Y_{m1}"), _num(chosen[m1])))
+        + tex(sp.Eq(sp.Symbol("X_i"), _row(principal), evaluate=False)),
+        "at i = m1 = 3": tex(sp.Eq(sp.Symbol(f"Y_{m1}"), _num(chosen[m1])))
         + r"\neq "
-        + _tex(sp.Eq(sp.Symbol(f"X_{m1}"), _num(principal[m1]))),
+        + tex(sp.Eq(sp.Symbol(f"X_{m1}"), _num(principal[m1]))),
     }
     return Check(
         "subsequence-range",
@@ -842,17 +841,17 @@ def check_half_turn(printed: sp.Interval = PRINTED_ANGLES) -> Check:
     )
     cond = sp.Eq(1 + 2 * sp.cos(theta), r.trace())
     latex = {
-        "paper (Thm. 5.2, Case 2)": _tex(sp.Contains(theta, printed)),
-        "R and its log by (15)": _tex(sp.Eq(sp.Symbol("R"), r, evaluate=False))
+        "paper (Thm. 5.2, Case 2)": tex(sp.Contains(theta, printed)),
+        "R and its log by (15)": tex(sp.Eq(sp.Symbol("R"), r, evaluate=False))
         + r",\quad "
-        + _tex(
+        + tex(
             sp.Eq(
                 sp.exp(sp.pi * sp.Symbol(r"\hat{e}_x")),
                 rodrigues_matrix(sp.pi * hat3((1, 0, 0)), sp.pi),
                 evaluate=False,
             )
         ),
-        "tr R = 1 + 2 cos theta": _tex(
+        "tr R = 1 + 2 cos theta": tex(
             sp.Eq(
                 sp.ConditionSet(theta, cond, printed),
                 sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, printed),
@@ -860,7 +859,7 @@ def check_half_turn(printed: sp.Interval = PRINTED_ANGLES) -> Check:
             )
         )
         + r",\quad "
-        + _tex(
+        + tex(
             sp.Eq(
                 sp.ConditionSet(theta, cond, sp.Interval(0, sp.pi)),
                 sp.solveset(1 + 2 * sp.cos(theta) + 1, theta, sp.Interval(0, sp.pi)),
@@ -901,7 +900,7 @@ def note_citation() -> Check:
     )
     gam, lm, om_s = sp.symbols(r"Gamma lambda \Omega")
     latex = {
-        "paper (31), 'from Proposition 4.3'": _tex(
+        "paper (31), 'from Proposition 4.3'": tex(
             sp.Eq(sp.exp(gam), sp.exp(lm) * sp.exp(om_s), evaluate=False)
         ),
     }
@@ -921,9 +920,9 @@ def note_thm52_letters() -> Check:
     alpha, big_r, w, u, v, big_a = sp.symbols("alpha R w u V A", commutative=False)
     gam = sp.Symbol("Gamma", commutative=False)
     latex = {
-        "paper (28)": _tex(sp.Eq(big_a, sp.Matrix([[alpha * big_r, w], [0, 1]]), evaluate=False)),
-        "paper (29)": _tex(sp.Eq(sp.Symbol("B"), sp.Matrix([[gam, u], [0, 0]]), evaluate=False)),
-        "paper (33)": _tex(sp.Eq(v * u, w)),
+        "paper (28)": tex(sp.Eq(big_a, sp.Matrix([[alpha * big_r, w], [0, 1]]), evaluate=False)),
+        "paper (29)": tex(sp.Eq(sp.Symbol("B"), sp.Matrix([[gam, u], [0, 0]]), evaluate=False)),
+        "paper (33)": tex(sp.Eq(v * u, w)),
     }
     return _noted(
         "thm52-w-not-u", "Thm. 5.2 proof: 'u in R^n' for the translation of A", note, latex
@@ -943,10 +942,8 @@ def note_log_triple() -> Check:
     b, v, alpha_s = sp.symbols("B v alpha")
     lam_s = sp.Symbol("lambda")
     latex = {
-        "paper (Sec. VI)": _tex(sp.Tuple(b, alpha_s, v)),
-        "should read": _tex(sp.Tuple(b, lam_s, v))
-        + r",\quad "
-        + _tex(sp.Eq(lam_s, sp.log(alpha_s))),
+        "paper (Sec. VI)": tex(sp.Tuple(b, alpha_s, v)),
+        "should read": tex(sp.Tuple(b, lam_s, v)) + r",\quad " + tex(sp.Eq(lam_s, sp.log(alpha_s))),
     }
     return _noted("log-triple-alpha", "Sec. VI: log triple (B, alpha, v)", note, latex)
 

@@ -48,7 +48,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero
 from derivations._report import Check
-from derivations.common import lam, t, theta
+from derivations.common import lam, phi_mp, psi_mp, t, theta
 from derivations.rodrigues import rodrigues_coefficients
 from derivations.theorem43 import paper_v_coefficients
 from derivations.v_inverse import v_inverse_coefficients
@@ -319,11 +319,11 @@ def _expm1(z: Any) -> Any:
 
 
 def _phi_mp(z: Any) -> Any:
-    return _expm1(z) / z if z != 0 else mp.mpf(1)
+    return phi_mp(z, _expm1)
 
 
 def _psi_mp(z: Any) -> Any:
-    return z / _expm1(z) if z != 0 else mp.mpf(1)
+    return psi_mp(z, _expm1)
 
 
 def reference_value(function: str, lv: Any, tv: Any) -> Any:

@@ -13,7 +13,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
-from derivations.common import a, b, c, hat3, omega_matrix, theta
+from derivations.common import a, b, c, omega_matrix, theta, unit_axis_hat
 
 _m = sp.Symbol("m", integer=True, nonnegative=True)
 
@@ -41,11 +41,6 @@ def rodrigues_coefficients() -> tuple[sp.Expr, sp.Expr]:
     return sp.simplify(big_a), sp.simplify(big_b)
 
 
-def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
-    n = sp.symbols("n1 n2 n3", real=True)
-    return theta * hat3(n), n
-
-
 def rodrigues_matrix(om: sp.Matrix, ang: sp.Expr = theta) -> sp.Matrix:
     """I + A(ang) om + B(ang) om^2 (eq. (15) with the angle of om given as ``ang``)."""
     big_a, big_b = rodrigues_coefficients()
@@ -65,7 +60,8 @@ def checks() -> list[Check]:
     big_a, big_b = rodrigues_coefficients()
     assert sp.simplify(big_a - sp.sin(theta) / theta) == 0
     assert sp.simplify(big_b - (1 - sp.cos(theta)) / theta**2) == 0
-    om, n = _unit_axis()
+    nhat, n = unit_axis_hat()
+    om = theta * nhat
     # Folding rule used above, checked explicitly on powers 3..6.
     for k in range(3, 7):
         j = (k - 1) // 2

@@ -21,15 +21,18 @@ the 50-digit matrix exponential.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
+from typing import Any
 
 import mpmath as mp
 import sympy as sp
 
-from derivations._report import Check
-from derivations.kernels import Kernel, _evaluate, phi, psi
+from derivations._report import Check, Status
+from derivations.codegen.ir import Branch, Kernel
+from derivations.common import tex
+from derivations.kernels import _evaluate, phi, psi
 
 #: Source lines of the generated file: phi and psi come from the SIM(3) kernels.
-GENERATED_IMPORTS = "from simlie._generated.sim3 import phi, psi\n"
 
 J = sp.Matrix([[0, -1], [1, 0]])
 lam = sp.Symbol("lam", real=True)
@@ -69,10 +72,6 @@ _VARPHI, _PSI = sp.Function(r"\varphi"), sp.Function(r"\psi")
 _Z = sp.Symbol("z")
 
 
-def _tex(expr: sp.Basic) -> str:
-    return sp.latex(expr, mat_delim="(", symbol_names={lam: r"\lambda"})
-
-
 def _spectral_form(fn: sp.Function) -> sp.Expr:
     """Re f(z) I + Im f(z) J as a matrix expression, for the report."""
     return sp.re(fn(_Z)) * _IS + sp.im(fn(_Z)) * _JS
@@ -84,9 +83,9 @@ def _check_rotation() -> tuple[str, Latex]:
     diff = expm - rotation2(theta)
     assert all(sp.simplify(sp.expand_complex(e)) == 0 for e in diff)
     latex = {
-        "J": _tex(sp.Eq(_JS, J, evaluate=False)),
-        "SymPy's matrix exponential": _tex(sp.Eq(sp.exp(theta * _JS), expm, evaluate=False)),
-        "result": _tex(
+        "J": tex(sp.Eq(_JS, J, evaluate=False)),
+        "SymPy's matrix exponential": tex(sp.Eq(sp.exp(theta * _JS), expm, evaluate=False)),
+        "result": tex(
             sp.Eq(sp.exp(theta * _JS), sp.cos(theta) * _IS + sp.sin(theta) * _JS, evaluate=False)
         ),
     }
@@ -114,15 +113,15 @@ def _check_v_integral() -> tuple[str, Latex]:
     assert zero.applyfunc(lambda e: sp.integrate(e, (t, 0, 1))) == sp.eye(2)
     integrand = sp.exp(lam * t) * sp.exp(t * theta * sp.Symbol("J"))
     latex = {
-        "V, Prop. 4.2 (n = 2), integrated entrywise": _tex(
+        "V, Prop. 4.2 (n = 2), integrated entrywise": tex(
             sp.Eq(
                 sp.Integral(integrand, (t, 0, 1)),
                 integrated.applyfunc(sp.factor),
                 evaluate=False,
             )
         ),
-        "V": _tex(sp.Eq(_VS, _spectral_form(_VARPHI))),
-        "phi": _tex(sp.Eq(_VARPHI(_Z), _phi_expr(_Z))),
+        "V": tex(sp.Eq(_VS, _spectral_form(_VARPHI))),
+        "phi": tex(sp.Eq(_VARPHI(_Z), _phi_expr(_Z))),
     }
     return "int_0^1 e^(lam t) e^(t theta J) dt == Re phi(z) I + Im phi(z) J, and its limits", latex
 
@@ -156,20 +155,20 @@ def _check_v_series(order: int = 12) -> tuple[str, Latex]:
     kk = sp.Symbol("k", integer=True, nonnegative=True)
     gs = _GS
     latex = {
-        "paper, Prop. 4.1": _tex(
+        "paper, Prop. 4.1": tex(
             sp.Eq(
                 _VS,
                 _IS + sp.Sum(gs**kk / sp.factorial(kk + 1), (kk, 1, sp.oo)),
                 evaluate=False,
             )
         ),
-        "Gamma": _tex(sp.Eq(gs, gamma, evaluate=False)),
-        f"Gamma^3 = Re z^3 I + Im z^3 J, z = lam + i theta (k < {order} checked)": _tex(
+        "Gamma": tex(sp.Eq(gs, gamma, evaluate=False)),
+        f"Gamma^3 = Re z^3 I + Im z^3 J, z = lam + i theta (k < {order} checked)": tex(
             sp.Eq(gs**3, shown["power"], evaluate=False)
         )
         + r",\quad "
-        + _tex(sp.Eq((lam + sp.I * theta) ** 3, sp.expand(zz**3), evaluate=False)),
-        "summed series vs closed form, 50 digits, 4 points": _tex(
+        + tex(sp.Eq((lam + sp.I * theta) ** 3, sp.expand(zz**3), evaluate=False)),
+        "summed series vs closed form, 50 digits, 4 points": tex(
             sp.Eq(
                 sp.Function(r"\max")(
                     sp.Abs(
@@ -196,11 +195,11 @@ def _check_v_inverse() -> tuple[str, Latex]:
     assert all(x == 0 for x in residual)
     psi_z = 1 / _phi_expr(_Z)
     latex = {
-        "V^-1": _tex(sp.Eq(_VS**-1, _spectral_form(_PSI))),
-        "psi": _tex(sp.Eq(_PSI(_Z), psi_z)),
-        "Re psi": _tex(sp.factor(sp.trigsimp(sp.re(sp.expand_complex(psi_z.subs(_Z, zz)))))),
-        "Im psi": _tex(sp.factor(sp.trigsimp(sp.im(sp.expand_complex(psi_z.subs(_Z, zz)))))),
-        "V V^-1 - I, simplified": _tex(
+        "V^-1": tex(sp.Eq(_VS**-1, _spectral_form(_PSI))),
+        "psi": tex(sp.Eq(_PSI(_Z), psi_z)),
+        "Re psi": tex(sp.factor(sp.trigsimp(sp.re(sp.expand_complex(psi_z.subs(_Z, zz)))))),
+        "Im psi": tex(sp.factor(sp.trigsimp(sp.im(sp.expand_complex(psi_z.subs(_Z, zz)))))),
+        "V V^-1 - I, simplified": tex(
             sp.Eq(
                 _spectral_form(_VARPHI) * _spectral_form(_PSI) - _IS,
                 residual,
@@ -216,8 +215,8 @@ def _check_n1() -> tuple[str, Latex]:
     v = sp.integrate(sp.exp(lam * t), (t, 0, 1), conds="none")
     assert sp.simplify(v - _phi_expr(lam)) == 0
     latex = {
-        "V (n = 1), integrated": _tex(sp.Eq(sp.Integral(sp.exp(lam * t), (t, 0, 1)), sp.factor(v))),
-        "result": _tex(sp.Eq(sp.Symbol("V"), _VARPHI(lam))),
+        "V (n = 1), integrated": tex(sp.Eq(sp.Integral(sp.exp(lam * t), (t, 0, 1)), sp.factor(v))),
+        "result": tex(sp.Eq(sp.Symbol("V"), _VARPHI(lam))),
     }
     return "int_0^1 e^(lam t) dt == (e^lam - 1)/lam", latex
 
@@ -225,12 +224,12 @@ def _check_n1() -> tuple[str, Latex]:
 # --- kernels ------------------------------------------------------------------------------
 
 
-def _spectral_apply2(f_re: sp.Expr, f_im: sp.Expr, x: tuple) -> list[sp.Expr]:
+def _spectral_apply2(f_re: sp.Expr, f_im: sp.Expr, x: tuple[Any, ...]) -> list[sp.Expr]:
     """(f_re I + f_im J) x."""
     return [f_re * x[0] - f_im * x[1], f_im * x[0] + f_re * x[1]]
 
 
-def _phi_parts(fn: sp.Function, lam_s: sp.Symbol, th: sp.Symbol, tag: str) -> tuple:
+def _phi_parts(fn: sp.Function, lam_s: sp.Symbol, th: sp.Symbol, tag: str) -> tuple[Any, ...]:
     fz, fr, fi = sp.symbols(f"{tag}_z {tag}_re {tag}_im")
     steps = [(fz, fn(lam_s + sp.I * th)), (fr, sp.re(fz)), (fi, sp.im(fz))]
     return steps, fr, fi
@@ -241,7 +240,7 @@ def sim2_exp_kernel() -> Kernel:
     """exp of [[lam I + theta J, u], [0, 0]]: the 2x3 top block [e^lam R(theta), V u]."""
     (u0, u1), (th, lm) = _syms("u0:2"), _syms("theta lam")
     cth, sth, scale = sp.symbols("cos_t sin_t scale", real=True)
-    steps: list = [(cth, sp.cos(th)), (sth, sp.sin(th)), (scale, sp.exp(lm))]
+    steps: list[Any] = [(cth, sp.cos(th)), (sth, sp.sin(th)), (scale, sp.exp(lm))]
     phi_steps, fr, fi = _phi_parts(phi, lm, th, "phi")
     steps += phi_steps
     vu = _spectral_apply2(fr, fi, (u0, u1))
@@ -357,15 +356,15 @@ def _check_kernels_against_expm() -> tuple[str, Latex]:
     assert worst < mp.mpf(10) ** -40, worst
     exp2, log2 = sim2_exp_kernel(), sim2_log_kernel()
     top = sp.Matrix(2, 3, [exp2.outputs[i] for i in (0, 1, 4, 2, 3, 5)])
-    steps = {str(target): expr for target, expr in (*exp2.steps, *log2.steps)}
+    steps = {str(s[0]): s[1] for s in (*exp2.steps, *log2.steps) if not isinstance(s, Branch)}
     parts = [sp.Eq(sp.Symbol(name), steps[name]) for name in ("phi_re", "phi_im", "psi_re")]
     latex = {
-        "exp kernel: top block of exp(B)": _tex(sp.Eq(sp.Symbol("E"), top, evaluate=False)),
-        "with": r",\quad ".join(_tex(x) for x in parts),
-        "log kernel: u = V^-1 w": _tex(
+        "exp kernel: top block of exp(B)": tex(sp.Eq(sp.Symbol("E"), top, evaluate=False)),
+        "with": r",\quad ".join(tex(x) for x in parts),
+        "log kernel: u = V^-1 w": tex(
             sp.Eq(sp.Matrix(exp2.inputs[:2]), sp.Matrix(log2.outputs), evaluate=False)
         ),
-        "measured against the 50-digit expm, 3 points": _tex(
+        "measured against the 50-digit expm, 3 points": tex(
             sp.Eq(
                 sp.Function(r"\max")(
                     sp.Abs(sp.Symbol("E") - sp.Function(r"\operatorname{expm}")(sp.Symbol("B")))
@@ -381,7 +380,7 @@ def _check_kernels_against_expm() -> tuple[str, Latex]:
 
 def checks() -> list[Check]:
     """V for n = 2 and n = 1 derived from the definition and the series; kernels checked."""
-    rows = (
+    rows: tuple[tuple[str, str, Status, Callable[[], tuple[str, dict[str, str]]]], ...] = (
         ("sim2-rotation", "e^(theta J) is the rotation by theta", "derived", _check_rotation),
         (
             "sim2-v-integral",

@@ -21,7 +21,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
-from derivations.common import hat3, lam, t, theta
+from derivations.common import lam, t, theta, unit_axis_hat
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
 
 Coefficients = tuple[sp.Expr, sp.Expr, sp.Expr]
@@ -72,11 +72,6 @@ def spectral_v_parts() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     return phi(lam), sp.re(pz), sp.im(pz)
 
 
-def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
-    n = sp.symbols("n1 n2 n3", real=True)
-    return hat3(n), n
-
-
 def reduced(expr: sp.Expr, axis: tuple[sp.Symbol, ...] | None = None, **kw: sp.Expr) -> sp.Expr:
     """The canonical numerator of :func:`derivations._algebra.is_zero` (0 iff expr == 0)."""
     return reduce_relations(sp.numer(sp.together(to_polynomial_vars(expr, **kw))), axis)
@@ -125,7 +120,7 @@ def _check_ode() -> sp.Matrix:
     the solution of the linear ODE, E(s) = exp(s B).
     """
     s = sp.Symbol("s", positive=True)
-    nhat, n = _unit_axis()
+    nhat, n = unit_axis_hat()
     om = theta * nhat
     u = sp.Matrix(sp.symbols("u1 u2 u3", real=True))
     coefs = [
@@ -183,7 +178,7 @@ def _check_spectral() -> None:
     assert is_zero(coef_a - ph_l)
     assert is_zero(coef_a - coef_c * theta**2 - re_z)
     assert is_zero(coef_b * theta - im_z)
-    nhat, n = _unit_axis()
+    nhat, n = unit_axis_hat()
     nn = sp.Matrix(n) * sp.Matrix(n).T
     spectral = ph_l * nn + re_z * (sp.eye(3) - nn) + im_z * nhat
     assert matrix_is_zero(

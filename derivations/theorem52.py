@@ -70,7 +70,7 @@ def _apply(coefs: Coefficients, om: sp.Matrix, x: sp.Matrix) -> sp.Matrix:
 def _inverse_of(coefs: Coefficients) -> Coefficients:
     """(p, q, r) of V^-1 from the generic solve (v_inverse.py) with V's coefficients in."""
     subs = dict(zip(sp.symbols("v_a v_b v_c"), coefs, strict=True))
-    return tuple(sp.together(x.subs(subs)) for x in generic_inverse())  # type: ignore[return-value]
+    return tuple(sp.together(x.subs(subs)) for x in generic_inverse())
 
 
 def rotation_logs(axis_of: MatrixMap = skew_part) -> dict[str, Any]:

@@ -11,8 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from derivations import generate
+from derivations.codegen import files
+from derivations.codegen.ir import Branch, Kernel, Step
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -30,11 +33,9 @@ def rendered() -> dict[str, str]:
 @pytest.fixture
 def render_once(rendered: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> dict[str, str]:
     """The rendering above stands in for the generator's (no second rendering)."""
-    from derivations import generate_c
-
     c_files = {n.split("/", 1)[1]: t for n, t in rendered.items() if "/" in n}
-    monkeypatch.setattr(generate, "render_all", lambda: rendered)
-    monkeypatch.setattr(generate_c, "render", lambda: c_files)
+    monkeypatch.setattr(files, "render_all", lambda: rendered)
+    monkeypatch.setattr(files, "render_c", lambda: c_files)
     return rendered
 
 
@@ -75,7 +76,7 @@ def test_generate_check_reports_a_stale_file(tmp_path: Path, rendered: dict[str,
 
 def test_stale_file_is_reported(tmp_path: Path, render_once: dict[str, str]) -> None:
     # A hand edit must be caught, with a diff naming the file.
-    for name, text in generate.render_all().items():
+    for name, text in files.render_all().items():
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(text)
     target = tmp_path / "sim3.py"
@@ -130,7 +131,8 @@ def _mixed_arguments(name: str, count: int, size: int) -> list[np.ndarray]:
 )
 def test_skipped_branch_sides_do_not_change_results(module_name: str) -> None:
     # A kernel skips a branch side that has no elements, except on its first call for its
-    # argument dtypes, which records the targets' dtypes (derivations.generate._emit_branch).
+    # argument dtypes, which records the targets' dtypes
+    # (derivations.codegen.backends.numpy._emit_branch).
     # Each element's outputs, values and dtypes, must not depend on the batch it is in: a
     # batch of one always skips a side, a mixed batch evaluates both.
     module = importlib.import_module(module_name)
@@ -155,3 +157,71 @@ def test_skipped_branch_sides_do_not_change_results(module_name: str) -> None:
                 b, s = np.broadcast_to(b, (64,)), np.broadcast_to(s, (1,))
                 assert b.dtype == s.dtype, (fn.__name__, k)
                 np.testing.assert_array_equal(b[i : i + 1], s, err_msg=f"{fn.__name__} output {k}")
+
+
+def test_no_generated_function_reaches_the_limit() -> None:
+    # Long kernels are split (derivations.codegen.backends.numpy_split); the generator
+    # checks each module, and so does this test on the committed files.
+    from derivations.codegen.backends import numpy as backend
+
+    for path in sorted(generate.OUT_DIR.glob("*.py")):
+        backend.check_function_lengths(path.read_text(), path.name)
+    too_long = "def f() -> None:\n" + "    x = 1\n" * backend.MAX_FUNCTION_LINES
+    with pytest.raises(ValueError, match="generated function f has"):
+        backend.check_function_lengths(too_long, "long.py")
+
+
+def _toy_kernel() -> Kernel:
+    """A kernel with a branch and a chain of assignments, long enough to split."""
+    x, y = sp.symbols("x y", real=True)
+    a, b = sp.symbols("a b", real=True)
+    chain = sp.symbols("c0:12", real=True)
+    steps: list[Step] = [
+        (a, x * y + 1),
+        Branch(sp.Le(sp.Abs(x), 1), (b,), (x**2 + y,), (sp.sqrt(sp.Abs(x)) * y,)),
+    ]
+    previous = b
+    for k, c in enumerate(chain):
+        steps.append((c, previous * a + sp.sin(x * (k + 1)) - y / 3))
+        previous = c
+    outputs = (chain[-1] * a, chain[5] - chain[-1] ** 2, b + chain[7] * chain[3])
+    return Kernel(
+        name="toy",
+        summary="A test kernel.",
+        source="tests.test_generated",
+        inputs=(x, y),
+        steps=tuple(steps),
+        outputs=outputs,
+        output_names=("p", "q", "r"),
+    )
+
+
+def _run_module(text: str) -> dict[str, object]:
+    namespace: dict[str, object] = {}
+    exec(compile(text, "<generated>", "exec"), namespace)
+    return namespace
+
+
+def test_a_split_kernel_computes_the_same_bits(monkeypatch: pytest.MonkeyPatch) -> None:
+    # The same kernel printed whole and split into parts of a few lines: the split is real
+    # (several parts) and every output is the same bit for bit, on a batch that takes both
+    # sides of the branch and on batches of one (which skip a side).
+    from derivations.codegen.backends import numpy as backend
+
+    kernel = _toy_kernel()
+    whole = backend.render_module("Toy.", "tests", (kernel,), "")
+    monkeypatch.setattr(backend, "MAX_BODY_LINES", 4)
+    monkeypatch.setattr(backend, "PART_LINES", 5)
+    split = backend.render_module("Toy.", "tests", (kernel,), "")
+    assert "def _toy_part1(" not in whole
+    assert "def _toy_part3(" in split and "_live[" in split
+    rng = np.random.default_rng(7)
+    x = rng.choice([-3.0, -1.0, -0.5, 0.0, 1e-300, 0.7, 1.0, 2.5], 64) * rng.uniform(0.5, 1.5, 64)
+    y = rng.standard_normal(64)
+    f_whole, f_split = _run_module(whole)["toy"], _run_module(split)["toy"]
+    for args in [(x, y), *((x[i : i + 1], y[i : i + 1]) for i in range(8))]:
+        with np.errstate(all="ignore"):
+            got, want = f_split(*args), f_whole(*args)  # type: ignore[operator]
+        assert len(got) == len(want) == 3
+        for g, w in zip(got, want, strict=True):
+            assert g.dtype == w.dtype and g.tobytes() == w.tobytes()

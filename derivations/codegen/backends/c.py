@@ -1,12 +1,12 @@
-"""Render the standalone C99 kernel ``simlie_sim3.h`` / ``simlie_sim3.c``.
+"""The C99 target: the standalone kernel ``simlie_sim3.h`` / ``simlie_sim3.c``.
 
-The formulas are printed from the same kernels as the NumPy modules
-(:func:`derivations.kernels.all_kernels` for exp, log, V, V^-1;
-:func:`derivations.jacobians.generated_kernels` for the spline fit's Jacobian and
-curvature kernels, exported as structure-of-arrays batch functions): a branch becomes
-``if``/``else`` on scalars (the C code runs per element, so nothing needs masking),
-consecutive assignments share their common subexpressions as in
-:mod:`derivations.generate`, and complex values are C99 ``double complex``.  Two complex
+The formulas are printed from the same kernels as the NumPy modules, as
+:data:`derivations.codegen.registry.C` lists them (exp, log, V, V^-1 and their scalar
+functions; the spline fit's Jacobian and curvature kernels, exported as
+structure-of-arrays batch functions): a branch becomes ``if``/``else`` on scalars (the C
+code runs per element, so nothing needs masking), consecutive assignments share their
+common subexpressions as in :mod:`derivations.codegen.backends.numpy`, and complex values
+are C99 ``double complex``.  Two complex
 operations are not left to the compiler, so that C and NumPy evaluate the same operations:
 division is NumPy's (Smith's algorithm, ``simlie_cdiv`` in the runtime) and ``expm1`` of a
 complex argument is printed from its componentwise form
@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 import sympy as sp
@@ -30,40 +32,20 @@ from sympy.core.mul import _keep_coeff
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import precedence
 
-from derivations import kernels as K
-from derivations.generate import used_after_steps
+from derivations.codegen.ir import (
+    Branch,
+    Kernel,
+    branch_side_inputs,
+    inline_block,
+    step_expressions,
+    used_after_steps,
+)
+from derivations.codegen.registry import CTarget
 
-RUNTIME_DIR = Path(__file__).resolve().parent / "c_runtime"
+RUNTIME_DIR = Path(__file__).resolve().parent.parent.parent / "c_runtime"
 HEADER_NAME = "simlie_sim3.h"
 SOURCE_NAME = "simlie_sim3.c"
 REGENERATE = "make generate  (or: simlie generate --target c --out DIR)"
-#: The scalar functions generated in a real and a complex variant, called by name.
-SCALAR_FUNCTIONS = ("phi", "psi", "phi_reduced", "psi_reduced", "dphi_reduced", "dpsi_reduced")
-#: The divided-difference functions of the Jacobian kernels: complex only (a real
-#: argument converts), as the NumPy kernels call them on complex arrays.
-COMPLEX_FUNCTIONS = (
-    "g_phi",
-    "phi_divided",
-    "phi_confluent",
-    "phi_divided2_wide",
-    "phi_divided2",
-    "phi_confluent2_wide",
-    "phi_confluent2",
-)
-#: The kernels of the spline fit (``derivations.jacobians``), exported as batch functions
-#: on structure-of-arrays data.
-JACOBIAN_KERNELS = (
-    "sim3_right_jacobian",
-    "sim3_right_jacobian_inverse",
-    "sim3_curvature_coefficients",
-    "sim3_right_jacobian_curvature",
-    "sim3_curvature_rotation",
-    "sim3_curvature_fit_coefficients",
-    "sim3_curvature_translation_affine",
-    "sim3_fit_jacobians",
-    "sim3_jacobian_ur_times",
-    "sim3_curvature_rotation_jacobian",
-)
 
 
 def complex_expm1_parts(x: sp.Symbol, y: sp.Symbol) -> tuple[sp.Expr, sp.Expr]:
@@ -88,13 +70,25 @@ def is_complex(expr: sp.Basic, types: dict[sp.Basic, bool]) -> bool:
     return any(is_complex(a, types) for a in expr.args)
 
 
+@dataclass(frozen=True)
+class Calls:
+    """The generated functions a kernel may call, by name: ``scalars`` in a real and a
+    complex variant (``simlie_<name>_r``/``_c``, by the argument's type), ``complex_only``
+    in a complex one (a real argument converts, as the NumPy kernels call them on complex
+    arrays)."""
+
+    scalars: tuple[str, ...]
+    complex_only: tuple[str, ...]
+
+
 class CKernelPrinter(C99CodePrinter):
     """C99 printer for the kernels: float literals, real/complex dispatch, no ``pow``."""
 
-    def __init__(self, types: dict[sp.Basic, bool], used: set[str]) -> None:
+    def __init__(self, types: dict[sp.Basic, bool], used: set[str], calls: Calls) -> None:
         super().__init__()
         self.types = types
         self.used = used
+        self.calls = calls
         #: Symbols printed under another name: the NumPy generator's per-branch copies
         #: (``_z_t0`` for ``z``), kept in the expressions because SymPy orders the terms
         #: of a sum by name, and that order is the order of the floating-point additions.
@@ -186,10 +180,10 @@ class CKernelPrinter(C99CodePrinter):
 
     def _print_Function(self, expr: sp.Expr) -> str:
         name = type(expr).__name__
-        if name in COMPLEX_FUNCTIONS:
+        if name in self.calls.complex_only:
             self.used.add(f"{name}_c")
             return f"simlie_{name}_c({', '.join(self._print(a) for a in expr.args)})"
-        if name in SCALAR_FUNCTIONS:
+        if name in self.calls.scalars:
             variant = f"{name}_{'c' if self._cplx(expr.args[0]) else 'r'}"
             self.used.add(variant)
             return f"simlie_{variant}({', '.join(self._print(a) for a in expr.args)})"
@@ -208,9 +202,9 @@ def _ctype(complex_: bool) -> str:
 class _Emitter:
     """C statements of one kernel body, with the symbol types tracked as they appear."""
 
-    def __init__(self, types: dict[sp.Basic, bool], used: set[str]) -> None:
+    def __init__(self, types: dict[sp.Basic, bool], used: set[str], calls: Calls) -> None:
         self.types = types
-        self.printer = CKernelPrinter(types, used)
+        self.printer = CKernelPrinter(types, used, calls)
         self.lines: list[str] = []
         self.arrays: set[sp.Basic] = set(types)
 
@@ -226,7 +220,7 @@ class _Emitter:
             self.define(sym, expr, indent)
         return list(reduced)
 
-    def branch(self, step: K.Branch, index: int) -> None:
+    def branch(self, step: Branch, index: int) -> None:
         sides = (step.then_exprs, step.else_exprs)
         for k, target in enumerate(step.targets):
             self.types[target] = any(is_complex(side[k], self.types) for side in sides)
@@ -234,8 +228,7 @@ class _Emitter:
         self.lines.append(f"    if ({self.printer.doprint(step.cond)}) {{")
         for tag, exprs in (("t", step.then_exprs), ("f", step.else_exprs)):
             # The NumPy generator's names for this side's inputs (see alias).
-            used = set().union(*(e.free_symbols for e in exprs)) & self.arrays
-            subs = {s: sp.Symbol(f"_{s.name}_{tag}{index}", **s.assumptions0) for s in used}
+            subs = branch_side_inputs(exprs, self.arrays, tag, index)
             for sym, copy in subs.items():
                 self.types[copy] = self.types[sym]
                 self.printer.alias[copy] = sym.name
@@ -251,13 +244,18 @@ class _Emitter:
 
 
 def emit_kernel(
-    kernel: K.Kernel, input_complex: bool, used: set[str], cname: str, real_part: bool = False
+    kernel: Kernel,
+    input_complex: bool,
+    used: set[str],
+    cname: str,
+    calls: Calls,
+    real_part: bool = False,
 ) -> str:
     """C source of one kernel: a static function of scalars, outputs through ``out``
     (or returned, for a one-output kernel).  ``real_part``: a complex-valued output is
     stored as its real part (as ``numpy.real`` of the NumPy kernel's output)."""
     types: dict[sp.Basic, bool] = dict.fromkeys(kernel.inputs, input_complex)
-    em = _Emitter(types, used)
+    em = _Emitter(types, used, calls)
     used_after = used_after_steps(kernel)
     pending: list[tuple[sp.Symbol, sp.Expr]] = []
 
@@ -266,9 +264,7 @@ def emit_kernel(
         # own targets inlined first, and only the targets read later are kept.
         if not pending:
             return
-        inlined: dict[sp.Symbol, sp.Expr] = {}
-        for target, expr in pending:
-            inlined[target] = expr.xreplace(inlined)
+        inlined = inline_block(pending)
         reduced = em.cse_define(list(inlined.values()), f"_s{tag}_")
         for target, expr in zip(inlined, reduced, strict=True):
             if target in used_after[tag]:
@@ -276,7 +272,7 @@ def emit_kernel(
         pending.clear()
 
     for i, step in enumerate(kernel.steps):
-        if isinstance(step, K.Branch):
+        if isinstance(step, Branch):
             flush(i)
             em.branch(step, i)
         else:
@@ -322,57 +318,74 @@ SQUARES = {
 def emit_cexpm1(used: set[str]) -> str:
     x, y = sp.symbols("x y", real=True)
     re, im = complex_expm1_parts(x, y)
-    printer = CKernelPrinter({}, used)
+    printer = CKernelPrinter({}, used, Calls((), ()))
     return (
-        "/* e^z - 1 componentwise (derivations.generate_c.complex_expm1_parts). */\n"
+        "/* e^z - 1 componentwise (derivations.codegen.backends.c.complex_expm1_parts). */\n"
         "static double complex simlie_cexpm1(double complex z)\n{\n"
         "    const double x = creal(z);\n    const double y = cimag(z);\n"
         f"    return simlie_cmplx({printer.doprint(re)}, {printer.doprint(im)});\n}}\n"
     )
 
 
-def render_kernels() -> tuple[str, str, str]:
+def _constant_lines(groups: list[dict[str, tuple[float, str]]]) -> str:
+    """The constants, group by group (sorted within each), each with its derivation."""
+    return "".join(
+        f"/* derived in {source} */\nstatic const double {n} = {v!r};\n"
+        for table in groups
+        for n, (v, source) in sorted(table.items())
+    )
+
+
+def _kernel_constants(kernels: Iterable[Kernel]) -> dict[str, tuple[float, str]]:
+    return {n: (v, k.constants_source) for k in kernels for n, v in k.constants.items()}
+
+
+def render_kernels(target: CTarget) -> tuple[str, str, str]:
     """(constants, functions, declarations): the generated part of ``simlie_sim3.c`` and
     the spline-fit kernels' declarations for the header."""
-    kernels = {k.name: k for k in K.all_kernels()}
+    sim3 = target.sim3()
+    calls = Calls(tuple(sorted(called_names(sim3), key=[k.name for k in sim3].index)), ())
+    kernels = {k.name: k for k in sim3}
     used: set[str] = set()
-    main = []
-    for name in ("sim3_exp", "sim3_log", "sim3_v", "sim3_v_inv"):
-        main.append(emit_kernel(kernels[name], False, used, f"simlie_k_{name}"))
-    decls, jacobian_functions, jacobian_constants = render_jacobian_kernels(used)
+    main = [
+        emit_kernel(k, False, used, f"simlie_k_{k.name}", calls)
+        for k in sim3
+        if k.name not in calls.scalars
+    ]
+    decls, jacobian_functions, jacobian_constants = render_jacobian_kernels(target, used, calls)
     # The scalar functions the main kernels call, in a fixed order (they call no
     # scalar function themselves: the derivative kernels take f(z) as an argument).
-    needed = [f"{n}_{k}" for n in SCALAR_FUNCTIONS for k in "rc" if f"{n}_{k}" in used]
+    needed = [f"{n}_{k}" for n in calls.scalars for k in "rc" if f"{n}_{k}" in used]
     scalars = []
     for variant in needed:
         name, kind = variant.rsplit("_", 1)
-        scalars.append(emit_kernel(kernels[name], kind == "c", used, f"simlie_{variant}"))
+        scalars.append(emit_kernel(kernels[name], kind == "c", used, f"simlie_{variant}", calls))
     helpers = [emit_cexpm1(used)] if "cexpm1" in used else []
     helpers[:0] = [SQUARES[v] for v in sorted(SQUARES) if v in used]
-    constants: dict[str, float] = {}
-    for kernel in kernels.values():
-        constants.update(kernel.constants)
-    consts = "".join(
-        f"/* derived in {source} */\nstatic const double {n} = {v!r};\n"
-        for source, table in (
-            ("derivations.kernel_series", constants),
-            ("derivations.jacobians", jacobian_constants),
-            ("derivations.angle_reduction", _angle_constants()),
-        )
-        for n, v in sorted(table.items())
-    )
+    angle = {n: (v, target.angle.__module__) for n, v in _angle_constants(target).items()}
+    consts = _constant_lines([_kernel_constants(sim3), jacobian_constants, angle])
     return consts, "\n".join([*helpers, *scalars, *main, jacobian_functions]), decls
 
 
-def _angle_constants() -> dict[str, float]:
+def called_names(kernels: Iterable[Kernel]) -> set[str]:
+    """The names of the kernels among ``kernels`` that another kernel calls."""
+    names = {k.name for k in kernels}
+    called: set[str] = set()
+    for kernel in kernels:
+        for step in kernel.steps:
+            for expr in step_expressions(step):
+                called |= {type(f).__name__ for f in expr.atoms(sp.Function)}
+        for expr in kernel.outputs:
+            called |= {type(f).__name__ for f in expr.atoms(sp.Function)}
+    return called & names
+
+
+def _angle_constants(target: CTarget) -> dict[str, float]:
     """The float constants of the angle reduction (the integer 2 pi is Python's only)."""
-    from derivations import angle_reduction
-
-    table = angle_reduction.generated_constants()
-    return {n: v for n, (v, _) in table.items() if isinstance(v, float)}
+    return {n: v for n, (v, _) in target.angle().items() if isinstance(v, float)}
 
 
-def emit_batch(kernel: K.Kernel, cname: str) -> tuple[str, str]:
+def emit_batch(kernel: Kernel, cname: str) -> tuple[str, str]:
     """(declaration, definition) of the structure-of-arrays batch function of a kernel:
     input k of element i at ``in[k*n + i]``, output k at ``out[k*n + i]``."""
     n_in, n_out = len(kernel.inputs), len(kernel.outputs)
@@ -401,29 +414,28 @@ def emit_batch(kernel: K.Kernel, cname: str) -> tuple[str, str]:
     return decl, "\n".join([head, *body]) + "\n"
 
 
-def render_jacobian_kernels(used: set[str]) -> tuple[str, str, dict[str, float]]:
+def render_jacobian_kernels(
+    target: CTarget, used: set[str], scalar_calls: Calls
+) -> tuple[str, str, dict[str, tuple[float, str]]]:
     """(declarations, functions, constants) of the spline-fit kernels: the divided
     differences (complex), then the kernels and their batch functions."""
-    from derivations import jacobians
-
-    kernels = {k.name: k for k in jacobians.generated_kernels()}
+    functions = target.complex_functions()
+    calls = Calls(scalar_calls.scalars, tuple(k.name for k in functions))
     mains, decls = [], []
-    for name in JACOBIAN_KERNELS:
-        cname = f"simlie_k_{name}"
-        mains.append(emit_kernel(kernels[name], False, used, cname, real_part=True))
-        decl, batch = emit_batch(kernels[name], cname)
+    for kernel in target.batch():
+        cname = f"simlie_k_{kernel.name}"
+        mains.append(emit_kernel(kernel, False, used, cname, calls, real_part=True))
+        decl, batch = emit_batch(kernel, cname)
         decls.append(decl)
         mains.append(batch)
     # Called functions before their callers (phi_divided2 calls phi_divided2_wide, which
     # calls phi_divided; phi_confluent2 calls phi_confluent2_wide, which calls
-    # phi_confluent): COMPLEX_FUNCTIONS lists callees first.
-    scalars = []
-    for name in COMPLEX_FUNCTIONS[::-1]:
-        if f"{name}_c" in used:
-            scalars.insert(0, emit_kernel(kernels[name], True, used, f"simlie_{name}_c"))
-    constants: dict[str, float] = {}
-    for kernel in kernels.values():
-        constants.update(kernel.constants)
+    # phi_confluent): the registry lists callees first.
+    scalars: list[str] = []
+    for kernel in functions[::-1]:
+        if f"{kernel.name}_c" in used:
+            scalars.insert(0, emit_kernel(kernel, True, used, f"simlie_{kernel.name}_c", calls))
+    constants = _kernel_constants((*functions, *target.batch()))
     return "\n".join(decls), "\n".join([*scalars, *mains]), constants
 
 
@@ -433,8 +445,9 @@ def _banner(what: str) -> str:
         "and the kernels of the spline fit (right Jacobians and curvature of exp).",
         "",
         "GENERATED FILE -- DO NOT EDIT.",
-        "Generated by `python -m derivations.generate` (derivations/generate_c.py) from",
-        "derivations.kernels and derivations.jacobians (the formulas, printed by SymPy",
+        "Generated by `python -m derivations.generate` (derivations/codegen/backends/c.py)",
+        "from the kernels that derivations/codegen/registry.py lists (the formulas of",
+        "derivations.kernels and derivations.jacobians, printed by SymPy",
         sp.__version__ + ") and",
         "derivations/c_runtime/ (validation, double-double arithmetic, polar factor,",
         "quaternion: the algorithm of simlie/sim3.py, written out in C).",
@@ -453,16 +466,16 @@ def _fill(template: str, values: dict[str, str]) -> str:
     return template
 
 
-def render() -> dict[str, str]:
+def render(target: CTarget) -> dict[str, str]:
     """``{"simlie_sim3.h": text, "simlie_sim3.c": text}``."""
-    consts, functions, decls = render_kernels()
+    consts, functions, decls = render_kernels(target)
     log_max = math.log(sys.float_info.max)
     header = _fill(
         (RUNTIME_DIR / "simlie_sim3.h.in").read_text(),
         {
             "BANNER": _banner("h"),
             "JACOBIAN_DECLARATIONS": decls.rstrip("\n"),
-            "ANGLE_DD_LIMIT": repr(_angle_constants()["ANGLE_DD_LIMIT"]),
+            "ANGLE_DD_LIMIT": repr(_angle_constants(target)["ANGLE_DD_LIMIT"]),
         },
     )
     source = _fill(
