@@ -15,7 +15,7 @@ PHI_SERIES_RADIUS = 1.1949162354279288
 #: derived in derivations.kernel_series
 PSI_SERIES_RADIUS = 1.1948319670920824
 #: The dtype of each branch target, per kernel and argument dtypes, recorded on the first call
-#: (see derivations.generate._emit_branch).
+#: (see derivations.codegen.backends.numpy._emit_branch).
 _BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}
 
 

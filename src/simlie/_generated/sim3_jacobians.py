@@ -12,21 +12,21 @@ import numpy
 
 from simlie._generated.sim3 import phi, psi
 
-#: derived in derivations.kernel_series
+#: derived in derivations.divided2
 PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300025300924
-#: derived in derivations.kernel_series
+#: derived in derivations.divided2
 PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645123543
-#: derived in derivations.kernel_series
+#: derived in derivations.divided
 PHI_DIVIDED_SERIES_RADIUS = 1.3713270670110536
 #: The dtype of each branch target, per kernel and argument dtypes, recorded on the first call
-#: (see derivations.generate._emit_branch).
+#: (see derivations.codegen.backends.numpy._emit_branch).
 _BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}
 
 
 def g_phi(z: Any) -> Any:
     """g(z) = (e^z - 1 - z)/z^2, series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
 
-    From ``derivations.jacobians.divided_branch``.
+    From ``derivations.divided.divided_branch``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -141,7 +141,7 @@ G_PHI_OUTPUTS = ("f",)
 def phi_divided(x: Any, y: Any) -> Any:
     """phi[x, y] = (phi(x) - phi(y))/(x - y), series for max(|x|, |y|) <= PHI_DIVIDED_SERIES_RADIUS.
 
-    From ``derivations.jacobians.divided_branch``.
+    From ``derivations.divided.divided_branch``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -312,7 +312,7 @@ def sim3_right_jacobian(
 ) -> Any:
     """J_r(xi) = phi(-ad_xi), 7x7 row major, theta = |w|.
 
-    From ``derivations.jacobians (block-triangular spectral form)``.
+    From ``derivations.right_jacobian (block-triangular spectral form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(j00, j01, j02, j03, j04, j05, j06, j10, j11, j12, j13, j14, j15, j16, j20, j21, j22, j23, j24, j25, j26, j30, j31, j32, j33, j34, j35, j36, j40, j41, j42, j43, j44, j45, j46, j50, j51, j52, j53, j54, j55, j56, j60, j61, j62, j63, j64, j65, j66)``.
     """
@@ -765,7 +765,7 @@ def sim3_right_jacobian_inverse(
 ) -> Any:
     """J_r(xi)^-1 = psi(-ad_xi), 7x7 row major, theta = |w|.
 
-    From ``derivations.jacobians (block-triangular spectral form)``.
+    From ``derivations.right_jacobian (block-triangular spectral form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(j00, j01, j02, j03, j04, j05, j06, j10, j11, j12, j13, j14, j15, j16, j20, j21, j22, j23, j24, j25, j26, j30, j31, j32, j33, j34, j35, j36, j40, j41, j42, j43, j44, j45, j46, j50, j51, j52, j53, j54, j55, j56, j60, j61, j62, j63, j64, j65, j66)``.
     """
@@ -1235,7 +1235,7 @@ SIM3_RIGHT_JACOBIAN_INVERSE_OUTPUTS = (
 def phi_divided2_wide(x: Any, y: Any, w: Any) -> Any:
     """phi[x, y, w], series for max(|x|, |y|, |w|) <= PHI_DIVIDED2_SERIES_RADIUS.
 
-    From ``derivations.jacobians.divided2_branch``.
+    From ``derivations.divided2.divided2_branch``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -1502,7 +1502,7 @@ PHI_DIVIDED2_WIDE_OUTPUTS = ("f",)
 def phi_divided2(x: Any, y: Any, w: Any) -> Any:
     """phi[x, y, w]: a series of order 16 for max(|x|, |y|, |w|) <= PHI_DIVIDED2_LOW_ORDER_RADIUS, else phi_divided2_wide.
 
-    From ``derivations.jacobians.divided2_low_radius``.
+    From ``derivations.divided2.divided2_low_radius``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -1642,7 +1642,7 @@ PHI_DIVIDED2_OUTPUTS = ("f",)
 def phi_confluent(z: Any) -> Any:
     """phi[z, z] = phi'(z), series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
 
-    From ``derivations.jacobians.divided_branch (coincident points)``.
+    From ``derivations.divided.divided_branch (coincident points)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -1757,7 +1757,7 @@ PHI_CONFLUENT_OUTPUTS = ("f",)
 def phi_confluent2_wide(z: Any) -> Any:
     """phi[z, z, z] = phi''(z)/2, series for |z| <= PHI_DIVIDED2_SERIES_RADIUS.
 
-    From ``derivations.jacobians.divided2_branch (coincident points)``.
+    From ``derivations.divided2.divided2_branch (coincident points)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -1892,7 +1892,7 @@ PHI_CONFLUENT2_WIDE_OUTPUTS = ("f",)
 def phi_confluent2(z: Any) -> Any:
     """phi[z, z, z]: order 16 (else phi_confluent2_wide), series for |z| <= PHI_DIVIDED2_LOW_ORDER_RADIUS.
 
-    From ``derivations.jacobians.divided2_low_radius (coincident points)``.
+    From ``derivations.divided2.divided2_low_radius (coincident points)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``f``.
     """
@@ -1988,7 +1988,7 @@ PHI_CONFLUENT2_OUTPUTS = ("f",)
 def sim3_curvature_coefficients(theta: Any, lam: Any) -> Any:
     """The divided differences of phi that (D J_r(xi)[eta]) eta needs (re, im).
 
-    From ``derivations.jacobians.curvature_kernels``.
+    From ``derivations.curvature.curvature_kernels``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(c_amam_re, c_amam_im, c_ama0_re, c_ama0_im, c_amap_re, c_amap_im, c_a0a0_re, c_a0a0_im, c_amdm_re, c_amdm_im, c_amd0_re, c_amd0_im, c_amdp_re, c_amdp_im, c_a0dm_re, c_a0dm_im, c_a0d0_re, c_a0d0_im, c_amdmdm_re, c_amdmdm_im, c_amdmd0_re, c_amdmd0_im, c_amdmdp_re, c_amdmdp_im, c_amd0d0_re, c_amd0d0_im, c_amd0dp_re, c_amd0dp_im, c_amdpdp_re, c_amdpdp_im, c_a0dmdm_re, c_a0dmdm_im, c_a0dmd0_re, c_a0dmd0_im, c_a0dmdp_re, c_a0dmdp_im, c_a0d0d0_re, c_a0d0d0_im, c_amamdm_re, c_amamdm_im, c_amamd0_re, c_amamd0_im, c_amamdp_re, c_amamdp_im, c_ama0dm_re, c_ama0dm_im, c_ama0d0_re, c_ama0d0_im, c_ama0dp_re, c_ama0dp_im, c_amapdm_re, c_amapdm_im, c_amapd0_re, c_amapd0_im, c_a0a0dm_re, c_a0a0dm_im, c_a0a0d0_re, c_a0a0d0_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_dmdp_re, c_dmdp_im, c_d0d0_re, c_d0d0_im)``.
     """
@@ -2258,179 +2258,24 @@ SIM3_CURVATURE_COEFFICIENTS_OUTPUTS = (
 )
 
 
-def sim3_right_jacobian_curvature(
-    u0: Any,
-    u1: Any,
-    u2: Any,
-    w0: Any,
-    w1: Any,
-    w2: Any,
-    theta: Any,
-    c_amam_re: Any,
-    c_amam_im: Any,
-    c_ama0_re: Any,
-    c_ama0_im: Any,
-    c_amap_re: Any,
-    c_amap_im: Any,
-    c_a0a0_re: Any,
-    c_a0a0_im: Any,
-    c_amdm_re: Any,
-    c_amdm_im: Any,
-    c_amd0_re: Any,
-    c_amd0_im: Any,
-    c_amdp_re: Any,
-    c_amdp_im: Any,
-    c_a0dm_re: Any,
-    c_a0dm_im: Any,
-    c_a0d0_re: Any,
-    c_a0d0_im: Any,
-    c_amdmdm_re: Any,
-    c_amdmdm_im: Any,
-    c_amdmd0_re: Any,
-    c_amdmd0_im: Any,
-    c_amdmdp_re: Any,
-    c_amdmdp_im: Any,
-    c_amd0d0_re: Any,
-    c_amd0d0_im: Any,
-    c_amd0dp_re: Any,
-    c_amd0dp_im: Any,
-    c_amdpdp_re: Any,
-    c_amdpdp_im: Any,
-    c_a0dmdm_re: Any,
-    c_a0dmdm_im: Any,
-    c_a0dmd0_re: Any,
-    c_a0dmd0_im: Any,
-    c_a0dmdp_re: Any,
-    c_a0dmdp_im: Any,
-    c_a0d0d0_re: Any,
-    c_a0d0d0_im: Any,
-    c_amamdm_re: Any,
-    c_amamdm_im: Any,
-    c_amamd0_re: Any,
-    c_amamd0_im: Any,
-    c_amamdp_re: Any,
-    c_amamdp_im: Any,
-    c_ama0dm_re: Any,
-    c_ama0dm_im: Any,
-    c_ama0d0_re: Any,
-    c_ama0d0_im: Any,
-    c_ama0dp_re: Any,
-    c_ama0dp_im: Any,
-    c_amapdm_re: Any,
-    c_amapdm_im: Any,
-    c_amapd0_re: Any,
-    c_amapd0_im: Any,
-    c_a0a0dm_re: Any,
-    c_a0a0dm_im: Any,
-    c_a0a0d0_re: Any,
-    c_a0a0d0_im: Any,
-    c_dmdm_re: Any,
-    c_dmdm_im: Any,
-    c_dmd0_re: Any,
-    c_dmd0_im: Any,
-    c_dmdp_re: Any,
-    c_dmdp_im: Any,
-    c_d0d0_re: Any,
-    c_d0d0_im: Any,
-    e0: Any,
-    e1: Any,
-    e2: Any,
-    e3: Any,
-    e4: Any,
-    e5: Any,
-    e6: Any,
-) -> Any:
-    """(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike).
-
-    From ``derivations.jacobians.curvature_kernels (second divided differences)``.
-    Arguments are 1-D arrays of one length (complex where the math is complex);
-    returns ``(n0, n1, n2, n3, n4, n5)``.
-    """
-    _key = (
-        "sim3_right_jacobian_curvature",
-        u0.dtype,
-        u1.dtype,
-        u2.dtype,
-        w0.dtype,
-        w1.dtype,
-        w2.dtype,
-        theta.dtype,
-        c_amam_re.dtype,
-        c_amam_im.dtype,
-        c_ama0_re.dtype,
-        c_ama0_im.dtype,
-        c_amap_re.dtype,
-        c_amap_im.dtype,
-        c_a0a0_re.dtype,
-        c_a0a0_im.dtype,
-        c_amdm_re.dtype,
-        c_amdm_im.dtype,
-        c_amd0_re.dtype,
-        c_amd0_im.dtype,
-        c_amdp_re.dtype,
-        c_amdp_im.dtype,
-        c_a0dm_re.dtype,
-        c_a0dm_im.dtype,
-        c_a0d0_re.dtype,
-        c_a0d0_im.dtype,
-        c_amdmdm_re.dtype,
-        c_amdmdm_im.dtype,
-        c_amdmd0_re.dtype,
-        c_amdmd0_im.dtype,
-        c_amdmdp_re.dtype,
-        c_amdmdp_im.dtype,
-        c_amd0d0_re.dtype,
-        c_amd0d0_im.dtype,
-        c_amd0dp_re.dtype,
-        c_amd0dp_im.dtype,
-        c_amdpdp_re.dtype,
-        c_amdpdp_im.dtype,
-        c_a0dmdm_re.dtype,
-        c_a0dmdm_im.dtype,
-        c_a0dmd0_re.dtype,
-        c_a0dmd0_im.dtype,
-        c_a0dmdp_re.dtype,
-        c_a0dmdp_im.dtype,
-        c_a0d0d0_re.dtype,
-        c_a0d0d0_im.dtype,
-        c_amamdm_re.dtype,
-        c_amamdm_im.dtype,
-        c_amamd0_re.dtype,
-        c_amamd0_im.dtype,
-        c_amamdp_re.dtype,
-        c_amamdp_im.dtype,
-        c_ama0dm_re.dtype,
-        c_ama0dm_im.dtype,
-        c_ama0d0_re.dtype,
-        c_ama0d0_im.dtype,
-        c_ama0dp_re.dtype,
-        c_ama0dp_im.dtype,
-        c_amapdm_re.dtype,
-        c_amapdm_im.dtype,
-        c_amapd0_re.dtype,
-        c_amapd0_im.dtype,
-        c_a0a0dm_re.dtype,
-        c_a0a0dm_im.dtype,
-        c_a0a0d0_re.dtype,
-        c_a0a0d0_im.dtype,
-        c_dmdm_re.dtype,
-        c_dmdm_im.dtype,
-        c_dmd0_re.dtype,
-        c_dmd0_im.dtype,
-        c_dmdp_re.dtype,
-        c_dmdp_im.dtype,
-        c_d0d0_re.dtype,
-        c_d0d0_im.dtype,
-        e0.dtype,
-        e1.dtype,
-        e2.dtype,
-        e3.dtype,
-        e4.dtype,
-        e5.dtype,
-        e6.dtype,
-    )
-    _known = _BRANCH_DTYPES.get(_key)
-    _dtypes = {} if _known is None else _known
+def _sim3_right_jacobian_curvature_part1(_live: dict[str, Any]) -> None:
+    """Statements of ``sim3_right_jacobian_curvature``, part 1 of 4: the values it reads and stores are in ``_live``, by name."""
+    _dtypes = _live["_dtypes"]
+    _known = _live["_known"]
+    theta = _live["theta"]
+    w0 = _live["w0"]
+    w1 = _live["w1"]
+    w2 = _live["w2"]
+    e0 = _live["e0"]
+    e1 = _live["e1"]
+    e2 = _live["e2"]
+    e4 = _live["e4"]
+    e6 = _live["e6"]
+    e5 = _live["e5"]
+    e3 = _live["e3"]
+    u1 = _live["u1"]
+    u2 = _live["u2"]
+    u0 = _live["u0"]
     _mask0 = numpy.greater(theta, 0)
     _n0 = numpy.count_nonzero(_mask0)
     _t0 = _known is None or _n0 > 0
@@ -2631,6 +2476,323 @@ def sim3_right_jacobian_curvature(
     _s313_180 = _s313_170 * u0
     _s313_181 = _s313_165 * u1 - _s313_180
     _s313_182 = _s313_0 * _s313_176 + _s313_1 * _s313_179 + _s313_181 * _s313_2
+    _live["_s313_0"] = _s313_0
+    _live["_s313_1"] = _s313_1
+    _live["_s313_10"] = _s313_10
+    _live["_s313_103"] = _s313_103
+    _live["_s313_104"] = _s313_104
+    _live["_s313_105"] = _s313_105
+    _live["_s313_106"] = _s313_106
+    _live["_s313_107"] = _s313_107
+    _live["_s313_108"] = _s313_108
+    _live["_s313_109"] = _s313_109
+    _live["_s313_11"] = _s313_11
+    _live["_s313_110"] = _s313_110
+    _live["_s313_111"] = _s313_111
+    _live["_s313_112"] = _s313_112
+    _live["_s313_113"] = _s313_113
+    _live["_s313_114"] = _s313_114
+    _live["_s313_115"] = _s313_115
+    _live["_s313_116"] = _s313_116
+    _live["_s313_117"] = _s313_117
+    _live["_s313_118"] = _s313_118
+    _live["_s313_119"] = _s313_119
+    _live["_s313_120"] = _s313_120
+    _live["_s313_121"] = _s313_121
+    _live["_s313_122"] = _s313_122
+    _live["_s313_123"] = _s313_123
+    _live["_s313_125"] = _s313_125
+    _live["_s313_126"] = _s313_126
+    _live["_s313_127"] = _s313_127
+    _live["_s313_133"] = _s313_133
+    _live["_s313_134"] = _s313_134
+    _live["_s313_135"] = _s313_135
+    _live["_s313_136"] = _s313_136
+    _live["_s313_137"] = _s313_137
+    _live["_s313_138"] = _s313_138
+    _live["_s313_139"] = _s313_139
+    _live["_s313_140"] = _s313_140
+    _live["_s313_141"] = _s313_141
+    _live["_s313_142"] = _s313_142
+    _live["_s313_143"] = _s313_143
+    _live["_s313_144"] = _s313_144
+    _live["_s313_145"] = _s313_145
+    _live["_s313_146"] = _s313_146
+    _live["_s313_147"] = _s313_147
+    _live["_s313_148"] = _s313_148
+    _live["_s313_149"] = _s313_149
+    _live["_s313_15"] = _s313_15
+    _live["_s313_150"] = _s313_150
+    _live["_s313_151"] = _s313_151
+    _live["_s313_152"] = _s313_152
+    _live["_s313_153"] = _s313_153
+    _live["_s313_155"] = _s313_155
+    _live["_s313_156"] = _s313_156
+    _live["_s313_157"] = _s313_157
+    _live["_s313_16"] = _s313_16
+    _live["_s313_161"] = _s313_161
+    _live["_s313_162"] = _s313_162
+    _live["_s313_163"] = _s313_163
+    _live["_s313_164"] = _s313_164
+    _live["_s313_165"] = _s313_165
+    _live["_s313_166"] = _s313_166
+    _live["_s313_167"] = _s313_167
+    _live["_s313_168"] = _s313_168
+    _live["_s313_169"] = _s313_169
+    _live["_s313_17"] = _s313_17
+    _live["_s313_170"] = _s313_170
+    _live["_s313_171"] = _s313_171
+    _live["_s313_172"] = _s313_172
+    _live["_s313_173"] = _s313_173
+    _live["_s313_174"] = _s313_174
+    _live["_s313_175"] = _s313_175
+    _live["_s313_176"] = _s313_176
+    _live["_s313_177"] = _s313_177
+    _live["_s313_178"] = _s313_178
+    _live["_s313_179"] = _s313_179
+    _live["_s313_18"] = _s313_18
+    _live["_s313_180"] = _s313_180
+    _live["_s313_181"] = _s313_181
+    _live["_s313_182"] = _s313_182
+    _live["_s313_2"] = _s313_2
+    _live["_s313_21"] = _s313_21
+    _live["_s313_22"] = _s313_22
+    _live["_s313_23"] = _s313_23
+    _live["_s313_24"] = _s313_24
+    _live["_s313_25"] = _s313_25
+    _live["_s313_26"] = _s313_26
+    _live["_s313_27"] = _s313_27
+    _live["_s313_28"] = _s313_28
+    _live["_s313_29"] = _s313_29
+    _live["_s313_3"] = _s313_3
+    _live["_s313_30"] = _s313_30
+    _live["_s313_31"] = _s313_31
+    _live["_s313_32"] = _s313_32
+    _live["_s313_34"] = _s313_34
+    _live["_s313_35"] = _s313_35
+    _live["_s313_36"] = _s313_36
+    _live["_s313_37"] = _s313_37
+    _live["_s313_38"] = _s313_38
+    _live["_s313_39"] = _s313_39
+    _live["_s313_40"] = _s313_40
+    _live["_s313_42"] = _s313_42
+    _live["_s313_43"] = _s313_43
+    _live["_s313_44"] = _s313_44
+    _live["_s313_45"] = _s313_45
+    _live["_s313_46"] = _s313_46
+    _live["_s313_47"] = _s313_47
+    _live["_s313_48"] = _s313_48
+    _live["_s313_49"] = _s313_49
+    _live["_s313_5"] = _s313_5
+    _live["_s313_50"] = _s313_50
+    _live["_s313_51"] = _s313_51
+    _live["_s313_52"] = _s313_52
+    _live["_s313_53"] = _s313_53
+    _live["_s313_54"] = _s313_54
+    _live["_s313_55"] = _s313_55
+    _live["_s313_56"] = _s313_56
+    _live["_s313_57"] = _s313_57
+    _live["_s313_58"] = _s313_58
+    _live["_s313_59"] = _s313_59
+    _live["_s313_60"] = _s313_60
+    _live["_s313_62"] = _s313_62
+    _live["_s313_63"] = _s313_63
+    _live["_s313_65"] = _s313_65
+    _live["_s313_67"] = _s313_67
+    _live["_s313_69"] = _s313_69
+    _live["_s313_7"] = _s313_7
+    _live["_s313_71"] = _s313_71
+    _live["_s313_72"] = _s313_72
+    _live["_s313_74"] = _s313_74
+    _live["_s313_76"] = _s313_76
+    _live["_s313_77"] = _s313_77
+    _live["_s313_78"] = _s313_78
+    _live["_s313_79"] = _s313_79
+    _live["_s313_8"] = _s313_8
+    _live["_s313_81"] = _s313_81
+    _live["_s313_82"] = _s313_82
+    _live["_s313_83"] = _s313_83
+    _live["_s313_84"] = _s313_84
+    _live["_s313_85"] = _s313_85
+    _live["_s313_86"] = _s313_86
+    _live["_s313_87"] = _s313_87
+    _live["_s313_88"] = _s313_88
+    _live["_s313_9"] = _s313_9
+    _live["_s313_90"] = _s313_90
+    _live["_s313_91"] = _s313_91
+    _live["_s313_92"] = _s313_92
+    _live["_s313_93"] = _s313_93
+    _live["_s313_94"] = _s313_94
+    _live["_s313_95"] = _s313_95
+    _live["_s313_96"] = _s313_96
+    _live["_s313_97"] = _s313_97
+    _live["_s313_98"] = _s313_98
+    _live["_s313_99"] = _s313_99
+
+
+def _sim3_right_jacobian_curvature_part2(_live: dict[str, Any]) -> None:
+    """Statements of ``sim3_right_jacobian_curvature``, part 2 of 4: the values it reads and stores are in ``_live``, by name."""
+    _s313_0 = _live["_s313_0"]
+    _s313_182 = _live["_s313_182"]
+    _s313_1 = _live["_s313_1"]
+    _s313_2 = _live["_s313_2"]
+    _s313_104 = _live["_s313_104"]
+    _s313_114 = _live["_s313_114"]
+    u1 = _live["u1"]
+    u2 = _live["u2"]
+    _s313_105 = _live["_s313_105"]
+    u0 = _live["u0"]
+    _s313_110 = _live["_s313_110"]
+    _s313_134 = _live["_s313_134"]
+    _s313_144 = _live["_s313_144"]
+    _s313_135 = _live["_s313_135"]
+    _s313_140 = _live["_s313_140"]
+    _s313_162 = _live["_s313_162"]
+    _s313_172 = _live["_s313_172"]
+    _s313_163 = _live["_s313_163"]
+    _s313_168 = _live["_s313_168"]
+    _s313_103 = _live["_s313_103"]
+    _s313_106 = _live["_s313_106"]
+    _s313_108 = _live["_s313_108"]
+    _s313_109 = _live["_s313_109"]
+    _s313_111 = _live["_s313_111"]
+    _s313_76 = _live["_s313_76"]
+    e3 = _live["e3"]
+    _s313_113 = _live["_s313_113"]
+    _s313_115 = _live["_s313_115"]
+    _s313_133 = _live["_s313_133"]
+    _s313_136 = _live["_s313_136"]
+    _s313_138 = _live["_s313_138"]
+    _s313_139 = _live["_s313_139"]
+    _s313_141 = _live["_s313_141"]
+    _s313_62 = _live["_s313_62"]
+    _s313_143 = _live["_s313_143"]
+    _s313_145 = _live["_s313_145"]
+    _s313_161 = _live["_s313_161"]
+    _s313_164 = _live["_s313_164"]
+    _s313_166 = _live["_s313_166"]
+    _s313_167 = _live["_s313_167"]
+    _s313_169 = _live["_s313_169"]
+    _s313_95 = _live["_s313_95"]
+    _s313_171 = _live["_s313_171"]
+    _s313_173 = _live["_s313_173"]
+    _s313_71 = _live["_s313_71"]
+    _s313_65 = _live["_s313_65"]
+    _s313_5 = _live["_s313_5"]
+    e6 = _live["e6"]
+    e4 = _live["e4"]
+    e5 = _live["e5"]
+    _s313_74 = _live["_s313_74"]
+    _s313_63 = _live["_s313_63"]
+    _s313_69 = _live["_s313_69"]
+    _s313_94 = _live["_s313_94"]
+    _s313_93 = _live["_s313_93"]
+    _s313_60 = _live["_s313_60"]
+    _s313_67 = _live["_s313_67"]
+    _s313_72 = _live["_s313_72"]
+    _s313_10 = _live["_s313_10"]
+    _s313_17 = _live["_s313_17"]
+    _s313_23 = _live["_s313_23"]
+    _s313_24 = _live["_s313_24"]
+    _s313_25 = _live["_s313_25"]
+    _s313_29 = _live["_s313_29"]
+    _s313_32 = _live["_s313_32"]
+    _s313_34 = _live["_s313_34"]
+    _s313_26 = _live["_s313_26"]
+    _s313_27 = _live["_s313_27"]
+    _s313_28 = _live["_s313_28"]
+    _s313_35 = _live["_s313_35"]
+    _s313_30 = _live["_s313_30"]
+    _s313_31 = _live["_s313_31"]
+    _s313_36 = _live["_s313_36"]
+    _s313_8 = _live["_s313_8"]
+    _s313_15 = _live["_s313_15"]
+    _s313_21 = _live["_s313_21"]
+    _s313_38 = _live["_s313_38"]
+    _s313_39 = _live["_s313_39"]
+    _s313_40 = _live["_s313_40"]
+    _s313_42 = _live["_s313_42"]
+    _s313_7 = _live["_s313_7"]
+    _s313_9 = _live["_s313_9"]
+    _s313_16 = _live["_s313_16"]
+    _s313_37 = _live["_s313_37"]
+    _s313_43 = _live["_s313_43"]
+    _s313_44 = _live["_s313_44"]
+    _s313_22 = _live["_s313_22"]
+    _s313_45 = _live["_s313_45"]
+    _s313_46 = _live["_s313_46"]
+    _s313_48 = _live["_s313_48"]
+    _s313_50 = _live["_s313_50"]
+    _s313_51 = _live["_s313_51"]
+    _s313_55 = _live["_s313_55"]
+    _s313_58 = _live["_s313_58"]
+    _s313_59 = _live["_s313_59"]
+    _s313_49 = _live["_s313_49"]
+    _s313_52 = _live["_s313_52"]
+    _s313_53 = _live["_s313_53"]
+    _s313_54 = _live["_s313_54"]
+    _s313_47 = _live["_s313_47"]
+    _s313_56 = _live["_s313_56"]
+    _s313_57 = _live["_s313_57"]
+    _s313_11 = _live["_s313_11"]
+    _s313_78 = _live["_s313_78"]
+    _s313_79 = _live["_s313_79"]
+    _s313_81 = _live["_s313_81"]
+    e2 = _live["e2"]
+    _s313_18 = _live["_s313_18"]
+    _s313_3 = _live["_s313_3"]
+    _s313_77 = _live["_s313_77"]
+    _s313_82 = _live["_s313_82"]
+    _s313_83 = _live["_s313_83"]
+    e1 = _live["e1"]
+    _s313_84 = _live["_s313_84"]
+    _s313_87 = _live["_s313_87"]
+    _s313_88 = _live["_s313_88"]
+    _s313_90 = _live["_s313_90"]
+    _s313_85 = _live["_s313_85"]
+    _s313_86 = _live["_s313_86"]
+    _s313_91 = _live["_s313_91"]
+    _s313_92 = _live["_s313_92"]
+    _s313_97 = _live["_s313_97"]
+    _s313_98 = _live["_s313_98"]
+    _s313_99 = _live["_s313_99"]
+    _s313_96 = _live["_s313_96"]
+    _s313_107 = _live["_s313_107"]
+    _s313_112 = _live["_s313_112"]
+    _s313_116 = _live["_s313_116"]
+    _s313_117 = _live["_s313_117"]
+    _s313_121 = _live["_s313_121"]
+    _s313_123 = _live["_s313_123"]
+    _s313_125 = _live["_s313_125"]
+    _s313_118 = _live["_s313_118"]
+    _s313_119 = _live["_s313_119"]
+    _s313_120 = _live["_s313_120"]
+    _s313_126 = _live["_s313_126"]
+    _s313_122 = _live["_s313_122"]
+    _s313_127 = _live["_s313_127"]
+    _s313_137 = _live["_s313_137"]
+    _s313_142 = _live["_s313_142"]
+    _s313_146 = _live["_s313_146"]
+    _s313_147 = _live["_s313_147"]
+    _s313_151 = _live["_s313_151"]
+    _s313_153 = _live["_s313_153"]
+    _s313_155 = _live["_s313_155"]
+    _s313_148 = _live["_s313_148"]
+    _s313_149 = _live["_s313_149"]
+    _s313_150 = _live["_s313_150"]
+    _s313_156 = _live["_s313_156"]
+    _s313_152 = _live["_s313_152"]
+    _s313_157 = _live["_s313_157"]
+    _s313_165 = _live["_s313_165"]
+    _s313_170 = _live["_s313_170"]
+    _s313_174 = _live["_s313_174"]
+    _s313_175 = _live["_s313_175"]
+    _s313_179 = _live["_s313_179"]
+    _s313_181 = _live["_s313_181"]
+    _s313_176 = _live["_s313_176"]
+    _s313_177 = _live["_s313_177"]
+    _s313_178 = _live["_s313_178"]
+    _s313_180 = _live["_s313_180"]
     _s313_183 = _s313_0 * _s313_182
     _s313_184 = _s313_1 * _s313_182
     _s313_185 = _s313_182 * _s313_2
@@ -3095,6 +3257,488 @@ def sim3_right_jacobian_curvature(
         - 0.5 * _s313_185
         + (0.5) * 1j * (_s313_0 * _s313_179 - _s313_1 * _s313_176)
     )
+    _live["_s313_183"] = _s313_183
+    _live["_s313_184"] = _s313_184
+    _live["_s313_185"] = _s313_185
+    _live["_s313_186"] = _s313_186
+    _live["_s313_187"] = _s313_187
+    _live["_s313_188"] = _s313_188
+    _live["_s313_189"] = _s313_189
+    _live["_s313_191"] = _s313_191
+    _live["_s313_192"] = _s313_192
+    _live["_s313_193"] = _s313_193
+    _live["_s313_194"] = _s313_194
+    _live["_s313_195"] = _s313_195
+    _live["_s313_196"] = _s313_196
+    _live["_s313_197"] = _s313_197
+    _live["_s313_198"] = _s313_198
+    _live["_s313_200"] = _s313_200
+    _live["_s313_201"] = _s313_201
+    _live["_s313_202"] = _s313_202
+    _live["_s313_203"] = _s313_203
+    _live["_s313_204"] = _s313_204
+    _live["_s313_205"] = _s313_205
+    _live["_s313_206"] = _s313_206
+    _live["_s313_207"] = _s313_207
+    _live["_s313_208"] = _s313_208
+    _live["_s313_210"] = _s313_210
+    _live["_s313_211"] = _s313_211
+    _live["_s313_212"] = _s313_212
+    _live["_s313_213"] = _s313_213
+    _live["_s313_214"] = _s313_214
+    _live["_s313_215"] = _s313_215
+    _live["_s313_216"] = _s313_216
+    _live["_s313_217"] = _s313_217
+    _live["_s313_218"] = _s313_218
+    _live["_s313_219"] = _s313_219
+    _live["_s313_221"] = _s313_221
+    _live["_s313_222"] = _s313_222
+    _live["_s313_223"] = _s313_223
+    _live["_s313_224"] = _s313_224
+    _live["_s313_225"] = _s313_225
+    _live["_s313_226"] = _s313_226
+    _live["_s313_227"] = _s313_227
+    _live["_s313_228"] = _s313_228
+    _live["_s313_229"] = _s313_229
+    _live["_s313_230"] = _s313_230
+    _live["_s313_232"] = _s313_232
+    _live["_s313_233"] = _s313_233
+    _live["_s313_234"] = _s313_234
+    _live["_s313_235"] = _s313_235
+    _live["_s313_236"] = _s313_236
+    _live["_s313_237"] = _s313_237
+    _live["_s313_238"] = _s313_238
+    _live["_s313_239"] = _s313_239
+    _live["_s313_248"] = _s313_248
+    _live["_s313_250"] = _s313_250
+    _live["_s313_252"] = _s313_252
+    _live["_s313_255"] = _s313_255
+    _live["_s313_256"] = _s313_256
+    _live["_s313_257"] = _s313_257
+    _live["_s313_260"] = _s313_260
+    _live["_s313_262"] = _s313_262
+    _live["_s313_263"] = _s313_263
+    _live["_s313_264"] = _s313_264
+    _live["_s313_265"] = _s313_265
+    _live["_s313_266"] = _s313_266
+    _live["_s313_267"] = _s313_267
+    _live["_s313_268"] = _s313_268
+    _live["_s313_270"] = _s313_270
+    _live["_s313_271"] = _s313_271
+    _live["_s313_272"] = _s313_272
+    _live["_s313_277"] = _s313_277
+    _live["_s313_279"] = _s313_279
+    _live["_s313_281"] = _s313_281
+    _live["_s313_284"] = _s313_284
+    _live["_s313_285"] = _s313_285
+    _live["_s313_286"] = _s313_286
+    _live["_s313_289"] = _s313_289
+    _live["_s313_291"] = _s313_291
+    _live["_s313_292"] = _s313_292
+    _live["_s313_293"] = _s313_293
+    _live["_s313_294"] = _s313_294
+    _live["_s313_295"] = _s313_295
+    _live["_s313_296"] = _s313_296
+    _live["_s313_297"] = _s313_297
+    _live["_s313_299"] = _s313_299
+    _live["_s313_300"] = _s313_300
+    _live["_s313_301"] = _s313_301
+    _live["_s313_310"] = _s313_310
+    _live["_s313_312"] = _s313_312
+    _live["_s313_314"] = _s313_314
+    _live["_s313_317"] = _s313_317
+    _live["_s313_318"] = _s313_318
+    _live["_s313_319"] = _s313_319
+    _live["_s313_322"] = _s313_322
+    _live["_s313_324"] = _s313_324
+    _live["_s313_325"] = _s313_325
+    _live["_s313_326"] = _s313_326
+    _live["_s313_327"] = _s313_327
+    _live["_s313_328"] = _s313_328
+    _live["_s313_329"] = _s313_329
+    _live["_s313_330"] = _s313_330
+    _live["_s313_332"] = _s313_332
+    _live["_s313_333"] = _s313_333
+    _live["_s313_334"] = _s313_334
+    _live["_s313_335"] = _s313_335
+    _live["_s313_336"] = _s313_336
+    _live["_s313_337"] = _s313_337
+    _live["_s313_338"] = _s313_338
+    _live["_s313_339"] = _s313_339
+    _live["_s313_341"] = _s313_341
+    _live["_s313_342"] = _s313_342
+    _live["_s313_343"] = _s313_343
+    _live["_s313_344"] = _s313_344
+    _live["_s313_345"] = _s313_345
+    _live["_s313_346"] = _s313_346
+    _live["_s313_347"] = _s313_347
+    _live["_s313_348"] = _s313_348
+    _live["_s313_350"] = _s313_350
+    _live["_s313_351"] = _s313_351
+    _live["_s313_352"] = _s313_352
+    _live["_s313_353"] = _s313_353
+    _live["_s313_354"] = _s313_354
+    _live["_s313_355"] = _s313_355
+    _live["_s313_356"] = _s313_356
+    _live["_s313_357"] = _s313_357
+    _live["_s313_358"] = _s313_358
+    _live["_s313_359"] = _s313_359
+    _live["_s313_360"] = _s313_360
+    _live["_s313_361"] = _s313_361
+    _live["_s313_362"] = _s313_362
+    _live["_s313_363"] = _s313_363
+    _live["_s313_364"] = _s313_364
+    _live["_s313_365"] = _s313_365
+    _live["_s313_366"] = _s313_366
+    _live["_s313_367"] = _s313_367
+    _live["_s313_368"] = _s313_368
+    _live["_s313_369"] = _s313_369
+    _live["_s313_370"] = _s313_370
+    _live["_s313_371"] = _s313_371
+    _live["_s313_372"] = _s313_372
+    _live["_s313_373"] = _s313_373
+    _live["_s313_374"] = _s313_374
+    _live["_s313_375"] = _s313_375
+    _live["_s313_376"] = _s313_376
+    _live["_s313_377"] = _s313_377
+    _live["_s313_378"] = _s313_378
+    _live["_s313_379"] = _s313_379
+    _live["_s313_380"] = _s313_380
+    _live["_s313_381"] = _s313_381
+    _live["_s313_382"] = _s313_382
+    _live["_s313_383"] = _s313_383
+    _live["_s313_384"] = _s313_384
+    _live["_s313_385"] = _s313_385
+    _live["_s313_386"] = _s313_386
+    _live["_s313_387"] = _s313_387
+    _live["_s313_388"] = _s313_388
+    _live["_s313_390"] = _s313_390
+    _live["_s313_392"] = _s313_392
+    _live["_s313_393"] = _s313_393
+    _live["_s313_395"] = _s313_395
+    _live["_s313_396"] = _s313_396
+    _live["_s313_397"] = _s313_397
+    _live["_s313_400"] = _s313_400
+    _live["_s313_401"] = _s313_401
+    _live["_s313_402"] = _s313_402
+    _live["_s313_403"] = _s313_403
+    _live["_s313_404"] = _s313_404
+    _live["_s313_405"] = _s313_405
+    _live["_s313_406"] = _s313_406
+    _live["_s313_407"] = _s313_407
+    _live["_s313_409"] = _s313_409
+    _live["_s313_410"] = _s313_410
+    _live["_s313_411"] = _s313_411
+    _live["_s313_412"] = _s313_412
+    _live["_s313_413"] = _s313_413
+    _live["_s313_414"] = _s313_414
+    _live["_s313_415"] = _s313_415
+    _live["_s313_416"] = _s313_416
+    _live["_s313_418"] = _s313_418
+    _live["_s313_419"] = _s313_419
+    _live["_s313_420"] = _s313_420
+    _live["_s313_421"] = _s313_421
+    _live["_s313_422"] = _s313_422
+    _live["_s313_423"] = _s313_423
+    _live["_s313_424"] = _s313_424
+    _live["_s313_425"] = _s313_425
+    _live["_s313_426"] = _s313_426
+    _live["_s313_427"] = _s313_427
+    _live["_s313_428"] = _s313_428
+    _live["_s313_429"] = _s313_429
+    _live["_s313_430"] = _s313_430
+    _live["v0_0"] = v0_0
+    _live["v0_1"] = v0_1
+    _live["v0_2"] = v0_2
+    _live["v10_0"] = v10_0
+    _live["v10_1"] = v10_1
+    _live["v10_2"] = v10_2
+    _live["v13_0"] = v13_0
+    _live["v13_1"] = v13_1
+    _live["v13_2"] = v13_2
+    _live["v16_0"] = v16_0
+    _live["v16_1"] = v16_1
+    _live["v16_2"] = v16_2
+    _live["v19_0"] = v19_0
+    _live["v19_1"] = v19_1
+    _live["v19_2"] = v19_2
+    _live["v20_0"] = v20_0
+    _live["v20_1"] = v20_1
+    _live["v20_2"] = v20_2
+    _live["v21_0"] = v21_0
+    _live["v21_1"] = v21_1
+    _live["v21_2"] = v21_2
+    _live["v23_0"] = v23_0
+    _live["v23_1"] = v23_1
+    _live["v23_2"] = v23_2
+    _live["v25_0"] = v25_0
+    _live["v25_1"] = v25_1
+    _live["v25_2"] = v25_2
+    _live["v27_0"] = v27_0
+    _live["v27_1"] = v27_1
+    _live["v27_2"] = v27_2
+    _live["v29_0"] = v29_0
+    _live["v29_1"] = v29_1
+    _live["v29_2"] = v29_2
+    _live["v2_0"] = v2_0
+    _live["v2_1"] = v2_1
+    _live["v2_2"] = v2_2
+    _live["v31_0"] = v31_0
+    _live["v31_1"] = v31_1
+    _live["v31_2"] = v31_2
+    _live["v33_0"] = v33_0
+    _live["v33_1"] = v33_1
+    _live["v33_2"] = v33_2
+    _live["v3_0"] = v3_0
+    _live["v3_1"] = v3_1
+    _live["v3_2"] = v3_2
+    _live["v5_0"] = v5_0
+    _live["v5_1"] = v5_1
+    _live["v5_2"] = v5_2
+    _live["v8_0"] = v8_0
+    _live["v8_1"] = v8_1
+    _live["v8_2"] = v8_2
+    _live["v9_0"] = v9_0
+    _live["v9_1"] = v9_1
+    _live["v9_2"] = v9_2
+
+
+def _sim3_right_jacobian_curvature_part3(_live: dict[str, Any]) -> None:
+    """Statements of ``sim3_right_jacobian_curvature``, part 3 of 4: the values it reads and stores are in ``_live``, by name."""
+    _s313_105 = _live["_s313_105"]
+    _s313_110 = _live["_s313_110"]
+    _s313_114 = _live["_s313_114"]
+    _s313_1 = _live["_s313_1"]
+    _s313_104 = _live["_s313_104"]
+    _s313_187 = _live["_s313_187"]
+    _s313_188 = _live["_s313_188"]
+    _s313_189 = _live["_s313_189"]
+    _s313_191 = _live["_s313_191"]
+    _s313_2 = _live["_s313_2"]
+    u2 = _live["u2"]
+    _s313_0 = _live["_s313_0"]
+    _s313_186 = _live["_s313_186"]
+    _s313_192 = _live["_s313_192"]
+    _s313_193 = _live["_s313_193"]
+    _s313_194 = _live["_s313_194"]
+    _s313_5 = _live["_s313_5"]
+    _s313_195 = _live["_s313_195"]
+    u1 = _live["u1"]
+    _s313_135 = _live["_s313_135"]
+    _s313_140 = _live["_s313_140"]
+    _s313_144 = _live["_s313_144"]
+    _s313_134 = _live["_s313_134"]
+    _s313_197 = _live["_s313_197"]
+    _s313_198 = _live["_s313_198"]
+    _s313_200 = _live["_s313_200"]
+    _s313_196 = _live["_s313_196"]
+    _s313_201 = _live["_s313_201"]
+    _s313_202 = _live["_s313_202"]
+    _s313_162 = _live["_s313_162"]
+    _s313_172 = _live["_s313_172"]
+    _s313_204 = _live["_s313_204"]
+    _s313_205 = _live["_s313_205"]
+    _s313_206 = _live["_s313_206"]
+    _s313_163 = _live["_s313_163"]
+    _s313_203 = _live["_s313_203"]
+    _s313_168 = _live["_s313_168"]
+    _s313_208 = _live["_s313_208"]
+    _s313_210 = _live["_s313_210"]
+    _s313_214 = _live["_s313_214"]
+    _s313_216 = _live["_s313_216"]
+    _s313_217 = _live["_s313_217"]
+    _s313_211 = _live["_s313_211"]
+    _s313_212 = _live["_s313_212"]
+    _s313_213 = _live["_s313_213"]
+    _s313_207 = _live["_s313_207"]
+    _s313_215 = _live["_s313_215"]
+    _s313_219 = _live["_s313_219"]
+    _s313_221 = _live["_s313_221"]
+    _s313_225 = _live["_s313_225"]
+    _s313_227 = _live["_s313_227"]
+    _s313_228 = _live["_s313_228"]
+    _s313_222 = _live["_s313_222"]
+    _s313_223 = _live["_s313_223"]
+    _s313_224 = _live["_s313_224"]
+    _s313_218 = _live["_s313_218"]
+    _s313_226 = _live["_s313_226"]
+    _s313_230 = _live["_s313_230"]
+    _s313_232 = _live["_s313_232"]
+    _s313_236 = _live["_s313_236"]
+    _s313_238 = _live["_s313_238"]
+    _s313_239 = _live["_s313_239"]
+    _s313_233 = _live["_s313_233"]
+    _s313_234 = _live["_s313_234"]
+    _s313_235 = _live["_s313_235"]
+    _s313_229 = _live["_s313_229"]
+    _s313_237 = _live["_s313_237"]
+    _s313_125 = _live["_s313_125"]
+    _s313_126 = _live["_s313_126"]
+    _s313_127 = _live["_s313_127"]
+    _s313_155 = _live["_s313_155"]
+    _s313_156 = _live["_s313_156"]
+    _s313_157 = _live["_s313_157"]
+    _s313_183 = _live["_s313_183"]
+    _s313_184 = _live["_s313_184"]
+    _s313_185 = _live["_s313_185"]
+    _s313_257 = _live["_s313_257"]
+    _s313_262 = _live["_s313_262"]
+    _s313_263 = _live["_s313_263"]
+    _s313_266 = _live["_s313_266"]
+    _s313_268 = _live["_s313_268"]
+    _s313_270 = _live["_s313_270"]
+    _s313_40 = _live["_s313_40"]
+    e5 = _live["e5"]
+    _s313_252 = _live["_s313_252"]
+    _s313_264 = _live["_s313_264"]
+    _s313_265 = _live["_s313_265"]
+    _s313_271 = _live["_s313_271"]
+    _s313_43 = _live["_s313_43"]
+    e3 = _live["e3"]
+    _s313_267 = _live["_s313_267"]
+    _s313_272 = _live["_s313_272"]
+    _s313_45 = _live["_s313_45"]
+    e4 = _live["e4"]
+    _s313_286 = _live["_s313_286"]
+    _s313_291 = _live["_s313_291"]
+    _s313_292 = _live["_s313_292"]
+    _s313_295 = _live["_s313_295"]
+    _s313_297 = _live["_s313_297"]
+    _s313_299 = _live["_s313_299"]
+    _s313_281 = _live["_s313_281"]
+    _s313_293 = _live["_s313_293"]
+    _s313_294 = _live["_s313_294"]
+    _s313_300 = _live["_s313_300"]
+    _s313_296 = _live["_s313_296"]
+    _s313_301 = _live["_s313_301"]
+    _s313_319 = _live["_s313_319"]
+    _s313_324 = _live["_s313_324"]
+    _s313_325 = _live["_s313_325"]
+    _s313_328 = _live["_s313_328"]
+    _s313_330 = _live["_s313_330"]
+    _s313_332 = _live["_s313_332"]
+    _s313_314 = _live["_s313_314"]
+    _s313_326 = _live["_s313_326"]
+    _s313_327 = _live["_s313_327"]
+    _s313_333 = _live["_s313_333"]
+    _s313_329 = _live["_s313_329"]
+    _s313_334 = _live["_s313_334"]
+    _s313_248 = _live["_s313_248"]
+    _s313_250 = _live["_s313_250"]
+    _s313_335 = _live["_s313_335"]
+    _s313_338 = _live["_s313_338"]
+    _s313_339 = _live["_s313_339"]
+    _s313_341 = _live["_s313_341"]
+    e6 = _live["e6"]
+    _s313_256 = _live["_s313_256"]
+    _s313_336 = _live["_s313_336"]
+    _s313_337 = _live["_s313_337"]
+    _s313_342 = _live["_s313_342"]
+    _s313_255 = _live["_s313_255"]
+    _s313_260 = _live["_s313_260"]
+    _s313_343 = _live["_s313_343"]
+    _s313_277 = _live["_s313_277"]
+    _s313_279 = _live["_s313_279"]
+    _s313_344 = _live["_s313_344"]
+    _s313_347 = _live["_s313_347"]
+    _s313_348 = _live["_s313_348"]
+    _s313_350 = _live["_s313_350"]
+    _s313_285 = _live["_s313_285"]
+    _s313_345 = _live["_s313_345"]
+    _s313_346 = _live["_s313_346"]
+    _s313_351 = _live["_s313_351"]
+    _s313_284 = _live["_s313_284"]
+    _s313_289 = _live["_s313_289"]
+    _s313_352 = _live["_s313_352"]
+    _s313_310 = _live["_s313_310"]
+    _s313_312 = _live["_s313_312"]
+    _s313_353 = _live["_s313_353"]
+    _s313_356 = _live["_s313_356"]
+    _s313_357 = _live["_s313_357"]
+    _s313_358 = _live["_s313_358"]
+    _s313_318 = _live["_s313_318"]
+    _s313_354 = _live["_s313_354"]
+    _s313_355 = _live["_s313_355"]
+    _s313_317 = _live["_s313_317"]
+    _s313_322 = _live["_s313_322"]
+    _s313_360 = _live["_s313_360"]
+    _s313_361 = _live["_s313_361"]
+    _s313_362 = _live["_s313_362"]
+    _s313_365 = _live["_s313_365"]
+    _s313_367 = _live["_s313_367"]
+    _s313_368 = _live["_s313_368"]
+    _s313_359 = _live["_s313_359"]
+    _s313_363 = _live["_s313_363"]
+    _s313_364 = _live["_s313_364"]
+    _s313_366 = _live["_s313_366"]
+    _s313_370 = _live["_s313_370"]
+    _s313_371 = _live["_s313_371"]
+    _s313_372 = _live["_s313_372"]
+    _s313_375 = _live["_s313_375"]
+    _s313_377 = _live["_s313_377"]
+    _s313_378 = _live["_s313_378"]
+    _s313_369 = _live["_s313_369"]
+    _s313_373 = _live["_s313_373"]
+    _s313_374 = _live["_s313_374"]
+    _s313_376 = _live["_s313_376"]
+    _s313_380 = _live["_s313_380"]
+    _s313_381 = _live["_s313_381"]
+    _s313_382 = _live["_s313_382"]
+    _s313_385 = _live["_s313_385"]
+    _s313_387 = _live["_s313_387"]
+    _s313_388 = _live["_s313_388"]
+    _s313_379 = _live["_s313_379"]
+    _s313_383 = _live["_s313_383"]
+    _s313_384 = _live["_s313_384"]
+    _s313_386 = _live["_s313_386"]
+    _s313_397 = _live["_s313_397"]
+    _s313_401 = _live["_s313_401"]
+    _s313_402 = _live["_s313_402"]
+    _s313_405 = _live["_s313_405"]
+    _s313_407 = _live["_s313_407"]
+    _s313_409 = _live["_s313_409"]
+    _s313_393 = _live["_s313_393"]
+    _s313_403 = _live["_s313_403"]
+    _s313_404 = _live["_s313_404"]
+    _s313_410 = _live["_s313_410"]
+    _s313_406 = _live["_s313_406"]
+    _s313_411 = _live["_s313_411"]
+    _s313_390 = _live["_s313_390"]
+    _s313_392 = _live["_s313_392"]
+    _s313_412 = _live["_s313_412"]
+    _s313_415 = _live["_s313_415"]
+    _s313_416 = _live["_s313_416"]
+    _s313_418 = _live["_s313_418"]
+    _s313_396 = _live["_s313_396"]
+    _s313_413 = _live["_s313_413"]
+    _s313_414 = _live["_s313_414"]
+    _s313_419 = _live["_s313_419"]
+    _s313_395 = _live["_s313_395"]
+    _s313_400 = _live["_s313_400"]
+    _s313_420 = _live["_s313_420"]
+    _s313_422 = _live["_s313_422"]
+    _s313_423 = _live["_s313_423"]
+    _s313_424 = _live["_s313_424"]
+    _s313_427 = _live["_s313_427"]
+    _s313_429 = _live["_s313_429"]
+    _s313_430 = _live["_s313_430"]
+    _s313_421 = _live["_s313_421"]
+    _s313_425 = _live["_s313_425"]
+    _s313_426 = _live["_s313_426"]
+    _s313_428 = _live["_s313_428"]
+    c_a0a0dm_im = _live["c_a0a0dm_im"]
+    c_a0a0dm_re = _live["c_a0a0dm_re"]
+    c_a0dm_im = _live["c_a0dm_im"]
+    c_a0dm_re = _live["c_a0dm_re"]
+    c_a0dmd0_im = _live["c_a0dmd0_im"]
+    c_a0dmd0_re = _live["c_a0dmd0_re"]
+    c_a0dmdm_im = _live["c_a0dmdm_im"]
+    c_a0dmdm_re = _live["c_a0dmdm_re"]
+    c_a0dmdp_im = _live["c_a0dmdp_im"]
+    c_a0dmdp_re = _live["c_a0dmdp_re"]
+    c_ama0_im = _live["c_ama0_im"]
+    c_ama0_re = _live["c_ama0_re"]
+    c_ama0d0_im = _live["c_ama0d0_im"]
     v34_0 = _s313_105
     v34_1 = _s313_110
     v34_2 = _s313_114
@@ -3510,6 +4154,336 @@ def sim3_right_jacobian_curvature(
     _x10 = 2 * c_ama0_im
     _x11 = 2 * c_ama0_re
     _x12 = 2 * c_ama0d0_im
+    _live["_x0"] = _x0
+    _live["_x1"] = _x1
+    _live["_x10"] = _x10
+    _live["_x11"] = _x11
+    _live["_x12"] = _x12
+    _live["_x2"] = _x2
+    _live["_x3"] = _x3
+    _live["_x4"] = _x4
+    _live["_x5"] = _x5
+    _live["_x6"] = _x6
+    _live["_x7"] = _x7
+    _live["_x8"] = _x8
+    _live["_x9"] = _x9
+    _live["v100_0"] = v100_0
+    _live["v100_1"] = v100_1
+    _live["v100_2"] = v100_2
+    _live["v101_0"] = v101_0
+    _live["v101_1"] = v101_1
+    _live["v101_2"] = v101_2
+    _live["v102_0"] = v102_0
+    _live["v102_1"] = v102_1
+    _live["v102_2"] = v102_2
+    _live["v34_0"] = v34_0
+    _live["v34_1"] = v34_1
+    _live["v34_2"] = v34_2
+    _live["v36_0"] = v36_0
+    _live["v36_1"] = v36_1
+    _live["v36_2"] = v36_2
+    _live["v37_0"] = v37_0
+    _live["v37_1"] = v37_1
+    _live["v37_2"] = v37_2
+    _live["v39_0"] = v39_0
+    _live["v39_1"] = v39_1
+    _live["v39_2"] = v39_2
+    _live["v42_0"] = v42_0
+    _live["v42_1"] = v42_1
+    _live["v42_2"] = v42_2
+    _live["v45_0"] = v45_0
+    _live["v45_1"] = v45_1
+    _live["v45_2"] = v45_2
+    _live["v48_0"] = v48_0
+    _live["v48_1"] = v48_1
+    _live["v48_2"] = v48_2
+    _live["v51_0"] = v51_0
+    _live["v51_1"] = v51_1
+    _live["v51_2"] = v51_2
+    _live["v52_0"] = v52_0
+    _live["v52_1"] = v52_1
+    _live["v52_2"] = v52_2
+    _live["v53_0"] = v53_0
+    _live["v53_1"] = v53_1
+    _live["v53_2"] = v53_2
+    _live["v54_0"] = v54_0
+    _live["v54_1"] = v54_1
+    _live["v54_2"] = v54_2
+    _live["v55_0"] = v55_0
+    _live["v55_1"] = v55_1
+    _live["v55_2"] = v55_2
+    _live["v56_0"] = v56_0
+    _live["v56_1"] = v56_1
+    _live["v56_2"] = v56_2
+    _live["v60_0"] = v60_0
+    _live["v60_1"] = v60_1
+    _live["v60_2"] = v60_2
+    _live["v64_0"] = v64_0
+    _live["v64_1"] = v64_1
+    _live["v64_2"] = v64_2
+    _live["v68_0"] = v68_0
+    _live["v68_1"] = v68_1
+    _live["v68_2"] = v68_2
+    _live["v71_0"] = v71_0
+    _live["v71_1"] = v71_1
+    _live["v71_2"] = v71_2
+    _live["v74_0"] = v74_0
+    _live["v74_1"] = v74_1
+    _live["v74_2"] = v74_2
+    _live["v77_0"] = v77_0
+    _live["v77_1"] = v77_1
+    _live["v77_2"] = v77_2
+    _live["v80_0"] = v80_0
+    _live["v80_1"] = v80_1
+    _live["v80_2"] = v80_2
+    _live["v83_0"] = v83_0
+    _live["v83_1"] = v83_1
+    _live["v83_2"] = v83_2
+    _live["v86_0"] = v86_0
+    _live["v86_1"] = v86_1
+    _live["v86_2"] = v86_2
+    _live["v87_0"] = v87_0
+    _live["v87_1"] = v87_1
+    _live["v87_2"] = v87_2
+    _live["v88_0"] = v88_0
+    _live["v88_1"] = v88_1
+    _live["v88_2"] = v88_2
+    _live["v89_0"] = v89_0
+    _live["v89_1"] = v89_1
+    _live["v89_2"] = v89_2
+    _live["v90_0"] = v90_0
+    _live["v90_1"] = v90_1
+    _live["v90_2"] = v90_2
+    _live["v91_0"] = v91_0
+    _live["v91_1"] = v91_1
+    _live["v91_2"] = v91_2
+    _live["v94_0"] = v94_0
+    _live["v94_1"] = v94_1
+    _live["v94_2"] = v94_2
+    _live["v97_0"] = v97_0
+    _live["v97_1"] = v97_1
+    _live["v97_2"] = v97_2
+
+
+def _sim3_right_jacobian_curvature_part4(_live: dict[str, Any]) -> Any:
+    """Statements of ``sim3_right_jacobian_curvature``, part 4 of 4: the values it reads and stores are in ``_live``, by name."""
+    c_ama0d0_re = _live["c_ama0d0_re"]
+    c_ama0dm_im = _live["c_ama0dm_im"]
+    c_ama0dm_re = _live["c_ama0dm_re"]
+    c_ama0dp_im = _live["c_ama0dp_im"]
+    c_ama0dp_re = _live["c_ama0dp_re"]
+    c_amam_im = _live["c_amam_im"]
+    c_amam_re = _live["c_amam_re"]
+    c_amamd0_im = _live["c_amamd0_im"]
+    c_amamd0_re = _live["c_amamd0_re"]
+    c_amamdm_im = _live["c_amamdm_im"]
+    c_amamdm_re = _live["c_amamdm_re"]
+    c_amamdp_im = _live["c_amamdp_im"]
+    c_amamdp_re = _live["c_amamdp_re"]
+    c_amap_im = _live["c_amap_im"]
+    c_amap_re = _live["c_amap_re"]
+    c_amapd0_im = _live["c_amapd0_im"]
+    c_amapd0_re = _live["c_amapd0_re"]
+    c_amapdm_im = _live["c_amapdm_im"]
+    c_amapdm_re = _live["c_amapdm_re"]
+    c_amd0_im = _live["c_amd0_im"]
+    c_amd0_re = _live["c_amd0_re"]
+    c_amd0d0_im = _live["c_amd0d0_im"]
+    c_amd0d0_re = _live["c_amd0d0_re"]
+    c_amd0dp_im = _live["c_amd0dp_im"]
+    c_amd0dp_re = _live["c_amd0dp_re"]
+    c_amdm_im = _live["c_amdm_im"]
+    c_amdm_re = _live["c_amdm_re"]
+    c_amdmd0_im = _live["c_amdmd0_im"]
+    c_amdmd0_re = _live["c_amdmd0_re"]
+    c_amdmdm_im = _live["c_amdmdm_im"]
+    c_amdmdm_re = _live["c_amdmdm_re"]
+    c_amdmdp_im = _live["c_amdmdp_im"]
+    c_amdmdp_re = _live["c_amdmdp_re"]
+    c_amdp_im = _live["c_amdp_im"]
+    c_amdp_re = _live["c_amdp_re"]
+    c_amdpdp_im = _live["c_amdpdp_im"]
+    c_amdpdp_re = _live["c_amdpdp_re"]
+    c_dmd0_im = _live["c_dmd0_im"]
+    c_dmdm_im = _live["c_dmdm_im"]
+    c_dmdp_im = _live["c_dmdp_im"]
+    _x0 = _live["_x0"]
+    _x1 = _live["_x1"]
+    _x10 = _live["_x10"]
+    _x11 = _live["_x11"]
+    _x12 = _live["_x12"]
+    _x2 = _live["_x2"]
+    _x3 = _live["_x3"]
+    _x4 = _live["_x4"]
+    _x5 = _live["_x5"]
+    _x6 = _live["_x6"]
+    _x7 = _live["_x7"]
+    _x8 = _live["_x8"]
+    _x9 = _live["_x9"]
+    c_a0a0_im = _live["c_a0a0_im"]
+    c_a0a0_re = _live["c_a0a0_re"]
+    c_a0a0d0_im = _live["c_a0a0d0_im"]
+    c_a0a0d0_re = _live["c_a0a0d0_re"]
+    c_a0d0_im = _live["c_a0d0_im"]
+    c_a0d0_re = _live["c_a0d0_re"]
+    c_a0d0d0_im = _live["c_a0d0d0_im"]
+    c_a0d0d0_re = _live["c_a0d0d0_re"]
+    e6 = _live["e6"]
+    v0_0 = _live["v0_0"]
+    v100_0 = _live["v100_0"]
+    v101_0 = _live["v101_0"]
+    v102_0 = _live["v102_0"]
+    v10_0 = _live["v10_0"]
+    v13_0 = _live["v13_0"]
+    v16_0 = _live["v16_0"]
+    v19_0 = _live["v19_0"]
+    v20_0 = _live["v20_0"]
+    v21_0 = _live["v21_0"]
+    v25_0 = _live["v25_0"]
+    v29_0 = _live["v29_0"]
+    v2_0 = _live["v2_0"]
+    v33_0 = _live["v33_0"]
+    v36_0 = _live["v36_0"]
+    v39_0 = _live["v39_0"]
+    v3_0 = _live["v3_0"]
+    v42_0 = _live["v42_0"]
+    v45_0 = _live["v45_0"]
+    v48_0 = _live["v48_0"]
+    v51_0 = _live["v51_0"]
+    v52_0 = _live["v52_0"]
+    v53_0 = _live["v53_0"]
+    v54_0 = _live["v54_0"]
+    v55_0 = _live["v55_0"]
+    v56_0 = _live["v56_0"]
+    v5_0 = _live["v5_0"]
+    v60_0 = _live["v60_0"]
+    v64_0 = _live["v64_0"]
+    v68_0 = _live["v68_0"]
+    v71_0 = _live["v71_0"]
+    v74_0 = _live["v74_0"]
+    v77_0 = _live["v77_0"]
+    v80_0 = _live["v80_0"]
+    v83_0 = _live["v83_0"]
+    v86_0 = _live["v86_0"]
+    v87_0 = _live["v87_0"]
+    v88_0 = _live["v88_0"]
+    v89_0 = _live["v89_0"]
+    v8_0 = _live["v8_0"]
+    v90_0 = _live["v90_0"]
+    v91_0 = _live["v91_0"]
+    v94_0 = _live["v94_0"]
+    v97_0 = _live["v97_0"]
+    v9_0 = _live["v9_0"]
+    v0_1 = _live["v0_1"]
+    v100_1 = _live["v100_1"]
+    v101_1 = _live["v101_1"]
+    v102_1 = _live["v102_1"]
+    v10_1 = _live["v10_1"]
+    v13_1 = _live["v13_1"]
+    v16_1 = _live["v16_1"]
+    v19_1 = _live["v19_1"]
+    v20_1 = _live["v20_1"]
+    v21_1 = _live["v21_1"]
+    v25_1 = _live["v25_1"]
+    v29_1 = _live["v29_1"]
+    v2_1 = _live["v2_1"]
+    v33_1 = _live["v33_1"]
+    v36_1 = _live["v36_1"]
+    v39_1 = _live["v39_1"]
+    v3_1 = _live["v3_1"]
+    v42_1 = _live["v42_1"]
+    v45_1 = _live["v45_1"]
+    v48_1 = _live["v48_1"]
+    v51_1 = _live["v51_1"]
+    v52_1 = _live["v52_1"]
+    v53_1 = _live["v53_1"]
+    v54_1 = _live["v54_1"]
+    v55_1 = _live["v55_1"]
+    v56_1 = _live["v56_1"]
+    v5_1 = _live["v5_1"]
+    v60_1 = _live["v60_1"]
+    v64_1 = _live["v64_1"]
+    v68_1 = _live["v68_1"]
+    v71_1 = _live["v71_1"]
+    v74_1 = _live["v74_1"]
+    v77_1 = _live["v77_1"]
+    v80_1 = _live["v80_1"]
+    v83_1 = _live["v83_1"]
+    v86_1 = _live["v86_1"]
+    v87_1 = _live["v87_1"]
+    v88_1 = _live["v88_1"]
+    v89_1 = _live["v89_1"]
+    v8_1 = _live["v8_1"]
+    v90_1 = _live["v90_1"]
+    v91_1 = _live["v91_1"]
+    v94_1 = _live["v94_1"]
+    v97_1 = _live["v97_1"]
+    v9_1 = _live["v9_1"]
+    v0_2 = _live["v0_2"]
+    v100_2 = _live["v100_2"]
+    v101_2 = _live["v101_2"]
+    v102_2 = _live["v102_2"]
+    v10_2 = _live["v10_2"]
+    v13_2 = _live["v13_2"]
+    v16_2 = _live["v16_2"]
+    v19_2 = _live["v19_2"]
+    v20_2 = _live["v20_2"]
+    v21_2 = _live["v21_2"]
+    v25_2 = _live["v25_2"]
+    v29_2 = _live["v29_2"]
+    v2_2 = _live["v2_2"]
+    v33_2 = _live["v33_2"]
+    v36_2 = _live["v36_2"]
+    v39_2 = _live["v39_2"]
+    v3_2 = _live["v3_2"]
+    v42_2 = _live["v42_2"]
+    v45_2 = _live["v45_2"]
+    v48_2 = _live["v48_2"]
+    v51_2 = _live["v51_2"]
+    v52_2 = _live["v52_2"]
+    v53_2 = _live["v53_2"]
+    v54_2 = _live["v54_2"]
+    v55_2 = _live["v55_2"]
+    v56_2 = _live["v56_2"]
+    v5_2 = _live["v5_2"]
+    v60_2 = _live["v60_2"]
+    v64_2 = _live["v64_2"]
+    v68_2 = _live["v68_2"]
+    v71_2 = _live["v71_2"]
+    v74_2 = _live["v74_2"]
+    v77_2 = _live["v77_2"]
+    v80_2 = _live["v80_2"]
+    v83_2 = _live["v83_2"]
+    v86_2 = _live["v86_2"]
+    v87_2 = _live["v87_2"]
+    v88_2 = _live["v88_2"]
+    v89_2 = _live["v89_2"]
+    v8_2 = _live["v8_2"]
+    v90_2 = _live["v90_2"]
+    v91_2 = _live["v91_2"]
+    v94_2 = _live["v94_2"]
+    v97_2 = _live["v97_2"]
+    v9_2 = _live["v9_2"]
+    c_d0d0_im = _live["c_d0d0_im"]
+    c_d0d0_re = _live["c_d0d0_re"]
+    c_dmd0_re = _live["c_dmd0_re"]
+    c_dmdm_re = _live["c_dmdm_re"]
+    c_dmdp_re = _live["c_dmdp_re"]
+    v23_0 = _live["v23_0"]
+    v27_0 = _live["v27_0"]
+    v31_0 = _live["v31_0"]
+    v34_0 = _live["v34_0"]
+    v37_0 = _live["v37_0"]
+    v23_1 = _live["v23_1"]
+    v27_1 = _live["v27_1"]
+    v31_1 = _live["v31_1"]
+    v34_1 = _live["v34_1"]
+    v37_1 = _live["v37_1"]
+    v23_2 = _live["v23_2"]
+    v27_2 = _live["v27_2"]
+    v31_2 = _live["v31_2"]
+    v34_2 = _live["v34_2"]
+    v37_2 = _live["v37_2"]
     _x13 = 2 * c_ama0d0_re
     _x14 = 2 * c_ama0dm_im
     _x15 = 2 * c_ama0dm_re
@@ -3550,9 +4524,7 @@ def sim3_right_jacobian_curvature(
     _x50 = 2 * c_dmd0_im
     _x51 = 2 * c_dmdm_im
     _x52 = 2 * c_dmdp_im
-    if _known is None:
-        _BRANCH_DTYPES[_key] = _dtypes
-    return (
+    _out0 = (
         -_x0 * numpy.imag(v90_0)
         + _x1 * numpy.real(v90_0)
         - _x10 * numpy.imag(v5_0)
@@ -3648,7 +4620,9 @@ def sim3_right_jacobian_curvature(
             + 2 * c_ama0d0_re * numpy.real(v97_0)
             + 2 * c_amamd0_re * numpy.real(v94_0)
             + 2 * c_amapd0_re * numpy.real(v100_0)
-        ),
+        )
+    )
+    _out1 = (
         -_x0 * numpy.imag(v90_1)
         + _x1 * numpy.real(v90_1)
         - _x10 * numpy.imag(v5_1)
@@ -3744,7 +4718,9 @@ def sim3_right_jacobian_curvature(
             + 2 * c_ama0d0_re * numpy.real(v97_1)
             + 2 * c_amamd0_re * numpy.real(v94_1)
             + 2 * c_amapd0_re * numpy.real(v100_1)
-        ),
+        )
+    )
+    _out2 = (
         -_x0 * numpy.imag(v90_2)
         + _x1 * numpy.real(v90_2)
         - _x10 * numpy.imag(v5_2)
@@ -3840,7 +4816,9 @@ def sim3_right_jacobian_curvature(
             + 2 * c_ama0d0_re * numpy.real(v97_2)
             + 2 * c_amamd0_re * numpy.real(v94_2)
             + 2 * c_amapd0_re * numpy.real(v100_2)
-        ),
+        )
+    )
+    _out3 = (
         -_x50 * numpy.imag(v27_0)
         - _x50 * numpy.imag(v34_0)
         - _x51 * numpy.imag(v23_0)
@@ -3850,7 +4828,9 @@ def sim3_right_jacobian_curvature(
         + 2 * c_dmd0_re * numpy.real(v27_0)
         + 2 * c_dmd0_re * numpy.real(v34_0)
         + 2 * c_dmdm_re * numpy.real(v23_0)
-        + 2 * c_dmdp_re * numpy.real(v31_0),
+        + 2 * c_dmdp_re * numpy.real(v31_0)
+    )
+    _out4 = (
         -_x50 * numpy.imag(v27_1)
         - _x50 * numpy.imag(v34_1)
         - _x51 * numpy.imag(v23_1)
@@ -3860,7 +4840,9 @@ def sim3_right_jacobian_curvature(
         + 2 * c_dmd0_re * numpy.real(v27_1)
         + 2 * c_dmd0_re * numpy.real(v34_1)
         + 2 * c_dmdm_re * numpy.real(v23_1)
-        + 2 * c_dmdp_re * numpy.real(v31_1),
+        + 2 * c_dmdp_re * numpy.real(v31_1)
+    )
+    _out5 = (
         -_x50 * numpy.imag(v27_2)
         - _x50 * numpy.imag(v34_2)
         - _x51 * numpy.imag(v23_2)
@@ -3870,8 +4852,282 @@ def sim3_right_jacobian_curvature(
         + 2 * c_dmd0_re * numpy.real(v27_2)
         + 2 * c_dmd0_re * numpy.real(v34_2)
         + 2 * c_dmdm_re * numpy.real(v23_2)
-        + 2 * c_dmdp_re * numpy.real(v31_2),
+        + 2 * c_dmdp_re * numpy.real(v31_2)
     )
+    return (
+        _out0,
+        _out1,
+        _out2,
+        _out3,
+        _out4,
+        _out5,
+    )
+
+
+def sim3_right_jacobian_curvature(
+    u0: Any,
+    u1: Any,
+    u2: Any,
+    w0: Any,
+    w1: Any,
+    w2: Any,
+    theta: Any,
+    c_amam_re: Any,
+    c_amam_im: Any,
+    c_ama0_re: Any,
+    c_ama0_im: Any,
+    c_amap_re: Any,
+    c_amap_im: Any,
+    c_a0a0_re: Any,
+    c_a0a0_im: Any,
+    c_amdm_re: Any,
+    c_amdm_im: Any,
+    c_amd0_re: Any,
+    c_amd0_im: Any,
+    c_amdp_re: Any,
+    c_amdp_im: Any,
+    c_a0dm_re: Any,
+    c_a0dm_im: Any,
+    c_a0d0_re: Any,
+    c_a0d0_im: Any,
+    c_amdmdm_re: Any,
+    c_amdmdm_im: Any,
+    c_amdmd0_re: Any,
+    c_amdmd0_im: Any,
+    c_amdmdp_re: Any,
+    c_amdmdp_im: Any,
+    c_amd0d0_re: Any,
+    c_amd0d0_im: Any,
+    c_amd0dp_re: Any,
+    c_amd0dp_im: Any,
+    c_amdpdp_re: Any,
+    c_amdpdp_im: Any,
+    c_a0dmdm_re: Any,
+    c_a0dmdm_im: Any,
+    c_a0dmd0_re: Any,
+    c_a0dmd0_im: Any,
+    c_a0dmdp_re: Any,
+    c_a0dmdp_im: Any,
+    c_a0d0d0_re: Any,
+    c_a0d0d0_im: Any,
+    c_amamdm_re: Any,
+    c_amamdm_im: Any,
+    c_amamd0_re: Any,
+    c_amamd0_im: Any,
+    c_amamdp_re: Any,
+    c_amamdp_im: Any,
+    c_ama0dm_re: Any,
+    c_ama0dm_im: Any,
+    c_ama0d0_re: Any,
+    c_ama0d0_im: Any,
+    c_ama0dp_re: Any,
+    c_ama0dp_im: Any,
+    c_amapdm_re: Any,
+    c_amapdm_im: Any,
+    c_amapd0_re: Any,
+    c_amapd0_im: Any,
+    c_a0a0dm_re: Any,
+    c_a0a0dm_im: Any,
+    c_a0a0d0_re: Any,
+    c_a0a0d0_im: Any,
+    c_dmdm_re: Any,
+    c_dmdm_im: Any,
+    c_dmd0_re: Any,
+    c_dmd0_im: Any,
+    c_dmdp_re: Any,
+    c_dmdp_im: Any,
+    c_d0d0_re: Any,
+    c_d0d0_im: Any,
+    e0: Any,
+    e1: Any,
+    e2: Any,
+    e3: Any,
+    e4: Any,
+    e5: Any,
+    e6: Any,
+) -> Any:
+    """(D J_r(xi)[eta]) eta, components (u, w) (the lam component is 0), theta = |w|, from the outputs of sim3_curvature_coefficients(theta, lam) that it uses (named alike).
+
+    From ``derivations.curvature.curvature_kernels (second divided differences)``.
+    Arguments are 1-D arrays of one length (complex where the math is complex);
+    returns ``(n0, n1, n2, n3, n4, n5)``.
+    """
+    _key = (
+        "sim3_right_jacobian_curvature",
+        u0.dtype,
+        u1.dtype,
+        u2.dtype,
+        w0.dtype,
+        w1.dtype,
+        w2.dtype,
+        theta.dtype,
+        c_amam_re.dtype,
+        c_amam_im.dtype,
+        c_ama0_re.dtype,
+        c_ama0_im.dtype,
+        c_amap_re.dtype,
+        c_amap_im.dtype,
+        c_a0a0_re.dtype,
+        c_a0a0_im.dtype,
+        c_amdm_re.dtype,
+        c_amdm_im.dtype,
+        c_amd0_re.dtype,
+        c_amd0_im.dtype,
+        c_amdp_re.dtype,
+        c_amdp_im.dtype,
+        c_a0dm_re.dtype,
+        c_a0dm_im.dtype,
+        c_a0d0_re.dtype,
+        c_a0d0_im.dtype,
+        c_amdmdm_re.dtype,
+        c_amdmdm_im.dtype,
+        c_amdmd0_re.dtype,
+        c_amdmd0_im.dtype,
+        c_amdmdp_re.dtype,
+        c_amdmdp_im.dtype,
+        c_amd0d0_re.dtype,
+        c_amd0d0_im.dtype,
+        c_amd0dp_re.dtype,
+        c_amd0dp_im.dtype,
+        c_amdpdp_re.dtype,
+        c_amdpdp_im.dtype,
+        c_a0dmdm_re.dtype,
+        c_a0dmdm_im.dtype,
+        c_a0dmd0_re.dtype,
+        c_a0dmd0_im.dtype,
+        c_a0dmdp_re.dtype,
+        c_a0dmdp_im.dtype,
+        c_a0d0d0_re.dtype,
+        c_a0d0d0_im.dtype,
+        c_amamdm_re.dtype,
+        c_amamdm_im.dtype,
+        c_amamd0_re.dtype,
+        c_amamd0_im.dtype,
+        c_amamdp_re.dtype,
+        c_amamdp_im.dtype,
+        c_ama0dm_re.dtype,
+        c_ama0dm_im.dtype,
+        c_ama0d0_re.dtype,
+        c_ama0d0_im.dtype,
+        c_ama0dp_re.dtype,
+        c_ama0dp_im.dtype,
+        c_amapdm_re.dtype,
+        c_amapdm_im.dtype,
+        c_amapd0_re.dtype,
+        c_amapd0_im.dtype,
+        c_a0a0dm_re.dtype,
+        c_a0a0dm_im.dtype,
+        c_a0a0d0_re.dtype,
+        c_a0a0d0_im.dtype,
+        c_dmdm_re.dtype,
+        c_dmdm_im.dtype,
+        c_dmd0_re.dtype,
+        c_dmd0_im.dtype,
+        c_dmdp_re.dtype,
+        c_dmdp_im.dtype,
+        c_d0d0_re.dtype,
+        c_d0d0_im.dtype,
+        e0.dtype,
+        e1.dtype,
+        e2.dtype,
+        e3.dtype,
+        e4.dtype,
+        e5.dtype,
+        e6.dtype,
+    )
+    _known = _BRANCH_DTYPES.get(_key)
+    _dtypes = {} if _known is None else _known
+    _live = {
+        "u0": u0,
+        "u1": u1,
+        "u2": u2,
+        "w0": w0,
+        "w1": w1,
+        "w2": w2,
+        "theta": theta,
+        "c_amam_re": c_amam_re,
+        "c_amam_im": c_amam_im,
+        "c_ama0_re": c_ama0_re,
+        "c_ama0_im": c_ama0_im,
+        "c_amap_re": c_amap_re,
+        "c_amap_im": c_amap_im,
+        "c_a0a0_re": c_a0a0_re,
+        "c_a0a0_im": c_a0a0_im,
+        "c_amdm_re": c_amdm_re,
+        "c_amdm_im": c_amdm_im,
+        "c_amd0_re": c_amd0_re,
+        "c_amd0_im": c_amd0_im,
+        "c_amdp_re": c_amdp_re,
+        "c_amdp_im": c_amdp_im,
+        "c_a0dm_re": c_a0dm_re,
+        "c_a0dm_im": c_a0dm_im,
+        "c_a0d0_re": c_a0d0_re,
+        "c_a0d0_im": c_a0d0_im,
+        "c_amdmdm_re": c_amdmdm_re,
+        "c_amdmdm_im": c_amdmdm_im,
+        "c_amdmd0_re": c_amdmd0_re,
+        "c_amdmd0_im": c_amdmd0_im,
+        "c_amdmdp_re": c_amdmdp_re,
+        "c_amdmdp_im": c_amdmdp_im,
+        "c_amd0d0_re": c_amd0d0_re,
+        "c_amd0d0_im": c_amd0d0_im,
+        "c_amd0dp_re": c_amd0dp_re,
+        "c_amd0dp_im": c_amd0dp_im,
+        "c_amdpdp_re": c_amdpdp_re,
+        "c_amdpdp_im": c_amdpdp_im,
+        "c_a0dmdm_re": c_a0dmdm_re,
+        "c_a0dmdm_im": c_a0dmdm_im,
+        "c_a0dmd0_re": c_a0dmd0_re,
+        "c_a0dmd0_im": c_a0dmd0_im,
+        "c_a0dmdp_re": c_a0dmdp_re,
+        "c_a0dmdp_im": c_a0dmdp_im,
+        "c_a0d0d0_re": c_a0d0d0_re,
+        "c_a0d0d0_im": c_a0d0d0_im,
+        "c_amamdm_re": c_amamdm_re,
+        "c_amamdm_im": c_amamdm_im,
+        "c_amamd0_re": c_amamd0_re,
+        "c_amamd0_im": c_amamd0_im,
+        "c_amamdp_re": c_amamdp_re,
+        "c_amamdp_im": c_amamdp_im,
+        "c_ama0dm_re": c_ama0dm_re,
+        "c_ama0dm_im": c_ama0dm_im,
+        "c_ama0d0_re": c_ama0d0_re,
+        "c_ama0d0_im": c_ama0d0_im,
+        "c_ama0dp_re": c_ama0dp_re,
+        "c_ama0dp_im": c_ama0dp_im,
+        "c_amapdm_re": c_amapdm_re,
+        "c_amapdm_im": c_amapdm_im,
+        "c_amapd0_re": c_amapd0_re,
+        "c_amapd0_im": c_amapd0_im,
+        "c_a0a0dm_re": c_a0a0dm_re,
+        "c_a0a0dm_im": c_a0a0dm_im,
+        "c_a0a0d0_re": c_a0a0d0_re,
+        "c_a0a0d0_im": c_a0a0d0_im,
+        "c_dmdm_re": c_dmdm_re,
+        "c_dmdm_im": c_dmdm_im,
+        "c_dmd0_re": c_dmd0_re,
+        "c_dmd0_im": c_dmd0_im,
+        "c_dmdp_re": c_dmdp_re,
+        "c_dmdp_im": c_dmdp_im,
+        "c_d0d0_re": c_d0d0_re,
+        "c_d0d0_im": c_d0d0_im,
+        "e0": e0,
+        "e1": e1,
+        "e2": e2,
+        "e3": e3,
+        "e4": e4,
+        "e5": e5,
+        "e6": e6,
+        "_known": _known,
+        "_dtypes": _dtypes,
+    }
+    _sim3_right_jacobian_curvature_part1(_live)
+    _sim3_right_jacobian_curvature_part2(_live)
+    _sim3_right_jacobian_curvature_part3(_live)
+    _out = _sim3_right_jacobian_curvature_part4(_live)
+    if _known is None:
+        _BRANCH_DTYPES[_key] = _dtypes
+    return _out
 
 
 #: The names of what sim3_right_jacobian_curvature returns, in order.
@@ -3900,7 +5156,7 @@ def sim3_curvature_rotation(
 ) -> Any:
     """The w components of (D J_r(xi)[eta]) eta (they depend on w' only), from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
 
-    From ``derivations.jacobians.curvature_kernels (the D-D terms, real form)``.
+    From ``derivations.curvature.curvature_kernels (the D-D terms, real form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(n3, n4, n5)``.
     """
@@ -3973,7 +5229,7 @@ SIM3_CURVATURE_ROTATION_OUTPUTS = (
 def sim3_curvature_fit_coefficients(theta: Any, lam: Any) -> Any:
     """phi and psi at -lam, -lam - i theta and -i theta, and the divided differences of phi that the rotation, translation-affine and fit-Jacobian kernels need (re, im).
 
-    From ``derivations.jacobians.curvature_kernels (the fit's split)``.
+    From ``derivations.curvature.curvature_kernels (the fit's split)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(phi_a0, phi_ap_re, phi_ap_im, psi_a0, psi_ap_re, psi_ap_im, phi_dp_re, phi_dp_im, psi_dp_re, psi_dp_im, c_dmdm_re, c_dmdm_im, c_dmd0_re, c_dmd0_im, c_o0o0o0_re, c_o0o0o0_im, c_opopop_re, c_opopop_im, c_o0o0op_re, c_o0o0op_im, c_o0opop_re, c_o0opop_im, c_omo0op_re, c_omo0op_im, c_o0o0_re, c_o0o0_im, c_opop_re, c_opop_im, c_o0op_re, c_o0op_im)``.
     """
@@ -4154,7 +5410,7 @@ def sim3_curvature_translation_affine(
 ) -> Any:
     """L (3x3, row major) and n_0 with N_u = L u' + n_0, N_u the u components of (D J_r(xi)[eta]) eta, eta = (u', w', lam'), b = (b3..b6) the (w, lam) part of the body velocity J_r(xi) eta, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
 
-    From ``derivations.jacobians.curvature_kernels (from the 4x4 representation)``.
+    From ``derivations.curvature.curvature_kernels (from the 4x4 representation)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(l00, l01, l02, l10, l11, l12, l20, l21, l22, m0, m1, m2, j0, j1, j2)``.
     """
@@ -4707,7 +5963,7 @@ def sim3_fit_jacobians(
 ) -> Any:
     """The diagonal blocks of J_r(xi) and J_r(xi)^-1: J_uu = phi(-Omega), J_uu^-1, J_ww = phi(-[w]), J_ww^-1 (each 3x3 row major; the lam block is 1), from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
 
-    From ``derivations.jacobians.curvature_kernels (the fit's Jacobian blocks)``.
+    From ``derivations.curvature.curvature_kernels (the fit's Jacobian blocks)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(juu00, juu01, juu02, juu10, juu11, juu12, juu20, juu21, juu22, juu_inv00, juu_inv01, juu_inv02, juu_inv10, juu_inv11, juu_inv12, juu_inv20, juu_inv21, juu_inv22, jww00, jww01, jww02, jww10, jww11, jww12, jww20, jww21, jww22, jww_inv00, jww_inv01, jww_inv02, jww_inv10, jww_inv11, jww_inv12, jww_inv20, jww_inv21, jww_inv22)``.
     """
@@ -4890,7 +6146,7 @@ def sim3_jacobian_ur_times(
 ) -> Any:
     """J_ur a, the (u, (w, lam)) block of J_r(xi) times a = (a3..a6), from the 4x4 representation, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
 
-    From ``derivations.jacobians.curvature_kernels (the fit's Jacobian blocks)``.
+    From ``derivations.curvature.curvature_kernels (the fit's Jacobian blocks)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(j0, j1, j2)``.
     """
@@ -5056,7 +6312,7 @@ def sim3_curvature_rotation_jacobian(
 ) -> Any:
     """d N_w / d w' (3x3, row major) of the w components N_w of (D J_r(xi)[eta]) eta at eta's w part, from the outputs of sim3_curvature_fit_coefficients(theta, lam) that it uses (named alike).
 
-    From ``derivations.jacobians.curvature_kernels (derivative of the real form)``.
+    From ``derivations.curvature.curvature_kernels (derivative of the real form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
     returns ``(g00, g01, g02, g10, g11, g12, g20, g21, g22)``.
     """
