@@ -202,7 +202,7 @@ def kernel_branches(*, fresh: bool = False) -> tuple[Any, Any]:
 def docs_results(*, fresh: bool = False) -> dict[str, list[Check]]:
     """Everything the docs build reads from the derivations: each module's checks (in
     ``errata.MODULES`` order), the switch table and the kernel branches (stored too)."""
-    from derivations.errata import MODULES
+    from derivations._modules import MODULES
 
     checks = {name: module_checks(name, fresh=fresh) for name in MODULES}
     switch_table(fresh=fresh)

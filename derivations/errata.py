@@ -5,24 +5,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from derivations import _cache
+from derivations._modules import MODULES as MODULES
 from derivations._report import Check, Erratum, Noted
-
-MODULES = (
-    "integrals",
-    "rodrigues",
-    "theorem43",
-    "v_inverse",
-    "invertibility",
-    "theorem52",
-    "paper_series",
-    "paper_claims",
-    "interp_claims",
-    "hermite",
-    "kernel_series",
-    "jacobians",
-    "sim2",
-    "kernels",
-)
 
 
 def all_checks(*, fresh: bool = False) -> list[Check]:

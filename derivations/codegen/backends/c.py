@@ -25,6 +25,7 @@ import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import sympy as sp
 from sympy.codegen.cfunctions import expm1
@@ -40,7 +41,9 @@ from derivations.codegen.ir import (
     step_expressions,
     used_after_steps,
 )
-from derivations.codegen.registry import CTarget
+
+if TYPE_CHECKING:  # the registry lists what to print; the printer needs only its type
+    from derivations.codegen.registry import CTarget
 
 RUNTIME_DIR = Path(__file__).resolve().parent.parent.parent / "c_runtime"
 HEADER_NAME = "simlie_sim3.h"

@@ -1,0 +1,18 @@
+"""The derivation modules whose checks make the report, in report order."""
+
+MODULES = (
+    "integrals",
+    "rodrigues",
+    "theorem43",
+    "v_inverse",
+    "invertibility",
+    "theorem52",
+    "paper_series",
+    "paper_claims",
+    "interp_claims",
+    "hermite",
+    "kernel_series",
+    "jacobians",
+    "sim2",
+    "kernels",
+)
