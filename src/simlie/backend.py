@@ -1,6 +1,6 @@
 """Optional C backend for :func:`simlie.sim3.exp`, :func:`simlie.sim3.log` and the spline fit.
 
-simlie ships the standalone C99 kernel that ``derivations/generate_c.py`` generates from
+simlie ships the standalone C99 kernel that ``derivations/codegen/backends/c.py`` generates from
 the same derivations as the NumPy kernels (``simlie/_generated/c``; see the docs' C page).
 Where a C compiler is present, :func:`set_backend` ``("c")`` compiles it once (into a
 per-user cache, keyed by a hash of the sources, the flags and the compiler) and from then on
