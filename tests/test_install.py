@@ -236,7 +236,7 @@ def test_generate_without_the_derive_extra_writes_the_shipped_kernels(
 def test_generate_without_the_derive_extra_cannot_check(installed: Installed) -> None:
     proc = installed.run("generate", "--target", "c", "--check", "--out", "x", block="sympy")
     assert proc.returncode == 2 and proc.stdout == ""
-    assert "'sympy'" in proc.stderr and "pip install 'simlie[derive]'" in proc.stderr
+    assert "needs sympy" in proc.stderr and "pip install 'simlie[derive]'" in proc.stderr
 
 
 def test_generate_does_not_rewrite_the_installed_package(installed: Installed) -> None:
