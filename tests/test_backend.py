@@ -149,7 +149,7 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     here from the dense matrix).  A singular pivot of the block LU hands the system to
     the reduction (another elimination order), which solves it if it can and otherwise
     raises its own error."""
-    from simlie import interpolate as si
+    from simlie import _banded
 
     rng = np.random.default_rng(k)
     n = 201
@@ -166,11 +166,11 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     cond = np.linalg.norm(dense, np.inf) * np.linalg.norm(np.linalg.inv(dense), np.inf)
     rhs = rng.normal(size=(5 if k == 1 else 3, n))
     kept = rhs.copy()
-    factors = si._tridiagonal_factor(lower, diag, upper)
+    factors = _banded.tridiagonal_factor(lower, diag, upper)
     assert isinstance(factors, backend.CBlockFactors)
-    x = si._tridiagonal_solve(factors, rhs)
+    x = _banded.tridiagonal_solve(factors, rhs)
     assert np.array_equal(rhs, kept)
-    want = si._block_cr_solve(si._block_cr_factor(lower, diag, upper), rhs)
+    want = _banded.block_cr_solve(_banded.block_cr_factor(lower, diag, upper), rhs)
     assert x.shape == want.shape
     assert np.abs(x - want).max() <= 2 * 8 * EPS * cond * np.abs(want).max()
     # The block LU's first pivot is diag_0 = 0; the matrix is not singular (rows 0 and 1
@@ -178,15 +178,15 @@ def test_c_backend_block_solves(c_backend: None, k: int) -> None:
     eye = np.eye(k)
     diag[..., 0], upper[..., 0], lower[..., 1] = 0.0, eye, eye
     assert backend.c_block_factor(lower, diag, upper) is None  # refused
-    factors = si._tridiagonal_factor(lower, diag, upper)
+    factors = _banded.tridiagonal_factor(lower, diag, upper)
     assert isinstance(factors, list)  # the reduction's levels
     assert np.array_equal(
-        si._tridiagonal_solve(factors, rhs),
-        si._block_cr_solve(si._block_cr_factor(lower, diag, upper), rhs),
+        _banded.tridiagonal_solve(factors, rhs),
+        _banded.block_cr_solve(_banded.block_cr_factor(lower, diag, upper), rhs),
     )
     lower[..., 9], diag[..., 9], upper[..., 9] = 0.0, 0.0, 0.0  # a zero row: singular
     with pytest.raises(simlie.SimlieError, match="singular in its elimination"):
-        si._tridiagonal_factor(lower, diag, upper)
+        _banded.tridiagonal_factor(lower, diag, upper)
 
 
 def test_c_backend_empty_batch(c_backend: None) -> None:

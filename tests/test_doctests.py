@@ -8,11 +8,14 @@ import pytest
 
 import simlie.backend
 import simlie.interpolate
+import simlie.jacobians
 import simlie.sim3
 import simlie.simn
 
+MODULES = [simlie.sim3, simlie.simn, simlie.interpolate, simlie.jacobians, simlie.backend]
 
-@pytest.mark.parametrize("module", [simlie.sim3, simlie.simn, simlie.interpolate, simlie.backend])
+
+@pytest.mark.parametrize("module", MODULES)
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0, "no examples found"

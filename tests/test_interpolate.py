@@ -15,17 +15,10 @@ from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 import simlie
+from simlie import right_jacobian, right_jacobian_inverse
 from simlie._errors_interp import HalfTurnWarning, KnotError, OutOfRangeError
-from simlie.interpolate import (
-    SimSpline,
-    _body_jet,
-    _curvature,
-    choose_logs,
-    de_boor_points,
-    diagnostics,
-    right_jacobian,
-    right_jacobian_inverse,
-)
+from simlie._kernels import body_jet, curvature
+from simlie.interpolate import SimSpline, choose_logs, de_boor_points, diagnostics
 
 EPS = float(np.finfo(np.float64).eps)
 METHODS = ("c2", "paper", "principal")
@@ -97,7 +90,7 @@ def test_body_jet_matches_group_derivative() -> None:
     """v = vee(c^-1 c') and a = v' for c(t) = exp(P(t)), by mpmath differentiation."""
     rng = np.random.default_rng(3)
     p0, p1, p2 = rng.normal(size=(3, 7))
-    v, a = _body_jet(p0, p1, 2 * p2)
+    v, a = body_jet(p0, p1, 2 * p2)
     with mp.workdps(40):
 
         def vel(t: mp.mpf) -> mp.matrix:
@@ -407,11 +400,11 @@ def test_keyframe_check_is_logs() -> None:
 @pytest.mark.parametrize("method", METHODS)
 def test_evaluation_matches_public_exp(method: str) -> None:
     """c(t) = B_i exp(hat(P_i(tau))) as simlie.exp computes it, across several chunks."""
-    from simlie.interpolate import _CHUNK
+    from simlie.sim3 import CHUNK
 
     keys = random_keys(7, 8, spread=1.1)
     s = SimSpline(keys, method=method)
-    t = np.random.default_rng(2).uniform(0, 7, size=2 * _CHUNK + 17)
+    t = np.random.default_rng(2).uniform(0, 7, size=2 * CHUNK + 17)
     t[:8] = np.arange(8.0)
     _, idx, tau = s._locate(t)
     # The chart as evaluation computes it (entry rows): one expression with _chart's P.
@@ -438,17 +431,17 @@ def test_knot_velocities_are_the_right_limits() -> None:
 def test_curvature_in_chunks_matches_pointwise() -> None:
     """The chunked curvature (coefficients once, in chunks of their own, many
     directions) is pointwise, on both sides of both chunk boundaries."""
-    from simlie.interpolate import _COEFFICIENT_CHUNK, _CURVATURE_CHUNK, _Curvature, _curvature
+    from simlie._kernels import COEFFICIENT_CHUNK, CURVATURE_CHUNK, Curvature
 
     rng = np.random.default_rng(6)
-    n = _COEFFICIENT_CHUNK + _CURVATURE_CHUNK + 5
+    n = COEFFICIENT_CHUNK + CURVATURE_CHUNK + 5
     p, eta = rng.normal(size=(2, n, 7))
-    many = _Curvature(p)
+    many = Curvature(p)
     got = many(eta)
-    edges = (_CURVATURE_CHUNK, _COEFFICIENT_CHUNK)
+    edges = (CURVATURE_CHUNK, COEFFICIENT_CHUNK)
     for k in (0, *(e + d for e in edges for d in (-1, 0)), n - 1):
-        np.testing.assert_array_equal(got[k], _curvature(p[k], eta[k]))
-    np.testing.assert_array_equal(many(2 * eta), _Curvature(p)(2 * eta))
+        np.testing.assert_array_equal(got[k], curvature(p[k], eta[k]))
+    np.testing.assert_array_equal(many(2 * eta), Curvature(p)(2 * eta))
     assert np.all(got[:, 6] == 0)
 
 
@@ -476,8 +469,8 @@ def test_far_extrapolation_to_zero_scale_raises_like_exp() -> None:
 def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
     """The c2 fit's block eliminations against a dense solve of the same block-tridiagonal
     system (blocks near 4 I, like the fit's), to rounding relative to the solution: all
-    dense (k n <= 48 = _CR_DENSE_ROWS), one reduction level or several."""
-    from simlie.interpolate import _block_cr_factor, _block_cr_solve
+    dense (k n <= 48 = CR_DENSE_ROWS), one reduction level or several."""
+    from simlie._banded import block_cr_factor, block_cr_solve
 
     rng = np.random.default_rng(10 * k + n)
     lower, upper = rng.normal(size=(2, n, k, k))
@@ -492,7 +485,7 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
             dense[i * k : i * k + k, i * k + k : i * k + 2 * k] = upper[i]
     want = np.linalg.solve(dense, rhs.reshape(-1)).reshape(n, k)
     em = [np.ascontiguousarray(np.moveaxis(b, 0, -1)) for b in (lower, diag, upper)]
-    got = _block_cr_solve(_block_cr_factor(*em), np.ascontiguousarray(rhs.T)).T
+    got = block_cr_solve(block_cr_factor(*em), np.ascontiguousarray(rhs.T)).T
     cond = np.linalg.cond(dense)
     assert np.abs(got - want).max() <= 16 * EPS * cond * np.abs(want).max()
 
@@ -503,14 +496,14 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
 def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> None:
     """A singular system raises, naming the block of the reduction level or the dense
     last level where the elimination met it."""
-    from simlie.interpolate import _CR_DENSE_ROWS, _block_cr_factor
+    from simlie._banded import CR_DENSE_ROWS, block_cr_factor
 
-    assert (3 * n <= _CR_DENSE_ROWS) == ("last" in where)
+    assert (3 * n <= CR_DENSE_ROWS) == ("last" in where)
     diag = np.tile(np.eye(3)[:, :, None], (1, 1, n))
     diag[..., 1] = 0.0  # an odd row: eliminated at the first level
     zeros = np.zeros((3, 3, n))
     with pytest.raises(simlie.SimlieError, match=f"singular in its elimination \\({where}"):
-        _block_cr_factor(zeros, diag, zeros)
+        block_cr_factor(zeros, diag, zeros)
 
 
 # ---------------------------------------------------------------------------
@@ -605,11 +598,11 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
     assert out["keyframe"] <= 1e-13
     r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
     h = s._h[:, None]
-    from simlie.interpolate import _block_max
+    from simlie._c2check import block_max
 
     # The generated J_r is accurate to ulps of each (u | w | lam) block's largest entry.
     def sizes(a: np.ndarray) -> np.ndarray:
-        return np.moveaxis(_block_max(np.ascontiguousarray(np.moveaxis(a, 0, -1))), -1, 0)
+        return np.moveaxis(block_max(np.ascontiguousarray(np.moveaxis(a, 0, -1))), -1, 0)
 
     aj = sizes(right_jacobian(s._coef[:, 0]))
     # q = J^-1 v_{i+1} is known to eps |J^-1| |v_{i+1}|, which J carries into both sides.
@@ -617,16 +610,16 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
     # N's magnitudes from its split form (N_w = C q_w / 2, N_u = L q_u + n_0, recomputed
     # here): |C| |q_w| / 2 and |L| |q_u| + |n_0|, with q's magnitudes; |N| alone is no
     # bound on the rounding of its cancelling terms.
-    from simlie.interpolate import _Curvature
+    from simlie._kernels import Curvature
 
-    split = _Curvature(s._coef[:, 0])
+    split = Curvature(s._coef[:, 0])
     qt = np.ascontiguousarray(s._coef[:, 2].T)
     c_w = split.rotation_jacobian(qt[3:6])
     l_mat, n_0, _ = split.translation_affine(qt[3:], np.ascontiguousarray(v1[:, 3:].T))
     n = np.zeros_like(qt)
     n[3:6] = 0.5 * np.einsum("ijn,jn->in", np.abs(c_w), q.T[3:6])
     n[:3] = np.einsum("ijn,jn->in", np.abs(l_mat), q.T[:3]) + np.abs(n_0)
-    n = n.T + np.abs(_curvature(s._coef[:, 0], s._coef[:, 2]))
+    n = n.T + np.abs(curvature(s._coef[:, 0], s._coef[:, 2]))
     start = (6 * r / h + 4 * v + 2 * q) / h
     end = (6 * r / h + 2 * v + 4 * q) / h
     right_v = np.concatenate([v0[1:], [s.knot_velocities[-1]]])
@@ -812,24 +805,30 @@ def test_diagnostics_memory_is_linear() -> None:
     assert slope <= 10, slope
 
 
-def test_self_check_refuses_a_wrong_fit(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_self_check_refuses_a_wrong_fit() -> None:
     """The fit's own check can fail: a solve left one rounding step short (velocities
-    perturbed by 1e-9 relative) is refused with SplineConvergenceError naming a knot."""
-    import simlie.interpolate as si
+    perturbed by 1e-9 relative) is refused with SplineConvergenceError naming a knot,
+    while the same check passes the fit as solved."""
+    from simlie._c2check import check_c2_fit
+    from simlie._c2fit import c2_velocities
     from simlie._errors_interp import SplineConvergenceError
 
-    real = si._c2_velocities
+    keys = random_keys(5, 1)
+    s = SimSpline(keys)
+    h, ends = s._h, np.zeros((2, 7))
 
-    def perturbed(*args: object) -> object:
-        vel, q, it, cur = real(*args)  # type: ignore[arg-type]
-        vel = vel.copy()
-        vel[2, 3] *= 1 + 1e-9
-        return vel, q, it, cur
+    def fit() -> tuple:
+        vel, q, _, terms = c2_velocities(s.logs, h, "natural", ends, 500)
+        return vel, q, terms
 
-    monkeypatch.setattr(si, "_c2_velocities", perturbed)
+    vel, q, terms = fit()
+    np.testing.assert_array_equal(vel, s.knot_velocities)
+    check_c2_fit(s._group, "natural", keys, (s.logs, vel, q), h, ends, terms)
+    vel, q, terms = fit()
+    vel[2, 3] *= 1 + 1e-9
     with pytest.raises(SplineConvergenceError, match=r"failed its own check.*knot") as e:
-        SimSpline(random_keys(5, 1))
-    assert e.value.knot is not None
+        check_c2_fit(s._group, "natural", keys, (s.logs, vel, q), h, ends, terms)
+    assert e.value.knot == 2
 
 
 @pytest.mark.slow

@@ -32,14 +32,15 @@ import pytest
 from reference import HAS_CC
 
 import simlie.backend as backend
+from simlie import right_jacobian, right_jacobian_inverse
 from simlie._generated.sim3 import PHI_SERIES_RADIUS, PSI_SERIES_RADIUS
 from simlie._generated.sim3_jacobians import (
     PHI_DIVIDED2_LOW_ORDER_RADIUS,
     PHI_DIVIDED2_SERIES_RADIUS,
     PHI_DIVIDED_SERIES_RADIUS,
 )
+from simlie._kernels import JACOBIAN_CHUNK, Curvature, curvature
 from simlie._precise import norm3
-from simlie.interpolate import _Curvature, _curvature, right_jacobian, right_jacobian_inverse
 
 EPS = 2.0**-52
 BOUND = 4.0
@@ -90,10 +91,10 @@ def _series_mp_cached(xi: tuple[float, ...]) -> mp.matrix:
 
 def _fit_jacobians(xi: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     """J_r and J_r^-1 (7x7) as the "c2" fit has them, without forming them: the diagonal
-    blocks of ``_Curvature.jacobian_blocks``, J_ur's columns from ``jacobian_ur`` and from
+    blocks of ``Curvature.jacobian_blocks``, J_ur's columns from ``jacobian_ur`` and from
     the affine kernel's J_ur (w', lam') output, and J_r^-1's (u, (w, lam)) block as
     ``-J_uu^-1 J_ur J_rr^-1``; one (J, J^-1) pair per source of J_ur."""
-    c = _Curvature(xi[None])
+    c = Curvature(xi[None])
     b = {k: v[..., 0] for k, v in c.jacobian_blocks().items()}
     unit = np.eye(4)
     sources = (
@@ -180,43 +181,41 @@ def test_right_jacobian_and_inverse(regime: str) -> None:
 def test_the_backend_runs_the_kernels(kernel_backend: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """With the C backend on, the NumPy kernels are not called (so the tests here test
     the C kernels), and the results agree with NumPy's to a few ulps."""
-    import simlie.interpolate as si
+    import simlie._generated.sim3_jacobians as kj
 
     calls = []
     names = ("sim3_right_jacobian", "sim3_curvature_coefficients", "sim3_fit_jacobians")
     names += ("sim3_jacobian_ur_times", "sim3_curvature_fit_coefficients")
     names += ("sim3_curvature_rotation_jacobian",)
     for name in names:
-        original = getattr(si._kj, name)
+        original = getattr(kj, name)
 
         @functools.wraps(original)
         def counted(*args: object, _f: object = original) -> object:
             calls.append(_f)
             return _f(*args)  # type: ignore[operator]
 
-        monkeypatch.setattr(si._kj, name, counted)
+        monkeypatch.setattr(kj, name, counted)
     xi = np.random.default_rng(7).normal(size=(5, 7))
-    jac, curv = right_jacobian(xi), _curvature(xi, xi[::-1])
+    jac, curv = right_jacobian(xi), curvature(xi, xi[::-1])
     fit = _fit_jacobians(xi[0])[0]
-    rot_jac = _Curvature(xi).rotation_jacobian(xi[:, 3:6].T)
+    rot_jac = Curvature(xi).rotation_jacobian(xi[:, 3:6].T)
     assert {f.__name__ for f in calls} == (set(names) if kernel_backend == "numpy" else set())
     backend.set_backend("numpy")
     assert np.abs(jac - right_jacobian(xi)).max() <= 8 * EPS * np.abs(jac).max()
-    assert np.abs(curv - _curvature(xi, xi[::-1])).max() <= 8 * EPS * np.abs(curv).max()
+    assert np.abs(curv - curvature(xi, xi[::-1])).max() <= 8 * EPS * np.abs(curv).max()
     for got, want in zip(fit, _fit_jacobians(xi[0])[0], strict=True):
         assert np.abs(got - want).max() <= 8 * EPS * np.abs(want).max()
-    want = _Curvature(xi).rotation_jacobian(xi[:, 3:6].T)
+    want = Curvature(xi).rotation_jacobian(xi[:, 3:6].T)
     assert np.abs(rot_jac - want).max() <= 8 * EPS * np.abs(want).max()
 
 
 def test_jacobians_in_chunks_match_pointwise() -> None:
     """A batch longer than a kernel call's chunk gives each point's own J_r and J_r^-1,
     on both sides of the chunk boundary."""
-    from simlie.interpolate import _JACOBIAN_CHUNK
-
-    xi = np.random.default_rng(8).normal(size=(_JACOBIAN_CHUNK + 3, 7))
+    xi = np.random.default_rng(8).normal(size=(JACOBIAN_CHUNK + 3, 7))
     jac, inv = right_jacobian(xi), right_jacobian_inverse(xi)
-    for k in (0, _JACOBIAN_CHUNK - 1, _JACOBIAN_CHUNK, len(xi) - 1):
+    for k in (0, JACOBIAN_CHUNK - 1, JACOBIAN_CHUNK, len(xi) - 1):
         np.testing.assert_array_equal(jac[k], right_jacobian(xi[k]))
         np.testing.assert_array_equal(inv[k], right_jacobian_inverse(xi[k]))
 
@@ -268,7 +267,7 @@ def _split_curvature(xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
     """(D J_r[eta]) eta from the split kernels the "c2" fit uses: the rotation part from
     w' alone, the translation part as L u' + n_0 (L, n_0 from (w', lam') and the body
     velocity's (w, lam) part, J_r(xi) eta, as the fit has it)."""
-    c = _Curvature(xi[None])
+    c = Curvature(xi[None])
     body = right_jacobian(xi) @ eta
     l_mat, n_0, _ = c.translation_affine(eta[3:7, None], body[3:7, None])
     return np.r_[l_mat[..., 0] @ eta[:3] + n_0[:, 0], c.rotation(eta[3:6, None])[:, 0], 0.0]
@@ -281,7 +280,7 @@ def _curvature_errors(xi: np.ndarray, eta: np.ndarray) -> float:
         ref = _curvature_ref(xi, eta)
     scale = float(np.linalg.norm(eta) ** 2 * (1 + np.linalg.norm(xi[:3])))
     worst = 0.0
-    for got in (_curvature(xi, eta), _split_curvature(xi, eta)):
+    for got in (curvature(xi, eta), _split_curvature(xi, eta)):
         err = max(abs(float(g) - float(r)) for g, r in zip(got, ref, strict=True))
         worst = max(worst, err / scale / EPS)
     return worst
@@ -295,7 +294,7 @@ def test_rotation_jacobian_is_the_derivative(regime: str) -> None:
     rng = np.random.default_rng(200 + REGIMES.index(regime))
     for _ in range(4):
         xi, q, d = _regime(regime, rng), rng.normal(size=3), rng.normal(size=3)
-        c = _Curvature(xi[None])
+        c = Curvature(xi[None])
         g = c.rotation_jacobian(q[:, None])[..., 0]
         plus, minus = (c.rotation((q + s * d)[:, None])[:, 0] for s in (1, -1))
         scale = max(np.abs(plus).max(), np.abs(minus).max(), np.abs(g).max() * np.abs(d).max())

@@ -9,6 +9,7 @@ Public names::
     v_matrix, v_inverse V(omega, lam) of Theorem 4.3 and its inverse
     SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
     diagnostics         what a spline really delivers (jumps at knots, length, ...)
+    right_jacobian, ... the differential of exp (simlie.jacobians): J_r, J_r^-1, ad
 
 See ``simlie.sim3`` for the conventions.
 """
@@ -32,6 +33,7 @@ from simlie._errors_interp import (
     SplineConvergenceError,
 )
 from simlie.interpolate import SimSpline, SplineDiagnostics, diagnostics
+from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
 from simlie.sim3 import DEFAULT_TOL, hat, v_inverse, v_matrix, vee
 from simlie.simn import exp, is_v_invertible, log, log_branch, v_condition, v_eigenvalues
 
@@ -55,12 +57,15 @@ __all__ = [
     "SingularVError",
     "SplineConvergenceError",
     "SplineDiagnostics",
+    "ad_matrix",
     "diagnostics",
     "exp",
     "hat",
     "is_v_invertible",
     "log",
     "log_branch",
+    "right_jacobian",
+    "right_jacobian_inverse",
     "v_condition",
     "v_eigenvalues",
     "v_inverse",

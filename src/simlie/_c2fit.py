@@ -1,0 +1,527 @@
+"""The "c2" fit (internal): knot body velocities making the spline C^2 in SIM(3).
+
+Piece i of the spline is ``A_i exp(p_i(t - t_i))`` with ``p_i`` the cubic Hermite of
+:func:`hermite_value` through 0 and the relative log ``r_i``; :func:`c2_velocities` solves
+for the knot body velocities that make the body acceleration continuous: a linear solve
+for the scale, Newton's method with a line search (and, if it stalls, a continuation in
+the curvature term's weight) for the rotation, one balanced linear solve for the
+translation.  The tuning of these solvers is :class:`FitSettings`.  The fit's check of
+its own result is in :mod:`simlie._c2check`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NoReturn
+
+import numpy as np
+
+from simlie._banded import (
+    Factors,
+    adjugate,
+    mm,
+    mv,
+    tridiagonal_factor,
+    tridiagonal_product,
+    tridiagonal_solve,
+)
+from simlie._errors import ResultOverflowError, SimlieError
+from simlie._errors_interp import SplineConvergenceError
+from simlie._generated import hermite as _kh
+from simlie._kernels import Curvature
+from simlie._keyframes import safe_norm
+from simlie._validate import FloatArray
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def hermite_value(
+    r: FloatArray, v: FloatArray, q: FloatArray, s: FloatArray, t: FloatArray, h: FloatArray
+) -> FloatArray:
+    """c2's piece H01(s) r + h (H10(s) v + H11(s) q) at s (t = 1 - s), exactly r at s = 1
+    (see SimSpline._chart); shared by the jet and the entry rows."""
+    out: FloatArray = ((s * s) * (3 - 2 * s)) * r + (h * s * t) * (t * v - s * q)
+    return out
+
+
+@dataclass(frozen=True)
+class C2Weights:
+    """The scalar weights of the knot velocities' system (see :func:`c2_velocities`),
+    assembled from the cubic Hermite piece's end accelerations (generated from
+    ``derivations/hermite.py``: ``p''(0) = s_v v + s_q q + s_r r``, ``p''(h) = e_v v + e_q
+    q + e_r r`` on each segment).  Row k reads ``lower_k J_{k-1} v_{k-1} + diag_k v_k +
+    upper_k J_k^-1 v_{k+1} = prev_k r_{k-1} + next_k r_k (+ the end terms) - N_{k-1}``:
+
+    * interior row: ``lower = e_v(h_{k-1})``, ``diag = e_q(h_{k-1}) - s_v(h_k)``, ``upper =
+      -s_q(h_k)``, ``prev = -e_r(h_{k-1})``, ``next = s_r(h_k)``;
+    * natural ends, ``p_0''(0) = a_0`` negated (a positive diagonal) and ``J p_{m-1}''(h) +
+      N = a_m``: row 0 ``diag = -s_v``, ``upper = -s_q``, ``next = s_r``, minus ``a_0``;
+      row m ``lower = e_v``, ``diag = e_q``, ``prev = -e_r``, plus ``a_m``;
+    * clamped ends: row 0 and row m are ``v = given`` (``diag = 1``, no couplings).
+
+    ``lower`` (m,) is for rows 1..m, ``upper`` and ``next`` (m,) for rows 0..m-1, ``prev``
+    (m,) for rows 1..m, ``diag`` (m+1,).
+    """
+
+    lower: FloatArray
+    diag: FloatArray
+    upper: FloatArray
+    prev: FloatArray
+    next: FloatArray
+    clamped: bool
+
+    @classmethod
+    def of(cls, h: FloatArray, bc: str) -> C2Weights:
+        s_v, s_q, s_r, e_v, e_q, e_r = _kh.hermite_end_accelerations(h)
+        lower, upper = np.array(e_v, dtype=np.float64), -s_q
+        prev, nxt = -e_r, np.array(s_r, dtype=np.float64)
+        diag = np.empty(h.size + 1)
+        diag[1:-1] = e_q[:-1] - s_v[1:]
+        clamped = bc == "clamped"
+        if clamped:
+            diag[0] = diag[-1] = 1.0
+            upper[0] = nxt[0] = lower[-1] = prev[-1] = 0.0
+        else:
+            diag[0], diag[-1] = -s_v[0], e_q[-1]
+        return cls(lower, diag, upper, prev, nxt, clamped)
+
+    def blocks(
+        self, jac: FloatArray, jinv: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Blocks (lower, diag, upper), entry-major (k, k, m+1), of one diagonal block of
+        the system, from that block of J_r and of J_r^-1 at each segment (k, k, m)."""
+        k, m = jac.shape[0], self.lower.size
+        lower, upper = np.zeros((k, k, m + 1)), np.zeros((k, k, m + 1))
+        lower[..., 1:] = jac * self.lower
+        upper[..., :-1] = jinv * self.upper
+        return lower, np.eye(k)[:, :, None] * self.diag, upper
+
+    def rhs(self, rel: FloatArray, ends: FloatArray) -> FloatArray:
+        """The right-hand side (7, m+1) without the nonlinear term, from the chart points
+        (m, 7) and the end values (2, 7): given end velocities (clamped) or end body
+        accelerations (natural)."""
+        r = rel.T
+        out = np.zeros((7, self.lower.size + 1))
+        out[:, :-1] = self.next * r
+        out[:, 1:] += self.prev * r
+        if self.clamped:
+            out[:, 0], out[:, -1] = ends[0], ends[1]
+        else:
+            out[:, 0] -= ends[0]
+            out[:, -1] += ends[1]
+        return out
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Tuning of the c2 fit's solvers; the defaults are what :class:`simlie.SimSpline` uses
+    (tests pass others to reach the branches they guard).
+
+    Attributes
+    ----------
+    newton_tol : float
+        Stopping level of the Newton iteration for the rotation velocities: every residual
+        component within ``newton_tol`` of the magnitudes it is computed from,
+        ``|F| <= newton_tol S`` with ``S = |M| |v| + |b| + |C| |J^-1| |v| / 2`` rowwise.  A
+        component of F sums 19 terms (three 3x3 block products, b, and N = C q / 2 with its
+        3x3 product), so its rounding alone is below ``19 eps S`` (first order); 32 eps
+        leaves room for the curvature kernel's own error (measured at most 1.3 ulps).
+    armijo, min_step : float
+        Armijo's sufficient-decrease constant and the smallest step of the backtracking (a
+        Newton direction of a nonsingular Jacobian always admits a step of about 1e-9 or
+        more unless the residual is at its rounding level already).
+    direct_iter : int
+        Newton iterations of the direct attempt before the continuation takes over (smooth
+        motions converge in 2-5; a stalled attempt creeps along a critical point's valley).
+    continuation_first, continuation_min, continuation_tol : float
+        Continuation in the weight s of the curvature term: first and smallest steps in s,
+        and the looser tolerance of the intermediate solves (only the last one, at s = 1,
+        must be at rounding level).
+    refinement_steps : int
+        Steps of iterative refinement of the u velocities' solve.  The block eliminations
+        do not pivot between blocks; one refinement step in working precision brings the
+        componentwise backward error to rounding level (Skeel, "Iterative refinement
+        implies numerical stability for Gaussian elimination", Math. Comp. 35 (1980)).
+    """
+
+    newton_tol: float = 32 * _EPS
+    armijo: float = 1e-4
+    min_step: float = 2.0**-30
+    direct_iter: int = 30
+    continuation_first: float = 0.25
+    continuation_min: float = 2.0**-12
+    continuation_tol: float = 1e-8
+    refinement_steps: int = 2
+
+
+#: The settings SimSpline fits with.
+DEFAULT_SETTINGS = FitSettings()
+
+
+class _RotationSystem:
+    """The w rows of the knot velocities' system, ``F(v) = M v + N(J^-1 v) - b``.
+
+    ``M`` is block tridiagonal (3x3 blocks: :meth:`C2Weights.blocks` of J_ww and its
+    inverse), ``N`` the w part of the curvature term on rows ``1..stop-1``, quadratic in
+    ``q = J_ww^-1 v`` (the end tangent of the row's previous segment).  ``N`` being
+    homogeneous of degree 2, ``N(q) = C(q) q / 2`` with ``C = dN/dq`` (Euler), so one
+    kernel call (:meth:`Curvature.rotation_jacobian`) gives N and F's Jacobian
+    ``M + diag(C J_ww^-1)``.
+    """
+
+    def __init__(
+        self,
+        curvature: Curvature,
+        weights: C2Weights,
+        jb: dict[str, FloatArray],
+        b: FloatArray,
+        stop: int,
+    ) -> None:
+        self.curvature, self.stop, self.b = curvature, stop, b
+        self.weight = 1.0  # of N: < 1 in the continuation of _rotation_velocities
+        # Clamped ends: rows "v = given", kept exact (the solves round them by the
+        # couplings' eps, which their own rounding scale |v| would not allow).
+        self.fixed = [0, b.shape[1] - 1] if weights.clamped else []
+        self.jinv = jb["jww_inv"]
+        self.blocks = weights.blocks(jb["jww"], self.jinv)
+        # Rows over their diagonal weight (about 1/h_{k-1} + 1/h_k): all in velocity units.
+        self.row_weight = 1.0 / np.abs(weights.diag)
+
+    def project(self, v: FloatArray) -> FloatArray:
+        """v with the clamped ends' velocities set to the given ones."""
+        v[:, self.fixed] = self.b[:, self.fixed]
+        return v
+
+    def evaluate(self, v: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Residual F (3, m+1), its rounding scale S (3, m+1) (the magnitudes its terms are
+        computed from: :attr:`FitSettings.newton_tol`) and the Jacobian's diagonal
+        addition ``C J_ww^-1`` (3, 3, stop-1), at velocities v (3, m+1)."""
+        s = self.stop
+        with np.errstate(over="ignore", invalid="ignore"):
+            q = mv(self.jinv, v[:, 1:])
+            dn_dq = self.weight * self.curvature.rotation_jacobian(q)[..., : s - 1]
+            n_w = 0.5 * mv(dn_dq, q[:, : s - 1])
+            f = tridiagonal_product(self.blocks, v) - self.b
+            f[:, 1:s] += n_w
+            scale = tridiagonal_product(tuple(np.abs(x) for x in self.blocks), np.abs(v))
+            scale += np.abs(self.b)
+            # N = C q / 2 with q = J^-1 v rounds relative to |C| |J^-1| |v|, not |N|.
+            q_size = mv(np.abs(self.jinv[..., : s - 1]), np.abs(v[:, 1:s]))
+            scale[:, 1:s] += 0.5 * mv(np.abs(dn_dq), q_size)
+            jac = mm(dn_dq, self.jinv[..., : s - 1])
+        return f, scale, jac
+
+    def merit(self, f: FloatArray) -> float:
+        """``||W F||_2`` (W the fixed row weights; scaled, so no overflow in the squares);
+        inf when F is not finite."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            total = float(safe_norm((f * self.row_weight).reshape(1, -1))[0])
+        return total if np.isfinite(total) else np.inf
+
+    def direction(self, f: FloatArray, jac: FloatArray) -> FloatArray:
+        """The Newton direction ``-(M + diag(C J^-1))^-1 F`` (3, m+1)."""
+        lower, diag, upper = self.blocks
+        full = diag.copy()
+        full[..., 1 : self.stop] += jac
+        return tridiagonal_solve(tridiagonal_factor(lower, full, upper), -f)
+
+
+def _worst_knot(f: FloatArray, scale: FloatArray) -> tuple[int, float]:
+    """The knot whose residual is largest relative to its rounding scale, and that ratio."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.abs(f) > 0, np.abs(f) / scale, 0.0)
+    ratio = np.where(np.isfinite(ratio), ratio, np.inf).max(axis=0)
+    k = int(np.argmax(ratio))
+    return k, float(ratio[k])
+
+
+def _no_convergence(why: str, advice: str, last: _Stalled, iterations: int, tol: float) -> NoReturn:
+    k, ratio = _worst_knot(last.f, last.scale)
+    raise SplineConvergenceError(
+        f"the knot velocities did not converge in {iterations} Newton iterations: {why}; "
+        f"the largest residual is at knot {k} ({ratio:.3g} relative to the magnitudes it "
+        f"is computed from, tolerance {tol:.3g}); {advice} between knots "
+        f"{max(k - 1, 0)} and {k + 1}, or make the knot spacing more even there",
+        iterations=iterations,
+        residual=ratio,
+        knot=k,
+    )
+
+
+class _Stalled(Exception):
+    """Newton's method stopped short (internal: the caller continues or reports)."""
+
+    def __init__(self, why: str, f: FloatArray, scale: FloatArray, iterations: int) -> None:
+        super().__init__(why)
+        self.why, self.f, self.scale, self.iterations = why, f, scale, iterations
+
+
+def _newton(
+    system: _RotationSystem, v: FloatArray, max_iter: int, tol: float, settings: FitSettings
+) -> tuple[FloatArray, int]:
+    """Solve ``F(v) = 0`` by Newton's method with a backtracking (Armijo) line search on
+    ``||W F||^2`` from the estimate ``v`` (3, m+1); the solution and the iterations used.
+
+    The Newton direction is a descent direction of the merit function wherever the
+    Jacobian is nonsingular, so every iteration decreases it; near a solution the full
+    step is taken and convergence is quadratic.  Stops when ``|F| <= tol S`` everywhere;
+    raises :class:`_Stalled` at the cap, when no step decreases the merit (a critical
+    point of it that is not a zero), or when the Jacobian is singular or the iterate is
+    not finite.
+    """
+    v = system.project(v.copy())
+    f, scale, jac = system.evaluate(v)
+    phi = system.merit(f)
+    if not np.isfinite(phi) or not np.isfinite(scale).all():
+        k = int(np.argmax(~np.isfinite(f).all(axis=0) | ~np.isfinite(scale).all(axis=0)))
+        raise ResultOverflowError(
+            f"the c2 fit's acceleration terms overflow float64 at knot {k} (the "
+            "velocities there, from the keyframes' motion or the end values, are too large)"
+        )
+    for iteration in range(max_iter + 1):
+        if _worst_knot(f, scale)[1] <= tol:
+            return v, iteration
+        if iteration == max_iter:
+            break
+        try:
+            step = system.direction(f, jac)
+        except SimlieError:
+            raise _Stalled("the Newton matrix is singular", f, scale, iteration) from None
+        if not np.isfinite(step).all():
+            raise _Stalled("the Newton step overflows", f, scale, iteration)
+        t = 1.0
+        while True:
+            trial = system.project(v + t * step)
+            f_t, scale_t, jac_t = system.evaluate(trial)
+            phi_t = system.merit(f_t)
+            if phi_t <= (1 - settings.armijo * t) * phi:
+                break
+            t /= 2
+            if t < settings.min_step:
+                raise _Stalled("no step decreases the residual", f, scale, iteration + 1)
+        v, f, scale, jac, phi = trial, f_t, scale_t, jac_t, phi_t
+    raise _Stalled(f"the cap max_iter={max_iter} was reached", f, scale, max_iter)
+
+
+def _rotation_velocities(
+    system: _RotationSystem, first: FloatArray, max_iter: int, settings: FitSettings
+) -> tuple[FloatArray, int]:
+    """The rotation velocities and the Newton iterations used (at most ``max_iter``).
+
+    Newton from ``first`` (the solution without N).  If that stalls at a critical point
+    of the merit function, a continuation ``M v + s N - b = 0`` from s = 0 (where
+    ``first`` is the unique solution, M being block diagonally dominant) to s = 1, each
+    step a Newton solve from the last solution, the step in s divided by 4 when one
+    stalls: it follows the branch of solutions while its Jacobian stays nonsingular.
+    :class:`SplineConvergenceError` when the iterations run out or the step in s falls
+    below ``settings.continuation_min`` (the branch folds).
+    """
+    try:
+        return _newton(
+            system, first, min(max_iter, settings.direct_iter), settings.newton_tol, settings
+        )
+    except _Stalled as exc:
+        used, last = exc.iterations, exc
+    s, ds, v = 0.0, settings.continuation_first, first
+    s_prev, v_prev = 0.0, first
+    while used < max_iter and ds >= settings.continuation_min:
+        target = min(1.0, s + ds)
+        system.weight = target
+        tol = settings.newton_tol if target == 1.0 else settings.continuation_tol
+        # Secant predictor along the branch (the last two solutions), then Newton.
+        guess = v if s == s_prev else v + (target - s) / (s - s_prev) * (v - v_prev)
+        try:
+            v_new, it = _newton(system, guess, max_iter - used, tol, settings)
+        except _Stalled as exc:
+            used, last, ds = used + exc.iterations, exc, ds / 4
+            continue
+        used += it
+        s_prev, v_prev = s, v
+        s, v, ds = target, v_new, min(2 * ds, 0.5)
+        if s == 1.0:
+            return v, used
+    system.weight = 1.0
+    if used >= max_iter:
+        why = f"the cap max_iter={max_iter} was reached"
+        advice = "raise max_iter, or insert a keyframe"
+    else:
+        why = f"{last.why} at every step in s"
+        advice = "insert a keyframe"
+    if s > 0 or used > last.iterations:
+        why += " (Newton's method, then a continuation in the curvature term's weight s, "
+        why += f"reached s = {s:.4g} of 1)"
+    _no_convergence(why, advice, last, used, settings.newton_tol)
+
+
+def _factor_or_fail(blocks: tuple[FloatArray, ...], what: str) -> Factors:
+    try:
+        return tridiagonal_factor(*blocks)
+    except SimlieError as exc:
+        raise SplineConvergenceError(
+            f"the {what} knot velocities' linear system is singular ({exc}); insert "
+            "keyframes or make the knot spacing more even"
+        ) from None
+
+
+def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) -> FloatArray:
+    """A linear block-tridiagonal solve of the fit, its failures as SplineConvergenceError."""
+    try:
+        x = tridiagonal_solve(tridiagonal_factor(*blocks), rhs)
+    except SimlieError as exc:
+        raise SplineConvergenceError(
+            f"the {what} knot velocities' linear system is singular ({exc}); insert "
+            "keyframes or make the knot spacing more even"
+        ) from None
+    if not np.isfinite(x).all():
+        k = int(np.flatnonzero(~np.isfinite(x).all(axis=0))[0])
+        raise ResultOverflowError(f"the {what} knot velocities overflow float64 (knot {k})")
+    return x
+
+
+@dataclass(frozen=True)
+class FitTerms:
+    """What the c2 fit computed at the relative logs that its check reuses: the
+    curvature evaluator (coefficients cached), the diagonal blocks of J_r and J_r^-1
+    (:meth:`Curvature.jacobian_blocks`), and ``L`` (3, 3, m), ``n_0`` (3, m) of
+    ``N_u = L q_u + n_0`` at the fitted (w, lam) tangents."""
+
+    curvature: Curvature
+    blocks: dict[str, FloatArray]
+    l_mat: FloatArray
+    n_0: FloatArray
+
+
+def c2_velocities(
+    rel: FloatArray,
+    h: FloatArray,
+    bc: str,
+    end_values: FloatArray,
+    max_iter: int,
+    settings: FitSettings = DEFAULT_SETTINGS,
+) -> tuple[FloatArray, FloatArray, int, FitTerms]:
+    """Knot body velocities (m+1, 7) making the body acceleration continuous, the end
+    tangents ``q_i`` (m, 7) of the pieces, the Newton iterations used and what the fit
+    computed that its self-check reuses (:class:`FitTerms`).
+
+    Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
+    ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
+    continuous).  Body acceleration: ``p_i''(0)`` at the start, ``J_i p_i''(h_i) + N_i`` at
+    the end, with ``N_i = (D J_r(r_i)[q_i]) q_i``.  Equating them gives, at interior knot k,
+    ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
+    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).
+
+    J_r is block triangular, ``[[J_uu, J_ur], [0, J_ww (+) 1]]``: the w rows involve w
+    only, the lam rows lam only; N's w part depends on w' only and its lam part is 0.  So
+    the lam velocities solve a linear tridiagonal system, and the w velocities a nonlinear
+    system of their own, solved by Newton's method with a line search
+    (:func:`_rotation_velocities`) from the solution without N.  The u part of N is affine in
+    q's u part, ``L q_u + n_0`` with L and n_0 fixed by (w, lam), so the u velocities then
+    solve one linear system (3x3 blocks).  The fit never forms the 7x7 J_r: only its
+    diagonal blocks and J_ur times the (w, lam) velocities
+    (:meth:`Curvature.jacobian_blocks`, :meth:`Curvature.jacobian_ur`).
+    """
+    m = rel.shape[0]
+    # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
+    stop = m if bc == "clamped" else m + 1
+    curvature = Curvature(rel)
+    jb = curvature.jacobian_blocks()
+    weights = C2Weights.of(h, bc)
+    rhs0 = weights.rhs(rel, end_values)
+    ones = np.ones((1, 1, m))
+    # lam: N has no lam part and the lam rows involve lam only, a linear solve.
+    vel_lam = _linear_solve(weights.blocks(ones, ones), rhs0[6:7], "scale")
+    system = _RotationSystem(curvature, weights, jb, rhs0[3:6], stop)
+    first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
+    vel_w, iterations = _rotation_velocities(system, first, max_iter, settings)
+    del system, first  # its blocks (memory: the fit's peak is in the u solve next)
+    if bc == "clamped":  # the given end velocities exactly (the solves round them)
+        vel_w[:, [0, -1]] = end_values[:, 3:6].T
+        vel_lam[:, [0, -1]] = end_values[:, 6:].T
+    vel_r = np.concatenate([vel_w, vel_lam])
+    vel_u, tangents, l_mat, n_0 = _c2_translation(
+        rhs0[:3], weights, stop, vel_r, (curvature, jb), settings.refinement_steps
+    )
+    terms = FitTerms(curvature, jb, l_mat, n_0)
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations, terms
+
+
+def _log_sizes(blocks: FloatArray) -> FloatArray:
+    """``ln |det B|^(1/3)`` (n,) of 3x3 blocks (3, 3, n), overflow-free (scaled first)."""
+    big = np.abs(blocks).max(axis=(0, 1))
+    _, det = adjugate(blocks / big)
+    out: FloatArray = np.log(big) + np.log(np.abs(det)) / 3
+    return out
+
+
+def _balanced_solve(
+    blocks: tuple[FloatArray, ...], rhs: FloatArray, juu: FloatArray, refinement_steps: int
+) -> FloatArray:
+    """The u velocities' block-tridiagonal solve, balanced (the blocks are scaled in
+    place): unknown k scaled by c_k and row k by 1/c_k, with ``c_k / c_{k-1} =
+    |det J_uu(r_{k-1})|^(1/3)``.
+
+    The couplings are ``J_uu(r_{k-1})`` (lower) and ``J_uu(r_k)^-1`` (upper), whose sizes
+    are ``e^{-lam}``-like: a log-scale step of 50 makes them 1e20 and 1e-20, and the u
+    velocities follow (the body frame shrinks or grows).  Unbalanced, the elimination's
+    rounding, relative to the largest velocities, swamps the small ones (acceleration
+    jumps up to 1e-6 relative at steps of 20); balanced, the couplings are near-normal
+    blocks of size ~1 and the system is block diagonally dominant as the rotation one.
+    """
+    lower, diag, upper = blocks
+    # Any positive scaling is exact algebra (only the rounding changes); clipped, so
+    # that long motions (whose log c_k drifts) keep c_k and v_k / c_k representable.
+    log_c = np.concatenate([[0.0], np.cumsum(_log_sizes(juu))])
+    c = np.exp(np.clip(log_c - (log_c.max() + log_c.min()) / 2, -300, 300))
+    lower *= np.concatenate([[1.0], c[:-1] / c[1:]])  # in place: the caller's blocks
+    upper *= np.concatenate([c[1:] / c[:-1], [1.0]])
+    scaled = (lower, diag, upper)
+    b = rhs / c
+    factors = _factor_or_fail(scaled, "translation")
+    y = tridiagonal_solve(factors, b)
+    for _ in range(refinement_steps):  # see FitSettings.refinement_steps
+        if not np.isfinite(y).all():
+            break
+        y += tridiagonal_solve(factors, b - tridiagonal_product(scaled, y))
+    with np.errstate(over="ignore"):
+        out: FloatArray = y * c
+    if not np.isfinite(out).all():
+        raise ResultOverflowError("the translation knot velocities overflow float64")
+    return out
+
+
+def _c2_translation(
+    rhs0: FloatArray,
+    weights: C2Weights,
+    stop: int,
+    vel_r: FloatArray,
+    kernels: tuple[Curvature, dict[str, FloatArray]],
+    refinement_steps: int,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1), the end tangents
+    ``q_i = J_i^-1 v_{i+1}`` (7, m) and the ``L`` (3, 3, m), ``n_0`` (3, m) of
+    ``N_u = L q_u + n_0``: the u rows of the system of :func:`c2_velocities`
+    with ``N_u = L q_u + n_0`` are linear in the u velocities (3x3 blocks).
+
+    With ``J_i^-1 = [[J_uu^-1, -J_uu^-1 J_ur J_rr^-1], [0, J_rr^-1]]`` (block triangular),
+    ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r``; the (w, lam)
+    velocities enter the u rows through ``J_ur v_r`` (lower blocks) and ``c`` (upper
+    blocks and N); ``stop`` as in :func:`c2_velocities` (the rows 1..stop-1 carry N);
+    ``kernels`` the curvature evaluator at the relative logs and its Jacobian blocks."""
+    curvature, jb = kernels
+    juu, juu_inv = jb["juu"], jb["juu_inv"]
+    q_r = np.concatenate([mv(jb["jww_inv"], vel_r[:3, 1:]), vel_r[3:, 1:]])
+    l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, vel_r[:, 1:])
+    j_ur_v = curvature.jacobian_ur(vel_r[:, :-1])
+    c = mv(juu_inv, j_ur_q)
+    lower, diag, upper = weights.blocks(juu, juu_inv)
+    rhs = rhs0.copy()
+    rhs[:, 1:] -= weights.lower * j_ur_v  # (the clamped ends' weights are 0)
+    rhs[:, :-1] += weights.upper * c
+    # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
+    diag[..., 1:stop] += mm(l_mat, juu_inv)[..., : stop - 1]
+    rhs[:, 1:stop] -= (n_0 - mv(l_mat, c))[:, : stop - 1]
+    vel_u = _balanced_solve((lower, diag, upper), rhs, juu, refinement_steps)
+    if weights.clamped:  # the given end velocities exactly (the solve rounds them)
+        vel_u[:, [0, -1]] = rhs0[:, [0, -1]]
+    q_u = mv(juu_inv, vel_u[:, 1:]) - c
+    return vel_u, np.concatenate([q_u, q_r]), l_mat, n_0
