@@ -7,9 +7,11 @@ import pytest
 
 import simlie
 from simlie._errors import ResultOverflowError, SimlieError
+from simlie._evaluate import LOG_NORMAL
 from simlie.interpolate import SimSpline
 
 METHODS = ("c2", "paper", "principal")
+EPS = float(np.finfo(np.float64).eps)
 
 
 def keys_from(xi: np.ndarray) -> np.ndarray:
@@ -136,7 +138,7 @@ def test_mutating_inputs_after_construction_changes_nothing() -> None:
         np.testing.assert_array_equal(s(np.linspace(0, 4, 9)), before)
 
 
-# -- known defects left open (strict xfail: they must start passing when fixed) -----------
+# -- defects found and fixed (once strict xfails) ----------------------------------------
 
 
 @pytest.mark.parametrize("method", ["paper", "principal"])
@@ -156,14 +158,74 @@ def test_log_space_last_knot_is_hit_with_uneven_knots(method: str) -> None:
     assert limit_errors(s, keys).max() <= 1e-13
 
 
-@pytest.mark.xfail(strict=True, reason="exp of the chart overflows before the base scales it")
+def _product_error(s: SimSpline, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Errors of c(t) against A_i expm(hat(P_i)) in mpmath (40 digits), at the spline's
+    own chart points: the 3x3 block relative to its largest entry, the translation
+    relative to the larger of its two terms ``|A_i[:3, :3] t_P|`` and ``|w_i|`` (the
+    rounding scale of the sum); and which points the direct product could not give
+    (its entries not finite, or the chart's e^lam underflowing)."""
+    import mpmath as mp
+
+    from simlie._evaluate import base_entries, compose, exp_entries, representable
+
+    _, idx, tau = s._locate(t)
+    p = s._chart_rows(idx, tau)
+    with np.errstate(over="ignore", invalid="ignore"):
+        direct = compose(base_entries(s.keyframes[:-1])[:, idx], exp_entries(p))
+    in_log_scale = ~(representable(direct, p[6], LOG_NORMAL) & np.isfinite(direct).all(axis=0))
+    got = s(t)
+    errors = []
+    with mp.workdps(40):
+        for k in range(t.size):
+            a = mp.matrix(s.keyframes[idx[k]].tolist())
+            x = mp.expm(mp.matrix(simlie.hat(p[:, k]).tolist()))
+            want = a * x
+            big = max(abs(want[i, j]) for i in range(3) for j in range(3))
+            terms = max(
+                abs(sum(a[i, j] * x[j, 3] for j in range(3))) + abs(a[i, 3]) for i in range(3)
+            )
+            block = max(abs(mp.mpf(got[k, i, j]) - want[i, j]) for i in range(3) for j in range(3))
+            trans = max(abs(mp.mpf(got[k, i, 3]) - want[i, 3]) for i in range(3))
+            errors.append((float(block / big), float(trans / terms)))
+    return np.array(errors), in_log_scale
+
+
 def test_c2_evaluates_inside_its_range_for_log_scale_steps_of_300() -> None:
-    # The fit succeeds and hits its keyframes, but c(t) = A_i exp(P_i) overflows in
-    # exp(P_i) (|lam| of the chart overshoots ~709) where the product is representable.
+    # Was a strict xfail: c(t) = A_i exp(P_i) overflowed in exp(P_i) (chart u ~ 1e235,
+    # lam ~ 174: V u beyond float64) where the product, scaled by e^-300, is
+    # representable.  Now composed in log-scale there, to rounding like the direct
+    # product (both sides of the switch measured against mpmath).
     xi = np.random.default_rng(0).normal(size=(5, 7)) * 0.5
     xi[1::2, 6] -= 300
     s = SimSpline(keys_from(xi))
     assert np.isfinite(s(np.linspace(0, 4, 4001))).all()
+    t = np.linspace(0, 4, 161)
+    errors, in_log_scale = _product_error(s, t)
+    assert 0 < in_log_scale.sum() < t.size  # both ways are taken
+    for side in (in_log_scale, ~in_log_scale):
+        assert errors[side].max() <= 8 * EPS, errors[side].max(axis=0)
+
+
+def test_c2_extrapolates_where_the_charts_scale_underflows() -> None:
+    # A scale falling from e^700 to 1, extrapolated: past t = 1.01 the chart's own e^lam
+    # is subnormal (lam < ln 2^-1022; the direct product lost up to 5e-5 relative at
+    # t = 1.05) and past t = 1.07 it underflows to 0, while A_0 exp(P), of scale
+    # e^(700 + lam), is representable: its block comes from the summed log-scales
+    # (within about (|lam_0 + lam| + 4) eps), its translation as in the direct product;
+    # where e^(700 + lam) itself underflows, the spline refuses as simlie.exp does.
+    xi = np.random.default_rng(0).normal(size=(2, 7)) * 0.5
+    xi[0, 6], xi[1, 6] = 700.0, 0.0
+    s = SimSpline(keys_from(xi), extrapolate=True)
+    t = np.array([1.0, 1.05, 1.1, 1.3, 1.6])
+    _, idx, tau = s._locate(t)
+    lam = s._chart_rows(idx, tau)[6]
+    assert lam[0] > LOG_NORMAL > lam[1] > -745 > lam[2]  # direct, subnormal, underflow
+    errors, _ = _product_error(s, t)
+    total = np.abs(lam + 700)
+    assert (errors[:, 0] <= (total + 8) * EPS).all(), errors[:, 0]
+    assert errors[:, 1].max() <= 8 * EPS, errors[:, 1]
+    with pytest.raises(ResultOverflowError, match="underflows"):
+        s(2.2)
 
 
 @pytest.mark.parametrize("tol", [np.inf, np.nan, -1.0])
@@ -174,12 +236,11 @@ def test_tol_must_be_finite_and_non_negative(tol: float) -> None:
         SimSpline(base_keys(), tol=tol)
 
 
-@pytest.mark.xfail(strict=True, reason="exp of the chart overflows before the base scales it")
 def test_c2_velocity_raises_where_evaluation_raises() -> None:
     # Documented: velocity "raises what evaluating c(t) raises where that fails". On the
-    # log-scale-300 spline c(3.75) raises ResultOverflowError (chart u ~ 1e235, lam 174:
+    # log-scale-300 spline c(3.75) raised ResultOverflowError (chart u ~ 1e235, lam 174:
     # exp(P) overflows though A_3 exp(P), scaled by e^-300, is representable) while
-    # velocity(3.75) returns a finite vector.
+    # velocity(3.75) returned a finite vector (strict xfail); now all three evaluate.
     xi = np.random.default_rng(0).normal(size=(5, 7)) * 0.5
     xi[1::2, 6] -= 300
     s = SimSpline(keys_from(xi))

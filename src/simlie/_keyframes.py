@@ -88,15 +88,31 @@ def check_end_values(values: Any, bc: str, method: str) -> FloatArray:
     return v
 
 
+def _scaled_blocks(keys: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The 3x3 blocks M (n, 3, 3) of keyframes (n, 4, 4), their largest entries s (n,),
+    and the adjugates (3, 3, n) and determinants (n,) of M / s."""
+    m = keys[:, :3, :3]
+    s = np.abs(m).max(axis=(1, 2))  # > 0: the keyframes passed the membership test
+    adj, det = adjugate(entry_major(m / s[:, None, None]))
+    return m, s, adj, det
+
+
+def scales(keys: FloatArray) -> FloatArray:
+    """The scales ``alpha`` (n,) of keyframes ``[[alpha R, w], [0, 1]]`` (n, 4, 4), to
+    rounding, without forming ``alpha^3``: the ``alpha`` that :func:`scale_and_rotation`
+    divides by."""
+    _, s, _, det = _scaled_blocks(keys)
+    out: FloatArray = s * np.cbrt(det)
+    return out
+
+
 def scale_and_rotation(keys: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Log-scales ``lam`` (n,), rotation parts ``R = M / alpha`` and their inverses
     (n, 3, 3) of keyframes ``[[alpha R, w], [0, 1]]`` (n, 4, 4), without forming
     ``alpha^3`` (which overflows from ``|lam| > 236``): ``M`` is first divided by its
     largest entry ``s``, so ``lam = ln s + ln det(M / s) / 3``.  The inverses are by
     cofactors (exact inverses, also for keyframes off SIM(3) within the tolerance)."""
-    m = keys[:, :3, :3]
-    s = np.abs(m).max(axis=(1, 2))  # > 0: the keyframes passed the membership test
-    adj, det = adjugate(entry_major(m / s[:, None, None]))
+    m, s, adj, det = _scaled_blocks(keys)
     cube = np.cbrt(det)
     lam = np.log(s) + np.log(det) / 3
     rot = m / (s * cube)[:, None, None]

@@ -38,7 +38,16 @@ from simlie._c2check import check_c2_fit
 from simlie._c2fit import c2_velocities, hermite_value
 from simlie._errors import ResultOverflowError, SimlieError
 from simlie._errors_interp import OutOfRangeError
-from simlie._generated import sim3 as _kg
+from simlie._evaluate import (
+    LOG_NORMAL,
+    LogScaleBases,
+    base_entries,
+    compose,
+    exp_entries,
+    log_scale_block,
+    log_scale_translation,
+    representable,
+)
 from simlie._kernels import body_jet, jacobian_times, segment_chunks
 from simlie._keyframes import (
     check_end_values,
@@ -59,10 +68,9 @@ from simlie._paper_spline import (
     choose_logs,
     de_boor_points,
 )
-from simlie._precise import angle_parts
 from simlie._validate import FloatArray, as_float_array
 from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
-from simlie.sim3 import _BLOCK, _LOG_UNDER, CHUNK, DEFAULT_TOL, _all_finite, exp, hat, log, vee
+from simlie.sim3 import _LOG_UNDER, CHUNK, DEFAULT_TOL, _all_finite, exp, hat, log, vee
 from simlie.sim3 import _group_rows as _entry_rows
 from simlie.sim3 import hat3 as hat3
 from simlie.sim3 import require_in_group as require_in_group
@@ -81,20 +89,6 @@ __all__ = [
 
 Method = Literal["c2", "paper", "principal"]
 EndCondition = Literal["natural", "clamped", "acceleration"]
-
-
-def _compose(b: FloatArray, g: Any) -> tuple[FloatArray, ...]:
-    """The 12 entries of ``B G`` from those of B (12, k) and G (12 rows of k): both
-    ``[[M, t], [0, 1]]``, so ``B G = [[M_B M_G, M_B t_G + t_B], [0, 1]]``."""
-    out = []
-    for i in range(3):
-        row = b[3 * i : 3 * i + 3]
-        for j in range(3):
-            out.append(row[0] * g[j] + row[1] * g[3 + j] + row[2] * g[6 + j])
-    for i in range(3):
-        row = b[3 * i : 3 * i + 3]
-        out.append(row[0] * g[9] + row[1] * g[10] + row[2] * g[11] + b[9 + i])
-    return tuple(out)
 
 
 # ---------------------------------------------------------------------------
@@ -230,6 +224,7 @@ class SimSpline:
         self._tol = tol
         self._arrival_logs: FloatArray | None = None
         self._knot_velocities: FloatArray | None = None  # c2: solved for; else when asked
+        self._log_bases: LogScaleBases | None = None  # c2: when an evaluation needs them
         h = np.diff(self.times)
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter, tol)
@@ -238,7 +233,7 @@ class SimSpline:
             self._fit_log_space(vee(log(keys, tol=tol)), h, ends)
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
-        self._base_rows = None if self._base is None else self._base_entries(self._base)
+        self._base_rows = None if self._base is None else base_entries(self._base)
 
     def _fit_log_space(self, logs: FloatArray, h: FloatArray, ends: FloatArray) -> None:
         if self.method == "paper":
@@ -289,7 +284,7 @@ class SimSpline:
         self._base = keys[:-1]
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
-        self._base_rows = self._base_entries(self._base)
+        self._base_rows = base_entries(self._base)
         check_c2_fit(self._group, self.bc, keys, (rel, vel, tangents), h, ends, terms)
 
     # -- evaluation -------------------------------------------------------------------
@@ -330,13 +325,6 @@ class SimSpline:
             ddp = ((6 - 12 * s) * (r / hh) + (6 * s - 4) * v + (6 * s - 2) * q) / hh
         return p, dp, ddp
 
-    @staticmethod
-    def _base_entries(base: FloatArray) -> FloatArray:
-        """The 12 varying entries (3x3 block row major, then translation) of the bases
-        (m, 4, 4), as contiguous rows (12, m)."""
-        top = base.reshape(-1, 16)[:, [*_BLOCK, 3, 7, 11]]
-        return np.ascontiguousarray(top.T)
-
     def _group(self, idx: Any, tau: FloatArray) -> FloatArray:
         """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks.
 
@@ -365,29 +353,70 @@ class SimSpline:
         return hermite_value(c[0], c[1], c[2], s, t, hh)
 
     def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
-        """Entry rows (16, k) of the motion on segments ``idx`` (k,) at ``tau`` (k,)."""
+        """Entry rows (16, k) of the motion on segments ``idx`` (k,) at ``tau`` (k,).
+
+        ``"c2"``: ``A_i exp(hat(P))`` by the direct product, and where that is not
+        representable (the chart's exp overflows or underflows, the base scaling it back)
+        in log-scale (:func:`simlie._evaluate.compose_log_scale`).
+        """
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation: see below
             p = self._chart_rows(idx, tau)
-            angle = angle_parts(p[3], p[4], p[5])
-            u0, u1, u2, w0, w1, w2, lam = p
-            top = _kg.sim3_exp(u0, u1, u2, w0, w1, w2, *angle, lam)
-        # e^lam underflowing to 0 leaves a finite but singular result: simlie.exp refuses it.
-        ok = _all_finite(top) & (lam >= _LOG_UNDER)
+        top = exp_entries(p)
+        # c2: a subnormal block of exp(P) would lose bits that the base scales back up.
+        ok = representable(top, p[6], _LOG_UNDER if self._base_rows is None else LOG_NORMAL)
         if not ok.all():
             self._refuse_chart(p, idx, tau)
-            # simlie.exp raises what it raises for this finite chart point
-            # (ResultOverflowError); the kernel alone would return inf, nan or 0.
-            exp(hat(p[:, int(np.argmin(ok))]))
+            if self._base_rows is None:
+                # simlie.exp raises what it raises for this finite chart point
+                # (ResultOverflowError); the kernel alone would return inf, nan or 0.
+                exp(hat(p[:, int(np.argmin(ok))]))
         if self._base_rows is not None:
             with np.errstate(over="ignore", invalid="ignore"):
-                top = _compose(np.take(self._base_rows, idx, axis=1), top)
-            finite = _all_finite(top)
-            if not finite.all():
-                k = int(np.argmin(finite))
-                raise ResultOverflowError(
-                    f"the spline's value overflows float64 at {self._where(idx[k], tau[k])}"
-                )
+                top = compose(np.take(self._base_rows, idx, axis=1), top)
+            ok = np.logical_and(ok, _all_finite(top))
+            if not ok.all():
+                top = self._log_scale_rows(top, ~ok, idx, tau, p)
         return _entry_rows(top)
+
+    def _log_scale_rows(
+        self,
+        top: tuple[FloatArray, ...],
+        redo: NDArray[np.bool_],
+        idx: NDArray[np.intp],
+        tau: FloatArray,
+        p: FloatArray,
+    ) -> tuple[FloatArray, ...]:
+        """``top`` with the points ``redo`` composed in log-scale; ResultOverflowError
+        where the value is not representable even so."""
+        if self._log_bases is None:
+            self._log_bases = LogScaleBases.of(self.keyframes[:-1])
+        where = np.flatnonzero(redo)
+        sub, pts = idx[where], p[:, where]
+        trans = log_scale_translation(self._log_bases, sub, pts)
+        # The direct block stands unless the chart's own e^lam is outside float64.
+        block = [row[where] for row in top[:9]]
+        lam = np.take(self._log_bases.lam, sub) + pts[6]
+        far = ~representable(tuple(block), pts[6], LOG_NORMAL)
+        if far.any():
+            other, _ = log_scale_block(self._log_bases, sub[far], pts[:, far])
+            for row, value in zip(block, other, strict=True):
+                row[far] = value
+        again = (*block, *trans)
+        good = representable(again, lam)
+        if not good.all():
+            k = int(where[np.argmin(good)])
+            if lam[np.argmin(good)] < _LOG_UNDER:
+                raise ResultOverflowError(
+                    f"the spline's value at {self._where(idx[k], tau[k])} is not "
+                    "representable: its scale e^lam underflows to 0"
+                )
+            raise ResultOverflowError(
+                f"the spline's value overflows float64 at {self._where(idx[k], tau[k])}"
+            )
+        out = [np.array(row, dtype=np.float64) for row in top]
+        for row, value in zip(out, again, strict=True):
+            row[where] = value
+        return tuple(out)
 
     def _where(self, seg: Any, tau: Any) -> str:
         """'segment i, local time tau', and whether that is an extrapolation."""
