@@ -380,6 +380,26 @@ def test_keyframes_near_the_tolerance_are_fitted() -> None:
         assert np.abs(c(c.times) - keys).max() <= bound
 
 
+def test_relative_logs_skip_membership_only() -> None:
+    """c2's relative logs take no membership test of their own (the keyframes passed
+    theirs: test_keyframes_near_the_tolerance_are_fitted is the side a test would
+    refuse), but keep simlie.log's overflow checks: a relative translation of 1e307
+    under a log-scale step of -300 makes u = V^-1 w ~ 300 * 1e307."""
+    from simlie._keyframes import relative_logs, relative_transforms
+
+    keys = random_keys(2, 4)
+    want = simlie.vee(simlie.log(relative_transforms(keys)))
+    np.testing.assert_array_equal(relative_logs(keys), want)
+    xi = np.zeros((2, 7))
+    xi[1, 6] = -300.0
+    keys = simlie.exp(simlie.hat(xi))
+    keys[1, :3, 3] = 1e307
+    with pytest.raises(simlie.ResultOverflowError, match="V\\^-1 w"):
+        relative_logs(keys)
+    with pytest.raises(simlie.ResultOverflowError):
+        SimSpline(keys)
+
+
 def test_keyframe_check_is_logs() -> None:
     """SimSpline rejects a keyframe off SIM(3) with simlie.log's error and element."""
     keys = random_keys(5, 0)

@@ -9,10 +9,10 @@ from typing import Any
 import numpy as np
 
 from simlie._banded import adjugate, entry_major
-from simlie._errors import ResultOverflowError, ShapeError, SimlieError
+from simlie._errors import NotInGroupError, ResultOverflowError, ShapeError, SimlieError
 from simlie._errors_interp import HalfTurnWarning, KnotError
-from simlie._validate import FloatArray, as_float_array
-from simlie.sim3 import require_in_group
+from simlie._validate import FloatArray, Rows, as_float_array
+from simlie.sim3 import CHUNK, _log_rows, require_in_group, vee
 
 _EPS = float(np.finfo(np.float64).eps)
 
@@ -197,3 +197,33 @@ def keyframe_errors(values: FloatArray, keys: FloatArray, other: FloatArray) -> 
     scale = np.maximum(safe_norm(keys[:, :3, 3]), safe_norm(other[:, :3, 3]))
     out: FloatArray = np.maximum(em, du / np.where(scale > 0, scale, 1.0))
     return out
+
+
+class _MembershipFollows(Rows):
+    """Batch rows whose membership in SIM(3) is known, not tested: the log's membership
+    requirements (:class:`NotInGroupError`) are skipped, its overflow checks stand."""
+
+    __slots__ = ()
+
+    def require(self, ok: Any, error: type[Exception], message: str) -> None:
+        if error is not NotInGroupError:
+            super().require(ok, error, message)
+
+
+def relative_logs(keys: FloatArray) -> FloatArray:
+    """``vee(log(A_i^-1 A_{i+1}))`` (m, 7) of checked keyframes (m+1, 4, 4), the relative
+    transforms by :func:`relative_transforms`, without a membership test of their own.
+
+    The keyframes are in SIM(3) within ``tol``; their relative transforms have up to
+    about twice their defect, so testing them against ``tol`` again would refuse valid
+    input; their log is that of the nearest similarity, as for any element
+    (:func:`simlie.log`'s arithmetic, by NumPy on either backend).
+    """
+    rel = relative_transforms(keys)
+    flat = rel.reshape(-1, 16)
+    out = np.empty_like(flat)
+    for start in range(0, flat.shape[0], CHUNK):
+        run = slice(start, start + CHUNK)
+        rows = _MembershipFollows(rel.shape[:1], start)
+        out[run] = _log_rows(np.ascontiguousarray(flat[run].T), 0.0, rows, "").T
+    return vee(out.reshape(rel.shape))

@@ -55,7 +55,7 @@ from simlie._keyframes import (
     check_options,
     check_times,
     keyframe_errors,
-    relative_transforms,
+    relative_logs,
     rotation_angles,
     safe_norm,
     scale_and_rotation,
@@ -227,7 +227,7 @@ class SimSpline:
         self._log_bases: LogScaleBases | None = None  # c2: when an evaluation needs them
         h = np.diff(self.times)
         if method == "c2":
-            self._fit_c2(keys, h, ends, max_iter, tol)
+            self._fit_c2(keys, h, ends, max_iter)
         else:
             warn_half_turns(keys, stacklevel=3)
             self._fit_log_space(vee(log(keys, tol=tol)), h, ends)
@@ -269,13 +269,8 @@ class SimSpline:
             self._arrival_logs = vee(log(self.keyframes, tol=self._tol))
         return self._arrival_logs
 
-    def _fit_c2(
-        self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int, tol: float
-    ) -> None:
-        # The keyframes are in SIM(3) within tol; their relative transforms have up to about
-        # twice their defect, so they are not checked against tol again (the log is that
-        # of the nearest similarity, as for any element).
-        rel = vee(log(relative_transforms(keys), tol=float(np.finfo(np.float64).max)))
+    def _fit_c2(self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int) -> None:
+        rel = relative_logs(keys)
         warn_half_turns(keys, rel)
         vel, tangents, self.iterations, terms = c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self._knot_velocities = rel, vel
