@@ -118,7 +118,7 @@ def test_top_level_help_lists_every_command(capsys: pytest.CaptureFixture[str]) 
 @pytest.mark.parametrize(
     "argv",
     [[], ["frobnicate"], ["exp", "--format", "xml"], ["interpolate", "k.json"],
-     ["interpolate", "k.json", "--samples", "3", "--times", "t.json"]],
+     ["interpolate", "k.json", "--samples", "3", "--at", "t.json"]],
 )  # fmt: skip
 def test_usage_errors_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(argv, capsys)
@@ -459,14 +459,29 @@ def test_interpolate_samples(method: str, tmp_path: Path, capsys: Any) -> None:
     np.testing.assert_allclose(frames[::2], keys, rtol=0, atol=1e-12)
 
 
-def test_interpolate_times_knots_and_csv_pipe(tmp_path: Path, capsys: Any) -> None:
+@pytest.mark.parametrize(
+    ("at", "keyframe_times"), [("--at", "--keyframe-times"), ("--times", "--knots")]
+)
+def test_interpolate_times_knots_and_csv_pipe(
+    at: str, keyframe_times: str, tmp_path: Path, capsys: Any
+) -> None:
+    """SciPy's names (RotationSpline(times, rotations)): --keyframe-times for the
+    keyframes' times, --at for the sample times; the old --knots and --times still work
+    and say on stderr that they are deprecated."""
     keys = keyframes(3)
     src = save(tmp_path / "keys.csv", keys)
     (tmp_path / "knots.json").write_text("[0, 0.5, 2]")
     (tmp_path / "t.csv").write_text("0\n0.25\n1.5\n2\n")
-    argv = ["interpolate", str(src), "--times", str(tmp_path / "t.csv")]
-    code, out, _ = run([*argv, "--knots", str(tmp_path / "knots.json")], capsys)
+    argv = ["interpolate", str(src), at, str(tmp_path / "t.csv")]
+    code, out, err = run([*argv, keyframe_times, str(tmp_path / "knots.json")], capsys)
     assert code == 0  # stdout in the keyframes' format (CSV), readable by `simlie log`
+    if at == "--at":
+        assert err == ""
+    else:
+        assert err.splitlines() == [
+            "simlie: warning: --times is deprecated, use --at (same meaning)",
+            "simlie: warning: --knots is deprecated, use --keyframe-times (same meaning)",
+        ]
     frames = np.loadtxt(io.StringIO(out), delimiter=",").reshape(-1, 4, 4)
     spline = simlie.SimSpline(keys, [0, 0.5, 2])
     np.testing.assert_array_equal(frames, spline([0, 0.25, 1.5, 2]))
@@ -532,10 +547,14 @@ def test_output_through_symlink(tmp_path: Path, capsys: Any) -> None:
     [
         ({"k.json": "one"}, [], ["k.json", "at least two", "(1, 4, 4)"]),
         ({"k.json": "shear"}, [], ["k.json", "element [1]", "not in SIM(3)"]),
-        ({"t.json": "[0, 1, 9]"}, ["--times", "t.json"], ["t.json", "element [2]", "outside"]),
-        ({"t.json": "[0, NaN]"}, ["--times", "t.json"], ["t.json", "element [1]", "NaN"]),
-        ({"n.json": "[0, 2, 1]"}, ["--knots", "n.json"], ["n.json", "element [2]", "increasing"]),
-        ({"n.json": "[0, 1]"}, ["--knots", "n.json"], ["n.json", "2 knot times for 3"]),
+        ({"t.json": "[0, 1, 9]"}, ["--at", "t.json"], ["t.json", "element [2]", "outside"]),
+        ({"t.json": "[0, NaN]"}, ["--at", "t.json"], ["t.json", "element [1]", "NaN"]),
+        (
+            {"n.json": "[0, 2, 1]"},
+            ["--keyframe-times", "n.json"],
+            ["n.json", "element [2]", "increasing"],
+        ),
+        ({"n.json": "[0, 1]"}, ["--keyframe-times", "n.json"], ["n.json", "2 knot times for 3"]),
         ({}, ["--samples", "0"], ["--samples must be between 1 and"]),
     ],
 )
@@ -559,7 +578,7 @@ def test_interpolate_bad_input(
             save(tmp_path / name, bad)
         else:
             (tmp_path / name).write_text(content)
-    if "--samples" not in extra and "--times" not in extra:
+    if "--samples" not in extra and "--at" not in extra:
         extra = [*extra, "--samples", "5"]
     code, out, err = run(["interpolate", "k.json", *extra, "-o", "out.json"], capsys)
     assert code == 2 and out == ""
@@ -1150,7 +1169,7 @@ def test_interpolate_times_of_any_shape(tmp_path: Path, capsys: Any) -> None:
     spline = simlie.SimSpline(keys)
     for fmt in ("json", "npy"):
         out = tmp_path / f"m.{fmt}"
-        argv = ["interpolate", str(src), "--times", str(tmp_path / "t.json"), "-o", str(out)]
+        argv = ["interpolate", str(src), "--at", str(tmp_path / "t.json"), "-o", str(out)]
         assert run(argv, capsys) == (0, "", "")
         frames = np.load(out) if fmt == "npy" else np.array(json.loads(out.read_text()))
         assert frames.shape == (2, 3, 4, 4)

@@ -172,7 +172,7 @@ def test_empty_batch_of_vectors_and_of_times(tmp_path: Path, capsys: Any) -> Non
     assert np.load(out).shape == (0, 4, 4)
     np.save(tmp_path / "k.npy", keyframes())
     np.save(tmp_path / "t.npy", np.zeros(0))
-    argv = ["interpolate", str(tmp_path / "k.npy"), "--times", str(tmp_path / "t.npy")]
+    argv = ["interpolate", str(tmp_path / "k.npy"), "--at", str(tmp_path / "t.npy")]
     assert run([*argv, "-o", str(out)], capsys) == (0, "", "")
     assert np.load(out).shape == (0, 4, 4)
 
@@ -431,7 +431,12 @@ def test_knot_range_wider_than_the_largest_float(tmp_path: Path, capsys: Any) ->
     # hi - lo = inf made every sample time NaN (with NumPy's RuntimeWarning on stderr).
     np.save(tmp_path / "k.npy", keyframes())
     (tmp_path / "knots.json").write_text(json.dumps([-1.7e308, 0.0, 1e308, 1.7e308]))
-    argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
+    argv = [
+        "interpolate",
+        str(tmp_path / "k.npy"),
+        "--keyframe-times",
+        str(tmp_path / "knots.json"),
+    ]
     code, out, err = run([*argv, "--samples", "3", "--format", "json"], capsys)
     assert code != 0 and out == ""
     assert "NaN" not in err
@@ -442,7 +447,12 @@ def test_knot_steps_that_overflow_a_difference(tmp_path: Path, capsys: Any) -> N
     # np.diff of [-1e308, 1e308] overflows: a RuntimeWarning before any check.
     np.save(tmp_path / "k.npy", keyframes(2))
     (tmp_path / "knots.json").write_text(json.dumps([1e308, -1e308]))
-    argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
+    argv = [
+        "interpolate",
+        str(tmp_path / "k.npy"),
+        "--keyframe-times",
+        str(tmp_path / "knots.json"),
+    ]
     code, _, err = run([*argv, "--samples", "3"], capsys)
     assert code == 2
     one_error_line(err, "knots.json: element [1]: knot times must be strictly increasing")
@@ -454,7 +464,12 @@ def test_a_fit_that_overflows_is_refused(tmp_path: Path, capsys: Any) -> None:
     # spline now refuses such spacings (KnotError), a usage error.
     np.save(tmp_path / "k.npy", keyframes())
     (tmp_path / "knots.json").write_text(json.dumps([0.0, 1e308, 1.5e308, 1.7e308]))
-    argv = ["interpolate", str(tmp_path / "k.npy"), "--knots", str(tmp_path / "knots.json")]
+    argv = [
+        "interpolate",
+        str(tmp_path / "k.npy"),
+        "--keyframe-times",
+        str(tmp_path / "knots.json"),
+    ]
     code, out, err = run([*argv, "--samples", "3", "--format", "json"], capsys)
     assert code == 2 and out == ""
     one_error_line(err, "k.npy: the knot spacing", "rescale the times")
@@ -468,7 +483,7 @@ def test_an_extrapolated_time_that_overflows_is_named(
     # header had gone to stdout.
     np.save(tmp_path / "keys.npy", keyframes())
     (tmp_path / "t.json").write_text(json.dumps([0.5, 2.0, 1e20, 1.0]))
-    argv = ["interpolate", str(tmp_path / "keys.npy"), "--times", str(tmp_path / "t.json")]
+    argv = ["interpolate", str(tmp_path / "keys.npy"), "--at", str(tmp_path / "t.json")]
     argv += ["--extrapolate", "--format", "npy"]
     target = tmp_path / "out.npy"
     if output == "file":
@@ -492,7 +507,7 @@ def test_a_failure_after_output_began_says_so(
     np.save(tmp_path / "t.npy", t)
     spline = simlie.SimSpline(keyframes(), extrapolate=True)
     monkeypatch.setattr(cli, "_check_extremes", lambda *args: None)
-    argv = ["interpolate", str(tmp_path / "keys.npy"), "--times", str(tmp_path / "t.npy")]
+    argv = ["interpolate", str(tmp_path / "keys.npy"), "--at", str(tmp_path / "t.npy")]
     code, out, err = run([*argv, "--extrapolate", "--format", "csv"], capsys)
     assert code == 2
     one_error_line(
@@ -569,7 +584,7 @@ def test_a_write_that_fails_at_once_claims_no_output(tmp_path: Path, capsys: Any
     assert "part of the output" not in err
 
 
-@pytest.mark.parametrize("other", [["--times", "-"], ["--knots", "-", "--samples", "3"]])
+@pytest.mark.parametrize("other", [["--at", "-"], ["--keyframe-times", "-", "--samples", "3"]])
 def test_stdin_named_twice(other: list[str], monkeypatch: pytest.MonkeyPatch, capsys: Any) -> None:
     # The keyframes consumed stdin; the second '-' read nothing: "<stdin>: invalid JSON at
     # line 1 column 1", which sent the user to check a file that was fine.

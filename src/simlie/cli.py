@@ -5,7 +5,7 @@
     simlie verify                                  run the derivations, print the report
     simlie exp  [INPUT] [-o OUTPUT] [--vectors]    sim(n) -> SIM(n)
     simlie log  [INPUT] [-o OUTPUT] [--vectors]    SIM(n) -> sim(n) (principal log)
-    simlie interpolate KEYFRAMES --samples N       sample a SimSpline (or --times FILE)
+    simlie interpolate KEYFRAMES --samples N       sample a SimSpline (or --at FILE)
     simlie generate [--check] [--target numpy --out DIR]
     simlie figures                                 run paper_figures/plot_*.py
 
@@ -380,13 +380,13 @@ def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
 
 
 def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
-    """--samples N (computed a chunk at a time) or the times read from --times FILE."""
+    """--samples N (computed a chunk at a time) or the times read from --at FILE."""
     if args.times is None:
         num = int(args.samples)
         if not np.isfinite(hi - lo):
             raise CLIError(
                 f"--samples: the knot range [{lo:g}, {hi:g}] is wider than the largest "
-                "float, so equally spaced times cannot be computed; pass them with --times"
+                "float, so equally spaced times cannot be computed; pass them with --at"
             )
 
         def sample(i: int) -> str:
@@ -453,8 +453,8 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
         name
         for name, path in (
             ("KEYFRAMES", args.keyframes),
-            ("--times", args.times),
-            ("--knots", args.knots),
+            ("--at", args.times),
+            ("--keyframe-times", args.knots),
         )
         if path == STDIO
     ]
@@ -644,6 +644,20 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 # Parser and entry point
 
 
+class _OldName(argparse.Action):
+    """A deprecated name of an option: stores as the new name does and says so on stderr."""
+
+    def __init__(self, option_strings: list[str], dest: str, new: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, metavar="FILE", **kwargs)
+        self.new = new
+
+    def __call__(
+        self, parser: argparse.ArgumentParser, namespace: Any, values: Any, option: Any = None
+    ) -> None:
+        note(f"{PROG}: warning: {option} is deprecated, use {self.new} (same meaning)")
+        setattr(namespace, self.dest, values)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, except that a failed write of --help or usage is not silently dropped."""
 
@@ -710,7 +724,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="sample a SimSpline through keyframes",
         description="Fit simlie.SimSpline through KEYFRAMES (m+1 SIM(3) matrices, or 7-vectors "
         "with --vectors) and write the motion at --samples N equally spaced times over the "
-        "knot range, or at the times in --times FILE: matrices (N, 4, 4). With --velocities: "
+        "knot range, or at the times in --at FILE (keyframe times: --keyframe-times FILE): "
+        "matrices (N, 4, 4). With --velocities: "
         "JSON {times, frames, velocities}; CSV rows t, 16 matrix entries, 7 body-velocity "
         "entries; .npy a record array (t, frame, velocity).",
     )
@@ -723,8 +738,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     when = p.add_mutually_exclusive_group(required=True)
     when.add_argument("--samples", type=int, metavar="N", help="N equally spaced sample times")
-    when.add_argument("--times", metavar="FILE", help="file of sample times (any shape)")
-    p.add_argument("--knots", metavar="FILE", help="knot times, one per keyframe (default 0..m)")
+    when.add_argument("--at", dest="times", metavar="FILE", help="file of sample times (any shape)")
+    p.add_argument(
+        "--keyframe-times",
+        dest="knots",
+        metavar="FILE",
+        help="the keyframes' times, one per keyframe (default 0..m; SimSpline's times)",
+    )
+    # The names before SciPy's convention (RotationSpline(times, rotations)) was followed.
+    when.add_argument("--times", dest="times", action=_OldName, new="--at", help=argparse.SUPPRESS)
+    p.add_argument(
+        "--knots", dest="knots", action=_OldName, new="--keyframe-times", help=argparse.SUPPRESS
+    )
     p.add_argument("--extrapolate", action="store_true", help="allow times outside the knots")
     p.add_argument("--velocities", action="store_true", help="also write body velocities")
     p.add_argument(
