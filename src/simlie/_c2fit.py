@@ -431,6 +431,7 @@ def c2_velocities(
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
     vel_lam = _linear_solve(weights.blocks(ones, ones), rhs0[6:7], "scale")
     system = _RotationSystem(curvature, weights, jb, rhs0[3:6], stop)
+    del jb["jww"]  # in the system's blocks now (memory)
     first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
     vel_w, iterations = _rotation_velocities(system, first, max_iter, settings)
     del system, first  # its blocks (memory: the fit's peak is in the u solve next)
@@ -454,11 +455,11 @@ def _log_sizes(blocks: FloatArray) -> FloatArray:
 
 
 def _balanced_solve(
-    blocks: tuple[FloatArray, ...], rhs: FloatArray, juu: FloatArray, refinement_steps: int
+    blocks: tuple[FloatArray, ...], rhs: FloatArray, log_sizes: FloatArray, refinement_steps: int
 ) -> FloatArray:
     """The u velocities' block-tridiagonal solve, balanced (the blocks are scaled in
     place): unknown k scaled by c_k and row k by 1/c_k, with ``c_k / c_{k-1} =
-    |det J_uu(r_{k-1})|^(1/3)``.
+    |det J_uu(r_{k-1})|^(1/3)`` (``log_sizes``, :func:`_log_sizes` of the J_uu blocks).
 
     The couplings are ``J_uu(r_{k-1})`` (lower) and ``J_uu(r_k)^-1`` (upper), whose sizes
     are ``e^{-lam}``-like: a log-scale step of 50 makes them 1e20 and 1e-20, and the u
@@ -470,7 +471,7 @@ def _balanced_solve(
     lower, diag, upper = blocks
     # Any positive scaling is exact algebra (only the rounding changes); clipped, so
     # that long motions (whose log c_k drifts) keep c_k and v_k / c_k representable.
-    log_c = np.concatenate([[0.0], np.cumsum(_log_sizes(juu))])
+    log_c = np.concatenate([[0.0], np.cumsum(log_sizes)])
     c = np.exp(np.clip(log_c - (log_c.max() + log_c.min()) / 2, -300, 300))
     lower *= np.concatenate([[1.0], c[:-1] / c[1:]])  # in place: the caller's blocks
     upper *= np.concatenate([c[1:] / c[:-1], [1.0]])
@@ -514,13 +515,15 @@ def _c2_translation(
     j_ur_v = curvature.jacobian_ur(vel_r[:, :-1])
     c = mv(juu_inv, j_ur_q)
     lower, diag, upper = weights.blocks(juu, juu_inv)
+    log_sizes = _log_sizes(juu)
+    del juu, jb["juu"]  # in the blocks now (memory: the fit's peak is in the solve)
     rhs = rhs0.copy()
     rhs[:, 1:] -= weights.lower * j_ur_v  # (the clamped ends' weights are 0)
     rhs[:, :-1] += weights.upper * c
     # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
     diag[..., 1:stop] += mm(l_mat, juu_inv)[..., : stop - 1]
     rhs[:, 1:stop] -= (n_0 - mv(l_mat, c))[:, : stop - 1]
-    vel_u = _balanced_solve((lower, diag, upper), rhs, juu, refinement_steps)
+    vel_u = _balanced_solve((lower, diag, upper), rhs, log_sizes, refinement_steps)
     if weights.clamped:  # the given end velocities exactly (the solve rounds them)
         vel_u[:, [0, -1]] = rhs0[:, [0, -1]]
     q_u = mv(juu_inv, vel_u[:, 1:]) - c

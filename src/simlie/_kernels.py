@@ -156,6 +156,8 @@ class Curvature:
         rows = call_chunked(
             getattr(_kj, name), [*before, *(coefs[i] for i in which), *after], CURVATURE_CHUNK
         )
+        if rows.shape[0] == size:
+            return rows
         out = np.zeros((size, self._count))
         out[: rows.shape[0]] = rows
         return out
@@ -189,7 +191,9 @@ class Curvature:
         """The diagonal blocks of J_r(p) and J_r(p)^-1, entry-major (3, 3, n): ``"juu"``
         (phi(-Omega)), ``"juu_inv"``, ``"jww"`` (phi(-[w])) and ``"jww_inv"``."""
         out = self._run(_FIT_JACOBIANS, [*self._w, self._theta], [], 36).reshape(4, 3, 3, -1)
-        return dict(zip(("juu", "juu_inv", "jww", "jww_inv"), out, strict=True))
+        names = ("juu", "juu_inv", "jww", "jww_inv")
+        # One array per block, so that the fit frees each when done with it (memory).
+        return {name: out[k].copy() for k, name in enumerate(names)}
 
     def jacobian_ur(self, a_wl: FloatArray) -> FloatArray:
         """``J_ur a`` (3, n), the (u, (w, lam)) block of J_r(p) times directions (4, n)."""
