@@ -155,7 +155,8 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=1_000_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--methods", nargs="+", default=["c2", "c2/C", "paper"])
-    ap.add_argument("--save", action="store_true", help="write benchmarks/results/interpolate.json")
+    ap.add_argument("--save", action="store_true", help="write the results (--results)")
+    ap.add_argument("--results", default=RESULTS, help="file --save writes (default: %(default)s)")
     ap.add_argument("--cases", type=int, default=200, help="convergence cases (0: skip)")
     args = ap.parse_args()
     info = machine()
@@ -213,9 +214,9 @@ def main() -> None:
         info["load_average_end"] = machine()["load_average"]
         out = {"machine": info, "samples": args.samples, "repeat": args.repeat, "rows": rows,
                "convergence": convergence}  # fmt: skip
-        with open(RESULTS, "w", encoding="utf-8") as f:
+        with open(args.results, "w", encoding="utf-8") as f:
             f.write(json.dumps(out, indent=1) + "\n")
-        print(f"wrote {RESULTS}")
+        print(f"wrote {args.results}")
 
 
 if __name__ == "__main__":

@@ -10,12 +10,14 @@ them out.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from simlie._errors import ResultOverflowError
 from simlie._generated import sim3 as _kg
 from simlie._keyframes import scale_and_rotation, scales
 from simlie._precise import angle_parts
@@ -109,6 +111,39 @@ def log_scale_block(
             for j in range(3)
         )
     return block, total
+
+
+def recompose(
+    bases: LogScaleBases,
+    direct: list[FloatArray],
+    points: tuple[NDArray[np.intp], FloatArray],
+    where: Callable[[int], str],
+) -> tuple[FloatArray, ...]:
+    """``A_i exp(hat(p))`` (12 entry rows) in log-scale at chart points p (7, k) on
+    segments idx (k,), ``points = (idx, p)``, whose direct product ``direct`` (12 rows
+    of k) is not representable: the translation by :func:`log_scale_translation`, the
+    block of the direct product unless the chart's own ``e^lam`` is outside the normal
+    floats (:func:`log_scale_block`).  ResultOverflowError, naming ``where(k)``, where
+    the value is not representable even so."""
+    idx, p = points
+    trans = log_scale_translation(bases, idx, p)
+    block = direct[:9]
+    far = ~representable(tuple(block), p[6], LOG_NORMAL)
+    if far.any():
+        other, _ = log_scale_block(bases, idx[far], p[:, far])
+        for row, value in zip(block, other, strict=True):
+            row[far] = value
+    out, lam = (*block, *trans), np.take(bases.lam, idx) + p[6]
+    good = representable(out, lam)
+    if not good.all():
+        k = int(np.argmin(good))
+        if lam[k] < _LOG_UNDER:
+            raise ResultOverflowError(
+                f"the spline's value at {where(k)} is not representable: its scale e^lam "
+                "underflows to 0"
+            )
+        raise ResultOverflowError(f"the spline's value overflows float64 at {where(k)}")
+    return out
 
 
 #: Smallest log-scale whose ``e^lam`` is a normal float (``ln 2^-1022``): a chart point

@@ -221,7 +221,7 @@ def c_block_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> CB
 def c_block_solve(factors: CBlockFactors, rhs: FloatArray) -> FloatArray:
     """Solve with :func:`c_block_factor`'s factors: rhs and solution (r, n), r a multiple
     of the block size k (row sets of k, each a right-hand side, as
-    :func:`simlie.interpolate._block_cr_solve` takes them)."""
+    :func:`simlie._banded.block_cr_solve` takes them)."""
     k, n = factors.k, factors.n
     sets = rhs.shape[0] // k
     # A copy (the solve is in place), even where the transpose is already contiguous.

@@ -44,8 +44,7 @@ from simlie._evaluate import (
     base_entries,
     compose,
     exp_entries,
-    log_scale_block,
-    log_scale_translation,
+    recompose,
     representable,
 )
 from simlie._kernels import body_jet, jacobian_times, segment_chunks
@@ -124,7 +123,7 @@ class SimSpline:
         Membership tolerance for the keyframes (as :func:`simlie.log`).
     max_iter : int
         Cap (>= 1) of the ``"c2"`` Newton iterations for the rotation velocities, counted
-        over the direct attempt and the continuation (see ``_rotation_velocities``;
+        over the direct attempt and the continuation (see ``simlie._c2fit``;
         smooth motions take 2-5, hard cases near half-turns with uneven knots up to
         about 200).  Reaching it raises :class:`SplineConvergenceError` naming the knot
         with the largest residual (never a silent stop).
@@ -151,7 +150,7 @@ class SimSpline:
         block-tridiagonal factorization and solve for the w velocities, and the line
         search's trial evaluations; the lam and u velocities follow from one linear
         solve each.  Before returning, the fit checks its result
-        (``check_c2_fit``): keyframes hit to 1e-13, velocity and acceleration
+        (``simlie._c2check``): keyframes hit to 1e-13, velocity and acceleration
         continuous to rounding.
 
     Warns
@@ -381,33 +380,16 @@ class SimSpline:
         tau: FloatArray,
         p: FloatArray,
     ) -> tuple[FloatArray, ...]:
-        """``top`` with the points ``redo`` composed in log-scale; ResultOverflowError
-        where the value is not representable even so."""
+        """``top`` with the points ``redo`` composed in log-scale (:func:`recompose`)."""
         if self._log_bases is None:
             self._log_bases = LogScaleBases.of(self.keyframes[:-1])
         where = np.flatnonzero(redo)
-        sub, pts = idx[where], p[:, where]
-        trans = log_scale_translation(self._log_bases, sub, pts)
-        # The direct block stands unless the chart's own e^lam is outside float64.
-        block = [row[where] for row in top[:9]]
-        lam = np.take(self._log_bases.lam, sub) + pts[6]
-        far = ~representable(tuple(block), pts[6], LOG_NORMAL)
-        if far.any():
-            other, _ = log_scale_block(self._log_bases, sub[far], pts[:, far])
-            for row, value in zip(block, other, strict=True):
-                row[far] = value
-        again = (*block, *trans)
-        good = representable(again, lam)
-        if not good.all():
-            k = int(where[np.argmin(good)])
-            if lam[np.argmin(good)] < _LOG_UNDER:
-                raise ResultOverflowError(
-                    f"the spline's value at {self._where(idx[k], tau[k])} is not "
-                    "representable: its scale e^lam underflows to 0"
-                )
-            raise ResultOverflowError(
-                f"the spline's value overflows float64 at {self._where(idx[k], tau[k])}"
-            )
+        again = recompose(
+            self._log_bases,
+            [row[where] for row in top],
+            (idx[where], p[:, where]),
+            lambda k: self._where(idx[where[k]], tau[where[k]]),
+        )
         out = [np.array(row, dtype=np.float64) for row in top]
         for row, value in zip(out, again, strict=True):
             row[where] = value
