@@ -37,7 +37,11 @@ from numpy.typing import NDArray
 from simlie._c2check import check_c2_fit
 from simlie._c2fit import c2_velocities, hermite_value
 from simlie._errors import ResultOverflowError, SimlieError
+from simlie._errors import ShapeError as ShapeError
+from simlie._errors_interp import HalfTurnWarning as HalfTurnWarning
+from simlie._errors_interp import KnotError as KnotError
 from simlie._errors_interp import OutOfRangeError
+from simlie._errors_interp import SplineConvergenceError as SplineConvergenceError
 from simlie._evaluate import (
     LOG_NORMAL,
     LogScaleBases,
@@ -83,8 +87,8 @@ __all__ = [
     "right_jacobian",
     "right_jacobian_inverse",
 ]
-# choose_logs, de_boor_points, keyframe_errors and the sim3 names imported above stay
-# importable from here (outside __all__, as before the Jacobians moved to simlie.jacobians).
+# choose_logs, de_boor_points, keyframe_errors, the errors and the sim3 names imported
+# above stay importable from here (outside __all__), as before the split.
 
 Method = Literal["c2", "paper", "principal"]
 EndCondition = Literal["natural", "clamped", "acceleration"]
