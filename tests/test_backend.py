@@ -283,3 +283,23 @@ def test_environment_variable(value: str, expected: str, _fresh_cache: str) -> N
     assert proc.stdout.strip() == expected
     if value == "bogus":
         assert "SIMLIE_BACKEND=bogus" in proc.stderr and "using numpy" in proc.stderr
+
+
+def test_c_backend_relative_logs(c_backend: None) -> None:
+    """c2's relative logs with the C backend on: C's log where the relative transforms
+    pass the keyframes' own membership test (as simlie.log with C gives them), NumPy's
+    unchecked path where they do not (keyframes each within tol whose relative
+    transforms are not), which C would refuse."""
+    from simlie._keyframes import relative_logs, relative_transforms
+
+    keys = simlie.exp(simlie.hat(np.random.default_rng(3).normal(size=(6, 7))))
+    want = simlie.vee(simlie.log(relative_transforms(keys)))
+    np.testing.assert_array_equal(relative_logs(keys, simlie.DEFAULT_TOL), want)
+    s = 0.45e-6  # a stretch diag(1 + s, 1 - s, 1): defect about 2 s, within 1e-6
+    for i in range(keys.shape[0]):
+        keys[i, :3, :3] = keys[i, :3, :3] @ np.diag([1 + (-1) ** i * s, 1 - (-1) ** i * s, 1.0])
+    with pytest.raises(simlie.NotInGroupError):
+        simlie.log(relative_transforms(keys))
+    got = relative_logs(keys, simlie.DEFAULT_TOL)
+    backend.set_backend("numpy")
+    np.testing.assert_array_equal(got, relative_logs(keys, simlie.DEFAULT_TOL))

@@ -389,13 +389,13 @@ def test_relative_logs_skip_membership_only() -> None:
 
     keys = random_keys(2, 4)
     want = simlie.vee(simlie.log(relative_transforms(keys)))
-    np.testing.assert_array_equal(relative_logs(keys), want)
+    np.testing.assert_array_equal(relative_logs(keys, simlie.DEFAULT_TOL), want)
     xi = np.zeros((2, 7))
     xi[1, 6] = -300.0
     keys = simlie.exp(simlie.hat(xi))
     keys[1, :3, 3] = 1e307
     with pytest.raises(simlie.ResultOverflowError, match="V\\^-1 w"):
-        relative_logs(keys)
+        relative_logs(keys, simlie.DEFAULT_TOL)
     with pytest.raises(simlie.ResultOverflowError):
         SimSpline(keys)
 

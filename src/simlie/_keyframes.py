@@ -8,11 +8,12 @@ from typing import Any
 
 import numpy as np
 
+from simlie import backend
 from simlie._banded import adjugate, entry_major
 from simlie._errors import NotInGroupError, ResultOverflowError, ShapeError, SimlieError
 from simlie._errors_interp import HalfTurnWarning, KnotError
 from simlie._validate import FloatArray, Rows, as_float_array
-from simlie.sim3 import CHUNK, _log_rows, require_in_group, vee
+from simlie.sim3 import CHUNK, PSI_LAM_MAX, _log_rows, require_in_group, vee
 
 _EPS = float(np.finfo(np.float64).eps)
 
@@ -210,16 +211,22 @@ class _MembershipFollows(Rows):
             super().require(ok, error, message)
 
 
-def relative_logs(keys: FloatArray) -> FloatArray:
+def relative_logs(keys: FloatArray, tol: float) -> FloatArray:
     """``vee(log(A_i^-1 A_{i+1}))`` (m, 7) of checked keyframes (m+1, 4, 4), the relative
     transforms by :func:`relative_transforms`, without a membership test of their own.
 
     The keyframes are in SIM(3) within ``tol``; their relative transforms have up to
     about twice their defect, so testing them against ``tol`` again would refuse valid
     input; their log is that of the nearest similarity, as for any element
-    (:func:`simlie.log`'s arithmetic, by NumPy on either backend).
+    (:func:`simlie.log`'s arithmetic).  With the C backend on, its log takes the
+    relative transforms if they pass the keyframes' own test ``tol`` (the common case:
+    the defects are at rounding level); otherwise, and with NumPy, NumPy's log runs
+    with the membership requirements skipped (:class:`_MembershipFollows`).
     """
     rel = relative_transforms(keys)
+    fast = backend.c_log(rel, tol)  # None unless the C backend is on and accepted all
+    if fast is not None and (fast[:, 0, 0] <= PSI_LAM_MAX).all():
+        return vee(fast)
     flat = rel.reshape(-1, 16)
     out = np.empty_like(flat)
     for start in range(0, flat.shape[0], CHUNK):

@@ -273,7 +273,7 @@ class SimSpline:
         return self._arrival_logs
 
     def _fit_c2(self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int) -> None:
-        rel = relative_logs(keys)
+        rel = relative_logs(keys, self._tol)
         warn_half_turns(keys, rel)
         vel, tangents, self.iterations, terms = c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self._knot_velocities = rel, vel
