@@ -11,22 +11,23 @@ import simlie._v_invertibility
 import simlie.backend
 import simlie.errors
 import simlie.interpolate
+import simlie.jacobians
 import simlie.sim3
 import simlie.simn
 
+MODULES = [
+    simlie.sim3,
+    simlie.simn,
+    simlie._log_branch,  # simn.log_branch
+    simlie._v_invertibility,  # simn.v_eigenvalues, v_condition, is_v_invertible
+    simlie.interpolate,
+    simlie.jacobians,
+    simlie.backend,
+    simlie.errors,
+]
 
-@pytest.mark.parametrize(
-    "module",
-    [
-        simlie.sim3,
-        simlie.simn,
-        simlie._log_branch,  # simn.log_branch
-        simlie._v_invertibility,  # simn.v_eigenvalues, v_condition, is_v_invertible
-        simlie.interpolate,
-        simlie.backend,
-        simlie.errors,
-    ],
-)
+
+@pytest.mark.parametrize("module", MODULES)
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0, "no examples found"
