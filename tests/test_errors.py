@@ -57,7 +57,6 @@ def test_simlie_errors_holds_every_error_under_simlie_error() -> None:
     """Each class of simlie.errors is defined there; errors derive from SimlieError (and
     keep their built-in bases), warnings from UserWarning; the top level and the old
     homes (simlie.backend, the shims) give the very same classes."""
-    import importlib
 
     import simlie.backend
     from simlie import errors
@@ -73,13 +72,6 @@ def test_simlie_errors_holds_every_error_under_simlie_error() -> None:
         if name != "NumericalFailure":  # the command line's own
             assert getattr(simlie, name) is cls, name
     assert simlie.backend.BackendUnavailableError is errors.BackendUnavailableError
-    for old in ("simlie._errors", "simlie._errors_interp"):  # shims, until they go
-        try:
-            shim = importlib.import_module(old)
-        except ModuleNotFoundError:
-            continue
-        for name in shim.__all__:
-            assert getattr(shim, name) is getattr(errors, name), name
 
 
 def test_no_error_class_outside_simlie_errors() -> None:

@@ -16,8 +16,8 @@ from scipy.interpolate import CubicSpline
 
 import simlie
 from simlie import right_jacobian, right_jacobian_inverse
-from simlie.errors import HalfTurnWarning, KnotError, OutOfRangeError
 from simlie._kernels import body_jet, curvature
+from simlie.errors import HalfTurnWarning, KnotError, OutOfRangeError
 from simlie.interpolate import SimSpline, choose_logs, de_boor_points, diagnostics
 
 EPS = float(np.finfo(np.float64).eps)

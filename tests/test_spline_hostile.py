@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import simlie
-from simlie.errors import ResultOverflowError, SimlieError
 from simlie._evaluate import LOG_NORMAL
+from simlie.errors import ResultOverflowError, SimlieError
 from simlie.interpolate import SimSpline
 
 METHODS = ("c2", "paper", "principal")

@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from simlie import backend as _backend
-from simlie._errors import SimlieError
 from simlie._validate import FloatArray
+from simlie.errors import SimlieError
 
 
 def entry_major(a: FloatArray) -> FloatArray:

@@ -12,10 +12,10 @@ from numpy.typing import NDArray
 
 from simlie._banded import mv
 from simlie._c2fit import FitTerms
-from simlie._errors_interp import SplineConvergenceError
 from simlie._kernels import jacobian_entries, segment_chunks
 from simlie._keyframes import keyframe_errors, scale_and_rotation
 from simlie._validate import FloatArray
+from simlie.errors import SplineConvergenceError
 
 _EPS = float(np.finfo(np.float64).eps)
 

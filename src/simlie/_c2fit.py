@@ -25,12 +25,11 @@ from simlie._banded import (
     tridiagonal_product,
     tridiagonal_solve,
 )
-from simlie._errors import ResultOverflowError, SimlieError
-from simlie._errors_interp import SplineConvergenceError
 from simlie._generated import hermite as _kh
 from simlie._kernels import Curvature
 from simlie._keyframes import safe_norm
 from simlie._validate import FloatArray
+from simlie.errors import ResultOverflowError, SimlieError, SplineConvergenceError
 
 _EPS = float(np.finfo(np.float64).eps)
 

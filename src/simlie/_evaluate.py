@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from simlie._errors import ResultOverflowError
 from simlie._generated import sim3 as _kg
 from simlie._keyframes import scale_and_rotation, scales
+from simlie._layout import BLOCK, LOG_UNDER, all_finite
 from simlie._precise import angle_parts
 from simlie._validate import FloatArray
-from simlie.sim3 import _BLOCK, _LOG_UNDER, _all_finite
+from simlie.errors import ResultOverflowError
 
 
 def compose(b: Any, g: Any) -> tuple[FloatArray, ...]:
@@ -41,7 +41,7 @@ def compose(b: Any, g: Any) -> tuple[FloatArray, ...]:
 
 def base_entries(base: FloatArray) -> FloatArray:
     """The 12 entry rows (12, m) of the bases (m, 4, 4), contiguous."""
-    return np.ascontiguousarray(base.reshape(-1, 16)[:, [*_BLOCK, 3, 7, 11]].T)
+    return np.ascontiguousarray(base.reshape(-1, 16)[:, [*BLOCK, 3, 7, 11]].T)
 
 
 def exp_entries(p: FloatArray) -> tuple[FloatArray, ...]:
@@ -137,7 +137,7 @@ def recompose(
     good = representable(out, lam)
     if not good.all():
         k = int(np.argmin(good))
-        if lam[k] < _LOG_UNDER:
+        if lam[k] < LOG_UNDER:
             raise ResultOverflowError(
                 f"the spline's value at {where(k)} is not representable: its scale e^lam "
                 "underflows to 0"
@@ -153,9 +153,9 @@ LOG_NORMAL = float(np.log(np.finfo(np.float64).tiny))
 
 
 def representable(
-    top: tuple[FloatArray, ...], lam: FloatArray, floor: float = _LOG_UNDER
+    top: tuple[FloatArray, ...], lam: FloatArray, floor: float = LOG_UNDER
 ) -> NDArray[np.bool_]:
     """Where entry rows ``top`` are finite and the block's log-scale ``lam`` is at least
     ``floor`` (default: the underflow of ``e^lam`` to 0; a zero block is finite but not
     a similarity)."""
-    return np.logical_and(_all_finite(top), lam >= floor)
+    return np.logical_and(all_finite(top), lam >= floor)

@@ -18,9 +18,9 @@ import numpy as np
 
 from simlie import backend as _backend
 from simlie._generated import sim3_jacobians as _kj
+from simlie._layout import CHUNK
 from simlie._precise import norm3
 from simlie._validate import FloatArray
-from simlie.sim3 import CHUNK
 
 
 def call_kernel(kernel: Callable[..., Any], args: list[Any]) -> Any:

@@ -10,10 +10,17 @@ import numpy as np
 
 from simlie import backend
 from simlie._banded import adjugate, entry_major
-from simlie._errors import NotInGroupError, ResultOverflowError, ShapeError, SimlieError
-from simlie._errors_interp import HalfTurnWarning, KnotError
+from simlie._layout import CHUNK
 from simlie._validate import FloatArray, Rows, as_float_array
-from simlie.sim3 import CHUNK, PSI_LAM_MAX, _log_rows, require_in_group, vee
+from simlie.errors import (
+    HalfTurnWarning,
+    KnotError,
+    NotInGroupError,
+    ResultOverflowError,
+    ShapeError,
+    SimlieError,
+)
+from simlie.sim3 import PSI_LAM_MAX, _log_rows, require_in_group, vee
 
 _EPS = float(np.finfo(np.float64).eps)
 

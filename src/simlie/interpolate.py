@@ -36,12 +36,6 @@ from numpy.typing import NDArray
 
 from simlie._c2check import check_c2_fit
 from simlie._c2fit import c2_velocities, hermite_value
-from simlie._errors import ResultOverflowError, SimlieError
-from simlie._errors import ShapeError as ShapeError
-from simlie._errors_interp import HalfTurnWarning as HalfTurnWarning
-from simlie._errors_interp import KnotError as KnotError
-from simlie._errors_interp import OutOfRangeError
-from simlie._errors_interp import SplineConvergenceError as SplineConvergenceError
 from simlie._evaluate import (
     LOG_NORMAL,
     LogScaleBases,
@@ -57,24 +51,25 @@ from simlie._keyframes import (
     check_keyframes,
     check_options,
     check_times,
-    keyframe_errors,
     relative_logs,
     rotation_angles,
     safe_norm,
     scale_and_rotation,
     warn_half_turns,
 )
-from simlie._paper_spline import (
-    bernstein_jet,
-    bernstein_value,
-    bezier_from_de_boor,
-    choose_logs,
-    de_boor_points,
-)
+from simlie._keyframes import keyframe_errors as keyframe_errors
+from simlie._layout import CHUNK, LOG_UNDER, all_finite, group_rows
+from simlie._paper_spline import bernstein_jet, bernstein_value, bezier_from_de_boor
+from simlie._paper_spline import choose_logs as choose_logs
+from simlie._paper_spline import de_boor_points as de_boor_points
 from simlie._validate import FloatArray, as_float_array
+from simlie.errors import HalfTurnWarning as HalfTurnWarning
+from simlie.errors import KnotError as KnotError
+from simlie.errors import OutOfRangeError, ResultOverflowError, SimlieError
+from simlie.errors import ShapeError as ShapeError
+from simlie.errors import SplineConvergenceError as SplineConvergenceError
 from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
-from simlie.sim3 import _LOG_UNDER, CHUNK, DEFAULT_TOL, _all_finite, exp, hat, log, vee
-from simlie.sim3 import _group_rows as _entry_rows
+from simlie.sim3 import DEFAULT_TOL, exp, hat, log, vee
 from simlie.sim3 import hat3 as hat3
 from simlie.sim3 import require_in_group as require_in_group
 from simlie.sim3 import v_inverse as v_inverse
@@ -361,7 +356,7 @@ class SimSpline:
             p = self._chart_rows(idx, tau)
         top = exp_entries(p)
         # c2: a subnormal block of exp(P) would lose bits that the base scales back up.
-        ok = representable(top, p[6], _LOG_UNDER if self._base_rows is None else LOG_NORMAL)
+        ok = representable(top, p[6], LOG_UNDER if self._base_rows is None else LOG_NORMAL)
         if not ok.all():
             self._refuse_chart(p, idx, tau)
             if self._base_rows is None:
@@ -371,10 +366,10 @@ class SimSpline:
         if self._base_rows is not None:
             with np.errstate(over="ignore", invalid="ignore"):
                 top = compose(np.take(self._base_rows, idx, axis=1), top)
-            ok = np.logical_and(ok, _all_finite(top))
+            ok = np.logical_and(ok, all_finite(top))
             if not ok.all():
                 top = self._log_scale_rows(top, ~ok, idx, tau, p)
-        return _entry_rows(top)
+        return group_rows(top)
 
     def _log_scale_rows(
         self,

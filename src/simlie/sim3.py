@@ -66,13 +66,6 @@ __all__ = ["DEFAULT_TOL", "exp", "hat", "log", "v_inverse", "v_matrix", "vee"]
 #: Default tolerance for membership tests (per block; docs' conventions page).
 DEFAULT_TOL = 1e-6
 
-# The old names of what simlie._layout now holds, for the spline modules until they
-# import it themselves (then delete these).
-_LOG_UNDER = LOG_UNDER
-_BLOCK = BLOCK
-_all_finite = all_finite
-_group_rows = group_rows
-
 # psi(z) = z / (e^z - 1) is a complex division whose intermediate (Smith's algorithm:
 # |Re| + |Im| ratio <= sqrt(2) |e^z|) overflows for lam > ln(max / sqrt 2); beyond it the
 # generated kernels return a wrong V^-1 w without a non-finite value (u = (0, 0, 3) for
