@@ -15,15 +15,28 @@ from derivations._algebra import is_zero
 from derivations._report import Check
 from derivations.common import lam, t, theta
 
+_Z = sp.Symbol("z", nonzero=True)
+
+
+@cache
+def _generic_primitive() -> sp.Expr:
+    """int_0^1 e^{z t} dt for a generic z != 0, as one fraction: (e^z - 1)/z."""
+    # A generic nonzero z, so SymPy does not split off the z = 0 case.
+    return sp.together(sp.integrate(sp.exp(_Z * t), (t, 0, 1)))
+
+
+def primitive(z: sp.Expr) -> sp.Expr:
+    """phi(z) = int_0^1 e^{z t} dt, derived (z != 0): the function whose values at the
+    eigenvalues of Gamma give V (:func:`derivations.theorem43.spectral_v_parts`) and the
+    kernels' phi (:func:`derivations.kernel_series.phi_closed`)."""
+    return _generic_primitive().subs(_Z, z)
+
 
 @cache
 def complex_primitive() -> sp.Expr:
     """Right side of eq. (23): int_0^1 e^{z t} dt for z = lam + i theta (z != 0)."""
-    # Integrate in a generic nonzero z so SymPy does not split off the z = 0 case;
     # theta > 0 in common.py guarantees z = lam + i theta != 0.
-    z = sp.Symbol("z", nonzero=True)
-    prim = sp.integrate(sp.exp(z * t), (t, 0, 1))
-    return prim.subs(z, lam + sp.I * theta)
+    return primitive(lam + sp.I * theta)
 
 
 @cache

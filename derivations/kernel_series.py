@@ -64,18 +64,23 @@ class SeriesBranch:
         return sp.horner(sp.Poly(poly, var)) if self.order > 1 else poly
 
 
-def phi_closed(var: sp.Expr) -> sp.Expr:
-    """phi(z) = (e^z - 1)/z, as evaluated by the kernels (expm1 keeps e^z - 1 accurate)."""
+def phi_closed(var: sp.Expr, exp_at: sp.Expr | None = None) -> sp.Expr:
+    """phi(z) = (e^z - 1)/z as evaluated by the kernels: the primitive of eq. (23)
+    (:func:`derivations.integrals.primitive`, derived) with e^z - 1 as expm1 (accurate
+    near 0), e^z taken at ``exp_at`` (the reduced argument; ``var`` if not given)."""
     from sympy.codegen.cfunctions import expm1
 
-    return expm1(var) / var
+    from derivations.integrals import primitive
+
+    at = var if exp_at is None else exp_at
+    closed = primitive(var).subs(sp.exp(var) - 1, expm1(at))
+    assert not closed.has(sp.exp), f"e^z - 1 not found in {closed}"
+    return closed
 
 
-def psi_closed(var: sp.Expr) -> sp.Expr:
-    """psi(z) = z/(e^z - 1)."""
-    from sympy.codegen.cfunctions import expm1
-
-    return var / expm1(var)
+def psi_closed(var: sp.Expr, exp_at: sp.Expr | None = None) -> sp.Expr:
+    """psi(z) = z/(e^z - 1) = 1/phi(z) (:func:`phi_closed`)."""
+    return 1 / phi_closed(var, exp_at)
 
 
 def phi_coefficient(k: int) -> sp.Rational:
@@ -271,11 +276,10 @@ def _check_series(branch: SeriesBranch, closed: sp.Expr) -> None:
 
 def checks() -> list[Check]:
     """Derive both branches and check them against the functions' definitions."""
+    from derivations.integrals import primitive
+
     out = []
-    for branch, closed in (
-        (phi_branch(), (sp.exp(z) - 1) / z),
-        (psi_branch(), z / (sp.exp(z) - 1)),
-    ):
+    for branch, closed in ((phi_branch(), primitive(z)), (psi_branch(), 1 / primitive(z))):
         _check_series(branch, closed)
         assert branch.kappa_at_radius <= 2**LOSS_BITS
         assert branch.remainder_at_radius <= float(HALF_ULP)

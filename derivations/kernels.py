@@ -6,13 +6,13 @@ overflow from a discarded side).  The expressions come from the derivations:
 
 * Rodrigues (15) in unit-axis form, R = cos(theta) I + (1 - cos theta) n n^T + sin(theta) [n],
   with 1 - cos(theta) = 2 sin^2(theta/2) (no cancellation at small theta);
-* V of Theorem 4.3 in its spectral form (Prop. 5.1: the eigenvalues of V are phi(lambda)
-  on the axis and phi(lambda +- i theta) on the plane normal to it):
-  V = phi(lambda) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n],   z = lambda + i theta;
-  this equals (20) with a = phi(lambda), a - c theta^2 = Re phi(z), b theta = Im phi(z)
-  (:mod:`derivations.theorem43`), and V^-1 the same with psi = 1/phi
-  (:mod:`derivations.v_inverse`);
-* phi and psi themselves, with the series branches of :mod:`derivations.kernel_series`.
+* V of Theorem 4.3 in its spectral form,
+  V = phi(lambda) n n^T + Re phi(z) (I - n n^T) + Im phi(z) [n],   z = lambda + i theta,
+  built by :func:`derivations.theorem43.spectral_form`, where it is derived from V's
+  definition (Rodrigues (15) and eq. (23) integrated) and shown equal to (20); V^-1 is the
+  same form with psi = 1/phi (the form is multiplicative; :mod:`derivations.v_inverse`);
+* phi and psi themselves: the primitive of eq. (23) (:func:`derivations.integrals.primitive`)
+  with e^z - 1 as expm1, and the series branches of :mod:`derivations.kernel_series`.
 
 The periodic parts (cos, sin, and e^z inside phi and psi) take the reduced angle rho =
 theta - 2 pi k (a double-double from :mod:`derivations.angle_reduction`), the rest
@@ -33,7 +33,7 @@ import mpmath as mp
 import sympy as sp
 from sympy.codegen.cfunctions import expm1
 
-from derivations import angle_reduction, kernel_series
+from derivations import angle_reduction, kernel_series, theorem43
 from derivations._report import Check
 from derivations.common import hat3
 
@@ -159,7 +159,7 @@ def _reduced_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool
     it expm1(zr) / z (phi) or z / expm1(zr) (psi)."""
     zz, zr, f = sp.Symbol("z"), sp.Symbol("zr"), sp.Symbol("f")
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
-    closed = zz / expm1(zr) if inverse else expm1(zr) / zz
+    closed = (kernel_series.psi_closed if inverse else kernel_series.phi_closed)(zz, zr)
     return Kernel(
         name=name,
         summary=(
@@ -240,17 +240,14 @@ def _unit_axis(
 def _spectral_apply(
     f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple, x: tuple
 ) -> list[sp.Expr]:
-    """(f_axis n n^T + f_re (I - n n^T) + f_im [n]) x: V or V^-1 applied to x."""
-    nv, xv = sp.Matrix(n), sp.Matrix(x)
-    along = nv.dot(xv)
-    y = f_axis * along * nv + f_re * (xv - along * nv) + f_im * nv.cross(xv)
-    return list(y)
+    """f(Gamma) x from f's values (V u for f = phi, V^-1 w for psi): the spectral form
+    derived from V's definition, :func:`derivations.theorem43.spectral_apply`."""
+    return theorem43.spectral_apply(f_axis, f_re, f_im, n, x)
 
 
 def _spectral_matrix(f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple) -> sp.Matrix:
-    nv = sp.Matrix(n)
-    nnt = nv * nv.T
-    return f_axis * nnt + f_re * (sp.eye(3) - nnt) + f_im * hat3(n)
+    """f(Gamma) from f's values: :func:`derivations.theorem43.spectral_matrix`."""
+    return theorem43.spectral_matrix(f_axis, f_re, f_im, n)
 
 
 def _phi_steps(
@@ -482,24 +479,54 @@ def _check_log_inverts_exp() -> tuple[str, mp.mpf]:
     return f"max deviation {mp.nstr(worst, 3)}", worst
 
 
-def _check_spectral_v_symbolic() -> tuple[str, sp.Matrix]:
-    """Spectral V (unit axis n) == a I + b Omega + c Omega^2 with (20)'s a, b, c."""
-    from derivations.theorem43 import paper_v_coefficients
+def _kernel_by_name(name: str) -> Kernel:
+    return next(k for k in all_kernels() if k.name == name)
 
-    lam, th = sp.Symbol("lambda", real=True), sp.Symbol("theta", positive=True)
-    n = sp.symbols("n1 n2 n3", real=True)
-    a, b, c = paper_v_coefficients()
-    omega = th * hat3(n)
-    zz = lam + sp.I * th
-    phiz = (sp.exp(zz) - 1) / zz
-    spectral = _spectral_matrix(
-        (sp.exp(lam) - 1) / lam, sp.re(sp.expand_complex(phiz)), sp.im(sp.expand_complex(phiz)), n
-    )
-    diff = spectral - (a * sp.eye(3) + b * omega + c * omega**2)
-    unit = {n[2] ** 2: 1 - n[0] ** 2 - n[1] ** 2}
-    residual = sp.Matrix(3, 3, [sp.simplify(sp.expand(entry).subs(unit)) for entry in diff])
-    assert all(x == 0 for x in residual)
-    return "spectral form equals (20) entrywise (symbolic, |n| = 1)", residual
+
+def _check_spectral_v_symbolic() -> tuple[str, sp.Matrix]:
+    """The V and V^-1 kernels' outputs, with their phi / psi values replaced by the
+    derived coordinates (:func:`derivations.theorem43.spectral_v_parts`,
+    :func:`derivations.v_inverse.spectral_inverse_parts`), are (20) and its inverse."""
+    from derivations.theorem43 import paper_v_coefficients, spectral_v_parts, v_from_coefficients
+    from derivations.v_inverse import spectral_inverse_parts, v_inverse_coefficients
+
+    th = sp.Symbol("theta", positive=True)
+    n = _syms("n0:3")
+    residuals = []
+    for name, parts, coefs in (
+        ("v", spectral_v_parts(), paper_v_coefficients()),
+        ("v_inv", spectral_inverse_parts(), v_inverse_coefficients()),
+    ):
+        values = dict(zip(sp.symbols(f"{name}_axis {name}_re {name}_im"), parts, strict=True))
+        kernel = _kernel_by_name(f"sim3_{name}")
+        got = sp.Matrix(3, 3, [out.xreplace(values) for out in kernel.outputs])
+        want = v_from_coefficients(coefs, th * hat3(n))
+        residual = (got - want).applyfunc(lambda x: theorem43.reduced(x, n))
+        assert residual == sp.zeros(3, 3), (name, residual)
+        residuals.append(residual)
+    return "the V and V^-1 kernels equal (20) and its inverse (symbolic, |n| = 1)", residuals[0]
+
+
+def _check_corrections() -> str:
+    """The first-order corrections of phi_reduced and psi_reduced (the else sides of
+    dphi_reduced, dpsi_reduced) are the derivative of the closed form:
+    f(z + i eps theta_lo, zr + i eps rho_lo) = f + i eps * correction + O(eps^2)."""
+    zz, zr, fv, eps = sp.symbols("z zr f_z epsilon")
+    r_lo, t_lo = sp.Symbol("rho_lo"), sp.Symbol("theta_lo")
+    for name, inverse in (("dphi_reduced", False), ("dpsi_reduced", True)):
+        closed = (kernel_series.psi_closed if inverse else kernel_series.phi_closed)(zz, zr)
+        moved = closed.subs({zz: zz + sp.I * eps * t_lo, zr: zr + sp.I * eps * r_lo})
+        slope = sp.diff(moved, eps).subs(eps, 0) / sp.I
+        # e^zr - 1 in terms of f = f(z, zr): z f (phi) or z / f (psi).
+        em1 = zz / fv if inverse else zz * fv
+        slope = slope.subs({sp.exp(zr): 1 + em1, expm1(zr): em1})
+        branch = _kernel_by_name(name).steps[0]
+        assert isinstance(branch, Branch)
+        typed = branch.else_exprs[0].replace(
+            lambda e: isinstance(e, quotient), lambda e: e.args[0] / e.args[1]
+        )
+        assert sp.simplify(slope - typed) == 0, (name, slope, typed)
+    return "dphi_reduced, dpsi_reduced: the closed forms' first-order terms (symbolic)"
 
 
 def _tex(expr: sp.Basic) -> str:
@@ -515,9 +542,8 @@ def _steps(kernel: Kernel, names: tuple[str, ...]) -> str:
 def _spectral_statement(fn: sp.Function) -> sp.Expr:
     """f(lam) n n^T + Re f(z) (I - n n^T) + Im f(z) hat(n), for the report."""
     n_col, n_row, eye, nhat = sp.symbols(r"n n^T I \hat{n}", commutative=False)
-    nnt = n_col * n_row
     lm, zz = sp.Symbol("lambda"), sp.Symbol("z")
-    return fn(lm) * nnt + sp.re(fn(zz)) * (eye - nnt) + sp.im(fn(zz)) * nhat
+    return theorem43.spectral_form(fn(lm), sp.re(fn(zz)), sp.im(fn(zz)), n_col * n_row, eye, nhat)
 
 
 def _deviation(worst: mp.mpf, got: sp.Expr, want: sp.Expr) -> str:
@@ -529,6 +555,7 @@ def checks() -> list[Check]:
     """The generated kernels compute what the paper's formulas define (and the angle
     reduction's constants and switch point, :mod:`derivations.angle_reduction`)."""
     spectral, residual = _check_spectral_v_symbolic()
+    corrections = _check_corrections()
     exp_detail, exp_worst = _check_exp_against_expm()
     log_detail, log_worst = _check_log_inverts_exp()
     vs, om_s, eye = sp.Symbol("V"), sp.Symbol(r"\Omega"), sp.Symbol("I")
@@ -540,15 +567,30 @@ def checks() -> list[Check]:
         *angle_reduction.checks(),
         Check(
             "kernel-spectral-v",
-            "spectral V == (20)",
+            "the V and V^-1 kernels == (20) and its inverse",
             "derived",
             spectral,
             latex={
-                "spectral V (the kernels)": _tex(sp.Eq(vs, _spectral_statement(phi))),
+                "spectral V (theorem43.spectral_form, the kernels)": _tex(
+                    sp.Eq(vs, _spectral_statement(phi))
+                ),
                 "paper (20)": _tex(sp.Eq(vs, abc[0] * eye + abc[1] * om_s + abc[2] * om_s**2)),
                 "difference, |n| = 1, simplified": _tex(
                     sp.Eq(sp.Symbol("V_spectral") - sp.Symbol("V_20"), residual, evaluate=False)
                 ),
+            },
+        ),
+        Check(
+            "kernel-corrections",
+            "first-order corrections of phi_reduced, psi_reduced == their derivatives",
+            "derived",
+            corrections,
+            latex={
+                kernel.name: _tex(
+                    sp.Eq(sp.Symbol("f_{lo}"), kernel.steps[0].else_exprs[0], evaluate=False)
+                )
+                for kernel in map(_kernel_by_name, ("dphi_reduced", "dpsi_reduced"))
+                if isinstance(kernel.steps[0], Branch)
             },
         ),
         Check(

@@ -4,8 +4,10 @@ The coefficients are derived by integrating Rodrigues' formula (15) coefficientw
 (the route of eq. (22)) and compared with the printed eq. (20), its four cases and
 eq. (19).  Eq. (17) is checked as the solution of the ODE dE/ds = B E, E(0) = I, and the
 series V = sum Gamma^k/(k+1)! of Props. 4.1/4.2 is checked to a few orders.  Finally the
-spectral form used by simlie's kernels is derived: with z = lam + i theta and
-phi(z) = (e^z - 1)/z,  V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n).
+spectral form is derived from V's definition (Rodrigues (15) and eq. (23) integrated):
+with z = lam + i theta and phi(z) = (e^z - 1)/z,
+V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n).  :func:`spectral_form` is
+that formula's one home: simlie's kernels (:mod:`derivations.kernels`) are built by it.
 
 The printed formulas are module functions (``paper_v_coefficients``,
 ``paper_eq19_coefficients``, ``printed_eq6``) that the checks look up at run time: the
@@ -16,20 +18,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import cache
+from typing import Any
 
 import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
 from derivations.common import hat3, lam, t, theta
+from derivations.integrals import cos_integral, primitive, sin_integral
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
 
 Coefficients = tuple[sp.Expr, sp.Expr, sp.Expr]
 
 
 def phi(z: sp.Expr) -> sp.Expr:
-    """phi(z) = (e^z - 1)/z = int_0^1 e^{z t} dt, eq. (27)."""
-    return (sp.exp(z) - 1) / z
+    """phi(z) = int_0^1 e^{z t} dt = (e^z - 1)/z, eq. (27), as integrated in
+    :func:`derivations.integrals.primitive`."""
+    return primitive(z)
 
 
 @cache
@@ -65,11 +70,47 @@ def v_from_coefficients(coefs: Coefficients, om: sp.Matrix) -> sp.Matrix:
     return coefs[0] * sp.eye(3) + coefs[1] * om + coefs[2] * om**2
 
 
+def spectral_form(
+    f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, along: Any, whole: Any, normal: Any
+) -> Any:
+    """f(Gamma) from f at the eigenvalues of Gamma = lam I + theta hat(n), |n| = 1.
+
+    Gamma has the eigenvalue lam on the axis n and lam +- i theta on the plane normal to
+    it, so for f real on the reals (z = lam + i theta)
+
+        f(Gamma) = f(lam) n n^T + Re f(z) (I - n n^T) + Im f(z) hat(n)
+
+    (derived in :func:`_check_spectral`).  ``along, whole, normal`` are n n^T, I, hat(n)
+    for the matrix, or (n . x) n, x, n x x for f(Gamma) applied to a vector x.  The one
+    home of the spectral form: V (f = phi), V^-1 (f = psi) and the kernels'
+    (:mod:`derivations.kernels`) are built by it.
+    """
+    return f_axis * along + f_re * (whole - along) + f_im * normal
+
+
+def spectral_matrix(f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple) -> sp.Matrix:
+    """f(Gamma) as a 3x3 matrix (:func:`spectral_form`), unit axis ``n``."""
+    nv = sp.Matrix(n)
+    nnt = nv * nv.T
+    return spectral_form(f_axis, f_re, f_im, nnt, sp.eye(3), hat3(n))
+
+
+def spectral_apply(
+    f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple, x: tuple
+) -> list[sp.Expr]:
+    """f(Gamma) x (:func:`spectral_form`) without forming the matrix, unit axis ``n``."""
+    nv, xv = sp.Matrix(n), sp.Matrix(x)
+    along = nv.dot(xv)
+    return list(spectral_form(f_axis, f_re, f_im, along * nv, xv, nv.cross(xv)))
+
+
 @cache
 def spectral_v_parts() -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """(phi(lam), Re phi(z), Im phi(z)), z = lam + i theta, in real form."""
-    pz = sp.expand_complex(phi(lam + sp.I * theta))
-    return phi(lam), sp.re(pz), sp.im(pz)
+    """V's spectral coordinates from its definition V = int_0^1 e^{lam t} e^{t Omega} dt:
+    the integrals of e^{t Gamma}'s coordinates e^{lam t} (1, cos theta t, sin theta t)
+    (:func:`_check_spectral`), that is phi(lam), Re phi(z), Im phi(z) with phi the
+    primitive of eq. (23) (:mod:`derivations.integrals`)."""
+    return primitive(lam), cos_integral(), sin_integral()
 
 
 def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
@@ -177,18 +218,41 @@ def _check_series(order: int = 5) -> list[sp.Expr]:
 
 
 def _check_spectral() -> None:
-    """a = phi(lam), a - c theta^2 = Re phi(z), b theta = Im phi(z), and the matrix form."""
+    """The spectral form of V, derived from V's definition, and equal to (20).
+
+    1. e^{t Gamma} = e^{lam t} e^{t Omega} with Rodrigues (15) is the spectral form with
+       coordinates e^{lam t} (1, cos theta t, sin theta t);
+    2. the spectral form is linear in its coordinates, so V = int_0^1 e^{t Gamma} dt has
+       their integrals as coordinates (:func:`spectral_v_parts`), and these are phi(lam),
+       Re phi(z), Im phi(z) (eq. (23));
+    3. they are (20)'s a, a - c theta^2, b theta, and the matrix is (20)'s;
+    4. the form is multiplicative (the product of two is the form of the product), so
+       f = 1/phi gives V^-1 (:mod:`derivations.v_inverse`) and f = phi^k gives V^k.
+    """
+    nhat, n = _unit_axis()
+    et = sp.exp(lam * t)
+    integrand = spectral_matrix(et, et * sp.cos(theta * t), et * sp.sin(theta * t), n)
+    e_t = et * rodrigues_matrix(t * theta * nhat, t * theta)
+    assert matrix_is_zero(e_t - integrand, axis=n, exp_arg=lam * t, trig_arg=theta * t)
     ph_l, re_z, im_z = spectral_v_parts()
+    assert is_zero(ph_l - sp.integrate(et, (t, 0, 1), conds="none"))
+    pz = primitive(lam + sp.I * theta)
+    assert is_zero(sp.expand_complex(pz - (re_z + sp.I * im_z)))
     coef_a, coef_b, coef_c = paper_v_coefficients()
     assert is_zero(coef_a - ph_l)
     assert is_zero(coef_a - coef_c * theta**2 - re_z)
     assert is_zero(coef_b * theta - im_z)
-    nhat, n = _unit_axis()
-    nn = sp.Matrix(n) * sp.Matrix(n).T
-    spectral = ph_l * nn + re_z * (sp.eye(3) - nn) + im_z * nhat
+    spectral = spectral_matrix(ph_l, re_z, im_z, n)
     assert matrix_is_zero(
         v_from_coefficients(paper_v_coefficients(), theta * nhat) - spectral, axis=n
     )
+    f = sp.symbols("f_axis f_re f_im", real=True)
+    g = sp.symbols("g_axis g_re g_im", real=True)
+    fz, gz = f[1] + sp.I * f[2], g[1] + sp.I * g[2]
+    prod = sp.expand(fz * gz)
+    product = spectral_matrix(f[0] * g[0], sp.re(prod), sp.im(prod), n)
+    residual = spectral_matrix(*f, n) * spectral_matrix(*g, n) - product
+    assert all(reduce_relations(sp.expand(x), n) == 0 for x in residual)
 
 
 def printed_eq6(g: sp.Matrix, u: sp.Matrix, k: int) -> sp.Matrix:

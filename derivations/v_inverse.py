@@ -20,7 +20,12 @@ import sympy as sp
 from derivations._algebra import is_zero, matrix_is_zero
 from derivations._report import Check
 from derivations.common import hat3, lam, theta
-from derivations.theorem43 import paper_v_coefficients, v_from_coefficients
+from derivations.theorem43 import (
+    paper_v_coefficients,
+    spectral_matrix,
+    spectral_v_parts,
+    v_from_coefficients,
+)
 
 Coefficients = tuple[sp.Expr, sp.Expr, sp.Expr]
 
@@ -84,6 +89,10 @@ def checks() -> list[Check]:
     om = theta * hat3(n)
     prod = v_from_coefficients(paper_v_coefficients(), om) * v_from_coefficients((p, q, r), om)
     assert matrix_is_zero(prod - sp.eye(3), axis=n)
+    # The spectral form (theorem43's, which the kernels use) with psi is this inverse.
+    v_inv = spectral_matrix(ps_l, re_z, im_z, n)
+    assert matrix_is_zero(v_inv - v_from_coefficients((p, q, r), om), axis=n)
+    assert matrix_is_zero(spectral_matrix(*spectral_v_parts(), n) * v_inv - sp.eye(3), axis=n)
     om_sym, eye = sp.Symbol(r"\Omega"), sp.Symbol("I")
     return [
         Check(
