@@ -121,6 +121,12 @@ def _check_interpolation() -> tuple[str, Latex]:
     return "p(0) = 0, p'(0) = v, p(h) = r, p'(h) = q hold exactly", latex
 
 
+def documented_knot_row(h0: sp.Expr, h1: sp.Expr) -> tuple[sp.Expr, ...]:
+    """The weights of simlie.interpolate._c2_velocities' interior row, as documented there
+    (the mutation tests replace it)."""
+    return (2 / h0, 4 / h0 + 4 / h1, 2 / h1, 6 / h0**2, 6 / h1**2)
+
+
 def _check_knot_rows() -> tuple[str, Latex]:
     """The assembled rows are acceleration continuity, and equal the documented ones."""
     s_v, s_q, s_r, e_v, e_q, e_r = acceleration_weights()
@@ -146,7 +152,7 @@ def _check_knot_rows() -> tuple[str, Latex]:
     # The row documented in simlie.interpolate._c2_velocities:
     # 2/h_{k-1} J v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J^-1 v_{k+1}
     #   = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}.
-    documented = (2 / h0, 4 / h0 + 4 / h1, 2 / h1, 6 / h0**2, 6 / h1**2)
+    documented = documented_knot_row(h0, h1)
     assembled = (
         e_v.subs(at0),
         e_q.subs(at0) - s_v.subs(at1),

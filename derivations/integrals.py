@@ -51,6 +51,11 @@ def cos_integral() -> sp.Expr:
     return sp.re(sp.expand_complex(complex_primitive()))
 
 
+def paper_eq23(z: sp.Expr) -> sp.Expr:
+    """Eq. (23)'s right side as printed: (e^z - 1)/z."""
+    return (sp.exp(z) - 1) / z
+
+
 def paper_sin_integral() -> sp.Expr:
     """Eq. (24) as printed."""
     el = sp.exp(lam)
@@ -72,7 +77,7 @@ def checks() -> list[Check]:
     """Derive (23)-(25) and compare with the printed forms."""
     z = lam + sp.I * theta
     prim = complex_primitive()
-    assert is_zero(sp.expand_complex(prim - (sp.exp(z) - 1) / z))
+    assert is_zero(sp.expand_complex(prim - paper_eq23(z)))
     for derived, printed, kernel in (
         (sin_integral(), paper_sin_integral(), sp.sin(theta * t)),
         (cos_integral(), paper_cos_integral(), sp.cos(theta * t)),

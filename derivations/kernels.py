@@ -182,6 +182,18 @@ def _reduced_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool
     )
 
 
+def phi_correction(zz: sp.Expr, fv: sp.Expr, r_lo: sp.Expr, t_lo: sp.Expr) -> sp.Expr:
+    """phi_reduced's first-order correction (divided by i) beyond the series radius, f =
+    phi_reduced(z, zr); checked against the closed form's derivative (kernel-corrections)."""
+    return r_lo * fv + (r_lo - t_lo * fv) / zz
+
+
+def psi_correction(zz: sp.Expr, fv: sp.Expr, r_lo: sp.Expr, t_lo: sp.Expr) -> sp.Expr:
+    """psi_reduced's, as :func:`phi_correction`."""
+    # f / z first: |psi| grows like |z| (up to 1e308), and f^2 would overflow.
+    return quotient(fv, zz) * (t_lo - r_lo * fv) - r_lo * fv
+
+
 def _correction_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool) -> Kernel:
     """The first-order correction, divided by i, of f = phi (psi) for the low parts:
     f(z_true) = f + i * this, z_true = z + i theta_lo, zr_true = zr + i rho_lo.
@@ -195,11 +207,7 @@ def _correction_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: b
     zz, fv, f = sp.Symbol("z"), sp.Symbol("f_z"), sp.Symbol("f")
     r_lo, t_lo = sp.Symbol("rho_lo"), sp.Symbol("theta_lo")
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
-    if inverse:
-        # f / z first: |psi| grows like |z| (up to 1e308), and f^2 would overflow.
-        closed = quotient(fv, zz) * (t_lo - r_lo * fv) - r_lo * fv
-    else:
-        closed = r_lo * fv + (r_lo - t_lo * fv) / zz
+    closed = (psi_correction if inverse else phi_correction)(zz, fv, r_lo, t_lo)
     return Kernel(
         name=name,
         summary=(
@@ -493,12 +501,13 @@ def _check_spectral_v_symbolic() -> tuple[str, sp.Matrix]:
     th = sp.Symbol("theta", positive=True)
     n = _syms("n0:3")
     residuals = []
-    for name, parts, coefs in (
-        ("v", spectral_v_parts(), paper_v_coefficients()),
-        ("v_inv", spectral_inverse_parts(), v_inverse_coefficients()),
+    for name, fn, parts, coefs in (
+        ("v", phi, spectral_v_parts(), paper_v_coefficients()),
+        ("v_inv", psi, spectral_inverse_parts(), v_inverse_coefficients()),
     ):
         values = dict(zip(sp.symbols(f"{name}_axis {name}_re {name}_im"), parts, strict=True))
-        kernel = _kernel_by_name(f"sim3_{name}")
+        # all_kernels()' V kernels, built without deriving the series branches.
+        kernel = _v_kernel(name, fn, "")
         got = sp.Matrix(3, 3, [out.xreplace(values) for out in kernel.outputs])
         want = v_from_coefficients(coefs, th * hat3(n))
         residual = (got - want).applyfunc(lambda x: theorem43.reduced(x, n))
@@ -513,19 +522,19 @@ def _check_corrections() -> str:
     f(z + i eps theta_lo, zr + i eps rho_lo) = f + i eps * correction + O(eps^2)."""
     zz, zr, fv, eps = sp.symbols("z zr f_z epsilon")
     r_lo, t_lo = sp.Symbol("rho_lo"), sp.Symbol("theta_lo")
-    for name, inverse in (("dphi_reduced", False), ("dpsi_reduced", True)):
+    for inverse in (False, True):
         closed = (kernel_series.psi_closed if inverse else kernel_series.phi_closed)(zz, zr)
         moved = closed.subs({zz: zz + sp.I * eps * t_lo, zr: zr + sp.I * eps * r_lo})
         slope = sp.diff(moved, eps).subs(eps, 0) / sp.I
         # e^zr - 1 in terms of f = f(z, zr): z f (phi) or z / f (psi).
         em1 = zz / fv if inverse else zz * fv
         slope = slope.subs({sp.exp(zr): 1 + em1, expm1(zr): em1})
-        branch = _kernel_by_name(name).steps[0]
-        assert isinstance(branch, Branch)
-        typed = branch.else_exprs[0].replace(
+        # What _correction_kernel puts on the branch's closed side.
+        typed = (psi_correction if inverse else phi_correction)(zz, fv, r_lo, t_lo).replace(
             lambda e: isinstance(e, quotient), lambda e: e.args[0] / e.args[1]
         )
-        assert sp.simplify(slope - typed) == 0, (name, slope, typed)
+        # Rational in z, f, rho_lo, theta_lo once e^zr is eliminated: cancel decides.
+        assert sp.cancel(slope - typed) == 0, (inverse, slope, typed)
     return "dphi_reduced, dpsi_reduced: the closed forms' first-order terms (symbolic)"
 
 

@@ -57,30 +57,60 @@ def _reduced(expr: sp.Expr, axis: tuple[sp.Symbol, ...]) -> sp.Expr:
     return reduce_relations(sp.numer(sp.together(to_polynomial_vars(expr))), axis)
 
 
-def checks() -> list[Check]:
-    """Derive (15) and check it is the exponential and a rotation."""
+def printed_eq15() -> tuple[sp.Expr, sp.Expr]:
+    """(A, B) of eq. (15) as printed: sin(theta)/theta and (1 - cos theta)/theta^2 (the
+    mutation tests, tests/test_mutations.py, replace it)."""
+    return sp.sin(theta) / theta, (1 - sp.cos(theta)) / theta**2
+
+
+def _printed_matrix(om: sp.Matrix, ang: sp.Expr) -> sp.Matrix:
+    """I + A(ang) om + B(ang) om^2 with the printed A, B."""
+    big_a, big_b = printed_eq15()
+    return sp.eye(3) + big_a.subs(theta, ang) * om + big_b.subs(theta, ang) * om**2
+
+
+def _check_cube() -> None:
+    """Omega^3 = -theta^2 Omega, and the folding rule on powers 3..6 (unit axis)."""
     assert cube_identity_holds()
-    om_abc = omega_matrix()
-    cube = (om_abc**3).applyfunc(sp.factor)
-    big_a, big_b = rodrigues_coefficients()
-    assert sp.simplify(big_a - sp.sin(theta) / theta) == 0
-    assert sp.simplify(big_b - (1 - sp.cos(theta)) / theta**2) == 0
     om, n = _unit_axis()
-    # Folding rule used above, checked explicitly on powers 3..6.
     for k in range(3, 7):
         j = (k - 1) // 2
         folded = (-(theta**2)) ** j * (om if k % 2 else om**2)
         assert matrix_is_zero(om**k - folded, axis=n)
-    # ODE characterisation: E(s) = e^{s Omega} iff E' = Omega E and E(0) = I.
+
+
+def _check_eq15() -> None:
+    """The summed series equal the printed A, B; the printed E(s) = e^{s Omega} solves
+    E' = Omega E, E(0) = I."""
+    big_a, big_b = rodrigues_coefficients()
+    printed_a, printed_b = printed_eq15()
+    assert sp.simplify(big_a - printed_a) == 0
+    assert sp.simplify(big_b - printed_b) == 0
+    om, n = _unit_axis()
     s = sp.Symbol("s", real=True)
-    e_s = rodrigues_matrix(s * om, s * theta)
+    e_s = _printed_matrix(s * om, s * theta)
     assert matrix_is_zero(e_s.diff(s) - om * e_s, axis=n, trig_arg=s * theta)
     assert e_s.applyfunc(lambda x: sp.limit(x, s, 0)) == sp.eye(3)
-    rot = rodrigues_matrix(om)
+
+
+def _check_in_so3() -> tuple[sp.Matrix, sp.Expr]:
+    """The printed (15) is a rotation: R^T R = I, det R = 1 (reduced forms returned)."""
+    om, n = _unit_axis()
+    rot = _printed_matrix(om, theta)
     assert matrix_is_zero(rot.T * rot - sp.eye(3), axis=n)
     assert is_zero(rot.det() - 1, axis=n)
     orth = (rot.T * rot - sp.eye(3)).applyfunc(lambda x: _reduced(x, n))
-    det = _reduced(rot.det() - 1, n) + 1
+    return orth, _reduced(rot.det() - 1, n) + 1
+
+
+def checks() -> list[Check]:
+    """Derive (15) and check it is the exponential and a rotation."""
+    _check_cube()
+    _check_eq15()
+    orth, det = _check_in_so3()
+    om_abc = omega_matrix()
+    cube = (om_abc**3).applyfunc(sp.factor)
+    big_a, big_b = rodrigues_coefficients()
     om_sym, eye = sp.Symbol(r"\Omega"), sp.Symbol("I")
     om_mat, mat_r, mat_n = (sp.MatrixSymbol(x, 3, 3) for x in (r"\Omega", "R", r"\hat{n}"))
     fold = sp.Symbol("m", integer=True, nonnegative=True)

@@ -62,6 +62,11 @@ def _phi_expr(zz: sp.Expr) -> sp.Expr:
     return (sp.exp(zz) - 1) / zz
 
 
+def _psi_expr(zz: sp.Expr) -> sp.Expr:
+    """psi = 1/phi, the claimed eigenvalue function of V^-1."""
+    return 1 / _phi_expr(zz)
+
+
 Latex = dict[str, str]
 # Report symbols: matrices as noncommutative scalars (SymPy's MatAdd rejects scalar terms).
 _JS, _IS, _VS, _GS = sp.symbols("J I V Gamma", commutative=False)
@@ -191,7 +196,7 @@ def _check_v_series(order: int = 12) -> tuple[str, Latex]:
 def _check_v_inverse() -> tuple[str, Latex]:
     """(Re phi I + Im phi J)(Re psi I + Im psi J) = I for psi = 1/phi."""
     zz = lam + sp.I * theta
-    prod = v2_spectral(_phi_expr(zz)) * v2_spectral(1 / _phi_expr(zz))
+    prod = v2_spectral(_phi_expr(zz)) * v2_spectral(_psi_expr(zz))
     residual = sp.Matrix(2, 2, [sp.simplify(e - d) for e, d in zip(prod, sp.eye(2), strict=True)])
     assert all(x == 0 for x in residual)
     psi_z = 1 / _phi_expr(_Z)

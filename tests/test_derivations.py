@@ -63,7 +63,8 @@ def test_noted_slips_are_not_checks(all_checks: dict[str, list]) -> None:
 
 def test_mutations_cover_the_checks(all_checks: dict[str, list]) -> None:
     # tests/test_mutations.py mutates every check of the modules it covers.
-    from test_mutations import COVERED, MUTATIONS
+    from test_mutations import COVERED, MUTATIONS, NOT_MUTATED
 
     keys = {c.key for name in COVERED for c in all_checks[name] if c.status != "noted"}
-    assert keys == set(MUTATIONS), (keys - set(MUTATIONS), set(MUTATIONS) - keys)
+    listed = set(MUTATIONS) | set(NOT_MUTATED)
+    assert keys == listed, (keys - listed, listed - keys)

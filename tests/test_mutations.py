@@ -9,12 +9,14 @@ claim, report another status.  A mutated derivation fails early, so all but one 
 the default profile (about a minute on two shared cores); the ODE check of eq. (17), ten
 seconds, runs under ``SIMLIE_PROFILE=thorough``.
 
-Covered: every check of ``paper_claims``, ``invertibility``, ``theorem43``, ``theorem52``
-and ``interp_claims`` (tests/test_derivations.py's ``test_mutations_cover_the_checks``
-keeps the list complete, on the checks it runs anyway).  The ``noted`` slips are not
-checks and are not mutated.  Not covered here: the checks of ``integrals``,
-``rodrigues``, ``v_inverse``, ``paper_series``, ``hermite``, ``kernel_series``,
-``jacobians``, ``sim2`` (other than Thm. 5.2) and ``kernels``.
+Covered: every check of ``integrals``, ``rodrigues``, ``theorem43``, ``v_inverse``,
+``invertibility``, ``theorem52``, ``paper_series``, ``paper_claims``, ``interp_claims``,
+``hermite``, ``kernel_series``, ``sim2`` and ``kernels`` (with the angle reduction's
+checks, which ``kernels`` reports), except those in :data:`NOT_MUTATED`, each with the
+reason; tests/test_derivations.py's ``test_mutations_cover_the_checks`` keeps the two lists
+complete, on the checks it runs anyway.  The ``noted`` slips are not checks and are not
+mutated.  Not covered here: ``jacobians`` (being split into modules; its checks are left
+for when the split has landed).
 """
 
 from __future__ import annotations
@@ -28,11 +30,47 @@ import mpmath as mp
 import pytest
 import sympy as sp
 
-from derivations import interp_claims, invertibility, paper_claims, theorem43, theorem52
-from derivations.common import lam, theta
+from derivations import (
+    angle_reduction,
+    hermite,
+    integrals,
+    interp_claims,
+    invertibility,
+    kernel_series,
+    kernels,
+    paper_claims,
+    paper_series,
+    rodrigues,
+    sim2,
+    theorem43,
+    theorem52,
+    v_inverse,
+)
+from derivations.common import a, b, c, lam, theta
 
 THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
-COVERED = ("paper_claims", "invertibility", "theorem43", "theorem52", "interp_claims")
+COVERED = (
+    "integrals",
+    "rodrigues",
+    "theorem43",
+    "v_inverse",
+    "invertibility",
+    "theorem52",
+    "paper_series",
+    "paper_claims",
+    "interp_claims",
+    "hermite",
+    "kernel_series",
+    "sim2",
+    "kernels",
+)
+#: Checks of the covered modules that no mutation here reaches, and why.
+NOT_MUTATED = {
+    "closed-forms-large-negative-lam": (
+        "a measured property of the printed closed forms (their cancellation as lam -> "
+        "-inf), not a formula the paper claims: nothing printed to mutate"
+    ),
+}
 
 Patch = pytest.MonkeyPatch
 Run = Callable[[Patch], Any]
@@ -87,6 +125,62 @@ def _set(mp_: Patch, module: Any, name: str, value: Any) -> None:
 
 def _status(check: Any) -> str:
     return str(check.status)
+
+
+def _clear_kernel_caches() -> None:
+    """The kernels are built once per process: rebuild them under (and after) a mutation."""
+    for fn in (kernels.exp_kernel, kernels.log_kernel, kernels.all_kernels):
+        fn.cache_clear()
+    for fn in (sim2.sim2_exp_kernel, sim2.sim2_log_kernel, sim2.generated_kernels):
+        fn.cache_clear()
+
+
+def _sign_flipped_im(f_axis: Any, f_re: Any, f_im: Any, along: Any, whole: Any, normal: Any) -> Any:
+    """The spectral form with Im f(z) hat(n) subtracted (the rotation sense reversed)."""
+    return f_axis * along + f_re * (whole - along) - f_im * normal
+
+
+def _leading_doubled(function: str, singularity: str) -> Any:
+    """A row of paper_series with its series' leading term doubled."""
+    import dataclasses
+
+    row = paper_series._row(function, singularity)
+    return dataclasses.replace(row, term=lambda k: row.term(k) * (2 if k == row.first else 1))
+
+
+def _series_row_check(function: str, singularity: str) -> Any:
+    """paper_series' check of one row, run on the row with its leading term doubled."""
+    table = dict(
+        zip(
+            ((r.function, r.singularity) for r in paper_series.rows()),
+            paper_series.switch_table(),
+            strict=True,
+        )
+    )
+    return paper_series._row_check(
+        _leading_doubled(function, singularity), table[(function, singularity)]
+    )
+
+
+SERIES_ROWS = {
+    f"series-{r.function}-{paper_series._TAGS[r.geometry]}": (r.function, r.singularity)
+    for r in paper_series.rows()
+}
+
+
+def _kernel_series_check(name: str) -> None:
+    """kernel_series' Taylor check on 8 terms of the (possibly mutated) coefficients."""
+    coefficient = kernel_series.phi_coefficient if name == "phi" else kernel_series.psi_coefficient
+    closed = integrals.primitive(kernel_series.z)
+    branch = kernel_series.SeriesBranch(
+        name, tuple(coefficient(k) for k in range(8)), 0.5, 0.5, 1.0, 0.0
+    )
+    kernel_series._check_series(branch, closed if name == "phi" else 1 / closed)
+
+
+def _with_coefficient(name: str, k: int, factor: int) -> Callable[[int], sp.Rational]:
+    original = getattr(kernel_series, f"{name}_coefficient")
+    return lambda j: original(j) * (factor if j == k else 1)
 
 
 # key -> (thorough only?, the check run with its claim mutated)
@@ -191,7 +285,257 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
     # theorem52
     "thm52-sim3": (False, lambda m: theorem52.sim3_statement(axis_of=lambda r: (r.T - r) / 2)),
     "thm52-sim2": (False, lambda m: theorem52.sim2_statement(lambda c, s: sp.atan2(c, s))),
+    # integrals: (23) with e^z + 1, (24) and (25) with a sign flipped
+    "eq23-complex-primitive": (
+        False,
+        lambda m: (
+            _set(m, integrals, "paper_eq23", lambda z: (sp.exp(z) + 1) / z),
+            integrals.checks(),
+        ),
+    ),
+    "eq24-sin-integral": (
+        False,
+        lambda m: (
+            _set(m, integrals, "paper_sin_integral", lambda: -_PAPER_SIN),
+            integrals.checks(),
+        ),
+    ),
+    "eq25-cos-integral": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                integrals,
+                "paper_cos_integral",
+                lambda: _PAPER_COS.subs(sp.cos(theta), -sp.cos(theta)),
+            ),
+            integrals.checks(),
+        ),
+    ),
+    # rodrigues: Omega^3 = +theta^2 Omega, (15) with 1 + cos (a rotation by pi - theta, so
+    # not SO(3)'s mutation), (15) with A doubled
+    "omega-cube": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                rodrigues,
+                "cube_residual",
+                lambda: (
+                    rodrigues.omega_matrix() ** 3 - (a**2 + b**2 + c**2) * rodrigues.omega_matrix()
+                ).expand(),
+            ),
+            rodrigues._check_cube(),
+        ),
+    ),
+    "eq15-rodrigues": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                rodrigues,
+                "printed_eq15",
+                lambda: (sp.sin(theta) / theta, (1 + sp.cos(theta)) / theta**2),
+            ),
+            rodrigues._check_eq15(),
+        ),
+    ),
+    "rodrigues-in-SO3": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                rodrigues,
+                "printed_eq15",
+                lambda: (2 * sp.sin(theta) / theta, (1 - sp.cos(theta)) / theta**2),
+            ),
+            rodrigues._check_in_so3(),
+        ),
+    ),
+    # v_inverse: q's sign flipped; psi = z/(e^z + 1)
+    "v-inverse": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                v_inverse,
+                "v_inverse_coefficients",
+                lambda: (_PQR[0], -_PQR[1], _PQR[2]),
+            ),
+            v_inverse.checks(),
+        ),
+    ),
+    "v-inverse-spectral": (
+        False,
+        lambda m: (
+            _set(m, v_inverse, "psi", lambda z: z / (sp.exp(z) + 1)),
+            v_inverse.spectral_inverse_parts.cache_clear(),
+            v_inverse.checks(),
+        ),
+    ),
+    # paper_series: each row's series with its leading term doubled
+    **{
+        key: (False, lambda m, row=row: _series_row_check(*row)) for key, row in SERIES_ROWS.items()
+    },
+    # hermite: the piece's cubic coefficient doubled; the documented row's 4/h_k as 2/h_k
+    "hermite-piece": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                hermite,
+                "piece",
+                lambda at=hermite.tau: (
+                    hermite.v * at + hermite._cubic()[0] * at**2 + 2 * hermite._cubic()[1] * at**3
+                ),
+            ),
+            hermite._check_interpolation(),
+        ),
+    ),
+    "hermite-knot-rows": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                hermite,
+                "documented_knot_row",
+                lambda h0, h1: (2 / h0, 4 / h0 + 2 / h1, 2 / h1, 6 / h0**2, 6 / h1**2),
+            ),
+            hermite._check_knot_rows(),
+        ),
+    ),
+    # kernel_series: one Taylor coefficient changed
+    "kernel-series-phi": (
+        False,
+        lambda m: (
+            _set(m, kernel_series, "phi_coefficient", _with_coefficient("phi", 2, 2)),
+            _kernel_series_check("phi"),
+        ),
+    ),
+    "kernel-series-psi": (
+        False,
+        lambda m: (
+            _set(m, kernel_series, "psi_coefficient", _with_coefficient("psi", 2, -1)),
+            _kernel_series_check("psi"),
+        ),
+    ),
+    # sim2: the rotation's sense, phi with e^z + 1, the series' Im sign, psi = -1/phi
+    "sim2-rotation": (
+        False,
+        lambda m: (
+            _set(m, sim2, "rotation2", lambda x: sp.cos(x) * sp.eye(2) - sp.sin(x) * sim2.J),
+            sim2._check_rotation(),
+        ),
+    ),
+    "sim2-v-integral": (
+        False,
+        lambda m: (
+            _set(m, sim2, "_phi_expr", lambda z: (sp.exp(z) + 1) / z),
+            sim2._check_v_integral(),
+        ),
+    ),
+    "sim2-v-series": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                sim2,
+                "v2_spectral",
+                lambda f: (
+                    sp.re(sp.expand_complex(f)) * sp.eye(2) - sp.im(sp.expand_complex(f)) * sim2.J
+                ),
+            ),
+            sim2._check_v_series(),
+        ),
+    ),
+    "sim2-v-inverse": (
+        False,
+        lambda m: (
+            _set(m, sim2, "_psi_expr", lambda z: -1 / sim2._phi_expr(z)),
+            sim2._check_v_inverse(),
+        ),
+    ),
+    "sim1-v": (
+        False,
+        lambda m: (
+            _set(m, sim2, "_phi_expr", lambda z: (sp.exp(z) + 1) / z),
+            sim2._check_n1(),
+        ),
+    ),
+    "sim2-kernels": (
+        False,
+        lambda m: (
+            _set(m, sim2, "_spectral_apply2", lambda fr, fi, x: [fr * x[0] + fi * x[1], fr * x[1]]),
+            _clear_kernel_caches(),
+            sim2._check_kernels_against_expm(),
+        ),
+    ),
+    # kernels (and the angle reduction they report)
+    "angle-constants": (
+        False,
+        lambda m: (
+            _set(m, angle_reduction, "two_pi_fixed", lambda: _TWO_PI_FIXED + 2**8),
+            angle_reduction._check_constants(),
+        ),
+    ),
+    "angle-dd-limit": (
+        False,
+        lambda m: (
+            _set(m, angle_reduction, "dd_limit_exponent", lambda: _DD_LIMIT + 1),
+            angle_reduction.checks(),
+        ),
+    ),
+    "angle-integer": (
+        False,
+        lambda m: (
+            _set(m, angle_reduction, "two_pi_fixed", lambda: _TWO_PI_FIXED + 1),
+            angle_reduction._check_integer_reduction(),
+        ),
+    ),
+    "kernel-spectral-v": (
+        False,
+        lambda m: (
+            _set(m, theorem43, "spectral_form", _sign_flipped_im),
+            _clear_kernel_caches(),
+            kernels._check_spectral_v_symbolic(),
+        ),
+    ),
+    "kernel-corrections": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                kernels,
+                "phi_correction",
+                lambda zz, fv, r_lo, t_lo: r_lo * fv - (r_lo - t_lo * fv) / zz,
+            ),
+            _clear_kernel_caches(),
+            kernels._check_corrections(),
+        ),
+    ),
+    "kernel-exp": (
+        False,
+        lambda m: (
+            _set(m, kernels, "hat3", lambda v: -theorem43.hat3(v)),
+            _clear_kernel_caches(),
+            kernels._check_exp_against_expm(),
+        ),
+    ),
+    "kernel-log": (
+        False,
+        lambda m: (
+            _set(m, kernels, "psi", kernels.phi),
+            _clear_kernel_caches(),
+            kernels._check_log_inverts_exp(),
+        ),
+    ),
 }
+# The unmutated claims, taken before any mutation replaces the functions giving them.
+_PAPER_SIN = integrals.paper_sin_integral()
+_PAPER_COS = integrals.paper_cos_integral()
+_PQR = v_inverse.v_inverse_coefficients()
+_TWO_PI_FIXED = angle_reduction.two_pi_fixed()
+_DD_LIMIT = angle_reduction.dd_limit_exponent()
 
 
 @cache
@@ -219,6 +563,18 @@ def _run_unmutated(key: str) -> None:
         "eigenvalues-of-V": invertibility.erratum_figures,
         "eq6-powers": theorem43._check_prop41_powers,
         "thm52-sim2": theorem52.sim2_statement,
+        "eq23-complex-primitive": integrals.checks,
+        "omega-cube": rodrigues._check_cube,
+        "hermite-piece": hermite._check_interpolation,
+        "hermite-knot-rows": hermite._check_knot_rows,
+        "kernel-series-phi": lambda: _kernel_series_check("phi"),
+        "kernel-series-psi": lambda: _kernel_series_check("psi"),
+        "sim2-rotation": sim2._check_rotation,
+        "sim1-v": sim2._check_n1,
+        "sim2-v-inverse": sim2._check_v_inverse,
+        "angle-constants": angle_reduction._check_constants,
+        "angle-integer": angle_reduction._check_integer_reduction,
+        "kernel-corrections": kernels._check_corrections,
     }
     if key in by_key:
         by_key[key]()
@@ -234,5 +590,14 @@ def test_mutated_check_fails(key: str, monkeypatch: pytest.MonkeyPatch) -> None:
         assert interp_claims.check_spline_c2().status == "erratum"
         assert _status(run(monkeypatch)) != "erratum"
         return
-    with pytest.raises(AssertionError):
-        run(monkeypatch)
+    try:
+        with pytest.raises(AssertionError):
+            run(monkeypatch)
+    finally:
+        monkeypatch.undo()
+        _clear_kernel_caches()
+
+
+def test_every_mutated_key_is_a_check_or_exempt() -> None:
+    # The two lists are disjoint; test_derivations checks they cover every check.
+    assert not set(MUTATIONS) & set(NOT_MUTATED)
