@@ -27,6 +27,7 @@ The only chosen number is LOSS_BITS; everything else follows from it.
 from __future__ import annotations
 
 import functools
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -81,6 +82,83 @@ def phi_closed(var: sp.Expr, exp_at: sp.Expr | None = None) -> sp.Expr:
 def psi_closed(var: sp.Expr, exp_at: sp.Expr | None = None) -> sp.Expr:
     """psi(z) = z/(e^z - 1) = 1/phi(z) (:func:`phi_closed`)."""
     return 1 / phi_closed(var, exp_at)
+
+
+# --- large Re z: the closed forms' overflow ------------------------------------------
+# z/(e^z - 1) and (e^z - 1)/z are complex divisions (Smith's algorithm, NumPy's and the C
+# runtime's simlie_cdiv), whose intermediate |Re d| + |Im d| <= sqrt(2) |d| of the
+# numerator or divisor d = e^z - 1 overflows once sqrt(2) e^lam > max, although psi is
+# tiny there and phi finite up to lam ~ ln(max) + ln|z|.  Beyond the switch the kernels
+# use forms without a large intermediate:
+#
+#     psi(z) = e^{-z} psi(-z) = (-z e^{-z/2} / (e^{-z} - 1)) e^{-z/2},
+#     phi(z) = e^{z} phi(-z)  = (e^{z/2} / z) e^{z/2} - 1/z,
+#
+# each factor bounded by about |z| e^{|lam|/2} (e^{-z} - 1 = -1 + O(e^{-lam}) has no
+# cancellation there), and e^{-z/2} split in two so that no intermediate is subnormal
+# where psi itself is normal.
+
+#: float64's largest finite value, exactly.
+_MAX = mp.mpf(sys.float_info.max)
+
+
+@functools.cache
+def large_switch() -> float:
+    """Re z above which the kernels use the large-Re-z forms: the largest float lam whose
+    closed forms' division intermediates, sqrt(2) (e^lam + 1), stay below max with a
+    margin of 2^-40 relative (for the rounding of e^lam, a few units of 2^-52)."""
+    with mp.workdps(50):
+        limit = mp.log(_MAX / (mp.sqrt(2) * (1 + mp.mpf(2) ** -40))) - mp.mpf(2) ** -40
+        value = float(limit)
+        if mp.mpf(value) > limit:  # round down: the float test lam > switch is safe
+            value = float(mp.mpf(value) * (1 - mp.mpf(2) ** -52))
+        return value
+
+
+def psi_large(var: sp.Expr, exp_at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(numerator, divisor, factor) of psi(z) = quotient(num, div) * factor for Re z
+    beyond :func:`large_switch`, e^z taken at ``exp_at``: -z e^{-zr/2}, expm1(-zr),
+    e^{-zr/2}."""
+    from sympy.codegen.cfunctions import expm1
+
+    half = sp.exp(-exp_at / 2)
+    return -var * half, expm1(-exp_at), half
+
+
+def phi_large(var: sp.Expr, exp_at: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(numerator, factor, addend) of phi(z) = quotient(num, z) * factor + addend for Re z
+    beyond :func:`large_switch`: e^{zr/2}, e^{zr/2}, -1/z."""
+    half = sp.exp(exp_at / 2)
+    return half, half, -1 / var
+
+
+def _check_large_forms() -> str:
+    """The large-Re-z forms equal phi and psi (symbolic), their factors stay finite and
+    normal where they are used, and the closed forms' intermediates stay finite up to the
+    switch."""
+    from derivations.integrals import primitive
+
+    zs = sp.Symbol("z")
+    num, div, factor = psi_large(zs, zs)
+    psi_form = (num / div * factor).rewrite(sp.exp)
+    assert sp.simplify(psi_form - 1 / primitive(zs)) == 0
+    num, factor, add = phi_large(zs, zs)
+    assert sp.simplify(num / zs * factor + add - primitive(zs)) == 0
+    switch = mp.mpf(large_switch())
+    with mp.workdps(50):
+        # Up to the switch: the division intermediate sqrt(2) (e^lam + 1) is below max.
+        assert mp.sqrt(2) * (mp.exp(switch) + 1) < _MAX
+        # Beyond it: e^{-lam} < 2^-1000, so e^{-z} - 1 = -1 + O(2^-1000): no cancellation;
+        # the half factor e^{-lam/2} is a normal float up to lam = ln(max) (every scale a
+        # finite matrix has), and so is psi(lam) ~ lam e^{-lam} there.
+        assert mp.exp(-switch) < mp.mpf(2) ** -1000
+        top = mp.log(_MAX)
+        assert mp.exp(-top / 2) > mp.mpf(2) ** -1022
+        assert top / mp.expm1(top) > mp.mpf(2) ** -1022
+    return (
+        f"psi(z) = e^-z psi(-z) and phi(z) = e^z phi(-z) for Re z > {large_switch()!r} "
+        "(the closed forms' complex-division intermediates overflow beyond it)"
+    )
 
 
 def phi_coefficient(k: int) -> sp.Rational:
@@ -283,6 +361,8 @@ def checks() -> list[Check]:
         _check_series(branch, closed)
         assert branch.kappa_at_radius <= 2**LOSS_BITS
         assert branch.remainder_at_radius <= float(HALF_ULP)
+        # The series radius is far below the large-Re-z switch: the branches are nested.
+        assert branch.radius < large_switch()
         out.append(
             Check(
                 key=f"kernel-series-{branch.name}",
@@ -300,4 +380,20 @@ def checks() -> list[Check]:
                 },
             )
         )
+    large_detail = _check_large_forms()
+    zs = sp.Symbol("z")
+    num, div, factor = psi_large(zs, zs)
+    phi_num, phi_factor, phi_add = phi_large(zs, zs)
+    out.append(
+        Check(
+            key="kernel-large-re-z",
+            title="phi and psi for large Re z without overflow",
+            status="derived",
+            detail=large_detail,
+            latex={
+                "psi": sp.latex(sp.Eq(sp.Function("psi")(zs), num / div * factor)),
+                "phi": sp.latex(sp.Eq(sp.Function("phi")(zs), phi_num / zs * phi_factor + phi_add)),
+            },
+        )
+    )
     return out

@@ -129,26 +129,69 @@ def _derivative_polynomial(branch: kernel_series.SeriesBranch, zz: sp.Symbol) ->
     return sp.horner(sp.Poly(sum(terms[:keep]), zz))
 
 
-def _scalar_kernel(name: str, branch: kernel_series.SeriesBranch, closed: sp.Expr) -> Kernel:
-    """f(z) with the series of ``branch`` inside its radius, ``closed`` beyond."""
-    zz, f = sp.Symbol("z"), sp.Symbol("f")
+def _closed_steps(
+    zz: sp.Symbol, zr: sp.Expr, inverse: bool, f: sp.Symbol, branch: kernel_series.SeriesBranch
+) -> tuple[list[Step], dict[str, float]]:
+    """f = phi(z) (psi(z)), e^z taken at zr: the series inside the radius, beyond it the
+    closed form, or for Re z beyond :func:`derivations.kernel_series.large_switch` the
+    large-Re-z form (no overflowing intermediate).
+
+    The two outer branches share one expression, quotient(num, den) * factor + addend,
+    whose parts the first step picks (for the closed form factor = 1, addend = 0: the
+    same value as the closed form itself), so each side is evaluated only where it applies.
+    """
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
+    switch = sp.Symbol("LARGE_RE_SWITCH")
+    num, den, factor, add = sp.symbols(f"{branch.name}_num {branch.name}_den scale add")
+    if inverse:
+        closed = kernel_series.psi_closed(zz, zr)
+        large_num, large_den, large_factor = kernel_series.psi_large(zz, zr)
+        large, normal = (large_num, large_den, large_factor), (sp.numer(closed), sp.denom(closed))
+        targets = (num, den, factor)
+        value = quotient(num, den) * factor
+        normal += (sp.Integer(1),)
+    else:
+        closed = kernel_series.phi_closed(zz, zr)
+        large_num, large_factor, large_add = kernel_series.phi_large(zz, zr)
+        large, normal = (
+            (large_num, large_factor, large_add),
+            (
+                sp.numer(closed),
+                sp.Integer(1),
+                sp.Integer(0),
+            ),
+        )
+        targets = (num, factor, add)
+        value = quotient(num, zz) * factor + add
+    steps: list[Step] = [
+        Branch(cond=sp.Gt(sp.re(zz), switch), targets=targets, then_exprs=large, else_exprs=normal),
+        Branch(
+            cond=sp.Le(sp.Abs(zz), radius),
+            targets=(f,),
+            then_exprs=(branch.polynomial(zr),),
+            else_exprs=(value,),
+        ),
+    ]
+    return steps, {radius.name: branch.radius, switch.name: kernel_series.large_switch()}
+
+
+def _scalar_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool) -> Kernel:
+    """f(z) with the series of ``branch`` inside its radius, the closed form beyond, the
+    large-Re-z form beyond the switch."""
+    zz, f = sp.Symbol("z"), sp.Symbol("f")
+    steps, constants = _closed_steps(zz, zz, inverse, f, branch)
     return Kernel(
         name=name,
-        summary=f"{branch.name}(z), with the derived series branch for |z| <= {radius}.",
+        summary=(
+            f"{branch.name}(z), with the derived series branch for |z| <= "
+            f"{branch.name.upper()}_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH."
+        ),
         source="derivations.kernel_series",
         inputs=(zz,),
-        steps=(
-            Branch(
-                cond=sp.Le(sp.Abs(zz), radius),
-                targets=(f,),
-                then_exprs=(branch.polynomial(zz),),
-                else_exprs=(closed,),
-            ),
-        ),
+        steps=tuple(steps),
         outputs=(f,),
         output_names=("f",),
-        constants={radius.name: branch.radius},
+        constants=constants,
     )
 
 
@@ -156,29 +199,23 @@ def _reduced_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: bool
     """f(z) = phi(z) (or psi(z)) for z = lam + i theta, with e^z taken at zr = lam + i rho
     (rho = theta - 2 pi k, so e^zr = e^z exactly while e^z of the float theta would not
     be): the series in zr inside the radius (there theta < pi, k = 0 and zr = z), beyond
-    it expm1(zr) / z (phi) or z / expm1(zr) (psi)."""
+    it expm1(zr) / z (phi) or z / expm1(zr) (psi), and beyond the large-Re-z switch the
+    forms of :func:`derivations.kernel_series.psi_large` / ``phi_large``."""
     zz, zr, f = sp.Symbol("z"), sp.Symbol("zr"), sp.Symbol("f")
-    radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
-    closed = (kernel_series.psi_closed if inverse else kernel_series.phi_closed)(zz, zr)
+    steps, constants = _closed_steps(zz, zr, inverse, f, branch)
     return Kernel(
         name=name,
         summary=(
-            f"{branch.name}(z) with e^z taken at zr (z - zr in 2 pi i Z), "
-            f"the derived series branch for |z| <= {radius}."
+            f"{branch.name}(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series "
+            f"branch for |z| <= {branch.name.upper()}_SERIES_RADIUS, the large form for "
+            "Re z > LARGE_RE_SWITCH."
         ),
         source="derivations.kernel_series, derivations.angle_reduction",
         inputs=(zz, zr),
-        steps=(
-            Branch(
-                cond=sp.Le(sp.Abs(zz), radius),
-                targets=(f,),
-                then_exprs=(branch.polynomial(zr),),
-                else_exprs=(closed,),
-            ),
-        ),
+        steps=tuple(steps),
         outputs=(f,),
         output_names=("f",),
-        constants={radius.name: branch.radius},
+        constants=constants,
     )
 
 
@@ -385,11 +422,10 @@ def generated_kernels() -> tuple[Kernel, ...]:
 @functools.cache
 def all_kernels() -> tuple[Kernel, ...]:
     """Every kernel of ``simlie/_generated/sim3.py``, in file order."""
-    zz = sp.Symbol("z")
     phi_b, psi_b = kernel_series.phi_branch(), kernel_series.psi_branch()
     return (
-        _scalar_kernel("phi", phi_b, kernel_series.phi_closed(zz)),
-        _scalar_kernel("psi", psi_b, kernel_series.psi_closed(zz)),
+        _scalar_kernel("phi", phi_b, inverse=False),
+        _scalar_kernel("psi", psi_b, inverse=True),
         _reduced_kernel("phi_reduced", phi_b, inverse=False),
         _reduced_kernel("psi_reduced", psi_b, inverse=True),
         _correction_kernel("dphi_reduced", phi_b, inverse=False),

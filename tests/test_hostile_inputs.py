@@ -21,10 +21,22 @@ from reference import strict_call
 
 import simlie
 from simlie import simn
+from simlie._generated.sim3 import LARGE_RE_SWITCH
 
 LOG_MAX = math.log(np.finfo(np.float64).max)
-# Smith's complex division of z by e^z - 1 forms |Re| + |Im| * (ratio) <= sqrt(2) e^lam.
-PSI_LAM_MAX = LOG_MAX - 0.5 * math.log(2.0)
+# Smith's complex division of z by e^z - 1 forms |Re| + |Im| * (ratio) <= sqrt(2) e^lam:
+# beyond this switch psi is evaluated as e^-z psi(-z) (derivations.kernel_series).
+PSI_SWITCH = LARGE_RE_SWITCH
+#: Log-scales on both sides of the switch, up to the largest a finite matrix has.
+PSI_SIDES = [
+    PSI_SWITCH - 1e-8,
+    float(np.nextafter(PSI_SWITCH, 0)),
+    float(np.nextafter(PSI_SWITCH, np.inf)),
+    PSI_SWITCH + 1e-8,
+    709.5,
+    709.7,
+    float(np.nextafter(LOG_MAX, 0)),
+]
 
 
 def _sim3(xi: list[float]) -> np.ndarray:
@@ -166,7 +178,7 @@ def test_log_branch_float16_blames_precision() -> None:
         strict_call(lambda: simlie.log_branch(a, 1))
 
 
-# --- log-scales where psi's complex division overflows ------------------------------------
+# --- log-scales where psi's closed form would overflow -----------------------------------
 
 
 def _log_cases(lam: float) -> dict[str, tuple[object, np.ndarray, np.ndarray]]:
@@ -188,23 +200,18 @@ def _log_cases(lam: float) -> dict[str, tuple[object, np.ndarray, np.ndarray]]:
 
 
 @pytest.mark.parametrize("fname", sorted(_log_cases(0.0)))
-def test_log_below_the_psi_limit_is_accurate(fname: str) -> None:
-    fn, a, u = _log_cases(PSI_LAM_MAX - 1e-8)[fname]
-    got = strict_call(fn, a)
+@pytest.mark.parametrize("lam", PSI_SIDES)
+def test_log_on_both_sides_of_the_psi_switch_is_accurate(fname: str, lam: float) -> None:
+    """Before: u = (0, 0, 3) for (1, 2, 3) at lam = 709.7, silently; then a refusal beyond
+    lam = 709.436 (alpha > 2^1023.5), where the result is representable."""
+    fn, a, u = _log_cases(lam)[fname]
+    got = strict_call(fn, np.stack([np.eye(a.shape[-1]), a]))[1]
     n = a.shape[-1] - 1
+    # rtol: half an ulp of lam (1e-13 here) amplified by V^-1 ~ e^-lam (docs' accuracy page).
     assert np.allclose(got[:n, n], u, rtol=1e-12, atol=0), got[:n, n]
 
 
-@pytest.mark.parametrize("fname", sorted(_log_cases(0.0)))
-@pytest.mark.parametrize("lam", [PSI_LAM_MAX + 1e-8, 709.5, 709.7, 709.78])
-def test_log_beyond_the_psi_limit_raises(fname: str, lam: float) -> None:
-    """Before: u = (0, 0, 3) for (1, 2, 3) at lam = 709.7, silently."""
-    fn, a, _ = _log_cases(lam)[fname]
-    with pytest.raises(simlie.ResultOverflowError, match="psi"):
-        strict_call(fn, np.stack([np.eye(a.shape[-1]), a]))
-
-
-def test_c_backend_log_beyond_the_psi_limit_raises() -> None:
+def test_c_backend_log_on_both_sides_of_the_psi_switch_is_accurate() -> None:
     """The C kernel returned the same wrong u = (0, 0, 3) at lam = 709.7."""
     from simlie import backend
 
@@ -213,27 +220,41 @@ def test_c_backend_log_beyond_the_psi_limit_raises() -> None:
     except backend.BackendUnavailableError:
         pytest.skip("no C compiler")
     try:
-        fn, a, u = _log_cases(PSI_LAM_MAX - 1e-8)["log"]
-        assert np.allclose(strict_call(fn, a)[:3, 3], u, rtol=1e-12, atol=0)
-        fn, a, _ = _log_cases(709.7)["log"]
-        with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\).*psi"):
-            strict_call(fn, np.stack([np.eye(4), a]))
+        for lam in PSI_SIDES:
+            fn, a, u = _log_cases(lam)["log"]
+            got = strict_call(fn, np.stack([np.eye(4), a]))[1]
+            assert np.allclose(got[:3, 3], u, rtol=1e-12, atol=0), (lam, got[:3, 3])
     finally:
         backend.set_backend("numpy")
 
 
-def test_v_inverse_beyond_the_psi_limit_raises_overflow_not_singular() -> None:
+def _psi_mp(lam: float, theta: float) -> mp.mpc:
+    with mp.workdps(40):
+        z = mp.mpc(lam, theta)
+        return z / mp.expm1(z)
+
+
+def test_v_inverse_beyond_the_psi_switch_is_computed_not_singular() -> None:
     """Before: zeros at lam = 709.7 (exact entries ~1e-306), and 'singular (lam = 0 ...)'
-    for lam = 710 or -1e300, where V is invertible (Prop. 5.1); beyond PSI_LAM_MAX an
-    overflow error, below it (lam = -1e300, or lam = 0 at a huge angle) the value."""
-    got = strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], PSI_LAM_MAX - 1e-9)
-    with mp.workdps(30):
-        z = mp.mpc(PSI_LAM_MAX - 1e-9, 1.0)
-        psi = z / (mp.exp(z) - 1)
-    assert math.isclose(got[0, 0], float(psi.real), rel_tol=1e-13)
-    for lam in (709.7, 710.0, 800.0):
-        with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
-            strict_call(simlie.v_inverse, [[0.0, 0.0, 1.0]] * 2, [0.0, lam])
+    for lam = 710 or -1e300, where V is invertible (Prop. 5.1); then an overflow error
+    beyond lam = 709.436.  Now the value on both sides of psi's switch and beyond (below
+    it, lam = -1e300 or lam = 0 at a huge angle, the value as before)."""
+    axis = np.array([0.0, 0.0, 1.0])
+    for lam in (*PSI_SIDES, 710.0, 712.0):
+        got = strict_call(simlie.v_inverse, axis, lam)
+        # V^-1 = psi(lam) e3 e3^T + Re psi(z) (I - e3 e3^T) + Im psi(z) hat(e3), angle 1.
+        pz, pl = _psi_mp(lam, 1.0), _psi_mp(lam, 0.0)
+        want = np.array(
+            [
+                [float(pz.real), -float(pz.imag), 0.0],
+                [float(pz.imag), float(pz.real), 0.0],
+                [0.0, 0.0, float(pl.real)],
+            ]
+        )
+        # Normwise within 4 ulps where the entries are normal floats (lam <= ~715).
+        assert np.abs(got - want).max() <= 4 * 2.0**-52 * np.abs(want).max(), lam
+    # At lam = 800 psi ~ 800 e^-800 is below the smallest subnormal: V^-1 rounds to 0.
+    assert np.array_equal(strict_call(simlie.v_inverse, axis, 800.0), np.zeros((3, 3)))
     # At lam = -1e300, psi(z) ~ -z: V^-1 ~ 1e300 is representable and returned.
     got = strict_call(simlie.v_inverse, [0.0, 0.0, 1.0], -1e300)
     assert got[0, 0] == 1e300 and got[0, 1] == 1.0
@@ -249,6 +270,59 @@ def test_v_inverse_beyond_the_psi_limit_raises_overflow_not_singular() -> None:
         ref = np.array([[float(vi[i, j]) for j in range(3)] for i in range(3)])
     got = strict_call(simlie.v_inverse, w, 0.0)
     assert np.abs(got - ref).max() <= 4 * 2.0**-52 * np.abs(ref).max()
+
+
+def _phi_mp(lam: float, theta: float) -> mp.mpc:
+    with mp.workdps(40):
+        z = mp.mpc(lam, theta)
+        return mp.expm1(z) / z
+
+
+@pytest.mark.parametrize("name", ["phi", "psi", "phi_reduced", "psi_reduced"])
+@pytest.mark.parametrize("theta", [0.0, 1e-3, 1.0, 3.0, 17.0])
+def test_phi_psi_kernels_on_both_sides_of_the_large_switch(name: str, theta: float) -> None:
+    """The generated phi, psi (and their reduced forms, e^z taken at zr = z - 2 pi k i)
+    within 4 ulps (complex, normwise) of 40-digit values on both sides of LARGE_RE_SWITCH,
+    up to lam = ln(max) (psi) and to where phi overflows (phi ~ e^lam / |z|)."""
+    from simlie._generated import sim3 as k
+
+    lams = [*PSI_SIDES, LOG_MAX]
+    if name.startswith("phi"):
+        lams += [712.0, 716.0]
+    lam = np.array(lams)
+    rho = theta - 2 * math.pi * round(theta / (2 * math.pi))
+    z = lam + 1j * theta if theta else lam
+    zr = lam + 1j * rho if theta else lam
+    fn = getattr(k, name)
+    got = strict_call(fn, z, zr) if name.endswith("reduced") else strict_call(fn, z)
+    for lv, g in zip(lams, got, strict=True):
+        with mp.workdps(40):
+            zz = mp.mpc(lv, theta)
+            # The reduced forms take e^z at zr: their reference is f with e^zr.
+            em1 = mp.expm1(mp.mpc(lv, rho)) if name.endswith("reduced") else mp.expm1(zz)
+            want = zz / em1 if name.startswith("psi") else em1 / zz
+            err = abs(mp.mpc(complex(g)) - want) / abs(want)
+        assert err <= 4 * 2.0**-52, (name, lv, theta, float(err))
+
+
+def test_v_matrix_computed_until_v_overflows() -> None:
+    """Before: refused from lam ~709.8 (e^z overflows inside phi) although V ~ e^lam/|z|
+    fits until lam ~716.35 at small angles; now V is computed there, and beyond it
+    ResultOverflowError."""
+    axis = np.array([0.0, 0.0, 0.5])
+    for lam in (709.79, 712.0, 716.0, 716.3):
+        got = strict_call(simlie.v_matrix, axis, lam)
+        pz, pl = _phi_mp(lam, 0.5), _phi_mp(lam, 0.0)
+        want = np.array(
+            [
+                [float(pz.real), -float(pz.imag), 0.0],
+                [float(pz.imag), float(pz.real), 0.0],
+                [0.0, 0.0, float(pl.real)],
+            ]
+        )
+        assert np.abs(got - want).max() <= 4 * 2.0**-52 * np.abs(want).max(), lam
+    with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
+        strict_call(simlie.v_matrix, [axis, axis], [0.0, 716.4])
 
 
 # --- entries near the largest float ------------------------------------------------------

@@ -59,12 +59,11 @@ _LOG_MAX = float(np.log(np.finfo(np.float64).max))
 # e^lam rounds to 0 below -1075 ln 2 (half the smallest subnormal); this bound is just
 # above it, so e^lam >= 2^-1074 for lam >= _LOG_UNDER.
 _LOG_UNDER = -745.13
-# psi(z) = z / (e^z - 1) is a complex division whose intermediate (Smith's algorithm:
-# |Re| + |Im| ratio <= sqrt(2) |e^z|) overflows for lam > ln(max / sqrt 2); beyond it the
-# generated kernels return a wrong V^-1 w without a non-finite value (u = (0, 0, 3) for
-# (1, 2, 3) at lam = 709.7, angle 1).  1e-9 of margin covers the rounding of e^lam and of
-# the division's sums (a few units of 2^-52).
-PSI_LAM_MAX = _LOG_MAX - 0.5 * float(np.log(2.0)) - 1e-9
+# No limit: psi(z) = z / (e^z - 1), a complex division whose intermediate overflows for
+# lam > ln(max / sqrt 2) ~ 709.436, is evaluated beyond that as e^-z psi(-z)
+# (derivations.kernel_series.large_switch), so V^-1 w is computed for every scale a finite
+# matrix has (lam <= ln(max) ~ 709.78) and beyond.  Kept for the checks that compare with it.
+PSI_LAM_MAX = float("inf")
 #: The message where the log-scale is beyond :data:`PSI_LAM_MAX`.
 PSI_LIMIT_MESSAGE = (
     "{what}{{where}} is not computed: lam = ln(alpha) > {limit:.6f} (alpha > 2^1023.5), "
@@ -373,9 +372,7 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         If an element is not in SIM(3) within ``tol``: a reflection (``det M < 0``), a
         singular block, a shear or non-uniform scaling, or a wrong bottom row.
     ResultOverflowError
-        If ``u = V^-1 w`` overflows float64, or the scale is beyond ``e^PSI_LAM_MAX``
-        (``alpha > 2^1023.5``), where ``V^-1`` is not computed reliably (its ``psi``
-        overflows inside a complex division).
+        If ``u = V^-1 w`` overflows float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
     ParameterError
@@ -594,9 +591,7 @@ def v_inverse(omega: Any, lam: Any) -> FloatArray:
         (Prop. 5.1) as far as the kernel can tell (the inverse is not finite; at
         ``|omega| = fl(2 pi)`` it is finite, about ``2.6e16``).
     ResultOverflowError
-        Where ``lam > PSI_LAM_MAX`` (``ln(max float / sqrt 2)``, about 709.436), whose
-        ``psi`` overflows inside its complex division, or where the inverse overflows
-        with ``lam != 0``.
+        Where the inverse overflows with ``lam != 0`` (large negative ``lam``).
 
     Examples
     --------

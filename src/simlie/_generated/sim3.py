@@ -11,6 +11,8 @@ from typing import Any
 import numpy
 
 #: derived in derivations.kernel_series
+LARGE_RE_SWITCH = 709.4361393031021
+#: derived in derivations.kernel_series
 PHI_SERIES_RADIUS = 1.1949162354279288
 #: derived in derivations.kernel_series
 PSI_SERIES_RADIUS = 1.1948319670920824
@@ -20,7 +22,7 @@ _BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}
 
 
 def phi(z: Any) -> Any:
-    """phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
+    """phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH.
 
     From ``derivations.kernel_series``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -29,53 +31,84 @@ def phi(z: Any) -> Any:
     _key = ("phi", z.dtype)
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
-    _mask0 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
+    _mask0 = numpy.greater(numpy.real(z), LARGE_RE_SWITCH)
     _n0 = numpy.count_nonzero(_mask0)
     _t0 = _known is None or _n0 > 0
     _f0 = _known is None or _n0 < _mask0.size
     if _t0:
         _z_t0 = z[_mask0]
-        _v0t0 = (
-            _z_t0
+        _c0t0 = numpy.exp((0.5) * _z_t0)
+        _v0t0 = _c0t0
+        _v0t1 = _c0t0
+        _v0t2 = -1 / _z_t0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = numpy.expm1(_z_f0)
+        _v0f1 = 1
+        _v0f2 = 0
+    if _known is None:
+        _dtypes["phi_num"] = numpy.result_type(_v0t0, _v0f0)
+        _dtypes["scale"] = numpy.result_type(_v0t1, _v0f1)
+        _dtypes["add"] = numpy.result_type(_v0t2, _v0f2)
+    phi_num = numpy.empty(_mask0.shape, dtype=_dtypes["phi_num"])
+    scale = numpy.empty(_mask0.shape, dtype=_dtypes["scale"])
+    add = numpy.empty(_mask0.shape, dtype=_dtypes["add"])
+    if _t0:
+        phi_num[_mask0] = _v0t0
+        scale[_mask0] = _v0t1
+        add[_mask0] = _v0t2
+    if _f0:
+        phi_num[_not0] = _v0f0
+        scale[_not0] = _v0f1
+        add[_not0] = _v0f2
+    _mask1 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
+    _n1 = numpy.count_nonzero(_mask1)
+    _t1 = _known is None or _n1 > 0
+    _f1 = _known is None or _n1 < _mask1.size
+    if _t1:
+        _z_t1 = z[_mask1]
+        _v1t0 = (
+            _z_t1
             * (
-                _z_t0
+                _z_t1
                 * (
-                    _z_t0
+                    _z_t1
                     * (
-                        _z_t0
+                        _z_t1
                         * (
-                            _z_t0
+                            _z_t1
                             * (
-                                _z_t0
+                                _z_t1
                                 * (
-                                    _z_t0
+                                    _z_t1
                                     * (
-                                        _z_t0
+                                        _z_t1
                                         * (
-                                            _z_t0
+                                            _z_t1
                                             * (
-                                                _z_t0
+                                                _z_t1
                                                 * (
-                                                    _z_t0
+                                                    _z_t1
                                                     * (
-                                                        _z_t0
+                                                        _z_t1
                                                         * (
-                                                            _z_t0
+                                                            _z_t1
                                                             * (
-                                                                _z_t0
+                                                                _z_t1
                                                                 * (
-                                                                    _z_t0
+                                                                    _z_t1
                                                                     * (
-                                                                        _z_t0
+                                                                        _z_t1
                                                                         * (
-                                                                            _z_t0
+                                                                            _z_t1
                                                                             * (
-                                                                                _z_t0
+                                                                                _z_t1
                                                                                 * (
                                                                                     (
                                                                                         4.110317623312165e-19
                                                                                     )
-                                                                                    * _z_t0
+                                                                                    * _z_t1
                                                                                     + 8.22063524662433e-18
                                                                                 )
                                                                                 + 1.5619206968586225e-16
@@ -114,17 +147,20 @@ def phi(z: Any) -> Any:
             )
             + 1
         )
-    if _f0:
-        _not0 = ~_mask0
-        _z_f0 = z[_not0]
-        _v0f0 = numpy.expm1(_z_f0) / _z_f0
+    if _f1:
+        _not1 = ~_mask1
+        _add_f1 = add[_not1]
+        _phi_num_f1 = phi_num[_not1]
+        _scale_f1 = scale[_not1]
+        _z_f1 = z[_not1]
+        _v1f0 = _add_f1 + _scale_f1 * ((_phi_num_f1) / (_z_f1))
     if _known is None:
-        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
-    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
-    if _t0:
-        f[_mask0] = _v0t0
-    if _f0:
-        f[_not0] = _v0f0
+        _dtypes["f"] = numpy.result_type(_v1t0, _v1f0)
+    f = numpy.empty(_mask1.shape, dtype=_dtypes["f"])
+    if _t1:
+        f[_mask1] = _v1t0
+    if _f1:
+        f[_not1] = _v1f0
     if _known is None:
         _BRANCH_DTYPES[_key] = _dtypes
     return f
@@ -135,7 +171,7 @@ PHI_OUTPUTS = ("f",)
 
 
 def psi(z: Any) -> Any:
-    """psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
+    """psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH.
 
     From ``derivations.kernel_series``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -144,40 +180,71 @@ def psi(z: Any) -> Any:
     _key = ("psi", z.dtype)
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
-    _mask0 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
+    _mask0 = numpy.greater(numpy.real(z), LARGE_RE_SWITCH)
     _n0 = numpy.count_nonzero(_mask0)
     _t0 = _known is None or _n0 > 0
     _f0 = _known is None or _n0 < _mask0.size
     if _t0:
         _z_t0 = z[_mask0]
-        _c0t0 = _z_t0**2
-        _v0t0 = (
-            _z_t0
+        _c0t0 = numpy.exp(-0.5 * _z_t0)
+        _v0t0 = -_c0t0 * _z_t0
+        _v0t1 = numpy.expm1(-_z_t0)
+        _v0t2 = _c0t0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _v0f0 = _z_f0
+        _v0f1 = numpy.expm1(_z_f0)
+        _v0f2 = 1
+    if _known is None:
+        _dtypes["psi_num"] = numpy.result_type(_v0t0, _v0f0)
+        _dtypes["psi_den"] = numpy.result_type(_v0t1, _v0f1)
+        _dtypes["scale"] = numpy.result_type(_v0t2, _v0f2)
+    psi_num = numpy.empty(_mask0.shape, dtype=_dtypes["psi_num"])
+    psi_den = numpy.empty(_mask0.shape, dtype=_dtypes["psi_den"])
+    scale = numpy.empty(_mask0.shape, dtype=_dtypes["scale"])
+    if _t0:
+        psi_num[_mask0] = _v0t0
+        psi_den[_mask0] = _v0t1
+        scale[_mask0] = _v0t2
+    if _f0:
+        psi_num[_not0] = _v0f0
+        psi_den[_not0] = _v0f1
+        scale[_not0] = _v0f2
+    _mask1 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
+    _n1 = numpy.count_nonzero(_mask1)
+    _t1 = _known is None or _n1 > 0
+    _f1 = _known is None or _n1 < _mask1.size
+    if _t1:
+        _z_t1 = z[_mask1]
+        _c1t0 = _z_t1**2
+        _v1t0 = (
+            _z_t1
             * (
-                _z_t0
+                _z_t1
                 * (
-                    _c0t0
+                    _c1t0
                     * (
-                        _c0t0
+                        _c1t0
                         * (
-                            _c0t0
+                            _c1t0
                             * (
-                                _c0t0
+                                _c1t0
                                 * (
-                                    _c0t0
+                                    _c1t0
                                     * (
-                                        _c0t0
+                                        _c1t0
                                         * (
-                                            _c0t0
+                                            _c1t0
                                             * (
-                                                _c0t0
+                                                _c1t0
                                                 * (
-                                                    _c0t0
+                                                    _c1t0
                                                     * (
-                                                        _c0t0
+                                                        _c1t0
                                                         * (
                                                             5.5090028283602295e-18
-                                                            - 1.3954464685812522e-19 * _c0t0
+                                                            - 1.3954464685812522e-19 * _c1t0
                                                         )
                                                         - 2.174868698558062e-16
                                                     )
@@ -203,17 +270,19 @@ def psi(z: Any) -> Any:
             )
             + 1
         )
-    if _f0:
-        _not0 = ~_mask0
-        _z_f0 = z[_not0]
-        _v0f0 = _z_f0 / numpy.expm1(_z_f0)
+    if _f1:
+        _not1 = ~_mask1
+        _psi_den_f1 = psi_den[_not1]
+        _psi_num_f1 = psi_num[_not1]
+        _scale_f1 = scale[_not1]
+        _v1f0 = _scale_f1 * ((_psi_num_f1) / (_psi_den_f1))
     if _known is None:
-        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
-    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
-    if _t0:
-        f[_mask0] = _v0t0
-    if _f0:
-        f[_not0] = _v0f0
+        _dtypes["f"] = numpy.result_type(_v1t0, _v1f0)
+    f = numpy.empty(_mask1.shape, dtype=_dtypes["f"])
+    if _t1:
+        f[_mask1] = _v1t0
+    if _f1:
+        f[_not1] = _v1f0
     if _known is None:
         _BRANCH_DTYPES[_key] = _dtypes
     return f
@@ -224,7 +293,7 @@ PSI_OUTPUTS = ("f",)
 
 
 def phi_reduced(z: Any, zr: Any) -> Any:
-    """phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS.
+    """phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS, the large form for Re z > LARGE_RE_SWITCH.
 
     From ``derivations.kernel_series, derivations.angle_reduction``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -233,53 +302,85 @@ def phi_reduced(z: Any, zr: Any) -> Any:
     _key = ("phi_reduced", z.dtype, zr.dtype)
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
-    _mask0 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
+    _mask0 = numpy.greater(numpy.real(z), LARGE_RE_SWITCH)
     _n0 = numpy.count_nonzero(_mask0)
     _t0 = _known is None or _n0 > 0
     _f0 = _known is None or _n0 < _mask0.size
     if _t0:
+        _z_t0 = z[_mask0]
         _zr_t0 = zr[_mask0]
-        _v0t0 = (
-            _zr_t0
+        _c0t0 = numpy.exp((0.5) * _zr_t0)
+        _v0t0 = _c0t0
+        _v0t1 = _c0t0
+        _v0t2 = -1 / _z_t0
+    if _f0:
+        _not0 = ~_mask0
+        _zr_f0 = zr[_not0]
+        _v0f0 = numpy.expm1(_zr_f0)
+        _v0f1 = 1
+        _v0f2 = 0
+    if _known is None:
+        _dtypes["phi_num"] = numpy.result_type(_v0t0, _v0f0)
+        _dtypes["scale"] = numpy.result_type(_v0t1, _v0f1)
+        _dtypes["add"] = numpy.result_type(_v0t2, _v0f2)
+    phi_num = numpy.empty(_mask0.shape, dtype=_dtypes["phi_num"])
+    scale = numpy.empty(_mask0.shape, dtype=_dtypes["scale"])
+    add = numpy.empty(_mask0.shape, dtype=_dtypes["add"])
+    if _t0:
+        phi_num[_mask0] = _v0t0
+        scale[_mask0] = _v0t1
+        add[_mask0] = _v0t2
+    if _f0:
+        phi_num[_not0] = _v0f0
+        scale[_not0] = _v0f1
+        add[_not0] = _v0f2
+    _mask1 = numpy.less_equal(numpy.abs(z), PHI_SERIES_RADIUS)
+    _n1 = numpy.count_nonzero(_mask1)
+    _t1 = _known is None or _n1 > 0
+    _f1 = _known is None or _n1 < _mask1.size
+    if _t1:
+        _zr_t1 = zr[_mask1]
+        _v1t0 = (
+            _zr_t1
             * (
-                _zr_t0
+                _zr_t1
                 * (
-                    _zr_t0
+                    _zr_t1
                     * (
-                        _zr_t0
+                        _zr_t1
                         * (
-                            _zr_t0
+                            _zr_t1
                             * (
-                                _zr_t0
+                                _zr_t1
                                 * (
-                                    _zr_t0
+                                    _zr_t1
                                     * (
-                                        _zr_t0
+                                        _zr_t1
                                         * (
-                                            _zr_t0
+                                            _zr_t1
                                             * (
-                                                _zr_t0
+                                                _zr_t1
                                                 * (
-                                                    _zr_t0
+                                                    _zr_t1
                                                     * (
-                                                        _zr_t0
+                                                        _zr_t1
                                                         * (
-                                                            _zr_t0
+                                                            _zr_t1
                                                             * (
-                                                                _zr_t0
+                                                                _zr_t1
                                                                 * (
-                                                                    _zr_t0
+                                                                    _zr_t1
                                                                     * (
-                                                                        _zr_t0
+                                                                        _zr_t1
                                                                         * (
-                                                                            _zr_t0
+                                                                            _zr_t1
                                                                             * (
-                                                                                _zr_t0
+                                                                                _zr_t1
                                                                                 * (
                                                                                     (
                                                                                         4.110317623312165e-19
                                                                                     )
-                                                                                    * _zr_t0
+                                                                                    * _zr_t1
                                                                                     + 8.22063524662433e-18
                                                                                 )
                                                                                 + 1.5619206968586225e-16
@@ -318,18 +419,20 @@ def phi_reduced(z: Any, zr: Any) -> Any:
             )
             + 1
         )
-    if _f0:
-        _not0 = ~_mask0
-        _z_f0 = z[_not0]
-        _zr_f0 = zr[_not0]
-        _v0f0 = numpy.expm1(_zr_f0) / _z_f0
+    if _f1:
+        _not1 = ~_mask1
+        _add_f1 = add[_not1]
+        _phi_num_f1 = phi_num[_not1]
+        _scale_f1 = scale[_not1]
+        _z_f1 = z[_not1]
+        _v1f0 = _add_f1 + _scale_f1 * ((_phi_num_f1) / (_z_f1))
     if _known is None:
-        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
-    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
-    if _t0:
-        f[_mask0] = _v0t0
-    if _f0:
-        f[_not0] = _v0f0
+        _dtypes["f"] = numpy.result_type(_v1t0, _v1f0)
+    f = numpy.empty(_mask1.shape, dtype=_dtypes["f"])
+    if _t1:
+        f[_mask1] = _v1t0
+    if _f1:
+        f[_not1] = _v1f0
     if _known is None:
         _BRANCH_DTYPES[_key] = _dtypes
     return f
@@ -340,7 +443,7 @@ PHI_REDUCED_OUTPUTS = ("f",)
 
 
 def psi_reduced(z: Any, zr: Any) -> Any:
-    """psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS.
+    """psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS, the large form for Re z > LARGE_RE_SWITCH.
 
     From ``derivations.kernel_series, derivations.angle_reduction``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -349,40 +452,73 @@ def psi_reduced(z: Any, zr: Any) -> Any:
     _key = ("psi_reduced", z.dtype, zr.dtype)
     _known = _BRANCH_DTYPES.get(_key)
     _dtypes = {} if _known is None else _known
-    _mask0 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
+    _mask0 = numpy.greater(numpy.real(z), LARGE_RE_SWITCH)
     _n0 = numpy.count_nonzero(_mask0)
     _t0 = _known is None or _n0 > 0
     _f0 = _known is None or _n0 < _mask0.size
     if _t0:
+        _z_t0 = z[_mask0]
         _zr_t0 = zr[_mask0]
-        _c0t0 = _zr_t0**2
-        _v0t0 = (
-            _zr_t0
+        _c0t0 = numpy.exp(-0.5 * _zr_t0)
+        _v0t0 = -_c0t0 * _z_t0
+        _v0t1 = numpy.expm1(-_zr_t0)
+        _v0t2 = _c0t0
+    if _f0:
+        _not0 = ~_mask0
+        _z_f0 = z[_not0]
+        _zr_f0 = zr[_not0]
+        _v0f0 = _z_f0
+        _v0f1 = numpy.expm1(_zr_f0)
+        _v0f2 = 1
+    if _known is None:
+        _dtypes["psi_num"] = numpy.result_type(_v0t0, _v0f0)
+        _dtypes["psi_den"] = numpy.result_type(_v0t1, _v0f1)
+        _dtypes["scale"] = numpy.result_type(_v0t2, _v0f2)
+    psi_num = numpy.empty(_mask0.shape, dtype=_dtypes["psi_num"])
+    psi_den = numpy.empty(_mask0.shape, dtype=_dtypes["psi_den"])
+    scale = numpy.empty(_mask0.shape, dtype=_dtypes["scale"])
+    if _t0:
+        psi_num[_mask0] = _v0t0
+        psi_den[_mask0] = _v0t1
+        scale[_mask0] = _v0t2
+    if _f0:
+        psi_num[_not0] = _v0f0
+        psi_den[_not0] = _v0f1
+        scale[_not0] = _v0f2
+    _mask1 = numpy.less_equal(numpy.abs(z), PSI_SERIES_RADIUS)
+    _n1 = numpy.count_nonzero(_mask1)
+    _t1 = _known is None or _n1 > 0
+    _f1 = _known is None or _n1 < _mask1.size
+    if _t1:
+        _zr_t1 = zr[_mask1]
+        _c1t0 = _zr_t1**2
+        _v1t0 = (
+            _zr_t1
             * (
-                _zr_t0
+                _zr_t1
                 * (
-                    _c0t0
+                    _c1t0
                     * (
-                        _c0t0
+                        _c1t0
                         * (
-                            _c0t0
+                            _c1t0
                             * (
-                                _c0t0
+                                _c1t0
                                 * (
-                                    _c0t0
+                                    _c1t0
                                     * (
-                                        _c0t0
+                                        _c1t0
                                         * (
-                                            _c0t0
+                                            _c1t0
                                             * (
-                                                _c0t0
+                                                _c1t0
                                                 * (
-                                                    _c0t0
+                                                    _c1t0
                                                     * (
-                                                        _c0t0
+                                                        _c1t0
                                                         * (
                                                             5.5090028283602295e-18
-                                                            - 1.3954464685812522e-19 * _c0t0
+                                                            - 1.3954464685812522e-19 * _c1t0
                                                         )
                                                         - 2.174868698558062e-16
                                                     )
@@ -408,18 +544,19 @@ def psi_reduced(z: Any, zr: Any) -> Any:
             )
             + 1
         )
-    if _f0:
-        _not0 = ~_mask0
-        _z_f0 = z[_not0]
-        _zr_f0 = zr[_not0]
-        _v0f0 = _z_f0 / numpy.expm1(_zr_f0)
+    if _f1:
+        _not1 = ~_mask1
+        _psi_den_f1 = psi_den[_not1]
+        _psi_num_f1 = psi_num[_not1]
+        _scale_f1 = scale[_not1]
+        _v1f0 = _scale_f1 * ((_psi_num_f1) / (_psi_den_f1))
     if _known is None:
-        _dtypes["f"] = numpy.result_type(_v0t0, _v0f0)
-    f = numpy.empty(_mask0.shape, dtype=_dtypes["f"])
-    if _t0:
-        f[_mask0] = _v0t0
-    if _f0:
-        f[_not0] = _v0f0
+        _dtypes["f"] = numpy.result_type(_v1t0, _v1f0)
+    f = numpy.empty(_mask1.shape, dtype=_dtypes["f"])
+    if _t1:
+        f[_mask1] = _v1t0
+    if _f1:
+        f[_not1] = _v1f0
     if _known is None:
         _BRANCH_DTYPES[_key] = _dtypes
     return f

@@ -64,6 +64,8 @@ static double complex simlie_cdiv(double complex a, double complex b)
 /* ---- the kernels, printed from derivations.kernels --------------------------------- */
 
 /* derived in derivations.kernel_series */
+static const double LARGE_RE_SWITCH = 709.4361393031021;
+/* derived in derivations.kernel_series */
 static const double PHI_SERIES_RADIUS = 1.1949162354279288;
 /* derived in derivations.kernel_series */
 static const double PSI_SERIES_RADIUS = 1.1948319670920824;
@@ -101,89 +103,167 @@ static double complex simlie_cexpm1(double complex z)
     return simlie_cmplx(-2*simlie_sq_r(sin((0.5)*y)) + cos(y)*expm1(x), exp(x)*sin(y));
 }
 
-/* phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
+/* phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH.
  * From derivations.kernel_series.
  * Returns f. */
 static double simlie_phi_r(double z)
 {
+    double phi_num;
+    double scale;
+    double add;
+    if (creal(z) > LARGE_RE_SWITCH) {
+        const double _c0t0 = exp((0.5)*z);
+        phi_num = _c0t0;
+        scale = _c0t0;
+        add = -1/z;
+    } else {
+        phi_num = expm1(z);
+        scale = 1;
+        add = 0;
+    }
     double f;
     if (fabs(z) <= PHI_SERIES_RADIUS) {
         f = z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*((4.110317623312165e-19)*z + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
     } else {
-        f = expm1(z)/z;
+        f = add + scale*((phi_num)/(z));
     }
     return f;
 }
 
-/* phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS.
+/* phi(z), with the derived series branch for |z| <= PHI_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH.
  * From derivations.kernel_series.
  * Returns f. */
 static double complex simlie_phi_c(double complex z)
 {
+    double complex phi_num;
+    double complex scale;
+    double complex add;
+    if (creal(z) > LARGE_RE_SWITCH) {
+        const double complex _c0t0 = cexp((0.5)*z);
+        phi_num = _c0t0;
+        scale = _c0t0;
+        add = -simlie_cdiv(1, z);
+    } else {
+        phi_num = simlie_cexpm1(z);
+        scale = 1;
+        add = 0;
+    }
     double complex f;
     if (cabs(z) <= PHI_SERIES_RADIUS) {
         f = z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*(z*((4.110317623312165e-19)*z + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
     } else {
-        f = simlie_cdiv(simlie_cexpm1(z), z);
+        f = add + scale*simlie_cdiv(phi_num, z);
     }
     return f;
 }
 
-/* psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
+/* psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH.
  * From derivations.kernel_series.
  * Returns f. */
 static double simlie_psi_r(double z)
 {
+    double psi_num;
+    double psi_den;
+    double scale;
+    if (creal(z) > LARGE_RE_SWITCH) {
+        const double _c0t0 = exp(-0.5*z);
+        psi_num = -_c0t0*z;
+        psi_den = expm1(-z);
+        scale = _c0t0;
+    } else {
+        psi_num = z;
+        psi_den = expm1(z);
+        scale = 1;
+    }
     double f;
     if (fabs(z) <= PSI_SERIES_RADIUS) {
-        const double _c0t0 = simlie_sq_r(z);
-        f = z*(z*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c0t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
+        const double _c1t0 = simlie_sq_r(z);
+        f = z*(z*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c1t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
     } else {
-        f = z/expm1(z);
+        f = scale*((psi_num)/(psi_den));
     }
     return f;
 }
 
-/* psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS.
+/* psi(z), with the derived series branch for |z| <= PSI_SERIES_RADIUS and the large form for Re z > LARGE_RE_SWITCH.
  * From derivations.kernel_series.
  * Returns f. */
 static double complex simlie_psi_c(double complex z)
 {
+    double complex psi_num;
+    double complex psi_den;
+    double complex scale;
+    if (creal(z) > LARGE_RE_SWITCH) {
+        const double complex _c0t0 = cexp(-0.5*z);
+        psi_num = -_c0t0*z;
+        psi_den = simlie_cexpm1(-z);
+        scale = _c0t0;
+    } else {
+        psi_num = z;
+        psi_den = simlie_cexpm1(z);
+        scale = 1;
+    }
     double complex f;
     if (cabs(z) <= PSI_SERIES_RADIUS) {
-        const double complex _c0t0 = simlie_sq_c(z);
-        f = z*(z*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c0t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
+        const double complex _c1t0 = simlie_sq_c(z);
+        f = z*(z*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c1t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
     } else {
-        f = simlie_cdiv(z, simlie_cexpm1(z));
+        f = scale*simlie_cdiv(psi_num, psi_den);
     }
     return f;
 }
 
-/* phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS.
+/* phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS, the large form for Re z > LARGE_RE_SWITCH.
  * From derivations.kernel_series, derivations.angle_reduction.
  * Returns f. */
 static double complex simlie_phi_reduced_c(double complex z, double complex zr)
 {
+    double complex phi_num;
+    double complex scale;
+    double complex add;
+    if (creal(z) > LARGE_RE_SWITCH) {
+        const double complex _c0t0 = cexp((0.5)*zr);
+        phi_num = _c0t0;
+        scale = _c0t0;
+        add = -simlie_cdiv(1, z);
+    } else {
+        phi_num = simlie_cexpm1(zr);
+        scale = 1;
+        add = 0;
+    }
     double complex f;
     if (cabs(z) <= PHI_SERIES_RADIUS) {
         f = zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*((4.110317623312165e-19)*zr + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
     } else {
-        f = simlie_cdiv(simlie_cexpm1(zr), z);
+        f = add + scale*simlie_cdiv(phi_num, z);
     }
     return f;
 }
 
-/* psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS.
+/* psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS, the large form for Re z > LARGE_RE_SWITCH.
  * From derivations.kernel_series, derivations.angle_reduction.
  * Returns f. */
 static double complex simlie_psi_reduced_c(double complex z, double complex zr)
 {
+    double complex psi_num;
+    double complex psi_den;
+    double complex scale;
+    if (creal(z) > LARGE_RE_SWITCH) {
+        const double complex _c0t0 = cexp(-0.5*zr);
+        psi_num = -_c0t0*z;
+        psi_den = simlie_cexpm1(-zr);
+        scale = _c0t0;
+    } else {
+        psi_num = z;
+        psi_den = simlie_cexpm1(zr);
+        scale = 1;
+    }
     double complex f;
     if (cabs(z) <= PSI_SERIES_RADIUS) {
-        const double complex _c0t0 = simlie_sq_c(zr);
-        f = zr*(zr*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(_c0t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c0t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
+        const double complex _c1t0 = simlie_sq_c(zr);
+        f = zr*(zr*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c1t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
     } else {
-        f = simlie_cdiv(z, simlie_cexpm1(zr));
+        f = scale*simlie_cdiv(psi_num, psi_den);
     }
     return f;
 }
