@@ -143,25 +143,20 @@ def _closed_steps(
     radius = sp.Symbol(f"{branch.name.upper()}_SERIES_RADIUS")
     switch = sp.Symbol("LARGE_RE_SWITCH")
     num, den, factor, add = sp.symbols(f"{branch.name}_num {branch.name}_den scale add")
+    one, zero = sp.Integer(1), sp.Integer(0)
     if inverse:
+        # psi = quotient(num, den) * factor: z / expm1(zr), or the large form.
         closed = kernel_series.psi_closed(zz, zr)
-        large_num, large_den, large_factor = kernel_series.psi_large(zz, zr)
-        large, normal = (large_num, large_den, large_factor), (sp.numer(closed), sp.denom(closed))
         targets = (num, den, factor)
+        large = kernel_series.psi_large(zz, zr)
+        normal = (sp.numer(closed), sp.denom(closed), one)
         value = quotient(num, den) * factor
-        normal += (sp.Integer(1),)
     else:
+        # phi = quotient(num, z) * factor + add: expm1(zr) / z, or the large form.
         closed = kernel_series.phi_closed(zz, zr)
-        large_num, large_factor, large_add = kernel_series.phi_large(zz, zr)
-        large, normal = (
-            (large_num, large_factor, large_add),
-            (
-                sp.numer(closed),
-                sp.Integer(1),
-                sp.Integer(0),
-            ),
-        )
         targets = (num, factor, add)
+        large = kernel_series.phi_large(zz, zr)
+        normal = (sp.numer(closed), one, zero)
         value = quotient(num, zz) * factor + add
     steps: list[Step] = [
         Branch(cond=sp.Gt(sp.re(zz), switch), targets=targets, then_exprs=large, else_exprs=normal),

@@ -38,6 +38,7 @@ SWEEP_POINTS = 90
 FLOOR = 1e-2  # where exactly zero errors are drawn on the log axis (units of 2^-52)
 PHI_R = float(kernels.PHI_SERIES_RADIUS)
 PSI_R = float(kernels.PSI_SERIES_RADIUS)
+LOG_MAX = float(np.nextafter(np.log(np.finfo(np.float64).max), 0))  # e^LOG_MAX is finite
 
 Rng = np.random.Generator
 
@@ -176,6 +177,10 @@ LOG_REGIMES: dict[str, tuple[str, Callable[[Rng], np.ndarray]]] = {
     "noisy": (
         "generic, 3x3 block perturbed by 1e-14 relative (not a similarity)",
         lambda g: _group(g.uniform(0, 3), g.uniform(-3, 3), g.normal(size=3), g, noise=1e-14),
+    ),
+    "top_scale": (
+        "lambda in [709, ln(max float)], both sides of psi's large-Re-z switch; theta in [0, 3]",
+        lambda g: _group(g.uniform(0, 3), g.uniform(709.0, LOG_MAX), g.normal(size=3), g),
     ),
 }
 

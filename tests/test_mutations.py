@@ -404,7 +404,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
             hermite._check_knot_rows(),
         ),
     ),
-    # kernel_series: one Taylor coefficient changed
+    # kernel_series: one Taylor coefficient changed; psi's large form with -z as +z
     "kernel-series-phi": (
         False,
         lambda m: (
@@ -417,6 +417,18 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         lambda m: (
             _set(m, kernel_series, "psi_coefficient", _with_coefficient("psi", 2, -1)),
             _kernel_series_check("psi"),
+        ),
+    ),
+    "kernel-large-re-z": (
+        False,
+        lambda m: (
+            _set(
+                m,
+                kernel_series,
+                "psi_large",
+                lambda var, at: (var * sp.exp(-at / 2), sp.exp(-at) - 1, sp.exp(-at / 2)),
+            ),
+            kernel_series._check_large_forms(),
         ),
     ),
     # sim2: the rotation's sense, phi with e^z + 1, the series' Im sign, psi = -1/phi
@@ -569,6 +581,7 @@ def _run_unmutated(key: str) -> None:
         "hermite-knot-rows": hermite._check_knot_rows,
         "kernel-series-phi": lambda: _kernel_series_check("phi"),
         "kernel-series-psi": lambda: _kernel_series_check("psi"),
+        "kernel-large-re-z": kernel_series._check_large_forms,
         "sim2-rotation": sim2._check_rotation,
         "sim1-v": sim2._check_n1,
         "sim2-v-inverse": sim2._check_v_inverse,

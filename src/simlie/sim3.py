@@ -555,6 +555,12 @@ def v_matrix(omega: Any, lam: Any) -> FloatArray:
     -------
     V : ndarray, shape (..., 3, 3)
 
+    Raises
+    ------
+    ResultOverflowError
+        Where V overflows float64 (``V ~ e^lam / |lam + i theta|``: beyond ``lam`` about
+        716.35 at small angles).
+
     Examples
     --------
     >>> import numpy as np, simlie
