@@ -7,7 +7,9 @@ this measures what that costs.  Inputs: xi = (u, theta n, lam), u ~ N(0, 1), n u
 the sphere, lam in [-3, 3], theta = 10^d (1 + uniform(0, 1)); the reference is
 J_r = phi(-ad_xi) (phi(x) = (e^x - 1)/x) evaluated on the eigendecomposition of ad_xi in
 mpmath (digits grown with theta, so e^(i theta) is exact to 40 digits), errors in units
-of 2^-52 (||J - J_ref||_F / ||J_ref||_F).
+of 2^-52 (||J - J_ref||_F / ||J_ref||_F), and the condition number ||J|| ||J^-1|| / 7 that
+tests/test_jacobians.py scales J_r^-1's bound by (``J_r_inverse_over_cond``: the worst
+error divided by max(1, cond)).
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ def _psi(x: mp.mpc) -> mp.mpc:
     return mp.mpf(1) if abs(x) < mp.mpf(10) ** -30 else x / mp.expm1(x)
 
 
-def errors(xi: np.ndarray) -> tuple[float, float]:
+def errors(xi: np.ndarray) -> tuple[float, float, float]:
     theta = float(np.linalg.norm(xi[3:6]))
     with mp.workdps(60 + int(max(0.0, math.log10(theta)))):
         ad = _ad([mp.mpf(float(v)) for v in xi])
@@ -66,7 +68,8 @@ def errors(xi: np.ndarray) -> tuple[float, float]:
         for got, want in ((right_jacobian(xi), ref), (right_jacobian_inverse(xi), refi)):
             g = mp.matrix(got.tolist())
             out.append(float(mp.mnorm(g - want.apply(mp.re), "F") / mp.mnorm(want, "F")) / EPS)
-    return out[0], out[1]
+        cond = float(mp.mnorm(ref, "F") * mp.mnorm(refi, "F") / 7)
+    return out[0], out[1], out[1] / max(1.0, cond)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,15 +80,26 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(20261217)
     rows = []
     for d in DECADES:
-        worst = [0.0, 0.0]
+        worst = [0.0, 0.0, 0.0]
         for _ in range(args.n):
             n = rng.normal(size=3)
             w = 10.0**d * (1 + rng.uniform()) * n / np.linalg.norm(n)
             xi = np.concatenate([rng.normal(size=3), w, [rng.uniform(-3, 3)]])
             e = errors(xi)
             worst = [max(w, x) for w, x in zip(worst, e, strict=True)]
-        rows.append({"theta_decade": d, "n": args.n, "J_r": worst[0], "J_r_inverse": worst[1]})
-        print(f"theta ~ 1e{d}: J_r {worst[0]:.3g}, J_r^-1 {worst[1]:.3g} (units of 2^-52)")
+        rows.append(
+            {
+                "theta_decade": d,
+                "n": args.n,
+                "J_r": worst[0],
+                "J_r_inverse": worst[1],
+                "J_r_inverse_over_cond": worst[2],
+            }
+        )
+        print(
+            f"theta ~ 1e{d}: J_r {worst[0]:.3g}, J_r^-1 {worst[1]:.3g}, "
+            f"J_r^-1 / max(1, cond) {worst[2]:.3g} (units of 2^-52)"
+        )
     if args.out:
         args.out.write_text(json.dumps({"rows": rows, "seed": 20261217}, indent=1) + "\n")
     return 0
