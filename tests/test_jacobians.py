@@ -31,6 +31,7 @@ import numpy as np
 import pytest
 from reference import HAS_CC
 
+import simlie
 import simlie.backend as backend
 from simlie import right_jacobian, right_jacobian_inverse
 from simlie._generated.sim3 import PHI_SERIES_RADIUS, PSI_SERIES_RADIUS
@@ -41,6 +42,7 @@ from simlie._generated.sim3_jacobians import (
 )
 from simlie._kernels import JACOBIAN_CHUNK, Curvature, curvature
 from simlie._precise import norm3
+from simlie.errors import NonFiniteError, ResultOverflowError
 
 EPS = 2.0**-52
 BOUND = 4.0
@@ -385,3 +387,39 @@ def test_series_switches(name: str, quantity: str, side: str) -> None:
         f"[{backend.get_backend()}] {name} {quantity} {side} {radius:.6f}: {detail}",
         "(units of 2^-52)",
     )
+
+
+@pytest.mark.parametrize("fn", [right_jacobian, right_jacobian_inverse, simlie.ad_matrix])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_input_is_refused(fn: object, bad: float) -> None:
+    xi = np.zeros((3, 7))
+    xi[2, 4] = bad
+    with pytest.raises(NonFiniteError, match=r"at batch element \(2,\)"):
+        fn(xi)  # type: ignore[operator]
+
+
+def test_right_jacobian_raises_exactly_where_it_overflows() -> None:
+    """J_r's u block is phi(-lam) = (e^-lam - 1) / -lam at theta = 0, u = 0: finite at
+    lam = -716 (1.26e308, checked against mpmath), beyond 1.8e308 at -717 (refused, the
+    element named; before, NaN was returned silently)."""
+    xi = np.zeros((2, 7))
+    xi[:, 6] = -716.0
+    j = right_jacobian(xi)
+    exact = float((mp.exp(mp.mpf(716)) - 1) / 716)
+    assert np.isfinite(j).all() and abs(j[0, 0, 0] - exact) <= 4 * EPS * exact
+    xi[1, 6] = -717.0
+    assert not np.isfinite(float((mp.exp(mp.mpf(717)) - 1) / 717))
+    with pytest.raises(ResultOverflowError, match=r"right_jacobian\(xi\) at batch element \(1,\)"):
+        right_jacobian(xi)
+
+
+def test_right_jacobian_inverse_refuses_what_it_cannot_compute() -> None:
+    xi = np.zeros((2, 7))
+    xi[1, 6] = -800.0
+    with pytest.raises(ResultOverflowError, match=r"inverse\(xi\) at batch element \(1,\)"):
+        right_jacobian_inverse(xi)
+
+
+@pytest.mark.parametrize("fn", [right_jacobian, right_jacobian_inverse, simlie.ad_matrix])
+def test_empty_batch(fn: object) -> None:
+    assert fn(np.zeros((0, 7))).shape == (0, 7, 7)  # type: ignore[operator]

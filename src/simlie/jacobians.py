@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from simlie._kernels import generated_jacobian
-from simlie._validate import FloatArray
+from simlie._validate import FloatArray, as_float_array, require
+from simlie.errors import ResultOverflowError
 from simlie.sim3 import hat3
 
 __all__ = ["ad_matrix", "right_jacobian", "right_jacobian_inverse"]
@@ -33,6 +34,11 @@ def ad_matrix(xi: Any) -> FloatArray:
     -------
     ad : ndarray, shape (..., 7, 7)
 
+    Raises
+    ------
+    ShapeError, DTypeError, NonFiniteError
+        ``xi`` not of shape (..., 7), not real, or holding NaN or infinity.
+
     Examples
     --------
     >>> import numpy as np, simlie
@@ -41,7 +47,7 @@ def ad_matrix(xi: Any) -> FloatArray:
     >>> bool(np.allclose(simlie.hat(simlie.ad_matrix(x) @ y), X @ Y - Y @ X))
     True
     """
-    v = np.asarray(xi, dtype=np.float64)
+    v = as_float_array(xi, (7,), "xi")
     u, w, lam = v[..., :3], v[..., 3:6], v[..., 6]
     out = np.zeros((*v.shape[:-1], 7, 7))
     hw = hat3(w)
@@ -66,6 +72,14 @@ def right_jacobian(xi: Any) -> FloatArray:
     -------
     J : ndarray, shape (..., 7, 7)
 
+    Raises
+    ------
+    ShapeError, DTypeError, NonFiniteError
+        ``xi`` not of shape (..., 7), not real, or holding NaN or infinity.
+    ResultOverflowError
+        An entry of ``J`` is beyond the float64 range (e.g. ``lam <= -717``, where
+        ``phi(-lam) = (e^-lam - 1) / -lam`` exceeds 1.8e308), naming the batch element.
+
     Examples
     --------
     >>> import numpy as np, simlie
@@ -73,11 +87,15 @@ def right_jacobian(xi: Any) -> FloatArray:
     >>> bool(np.allclose(simlie.right_jacobian(x) @ x, x))  # ad_x x = 0
     True
     """
-    return generated_jacobian(xi, inverse=False)
+    return _checked(xi, inverse=False)
 
 
 def right_jacobian_inverse(xi: Any) -> FloatArray:
     """``J_r(xi)^-1 = psi(-ad_xi)``, shape (..., 7, 7), in closed form (generated).
+
+    Raises the errors of :func:`right_jacobian`; ``ResultOverflowError`` also where the
+    kernel's float64 intermediates overflow although the result may be representable
+    (``lam`` below about -709.78, where ``e^-lam`` does).
 
     Examples
     --------
@@ -86,4 +104,15 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
     >>> bool(np.allclose(simlie.right_jacobian_inverse(x) @ simlie.right_jacobian(x), np.eye(7)))
     True
     """
-    return generated_jacobian(xi, inverse=True)
+    return _checked(xi, inverse=True)
+
+
+def _checked(xi: Any, inverse: bool) -> FloatArray:
+    """The generated J_r or J_r^-1 of validated input, refused where not finite (the
+    kernels' float64 intermediates overflow exactly where the result does)."""
+    v = as_float_array(xi, (7,), "xi")
+    out = generated_jacobian(v, inverse=inverse)
+    name = "right_jacobian_inverse" if inverse else "right_jacobian"
+    finite = np.isfinite(out).all(axis=(-2, -1))
+    require(finite, ResultOverflowError, name + "(xi){where} overflows float64")
+    return out
