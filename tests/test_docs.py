@@ -421,10 +421,9 @@ def test_benchmarks_page_shows_the_results_files(site: Path) -> None:
 
 
 def test_citation_file_names_this_version_and_invents_nothing() -> None:
-    import tomllib
 
     cff = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
-    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    version = simlie.__version__  # pyproject reads it from there (dynamic)
     assert re.search(r"^cff-version: 1\.2\.0$", cff, re.M)
     assert re.search(rf'^version: "{re.escape(version)}"$', cff, re.M)
     for key in ("title", "authors", "message", "license"):

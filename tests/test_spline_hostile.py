@@ -252,3 +252,32 @@ def test_c2_velocity_raises_where_evaluation_raises() -> None:
         except SimlieError as e:
             outcomes.append(type(e))
     assert outcomes[0] is outcomes[1] is outcomes[2]
+
+
+@pytest.mark.parametrize("lam", [709.0, 709.5, 709.78])
+def test_keyframe_error_measure_near_the_float_maximum(lam: float) -> None:
+    """A 50% miss of a keyframe whose block is near 1.8e308 measures 0.5 (it measured 0,
+    inf / inf, above lam ~ 709.4, so the fit's self-check checked nothing there)."""
+    from simlie.interpolate import keyframe_errors
+
+    keys = simlie.exp(simlie.hat(np.array([[1.0, 0, 0, 0.3, 0, 0, lam]])))
+    off = keys.copy()
+    off[:, :3, :3] *= 0.5
+    assert keyframe_errors(off, keys, keys)[0] == pytest.approx(0.5, rel=1e-12)
+    off = keys.copy()
+    off[:, 0, 3] *= 1 + 1e-10
+    assert keyframe_errors(off, keys, keys)[0] == pytest.approx(1e-10, rel=1e-3)
+    assert keyframe_errors(keys, keys, keys)[0] == 0.0
+
+
+def test_c2_names_the_segment_whose_step_overflows_its_system() -> None:
+    """Log-scale steps 0 -> 709 -> 0: the u system's curvature blocks overflow; the fit
+    raised a RuntimeWarning and an error naming no knot, now a ResultOverflowError
+    naming the segment (no warning: the suite runs with -W error).  A step of 700 fits."""
+    xi = np.zeros((3, 7))
+    xi[1, 0], xi[2, 3] = 1.0, 0.5
+    xi[1, 6] = 709.0
+    with pytest.raises(ResultOverflowError, match=r"at segment 1 \(keyframes 1 and 2"):
+        SimSpline(simlie.exp(simlie.hat(xi)))
+    xi[1, 6] = 700.0
+    SimSpline(simlie.exp(simlie.hat(xi)))

@@ -489,6 +489,22 @@ def _balanced_solve(
     return out
 
 
+def _require_finite_segments(terms: tuple[FloatArray, ...]) -> None:
+    """Raise ResultOverflowError naming the first segment (last axis) where a term of
+    the u system is not finite: its Jacobian and curvature blocks grow like e^{|lam|} of
+    the segment's relative log, so a log-scale step near ln(max) overflows them."""
+    bad = np.zeros(terms[0].shape[-1], dtype=bool)
+    for term in terms:
+        bad |= ~np.isfinite(term.reshape(-1, term.shape[-1])).all(axis=0)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ResultOverflowError(
+            f"the c2 fit's translation system overflows float64 at segment {k} (keyframes "
+            f"{k} and {k + 1}: their log-scale step is too large for it); method='paper' "
+            "fits such keyframes"
+        )
+
+
 def _c2_translation(
     rhs0: FloatArray,
     weights: C2Weights,
@@ -513,6 +529,7 @@ def _c2_translation(
     l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, vel_r[:, 1:])
     j_ur_v = curvature.jacobian_ur(vel_r[:, :-1])
     c = mv(juu_inv, j_ur_q)
+    _require_finite_segments((l_mat, n_0, j_ur_v, c))
     lower, diag, upper = weights.blocks(juu, juu_inv)
     log_sizes = _log_sizes(juu)
     del juu, jb["juu"]  # in the blocks now (memory: the fit's peak is in the solve)

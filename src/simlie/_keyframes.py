@@ -7,6 +7,7 @@ import warnings
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from simlie import backend
 from simlie._banded import adjugate, entry_major
@@ -199,12 +200,29 @@ def keyframe_errors(values: FloatArray, keys: FloatArray, other: FloatArray) -> 
     computed from both (``w_j + M_j t``), so their size is the scale of its rounding.  A
     limit whose two translations are 0 is measured absolutely.
     """
-    em = safe_norm((values[:, :3, :3] - keys[:, :3, :3]).reshape(-1, 9))
-    em = em / safe_norm(keys[:, :3, :3].reshape(-1, 9))
-    du = safe_norm(values[:, :3, 3] - keys[:, :3, 3])
-    scale = np.maximum(safe_norm(keys[:, :3, 3]), safe_norm(other[:, :3, 3]))
+    mv, mk = values[:, :3, :3].reshape(-1, 9), keys[:, :3, :3].reshape(-1, 9)
+    wv, wk, wo = values[:, :3, 3], keys[:, :3, 3], other[:, :3, 3]
+    # Scaled by exact powers of two (the measure unchanged) so that keyframes near the
+    # float64 maximum neither overflow the differences nor divide inf by inf; a limit so
+    # far off that the scaled difference still overflows measures inf (a miss).
+    e_m = _exponent(mk)
+    e_w = np.maximum(_exponent(wk), _exponent(wo))
+    with np.errstate(over="ignore"):
+        em = np.linalg.norm(np.ldexp(mv, -e_m) - np.ldexp(mk, -e_m), axis=-1)
+        du = np.linalg.norm(np.ldexp(wv, -e_w) - np.ldexp(wk, -e_w), axis=-1)
+    em = em / np.linalg.norm(np.ldexp(mk, -e_m), axis=-1)
+    scale = np.maximum(
+        np.linalg.norm(np.ldexp(wk, -e_w), axis=-1), np.linalg.norm(np.ldexp(wo, -e_w), axis=-1)
+    )
     out: FloatArray = np.maximum(em, du / np.where(scale > 0, scale, 1.0))
     return out
+
+
+def _exponent(x: FloatArray) -> NDArray[np.intc]:
+    """Per row (n, k), the binary exponent of the largest |entry| (0 for a zero row),
+    as a column (n, 1) for :func:`numpy.ldexp`."""
+    exponent: NDArray[np.intc] = np.frexp(np.abs(x).max(axis=-1))[1][:, None]
+    return exponent
 
 
 class _MembershipFollows(Rows):
