@@ -491,6 +491,27 @@ def test_interpolate_times_knots_and_csv_pipe(
     np.testing.assert_array_equal(frames, spline([0, 0.25, 1.5, 2]))
 
 
+@pytest.mark.parametrize(
+    "pair", [("--keyframe-times", "--knots"), ("--at", "--times"), ("--samples", "--times")]
+)
+def test_an_option_and_its_old_name_conflict(
+    pair: tuple[str, str], tmp_path: Path, capsys: Any
+) -> None:
+    """Given both the new and the deprecated name, the command refuses (before, the
+    last of --keyframe-times and --knots silently won)."""
+    src = save(tmp_path / "keys.json", keyframes(3))
+    (tmp_path / "k.json").write_text("[0, 1, 2]")
+    values = {"--samples": "3"}
+    argv = ["interpolate", str(src)]
+    for option in pair:
+        argv += [option, values.get(option, str(tmp_path / "k.json"))]
+    if pair[0] == "--keyframe-times":
+        argv += ["--samples", "3"]
+    code, out, err = run(argv, capsys)
+    assert code == 2 and out == ""
+    assert "not allowed with argument" in err
+
+
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_interpolate_velocities(fmt: str, tmp_path: Path, capsys: Any) -> None:
     keys = keyframes(4)
@@ -1279,3 +1300,21 @@ def test_closed_stderr_keeps_warnings_and_progress_off_stdout(tmp_path: Path) ->
     proc = shell('"$PY" -m simlie interpolate k.json --samples 3 --progress 2>&-', tmp_path)
     assert proc.returncode == 0
     assert np.array(json.loads(proc.stdout)).shape == (3, 4, 4)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["generate", "--target", "c", "--out", ""],
+        ["figures", "--out", ""],
+        ["figures", "--dir", ""],
+    ],
+)
+def test_an_empty_directory_is_refused(
+    argv: list[str], tmp_path: Path, capsys: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--out ''`` wrote the kernel into the current directory; now refused up front."""
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(argv, capsys)
+    assert code == 2 and out == "" and "the directory is empty" in err
+    assert list(tmp_path.iterdir()) == []

@@ -691,6 +691,14 @@ def _cmd_figures(args: argparse.Namespace) -> int:
 # Parser and entry point
 
 
+def _directory(value: str) -> str:
+    """A directory option's value; '' is refused (as Path('') it would mean the current
+    directory, which the user did not name)."""
+    if not value:
+        raise argparse.ArgumentTypeError("the directory is empty ('')")
+    return value
+
+
 class _OldName(argparse.Action):
     """A deprecated name of an option: stores as the new name does and says so on stderr."""
 
@@ -788,7 +796,8 @@ def build_parser() -> argparse.ArgumentParser:
     when = p.add_mutually_exclusive_group(required=True)
     when.add_argument("--samples", type=int, metavar="N", help="N equally spaced sample times")
     when.add_argument("--at", dest="times", metavar="FILE", help="file of sample times (any shape)")
-    p.add_argument(
+    keyframe_times = p.add_mutually_exclusive_group()  # the new name and the old one
+    keyframe_times.add_argument(
         "--keyframe-times",
         dest="knots",
         metavar="FILE",
@@ -796,7 +805,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     # The names before SciPy's convention (RotationSpline(times, rotations)) was followed.
     when.add_argument("--times", dest="times", action=_OldName, new="--at", help=argparse.SUPPRESS)
-    p.add_argument(
+    keyframe_times.add_argument(
         "--knots", dest="knots", action=_OldName, new="--keyframe-times", help=argparse.SUPPRESS
     )
     p.add_argument("--extrapolate", action="store_true", help="allow times outside the knots")
@@ -836,7 +845,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="numpy",
         help="numpy (default) or c (the standalone C99 header and source)",
     )
-    p.add_argument("--out", metavar="DIR", help="write (or --check) DIR instead of the package")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        type=_directory,
+        help="write (or --check) DIR instead of the package",
+    )
     p.set_defaults(func=_cmd_generate)
 
     p = sub.add_parser(
@@ -849,9 +863,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("names", nargs="*", metavar="NAME", help="only these scripts (plot_x)")
     p.add_argument(
-        "--out", metavar="DIR", default="figures", help="output directory (default: ./figures)"
+        "--out",
+        metavar="DIR",
+        type=_directory,
+        default="figures",
+        help="output directory (default: ./figures)",
     )
-    p.add_argument("--dir", metavar="DIR", help="run the scripts of DIR (default: those installed)")
+    p.add_argument(
+        "--dir",
+        metavar="DIR",
+        type=_directory,
+        help="run the scripts of DIR (default: those installed)",
+    )
     p.set_defaults(func=_cmd_figures)
     return parser
 
