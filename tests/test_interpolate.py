@@ -294,10 +294,12 @@ def test_pure_rotation_matches_scipy_rotation_spline_shape() -> None:
 def test_out_of_range_policy() -> None:
     keys = random_keys(3, 2)
     s = SimSpline(keys)
-    with pytest.raises(OutOfRangeError):
+    with pytest.raises(OutOfRangeError, match=r"^t = 3.5 is outside \[0, 3\]"):
         s(3.5)
-    with pytest.raises(OutOfRangeError):
+    with pytest.raises(OutOfRangeError, match=r"^t at batch element \(0,\) = -0.1 is outside"):
         s.velocity([-0.1, 1.0])
+    with pytest.raises(OutOfRangeError, match=r"^t at batch element \(1, 0\) = 7 is outside"):
+        s.acceleration([[0.0, 1.0], [7.0, 2.5]])
     e = SimSpline(keys, extrapolate=True)
     assert e(3.5).shape == (4, 4)
     np.testing.assert_allclose(e(3.0), s(3.0), atol=0)

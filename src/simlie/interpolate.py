@@ -62,7 +62,7 @@ from simlie._layout import CHUNK, LOG_UNDER, all_finite, group_rows
 from simlie._paper_spline import bernstein_jet, bernstein_value, bezier_from_de_boor
 from simlie._paper_spline import choose_logs as choose_logs
 from simlie._paper_spline import de_boor_points as de_boor_points
-from simlie._validate import FloatArray, as_float_array
+from simlie._validate import FloatArray, as_float_array, first_index
 from simlie.errors import HalfTurnWarning as HalfTurnWarning
 from simlie.errors import KnotError as KnotError
 from simlie.errors import OutOfRangeError, ResultOverflowError, SimlieError
@@ -285,9 +285,13 @@ class SimSpline:
     def _locate(self, t: Any) -> tuple[FloatArray, Any, FloatArray]:
         tt = as_float_array(t, (), "t")
         lo, hi = self.times[0], self.times[-1]
-        if not self.extrapolate and ((tt < lo) | (tt > hi)).any():
+        outside = (tt < lo) | (tt > hi)
+        if not self.extrapolate and outside.any():
+            where = first_index(outside)
+            value = float(tt[np.unravel_index(int(np.argmax(outside)), tt.shape)])
             raise OutOfRangeError(
-                f"t outside [{lo:g}, {hi:g}] (pass extrapolate=True to continue the end pieces)"
+                f"t{where} = {value:g} is outside [{lo:g}, {hi:g}] (pass extrapolate=True "
+                "to continue the end pieces)"
             )
         idx = np.clip(np.searchsorted(self.times, tt, side="right") - 1, 0, len(self.times) - 2)
         return tt, idx, tt - self.times[idx]
