@@ -15,4 +15,5 @@ MODULES = (
     "jacobians",
     "sim2",
     "kernels",
+    "adjoint",
 )

@@ -5,6 +5,8 @@ Public names::
     exp, log            sim(n) <-> SIM(n) for every n (n = 3 and 2 in closed form)
     log_branch          every logarithm of SIM(3): angle theta + 2 k pi
     v_condition, ...    invertibility of V from its derived eigenvalues (Prop. 5.1)
+    compose, inverse,   SIM(3) as a group (simlie.group): act, adjoint, geodesic, parts
+    from_parts, ...     (scale, log_scale, rotation, translation), constructors
     hat, vee            7-vectors (u, w, lam) <-> 4x4 sim(3) matrices
     v_matrix, v_inverse V(omega, lam) of Theorem 4.3 and its inverse
     SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
@@ -32,6 +34,19 @@ from simlie.errors import (
     SingularVError,
     SplineConvergenceError,
 )
+from simlie.group import (
+    act,
+    adjoint,
+    compose,
+    from_parts,
+    geodesic,
+    inverse,
+    log_scale,
+    rotation,
+    scale,
+    to_quaternion_xyzw,
+    translation,
+)
 from simlie.interpolate import SimSpline, SplineDiagnostics, diagnostics
 from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
 from simlie.sim3 import DEFAULT_TOL, hat, v_inverse, v_matrix, vee
@@ -58,15 +73,26 @@ __all__ = [
     "SingularVError",
     "SplineConvergenceError",
     "SplineDiagnostics",
+    "act",
     "ad_matrix",
+    "adjoint",
+    "compose",
     "diagnostics",
     "exp",
+    "from_parts",
+    "geodesic",
     "hat",
+    "inverse",
     "is_v_invertible",
     "log",
     "log_branch",
+    "log_scale",
     "right_jacobian",
     "right_jacobian_inverse",
+    "rotation",
+    "scale",
+    "to_quaternion_xyzw",
+    "translation",
     "v_condition",
     "v_eigenvalues",
     "v_inverse",
