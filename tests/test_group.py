@@ -161,10 +161,10 @@ def test_parts(a: np.ndarray) -> None:
     s, r, _ = _nearest(a)
     with mp.workdps(ref.DPS):
         _blockwise(simlie.rotation(a), r, mp.sqrt(3), "rotation")
-        # 4 ulps of lam, and eps^2 absolute: the trace of log_mean_diag is stationary in
-        # the polar factor, whose rounding enters in second order.
+        # 4 ulps of lam, and eps absolute (the rounding of a block near 1 moves ln s by
+        # that much; measured up to 0.15 eps: a lam of 3.3e-17 came out as 0).
         lam = simlie.log_scale(a)
-        assert abs(mp.mpf(float(lam)) - mp.log(s)) <= 4 * ref.EPS * abs(mp.log(s)) + ref.EPS**2
+        assert abs(mp.mpf(float(lam)) - mp.log(s)) <= 4 * ref.EPS * abs(mp.log(s)) + ref.EPS
         if s < MAX * (1 - 8 * ref.EPS):
             _blockwise(simlie.scale(a)[None], mp.matrix([s]), s, "scale")
         else:
@@ -229,22 +229,86 @@ def test_adjoint_conjugates(a: np.ndarray, xi: np.ndarray) -> None:
         assert mp.sqrt(mp.fsum((lhs[i] - vee_y[i]) ** 2 for i in range(7))) <= bound + 7 * TINY
 
 
-@given(sts.sim3_group("generic", shape=()), sts.sim3_group("generic", shape=()), st.floats(-1, 2))
-def test_geodesic_against_mpmath(a: np.ndarray, b: np.ndarray, t: float) -> None:
+def _inverse_mp(am: mp.matrix) -> mp.matrix:
+    """The exact inverse (to 50 digits) of a 4x4 affine matrix of any scale (mpmath's
+    inverse calls a block near 1e-300 singular: the block is scaled to 1 first)."""
+    c = max(abs(am[i, j]) for i in range(3) for j in range(3))
+    m_inv = mp.inverse(am[0:3, 0:3] / c) / c
+    out = mp.eye(4)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = m_inv[i, j]
+        out[i, 3] = -mp.fsum(m_inv[i, k] * am[k, 3] for k in range(3))
+    return out
+
+
+#: large_scale is test_geodesic_log_scale's: mpmath's logm fails on relative blocks far
+#: from 1 (it calls them singular, or returns complex logs).  Not noisy: off the group
+#: the geodesic is that of the nearest similarities (a^-1 projected by the inverse, the
+#: relative element by the log), not the raw matrices' logm (their gap is the noise).
+GEODESIC_REGIMES = ["generic", "tiny", "extreme_translation"]
+
+
+@st.composite
+def geodesic_pairs(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray]:
+    regime = draw(st.sampled_from(GEODESIC_REGIMES))
+    return draw(sts.sim3_group(regime, shape=())), draw(sts.sim3_group(regime, shape=()))
+
+
+@given(geodesic_pairs(), st.floats(-1, 2))
+def test_geodesic_against_mpmath(pair: tuple[np.ndarray, np.ndarray], t: float) -> None:
+    a, b = pair
     with mp.workdps(ref.DPS):
         am, bm = ref.to_mp(a), ref.to_mp(b)
-        rel = mp.inverse(am) * bm
-        # mpmath's logm is unreliable near a half-turn (it returns complex logs there).
-        assume(ref.rotation_log_mp(ref.nearest_similarity_mp(ref.to_float(rel))[1])[0] < 2.5)
-        log_rel = mp.logm(rel)
+        rel = _inverse_mp(am) * bm
+        block = rel[0:3, 0:3]
+        s_rel = mp.cbrt(mp.det(block))
+        cos_rel = ((block[0, 0] + block[1, 1] + block[2, 2]) / s_rel - 1) / 2
+        # mpmath's logm is unreliable near a half-turn (it returns complex logs there)
+        # and calls blocks far from 1 singular: those are test_geodesic_log_scale's.
+        assume(cos_rel > mp.cos(2.5) and abs(mp.log(s_rel)) < 8)
+        # Conjugated by diag(1, 1, 1, 1/k), the translation is t/k and log and exp
+        # commute with the conjugation: k = |t| keeps mpmath's logm well scaled.
+        k = max(mp.sqrt(mp.fsum(rel[i, 3] ** 2 for i in range(3))), mp.mpf(1))
+        scaled = rel.copy()
+        for i in range(3):
+            scaled[i, 3] = rel[i, 3] / k
+        log_rel = mp.logm(scaled)
         assert all(abs(mp.im(x)) <= ref.VERIFY_TOL for x in log_rel)
-        exact = (am * mp.expm(mp.mpf(t) * log_rel)).apply(mp.re)
-    g = simlie.geodesic(a, b, t)
+        step = mp.expm(mp.mpf(t) * log_rel.apply(mp.re)).apply(mp.re)
+        for i in range(3):
+            step[i, 3] = step[i, 3] * k
+        exact = am * step
+        big = max(abs(x) for x in exact)
+    try:
+        g = simlie.geodesic(a, b, t)
+    except ResultOverflowError:
+        # Refused only where a^-1 b or the result leaves the float range.
+        assert big > MAX / 2 or not 2.0**-1000 < s_rel < 2.0**1000
+        return
     with mp.workdps(ref.DPS):
         err = ref.rel_err(g, exact)
-    ref.record_error("geodesic", "generic", err)
-    # Measured bound (not derived): the relative element's rounding through log and exp.
-    assert err <= 64 * ref.EPS
+        size = abs(t) * ref.fro(log_rel[0:3, 0:3])
+    # A stated bound, not a derived one: the relative element's rounding (a few eps)
+    # and the log's 4 ulps make an absolute error of about eps |t| ||log(a^-1 b)|| in
+    # the argument of exp, which is its relative error in exp (the product adds a few).
+    allowed = 16 * ref.EPS * (1 + float(size))
+    ref.record_ratio("geodesic", "all", err, allowed)
+    assert err <= allowed
+
+
+@given(st.floats(-700, 709), st.floats(-700, 709), st.floats(0, 1), unit_quaternions())
+def test_geodesic_log_scale(la: float, lb: float, t: float, q: np.ndarray) -> None:
+    # Any two scales: the geodesic's log-scale is (1 - t) la + t lb (the rotation part
+    # does not change the scale), to the rounding of the two elements' own scales.
+    a = simlie.from_parts(quaternion_xyzw=q, log_scale=la)
+    b = simlie.from_parts(rotation_vector=[0.3, 0.2, 0.1], log_scale=lb)
+    la, lb = float(simlie.log_scale(a)), float(simlie.log_scale(b))
+    want = la + t * (lb - la)
+    if want > 709.7 or want < -700 or abs(lb - la) > 709:
+        return  # beyond the float range of a^-1 b or of the result: refused, tested below
+    got = float(simlie.log_scale(simlie.geodesic(a, b, t)))
+    assert abs(got - want) <= 16 * ref.EPS * (1 + abs(la) + abs(lb))
 
 
 def test_geodesic_ends_batches_and_half_turn() -> None:

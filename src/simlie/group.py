@@ -315,7 +315,8 @@ def scale(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
 
 def log_scale(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     """The log-scale ``lam = ln alpha`` of the nearest similarity, as :func:`simlie.log`
-    computes it (to full relative accuracy, also for ``lam`` near 0).
+    computes it (``ln`` of ``m`` by ``log1p`` on double-double traces, plus ``e ln 2``):
+    within 4 ulps of ``lam`` plus about ``eps`` absolute, so digits survive near 0.
 
     Parameters
     ----------
@@ -618,6 +619,9 @@ def geodesic(a: Any, b: Any, t: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Returns
     -------
     G : ndarray, shape (broadcast(...), 4, 4)
+        ``a`` at ``t = 0`` exactly.  Off the exact group (float blocks within ``tol``) the
+        relative element is ``inverse(a) @ b`` (the nearest similarity's inverse) and its
+        log that of its nearest similarity, as :func:`simlie.log` defines it.
 
     Raises
     ------
