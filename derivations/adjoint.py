@@ -23,9 +23,9 @@ from derivations._report import Check
 from derivations.common import hat3, tex
 
 
-def _quaternion_rotation() -> tuple[sp.Matrix, tuple[sp.Symbol, ...]]:
+def _quaternion_rotation(name: str = "q") -> tuple[sp.Matrix, tuple[sp.Symbol, ...]]:
     """R(q) / |q|^2 for a symbolic quaternion q = (q0, q1, q2, q3) (any q != 0)."""
-    q = sp.symbols("q0:4", real=True)
+    q = sp.symbols(f"{name}0:4", real=True)
     q0, q1, q2, q3 = q
     n = q0**2 + q1**2 + q2**2 + q3**2
     r = sp.Matrix(
@@ -90,7 +90,7 @@ def derived_adjoint() -> tuple[sp.Matrix, sp.Matrix]:
     return y, _sim3_vee(y).jacobian(xi)
 
 
-def _check_adjoint() -> Check:
+def check_adjoint() -> Check:
     r, alpha, t, xi = _symbols()
     y, jac = derived_adjoint()
     # A X A^-1 is in sim(3): bottom row zero, 3x3 block lam I + skew.
@@ -123,6 +123,83 @@ def _check_adjoint() -> Check:
     )
 
 
+def _first_order(m: sp.Matrix, eps: sp.Symbol) -> sp.Matrix:
+    """d/d eps of ``m`` at eps = 0."""
+    return m.diff(eps).subs(eps, 0)
+
+
+def check_jacobians() -> Check:
+    """Right-perturbation Jacobians (f(A exp(xi)) = f(A) exp(J xi) to first order) and
+    left ones (f(exp(xi) A) = exp(J xi) f(A)) of compose, inverse and act, from the
+    first-order expansion exp(eps X) = I + eps X + O(eps^2)."""
+    r, alpha, t, xi = _symbols()
+    r2, _ = _quaternion_rotation("p")
+    beta = sp.Symbol("beta", positive=True)
+    t2 = sp.Matrix(sp.symbols("s1:4", real=True))
+    eps = sp.Symbol("epsilon")
+
+    def element(rot: sp.Matrix, sc: sp.Expr, tr: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+        a, a_inv = sp.eye(4), sp.eye(4)
+        a[:3, :3], a[:3, 3] = sc * rot, tr
+        a_inv[:3, :3], a_inv[:3, 3] = rot.T / sc, -rot.T * tr / sc
+        return a, a_inv
+
+    a, a_inv = element(r, alpha, t)
+    b, b_inv = element(r2, beta, t2)
+    x = _sim3_hat(xi)
+    step = sp.eye(4) + eps * x  # exp(eps X) to first order
+    # (I + eps X)(I - eps X) = I + O(eps^2): the first-order inverse of the step.
+    assert _zero(_first_order(step * (sp.eye(4) - eps * x), eps))
+    step_inv = sp.eye(4) - eps * x
+    ad_a, ad_b_inv = block_formula(r, alpha, t), block_formula(r2.T, 1 / beta, -r2.T * t2 / beta)
+    ad_a_inv = block_formula(r.T, 1 / alpha, -r.T * t / alpha)
+
+    def right(f0_inv: sp.Matrix, f: sp.Matrix) -> sp.Matrix:
+        return _sim3_vee(f0_inv * _first_order(f, eps)).jacobian(xi)
+
+    def left(f0_inv: sp.Matrix, f: sp.Matrix) -> sp.Matrix:
+        return _sim3_vee(_first_order(f, eps) * f0_inv).jacobian(xi)
+
+    ab_inv = b_inv * a_inv
+    eye7 = sp.eye(7)
+    assert _zero(right(ab_inv, a * step * b) - ad_b_inv)  # d(AB)/dA, right: Ad(B^-1)
+    assert _zero(right(ab_inv, a * b * step) - eye7)  # d(AB)/dB, right: I
+    assert _zero(left(ab_inv, step * a * b) - eye7)  # d(AB)/dA, left: I
+    assert _zero(left(ab_inv, a * step * b) - ad_a)  # d(AB)/dB, left: Ad(A)
+    assert _zero(right(a, step_inv * a_inv) + ad_a)  # d(A^-1)/dA, right: -Ad(A)
+    assert _zero(left(a, a_inv * step_inv) + ad_a_inv)  # d(A^-1)/dA, left: -Ad(A^-1)
+    # act: A exp(eps X) p and exp(eps X) A p, the images' derivatives in xi.
+    p = sp.Matrix(sp.symbols("x1:4", real=True))
+    ph = p.col_join(sp.Matrix([1]))
+    q = (a * ph)[:3, 0]
+    m = alpha * r
+    act_right = m * sp.Matrix.hstack(sp.eye(3), -hat3(tuple(p)), p)
+    act_left = sp.Matrix.hstack(sp.eye(3), -hat3(tuple(q)), q)
+    assert _zero(_first_order(a * step * ph, eps)[:3, 0].jacobian(xi) - act_right)
+    assert _zero(_first_order(step * a * ph, eps)[:3, 0].jacobian(xi) - act_left)
+    assert _zero((a * ph)[:3, 0].jacobian(p) - m)
+    ad = sp.Function(r"\mathrm{Ad}")
+    a_s, a_inv_s, b_inv_s = sp.Symbol("A"), sp.Symbol("A^{-1}"), sp.Symbol("B^{-1}")
+    shown = {
+        "compose_a_right": (r"J^{r}_{AB \mid A}", ad(b_inv_s)),
+        "compose_b_left": (r"J^{l}_{AB \mid B}", ad(a_s)),
+        "inverse_right": (r"J^{r}_{A^{-1}}", -ad(a_s)),
+        "inverse_left": (r"J^{l}_{A^{-1}}", -ad(a_inv_s)),
+    }
+    return Check(
+        "adjoint-jacobians",
+        "Jacobians of compose, inverse and act under right and left perturbations",
+        "derived",
+        "right: f(A exp(xi)) = f(A) exp(J xi), left: f(exp(xi) A) = exp(J xi) f(A), to "
+        "first order in xi (exp(eps X) = I + eps X); compose: Ad(B^-1) and I (right), I and "
+        "Ad(A) (left); inverse: -Ad(A) (right), -Ad(A^-1) (left); act on p, q = A p: "
+        "alpha R [I, -hat3(p), p] (right), [I, -hat3(q), q] (left), alpha R in p; exact "
+        "rational identities",
+        latex={k: tex(sp.Eq(sp.Symbol(n), v)) for k, (n, v) in shown.items()},
+    )
+
+
 def checks() -> list[Check]:
-    """Derive the Adjoint of SIM(3) and check the formula the code implements."""
-    return [_check_adjoint()]
+    """Derive the Adjoint of SIM(3) and the Jacobians it gives, and check the formulas
+    the code implements."""
+    return [check_adjoint(), check_jacobians()]

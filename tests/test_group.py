@@ -413,8 +413,8 @@ def test_docstring_examples() -> None:
 
 
 def test_adjoint_derivation_fails_when_mutated(monkeypatch: pytest.MonkeyPatch) -> None:
-    # Every check can fail: flip the sign of the -t block of the formula the code uses.
-    adjoint_derivation.checks()
+    # Every check can fail: flip the sign of the -t block of the formula the code uses
+    # (the unmutated checks pass in tests/test_derivations.py).
     original = adjoint_derivation.block_formula
 
     def flipped(r: object, alpha: object, t: object) -> object:
@@ -424,4 +424,45 @@ def test_adjoint_derivation_fails_when_mutated(monkeypatch: pytest.MonkeyPatch) 
 
     monkeypatch.setattr(adjoint_derivation, "block_formula", flipped)
     with pytest.raises(AssertionError):
-        adjoint_derivation.checks()
+        adjoint_derivation.check_adjoint()
+    with pytest.raises(AssertionError):
+        adjoint_derivation.check_jacobians()
+
+
+def _diff_mp(f: object, n: int) -> mp.matrix:
+    """d/d eps at 0 of the matrix function ``f`` (n x n), differentiated in mpmath."""
+    return mp.matrix(
+        [[mp.diff(lambda e, i=i, j=j: f(e)[i, j], 0) for j in range(n)] for i in range(n)]
+    )
+
+
+@given(
+    # Not the extreme scales: the reference's A^-1 A cancels terms of size |t|/alpha at 50
+    # digits; the Adjoint itself is held over the whole range by test_adjoint_conjugates.
+    st.sampled_from(["generic", "tiny"]).flatmap(
+        lambda r: st.tuples(sts.sim3_group(r, shape=()), sts.sim3_group(r, shape=()))
+    ),
+    sts.sim3_tangent("generic", shape=()),
+)
+def test_jacobians_from_the_adjoint(pair: tuple[np.ndarray, np.ndarray], xi: np.ndarray) -> None:
+    # The module's recipes, against the mpmath derivative of the perturbed operation.
+    a, b = pair
+    with mp.workdps(ref.DPS):
+        am, bm, x = ref.to_mp(a), ref.to_mp(b), ref.to_mp(simlie.hat(xi))
+        a_inv, b_inv = _inverse_mp(am), _inverse_mp(bm)
+        d_inverse = _diff_mp(lambda e: am * _inverse_mp(am * mp.expm(e * x)), 4)
+        d_compose = _diff_mp(lambda e: b_inv * a_inv * am * mp.expm(e * x) * bm, 4)
+        xi_mp = ref.to_mp(xi)
+    cases = [
+        (-simlie.adjoint(a), d_inverse, "inverse right"),
+        (simlie.adjoint(simlie.inverse(b)), d_compose, "compose right in a"),
+    ]
+    for jac, deriv, what in cases:
+        with mp.workdps(ref.DPS):
+            got = ref.to_mp(jac) * xi_mp  # the float Jacobian applied exactly
+            want = [deriv[0, 3], deriv[1, 3], deriv[2, 3], deriv[2, 1], deriv[0, 2]]
+            want += [deriv[1, 0], deriv[0, 0]]
+            size = ref.fro(ref.to_mp(np.abs(jac))) * ref.fro(xi_mp)
+            err = mp.sqrt(mp.fsum((got[i] - want[i]) ** 2 for i in range(7)))
+            # The Adjoint's blockwise 8 eps, and mp.diff's own error far below it.
+            assert err <= BLOCK_ULPS * ref.EPS * size + 7 * TINY, (what, float(err / size))

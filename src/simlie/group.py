@@ -17,6 +17,21 @@ determinant).  :func:`compose` and :func:`act` then use the matrices as given (`
 is carried as ``alpha = m 2^e`` (``m`` near 1, ``e`` an integer), as the log does, so
 that no ``alpha^2`` or ``alpha^3`` is formed: the inverse is exact in log-scale for every
 block the float range holds.
+
+Jacobians
+---------
+Derived in ``derivations/adjoint.py`` (checks ``adjoint-sim3``, ``adjoint-jacobians``) and
+given by :func:`adjoint`.  *Right* perturbations ``f(A exp(xi)) = f(A) exp(J xi)`` to first
+order (the convention of Sola et al., "A micro Lie theory"), *left* ones
+``f(exp(xi) A) = exp(J xi) f(A)``:
+
+* ``compose(a, b)``: ``adjoint(inverse(b))`` in ``a`` and the identity in ``b`` (right);
+  the identity in ``a`` and ``adjoint(a)`` in ``b`` (left);
+* ``inverse(a)``: ``-adjoint(a)`` (right), ``-adjoint(inverse(a))`` (left);
+* ``act(a, p)`` with ``q = act(a, p)``: ``alpha R [I, -hat3(p), p]`` (3x7, right),
+  ``[I, -hat3(q), q]`` (left), and ``alpha R`` in ``p``.
+
+A left Jacobian is ``adjoint(f(A))`` times the right one times ``adjoint(inverse(A))``.
 """
 
 from __future__ import annotations
