@@ -466,3 +466,11 @@ def test_jacobians_from_the_adjoint(pair: tuple[np.ndarray, np.ndarray], xi: np.
             err = mp.sqrt(mp.fsum((got[i] - want[i]) ** 2 for i in range(7)))
             # The Adjoint's blockwise 8 eps, and mp.diff's own error far below it.
             assert err <= BLOCK_ULPS * ref.EPS * size + 7 * TINY, (what, float(err / size))
+
+
+def test_low_precision_input_is_named() -> None:
+    # float32 rounding alone exceeds a tight tol: the message says so, naming the argument.
+    r = simlie.from_parts(rotation_vector=[0.4, 0.5, 0.6]).astype(np.float32)
+    with pytest.raises(NotInGroupError, match=r"^b .*float32"):
+        simlie.compose(np.eye(4), r, tol=1e-12)
+    assert simlie.compose(np.eye(4), r).dtype == np.float64
