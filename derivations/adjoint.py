@@ -123,6 +123,14 @@ def check_adjoint() -> Check:
     )
 
 
+def _product(*factors: sp.Matrix) -> sp.Matrix:
+    """The matrix product, entries cancelled after each step (exact; keeps them small)."""
+    out = factors[0]
+    for f in factors[1:]:
+        out = (out * f).applyfunc(sp.cancel)
+    return out
+
+
 def _first_order(m: sp.Matrix, eps: sp.Symbol) -> sp.Matrix:
     """d/d eps of ``m`` at eps = 0."""
     return m.diff(eps).subs(eps, 0)
@@ -154,20 +162,18 @@ def check_jacobians() -> Check:
     ad_a, ad_b_inv = block_formula(r, alpha, t), block_formula(r2.T, 1 / beta, -r2.T * t2 / beta)
     ad_a_inv = block_formula(r.T, 1 / alpha, -r.T * t / alpha)
 
-    def right(f0_inv: sp.Matrix, f: sp.Matrix) -> sp.Matrix:
-        return _sim3_vee(f0_inv * _first_order(f, eps)).jacobian(xi)
+    def jac(*factors: sp.Matrix) -> sp.Matrix:
+        """The matrix in xi of the 7-vector of d/d eps (at 0) of the product."""
+        return _sim3_vee(_first_order(_product(*factors), eps)).jacobian(xi)
 
-    def left(f0_inv: sp.Matrix, f: sp.Matrix) -> sp.Matrix:
-        return _sim3_vee(_first_order(f, eps) * f0_inv).jacobian(xi)
-
-    ab_inv = b_inv * a_inv
-    eye7 = sp.eye(7)
-    assert _zero(right(ab_inv, a * step * b) - ad_b_inv)  # d(AB)/dA, right: Ad(B^-1)
-    assert _zero(right(ab_inv, a * b * step) - eye7)  # d(AB)/dB, right: I
-    assert _zero(left(ab_inv, step * a * b) - eye7)  # d(AB)/dA, left: I
-    assert _zero(left(ab_inv, a * step * b) - ad_a)  # d(AB)/dB, left: Ad(A)
-    assert _zero(right(a, step_inv * a_inv) + ad_a)  # d(A^-1)/dA, right: -Ad(A)
-    assert _zero(left(a, a_inv * step_inv) + ad_a_inv)  # d(A^-1)/dA, left: -Ad(A^-1)
+    # f(A) = A B, f(A)^-1 = B^-1 A^-1; A^-1 A is multiplied first (associativity).
+    eye7, inner = sp.eye(7), _product(a_inv, a)
+    assert _zero(jac(b_inv, inner, step, b) - ad_b_inv)  # d(AB)/dA, right: Ad(B^-1)
+    assert _zero(jac(b_inv, inner, b, step) - eye7)  # d(AB)/dB, right: I
+    assert _zero(jac(step, a, _product(b, b_inv), a_inv) - eye7)  # d(AB)/dA, left: I
+    assert _zero(jac(a, step, _product(b, b_inv), a_inv) - ad_a)  # d(AB)/dB, left: Ad(A)
+    assert _zero(jac(a, step_inv, a_inv) + ad_a)  # d(A^-1)/dA, right: -Ad(A)
+    assert _zero(jac(a_inv, step_inv, a) + ad_a_inv)  # d(A^-1)/dA, left: -Ad(A^-1)
     # act: A exp(eps X) p and exp(eps X) A p, the images' derivatives in xi.
     p = sp.Matrix(sp.symbols("x1:4", real=True))
     ph = p.col_join(sp.Matrix([1]))
