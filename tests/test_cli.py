@@ -1318,3 +1318,13 @@ def test_an_empty_directory_is_refused(
     code, out, err = run(argv, capsys)
     assert code == 2 and out == "" and "the directory is empty" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_figures_refuse_a_file_as_their_directory(tmp_path: Path, capsys: Any) -> None:
+    """--out naming a file: refused before any plotting (each script failed on it with a
+    traceback, after plotting); the file is untouched."""
+    target = tmp_path / "mine.png"
+    target.write_bytes(b"not a figure")
+    code, out, err = run(["figures", "plot_branch_choice", "--out", str(target)], capsys)
+    assert code == 2 and out == "" and "exists and is not a directory" in err
+    assert target.read_bytes() == b"not a figure"

@@ -281,3 +281,11 @@ def test_c2_names_the_segment_whose_step_overflows_its_system() -> None:
         SimSpline(simlie.exp(simlie.hat(xi)))
     xi[1, 6] = 700.0
     SimSpline(simlie.exp(simlie.hat(xi)))
+
+
+def test_diagnostics_of_something_else_is_a_clear_error() -> None:
+    """diagnostics(keyframes) raised AttributeError ('numpy.ndarray' has no 'times')."""
+    from simlie.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="measures a SimSpline, got ndarray"):
+        simlie.diagnostics(np.eye(4)[None])

@@ -670,6 +670,8 @@ def _cmd_figures(args: argparse.Namespace) -> int:
         raise CLIError(f"{directory}: no plot_*.py scripts to run")
     _require("matplotlib", "the figure scripts")
     out = Path(args.out).resolve()
+    if out.exists() and not out.is_dir():  # every script would fail on it, after plotting
+        raise CLIError(f"{args.out}: exists and is not a directory (--out names a directory)")
     env = {**os.environ, "MPLBACKEND": "Agg"}
     failed = []
     for script in scripts:

@@ -65,7 +65,7 @@ from simlie._paper_spline import de_boor_points as de_boor_points
 from simlie._validate import FloatArray, as_float_array, first_index
 from simlie.errors import HalfTurnWarning as HalfTurnWarning
 from simlie.errors import KnotError as KnotError
-from simlie.errors import OutOfRangeError, ResultOverflowError, SimlieError
+from simlie.errors import OutOfRangeError, ParameterError, ResultOverflowError, SimlieError
 from simlie.errors import ShapeError as ShapeError
 from simlie.errors import SplineConvergenceError as SplineConvergenceError
 from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
@@ -565,6 +565,8 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     ------
     SimlieError
         ``nodes`` not an integer in ``[1, 100]``.
+    ParameterError
+        ``spline`` is not a :class:`SimSpline` (e.g. its keyframes).
     ResultOverflowError
         A value, velocity or acceleration of the spline overflows float64.
 
@@ -585,6 +587,11 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     >>> d.velocity_jump.shape, bool(d.keyframe_error.max() < 1e-13)
     ((2,), True)
     """
+    if not isinstance(spline, SimSpline):
+        raise ParameterError(
+            f"diagnostics measures a SimSpline, got {type(spline).__name__}: build one first, "
+            "e.g. simlie.diagnostics(simlie.SimSpline(keyframes))"
+        )
     if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)):
         raise SimlieError(f"nodes must be an integer, got {nodes!r}")
     if not 1 <= nodes <= MAX_NODES:
