@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from blocking import SITECUSTOMIZE
 
 import simlie
 from simlie import cli
@@ -1013,29 +1014,11 @@ def test_signal_mid_write_removes_the_temporary_file(signum: int, tmp_path: Path
     assert target.read_bytes() == b"old"
 
 
-BLOCK_IMPORTS = """
-import os, sys
-
-BLOCKED = set(os.environ["SIMLIE_TEST_BLOCK"].split(","))
-
-
-class Block:
-    # Stands for a missing distribution: its import fails as if it were not installed.
-    def find_spec(self, name, path=None, target=None):
-        if name.partition(".")[0] in BLOCKED:
-            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-        return None
-
-
-sys.meta_path.insert(0, Block())
-"""
-
-
 def without(modules: str, tmp_path: Path) -> dict[str, str]:
     """Environment in which ``modules`` (comma-separated) cannot be imported, children too."""
     shim = tmp_path / "shim"
     shim.mkdir(exist_ok=True)
-    (shim / "sitecustomize.py").write_text(BLOCK_IMPORTS)
+    (shim / "sitecustomize.py").write_text(SITECUSTOMIZE)
     path = os.pathsep.join([str(shim), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     return {"PYTHONPATH": path, "SIMLIE_TEST_BLOCK": modules}
 

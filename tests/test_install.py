@@ -29,28 +29,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from blocking import SITECUSTOMIZE
 
 import simlie
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / "src" / "simlie" / "_generated"
 THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
-#: Makes the listed top-level modules unimportable, as if not installed (a sitecustomize).
-BLOCK = """
-import os, sys
-
-BLOCKED = set(os.environ["SIMLIE_TEST_BLOCK"].split(","))
-
-
-class Block:
-    def find_spec(self, name, path=None, target=None):
-        if name.partition(".")[0] in BLOCKED:
-            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-        return None
-
-
-sys.meta_path.insert(0, Block())
-"""
 #: Source folders the wheel must carry in full, and where: repository folder -> wheel path.
 CARRIED = {"src/simlie": "simlie", "derivations": "derivations", "paper_figures": "simlie/_figures"}
 
@@ -76,7 +61,7 @@ class Installed:
         if block:
             shim = self.work / "shim"
             shim.mkdir(exist_ok=True)
-            (shim / "sitecustomize.py").write_text(BLOCK)
+            (shim / "sitecustomize.py").write_text(SITECUSTOMIZE)
             env |= {"PYTHONPATH": str(shim), "SIMLIE_TEST_BLOCK": block}
         return subprocess.run(
             [str(self.venv / "bin" / "simlie"), *args],

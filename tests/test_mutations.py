@@ -46,24 +46,17 @@ from derivations import (
     theorem52,
     v_inverse,
 )
+from derivations._modules import MODULES
 from derivations.common import a, b, c, lam, theta
 
 THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
-COVERED = (
-    "integrals",
-    "rodrigues",
-    "theorem43",
-    "v_inverse",
-    "invertibility",
-    "theorem52",
-    "paper_series",
-    "paper_claims",
-    "interp_claims",
-    "hermite",
-    "kernel_series",
-    "sim2",
-    "kernels",
-)
+#: Derivation modules whose checks are not mutated here, and why.
+NOT_COVERED = {
+    "jacobians": "its checks compare generated kernels with mpmath references; not mutated yet",
+    "adjoint": "mutated in tests/test_group.py (test_adjoint_derivation_fails_when_mutated)",
+}
+#: Every other derivation module of the report: a new module is covered or listed above.
+COVERED = tuple(name for name in MODULES if name not in NOT_COVERED)
 #: Checks of the covered modules that no mutation here reaches, and why.
 NOT_MUTATED = {
     "closed-forms-large-negative-lam": (
