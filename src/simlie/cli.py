@@ -23,205 +23,64 @@ missing optional dependencies (one line on stderr naming the file, the row or el
 the problem, or the ``pip install`` that fixes it); 128 + N on signal N (SIGINT, SIGTERM,
 SIGHUP).  A floating-point overflow inside the library is an error (1), never a written
 result.
+
+This module holds the parser and each subcommand's top-level flow; the steps live beside
+it: reading (``_cli_read``), locating a failing element (``_cli_located``), the spline's
+keyframes and sample times (``_cli_interpolate``), the generated files
+(``_cli_generate``), the figure scripts (``_cli_figures``), optional dependencies
+(``_cli_extras``), stderr (``_cli_stderr``) and the exit status (``_cli_run``).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
-import importlib.util
-import os
-import signal
-import subprocess
 import sys
-import time
-import warnings
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Literal
+from typing import Any, Literal, TypeAlias
 
 import numpy as np
 
 from simlie._cli_encode import encode, encode_motion
-from simlie._cli_exits import CLIError, Terminated
+from simlie._cli_exits import CLIError
+from simlie._cli_extras import require
+from simlie._cli_figures import figures_dir, run_scripts, select_scripts
+from simlie._cli_generate import derive_missing, write_files, write_shipped
+from simlie._cli_interpolate import (
+    CHUNK,
+    MAX_SAMPLES,
+    Samples,
+    evaluate_located,
+    fit_spline,
+    linspace_part,
+    read_keyframes,
+    read_knot_times,
+    times_at,
+)
+from simlie._cli_located import apply_located, error_code
 from simlie._cli_output import destination, emit
-from simlie._cli_read import EXTENSIONS, STDIO, Kind, Loaded, format_of, read_array, trailing
+from simlie._cli_read import EXTENSIONS, STDIO, Kind, format_of, read_array
+from simlie._cli_run import after_help, run
 from simlie._cli_signals import signals_raise
+from simlie._cli_stderr import PROG, Progress, note
 from simlie._validate import FloatArray
-from simlie.errors import NumericalFailure, SimlieError, SplineConvergenceError
+from simlie.errors import SimlieError
 from simlie.sim3 import DEFAULT_TOL
 
 __all__ = ["main"]
 
-PROG = "simlie"
 FORMATS = ("npy", "json", "csv")
-#: Samples evaluated per step of ``interpolate`` (one progress update, one write each).
-CHUNK = 4096
-#: The most samples: past 2^53 the sample indices, floats in linspace, are no longer
-#: distinct (and the sample count no longer fits the int64 products of the shapes).
-MAX_SAMPLES = 2**53
-#: The optional extra that installs each optional dependency.
-EXTRAS = {
-    "scipy": "simn",
-    "matplotlib": "docs",
-    "sympy": "derive",
-    "mpmath": "derive",
-    "ruff": "derive",
-}
-
-
-def note(line: str) -> None:
-    """``line`` on stderr; nothing if stderr is closed (``print`` would use stdout then).
-
-    A diagnostic that cannot be delivered (stderr a pipe whose reader left, a full disk)
-    is dropped: it must not stop the command or take the place of its real status.
-    """
-    if sys.stderr is not None:
-        with contextlib.suppress(OSError, ValueError):
-            print(line, file=sys.stderr, flush=True)
-
-
-def checked(func: Callable[[FloatArray], FloatArray]) -> Callable[[FloatArray], FloatArray]:
-    """``func`` with NumPy's RuntimeWarnings turned into :class:`NumericalFailure`.
-
-    Such a warning means an overflow or an invalid operation inside the library: the
-    result may be silently wrong, so it is refused rather than written.
-    """
-
-    def call(x: FloatArray) -> FloatArray:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", RuntimeWarning)
-            try:
-                return func(x)
-            except RuntimeWarning as exc:
-                raise NumericalFailure(
-                    f"numerical failure ({exc}); refusing to write a result that may be wrong"
-                ) from None
-
-    return call
+#: The derivations' code generator: the one module the ``generate`` command calls
+#: (``target_files``, ``diff_against``, ``main``, ``OUT_DIR``, ``C_DIR``).
+GENERATOR = "derivations.generate"
+#: The derivation report, run by ``verify`` (``main(argv)``).
+REPORT = "derivations.__main__"
 
 
 # --------------------------------------------------------------------------------------
-# Library calls on loaded input
-
-
-def apply_located(
-    func: Callable[[FloatArray], FloatArray], loaded: Loaded, kind: Kind
-) -> FloatArray:
-    """``func(loaded.array)``; a :class:`SimlieError` is reported at the first bad element.
-
-    The element is found by bisection over the batch (each half evaluated vectorized), so a
-    failure costs about twice the successful call.  A floating-point RuntimeWarning counts
-    as a failure (:func:`checked`).
-    """
-    func = checked(func)
-    arr = loaded.array
-    try:
-        return func(arr)
-    except SimlieError as exc:
-        first_error: SimlieError = exc
-    axes = trailing(kind)
-    batch = arr.shape[: arr.ndim - axes]
-    if not batch:
-        raise CLIError(f"{loaded.name}: {first_error}", _code(first_error)) from None
-    flat = arr.reshape(-1, *arr.shape[arr.ndim - axes :])
-    lo = first_failure(func, flat)
-    try:
-        func(flat[lo])
-    except SimlieError as exc:
-        index = tuple(int(i) for i in np.unravel_index(lo, batch))
-        raise CLIError(f"{loaded.where(index)}: {exc}", _code(exc)) from None
-    raise CLIError(f"{loaded.name}: {first_error}", _code(first_error)) from None
-
-
-def _code(exc: SimlieError) -> int:
-    return 1 if isinstance(exc, SplineConvergenceError | NumericalFailure) else 2
-
-
-def first_failure(func: Callable[[FloatArray], FloatArray], part: FloatArray) -> int:
-    """Index of the first element of ``part`` (along axis 0) on which ``func`` raises.
-
-    By bisection, each half evaluated vectorized (about twice the cost of one call).
-    """
-    lo, hi = 0, part.shape[0]
-    while hi - lo > 1:  # a failure lies in [lo, hi)
-        mid = (lo + hi) // 2
-        try:
-            func(part[lo:mid])
-            lo = mid
-        except SimlieError:
-            hi = mid
-    return lo
-
-
-def _output_format(args: argparse.Namespace, source: str) -> str:
-    """-o's extension, else --output-format/--format, else the input's format.
-
-    The last applies to stdout and to any -o that is not a regular file (``/dev/stdout``,
-    a FIFO, a device), which has no extension to say otherwise.
-    """
-    default = format_of(source, args.format, "input")
-    path = args.output or STDIO
-    if Path(path).suffix.lower() not in EXTENSIONS and destination(path).kind != "file":
-        path = STDIO
-    return format_of(path, args.format, "output", args.output_format, default)
-
-
-# --------------------------------------------------------------------------------------
-# Progress
-
-
-class Progress:
-    """``\\r``-updated percentage on stderr (enabled by TTY or ``--progress``)."""
-
-    def __init__(self, label: str, total: int, enabled: bool) -> None:
-        self.label, self.total = label, total
-        self.enabled = enabled and sys.stderr is not None  # --progress with stderr closed
-        self.start = time.perf_counter()
-        self.shown = False
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        pct = 100 * done // max(self.total, 1)
-        elapsed = time.perf_counter() - self.start
-        line = f"\r{PROG} {self.label}: {pct:3d}% ({done}/{self.total}, {elapsed:.1f} s)"
-        try:
-            sys.stderr.write(line)
-            sys.stderr.flush()
-        except (OSError, ValueError):  # stderr went away: stop reporting, keep working
-            self.enabled = False
-            return
-        self.shown = True
-
-    def close(self) -> None:
-        if self.shown:
-            with contextlib.suppress(OSError, ValueError):
-                sys.stderr.write("\n")
-                sys.stderr.flush()
-
-
-# --------------------------------------------------------------------------------------
-# Subcommands
-
-
-def _add_io_arguments(p: argparse.ArgumentParser, input_help: str) -> None:
-    p.add_argument("input", nargs="?", default=STDIO, metavar="INPUT", help=input_help)
-    p.add_argument(
-        "-o", "--output", metavar="OUTPUT", help="output file (default: stdout); '-' for stdout"
-    )
-    p.add_argument(
-        "--format",
-        choices=FORMATS,
-        help="format for stdin/stdout and files without a known extension (default: json)",
-    )
-    p.add_argument("--output-format", choices=FORMATS, help="format of the output, if different")
-    p.add_argument(
-        "--tol", type=float, default=None, help="membership tolerance (default: simlie's)"
-    )
+# What the options mean
 
 
 def _tol(tol: float | None) -> float:
@@ -240,6 +99,23 @@ def _read_hint(command: str) -> str:
             "7-vectors to SIM(3) matrices"
         )
     return "for sim(3) 7-vectors (u0, u1, u2, w0, w1, w2, lam) pass --vectors"
+
+
+def _output_format(args: argparse.Namespace, source: str) -> str:
+    """-o's extension, else --output-format/--format, else the input's format.
+
+    The last applies to stdout and to any -o that is not a regular file (``/dev/stdout``,
+    a FIFO, a device), which has no extension to say otherwise.
+    """
+    default = format_of(source, args.format, "input")
+    path = args.output or STDIO
+    if Path(path).suffix.lower() not in EXTENSIONS and destination(path).kind != "file":
+        path = STDIO
+    return format_of(path, args.format, "output", args.output_format, default)
+
+
+# --------------------------------------------------------------------------------------
+# exp and log
 
 
 def _run_map(args: argparse.Namespace, which: Literal["exp", "log"]) -> int:
@@ -280,145 +156,36 @@ def _cmd_log(args: argparse.Namespace) -> int:
     return _run_map(args, "log")
 
 
-def linspace_part(lo: float, hi: float, num: int, start: int, stop: int) -> FloatArray:
-    """``np.linspace(lo, hi, num)[start:stop]``, bit for bit, without the other samples.
-
-    The same operations as NumPy's ``linspace`` (index times step plus ``lo``; the last
-    sample set to ``hi``), so that streaming changes no output.
-    """
-    y = np.arange(start, stop, dtype=np.float64)
-    delta = hi - lo
-    div = num - 1
-    if div > 0:
-        step = delta / div
-        if step == 0:  # subnormal step: NumPy divides first (gh-5437)
-            y /= div
-            y *= delta
-        else:
-            y *= step
-    else:
-        y = y * delta
-    y += lo
-    if num > 1 and stop == num and stop > start:
-        y[-1] = hi
-    return y
+# --------------------------------------------------------------------------------------
+# interpolate
 
 
-@dataclass(frozen=True)
-class Samples:
-    """The sample times of ``interpolate``, produced a slice at a time."""
-
-    shape: tuple[int, ...]
-    part: Callable[[int, int], FloatArray]  # the flat times [start, stop)
-    where: Callable[[int], str]  # flat index -> "t.json: element [3]" / "sample 4"
-    extremes: tuple[int, ...]  # flat indices of the earliest and the latest time
-
-    @property
-    def count(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64))
-
-    def chunks(self) -> Iterator[FloatArray]:
-        for start in range(0, self.count, CHUNK):
-            yield self.part(start, min(start + CHUNK, self.count))
-
-
-def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Loaded, Any]:
+def _fit_spline(args: argparse.Namespace, tol: float) -> tuple[Any, Any]:
     """The keyframes (read and checked) and the SimSpline through them."""
-    import simlie
-
-    kind: Kind = "vectors" if args.vectors else "matrices"
-    loaded = read_array(args.keyframes, args.format, kind, _read_hint("interpolate"))
-    if args.vectors:
-        loaded.array = apply_located(lambda v: simlie.exp(simlie.hat(v)), loaded, kind)
-    keys = loaded.array
-    if keys.shape[-2:] != (4, 4) or keys.ndim != 3 or keys.shape[0] < 2:
-        raise CLIError(
-            f"{loaded.name}: keyframes must be at least two 4x4 SIM(3) matrices, shape "
-            f"(m+1, 4, 4); got {keys.shape}"
-        )
-    apply_located(lambda a: simlie.log(a, tol=tol), loaded, "matrices")  # locate non-members
+    hint = _read_hint("interpolate")
+    loaded = read_keyframes(args.keyframes, args.format, args.vectors, tol, hint)
     knots = None
     if args.knots is not None:
-        knot_file = read_array(args.knots, None, "times")
-        knots = knot_file.array.reshape(-1)
-        if knots.shape[0] != keys.shape[0]:
-            raise CLIError(
-                f"{knot_file.name}: {knots.shape[0]} knot times for {keys.shape[0]} keyframes"
-            )
-        not_increasing = knots[1:] <= knots[:-1]  # not np.diff: 1e308 - (-1e308) overflows
-        if not_increasing.any():
-            i = int(np.argmax(not_increasing)) + 1
-            raise CLIError(f"{knot_file.where((i,))}: knot times must be strictly increasing")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            spline = simlie.SimSpline(
-                keys, knots, method=args.method, extrapolate=args.extrapolate, tol=tol
-            )
-        except SimlieError as exc:
-            raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
-    for w in caught:
-        if issubclass(w.category, RuntimeWarning):  # an overflow in the fit: a wrong spline
-            raise CLIError(
-                f"{loaded.name}: numerical failure while fitting the spline ({w.message}); "
-                "refusing to write a result that may be wrong",
-                1,
-            )
-    for w in caught:
-        note(f"{PROG} interpolate: warning: {w.message}")
-    return loaded, spline
+        knots = read_knot_times(args.knots, loaded.array.shape[0])
+    return loaded, fit_spline(loaded, knots, args.method, args.extrapolate, tol)
 
 
 def _sample_times(args: argparse.Namespace, lo: float, hi: float) -> Samples:
     """--samples N (computed a chunk at a time) or the times read from --at FILE."""
-    if args.times is None:
-        num = int(args.samples)
-        if not np.isfinite(hi - lo):
-            raise CLIError(
-                f"--samples: the knot range [{lo:g}, {hi:g}] is wider than the largest "
-                "float, so equally spaced times cannot be computed; pass them with --at"
-            )
+    if args.times is not None:
+        return times_at(read_array(args.times, None, "times"), lo, hi, args.extrapolate)
+    num = int(args.samples)
+    if not np.isfinite(hi - lo):
+        raise CLIError(
+            f"--samples: the knot range [{lo:g}, {hi:g}] is wider than the largest "
+            "float, so equally spaced times cannot be computed; pass them with --at"
+        )
 
-        def sample(i: int) -> str:
-            return f"sample {i} of {num}"
+    def sample(i: int) -> str:
+        return f"sample {i} of {num}"
 
-        ends: tuple[int, ...] = (0, num - 1)
-        return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b), sample, ends)
-    times_file = read_array(args.times, None, "times")
-    t = times_file.array
-    if not args.extrapolate:
-        bad = (t < lo) | (t > hi)
-        if bad.any():
-            index = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise CLIError(
-                f"{times_file.where(index)}: time {float(t[index]):g} is outside the knot "
-                f"range [{lo:g}, {hi:g}] (pass --extrapolate)"
-            )
-    flat = t.reshape(-1)
-
-    def element(i: int) -> str:
-        return times_file.where(tuple(int(j) for j in np.unravel_index(i, t.shape)))
-
-    ends = (int(np.argmin(flat)), int(np.argmax(flat))) if flat.size else ()
-    return Samples(t.shape, lambda a, b: flat[a:b], element, ends)
-
-
-def evaluate_located(
-    func: Callable[[FloatArray], FloatArray], part: FloatArray, start: int, samples: Samples
-) -> FloatArray:
-    """``func(part)``, the times ``part`` being samples ``start, ...``; errors name the time."""
-    func = checked(func)
-    try:
-        return func(part)
-    except SimlieError as exc:
-        first: SimlieError = exc
-    i = first_failure(func, part)
-    try:
-        func(part[i : i + 1])
-    except SimlieError as exc:
-        first = exc
-    where = samples.where(start + i)
-    raise CLIError(f"{where}: at time {float(part[i]):g}: {first}", _code(first)) from None
+    ends: tuple[int, ...] = (0, num - 1)
+    return Samples((num,), lambda a, b: linspace_part(lo, hi, num, a, b), sample, ends)
 
 
 def _check_extremes(spline: Any, samples: Samples, velocities: bool) -> None:
@@ -434,9 +201,8 @@ def _check_extremes(spline: Any, samples: Samples, velocities: bool) -> None:
             evaluate_located(spline.velocity, t, index, samples)
 
 
-def _cmd_interpolate(args: argparse.Namespace) -> int:
-    out_fmt = _output_format(args, args.keyframes)
-    tol = _tol(args.tol)
+def _check_inputs(args: argparse.Namespace) -> None:
+    """--samples in range, and stdin named at most once."""
     if args.samples is not None and not 1 <= args.samples <= MAX_SAMPLES:
         raise CLIError(f"--samples must be between 1 and 2^53 = {MAX_SAMPLES}, got {args.samples}")
     from_stdin = [
@@ -450,15 +216,25 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     ]
     if len(from_stdin) > 1:  # the second would read an empty stdin: "invalid JSON"
         raise CLIError(f"{' and '.join(from_stdin)} are both '-': stdin can be read only once")
-    loaded, spline = _fit_spline(args, tol)
-    samples = _sample_times(args, float(spline.times[0]), float(spline.times[-1]))
+
+
+def _progress(args: argparse.Namespace, samples: Samples) -> Progress:
     passes = 2 if args.velocities else 1  # evaluations per sample: frame, velocity
     total = samples.count * passes
     if args.progress is None:  # automatic: a terminal, and more than one step
         enabled = sys.stderr is not None and sys.stderr.isatty() and samples.count > CHUNK
     else:
         enabled = args.progress
-    progress = Progress("interpolate", total, enabled)
+    return Progress("interpolate", total, enabled)
+
+
+def _cmd_interpolate(args: argparse.Namespace) -> int:
+    out_fmt = _output_format(args, args.keyframes)
+    tol = _tol(args.tol)
+    _check_inputs(args)
+    loaded, spline = _fit_spline(args, tol)
+    samples = _sample_times(args, float(spline.times[0]), float(spline.times[-1]))
+    progress = _progress(args, samples)
     done = 0
 
     def evaluated(func: Callable[[FloatArray], FloatArray]) -> Callable[[], Iterator[FloatArray]]:
@@ -480,23 +256,14 @@ def _cmd_interpolate(args: argparse.Namespace) -> int:
     try:
         emit(motion, args.output, out_fmt)
     except SimlieError as exc:
-        raise CLIError(f"{loaded.name}: {exc}", _code(exc)) from None
+        raise CLIError(f"{loaded.name}: {exc}", error_code(exc)) from None
     finally:
         progress.close()
     return 0
 
 
-# -- the derivations and the figure scripts (shipped in the wheel) ---------------------
-
-#: The derivations' code generator: the one module the ``generate`` command calls
-#: (``target_files``, ``diff_against``, ``main``, ``OUT_DIR``, ``C_DIR``).
-GENERATOR = "derivations.generate"
-#: The derivation report, run by ``verify`` (``main(argv)``).
-REPORT = "derivations.__main__"
-#: What the derivations import beyond simlie's own dependencies (the ``derive`` extra).
-DERIVE_MODULES = ("sympy", "mpmath")
-#: The shipped kernels of each target: subfolder of the installed ``simlie/_generated``.
-SHIPPED = {"numpy": "", "c": "c"}
+# --------------------------------------------------------------------------------------
+# The derivations and the figure scripts (shipped in the wheel)
 
 
 def import_derivations(module: str) -> ModuleType:
@@ -532,59 +299,11 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return status
 
 
-def _derive_missing(target: str) -> str | None:
-    """The first module of the derive extra that ``target``'s generation lacks, if any."""
-    needed = (*DERIVE_MODULES, "ruff") if target == "numpy" else DERIVE_MODULES
-    return next((m for m in needed if not _installed(m)), None)
-
-
-def _write_files(out: Path, files: dict[str, str], target: str) -> None:
-    """Write ``files`` (name -> text) into ``out``, each atomically; one line per file."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CLIError(f"{out}: cannot create directory: {exc.strerror or exc}", 1) from None
-    for name, text in files.items():
-        emit([text.encode()], str(out / name), "py" if target == "numpy" else "c")
-        print(f"wrote {out / name}")
-
-
-def shipped_files(target: str) -> dict[str, str]:
-    """The generated files of ``target`` installed with simlie: name -> text.
-
-    ``"numpy"``: the modules of ``simlie/_generated``; ``"c"``: ``simlie_sim3.h`` and
-    ``simlie_sim3.c`` from its ``c/`` folder.
-    """
-    import simlie._generated
-
-    folder = Path(simlie._generated.__file__).parent / SHIPPED[target]
-    suffixes = (".py",) if target == "numpy" else (".h", ".c")
-    return {
-        p.name: p.read_text(encoding="utf-8")
-        for p in sorted(folder.iterdir())
-        if p.is_file() and p.suffix in suffixes
-    }
-
-
-def _write_shipped(out: Path, target: str, missing: str) -> int:
-    """Without the derive extra: copy the kernels simlie shipped with, and say so."""
-    import simlie
-
-    what = "C kernel" if target == "c" else "NumPy kernels"
-    _write_files(out, shipped_files(target), target)
-    note(
-        f"{PROG} generate: {missing} is not installed, so the derivations cannot run: "
-        f"wrote the {what} shipped with simlie {simlie.__version__} (not regenerated); "
-        f"to regenerate: {_fix(missing)}"
-    )
-    return 0
-
-
 def _cmd_generate(args: argparse.Namespace) -> int:
     if args.out is not None and not args.check:
-        missing = _derive_missing(args.target)
+        missing = derive_missing(args.target)
         if missing is not None:
-            return _write_shipped(Path(args.out), args.target, missing)
+            return write_shipped(Path(args.out), args.target, missing)
     gen = _generator()
     if args.out is None and not args.check and not _in_checkout():
         raise CLIError(
@@ -604,85 +323,18 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             return 1
         print(f"{out}: up to date")
         return 0
-    _write_files(out, gen.target_files(args.target), args.target)
+    write_files(out, gen.target_files(args.target), args.target)
     return 0
-
-
-def _installed(module: str) -> bool:
-    try:
-        return importlib.util.find_spec(module) is not None
-    except (ImportError, ValueError):
-        return False
-
-
-def _fix(module: str) -> str:
-    """The command that installs ``module``: its simlie extra if it has one."""
-    extra = EXTRAS.get(module)
-    return f"pip install 'simlie[{extra}]'" if extra else f"pip install {module}"
-
-
-def _missing(module: str, needs: str) -> CLIError:
-    """The one-line error for an optional dependency that is not installed.
-
-    ``needs`` says what needs it and ends with the module's name ("... needs scipy").
-    """
-    return CLIError(f"{needs}, which is not installed: {_fix(module)}")
-
-
-def _require(module: str, user: str) -> None:
-    if not _installed(module):
-        raise _missing(module, f"{user} need {module}")
-
-
-def _missing_module(exc: ImportError) -> str | None:
-    """The optional dependency (a key of EXTRAS) whose absence caused ``exc``, if any."""
-    seen: BaseException | None = exc
-    while seen is not None:
-        name = getattr(seen, "name", None) or ""
-        if name.partition(".")[0] in EXTRAS:
-            return name.partition(".")[0]
-        seen = seen.__cause__ or seen.__context__
-    return None
-
-
-def figures_dir() -> Path:
-    """The installed figure scripts: ``paper_figures/`` of the repository, shipped in the
-    wheel as ``simlie._figures``."""
-    spec = importlib.util.find_spec("simlie._figures")
-    if spec is None or spec.origin is None:
-        raise CLIError("the figure scripts (simlie._figures) are not installed: reinstall simlie")
-    return Path(spec.origin).parent
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
     directory = Path(args.dir) if args.dir is not None else figures_dir()
-    if not directory.is_dir():
-        raise CLIError(f"{directory}: no such directory")
-    scripts = sorted(directory.glob("plot_*.py"))
-    if args.names:
-        wanted = set(args.names)
-        scripts = [s for s in scripts if s.stem in wanted or s.name in wanted]
-        found = {s.stem for s in scripts} | {s.name for s in scripts}
-        missing = sorted(wanted - found)
-        if missing:
-            raise CLIError(f"{directory}: no figure script {', '.join(missing)}")
-    if not scripts:
-        raise CLIError(f"{directory}: no plot_*.py scripts to run")
-    _require("matplotlib", "the figure scripts")
+    scripts = select_scripts(directory, args.names)
+    require("matplotlib", "the figure scripts")
     out = Path(args.out).resolve()
     if out.exists() and not out.is_dir():  # every script would fail on it, after plotting
         raise CLIError(f"{args.out}: exists and is not a directory (--out names a directory)")
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    failed = []
-    for script in scripts:
-        t0 = time.perf_counter()
-        proc = subprocess.run(
-            [sys.executable, str(script), "--out", str(out)], env=env, check=False
-        )
-        status = "ok" if proc.returncode == 0 else f"FAILED (exit {proc.returncode})"
-        print(f"{status:8s} {script.name} ({time.perf_counter() - t0:.1f} s)")
-        if proc.returncode != 0:
-            failed.append(script.name)
+    failed = run_scripts(scripts, out)
     if failed:
         note(f"{PROG} figures: {len(failed)} script(s) failed: {', '.join(failed)}")
         return 1
@@ -724,19 +376,10 @@ class _Parser(argparse.ArgumentParser):
             stream.write(message)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    import simlie
+Subparsers: TypeAlias = "argparse._SubParsersAction[_Parser]"
 
-    parser = _Parser(
-        prog=PROG,
-        description="Symbolically verified exp/log for SIM(n) and SIM(3) interpolation.",
-        epilog="Run 'simlie COMMAND --help' for each command. Exit status: 0 ok; 1 a check "
-        "failed, an output could not be written or memory ran out; 2 usage error, bad input "
-        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM, SIGHUP).",
-    )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {simlie.__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
+def _add_verify(sub: Subparsers) -> None:
     p = sub.add_parser(
         "verify",
         help="run every derivation and its checks, print the report",
@@ -748,6 +391,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fresh", action="store_true", help="compute every result anew")
     p.set_defaults(func=_cmd_verify)
 
+
+def _add_io_arguments(p: argparse.ArgumentParser, input_help: str) -> None:
+    p.add_argument("input", nargs="?", default=STDIO, metavar="INPUT", help=input_help)
+    p.add_argument(
+        "-o", "--output", metavar="OUTPUT", help="output file (default: stdout); '-' for stdout"
+    )
+    p.add_argument(
+        "--format",
+        choices=FORMATS,
+        help="format for stdin/stdout and files without a known extension (default: json)",
+    )
+    p.add_argument("--output-format", choices=FORMATS, help="format of the output, if different")
+    p.add_argument(
+        "--tol", type=float, default=None, help="membership tolerance (default: simlie's)"
+    )
+
+
+def _add_maps(sub: Subparsers) -> None:
     for which, func, summary, vec_help, inp in (
         (
             "exp",
@@ -778,6 +439,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--vectors", action="store_true", help=vec_help)
         p.set_defaults(func=func)
 
+
+def _add_interpolate(sub: Subparsers) -> None:
     p = sub.add_parser(
         "interpolate",
         help="sample a SimSpline through keyframes",
@@ -829,6 +492,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_interpolate)
 
+
+def _add_generate(sub: Subparsers) -> None:
     p = sub.add_parser(
         "generate",
         help="generate the kernels from the derivations",
@@ -855,6 +520,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_generate)
 
+
+def _add_figures(sub: Subparsers) -> None:
     p = sub.add_parser(
         "figures",
         help="run the paper_figures/plot_*.py scripts",
@@ -878,92 +545,24 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the scripts of DIR (default: those installed)",
     )
     p.set_defaults(func=_cmd_figures)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand (each sets ``func``, the function that runs it)."""
+    import simlie
+
+    parser = _Parser(
+        prog=PROG,
+        description="Symbolically verified exp/log for SIM(n) and SIM(3) interpolation.",
+        epilog="Run 'simlie COMMAND --help' for each command. Exit status: 0 ok; 1 a check "
+        "failed, an output could not be written or memory ran out; 2 usage error, bad input "
+        "or a missing optional dependency; 128 + N on signal N (SIGINT, SIGTERM, SIGHUP).",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {simlie.__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for add in (_add_verify, _add_maps, _add_interpolate, _add_generate, _add_figures):
+        add(sub)
     return parser
-
-
-def _abandon_stdout() -> None:
-    """Point fd 1 at the null device, so that the interpreter's last flush cannot fail."""
-    with contextlib.suppress(OSError, AttributeError, ValueError):
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-
-
-def _flush_stdout() -> None:
-    """Flush what ``print`` left buffered; a failure is the command's failure."""
-    if sys.stdout is None:
-        return
-    try:
-        sys.stdout.flush()
-    except BrokenPipeError:
-        raise
-    except OSError as exc:
-        _abandon_stdout()
-        raise CLIError(f"<stdout>: cannot write: {exc.strerror or exc}", 1) from None
-
-
-def _stopped(exc: BaseException, name: str) -> str:
-    """The line for a signal: what became of the output."""
-    where = getattr(exc, "partial_output", None)
-    if where is not None:
-        return f"{name}: part of the output was written to {where}"
-    return f"{name}: no output written (output files are left as they were)"
-
-
-def _run(args: argparse.Namespace) -> int:
-    """Run the subcommand; every failure becomes one line on stderr and an exit status."""
-    command = f"{PROG} {args.command}"
-
-    def fail(message: str, code: int) -> int:
-        note(f"{command}: {message}")
-        return code
-
-    try:
-        status: int = args.func(args)
-        _flush_stdout()
-        return status
-    except CLIError as exc:
-        return fail(f"error: {exc}", exc.code)
-    except KeyboardInterrupt as exc:
-        return fail(_stopped(exc, "interrupted (SIGINT)"), 128 + 2)
-    except Terminated as exc:
-        name = signal.Signals(exc.signum).name
-        return fail(_stopped(exc, f"terminated ({name})"), 128 + exc.signum)
-    except BrokenPipeError:
-        _abandon_stdout()  # the reader went away (e.g. `| head`): quiet, as other tools are
-        return 1
-    except MemoryError as exc:
-        detail = f" ({exc})" if str(exc) else ""
-        return fail(f"error: out of memory{detail}; process the input in smaller parts", 1)
-    except ImportError as exc:
-        module = _missing_module(exc)
-        if module is None:
-            raise
-        said = str(exc)  # the library's own words, if they name the module
-        needs = said if module in said and "No module named" not in said else None
-        return fail(f"error: {_missing(module, needs or f'{command} needs {module}')}", 2)
-    except OSError as exc:
-        where = f"{exc.filename}: " if exc.filename else ""
-        return fail(f"error: {where}{exc.strerror or exc}", 1)
-
-
-def _after_help(status: int, error: OSError | None = None) -> int:
-    """``status`` once --help, --version or usage are written; 1 if they could not be."""
-    try:
-        if error is not None:
-            raise error
-        _flush_stdout()
-    except BrokenPipeError:
-        _abandon_stdout()
-        return 1
-    except OSError as exc:
-        _abandon_stdout()
-        note(f"{PROG}: error: <stdout>: cannot write: {exc.strerror or exc}")
-        return 1
-    except CLIError as exc:
-        note(f"{PROG}: error: {exc}")
-        return 1
-    return status
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -976,11 +575,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors (2)
-        return _after_help(exc.code if isinstance(exc.code, int) else 2)
+        return after_help(exc.code if isinstance(exc.code, int) else 2)
     except OSError as exc:  # --help or a usage message could not be written
-        return _after_help(1, exc)
+        return after_help(1, exc)
     with signals_raise():
-        return _run(args)
+        return run(args)
 
 
 if __name__ == "__main__":
