@@ -281,12 +281,25 @@ def checks() -> list[Check]:
     ode_resid = _check_ode()
     series = _check_series()
     _check_spectral()
-    coef_a, coef_b, coef_c = paper_v_coefficients()
-    om_sym, eye, z = sp.Symbol(r"\Omega"), sp.Symbol("I"), sp.Symbol("z")
-    ph_l, re_z, im_z = spectral_v_parts()
+    return [
+        _eq6_check(b_gen, big2),
+        _eq20_check(),
+        _cases_check(cases),
+        _clause3_check(lims),
+        _eq17_check(ode_resid),
+        _series_check(series),
+        _spectral_check(),
+    ]
+
+
+# --- what the report shows of each check (LaTeX from SymPy objects) -------------------
+
+_OMEGA, _EYE = sp.Symbol(r"\Omega"), sp.Symbol("I")
+
+
+def _eq6_check(b_gen: sp.Matrix, big2: sp.Matrix) -> Check:
     gam = sp.MatrixSymbol(r"\Gamma", 3, 3)
     u_vec, k = sp.MatrixSymbol("u", 3, 1), sp.Symbol("k", integer=True, positive=True)
-    s = sp.Symbol("s")
     zero_row = sp.ZeroMatrix(1, 3)
     eq6 = sp.Eq(
         sp.MatPow(sp.MatrixSymbol("B", 4, 4), k),
@@ -297,116 +310,132 @@ def checks() -> list[Check]:
             ]
         ),
     )
-    nc_v, nc_u = sp.symbols("V u", commutative=False)
-    exp_b = sp.Matrix([[sp.exp(lam) * sp.exp(om_sym), nc_v * nc_u], [0, 1]])
-    e_s = sp.Function("E")(s)
-    kk = sp.Symbol("k", integer=True, nonnegative=True)
-    return [
-        Check(
-            "eq6-powers",
-            "Eq. (6): powers of B = [[Gamma, u], [0, 0]]",
-            "verified",
-            "generic 2x2 Gamma, k = 1..5",
-            latex={
-                "paper (6)": sp.latex(eq6, mat_delim="("),
-                "generic B (n = 2)": sp.latex(
-                    sp.Eq(sp.MatrixSymbol("B", 3, 3), b_gen), mat_delim="("
-                ),
-                "B^2, computed (k = 1..5 checked)": sp.latex(
-                    sp.Eq(sp.MatrixSymbol("B", 3, 3) ** 2, big2), mat_delim="("
-                ),
-            },
-        ),
-        Check(
-            "thm43-eq20",
-            "Theorem 4.3, clause 4 / eq. (20) (= eq. (26)): V = a I + b Omega + c Omega^2",
-            "verified",
-            "Rodrigues (15) integrated coefficientwise in t equals the printed a, b, c",
-            latex={
-                "a": sp.latex(coef_a),
-                "b": sp.latex(coef_b),
-                "c": sp.latex(coef_c),
-                "eq20": sp.latex(
-                    sp.Eq(sp.Symbol("V"), coef_a * eye + coef_b * om_sym + coef_c * om_sym**2)
-                ),
-            },
-        ),
-        Check(
-            "thm43-cases",
-            "Theorem 4.3, clauses 1-3 (V = I; (e^lam - 1)/lam I; eq. (19))",
-            "verified",
-            "each clause integrated from the definition of V in its case",
-            latex={
-                "clause 2 (theta = 0), derived": sp.latex(cases["clause2"]),
-                "clause 3 (lam = 0), b derived": sp.latex(cases["b3"]),
-                "clause 3 (lam = 0), c derived": sp.latex(cases["c3"]),
-                "eq19": sp.latex(
-                    sp.Eq(
-                        sp.Symbol("V"),
-                        eye
-                        + paper_eq19_coefficients()[1] * om_sym
-                        + paper_eq19_coefficients()[2] * om_sym**2,
-                    )
-                ),
-            },
-        ),
-        Check(
-            "thm43-clause3-subsumed",
-            "Clause 3 is the lam -> 0 limit of clause 4",
-            "verified",
-            "sp.limit(lam -> 0) of each coefficient of (20) equals (19)",
-            latex={
-                f"{name} of (20) at lam -> 0": sp.latex(
-                    sp.Eq(sp.Limit(coef, lam, 0), sp.factor(lim))
+    return Check(
+        "eq6-powers",
+        "Eq. (6): powers of B = [[Gamma, u], [0, 0]]",
+        "verified",
+        "generic 2x2 Gamma, k = 1..5",
+        latex={
+            "paper (6)": sp.latex(eq6, mat_delim="("),
+            "generic B (n = 2)": sp.latex(sp.Eq(sp.MatrixSymbol("B", 3, 3), b_gen), mat_delim="("),
+            "B^2, computed (k = 1..5 checked)": sp.latex(
+                sp.Eq(sp.MatrixSymbol("B", 3, 3) ** 2, big2), mat_delim="("
+            ),
+        },
+    )
+
+
+def _eq20_check() -> Check:
+    coef_a, coef_b, coef_c = paper_v_coefficients()
+    return Check(
+        "thm43-eq20",
+        "Theorem 4.3, clause 4 / eq. (20) (= eq. (26)): V = a I + b Omega + c Omega^2",
+        "verified",
+        "Rodrigues (15) integrated coefficientwise in t equals the printed a, b, c",
+        latex={
+            "a": sp.latex(coef_a),
+            "b": sp.latex(coef_b),
+            "c": sp.latex(coef_c),
+            "eq20": sp.latex(
+                sp.Eq(sp.Symbol("V"), coef_a * _EYE + coef_b * _OMEGA + coef_c * _OMEGA**2)
+            ),
+        },
+    )
+
+
+def _cases_check(cases: dict[str, sp.Eq]) -> Check:
+    return Check(
+        "thm43-cases",
+        "Theorem 4.3, clauses 1-3 (V = I; (e^lam - 1)/lam I; eq. (19))",
+        "verified",
+        "each clause integrated from the definition of V in its case",
+        latex={
+            "clause 2 (theta = 0), derived": sp.latex(cases["clause2"]),
+            "clause 3 (lam = 0), b derived": sp.latex(cases["b3"]),
+            "clause 3 (lam = 0), c derived": sp.latex(cases["c3"]),
+            "eq19": sp.latex(
+                sp.Eq(
+                    sp.Symbol("V"),
+                    _EYE
+                    + paper_eq19_coefficients()[1] * _OMEGA
+                    + paper_eq19_coefficients()[2] * _OMEGA**2,
                 )
-                for name, coef, lim in zip("abc", (coef_a, coef_b, coef_c), lims, strict=True)
+            ),
+        },
+    )
+
+
+def _clause3_check(lims: Coefficients) -> Check:
+    coef_a, coef_b, coef_c = paper_v_coefficients()
+    return Check(
+        "thm43-clause3-subsumed",
+        "Clause 3 is the lam -> 0 limit of clause 4",
+        "verified",
+        "sp.limit(lam -> 0) of each coefficient of (20) equals (19)",
+        latex={
+            f"{name} of (20) at lam -> 0": sp.latex(sp.Eq(sp.Limit(coef, lam, 0), sp.factor(lim)))
+            for name, coef, lim in zip("abc", (coef_a, coef_b, coef_c), lims, strict=True)
+        },
+    )
+
+
+def _eq17_check(ode_resid: sp.Matrix) -> Check:
+    s = sp.Symbol("s")
+    nc_v, nc_u = sp.symbols("V u", commutative=False)
+    exp_b = sp.Matrix([[sp.exp(lam) * sp.exp(_OMEGA), nc_v * nc_u], [0, 1]])
+    e_s = sp.Function("E")(s)
+    return Check(
+        "eq17-exp",
+        "Eq. (17): exp(B) = [[e^lam e^Omega, V u], [0, 1]]",
+        "verified",
+        "E(s) with V(s) solves dE/ds = B E, E(0) = I (exact, unit axis, symbolic u)",
+        latex={
+            "paper (17)": sp.latex(
+                sp.Eq(sp.exp(sp.Symbol("B")), exp_b, evaluate=False), mat_delim="("
+            ),
+            "E(s) = (17) at (s lam, s Omega): E'(s) - B E(s), reduced": sp.latex(
+                sp.Eq(sp.Derivative(e_s, s) - sp.Symbol("B") * e_s, ode_resid, evaluate=False),
+                mat_delim="(",
+            ),
+        },
+    )
+
+
+def _series_check(series: list[sp.Expr]) -> Check:
+    kk = sp.Symbol("k", integer=True, nonnegative=True)
+    return Check(
+        "prop42-series",
+        "Eqs. (9)/(12): V = I + sum Gamma^k/(k+1)!",
+        "verified",
+        "eps-expansion of (20) equals the truncated series to eps^5",
+        latex={
+            "paper (9)": sp.latex(
+                sp.Eq(
+                    sp.Symbol("V"),
+                    _EYE + sp.Sum(sp.Symbol("Gamma") ** kk / sp.factorial(kk + 1), (kk, 1, sp.oo)),
+                )
+            ),
+            **{
+                f"{name} of (20) at (eps lam, eps theta)": sp.latex(ser)
+                for name, ser in zip(("a", "b theta", "c theta^2"), series, strict=True)
             },
-        ),
-        Check(
-            "eq17-exp",
-            "Eq. (17): exp(B) = [[e^lam e^Omega, V u], [0, 1]]",
-            "verified",
-            "E(s) with V(s) solves dE/ds = B E, E(0) = I (exact, unit axis, symbolic u)",
-            latex={
-                "paper (17)": sp.latex(
-                    sp.Eq(sp.exp(sp.Symbol("B")), exp_b, evaluate=False), mat_delim="("
-                ),
-                "E(s) = (17) at (s lam, s Omega): E'(s) - B E(s), reduced": sp.latex(
-                    sp.Eq(sp.Derivative(e_s, s) - sp.Symbol("B") * e_s, ode_resid, evaluate=False),
-                    mat_delim="(",
-                ),
-            },
-        ),
-        Check(
-            "prop42-series",
-            "Eqs. (9)/(12): V = I + sum Gamma^k/(k+1)!",
-            "verified",
-            "eps-expansion of (20) equals the truncated series to eps^5",
-            latex={
-                "paper (9)": sp.latex(
-                    sp.Eq(
-                        sp.Symbol("V"),
-                        eye
-                        + sp.Sum(sp.Symbol("Gamma") ** kk / sp.factorial(kk + 1), (kk, 1, sp.oo)),
-                    )
-                ),
-                **{
-                    f"{name} of (20) at (eps lam, eps theta)": sp.latex(ser)
-                    for name, ser in zip(("a", "b theta", "c theta^2"), series, strict=True)
-                },
-            },
-        ),
-        Check(
-            "v-spectral",
-            "V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n), z = lam + i theta",
-            "derived",
-            "a = phi(lam), a - c theta^2 = Re phi(z), b theta = Im phi(z); matrix identity "
-            "with unit axis",
-            latex={
-                "phi": sp.latex(sp.Eq(sp.Function(r"\varphi")(z), phi(z))),
-                "re_phi": sp.latex(re_z),
-                "im_phi": sp.latex(im_z),
-                "phi_lam": sp.latex(ph_l),
-            },
-        ),
-    ]
+        },
+    )
+
+
+def _spectral_check() -> Check:
+    z = sp.Symbol("z")
+    ph_l, re_z, im_z = spectral_v_parts()
+    return Check(
+        "v-spectral",
+        "V = phi(lam) n n^T + Re phi(z) (I - n n^T) + Im phi(z) hat(n), z = lam + i theta",
+        "derived",
+        "a = phi(lam), a - c theta^2 = Re phi(z), b theta = Im phi(z); matrix identity "
+        "with unit axis",
+        latex={
+            "phi": sp.latex(sp.Eq(sp.Function(r"\varphi")(z), phi(z))),
+            "re_phi": sp.latex(re_z),
+            "im_phi": sp.latex(im_z),
+            "phi_lam": sp.latex(ph_l),
+        },
+    )
