@@ -241,10 +241,98 @@ def checks(
     err5 = _numeric_general_n()
     assert err5 < 1e-40, err5
     figs = erratum_figures(printed_at=printed_at)
+    return [
+        _sim3_eigen_check(charpoly),
+        _general_n_check(general, err5),
+        _erratum_check(figs),
+        _iff_check(singular),
+    ]
 
-    def fmt(zs: list[complex]) -> str:
-        return ", ".join(f"{z.real:.6f}{z.imag:+.6f}i" if z.imag else f"{z.real:.6f}" for z in zs)
 
+# --- what the report shows of each check (LaTeX from SymPy objects) -------------------
+
+_VARPHI = sp.Function(r"\varphi")
+_EIG = sp.Function(r"\operatorname{eig}")
+_V, _GAMMA = sp.symbols("V Gamma")
+
+
+def _eigenvalues_of_v() -> sp.FiniteSet:
+    """{phi(lam), phi(lam + i theta), phi(lam - i theta)}, rendered."""
+    return sp.FiniteSet(_VARPHI(lam), _VARPHI(lam + sp.I * theta), _VARPHI(lam - sp.I * theta))
+
+
+def _sim3_eigen_check(charpoly: sp.Expr) -> Check:
+    z, mu = sp.Symbol("z"), sp.Symbol("mu")
+    return Check(
+        "v-eigenvalues-sim3",
+        "Eigenvalues of V for sim(3)",
+        "derived",
+        "phi(lam), phi(lam +- i theta): V acts on eigenvectors of Omega as a + b mu + c mu^2",
+        latex={
+            "characteristic polynomial of Omega (14)": sp.latex(
+                sp.Eq(
+                    sp.Determinant(mu * sp.Identity(3) - sp.MatrixSymbol(r"\Omega", 3, 3)),
+                    charpoly,
+                )
+            ),
+            "phi": sp.latex(phi(z)),
+            "eigenvalues (mu = 0, +- i theta)": sp.latex(
+                sp.Eq(
+                    sp.FiniteSet(
+                        *(
+                            sp.Symbol("a") + sp.Symbol("b") * m + sp.Symbol("c") * m**2
+                            for m in (0, sp.I * theta, -sp.I * theta)
+                        )
+                    ),
+                    _eigenvalues_of_v(),
+                    evaluate=False,
+                )
+            ),
+        },
+    )
+
+
+def _general_n_check(general: dict[str, sp.Basic], err5: float) -> Check:
+    v2sym = sp.MatrixSymbol("V", 2, 2)
+    return Check(
+        "v-eigenvalues-general-n",
+        "Eigenvalues of V = phi(eigenvalues of Gamma), any n",
+        "derived",
+        "2x2 and 4x4 block-diagonal (closed form), dense 4x4 (series to "
+        f"order 6, exact), random sim(5) at 50 digits (max error {err5:.1e})",
+        latex={
+            "V of one 2x2 block, integrated": sp.latex(sp.Eq(v2sym, general["V2"]), mat_delim="("),
+            "its eigenvectors": sp.latex(
+                sp.Eq(
+                    v2sym * sp.Matrix([1, -sp.I]),
+                    _VARPHI(lam + sp.I * theta) * sp.Matrix([1, -sp.I]),
+                    evaluate=False,
+                ),
+                mat_delim="(",
+            ),
+            "dense 4x4 Gamma (Cayley-rotated blocks)": sp.latex(
+                sp.Eq(sp.MatrixSymbol("Gamma", 4, 4), general["Gamma4"]), mat_delim="("
+            ),
+            "random sim(5), 50 digits": sp.latex(
+                sp.Eq(
+                    sp.Function(r"\max")(sp.Abs(_EIG(_V) - _VARPHI(_EIG(_GAMMA)))),
+                    sp.Float(err5, 3),
+                    evaluate=False,
+                )
+            ),
+        },
+    )
+
+
+def _complex_list(zs: list[complex]) -> str:
+    return ", ".join(f"{z.real:.6f}{z.imag:+.6f}i" if z.imag else f"{z.real:.6f}" for z in zs)
+
+
+def _complex_tuple(xs: list[complex]) -> sp.Tuple:
+    return sp.Tuple(*(sp.Float(x.real, 7) + sp.I * sp.Float(x.imag, 7) for x in xs))
+
+
+def _erratum_check(figs: dict[str, list[complex]]) -> Check:
     erratum = Erratum(
         key="eigenvalues-of-V",
         location="Section V, paragraph before Proposition 5.1",
@@ -253,148 +341,70 @@ def checks(
             "the eigenvalues of V are phi(lam) and phi(lam +- i theta_j), phi(z) = (e^z - 1)/z "
             "(phi(0) = 1); lam +- i theta_j are eigenvalues of Gamma, not of V, and 1 is one only "
             "if lam = 0. At lam = 0.5, theta = 1: "
-            f"printed {fmt(figs['printed'])}; derived {fmt(figs['derived'])}; eig(V) from "
-            f"exp of the 6x6 block matrix {fmt(figs['eig_of_V'])}"
+            f"printed {_complex_list(figs['printed'])}; derived {_complex_list(figs['derived'])}; "
+            f"eig(V) from exp of the 6x6 block matrix {_complex_list(figs['eig_of_V'])}"
         ),
         check="invertibility.erratum_figures",
     )
-    z = sp.Symbol("z")
-    varphi = sp.Function(r"\varphi")
-    mu = sp.Symbol("mu")
-    eig = sp.Function(r"\operatorname{eig}")
-    vs, gs, xs = sp.symbols("V Gamma x")
+    return Check(
+        "eigenvalues-of-V",
+        "Section V: 'the eigenvalues of V are 1 and lam +- i theta_j'",
+        "erratum",
+        erratum.derived,
+        erratum=erratum,
+        latex={
+            "paper (Sec. V)": sp.latex(
+                sp.Eq(
+                    _EIG(_V),
+                    sp.FiniteSet(1, lam + sp.I * theta, lam - sp.I * theta),
+                    evaluate=False,
+                )
+            ),
+            "derived": sp.latex(sp.Eq(_EIG(_V), _eigenvalues_of_v(), evaluate=False)),
+            "at lam = 0.5, theta = 1, printed": sp.latex(_complex_tuple(figs["printed"])),
+            "at lam = 0.5, theta = 1, derived": sp.latex(_complex_tuple(figs["derived"])),
+            "eig(V), V from the 6x6 matrix exponential": sp.latex(_complex_tuple(figs["eig_of_V"])),
+        },
+    )
 
-    def cnum(x: complex) -> sp.Expr:
-        return sp.Float(x.real, 7) + sp.I * sp.Float(x.imag, 7)
 
-    def ctuple(xs: list[complex]) -> sp.Tuple:
-        return sp.Tuple(*(cnum(x) for x in xs))
-
-    v2sym = sp.MatrixSymbol("V", 2, 2)
-    return [
-        Check(
-            "v-eigenvalues-sim3",
-            "Eigenvalues of V for sim(3)",
-            "derived",
-            "phi(lam), phi(lam +- i theta): V acts on eigenvectors of Omega as a + b mu + c mu^2",
-            latex={
-                "characteristic polynomial of Omega (14)": sp.latex(
-                    sp.Eq(
-                        sp.Determinant(mu * sp.Identity(3) - sp.MatrixSymbol(r"\Omega", 3, 3)),
-                        charpoly,
-                    )
-                ),
-                "phi": sp.latex(phi(z)),
-                "eigenvalues (mu = 0, +- i theta)": sp.latex(
-                    sp.Eq(
-                        sp.FiniteSet(
-                            *(
-                                sp.Symbol("a") + sp.Symbol("b") * m + sp.Symbol("c") * m**2
-                                for m in (0, sp.I * theta, -sp.I * theta)
-                            )
-                        ),
-                        sp.FiniteSet(
-                            varphi(lam), varphi(lam + sp.I * theta), varphi(lam - sp.I * theta)
-                        ),
-                        evaluate=False,
-                    )
-                ),
-            },
-        ),
-        Check(
-            "v-eigenvalues-general-n",
-            "Eigenvalues of V = phi(eigenvalues of Gamma), any n",
-            "derived",
-            "2x2 and 4x4 block-diagonal (closed form), dense 4x4 (series to "
-            f"order 6, exact), random sim(5) at 50 digits (max error {err5:.1e})",
-            latex={
-                "V of one 2x2 block, integrated": sp.latex(
-                    sp.Eq(v2sym, general["V2"]), mat_delim="("
-                ),
-                "its eigenvectors": sp.latex(
-                    sp.Eq(
-                        v2sym * sp.Matrix([1, -sp.I]),
-                        varphi(lam + sp.I * theta) * sp.Matrix([1, -sp.I]),
-                        evaluate=False,
+def _iff_check(singular: dict[str, Any]) -> Check:
+    xs = sp.Symbol("x")
+    return Check(
+        "prop51-iff",
+        "Prop. 5.1 (iff): det V = phi(lam)^(n-2m) prod_j |phi(lam + i theta_j)|^2 = 0 "
+        "iff lam = 0 and some theta_j in 2 pi Z \\ {0}",
+        "verified",
+        "det of each rotation plane's 2x2 block (integrated from the definition) is "
+        "|phi(lam + i theta)|^2; n = 3 with a unit axis and a block-diagonal n = 5 "
+        "exactly; phi(lam) > 0, lam^2 + theta^2 > 0, |e^z - 1|^2 = (e^lam - 1)^2 + "
+        "2 e^lam (1 - cos theta), two non-negative terms; the zero set {0} x "
+        "(2 pi Z \\ {0}) from solveset equals the printed one (same base set and map)",
+        latex={
+            "the statement": sp.latex(
+                sp.Eq(
+                    sp.Symbol(r"\det V"),
+                    _VARPHI(lam) ** (sp.Symbol("n") - 2 * sp.Symbol("m"))
+                    * sp.Product(
+                        sp.Abs(_VARPHI(lam + sp.I * sp.Symbol("theta_j"))) ** 2,
+                        (sp.Symbol("j"), 1, sp.Symbol("m")),
                     ),
-                    mat_delim="(",
-                ),
-                "dense 4x4 Gamma (Cayley-rotated blocks)": sp.latex(
-                    sp.Eq(sp.MatrixSymbol("Gamma", 4, 4), general["Gamma4"]), mat_delim="("
-                ),
-                "random sim(5), 50 digits": sp.latex(
-                    sp.Eq(
-                        sp.Function(r"\max")(sp.Abs(eig(vs) - varphi(eig(gs)))),
-                        sp.Float(err5, 3),
-                        evaluate=False,
-                    )
-                ),
-            },
-        ),
-        Check(
-            "eigenvalues-of-V",
-            "Section V: 'the eigenvalues of V are 1 and lam +- i theta_j'",
-            "erratum",
-            erratum.derived,
-            erratum=erratum,
-            latex={
-                "paper (Sec. V)": sp.latex(
-                    sp.Eq(
-                        eig(vs),
-                        sp.FiniteSet(1, lam + sp.I * theta, lam - sp.I * theta),
-                        evaluate=False,
-                    )
-                ),
-                "derived": sp.latex(
-                    sp.Eq(
-                        eig(vs),
-                        sp.FiniteSet(
-                            varphi(lam), varphi(lam + sp.I * theta), varphi(lam - sp.I * theta)
-                        ),
-                        evaluate=False,
-                    )
-                ),
-                "at lam = 0.5, theta = 1, printed": sp.latex(ctuple(figs["printed"])),
-                "at lam = 0.5, theta = 1, derived": sp.latex(ctuple(figs["derived"])),
-                "eig(V), V from the 6x6 matrix exponential": sp.latex(ctuple(figs["eig_of_V"])),
-            },
-        ),
-        Check(
-            "prop51-iff",
-            "Prop. 5.1 (iff): det V = phi(lam)^(n-2m) prod_j |phi(lam + i theta_j)|^2 = 0 "
-            "iff lam = 0 and some theta_j in 2 pi Z \\ {0}",
-            "verified",
-            "det of each rotation plane's 2x2 block (integrated from the definition) is "
-            "|phi(lam + i theta)|^2; n = 3 with a unit axis and a block-diagonal n = 5 "
-            "exactly; phi(lam) > 0, lam^2 + theta^2 > 0, |e^z - 1|^2 = (e^lam - 1)^2 + "
-            "2 e^lam (1 - cos theta), two non-negative terms; the zero set {0} x "
-            "(2 pi Z \\ {0}) from solveset equals the printed one (same base set and map)",
-            latex={
-                "the statement": sp.latex(
-                    sp.Eq(
-                        sp.Symbol(r"\det V"),
-                        varphi(lam) ** (sp.Symbol("n") - 2 * sp.Symbol("m"))
-                        * sp.Product(
-                            sp.Abs(varphi(lam + sp.I * sp.Symbol("theta_j"))) ** 2,
-                            (sp.Symbol("j"), 1, sp.Symbol("m")),
-                        ),
-                    )
-                ),
-                "det V, n = 3 (derived with a unit axis)": sp.latex(
-                    sp.Eq(sp.Symbol(r"\det V"), phi(lam) * numerator() / (lam**2 + theta**2))
-                ),
-                "the numerator of |phi(z)|^2 as two non-negative terms": sp.latex(
-                    sp.Eq(numerator(), sp.Add(*singular["terms"], evaluate=False))
-                ),
-                "zero set of det V in (lam, theta_j), derived": sp.latex(singular["derived"]),
-                "paper (Sec. V, Prop. 5.1)": sp.latex(singular["printed"]),
-                "cos theta = 1": sp.latex(
-                    sp.Eq(
-                        sp.ConditionSet(xs, sp.Eq(sp.cos(xs), 1), sp.S.Reals),
-                        singular["cos_zeros"],
-                        evaluate=False,
-                    )
-                ),
-            },
-        ),
-    ]
+                )
+            ),
+            "det V, n = 3 (derived with a unit axis)": sp.latex(
+                sp.Eq(sp.Symbol(r"\det V"), phi(lam) * numerator() / (lam**2 + theta**2))
+            ),
+            "the numerator of |phi(z)|^2 as two non-negative terms": sp.latex(
+                sp.Eq(numerator(), sp.Add(*singular["terms"], evaluate=False))
+            ),
+            "zero set of det V in (lam, theta_j), derived": sp.latex(singular["derived"]),
+            "paper (Sec. V, Prop. 5.1)": sp.latex(singular["printed"]),
+            "cos theta = 1": sp.latex(
+                sp.Eq(
+                    sp.ConditionSet(xs, sp.Eq(sp.cos(xs), 1), sp.S.Reals),
+                    singular["cos_zeros"],
+                    evaluate=False,
+                )
+            ),
+        },
+    )
