@@ -4,9 +4,10 @@ Section VI: eq. (39) (the inner product), the worked example (34)-(38), eq. (42)
 2 pi - theta log), the length of gamma(t) = exp((1-t) B1 + t B2) (printed: ||B2 - B1||),
 the C^2 claim at junctions (eq. (43)), and, from :mod:`derivations.branch_rule`, the
 branch rule (does it minimise ||B_{i+1} - B_i||?) and the subsequence rule; Section V: the
-half-turn case of Thm. 5.2 and its citation; Section VII: the figure captions.  Angular velocities are body velocities
-R^T dR/dt = (J_r(x) dx/dt)^, J_r the right Jacobian of SO(3), computed at 30 digits and
-cross-checked against numerical differentiation of mpmath's expm.
+half-turn case of Thm. 5.2 and its citation; Section VII: the figure captions.  Angular
+velocities are body velocities R^T dR/dt = (J_r(x) dx/dt)^, J_r the right Jacobian of
+SO(3), computed at 30 digits and cross-checked against numerical differentiation of
+mpmath's expm.
 """
 
 from __future__ import annotations
