@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: verify verify-fresh clean-cache test test-thorough lint generate bench bench-peers results docs clean-venv
+.PHONY: verify verify-fresh clean-cache test test-thorough lint generate bench bench-peers results docs docs-overflow clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -77,6 +77,11 @@ bench-peers: $(BENCH_STAMP)
 ## docs: build the site into docs/_build/html (warnings are errors, nitpicky, offline).
 docs: $(STAMP)
 	$(PY) -m sphinx -W -n --keep-going -E -b html -d docs/_build/doctrees docs docs/_build/html
+
+## docs-overflow: measure the built site in headless Chromium (Debian's chromium and
+## chromium-driver) at 1300 and 900 px: every box wider than the text column, listed.
+docs-overflow: $(STAMP)
+	$(PY) docs/overflow.py docs/_build/html
 
 clean-venv:
 	rm -rf $(VENV)

@@ -58,5 +58,7 @@ plot_rcparams = {"figure.dpi": 110, "savefig.dpi": 110, "font.size": 10}
 
 html_theme = "furo"
 html_title = f"simlie {release}"
-html_static_path: list[str] = []
+# simlie.css: furo's table wrapper fitted to the column (its padding inside its width).
+html_static_path = ["_static"]
+html_css_files = ["simlie.css"]
 html_show_sourcelink = False

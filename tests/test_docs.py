@@ -21,13 +21,13 @@ from __future__ import annotations
 import html
 import json
 import re
-import subprocess
 import sys
 from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
 import pytest
+from docs_site import built_site
 from docutils.nodes import make_id
 
 import simlie
@@ -37,6 +37,9 @@ DOCS = ROOT / "docs"
 REMOTE = re.compile(r"cdn|jsdelivr|unpkg|mathjax\.org|googleapis", re.IGNORECASE)
 MATH = 'class="math notranslate nohighlight"'
 
+sys.path.insert(0, str(DOCS / "_ext"))
+import tex_layout  # noqa: E402  (docs/_ext/tex_layout.py: how the pages break equations)
+
 pytest.importorskip("sphinx")
 pytest.importorskip("furo")
 
@@ -45,13 +48,9 @@ pytestmark = pytest.mark.xdist_group("derivations-then-docs")
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The site built exactly as ``make docs`` builds it, into a temporary folder."""
-    out = tmp_path_factory.mktemp("docs")
-    cmd = [sys.executable, "-m", "sphinx", "-W", "-n", "--keep-going", "-E", "-b", "html"]
-    cmd += ["-d", str(out / "doctrees"), str(DOCS), str(out / "html")]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900, cwd=ROOT)
-    assert proc.returncode == 0, f"sphinx-build failed:\n{proc.stdout[-4000:]}\n{proc.stderr}"
-    return out / "html"
+    """The site built exactly as ``make docs`` builds it, into a temporary folder (once per
+    process: ``tests/test_docs_browser.py`` measures the same build)."""
+    return built_site(tmp_path_factory)
 
 
 @pytest.fixture(scope="module")
@@ -83,12 +82,69 @@ def test_derivation_pages_show_their_equations(site: Path, manifest: dict[str, A
         text = _page(site, check["page"])
         assert f'id="{make_id("check-" + check["key"])}"' in text, check["key"]
         for name, latex in check["latex"].items():
+            shown = check["display"][name]
+            assert shown == tex_layout.layout(latex)
+            _assert_same_formula(latex, shown)
             # Sphinx writes the LaTeX, HTML-escaped, inside a math block for MathJax.
             block = re.search(
-                rf"<div {MATH}[^>]*>\s*\\\[\s*{re.escape(html.escape(latex, quote=False))}",
+                rf"<div {MATH}[^>]*>\s*\\\[\s*{re.escape(html.escape(shown, quote=False))}",
                 text,
             )
             assert block, f"{check['page']}: LaTeX {name!r} of {check['key']} not rendered"
+
+
+def _squeeze(tex: str) -> str:
+    return re.sub(r"\s+", "", tex)
+
+
+def _assert_same_formula(latex: str, shown: str) -> None:
+    """The displayed form is the derivation's LaTeX, only broken over lines; a matrix
+    shown by its entries lists every nonzero cell of the matrix, in order."""
+    if tex_layout.strip_layout(shown) == _squeeze(latex):
+        return
+    body = re.search(r"\\begin\{matrix\}(.*)\\end\{matrix\}", latex, re.S)
+    assert body, f"displayed form differs from the derivation's LaTeX: {shown[:200]}"
+    entries = [c for row in tex_layout.cells(body.group(1)) for c in row if c != "0"]
+    flat = tex_layout.strip_layout(shown)
+    pos = 0
+    for cell in entries:
+        found = flat.find(_squeeze(cell), pos)
+        assert found >= 0, f"matrix entry {cell!r} is not shown"
+        pos = found + len(_squeeze(cell))
+
+
+LONG_SUM = " + ".join(rf"\frac{{z^{{{k}}}}}{{{k + 1}!}}" for k in range(30, 0, -1)) + " + 1"
+
+
+@pytest.mark.parametrize(
+    "latex",
+    [
+        LONG_SUM,
+        f"V = {LONG_SUM}",
+        r",\quad ".join(
+            f"c_{{{k}}} = \\phi{{\\left(- \\lambda - i \\theta \\right)}}" for k in range(12)
+        ),
+        r"A = \left(\begin{matrix}"
+        + r"\\".join(" & ".join(f"a_{{{i}{j}}} + b_{{{i}{j}}}" for j in range(8)) for i in range(3))
+        + r"\end{matrix}\right)",
+        r"x = \Omega^{2} \left(" + LONG_SUM + r"\right)",
+    ],
+    ids=["sum", "equation", "list", "matrix", "factor"],
+)
+def test_layout_breaks_what_is_too_wide_and_changes_nothing(latex: str) -> None:
+    assert tex_layout.width_em(latex) > tex_layout.BUDGET_EM
+    shown = tex_layout.layout(latex)
+    assert shown != latex and r"\\" in shown
+    _assert_same_formula(latex, shown)
+    # Every line of the displayed form is estimated to fit.
+    inner = re.sub(r"\\(begin|end)\{(aligned|gathered)\}", "", shown)
+    for line in re.split(r"\\\\(?![^{]*\})", inner):
+        assert tex_layout.width_em(line) <= tex_layout.BUDGET_EM + 2, line
+
+
+def test_layout_leaves_what_fits() -> None:
+    short = r"V = \frac{e^{\lambda} - 1}{\lambda} I + b \Omega + c \Omega^{2}"
+    assert tex_layout.layout(short) == short
 
 
 def test_errata_page_lists_every_erratum(site: Path, manifest: dict[str, Any]) -> None:

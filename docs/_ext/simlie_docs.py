@@ -52,6 +52,7 @@ from sphinx.errors import ExtensionError
 from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
 from sphinx.util.nodes import nested_parse_with_titles
+from tex_layout import layout
 
 logger = logging.getLogger(__name__)
 
@@ -220,7 +221,7 @@ def check_lines(module: str, check: Any) -> list[str]:
         "",
     ]
     for key, latex in check.latex.items():
-        lines += [rst_escape(_caption(key)), "", *_math(latex)]
+        lines += [rst_escape(_caption(key)), "", *_math(layout(latex))]
     if check.detail:
         label = "Reading" if check.status == "noted" else "Verification"
         lines += [f"**{label}.** {rst_escape(check.detail)}", ""]
@@ -586,6 +587,8 @@ def _build_finished(app: Sphinx, exc: BaseException | None) -> None:
                 "status": c.status,
                 "page": rendered.get(c.key, [None])[0],
                 "latex": c.latex,
+                # as displayed: broken over lines where it would overflow the column
+                "display": {k: layout(v) for k, v in c.latex.items()},
             }
             for module, checks in _CHECKS.items()
             for c in checks
