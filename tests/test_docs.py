@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import html
 import json
+import os
 import re
 import sys
 from html.parser import HTMLParser
@@ -533,3 +534,82 @@ def test_figure_text_is_at_least_10_px_as_displayed(
         ]
         plt.close(fig)
     assert not small, f"{module}.{function}: text below 10 px as displayed: {small[:5]}"
+
+
+# --- the errata as a paper reader cites them ------------------------------------------------
+
+#: The paper's text (not in the repository); the quotes are checked against it when present.
+PAPER_TEXT = Path(os.environ.get("PAPER_TEXT", "/work/shared/paper/sim-exponential-map-paper.txt"))
+
+
+def _quote_pattern(quote: str) -> re.Pattern[str]:
+    """The quote's words exactly (spaces ignored, as the text is flattened from PDF), each
+    ``:math:`` role standing for at most 40 characters of the paper's flattened formula."""
+    parts = re.split(r":math:`[^`]*`", quote)
+    words = [re.escape(re.sub(r"\s+", "", p)) for p in parts]
+    return re.compile(".{1,40}?".join(words), re.S)
+
+
+def test_quote_pattern_fails_on_changed_words() -> None:
+    text = re.sub(r"\s+", "", "Therefore, the eigenvalues\nof V are 1 and λ± iθj , for j = 1.")
+    assert _quote_pattern("the eigenvalues of :math:`V` are 1 and :math:`x`, for").search(text)
+    assert not _quote_pattern("the eigenvalues of :math:`V` are 0 and :math:`x`, for").search(text)
+
+
+def test_errata_quote_the_paper_exactly() -> None:
+    from derivations.errata import CITATIONS
+
+    if not PAPER_TEXT.is_file():
+        pytest.skip(f"the paper's text is not at {PAPER_TEXT} (set PAPER_TEXT)")
+    text = re.sub(r"\s+", "", PAPER_TEXT.read_text(encoding="utf-8"))
+    missing = [
+        (c.key, q[:60]) for c in CITATIONS for q in c.quotes if not _quote_pattern(q).search(text)
+    ]
+    assert not missing, f"not the paper's words: {missing}"
+
+
+def test_every_erratum_and_slip_is_cited() -> None:
+    from derivations.errata import CITATIONS, SEVERITIES, TITLES, all_checks, collect, noted
+
+    checks = all_checks()
+    keys = [e.key for e in collect(checks)] + [n.key for n in noted(checks)]
+    cited = [c.key for c in CITATIONS]
+    assert sorted(cited) == sorted(keys) == sorted(TITLES)
+    for c in CITATIONS:
+        assert c.severity in SEVERITIES and c.quotes and c.correction, c.key
+    # The one erratum measured on simlie's reconstruction of an unprinted construction.
+    assert [c.key for c in CITATIONS if c.reconstruction] == ["c2-full-spline"]
+
+
+def test_errata_page_renders_math_quotes_and_evidence(site: Path, manifest: dict[str, Any]) -> None:
+    from derivations.errata import CITATIONS
+
+    text = _page(site, "errata")
+    assert MATH in text and "_static/mathjax/startup.js" in text
+    body = text[text.index('<article role="main"') :]
+    assert body.count("<blockquote>") >= sum(1 for c in CITATIONS)
+    for key in manifest["errata"]:
+        section = body[body.index(f'id="{make_id("erratum-" + key)}"') :]
+        section = section[: section.index("</section>")]
+        assert "Severity" in section and "Correction." in section, key
+        assert "<table" in section, f"{key}: no evidence table"
+    plain = html.unescape(re.sub(r"<[^>]+>", "", body))
+    assert "Reconstruction." in plain
+    for ascii_math in ("lam +- i theta_j", "int_0^1 |J_r(x(t))"):
+        assert ascii_math not in plain, ascii_math
+
+
+def test_derivation_headings_are_words_or_math(manifest: dict[str, Any]) -> None:
+    """Every check's section has a short heading (docs/_ext/headings.py), not its ASCII
+    title; and no heading is left for a check that no longer exists."""
+    from headings import HEADINGS
+
+    keys = {c["key"] for c in manifest["checks"]}
+    assert not set(HEADINGS) - keys, f"headings of no check: {sorted(set(HEADINGS) - keys)}"
+    missing = sorted(keys - set(HEADINGS))
+    assert not missing, f"checks without a heading in docs/_ext/headings.py: {missing}"
+    ascii_math = re.compile(r"\b(Omega|theta|lam|phi|psi|Gamma)\b|\^|==|->|\bint_")
+    for key, text in HEADINGS.items():
+        words = re.sub(r":math:`[^`]*`", "", text)
+        assert not ascii_math.search(words), f"{key}: ASCII math in its heading {text!r}"
+        assert len(words) <= 70, f"{key}: heading too long for the sidebar"

@@ -47,6 +47,7 @@ from typing import Any, ClassVar
 from docutils import nodes
 from docutils.parsers.rst import directives
 from docutils.statemachine import StringList
+from headings import heading
 from sphinx.application import Sphinx
 from sphinx.errors import ExtensionError
 from sphinx.util import logging
@@ -213,8 +214,8 @@ def _status_line(check: Any) -> str:
 
 def check_lines(module: str, check: Any) -> list[str]:
     """The reStructuredText of one check's section."""
-    title = rst_escape(check.title)
-    lines = [f".. _check-{check.key}:", "", title, "-" * len(title), ""]
+    title = heading(check.key, check.title, rst_escape)
+    lines = [f".. _check-{check.key}:", "", title, "-" * max(len(title), 4), ""]
     lines += [
         f":Status: {_status_line(check)}",
         f":Check: ``{check.key}`` in ``derivations/{module}.py``",
@@ -339,31 +340,83 @@ class KernelBranchesDirective(_GeneratedDirective):
         return self.parse_lines(_table(header, rows) + extra)
 
 
+def _module_of(check: Any) -> str:
+    return next(m for m, cs in _CHECKS.items() if any(c is check for c in cs))
+
+
+def _citation_lines(cite: Any, mark: str, kind: str) -> list[str]:
+    """Severity, where, the paper's words quoted, the correction (words and formula)."""
+    from derivations.errata import SEVERITIES, TITLES
+
+    title = rst_escape(TITLES[cite.key])
+    where = cite.section + (f"; {cite.equation}" if cite.equation else "")
+    lines = [title, mark * len(title), ""]
+    lines += [
+        f":Key: ``{cite.key}``{kind}",
+        f":Severity: **{cite.severity}** ({SEVERITIES[cite.severity]})",
+        f":Where: {where}",
+        "",
+        "The paper:",
+        "",
+    ]
+    for quote in cite.quotes:
+        lines += [f"   “{quote}”", ""]
+    lines += [f"**Correction.** {cite.correction}", ""]
+    if cite.formula:
+        lines += _math(layout(cite.formula))
+    if cite.reconstruction:
+        lines += [".. note::", "", f"   **Reconstruction.** {cite.reconstruction}", ""]
+    return lines
+
+
+#: A cell that is a complex number or a vector of numbers: set as math, so that it does not
+#: wrap inside its table cell.
+_NUMERIC_CELL = re.compile(r"\(?-?\d[\d.e+-]*( [+-] [\d.e+-]+i)?(, -?[\d.e+-]+)*\)?")
+
+
+def _evidence_lines(table: Any) -> list[str]:
+    header, rows = table
+    cells = [[f":math:`{c}`" if _NUMERIC_CELL.fullmatch(c) else c for c in r] for r in rows]
+    return ["**Evidence** (computed in this build):", "", *_table(header, cells)]
+
+
 class ErrataDirective(_GeneratedDirective):
     def run(self) -> list[nodes.Node]:
-        from derivations.errata import collect, noted
+        from derivations.errata import citation, collect, evidence_tables, noted
 
         self.depend_on_derivations()
         checks = _all_checks()
         errata = collect(checks)
+        evidence = evidence_tables()
         carrier = {}
         for c in checks:
             if c.status == "erratum" and c.erratum is not None:
                 carrier.setdefault(c.erratum.key, c)
             if c.status == "noted" and c.note is not None:
                 carrier.setdefault(c.note.key, c)
-        lines = [f"{len(errata)} errata, found by the derivations in this build.", ""]
-        for e in errata:
-            title = rst_escape(f"{e.location}")
-            lines += [f".. _erratum-{e.key}:", "", title, "-" * len(title), ""]
-            lines += [
-                f":Key: ``{e.key}``",
-                f":The paper: {rst_escape(e.paper_claim)}",
-                f":Derived or measured: {rst_escape(e.derived)}",
-                f":Shown by: ``{e.check}`` (derivations), check "
-                f":ref:`{carrier[e.key].key} <check-{carrier[e.key].key}>`",
+        try:
+            cites = {
+                k: citation(k) for k in [*(e.key for e in errata), *(n.key for n in noted(checks))]
+            }
+        except KeyError as exc:
+            raise self.error(str(exc)) from exc
+
+        def shown_by(key: str, verb: str) -> list[str]:
+            check = carrier[key]
+            module = _module_of(check)
+            return [
+                f"{verb} check :ref:`{check.key} <check-{check.key}>` of "
+                f"``derivations/{module}.py``.",
                 "",
             ]
+
+        lines = [f"{len(errata)} errata, found by the derivations in this build.", ""]
+        for e in errata:
+            lines += [f".. _erratum-{e.key}:", ""]
+            lines += _citation_lines(cites[e.key], "-", "")
+            if e.key in evidence:
+                lines += _evidence_lines(evidence[e.key])
+            lines += shown_by(e.key, "Shown by the")
         slips = noted(checks)
         head = "Noted slips of the text (not checks)"
         lines += [".. _noted-slips:", "", head, "-" * len(head), ""]
@@ -373,16 +426,9 @@ class ErrataDirective(_GeneratedDirective):
             "",
         ]
         for n in slips:
-            title = rst_escape(f"{n.location}")
-            lines += [f".. _noted-{n.key}:", "", title, "~" * len(title), ""]
-            lines += [
-                f":Key: ``{n.key}`` (noted)",
-                f":The paper: {rst_escape(n.paper_text)}",
-                f":Reading: {rst_escape(n.reading)}",
-                f":Recorded by: ``{n.source}`` (derivations), "
-                f":ref:`{carrier[n.key].key} <check-{carrier[n.key].key}>`",
-                "",
-            ]
+            lines += [f".. _noted-{n.key}:", ""]
+            lines += _citation_lines(cites[n.key], "~", " (noted)")
+            lines += shown_by(n.key, "Recorded by the")
         return self.parse_lines(lines)
 
 
@@ -443,25 +489,101 @@ class AccuracyDirective(_GeneratedDirective):
         return self.parse_lines(lines)
 
 
+#: The API page's sections, in the order users reach for them: (title, the modules whose
+#: names it holds, the names to list first).  A name of ``simlie.__all__`` defined in a
+#: module not listed here goes to "Other names", before the exceptions.
+API_SECTIONS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
+    (
+        "The exponential map and the logarithm",
+        ("simlie.simn", "simlie.sim3", "simlie._log_branch"),
+        ("exp", "log", "hat", "vee", "log_branch", "DEFAULT_TOL"),
+    ),
+    ("The matrix V", ("simlie._v_invertibility",), ("v_matrix", "v_inverse")),
+    ("Group operations", ("simlie.group",), ("compose", "inverse", "act")),
+    ("Jacobians", ("simlie.jacobians",), ("right_jacobian", "right_jacobian_inverse")),
+    ("Splines", ("simlie.interpolate",), ("SimSpline", "diagnostics")),
+    ("Backends", ("simlie.backend",), ()),
+    ("Exceptions and warnings", ("simlie.errors",), ("SimlieError",)),
+)
+#: Names placed by hand where their defining module would put them elsewhere.
+API_PLACED = {"v_matrix": "The matrix V", "v_inverse": "The matrix V"}
+
+
+def api_sections() -> list[tuple[str, list[str]]]:
+    """(title, names of ``simlie.__all__``) per section of the API page, in page order."""
+    import simlie
+
+    def home(name: str) -> str:
+        if name in API_PLACED:
+            return API_PLACED[name]
+        module = getattr(getattr(simlie, name), "__module__", None)
+        if _kind("simlie", name) == "data":
+            module = "simlie.sim3"
+        return next((t for t, mods, _ in API_SECTIONS if module in mods), "Other names")
+
+    out: list[tuple[str, list[str]]] = []
+    titles = [t for t, _, _ in API_SECTIONS]
+    titles.insert(titles.index("Exceptions and warnings"), "Other names")
+    first = {t: f for t, _, f in API_SECTIONS}
+    for title in titles:
+        mine = [n for n in simlie.__all__ if home(n) == title]
+        lead = [n for n in first.get(title, ()) if n in mine]
+        names = lead + sorted((n for n in mine if n not in lead), key=str.lower)
+        if names or title == "Backends":
+            out.append((title, names))
+    return out
+
+
 class ApiDirective(_GeneratedDirective):
-    """``simlie.__all__``, then each public submodule's names that are not re-exported."""
+    """``simlie.__all__`` in sections, in the order users reach for them
+    (:data:`API_SECTIONS`); each public submodule's own names in the section of its topic."""
 
     def run(self) -> list[nodes.Node]:
         import simlie
 
-        data = [n for n in simlie.__all__ if _kind("simlie", n) == "data"]
-        lines = [".. automodule:: simlie", "   :members:", "   :undoc-members:"]
-        lines += [f"   :exclude-members: {', '.join(data)}", ""] if data else [""]
-        for name in data:
-            # autodoc finds "#:" comments only in the defining module: take them there.
-            lines += [f".. autodata:: simlie.{name}", "", *_data_doc(name), ""]
-        for name, names in public_submodules().items():
-            title = f"``{name}``"
+        own = public_submodules()
+        topic = {mod: t for t, mods, _ in API_SECTIONS for mod in mods}
+        lines = [".. py:module:: simlie", ""]
+        done: set[str] = set()
+        for title, names in api_sections():
             lines += [title, "-" * len(title), ""]
-            lines += [f".. automodule:: {name}", "   :no-members:", ""]
-            for member in names:
-                lines += [f".. auto{_kind(name, member)}:: {name}.{member}", ""]
+            mods = [m for m in own if topic.get(m) == title]
+            done |= set(mods)
+            # A topic of one module opens with its docstring (the errors' hierarchy, ...);
+            # the exp/log section with exp, its modules' own names after it.
+            lead, tail = (mods, []) if len(mods) == 1 else ([], mods)
+            lines += [x for m in lead for x in _submodule_intro(m)]
+            for name in names:
+                lines += _api_entry("simlie", name)
+            for module in lead:
+                lines += _submodule_members(module, own[module])
+            for module in tail:
+                lines += _submodule_intro(module) + _submodule_members(module, own[module])
+        rest = [m for m in own if m not in done]
+        if rest:
+            title = "Other modules"
+            lines += [title, "-" * len(title), ""]
+            for module in rest:
+                lines += _submodule_intro(module) + _submodule_members(module, own[module])
+        assert simlie.__all__
         return self.parse_lines(lines)
+
+
+def _api_entry(module: str, name: str) -> list[str]:
+    kind = _kind(module, name)
+    if kind == "data":
+        # autodoc finds "#:" comments only in the defining module: take them there.
+        return [f".. autodata:: {module}.{name}", "", *_data_doc(name), ""]
+    return [f".. auto{kind}:: {module}.{name}", ""]
+
+
+def _submodule_intro(module: str) -> list[str]:
+    title = f"``{module}``"
+    return [title, "~" * len(title), "", f".. automodule:: {module}", "   :no-members:", ""]
+
+
+def _submodule_members(module: str, members: list[str]) -> list[str]:
+    return [x for m in members for x in (f".. auto{_kind(module, m)}:: {module}.{m}", "")]
 
 
 def public_submodules() -> dict[str, list[str]]:

@@ -321,16 +321,30 @@ def _entries(name: str, body: str, budget: float) -> str:
 _MATRIX = re.compile(r"^\\left\(\\begin\{matrix\}(.*)\\end\{matrix\}\\right\)$", re.S)
 
 
+def _list_items(tex: str) -> list[tuple[str, str]]:
+    """(item, the separator after it) of a top-level list ``a,\\quad b, ...``."""
+    parts = _split_top(tex, _SEPARATORS)
+    out, pos = [], 0
+    for part in parts:
+        pos += len(part)
+        sep = next((s for s in _SEPARATORS if tex.startswith(s, pos)), "")
+        pos += len(sep)
+        if part.strip():
+            out.append((part.strip(), sep))
+    return out
+
+
 def layout(tex: str, budget: float = BUDGET_EM) -> str:
     """``tex`` as it should be displayed in the column: unchanged if it fits."""
     tex = tex.strip()
     if width_em(tex) <= budget:
         return tex
-    items = [p.strip() for p in _split_top(tex, _SEPARATORS) if p.strip()]
+    items = _list_items(tex)
     if len(items) > 1:
-        laid = [layout(item, budget) for item in items]
-        lines = _pack(laid, r",\quad ", budget, budget)
-        return r"\begin{gathered}" + ("," + ROW).join(lines) + r"\end{gathered}"
+        # Each item keeps the separator after it; a line ends after one (then ROW).
+        laid = [layout(item, budget) + sep for item, sep in items]
+        lines = _pack(laid, "", budget, budget)
+        return r"\begin{gathered}" + ROW.join(lines) + r"\end{gathered}"
     rel = _relation(tex)
     lhs, op, rhs = rel if rel else ("", "", tex)
     matrix = _MATRIX.match(rhs)
@@ -347,7 +361,6 @@ def strip_layout(tex: str) -> str:
     for mark in (r"\begin{aligned}", r"\end{aligned}", r"\begin{gathered}", r"\end{gathered}"):
         tex = tex.replace(mark, "")
     tex = tex.replace(r"\right." + ROW + r"&\qquad \left.", " ")
-    tex = tex.replace("," + ROW, r",\quad ")
-    tex = tex.replace(ROW + r"&\quad ", " ").replace(ROW + "&{} ", " ")
+    tex = tex.replace(ROW + r"&\quad ", " ").replace(ROW + "&{} ", " ").replace(ROW, " ")
     tex = tex.replace("&{} ", "").replace("&=", "=")
     return re.sub(r"\s+", "", tex)
