@@ -60,16 +60,32 @@ def psi_mp(z: Any, expm1: Callable[[Any], Any] = mp.expm1) -> Any:
     return mp.mpf(1) if z == 0 else z / expm1(z)
 
 
-def largest_radius(pred: Callable[[Any], bool], lo: Any, hi: Any, *, bits: int) -> Any:
-    """The largest r in [lo, hi] with pred(r), pred monotone (true below, false above);
-    r is a float or an mpmath number, as lo and hi.
+def largest_radius(pred: Callable[[float], bool], lo: float, hi: float) -> float:
+    """The largest float r in [lo, hi] with pred(r), pred monotone (true below, false above).
 
-    Bisection to 2^-bits of the bracket hi - lo: ``bits`` halvings, each keeping the half
-    whose ends pred separates (the result always satisfies pred).  The switch radii are
-    derived with this; their callers say how many bits their result needs.
+    Parameters
+    ----------
+    pred : callable
+        float -> bool; true at ``lo``, false at ``hi``.  A caller working in mpmath
+        converts r itself (``mp.mpf(r)`` is exact).
+    lo, hi : float
+        The bracket, 0 < lo < hi.
+
+    Returns
+    -------
+    float
+        The r with pred(r) true and pred false at the next float up.
+
+    Bisection over the floats until the bracket is one ulp (lo and hi adjacent floats):
+    the step count follows from the bracket, about 52 + log2((hi - lo)/r).  The switch
+    radii are float constants tested as ``|z| <= radius``, so the largest float that
+    meets the criterion is the derived value: no finer bisection can change it, a
+    coarser one would.
     """
-    assert pred(lo) and not pred(hi)
-    for _ in range(bits):
-        mid = (lo + hi) / 2
+    lo, hi = float(lo), float(hi)
+    assert 0 < lo < hi and pred(lo) and not pred(hi), (lo, hi)
+    while True:
+        mid = lo + (hi - lo) / 2
+        if not lo < mid < hi:  # adjacent floats: the bracket is one ulp
+            return lo
         lo, hi = (mid, hi) if pred(mid) else (lo, mid)
-    return lo

@@ -42,10 +42,6 @@ g_phi = sp.Function("g_phi")
 
 x_, y_ = sp.symbols("x y")
 
-#: The switch radius is bisected to 2^-32 of its bracket [rho, 2 rho] (its float is the
-#: generated PHI_DIVIDED_SERIES_RADIUS, rounded down: the count fixes that constant).
-SWITCH_BITS = 32
-
 
 # --- the divided difference: identity, coefficients ---------------------------------------
 
@@ -212,23 +208,19 @@ def divided_branch() -> SeriesBranch:
     """Series order and switch radius of phi[x, y], derived like kernel_series'."""
     with mp.workdps(40):
         limit = mp.mpf(2) ** KS.LOSS_BITS
-        rho = largest_radius(
-            lambda r: _max_kappa(r) > limit, mp.mpf("1e-3"), mp.mpf(2), bits=SWITCH_BITS
-        )
+        rho = largest_radius(lambda r: _max_kappa(mp.mpf(r)) > limit, 1e-3, 2.0)
         order = 1
-        while _remainder(order, rho) > KS.HALF_ULP:
+        while _remainder(order, mp.mpf(rho)) > KS.HALF_ULP:
             order += 1
-        radius = largest_radius(
-            lambda r: _remainder(order, r) <= KS.HALF_ULP, rho, 2 * rho, bits=SWITCH_BITS
+        # The largest float within half an ulp: the float test is on the safe side.
+        radius_f = largest_radius(
+            lambda r: _remainder(order, mp.mpf(r)) <= KS.HALF_ULP, rho, 2 * rho
         )
-        radius_f = float(radius)
-        if mp.mpf(radius_f) > radius:
-            radius_f = float(mp.mpf(radius_f) * (1 - mp.mpf(2) ** -52))
         return SeriesBranch(
             name="phi_divided",
             coefficients=tuple(divided_coefficient(k) for k in range(1, order + 1)),
             radius=radius_f,
-            rho=float(rho),
+            rho=rho,
             kappa_at_radius=float(_max_kappa(mp.mpf(radius_f))),
             remainder_at_radius=float(_remainder(order, mp.mpf(radius_f))),
         )

@@ -42,10 +42,6 @@ from derivations.divided import (
 )
 from derivations.kernel_series import SeriesBranch
 
-#: The switch radii are bisected (in float64) to 2^-30 of their brackets; they are the
-#: generated PHI_DIVIDED2_* constants as found: the count fixes those constants.
-SWITCH_BITS = 30
-
 phi_divided2 = sp.Function("phi_divided2")
 RADIUS2 = sp.Symbol("PHI_DIVIDED2_SERIES_RADIUS")
 SIGNS = (-1, 0, 1)
@@ -137,11 +133,11 @@ def divided2_branch() -> SeriesBranch:
     kappa and the minimum of |phi[x, y, w]| in float64, which is ample for a ratio)."""
     limit = 2.0**KS.LOSS_BITS
     half = float(KS.HALF_ULP)
-    rho = largest_radius(lambda r: _max_kappa2(r) > limit, 1e-3, 4.0, bits=SWITCH_BITS)
+    rho = largest_radius(lambda r: _max_kappa2(r) > limit, 1e-3, 4.0)
     order = 1
     while remainder2(order, rho) > half:
         order += 1
-    radius = largest_radius(lambda r: remainder2(order, r) <= half, rho, 2 * rho, bits=SWITCH_BITS)
+    radius = largest_radius(lambda r: remainder2(order, r) <= half, rho, 2 * rho)
     return SeriesBranch(
         name="phi_divided2",
         coefficients=tuple(sp.Rational(1, sp.factorial(k + 3)) for k in range(order)),
@@ -234,7 +230,6 @@ def divided2_low_radius() -> float:
             lambda r: remainder2(LOW_ORDER2, r) <= half,
             1e-3,
             divided2_branch().radius,
-            bits=SWITCH_BITS,
         )
     )
 

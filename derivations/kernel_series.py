@@ -41,9 +41,6 @@ from derivations.common import largest_radius, phi_mp, psi_mp
 LOSS_BITS = 2
 #: Half an ulp, relative, in float64.
 HALF_ULP = mp.mpf(2) ** -54
-#: The switch radius is bisected to 2^-64 of its bracket [rho, 2 rho], beyond float64's
-#: 53 bits, so that its float, rounded down, is decided.
-SWITCH_BITS = 64
 
 z = sp.Symbol("z")
 
@@ -288,34 +285,25 @@ def _derive_branch(
 ) -> SeriesBranch:
     with mp.workdps(50):
         limit = mp.mpf(2) ** LOSS_BITS
-        rho = largest_radius(
-            lambda r: max_cancellation(kappa, r) > limit,
-            mp.mpf("1e-4"),
-            mp.mpf(2),
-            bits=SWITCH_BITS,
-        )
+        rho = largest_radius(lambda r: max_cancellation(kappa, mp.mpf(r)) > limit, 1e-4, 2.0)
         # The predicate above is "closed form too lossy"; rho is the edge of that region.
         n = 1
-        while _relative_remainder(majorant, function, n, rho) > HALF_ULP:
+        while _relative_remainder(majorant, function, n, mp.mpf(rho)) > HALF_ULP:
             n += 1
             if n > 60:
                 raise ArithmeticError(f"{name}: no series order reaches half an ulp at {rho}")
-        radius = largest_radius(
-            lambda r: _relative_remainder(majorant, function, n, r) <= HALF_ULP,
+        # The largest float at which the n-term series is within half an ulp: the float
+        # test |z| <= radius is on the safe side of the bound.
+        radius_f = largest_radius(
+            lambda r: _relative_remainder(majorant, function, n, mp.mpf(r)) <= HALF_ULP,
             rho,
             2 * rho,
-            bits=SWITCH_BITS,
         )
-        # Round the switch point down to a float, so the float test |z| <= radius is on
-        # the safe side of the bound.
-        radius_f = float(radius)
-        if mp.mpf(radius_f) > radius:
-            radius_f = float(mp.mpf(radius_f) * (1 - mp.mpf(2) ** -52))
         return SeriesBranch(
             name=name,
             coefficients=tuple(exact(k) for k in range(n)),
             radius=radius_f,
-            rho=float(rho),
+            rho=rho,
             kappa_at_radius=float(max_cancellation(kappa, mp.mpf(radius_f))),
             remainder_at_radius=float(_relative_remainder(majorant, function, n, mp.mpf(radius_f))),
         )

@@ -13,11 +13,11 @@ import numpy
 from simlie._generated.sim3 import phi, psi
 
 #: derived in derivations.divided2
-PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300025300924
+PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300040994381
 #: derived in derivations.divided2
-PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645123543
+PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645248563
 #: derived in derivations.divided
-PHI_DIVIDED_SERIES_RADIUS = 1.3713270670110536
+PHI_DIVIDED_SERIES_RADIUS = 1.3713270670504951
 #: The dtype of each branch target, per kernel and argument dtypes, recorded on the first call
 #: (see derivations.codegen.backends.numpy._emit_branch).
 _BRANCH_DTYPES: dict[tuple[Any, ...], dict[str, Any]] = {}

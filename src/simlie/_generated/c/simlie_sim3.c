@@ -71,11 +71,11 @@ static const double PHI_SERIES_RADIUS = 1.1949162354279288;
 /* derived in derivations.kernel_series */
 static const double PSI_SERIES_RADIUS = 1.1948319670920824;
 /* derived in derivations.divided2 */
-static const double PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300025300924;
+static const double PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300040994381;
 /* derived in derivations.divided2 */
-static const double PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645123543;
+static const double PHI_DIVIDED2_SERIES_RADIUS = 2.3189011645248563;
 /* derived in derivations.divided */
-static const double PHI_DIVIDED_SERIES_RADIUS = 1.3713270670110536;
+static const double PHI_DIVIDED_SERIES_RADIUS = 1.3713270670504951;
 /* derived in derivations.angle_reduction */
 static const double ANGLE_DD_LIMIT = 2199023255552.0;
 /* derived in derivations.angle_reduction */
