@@ -51,15 +51,22 @@ def divided_coefficient(k: int) -> sp.Rational:
     return sp.Rational(1, sp.factorial(k + 1))
 
 
+def divided_identity(x: sp.Expr, y: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """(numerator, divisor) of phi[x, y] = (e^y phi(x - y) - phi(y))/x, the form the kernel
+    evaluates (with |x| >= |y|) and :func:`check_identity` derives."""
+    return sp.exp(y) * K.phi(x - y) - K.phi(y), x
+
+
 def check_identity() -> tuple[str, dict[str, str]]:
     """(e^y phi(x-y) - phi(y))/x == (phi(x) - phi(y))/(x - y), symbolically; the text
     and the LaTeX of the objects compared."""
     ph = sp.Lambda(x_, (sp.exp(x_) - 1) / x_)
-    identity = (sp.exp(y_) * K.phi(x_ - y_) - K.phi(y_)) / x_
+    num, den = divided_identity(x_, y_)
+    identity = num / den
     definition = (K.phi(x_) - K.phi(y_)) / (x_ - y_)
     lhs, rhs = identity.subs(K.phi, ph), definition.subs(K.phi, ph)
     residual = sp.simplify(sp.expand(sp.powsimp(lhs - rhs)))
-    assert residual == 0
+    assert residual == 0, f"identity - definition = {residual}"
     dd = phi_divided(x_, y_)
     latex = {
         "phi": sp.latex(sp.Eq(K.phi(x_), ph(x_))),
@@ -81,7 +88,7 @@ def check_series_coefficients(order: int) -> tuple[str, dict[str, str]]:
     expansion = sp.series(dd.subs({x_: t * x_, y_: t * y_}), t, 0, deg)
     taylor = expansion.removeO()
     poly = divided_polynomial(deg, x_, y_, horner=False).subs({x_: t * x_, y_: t * y_})
-    assert sp.simplify(sp.expand(taylor - poly)) == 0
+    assert sp.simplify(sp.expand(taylor - poly)) == 0, "series differs from the Taylor expansion"
     shown = 4  # of the deg orders compared, the first few (each coefficient cancelled)
     head = sum(sp.factor(sp.cancel(taylor.coeff(t, k))) * t**k for k in range(shown))
     i, j, n = sp.symbols("i j N", integer=True, nonnegative=True)
@@ -226,6 +233,18 @@ def divided_branch() -> SeriesBranch:
         )
 
 
+def check_switch(branch: SeriesBranch) -> None:
+    """The switch radius and order are the derived ones, on both sides of the switch: at
+    the radius the closed form loses <= LOSS_BITS bits and the series' remainder bound is
+    below half an ulp; at the next float up the remainder bound is over."""
+    limit, up = mp.mpf(2) ** KS.LOSS_BITS, math.nextafter(branch.radius, math.inf)
+    with mp.workdps(40):
+        radius = mp.mpf(branch.radius)
+        assert _max_kappa(radius) <= limit, f"closed form loses > {KS.LOSS_BITS} bits at {radius}"
+        assert _remainder(branch.order, radius) <= KS.HALF_ULP, f"remainder over at {radius}"
+        assert _remainder(branch.order, mp.mpf(up)) > KS.HALF_ULP, f"a larger radius {up} holds"
+
+
 # --- kernels ------------------------------------------------------------------------------
 
 RADIUS = sp.Symbol("PHI_DIVIDED_SERIES_RADIUS")
@@ -253,7 +272,7 @@ def _divided_kernel(branch: SeriesBranch) -> Kernel:
     x, y, f = sp.Symbol("x"), sp.Symbol("y"), sp.Symbol("f")
     big, small = sp.symbols("big small")
     ax, ay = sp.symbols("abs_x abs_y", real=True)
-    closed = quotient(sp.exp(small) * K.phi(big - small) - K.phi(small), big)
+    closed = quotient(*divided_identity(big, small))
     return Kernel(
         name="phi_divided",
         summary=(f"phi[x, y] = (phi(x) - phi(y))/(x - y), series for max(|x|, |y|) <= {RADIUS}."),
@@ -280,11 +299,14 @@ def _divided_kernel(branch: SeriesBranch) -> Kernel:
 phi_confluent = sp.Function("phi_confluent")
 
 
+def confluent_coefficient(points: int, k: int) -> sp.Rational:
+    """h_k(z, ..., z)/(k + points)! per z^k: C(k + points - 1, points - 1)/(k + points)!."""
+    return sp.Rational(sp.binomial(k + points - 1, points - 1), sp.factorial(k + points))
+
+
 def confluent_series(points: int, order: int, z: sp.Expr) -> sp.Expr:
     """sum_{k < order} h_k(z, ..., z)/(k + points)! (points = 2 or 3), Horner in z."""
-    coefficients = [
-        sp.binomial(k + points - 1, points - 1) / sp.factorial(k + points) for k in range(order)
-    ]
+    coefficients = [confluent_coefficient(points, k) for k in range(order)]
     return sp.horner(sum(c * z**k for k, c in enumerate(coefficients)), wrt=z)
 
 

@@ -22,6 +22,7 @@ phi[z, z])/z, phi[0, 0] = 1/2, in the same two tiers.
 from __future__ import annotations
 
 import functools
+import math
 from typing import Any
 
 import mpmath as mp
@@ -146,6 +147,19 @@ def divided2_branch() -> SeriesBranch:
         kappa_at_radius=_max_kappa2(radius),
         remainder_at_radius=remainder2(order, radius),
     )
+
+
+def check_switch2(branch: SeriesBranch, low_radius: float) -> None:
+    """The switch radii and orders are the derived ones, on both sides of each switch: at
+    the radius the closed form loses <= LOSS_BITS bits (the full series' switch only) and
+    the series' remainder bound is below half an ulp; at the next float up it is over."""
+    half = float(KS.HALF_ULP)
+    radius = branch.radius
+    assert _max_kappa2(radius) <= 2.0**KS.LOSS_BITS, f"closed form too lossy at {radius}"
+    for tier, order, r in (("full", branch.order, radius), ("low-order", LOW_ORDER2, low_radius)):
+        up = math.nextafter(r, math.inf)
+        assert remainder2(order, r) <= half, f"{tier} series: remainder over at {r}"
+        assert remainder2(order, up) > half, f"{tier} series: a larger radius {up} holds"
 
 
 def h_series_sym(points: tuple[Any, ...], order: int) -> sp.Expr:
@@ -274,9 +288,10 @@ def check_confluent_series() -> None:
     z = sp.Symbol("z")
     order, order2 = divided_branch().order, divided2_branch().order
     pair = divided_polynomial(order, z, z, horner=False)
-    assert sp.expand(confluent_series(2, order, z) - pair) == 0
+    assert sp.expand(confluent_series(2, order, z) - pair) == 0, "phi[z, z] series"
     for n in (order2, LOW_ORDER2):
-        assert sp.expand(confluent_series(3, n, z) - h_series_sym((z, z, z), n)) == 0
+        diff = sp.expand(confluent_series(3, n, z) - h_series_sym((z, z, z), n))
+        assert diff == 0, f"phi[z, z, z] series, order {n}"
 
 
 def _confluent2_kernels() -> tuple[Kernel, Kernel]:

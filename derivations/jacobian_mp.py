@@ -134,7 +134,11 @@ def run_curvature_mp(
     return [mp.re(v) for v in evaluate_mp(kernel, [*before, *taken, *after])]
 
 
-def curvature_mp(xi: list[Any], eta: list[Any]) -> list[Any]:
-    """The generated pair of kernels, run in mpmath."""
-    th, coefs = curvature_coefficients_mp(xi)
-    return run_curvature_mp(curvature_kernels()[1], [*xi[:6], th], coefs, eta)
+def curvature_mp(
+    xi: list[Any], eta: list[Any], kernels: tuple[Kernel, ...] | None = None
+) -> list[Any]:
+    """The generated pair of kernels (coefficients, contraction; default: the first two of
+    curvature_kernels()), run in mpmath."""
+    kc, kn = (kernels or curvature_kernels())[:2]
+    th, coefs = curvature_coefficients_mp(xi, kc)
+    return run_curvature_mp(kn, [*xi[:6], th], coefs, eta)

@@ -13,6 +13,7 @@ of mp.expm, the differentiated series for the curvature.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from typing import Any
 
 import mpmath as mp
@@ -30,6 +31,7 @@ from derivations.curvature_terms import CurvatureTerms
 from derivations.divided import (
     check_identity,
     check_series_coefficients,
+    check_switch,
     divided_branch,
     phi_divided,
 )
@@ -37,6 +39,7 @@ from derivations.divided2 import (
     LOW_ORDER2,
     check_confluent_series,
     check_horner_series,
+    check_switch2,
     divided2_branch,
     divided2_low_radius,
     h_series_sym,
@@ -93,11 +96,14 @@ def _near_switch_points() -> list[tuple[Any, ...]]:
     return out
 
 
-def _check_against_series() -> tuple[str, dict[str, str]]:
-    """The J_r and J_r^-1 kernels == the series of -ad at 50 digits; the text and the LaTeX
-    of the definition, of the kernels' matrices and of the measured error."""
-    worst = mp.mpf(0)
-    kj, ki = right_jacobian.kernels()
+def _check_against_series(
+    kernels: tuple[Kernel, Kernel] | None = None,
+) -> tuple[str, dict[str, str]]:
+    """The J_r and J_r^-1 kernels (default: right_jacobian's) == the series of -ad at 50
+    digits; the text and the LaTeX of the definition, of the kernels' matrices and of the
+    measured error."""
+    worst, tol = mp.mpf(0), mp.mpf(10) ** -40
+    kj, ki = kernels or right_jacobian.kernels()
     points = (*CHECK_POINTS, *_near_switch_points())
     with mp.workdps(50):
         for vals in points:
@@ -110,9 +116,13 @@ def _check_against_series() -> tuple[str, dict[str, str]]:
             inv = mp.matrix(7, 7)
             for k, v in enumerate(evaluate_mp(ki, [*xi[:6], th, xi[6]])):
                 inv[k // 7, k % 7] = mp.re(v)
-            worst = max(worst, mp.mnorm(got - ref, 1) / mp.mnorm(ref, 1))
-            worst = max(worst, mp.mnorm(inv * ref - mp.eye(7), 1))
-    assert worst < mp.mpf(10) ** -40, worst
+            err, err_inv = (
+                mp.mnorm(got - ref, 1) / mp.mnorm(ref, 1),
+                mp.mnorm(inv * ref - mp.eye(7), 1),
+            )
+            assert err < tol, f"J_r at {vals}: {mp.nstr(err, 3)}"
+            assert err_inv < tol, f"J_r^-1 at {vals}: {mp.nstr(err_inv, 3)}"
+            worst = max(worst, err, err_inv)
     text = f"J_r and J_r^-1 J_r - I vs the 50-digit series: max {mp.nstr(worst, 3)}"
     return text, _jacobian_latex(kj, ki, worst, len(points))
 
@@ -156,10 +166,11 @@ def _jacobian_latex(kj: Kernel, ki: Kernel, worst: mp.mpf, points: int) -> dict[
     }
 
 
-def _check_velocity_against_expm() -> tuple[str, dict[str, str]]:
-    """J_r(xi) eta == vee(exp(xi)^-1 d/dt exp(xi + t eta)) (mp.expm, mp.diff); the text and
-    the LaTeX of the statement, the points and the measured error."""
-    kj = right_jacobian.kernels()[0]
+def _check_velocity_against_expm(kernel: Kernel | None = None) -> tuple[str, dict[str, str]]:
+    """J_r(xi) eta == vee(exp(xi)^-1 d/dt exp(xi + t eta)) (mp.expm, mp.diff) for the J_r
+    kernel (default: right_jacobian's); the text and the LaTeX of the statement, the points
+    and the measured error."""
+    kj = kernel or right_jacobian.kernels()[0]
     eta = [mp.mpf(v) for v in (0.2, -0.5, 0.1, 0.7, 0.3, -0.4, 0.25)]
     worst = mp.mpf(0)
     with mp.workdps(30):
@@ -188,8 +199,9 @@ def _check_velocity_against_expm() -> tuple[str, dict[str, str]]:
             th = mp.sqrt(xi[3] ** 2 + xi[4] ** 2 + xi[5] ** 2)
             jac = [mp.re(v) for v in evaluate_mp(kj, [*xi[:6], th, xi[6]])]
             got = [sum(jac[7 * i + j] * eta[j] for j in range(7)) for i in range(7)]
-            worst = max(worst, max(abs(g - r) for g, r in zip(got, ref, strict=True)))
-    assert worst < mp.mpf(10) ** -20, worst
+            err = max(abs(g - r) for g, r in zip(got, ref, strict=True))
+            assert err < mp.mpf(10) ** -20, f"J_r eta at {vals}: {mp.nstr(err, 3)}"
+            worst = max(worst, err)
     xi_s, eta_s, t = sp.symbols("xi eta t", commutative=False)
     hat, vee, jr = sp.Function("hat"), sp.Function("vee"), sp.Function("J_r")
     velocity = sp.Subs(sp.Derivative(sp.exp(hat(xi_s + t * eta_s)), t), t, 0)
@@ -209,9 +221,12 @@ def _check_velocity_against_expm() -> tuple[str, dict[str, str]]:
     return f"J_r eta vs numerical derivative of mp.expm: max {mp.nstr(worst, 3)}", latex
 
 
-def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
-    """The curvature kernels == the differentiated series of -ad (50 digits), at the check
-    points and on both sides of the phi[x, y, w] switch; the text and the LaTeX."""
+def _check_curvature_against_series(
+    kernels: tuple[Kernel, ...] | None = None,
+) -> tuple[str, dict[str, str]]:
+    """The curvature kernels (coefficients, contraction; default: curvature_kernels()) ==
+    the differentiated series of -ad (50 digits), at the check points and on both sides of
+    the phi[x, y, w] switch; the text and the LaTeX."""
     r2 = divided2_branch().radius
     extra = [
         (
@@ -232,27 +247,30 @@ def _check_curvature_against_series() -> tuple[str, dict[str, str]]:
         for vals in (*CHECK_POINTS[::2], *extra[::2]):
             xi = [mp.mpf(v) for v in vals]
             ref = series_curvature_mp(xi, eta)
-            got = curvature_mp(xi, eta)
+            got = curvature_mp(xi, eta, kernels)
             scale = max(abs(r) for r in ref)
-            worst = max(worst, max(abs(g - r) for g, r in zip(got, ref[:6], strict=True)) / scale)
-            assert abs(ref[6]) < mp.mpf(10) ** -45
-    assert worst < mp.mpf(10) ** -35, worst
+            err = max(abs(g - r) for g, r in zip(got, ref[:6], strict=True)) / scale
+            assert err < mp.mpf(10) ** -35, f"N at {vals}: {mp.nstr(err, 3)}"
+            assert abs(ref[6]) < mp.mpf(10) ** -45, f"N_lam at {vals}"
+            worst = max(worst, err)
     text = f"(D J_r[eta]) eta vs the differentiated 50-digit series: max {mp.nstr(worst, 3)}"
     return text, _curvature_latex(worst)
 
 
-def _check_curvature_split() -> tuple[str, dict[str, str]]:
-    """The rotation and affine kernels reproduce the contraction (50 digits): N_w from w'
-    alone, N_u = L u' + n_0 (L, n_0 from the 4x4 representation, given the body velocity's
-    rotation part from the series J_r); the text and the LaTeX of the split."""
-    _, kn, kr, kf, ka = curvature_kernels()[:5]
-    kg = curvature_kernels()[7]
-    worst = mp.mpf(0)
+def _check_curvature_split(kernels: tuple[Kernel, ...] | None = None) -> tuple[str, dict[str, str]]:
+    """The rotation and affine kernels (default: curvature_kernels()) reproduce the
+    contraction (50 digits): N_w from w' alone, N_u = L u' + n_0 (L, n_0 from the 4x4
+    representation, given the body velocity's rotation part from the series J_r); the text
+    and the LaTeX of the split."""
+    kernels = kernels or curvature_kernels()
+    _, kn, kr, kf, ka = kernels[:5]
+    kg = kernels[7]
+    worst, tol = mp.mpf(0), mp.mpf(10) ** -40
     with mp.workdps(50):
         etas = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
         for vals in (*CHECK_POINTS, *_near_switch_points()):
             xi = [mp.mpf(v) for v in vals]
-            th, coefs = curvature_coefficients_mp(xi)
+            th, coefs = curvature_coefficients_mp(xi, kernels[0])
             _, fit = curvature_coefficients_mp(xi, kf)
             jac = series_jacobian_mp(xi)
             for eta in etas:
@@ -264,8 +282,9 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
                     sum(aff[3 * i + j] * eta[j] for j in range(3)) + aff[9 + i] for i in range(3)
                 ]
                 scale = max(abs(v) for v in full)
-                err = max(abs(a - b) for a, b in zip([*n_u, *rot], full, strict=True))
-                worst = max(worst, err / scale)
+                err = max(abs(a - b) for a, b in zip([*n_u, *rot], full, strict=True)) / scale
+                assert err < tol, f"N_u, N_w at {vals}: {mp.nstr(err, 3)}"
+                worst = max(worst, err)
                 # d N_w/d w' (the chord iteration's): N_w quadratic, so the central
                 # difference with step d is exact.
                 d = [mp.mpf(v) / 7 for v in (0.3, -0.8, 0.5)]
@@ -276,8 +295,8 @@ def _check_curvature_split() -> tuple[str, dict[str, str]]:
                 g = run_curvature_mp(kg, [*xi[3:6], th], fit, eta[3:6])
                 for i in range(3):
                     diff = (rp[i] - rm[i]) / 2 - sum(g[3 * i + j] * d[j] for j in range(3))
+                    assert abs(diff) / scale < tol, f"d N_w/d w' at {vals}: {mp.nstr(diff, 3)}"
                     worst = max(worst, abs(diff) / scale)
-    assert worst < mp.mpf(10) ** -40, worst
     points = len(CHECK_POINTS) + len(_near_switch_points())
     text = (
         f"N_w(xi, w') and N_u = L u' + n_0 (L, n_0 from xi, w', lam' and the body velocity; "
@@ -330,32 +349,38 @@ def _split_latex(worst: mp.mpf) -> dict[str, str]:
     }
 
 
-def _check_fit_jacobians() -> tuple[str, dict[str, str]]:
-    """The fit's Jacobian kernels reproduce J_r and J_r^-1 (the 50-digit series and its
-    inverse): the block structure they rely on (zero (w/lam, u) blocks, no w-lam
-    coupling, lam block 1), the diagonal blocks, J_ur a for two directions and the affine
-    kernel's J_ur (w', lam'); the text and the LaTeX of the blocks."""
-    _, _, _, kf, ka, kj, kur = curvature_kernels()[:7]
-    worst, structure = mp.mpf(0), mp.mpf(0)
+def _check_fit_jacobians(
+    kernels: tuple[Kernel, ...] | None = None,
+    reference: Callable[[list[Any]], mp.matrix] = series_jacobian_mp,
+) -> tuple[str, dict[str, str]]:
+    """The fit's Jacobian kernels (default: curvature_kernels()) reproduce J_r and J_r^-1
+    (``reference``, the 50-digit series, and its inverse): the block structure they rely on
+    (zero (w/lam, u) blocks, no w-lam coupling, lam block 1), the diagonal blocks, J_ur a
+    for two directions and the affine kernel's J_ur (w', lam'); the text and the LaTeX of
+    the blocks."""
+    _, _, _, kf, ka, kj, kur = (kernels or curvature_kernels())[:7]
+    worst, structure, tol = mp.mpf(0), mp.mpf(0), mp.mpf(10) ** -40
     wl = slice(3, 7)
     with mp.workdps(50):
         dirs = ([mp.mpf(v) for v in CURVATURE_ETA], [mp.mpf(v) / 3 for v in CURVATURE_ETA[::-1]])
         for vals in (*CHECK_POINTS, *_near_switch_points()):
             xi = [mp.mpf(v) for v in vals]
-            jac = series_jacobian_mp(xi)
+            jac = reference(xi)
             inv = mp.inverse(jac)
             for mat in (jac, inv):
                 off = [mat[i, j] for i in range(3, 7) for j in range(3)]
                 off += [mat[6, j] for j in range(3, 6)] + [mat[i, 6] for i in range(3, 6)]
                 structure = max(structure, *(abs(v) for v in off), abs(mat[6, 6] - 1))
+            assert structure < mp.mpf(10) ** -45, f"J_r structure at {vals}: {structure}"
             th, fit = curvature_coefficients_mp(xi, kf)
             blocks = run_curvature_mp(kj, [*xi[3:6], th], fit, [])
             for k, (mat, lo) in enumerate(((jac, 0), (inv, 0), (jac, 3), (inv, 3))):
                 scale = mp.mnorm(mat, 1)
                 for i in range(3):
                     for j in range(3):
-                        err = abs(blocks[9 * k + 3 * i + j] - mat[lo + i, lo + j])
-                        worst = max(worst, err / scale)
+                        err = abs(blocks[9 * k + 3 * i + j] - mat[lo + i, lo + j]) / scale
+                        assert err < tol, f"diagonal block {k} at {vals}: {mp.nstr(err, 3)}"
+                        worst = max(worst, err)
             scale = mp.mnorm(jac, 1)
             for eta in dirs:
                 ref = [sum(jac[i, 3 + j] * eta[3 + j] for j in range(4)) for i in range(3)]
@@ -364,9 +389,9 @@ def _check_fit_jacobians() -> tuple[str, dict[str, str]]:
                 aff = run_curvature_mp(ka, [*xi[:6], th, xi[6]], fit, [*eta[wl], *body])
                 for got in (ur, aff[12:15]):
                     err = max(abs(g - r) for g, r in zip(got, ref, strict=True))
-                    worst = max(worst, err / scale / max(abs(v) for v in eta[wl]))
-    assert structure < mp.mpf(10) ** -45, structure
-    assert worst < mp.mpf(10) ** -40, worst
+                    err = err / scale / max(abs(v) for v in eta[wl])
+                    assert err < tol, f"J_ur a at {vals}: {mp.nstr(err, 3)}"
+                    worst = max(worst, err)
     points = len(CHECK_POINTS) + len(_near_switch_points())
     text = (
         "J_r and J_r^-1 block triangular with lam block 1 (off-structure entries "
@@ -471,9 +496,8 @@ def _divided2_latex(branch: SeriesBranch) -> dict[str, str]:
 def checks() -> list[Check]:
     """Derive the series branch and check the Jacobian kernels against their definition."""
     b, b2 = divided_branch(), divided2_branch()
-    assert b.kappa_at_radius <= 2**KS.LOSS_BITS and b.remainder_at_radius <= float(KS.HALF_ULP)
-    assert b2.kappa_at_radius <= 2**KS.LOSS_BITS
-    assert b2.remainder_at_radius <= float(KS.HALF_ULP)
+    check_switch(b)
+    check_switch2(b2, divided2_low_radius())
     identity, identity_latex = check_identity()
     coefficients, series_latex = check_series_coefficients(b.order)
     jacobian, jacobian_latex = _check_against_series()

@@ -11,16 +11,27 @@ seconds, runs under ``SIMLIE_PROFILE=thorough``.
 
 Covered: every check of ``integrals``, ``rodrigues``, ``theorem43``, ``v_inverse``,
 ``invertibility``, ``theorem52``, ``paper_series``, ``paper_claims``, ``interp_claims``,
-``hermite``, ``kernel_series``, ``sim2`` and ``kernels`` (with the angle reduction's
-checks, which ``kernels`` reports), except those in :data:`NOT_MUTATED`, each with the
-reason; tests/test_derivations.py's ``test_mutations_cover_the_checks`` keeps the two lists
-complete, on the checks it runs anyway.  The ``noted`` slips are not checks and are not
-mutated.  Not covered here: ``jacobians`` (being split into modules; its checks are left
-for when the split has landed).
+``hermite``, ``kernel_series``, ``jacobians``, ``sim2`` and ``kernels`` (with the angle
+reduction's checks, which ``kernels`` reports), except those in :data:`NOT_MUTATED`, each
+with the reason; tests/test_derivations.py's ``test_mutations_cover_the_checks`` keeps the
+two lists complete, on the checks it runs anyway.  The ``noted`` slips are not checks and
+are not mutated.
+
+The Jacobian checks (``jacobians`` reports those of ``divided``, ``divided2``,
+``right_jacobian``, ``curvature``, ``curvature_terms``, ``curvature_fit`` and
+``jacobian_mp``) have several mutations each, in :data:`JACOBIAN_MUTATIONS` (the first of
+each is its :data:`MUTATIONS` entry): a wrong sign, a dropped term, a wrong series
+coefficient, a switch radius one float up or down or below rho, a short order; each must
+fail with the message of the assertion it targets.  J_r's kernels are rebuilt under the
+mutation of their derivation (cheap); the curvature kernels (tens of seconds to build) are
+built once and the default mutations edit one step or output of a built kernel, the
+smallest unit the checks consume; the mutations that rebuild them, and the two that expand
+the large symbolic real forms, run under ``SIMLIE_PROFILE=thorough``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable
 from functools import cache
@@ -29,9 +40,12 @@ from typing import Any
 import mpmath as mp
 import pytest
 import sympy as sp
+from jacobian_mutations import JACOBIAN_FIRST, JACOBIAN_MORE, JACOBIAN_MUTATIONS
 
 from derivations import (
     angle_reduction,
+    divided,
+    divided2,
     hermite,
     integrals,
     interp_claims,
@@ -40,6 +54,7 @@ from derivations import (
     kernels,
     paper_claims,
     paper_series,
+    right_jacobian,
     rodrigues,
     sim2,
     theorem43,
@@ -52,7 +67,6 @@ from derivations.common import a, b, c, lam, theta
 THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
 #: Derivation modules whose checks are not mutated here, and why.
 NOT_COVERED = {
-    "jacobians": "its checks compare generated kernels with mpmath references; not mutated yet",
     "adjoint": "mutated in tests/test_group.py (test_adjoint_derivation_fails_when_mutated)",
 }
 #: Every other derivation module of the report: a new module is covered or listed above.
@@ -126,6 +140,7 @@ def _clear_kernel_caches() -> None:
         fn.cache_clear()
     for fn in (sim2.sim2_exp_kernel, sim2.sim2_log_kernel, sim2.generated_kernels):
         fn.cache_clear()
+    right_jacobian.kernels.cache_clear()
 
 
 def _sign_flipped_im(f_axis: Any, f_re: Any, f_im: Any, along: Any, whole: Any, normal: Any) -> Any:
@@ -135,8 +150,6 @@ def _sign_flipped_im(f_axis: Any, f_re: Any, f_im: Any, along: Any, whole: Any, 
 
 def _leading_doubled(function: str, singularity: str) -> Any:
     """A row of paper_series with its series' leading term doubled."""
-    import dataclasses
-
     row = paper_series._row(function, singularity)
     return dataclasses.replace(row, term=lambda k: row.term(k) * (2 if k == row.first else 1))
 
@@ -534,6 +547,8 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
             kernels._check_log_inverts_exp(),
         ),
     ),
+    # jacobians: the first mutation of each check (the others: JACOBIAN_MORE)
+    **{key: JACOBIAN_MUTATIONS[label][:2] for key, label in JACOBIAN_FIRST.items()},
 }
 # The unmutated claims, taken before any mutation replaces the functions giving them.
 _PAPER_SIN = integrals.paper_sin_integral()
@@ -581,9 +596,32 @@ def _run_unmutated(key: str) -> None:
         "angle-constants": angle_reduction._check_constants,
         "angle-integer": angle_reduction._check_integer_reduction,
         "kernel-corrections": kernels._check_corrections,
+        "jacobian-divided-identity": divided.check_identity,
+        "jacobian-divided-series": _unmutated_divided_series,
+        "jacobian-divided2-series": _unmutated_divided2_series,
     }
     if key in by_key:
         by_key[key]()
+
+
+def _unmutated_divided_series() -> None:
+    divided.check_series_coefficients(divided.divided_branch().order)
+    divided.check_switch(divided.divided_branch())
+
+
+def _unmutated_divided2_series() -> None:
+    divided2.check_switch2(divided2.divided2_branch(), divided2.divided2_low_radius())
+    divided2.check_confluent_series()
+
+
+def _fails(run: Run, monkeypatch: pytest.MonkeyPatch, match: str | None = None) -> None:
+    """``run`` (a check under a mutation) raises AssertionError (matching ``match``)."""
+    try:
+        with pytest.raises(AssertionError, match=match):
+            run(monkeypatch)
+    finally:
+        monkeypatch.undo()
+        _clear_kernel_caches()
 
 
 @pytest.mark.parametrize("key", sorted(MUTATIONS))
@@ -596,14 +634,23 @@ def test_mutated_check_fails(key: str, monkeypatch: pytest.MonkeyPatch) -> None:
         assert interp_claims.check_spline_c2().status == "erratum"
         assert _status(run(monkeypatch)) != "erratum"
         return
-    try:
-        with pytest.raises(AssertionError):
-            run(monkeypatch)
-    finally:
-        monkeypatch.undo()
-        _clear_kernel_caches()
+    match = JACOBIAN_MUTATIONS[JACOBIAN_FIRST[key]][2] if key in JACOBIAN_FIRST else None
+    _fails(run, monkeypatch, match or None)
+
+
+@pytest.mark.parametrize("label", JACOBIAN_MORE)
+def test_more_jacobian_mutations_fail(label: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    thorough_only, run, match = JACOBIAN_MUTATIONS[label]
+    if thorough_only and not THOROUGH:
+        pytest.skip("rebuilds kernels or expands large forms: SIMLIE_PROFILE=thorough")
+    # The unmutated checks ran in test_mutated_check_fails (the cheap ones) and in
+    # test_derivations (all of them, via jacobians.checks()).
+    _fails(run, monkeypatch, match or None)
 
 
 def test_every_mutated_key_is_a_check_or_exempt() -> None:
     # The two lists are disjoint; test_derivations checks they cover every check.
     assert not set(MUTATIONS) & set(NOT_MUTATED)
+    # Every Jacobian mutation names a check of jacobians (its key in MUTATIONS).
+    assert {label.split(": ")[0] for label in JACOBIAN_MUTATIONS} == set(JACOBIAN_FIRST)
+    assert all(key.startswith("jacobian-") for key in JACOBIAN_FIRST)
