@@ -10,19 +10,17 @@ import mpmath as mp
 import sympy as sp
 
 from derivations.codegen.ir import Branch, Kernel
+from derivations.common import phi_mp, psi_mp
 from derivations.curvature import curvature_kernels
 from derivations.divided import divided_mp
 from derivations.divided2 import divided2_mp
 
 
 def _mp_impl() -> dict[Any, Any]:
-    def ph(v: mp.mpc) -> mp.mpc:
-        return mp.mpf(1) if v == 0 else mp.expm1(v) / v
-
     return {
-        "phi": ph,
-        "psi": lambda v: mp.mpf(1) if v == 0 else v / mp.expm1(v),
-        "g_phi": lambda v: mp.mpf(1) / 2 if v == 0 else (ph(v) - 1) / v,
+        "phi": phi_mp,
+        "psi": psi_mp,
+        "g_phi": lambda v: mp.mpf(1) / 2 if v == 0 else (phi_mp(v) - 1) / v,
         "phi_divided": divided_mp,
         "phi_divided2": divided2_mp,
         "phi_confluent": lambda v: divided_mp(v, v),
