@@ -22,6 +22,7 @@ phi[z, z])/z, phi[0, 0] = 1/2, in the same two tiers.
 from __future__ import annotations
 
 import functools
+import math
 from typing import Any
 
 import mpmath as mp
@@ -41,10 +42,6 @@ from derivations.divided import (
     phi_divided,
 )
 from derivations.kernel_series import SeriesBranch
-
-#: The switch radii are bisected (in float64) to 2^-30 of their brackets; they are the
-#: generated PHI_DIVIDED2_* constants as found: the count fixes those constants.
-SWITCH_BITS = 30
 
 phi_divided2 = sp.Function("phi_divided2")
 RADIUS2 = sp.Symbol("PHI_DIVIDED2_SERIES_RADIUS")
@@ -137,11 +134,11 @@ def divided2_branch() -> SeriesBranch:
     kappa and the minimum of |phi[x, y, w]| in float64, which is ample for a ratio)."""
     limit = 2.0**KS.LOSS_BITS
     half = float(KS.HALF_ULP)
-    rho = largest_radius(lambda r: _max_kappa2(r) > limit, 1e-3, 4.0, bits=SWITCH_BITS)
+    rho = largest_radius(lambda r: _max_kappa2(r) > limit, 1e-3, 4.0)
     order = 1
     while remainder2(order, rho) > half:
         order += 1
-    radius = largest_radius(lambda r: remainder2(order, r) <= half, rho, 2 * rho, bits=SWITCH_BITS)
+    radius = largest_radius(lambda r: remainder2(order, r) <= half, rho, 2 * rho)
     return SeriesBranch(
         name="phi_divided2",
         coefficients=tuple(sp.Rational(1, sp.factorial(k + 3)) for k in range(order)),
@@ -150,6 +147,19 @@ def divided2_branch() -> SeriesBranch:
         kappa_at_radius=_max_kappa2(radius),
         remainder_at_radius=remainder2(order, radius),
     )
+
+
+def check_switch2(branch: SeriesBranch, low_radius: float) -> None:
+    """The switch radii and orders are the derived ones, on both sides of each switch: at
+    the radius the closed form loses <= LOSS_BITS bits (the full series' switch only) and
+    the series' remainder bound is below half an ulp; at the next float up it is over."""
+    half = float(KS.HALF_ULP)
+    radius = branch.radius
+    assert _max_kappa2(radius) <= 2.0**KS.LOSS_BITS, f"closed form too lossy at {radius}"
+    for tier, order, r in (("full", branch.order, radius), ("low-order", LOW_ORDER2, low_radius)):
+        up = math.nextafter(r, math.inf)
+        assert remainder2(order, r) <= half, f"{tier} series: remainder over at {r}"
+        assert remainder2(order, up) > half, f"{tier} series: a larger radius {up} holds"
 
 
 def h_series_sym(points: tuple[Any, ...], order: int) -> sp.Expr:
@@ -234,7 +244,6 @@ def divided2_low_radius() -> float:
             lambda r: remainder2(LOW_ORDER2, r) <= half,
             1e-3,
             divided2_branch().radius,
-            bits=SWITCH_BITS,
         )
     )
 
@@ -279,9 +288,10 @@ def check_confluent_series() -> None:
     z = sp.Symbol("z")
     order, order2 = divided_branch().order, divided2_branch().order
     pair = divided_polynomial(order, z, z, horner=False)
-    assert sp.expand(confluent_series(2, order, z) - pair) == 0
+    assert sp.expand(confluent_series(2, order, z) - pair) == 0, "phi[z, z] series"
     for n in (order2, LOW_ORDER2):
-        assert sp.expand(confluent_series(3, n, z) - h_series_sym((z, z, z), n)) == 0
+        diff = sp.expand(confluent_series(3, n, z) - h_series_sym((z, z, z), n))
+        assert diff == 0, f"phi[z, z, z] series, order {n}"
 
 
 def _confluent2_kernels() -> tuple[Kernel, Kernel]:
