@@ -29,7 +29,9 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import simlie
-import simlie.group
+import simlie._group_adjoint
+import simlie._group_ops
+import simlie._group_parts
 from derivations import adjoint as adjoint_derivation
 from simlie.errors import (
     HalfTurnWarning,
@@ -405,11 +407,20 @@ def test_no_runtime_warning_at_the_edges() -> None:
             simlie.inverse(simlie.from_parts(log_scale=-700.0, translation=[1e300, 0, 0]))
 
 
-def test_docstring_examples() -> None:
-    result = doctest.testmod(
-        simlie.group, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
-    )
+@pytest.mark.parametrize(
+    "module", [simlie._group_ops, simlie._group_parts, simlie._group_adjoint]
+)
+def test_docstring_examples(module: object) -> None:
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0, result
+
+
+def test_group_reexports_every_name() -> None:
+    # The split keeps the public names where they were: simlie.group and simlie.
+    import simlie.group
+
+    for name in simlie.group.__all__:
+        assert getattr(simlie, name) is getattr(simlie.group, name), name
 
 
 def test_adjoint_derivation_fails_when_mutated(monkeypatch: pytest.MonkeyPatch) -> None:
