@@ -407,9 +407,7 @@ def test_no_runtime_warning_at_the_edges() -> None:
             simlie.inverse(simlie.from_parts(log_scale=-700.0, translation=[1e300, 0, 0]))
 
 
-@pytest.mark.parametrize(
-    "module", [simlie._group_ops, simlie._group_parts, simlie._group_adjoint]
-)
+@pytest.mark.parametrize("module", [simlie._group_ops, simlie._group_parts, simlie._group_adjoint])
 def test_docstring_examples(module: object) -> None:
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0, result
