@@ -136,54 +136,91 @@ def _first_order(m: sp.Matrix, eps: sp.Symbol) -> sp.Matrix:
     return m.diff(eps).subs(eps, 0)
 
 
-def check_jacobians() -> Check:
-    """Right-perturbation Jacobians (f(A exp(xi)) = f(A) exp(J xi) to first order) and
-    left ones (f(exp(xi) A) = exp(J xi) f(A)) of compose, inverse and act, from the
-    first-order expansion exp(eps X) = I + eps X + O(eps^2)."""
-    r, alpha, t, xi = _symbols()
+@cache
+def _elements() -> dict[str, sp.Matrix | sp.Expr]:
+    """The symbols of two elements A = [[alpha R(q), t], [0, 1]], B = [[beta R(p), s],
+    [0, 1]] (rational rotations), a point x and the perturbation: name -> value."""
+    r, alpha, t, _ = _symbols()
     r2, _ = _quaternion_rotation("p")
     beta = sp.Symbol("beta", positive=True)
     t2 = sp.Matrix(sp.symbols("s1:4", real=True))
+    point = sp.Matrix(sp.symbols("x1:4", real=True))
+    return {"r": r, "alpha": alpha, "t": t, "r2": r2, "beta": beta, "t2": t2, "x": point}
+
+
+def _element(rot: sp.Matrix, sc: sp.Expr, tr: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    """([[sc rot, tr], [0, 1]], its closed-form inverse)."""
+    a, a_inv = sp.eye(4), sp.eye(4)
+    a[:3, :3], a[:3, 3] = sc * rot, tr
+    a_inv[:3, :3], a_inv[:3, 3] = rot.T / sc, -rot.T * tr / sc
+    return a, a_inv
+
+
+@cache
+def derived_jacobians() -> dict[str, sp.Matrix]:
+    """The Jacobians of compose, inverse and act from their definitions, name -> matrix.
+
+    Right perturbations: ``f(A exp(xi)) = f(A) exp(J xi)``, left ones ``f(exp(xi) A) =
+    exp(J xi) f(A)``, to first order in xi (``exp(eps X) = I + eps X + O(eps^2)``): the
+    7-vector of ``f(A)^-1 d/d eps f(A (I + eps X))`` (right) or ``d/d eps f((I + eps X)
+    A) f(A)^-1`` (left) at 0, as a matrix in xi; for act the image's derivative (3 x 7)
+    and its derivative in the point (3 x 3).  Names: ``compose_{a,b}_{right,left}``,
+    ``inverse_{right,left}``, ``act_{right,left}``, ``act_point``.
+    """
+    _, _, _, xi = _symbols()
+    e = _elements()
     eps = sp.Symbol("epsilon")
-
-    def element(rot: sp.Matrix, sc: sp.Expr, tr: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
-        a, a_inv = sp.eye(4), sp.eye(4)
-        a[:3, :3], a[:3, 3] = sc * rot, tr
-        a_inv[:3, :3], a_inv[:3, 3] = rot.T / sc, -rot.T * tr / sc
-        return a, a_inv
-
-    a, a_inv = element(r, alpha, t)
-    b, b_inv = element(r2, beta, t2)
+    a, a_inv = _element(e["r"], e["alpha"], e["t"])
+    b, b_inv = _element(e["r2"], e["beta"], e["t2"])
     x = _sim3_hat(xi)
     step = sp.eye(4) + eps * x  # exp(eps X) to first order
     # (I + eps X)(I - eps X) = I + O(eps^2): the first-order inverse of the step.
     assert _zero(_first_order(step * (sp.eye(4) - eps * x), eps))
     step_inv = sp.eye(4) - eps * x
-    ad_a, ad_b_inv = block_formula(r, alpha, t), block_formula(r2.T, 1 / beta, -r2.T * t2 / beta)
-    ad_a_inv = block_formula(r.T, 1 / alpha, -r.T * t / alpha)
 
     def jac(*factors: sp.Matrix) -> sp.Matrix:
         """The matrix in xi of the 7-vector of d/d eps (at 0) of the product."""
         return _sim3_vee(_first_order(_product(*factors), eps)).jacobian(xi)
 
     # f(A) = A B, f(A)^-1 = B^-1 A^-1; A^-1 A is multiplied first (associativity).
-    eye7, inner = sp.eye(7), _product(a_inv, a)
-    assert _zero(jac(b_inv, inner, step, b) - ad_b_inv)  # d(AB)/dA, right: Ad(B^-1)
-    assert _zero(jac(b_inv, inner, b, step) - eye7)  # d(AB)/dB, right: I
-    assert _zero(jac(step, a, _product(b, b_inv), a_inv) - eye7)  # d(AB)/dA, left: I
-    assert _zero(jac(a, step, _product(b, b_inv), a_inv) - ad_a)  # d(AB)/dB, left: Ad(A)
-    assert _zero(jac(a, step_inv, a_inv) + ad_a)  # d(A^-1)/dA, right: -Ad(A)
-    assert _zero(jac(a_inv, step_inv, a) + ad_a_inv)  # d(A^-1)/dA, left: -Ad(A^-1)
+    inner = _product(a_inv, a)
+    ph = e["x"].col_join(sp.Matrix([1]))
+    return {
+        "compose_a_right": jac(b_inv, inner, step, b),
+        "compose_b_right": jac(b_inv, inner, b, step),
+        "compose_a_left": jac(step, a, _product(b, b_inv), a_inv),
+        "compose_b_left": jac(a, step, _product(b, b_inv), a_inv),
+        "inverse_right": jac(a, step_inv, a_inv),
+        "inverse_left": jac(a_inv, step_inv, a),
+        "act_right": _first_order(a * step * ph, eps)[:3, 0].jacobian(xi),
+        "act_left": _first_order(step * a * ph, eps)[:3, 0].jacobian(xi),
+        "act_point": (a * ph)[:3, 0].jacobian(e["x"]),
+    }
+
+
+def check_jacobians() -> Check:
+    """Right-perturbation Jacobians (f(A exp(xi)) = f(A) exp(J xi) to first order) and
+    left ones (f(exp(xi) A) = exp(J xi) f(A)) of compose, inverse and act, from the
+    first-order expansion exp(eps X) = I + eps X + O(eps^2), against the Adjoint."""
+    e = _elements()
+    r, alpha, t, r2, beta, t2 = (e[k] for k in ("r", "alpha", "t", "r2", "beta", "t2"))
+    d = derived_jacobians()
+    ad_a, ad_b_inv = block_formula(r, alpha, t), block_formula(r2.T, 1 / beta, -r2.T * t2 / beta)
+    ad_a_inv = block_formula(r.T, 1 / alpha, -r.T * t / alpha)
+    eye7 = sp.eye(7)
+    assert _zero(d["compose_a_right"] - ad_b_inv)  # d(AB)/dA, right: Ad(B^-1)
+    assert _zero(d["compose_b_right"] - eye7)  # d(AB)/dB, right: I
+    assert _zero(d["compose_a_left"] - eye7)  # d(AB)/dA, left: I
+    assert _zero(d["compose_b_left"] - ad_a)  # d(AB)/dB, left: Ad(A)
+    assert _zero(d["inverse_right"] + ad_a)  # d(A^-1)/dA, right: -Ad(A)
+    assert _zero(d["inverse_left"] + ad_a_inv)  # d(A^-1)/dA, left: -Ad(A^-1)
     # act: A exp(eps X) p and exp(eps X) A p, the images' derivatives in xi.
-    p = sp.Matrix(sp.symbols("x1:4", real=True))
-    ph = p.col_join(sp.Matrix([1]))
-    q = (a * ph)[:3, 0]
+    p = e["x"]
+    q = (_element(r, alpha, t)[0] * p.col_join(sp.Matrix([1])))[:3, 0]
     m = alpha * r
-    act_right = m * sp.Matrix.hstack(sp.eye(3), -hat3(tuple(p)), p)
-    act_left = sp.Matrix.hstack(sp.eye(3), -hat3(tuple(q)), q)
-    assert _zero(_first_order(a * step * ph, eps)[:3, 0].jacobian(xi) - act_right)
-    assert _zero(_first_order(step * a * ph, eps)[:3, 0].jacobian(xi) - act_left)
-    assert _zero((a * ph)[:3, 0].jacobian(p) - m)
+    assert _zero(d["act_right"] - m * sp.Matrix.hstack(sp.eye(3), -hat3(tuple(p)), p))
+    assert _zero(d["act_left"] - sp.Matrix.hstack(sp.eye(3), -hat3(tuple(q)), q))
+    assert _zero(d["act_point"] - m)
     ad = sp.Function(r"\mathrm{Ad}")
     a_s, a_inv_s, b_inv_s = sp.Symbol("A"), sp.Symbol("A^{-1}"), sp.Symbol("B^{-1}")
     shown = {

@@ -15,6 +15,7 @@ from derivations import (
     curvature,
     divided,
     divided2,
+    group_jacobians,
     hermite,
     jacobians,
     right_jacobian,
@@ -91,6 +92,11 @@ MODULES: tuple[Module, ...] = (
         "hermite.py",
         "The cubic Hermite pieces of the c2 spline and their end accelerations.",
         hermite.generated_kernels,
+    ),
+    Module(
+        "sim3_group.py",
+        "SIM(3) group Jacobians: the Adjoint and the Jacobians of compose, inverse and act.",
+        group_jacobians.generated_kernels,
     ),
 )
 

@@ -12,6 +12,8 @@ Public names::
     SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
     diagnostics         what a spline really delivers (jumps at knots, length, ...)
     right_jacobian, ... the differential of exp (simlie.jacobians): J_r, J_r^-1, ad
+    compose_jacobians,  Jacobians of compose, inverse, act (right or left perturbations)
+    left_jacobian, ...  and J_l, J_l^-1 of exp (simlie.group_jacobians)
 
 Every exception and warning class is in ``simlie.errors``; all but the command line's
 are also exported here.  See ``simlie.sim3`` for the conventions.
@@ -47,6 +49,13 @@ from simlie.group import (
     to_quaternion_xyzw,
     translation,
 )
+from simlie.group_jacobians import (
+    act_jacobians,
+    compose_jacobians,
+    inverse_jacobian,
+    left_jacobian,
+    left_jacobian_inverse,
+)
 from simlie.interpolate import SimSpline, SplineDiagnostics, diagnostics
 from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
 from simlie.sim3 import DEFAULT_TOL, hat, v_inverse, v_matrix, vee
@@ -74,16 +83,21 @@ __all__ = [
     "SplineConvergenceError",
     "SplineDiagnostics",
     "act",
+    "act_jacobians",
     "ad_matrix",
     "adjoint",
     "compose",
+    "compose_jacobians",
     "diagnostics",
     "exp",
     "from_parts",
     "geodesic",
     "hat",
     "inverse",
+    "inverse_jacobian",
     "is_v_invertible",
+    "left_jacobian",
+    "left_jacobian_inverse",
     "log",
     "log_branch",
     "log_scale",

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from simlie._group_core import _EPS, _broadcast, _element, _finite, _ldexp, _parts
+from simlie._group_core import _EPS, _broadcast, _element, _finite, adjoint_matrices
 from simlie._group_ops import compose, inverse
 from simlie._validate import FloatArray, check_tol, float_input
 from simlie.errors import HalfTurnWarning
@@ -20,7 +20,7 @@ def adjoint(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     """The 7x7 matrix of ``X -> A X A^-1`` on 7-vectors ``xi = (u, w, lam)``.
 
     ``hat(adjoint(A) @ xi) == A @ hat(xi) @ inverse(A)``; derived in
-    ``derivations/adjoint.py``::
+    ``derivations/adjoint.py``, generated from ``derivations/group_jacobians.py``::
 
         Ad(A) = [[alpha R, hat3(t) R, -t],
                  [0,       R,         0 ],
@@ -57,18 +57,9 @@ def adjoint(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> bool(np.allclose(lhs, a @ simlie.hat(xi) @ simlie.inverse(a), atol=1e-14))
     True
     """
-    arr, sim = _parts(a, tol)
-    batch = arr.shape[:-2]
-    t = arr.reshape(-1, 4, 4)[:, :3, 3]
-    out = np.zeros((t.shape[0], 7, 7))
-    out[:, :3, :3] = _ldexp(sim.r * sim.m[:, None, None], sim.e[:, None, None])
-    with np.errstate(over="ignore", invalid="ignore"):
-        # hat3(t) R column j = t x R[:, j]
-        out[:, :3, 3:6] = np.cross(t[:, :, None], sim.r, axis=1)
-    out[:, :3, 6] = -t
-    out[:, 3:6, 3:6] = sim.r
-    out[:, 6, 6] = 1.0
-    return _finite(out.reshape(*batch, 7, 7), 2, "adjoint(A)")
+    tol = check_tol(tol)
+    arr = _element(a, "A", tol)
+    return _finite(adjoint_matrices(arr, tol), 2, "adjoint(A)")
 
 
 #: The relative rotation angle from pi below which geodesic warns of a half-turn: the

@@ -6,10 +6,12 @@ Private: the group's modules (``_group_ops``, ``_group_parts``, ``_group_adjoint
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from simlie._generated import sim3_group as _kg
 from simlie._layout import CHUNK, entry_runs
 from simlie._precise import log_mean_diag
 from simlie._rotation import nearest_rotation, polar_iterations
@@ -79,3 +81,31 @@ def _ldexp(x: FloatArray, e: FloatArray) -> FloatArray:
     with np.errstate(over="ignore"):
         out: FloatArray = np.ldexp(x, e.astype(np.int64))
     return out
+
+
+def _kernel(
+    kernel: Callable[..., Any], args: list[FloatArray], shape: tuple[int, int]
+) -> FloatArray:
+    """A generated kernel on 1-D arguments of length k: its outputs as (k, *shape)."""
+    k = len(args[0]) if args else 0
+    with np.errstate(over="ignore", invalid="ignore"):
+        outs = kernel(*args)
+    cols = [np.broadcast_to(np.asarray(o, dtype=np.float64), (k,)) for o in outs]
+    return np.stack(cols, axis=-1).reshape(k, *shape)
+
+
+def _scaled_parts(arr: FloatArray, tol: float) -> tuple[list[FloatArray], list[FloatArray]]:
+    """The kernels' arguments of the nearest similarities of ``arr`` (..., 4, 4): the 9
+    entries of ``alpha R`` then R then 3 of t, and the same with ``R^T/alpha`` first."""
+    sim = _Similarity(arr, tol)
+    m = _ldexp(sim.r * sim.m[:, None, None], sim.e[:, None, None])
+    n = _ldexp(np.swapaxes(sim.r, -1, -2) / sim.m[:, None, None], -sim.e[:, None, None])
+    rest = [*sim.r.reshape(-1, 9).T, *arr.reshape(-1, 4, 4)[:, :3, 3].T]
+    return [*m.reshape(-1, 9).T, *rest], [*n.reshape(-1, 9).T, *rest]
+
+
+def adjoint_matrices(arr: FloatArray, tol: float) -> FloatArray:
+    """Ad of the nearest similarities of checked elements (..., 4, 4), by the generated
+    kernel; not checked for overflow (the callers name what overflows)."""
+    by_m, _ = _scaled_parts(arr, tol)
+    return _kernel(_kg.sim3_adjoint, by_m, (7, 7)).reshape(*arr.shape[:-2], 7, 7)
