@@ -483,3 +483,94 @@ def test_low_precision_input_is_named() -> None:
     with pytest.raises(NotInGroupError, match=r"^b .*float32"):
         simlie.compose(np.eye(4), r, tol=1e-12)
     assert simlie.compose(np.eye(4), r).dtype == np.float64
+
+
+# ---------------------------------------------------------------------------
+# SIM(n), n != 3: the same formulas through the same names
+
+
+@st.composite
+def sim_n_elements(draw: st.DrawFn, n: int) -> np.ndarray:
+    """[[alpha R, t], [0, 1]] with R from a QR factorisation (det +1), any scale a normal
+    float block holds and translations from 1e-300 to 1e300 (plain numpy, no simlie)."""
+    g = np.array([[draw(st.floats(-1, 1)) for _ in range(n)] for _ in range(n)])
+    q, r = np.linalg.qr(g + 3 * np.eye(n))  # + 3 I: well-conditioned, never singular
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    out = np.eye(n + 1)
+    out[:n, :n] = math.exp(draw(st.floats(-690.0, 690.0))) * q
+    out[:n, n] = [draw(_component()) for _ in range(n)]
+    return out
+
+
+def _nearest_n_mp(a: np.ndarray, n: int) -> tuple[mp.mpf, mp.matrix, mp.matrix]:
+    """(s, R, t): the nearest similarity s R of the n x n block (polar factor by mpmath's
+    symmetric eigensolver), as tests/reference.py does for n = 3."""
+    am = ref.to_mp(a)
+    m = am[0:n, 0:n]
+    c = max(abs(x) for x in m)
+    evals, v = mp.eigsy((m / c).T * (m / c))
+    roots = [mp.sqrt(e) for e in evals]
+    r = (m / c) * v * mp.diag([1 / x for x in roots]) * v.T
+    return c * mp.fsum(roots) / n, r, am[0:n, n]
+
+
+@pytest.mark.parametrize("n", [1, 2, 4])
+@given(st.data())
+def test_sim_n_operations(n: int, data: st.DataObject) -> None:
+    a, b = data.draw(sim_n_elements(n)), data.draw(sim_n_elements(n))
+    with mp.workdps(ref.DPS):
+        bound = _abs_mp(ref.to_mp(a)) * _abs_mp(ref.to_mp(b))
+    try:
+        c = simlie.compose(a, b)
+    except ResultOverflowError:
+        assert (
+            _overflows(bound) or max(bound[i, j] for i in range(n) for j in range(n)) < 2.0**-1070
+        )
+    else:
+        assert c.shape == (n + 1, n + 1)
+        _exact_product_check(c, a, b)
+    p = np.array([data.draw(_component()) for _ in range(n)])
+    homog = np.r_[p, 1.0][:, None]
+    with mp.workdps(ref.DPS):
+        bound = _abs_mp(ref.to_mp(a)) * _abs_mp(ref.to_mp(homog))
+    try:
+        q = simlie.act(a, p)
+    except ResultOverflowError:
+        assert _overflows(bound)
+    else:
+        _exact_product_check(np.r_[q, 1.0][:, None], a, homog)
+    with mp.workdps(ref.DPS):
+        s, r, t = _nearest_n_mp(a, n)
+        block, trans = r.T / s, -(r.T * t) / s
+        big = max(abs(x) for x in [*block, *trans])
+    try:
+        inv = simlie.inverse(a)
+    except ResultOverflowError:
+        assert big > MAX * (1 - 8 * ref.EPS)
+        return
+    with mp.workdps(ref.DPS):
+        _blockwise(inv[:n, :n], block, mp.sqrt(n) / s, f"SIM({n}) inverse block")
+        _blockwise(inv[:n, n], trans, ref.fro(t) / s, f"SIM({n}) inverse translation")
+    assert np.array_equal(inv[n], np.eye(n + 1)[n])
+
+
+def test_sim_n_shapes_and_bad_input() -> None:
+    a2 = np.broadcast_to(np.eye(3), (2, 3, 3)).copy()
+    assert simlie.compose(a2, np.eye(3)).shape == (2, 3, 3)
+    assert simlie.act(a2, np.ones((5, 1, 2))).shape == (5, 2, 2)
+    assert simlie.inverse(np.zeros((0, 5, 5))).shape == (0, 5, 5)
+    bad = a2.copy()
+    bad[1, 0, 0] = -1.0  # a reflection of the plane
+    with pytest.raises(NotInGroupError, match=r"^b at batch element \(1,\).*SIM\(2\)"):
+        simlie.compose(a2, bad)
+    with pytest.raises(NotInGroupError, match=r"^A at batch element \(1,\)"):
+        simlie.inverse(bad)
+    with pytest.raises(ShapeError, match=r"SIM\(2\) and the other in SIM\(3\)"):
+        simlie.compose(np.eye(3), np.eye(4))
+    with pytest.raises(ShapeError):
+        simlie.act(np.eye(3), [1.0, 2.0, 3.0])
+    # SIM(3) is unchanged: a 4x4 takes the SIM(3) path (its membership messages).
+    with pytest.raises(NotInGroupError, match=r"^a .*det"):
+        simlie.compose(np.diag([-1.0, 1, 1, 1]), np.eye(4))

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from simlie._group_core import _broadcast, _element, _finite, _ldexp, _parts
+from simlie._group_n import act_n, compose_n, inverse_n, is_sim3
 from simlie._validate import FloatArray, check_tol, float_input, require
 from simlie.errors import ResultOverflowError
 from simlie.sim3 import DEFAULT_TOL
@@ -15,18 +16,19 @@ __all__ = ["act", "compose", "inverse"]
 
 
 def compose(a: Any, b: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
-    """The product ``a @ b`` of SIM(3) elements, batches broadcast.
+    """The product ``a @ b`` of SIM(3) (or SIM(n)) elements, batches broadcast.
 
     Parameters
     ----------
     a, b : array_like, shape (..., 4, 4)
-        Elements of SIM(3), each checked as :func:`simlie.log` checks (``tol``).
+        Elements of SIM(3), each checked as :func:`simlie.log` checks (``tol``); or both
+        of SIM(n), shape (..., n+1, n+1) (the same formula, SIM(n)'s membership rule).
     tol : float
         Membership tolerance, as in :func:`simlie.log`.
 
     Returns
     -------
-    C : ndarray, shape (broadcast(...), 4, 4)
+    C : ndarray, shape (broadcast(...), 4, 4) (n+1, n+1 for SIM(n))
         ``a @ b``, the map ``x -> a(b(x))``.
 
     Raises
@@ -50,6 +52,8 @@ def compose(a: Any, b: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [ 0.,  0.,  0.,  1.]])
     """
     tol = check_tol(tol)
+    if not (is_sim3(a) and is_sim3(b)):
+        return compose_n(a, b, tol)
     aa, bb = _element(a, "a", tol), _element(b, "b", tol)
     batch = _broadcast("a", aa.shape[:-2], "b", bb.shape[:-2])
     with np.errstate(over="ignore", invalid="ignore", under="ignore"):
@@ -71,13 +75,14 @@ def inverse(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Parameters
     ----------
     a : array_like, shape (..., 4, 4)
-        Elements of SIM(3), checked as :func:`simlie.log` checks.
+        Elements of SIM(3), checked as :func:`simlie.log` checks; or of SIM(n), shape
+        (..., n+1, n+1), with the nearest similarity of SIM(n)'s log.
     tol : float
         Membership tolerance, as in :func:`simlie.log`.
 
     Returns
     -------
-    Ainv : ndarray, shape (..., 4, 4)
+    Ainv : ndarray, shape (..., 4, 4) (n+1, n+1 for SIM(n))
         The inverse of the nearest similarity (module notes; ``a`` itself if exact).
         ``1/alpha`` is applied as ``2^-e / m`` with one rounding, so it is as accurate as
         a float can be for every ``alpha`` whose inverse is a float.
@@ -101,6 +106,8 @@ def inverse(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     >>> float(simlie.log_scale(simlie.inverse(a)))
     -600.0
     """
+    if not is_sim3(a):
+        return inverse_n(a, check_tol(tol))
     arr, sim = _parts(a, tol)
     batch = arr.shape[:-2]
     rt = np.swapaxes(sim.r, -1, -2)
@@ -119,7 +126,8 @@ def act(a: Any, points: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Parameters
     ----------
     a : array_like, shape (..., 4, 4)
-        Elements of SIM(3), checked as :func:`simlie.log` checks.
+        Elements of SIM(3), checked as :func:`simlie.log` checks; or of SIM(n), shape
+        (..., n+1, n+1), with points (..., n).
     points : array_like, shape (..., 3)
         Points; their batch broadcasts against ``a``'s (a cloud (N, 3) under one
         element (4, 4), or one point per element).
@@ -128,7 +136,7 @@ def act(a: Any, points: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
 
     Returns
     -------
-    q : ndarray, shape (broadcast(...), 3)
+    q : ndarray, shape (broadcast(...), 3) (n for SIM(n))
         ``(a @ [p, 1])[:3]``.
 
     Raises
@@ -150,6 +158,8 @@ def act(a: Any, points: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
            [-2.,  0.,  1.]])
     """
     tol = check_tol(tol)
+    if not is_sim3(a):
+        return act_n(a, points, tol)
     arr = _element(a, "a", tol)
     p = float_input(points, (3,), "points")[0]
     batch = _broadcast("a", arr.shape[:-2], "points", p.shape[:-1])

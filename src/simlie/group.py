@@ -28,18 +28,11 @@ with their shared plumbing (checked input, broadcasting, the nearest similarity)
 
 Jacobians
 ---------
-Derived in ``derivations/adjoint.py`` (checks ``adjoint-sim3``, ``adjoint-jacobians``) and
-given by :func:`adjoint`.  *Right* perturbations ``f(A exp(xi)) = f(A) exp(J xi)`` to first
-order (the convention of Sola et al., "A micro Lie theory"), *left* ones
-``f(exp(xi) A) = exp(J xi) f(A)``:
-
-* ``compose(a, b)``: ``adjoint(inverse(b))`` in ``a`` and the identity in ``b`` (right);
-  the identity in ``a`` and ``adjoint(a)`` in ``b`` (left);
-* ``inverse(a)``: ``-adjoint(a)`` (right), ``-adjoint(inverse(a))`` (left);
-* ``act(a, p)`` with ``q = act(a, p)``: ``alpha R [I, -hat3(p), p]`` (3x7, right),
-  ``[I, -hat3(q), q]`` (left), and ``alpha R`` in ``p``.
-
-A left Jacobian is ``adjoint(f(A))`` times the right one times ``adjoint(inverse(A))``.
+Public in :mod:`simlie.group_jacobians` (:func:`simlie.compose_jacobians`,
+:func:`simlie.inverse_jacobian`, :func:`simlie.act_jacobians`, :func:`simlie.left_jacobian`,
+:func:`simlie.left_jacobian_inverse`), derived in ``derivations/adjoint.py`` and
+``derivations/group_jacobians.py`` and generated, with their perturbation convention
+(right ``f(A exp(xi)) = f(A) exp(J xi)`` as Sola et al.'s "micro Lie theory", or left).
 """
 
 from simlie._group_adjoint import adjoint, geodesic

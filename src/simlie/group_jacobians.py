@@ -270,7 +270,9 @@ def left_jacobian(xi: Any) -> FloatArray:
         ``xi`` not of shape (..., 7), not real, or holding NaN or infinity.
     ResultOverflowError
         An entry is beyond the float64 range (``lam >= 717`` at ``theta = 0``, where
-        ``phi(lam) = (e^lam - 1)/lam`` exceeds 1.8e308), naming the batch element.
+        ``phi(lam) = (e^lam - 1)/lam`` exceeds 1.8e308), naming the batch element;
+        also for ``theta = |w|`` above half the largest float (about 8.99e307), where
+        the right Jacobian kernel's intermediates overflow although ``J`` is finite.
 
     Examples
     --------
