@@ -68,6 +68,7 @@ THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
 #: Derivation modules whose checks are not mutated here, and why.
 NOT_COVERED = {
     "adjoint": "mutated in tests/test_group.py (test_adjoint_derivation_fails_when_mutated)",
+    "group_jacobians": "mutated in tests/test_group_jacobians.py (test_derivations_fail_...)",
 }
 #: Every other derivation module of the report: a new module is covered or listed above.
 COVERED = tuple(name for name in MODULES if name not in NOT_COVERED)
