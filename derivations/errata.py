@@ -407,7 +407,7 @@ def _junction_table() -> Table:
 
 
 def _translation_table() -> Table:
-    from derivations.paper_claims import translation_figures
+    from derivations.branch_rule import translation_figures
 
     f = translation_figures("paper")
     header = [
@@ -435,7 +435,7 @@ def _translation_table() -> Table:
 def _subsequence_table() -> Table:
     import numpy as np
 
-    from derivations.paper_claims import _about_z
+    from derivations.branch_rule import _about_z
     from simlie import log, vee
     from simlie.interpolate import choose_logs
 
