@@ -16,4 +16,5 @@ MODULES = (
     "sim2",
     "kernels",
     "adjoint",
+    "align",
 )

@@ -54,6 +54,7 @@ THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
 NOT_COVERED = {
     "jacobians": "its checks compare generated kernels with mpmath references; not mutated yet",
     "adjoint": "mutated in tests/test_group.py (test_adjoint_derivation_fails_when_mutated)",
+    "align": "mutated in tests/test_align.py (test_align_derivation_fails_when_mutated)",
 }
 #: Every other derivation module of the report: a new module is covered or listed above.
 COVERED = tuple(name for name in MODULES if name not in NOT_COVERED)
