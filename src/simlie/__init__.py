@@ -12,14 +12,17 @@ Public names::
     SimSpline           interpolation of keyframes in SIM(3) (paper's method, and C2)
     diagnostics         what a spline really delivers (jumps at knots, length, ...)
     right_jacobian, ... the differential of exp (simlie.jacobians): J_r, J_r^-1, ad
+    align               least-squares similarity of two point sets (Umeyama), batched
 
 Every exception and warning class is in ``simlie.errors``; all but the command line's
 are also exported here.  See ``simlie.sim3`` for the conventions.
 """
 
+from simlie.align import Alignment, align
 from simlie.errors import (
     AngleOverflowError,
     BackendUnavailableError,
+    DegenerateAlignmentError,
     DTypeError,
     HalfTurnWarning,
     KnotError,
@@ -56,9 +59,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DEFAULT_TOL",
+    "Alignment",
     "AngleOverflowError",
     "BackendUnavailableError",
     "DTypeError",
+    "DegenerateAlignmentError",
     "HalfTurnWarning",
     "KnotError",
     "NonFiniteError",
@@ -76,6 +81,7 @@ __all__ = [
     "act",
     "ad_matrix",
     "adjoint",
+    "align",
     "compose",
     "diagnostics",
     "exp",

@@ -16,6 +16,7 @@ that code catching the built-in keeps catching them (multiple inheritance)::
         ├── ResultOverflowError         (also OverflowError) not representable in float64
         │   └── AngleOverflowError      |omega| beyond the largest float64
         ├── ParameterError              a parameter (tol, k, a backend name) out of range
+        ├── DegenerateAlignmentError    align: the best rotation is not unique
         ├── KnotError                   knot times not increasing or badly spaced
         ├── OutOfRangeError             a spline evaluated outside its knots
         ├── SplineConvergenceError      (also ArithmeticError) the C2 fit did not converge
@@ -48,6 +49,7 @@ __all__ = [
     "AngleOverflowError",
     "BackendUnavailableError",
     "DTypeError",
+    "DegenerateAlignmentError",
     "HalfTurnWarning",
     "KnotError",
     "NonFiniteError",
@@ -109,6 +111,14 @@ class AngleOverflowError(ResultOverflowError):
     """The rotation angle ``theta = |omega|`` exceeds the largest float64 (each component
     finite, the norm not): simlie's documented limit for exp, V and V^-1 (the angle
     reduction needs theta)."""
+
+
+class DegenerateAlignmentError(SimlieError):
+    """:func:`simlie.align` cannot determine the best rotation: fewer than 3 points of
+    positive weight, all points of P or of Q equal, collinear points, or a centred
+    cross-covariance whose ``sigma_2 + d sigma_3`` is not above rounding (rank < 2, or a
+    forced reflection with its two smallest singular values equal).  The message names
+    the batch element and the reason."""
 
 
 # --- interpolation ------------------------------------------------------------------------
