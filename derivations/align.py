@@ -41,11 +41,13 @@ Rounding (the bound ``simlie.align`` documents and ``tests/test_align.py`` holds
 pairwise sums of depth ``L = ceil(log2 N)`` and the centring of ``simlie.align``, the
 computed H is the exact one of data whose centred points are perturbed by at most
 ``u |p'_i| + gamma mean|p'|`` (u = eps/2), so that ``|delta H|_F <= eta_N sigma_p sigma_q``
-with ``eta_N = (3 L + 14) eps`` (the SVD's backward error, taken as ``8 eps |H|_2``,
-included).  Singular values move by at most ``|delta H|_2``, so g is certified positive
-when the computed g exceeds ``2 eta_N sigma_p sigma_q``: below that the fit is refused
+with ``eta_N = (3 L + 70) eps``: ``(3 L + 6) eps`` from the sums and the centring, and
+``64 eps |H|_2`` for the backward error of LAPACK's 3x3 SVD (not derived: measured at up
+to 49 eps on matrices with spread singular values, ``tests/test_align.py``).  Singular
+values move by at most ``|delta H|_2``, so g is certified positive when the computed g
+exceeds ``2 eta_N sigma_p sigma_q``: below that the fit is refused
 as numerically degenerate.  Above it the rotation angle is within
-``sqrt(2) eta_N kappa + 8 eps`` of the exact one, ``kappa = sigma_p sigma_q / g``.
+``sqrt(2) eta_N kappa + 16 eps`` of the exact one, ``kappa = sigma_p sigma_q / g``.
 """
 
 from __future__ import annotations

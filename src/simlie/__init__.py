@@ -18,7 +18,7 @@ Every exception and warning class is in ``simlie.errors``; all but the command l
 are also exported here.  See ``simlie.sim3`` for the conventions.
 """
 
-from simlie.align import Alignment, align
+from simlie.alignment import Alignment, align
 from simlie.errors import (
     AngleOverflowError,
     BackendUnavailableError,

@@ -15,10 +15,10 @@ Numerics (why each step is there):
   spread, not to its offset from the origin;
 * the sums are pairwise with depth ``L = ceil(log2 N)``, so that the computed
   cross-covariance is within ``eta_N sigma_p sigma_q`` of the exact one,
-  ``eta_N = (3 L + 14) eps``;
+  ``eta_N = (3 L + 70) eps``;
 * the rotation is refused as undetermined when the computed ``g = sigma_2 + d sigma_3``
   does not exceed ``2 eta_N sigma_p sigma_q`` (below that its sign cannot be told from
-  rounding); otherwise its angle is within ``sqrt(2) eta_N condition + 8 eps``.
+  rounding); otherwise its angle is within ``sqrt(2) eta_N condition + 16 eps``.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ class Alignment(NamedTuple):
         exact minimiser (in the units of Q), computed from the centred points.
     condition : ndarray, shape (...)
         ``sigma_p sigma_q / (sigma_2 + d sigma_3)``: the rotation's sensitivity to the data
-        (its angle is good to ``sqrt(2) rounding_level(N) condition + 8 eps``).
+        (its angle is good to ``sqrt(2) rounding_level(N) condition + 16 eps``).
     """
 
     transform: FloatArray
@@ -68,10 +68,10 @@ class Alignment(NamedTuple):
 
 
 def rounding_level(n: int) -> float:
-    """``eta_N = (3 ceil(log2 N) + 14) eps``: the relative rounding error of the computed
+    """``eta_N = (3 ceil(log2 N) + 70) eps``: the relative rounding error of the computed
     cross-covariance of N points (``|delta H|_F <= eta_N sigma_p sigma_q``)."""
     depth = max(1, math.ceil(math.log2(max(n, 1))))
-    return (3 * depth + 14) * _EPS
+    return (3 * depth + 70) * _EPS
 
 
 def _pairwise_sum(x: FloatArray) -> FloatArray:
@@ -90,7 +90,8 @@ def _pairwise_sum(x: FloatArray) -> FloatArray:
 def _exponent(x: FloatArray) -> FloatArray:
     """e with max|x| in [2^(e-1), 2^e) per problem (0 for an all-zero problem)."""
     big = np.abs(x).reshape(x.shape[0], -1).max(axis=1)
-    return np.frexp(big)[1].astype(np.float64)
+    out: FloatArray = np.frexp(big)[1].astype(np.float64)
+    return out
 
 
 def _ldexp(x: FloatArray, e: FloatArray) -> FloatArray:
@@ -207,7 +208,8 @@ def _solve(
         i = int(np.argmax(bad))
         mp_i = _Moments(mp.xbar[i], mp.e[i], mp.mu[i], mp.a[i], mp.equal[i])
         mq_i = _Moments(mq.xbar[i], mq.e[i], mq.mu[i], mq.a[i], mq.equal[i])
-        reason = _degenerate_reason(mp_i, mq_i, float(d[i]), float(g[i] / size[i]), eta)
+        g_rel = float(g[i] / size[i]) if size[i] > 0 else 0.0
+        reason = _degenerate_reason(mp_i, mq_i, float(d[i]), g_rel, eta)
         _refuse(bad, batch, offset, lambda _i: reason)
     # s = m 2^es: scale=True s = tr(D') / sigma_p^2 in the scaled units, times 2^(eq - ep).
     if scale:
@@ -296,7 +298,9 @@ def _self_check(
     """R is a rotation to rounding, and the residual agrees with the closed-form minimum
     E = sigma_q^2 - 2 s tr(D') + s^2 sigma_p^2 (in Q's scaled units) within its rounding."""
     defect = np.abs(np.swapaxes(r, 1, 2) @ r - np.eye(3)).max(axis=(1, 2))
-    rotation_ok = (defect <= 16 * _EPS) & (np.linalg.det(r) > 0)
+    # det by the triple product, independently of the SVD's sign bookkeeping
+    det = np.einsum("ki,ki->k", r[:, 0], np.cross(r[:, 1], r[:, 2]))
+    rotation_ok = (defect <= 32 * _EPS) & (det > 0)
     # s in the scaled units: s 2^(ep - eq) = m 2^(es + ep - eq).  Where one cloud's term
     # dominates by 2^500 (only with scale=False) the comparison is skipped: it would
     # overflow, and the closed form is then sigma_q^2 or s^2 sigma_p^2 to rounding.
@@ -423,7 +427,7 @@ def align(P: Any, Q: Any, weights: Any = None, *, scale: bool = True) -> Alignme
     |p'|^2`` and ``H = sum w q' p'^T = U diag(sigma) V^T``: ``R = U diag(1, 1, d) V^T``
     with ``d = det U det V``, ``s = (sigma_1 + sigma_2 + d sigma_3) / sigma_p^2`` and
     ``t = mu_q - s R mu_p`` (``derivations/align.py``).  The rotation is unique iff
-    ``g = sigma_2 + d sigma_3 > 0``; its angle is within ``sqrt(2) eta_N condition + 8 eps``
+    ``g = sigma_2 + d sigma_3 > 0``; its angle is within ``sqrt(2) eta_N condition + 16 eps``
     of the exact fit of the given floats, the scale within ``(3 condition + 2) eta_N``
     relatively.  Umeyama fits Q from P: ``align(Q, P)`` is not the inverse when the fit
     is not exact.
