@@ -548,3 +548,15 @@ def test_align_derivation_fails_when_mutated(monkeypatch: pytest.MonkeyPatch) ->
             m.setattr(derivation, name, value)
             with pytest.raises(AssertionError):
                 getattr(derivation, check)()
+
+
+def test_guide_examples_run() -> None:
+    """docs/guide.rst's examples, run as a doctest (outputs compared)."""
+    import doctest
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "docs" / "guide.rst"
+    test = doctest.DocTestParser().get_doctest(path.read_text(), {}, "guide", str(path), 0)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    runner.run(test)
+    assert runner.failures == 0 and runner.tries >= 10, runner.summarize()

@@ -160,7 +160,7 @@ def _degenerate_reason(mp: _Moments, mq: _Moments, d: float, g_rel: float, eta: 
         if lam[1] <= 2 * eta * lam.sum():
             return (
                 f"the points of {name} are collinear within rounding (second moment "
-                f"{lam[1] / lam.sum():.3g} of the total): the rotation about their line "
+                f"{max(lam[1], 0.0) / lam.sum():.3g} of the total): the rotation about their line "
                 "is undetermined"
             )
     why = (
