@@ -17,4 +17,5 @@ MODULES = (
     "kernels",
     "adjoint",
     "group_jacobians",
+    "align",
 )

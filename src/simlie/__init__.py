@@ -14,14 +14,17 @@ Public names::
     right_jacobian, ... the differential of exp (simlie.jacobians): J_r, J_r^-1, ad
     compose_jacobians,  Jacobians of compose, inverse, act (right or left perturbations)
     left_jacobian, ...  and J_l, J_l^-1 of exp (simlie.group_jacobians)
+    align               least-squares similarity of two point sets (Umeyama), batched
 
 Every exception and warning class is in ``simlie.errors``; all but the command line's
 are also exported here.  See ``simlie.sim3`` for the conventions.
 """
 
+from simlie.alignment import Alignment, align
 from simlie.errors import (
     AngleOverflowError,
     BackendUnavailableError,
+    DegenerateAlignmentError,
     DTypeError,
     HalfTurnWarning,
     KnotError,
@@ -65,9 +68,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DEFAULT_TOL",
+    "Alignment",
     "AngleOverflowError",
     "BackendUnavailableError",
     "DTypeError",
+    "DegenerateAlignmentError",
     "HalfTurnWarning",
     "KnotError",
     "NonFiniteError",
@@ -86,6 +91,7 @@ __all__ = [
     "act_jacobians",
     "ad_matrix",
     "adjoint",
+    "align",
     "compose",
     "compose_jacobians",
     "diagnostics",
