@@ -613,3 +613,15 @@ def test_derivation_headings_are_words_or_math(manifest: dict[str, Any]) -> None
         words = re.sub(r":math:`[^`]*`", "", text)
         assert not ascii_math.search(words), f"{key}: ASCII math in its heading {text!r}"
         assert len(words) <= 70, f"{key}: heading too long for the sidebar"
+
+
+def test_every_public_name_has_an_api_section() -> None:
+    """The API page files each public name under its topic (docs/_ext/simlie_docs.py's
+    API_SECTIONS); a module split or a new public module must be placed there, not left to
+    the catch-all "Other names"."""
+    import simlie_docs
+
+    sections = dict(simlie_docs.api_sections())
+    placed = sorted(n for names in sections.values() for n in names)
+    assert placed == sorted(simlie.__all__)
+    assert "Other names" not in sections, sections.get("Other names")
