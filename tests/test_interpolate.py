@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scipy.interpolate import CubicSpline
 
 import simlie
-from simlie import right_jacobian, right_jacobian_inverse
+from simlie import right_jacobian
 from simlie._kernels import body_jet, curvature
 from simlie.errors import HalfTurnWarning, KnotError, OutOfRangeError
 from simlie.interpolate import SimSpline, choose_logs, de_boor_points, diagnostics
@@ -434,7 +434,7 @@ def test_evaluation_matches_public_exp(method: str) -> None:
     np.testing.assert_array_equal(p, s._chart(idx, tau)[0])
     want = simlie.exp(simlie.hat(p))
     if method == "c2":
-        want = keys[idx] @ want
+        want = s._base[idx] @ want  # each piece's chart base
     got = s(t)
     assert np.abs(got - want).max() <= 4 * EPS * np.abs(want).max()
     np.testing.assert_array_equal(s(t.reshape(3, -1)), got.reshape(3, -1, 4, 4))
@@ -592,75 +592,58 @@ def motion_case(draw: st.DrawFn, max_m: int) -> tuple[np.ndarray, np.ndarray, st
     return keys, times, bc, ends
 
 
+def _norms(x: np.ndarray) -> np.ndarray:
+    """Row 2-norms without overflow in the squares."""
+    big = np.abs(x).max(axis=-1)
+    safe = np.where(big > 0, big, 1.0)
+    return big * np.linalg.norm(x / safe[:, None], axis=-1)
+
+
 def assert_contract(s: SimSpline) -> dict[str, float]:
-    """Item 3's contract, measured independently of the fit's own check (the generic J_r
-    and the full curvature contraction of the spline's evaluation, not the fit's
-    kernels):
+    """Item 2's contract, measured independently of the fit's own check (the spline's
+    evaluation at the knots, mpmath norms, the magnitudes recomputed here), each knot at
+    its own magnitudes (a log-scale step of 50 makes the u velocities 1e20 times larger
+    at one knot than at the next: a measure relative to the largest hides every jump at
+    the smaller one):
 
-    * every keyframe hit by both one-sided limits to 1e-13 (keyframe_errors' measure);
-    * at every knot the velocity's left limit ``J_r(r) q`` equals the right one ``v``
-      within 64 eps of ``|J_r(r)| |J_r(r)^-1| |v| + |v|`` (the condition of computing
-      it: q = J^-1 v), and the
-      acceleration's ``J_r(r) p''(h) + N`` equals ``p''(0)`` of the next piece within
-      64 eps of ``|J_r| |p''(h)|_t + |N|_t + |p''(0)|_t``, ``|.|_t``
-      the sums of the absolute Hermite terms (``(6 |r| / h + 2 |v| + 4 |q|) / h``, with
-      ``|J^-1| |v|`` for ``|q|``; ``|N|_t`` from N's split form, see below).
+    * every keyframe hit by both one-sided limits within 1e-13 + 2 eps |r_lam|
+      (keyframe_errors' measure, the other keyframe's translation weighted by
+      min(1, e^{lam_own - lam_other}));
+    * at every knot k both one-sided body velocities equal the fitted v_k within 64 eps
+      of ``S_k = |v_k| + max |r| / h`` over k's pieces (2-norms), and the two one-sided
+      accelerations agree (interior knots) within 64 eps of ``|a_k| + S_k (1/h_{k-1} +
+      1/h_k) + |v_k,(w, lam)| S_k``.
 
-    Returns the worst ratios (keyframe error; jumps in eps of those scales, and in eps
-    of the largest knot value of their group, u or (w, lam), for the report)."""
+    Returns the worst ratios (keyframe error over its allowance; jumps in eps of those
+    scales)."""
+    from simlie._keyframes import scale_and_rotation
     from simlie.interpolate import keyframe_errors
 
-    g0, v0, a0, g1, v1, a1 = s._knot_limits()  # the knots only: item 3 is about them
-    keys = s.keyframes
-    err = max(
-        keyframe_errors(g0, keys[:-1], keys[1:]).max(),
-        keyframe_errors(g1, keys[1:], keys[:-1]).max(),
+    g0, v0, a0, g1, v1, a1 = s._knot_limits()
+    keys, vel, rel, h = s.keyframes, s.knot_velocities, s.logs, s._h
+    lam = scale_and_rotation(keys)[0]
+    w_right = np.minimum(1.0, np.exp(np.minimum(lam[:-1] - lam[1:], 0.0)))
+    w_left = np.minimum(1.0, np.exp(np.minimum(lam[1:] - lam[:-1], 0.0)))
+    allowed = 1e-13 + 2 * EPS * np.abs(rel[:, 6])
+    err = np.maximum(
+        keyframe_errors(g0, keys[:-1], keys[1:], w_right) / allowed,
+        keyframe_errors(g1, keys[1:], keys[:-1], w_left) / allowed,
     )
-    out = {"keyframe": float(err)}
-    assert out["keyframe"] <= 1e-13
-    r, v, q = (np.abs(s._coef[:, k]) for k in range(3))
-    h = s._h[:, None]
-    from simlie._c2check import block_max
-
-    # The generated J_r is accurate to ulps of each (u | w | lam) block's largest entry.
-    def sizes(a: np.ndarray) -> np.ndarray:
-        return np.moveaxis(block_max(np.ascontiguousarray(np.moveaxis(a, 0, -1))), -1, 0)
-
-    aj = sizes(right_jacobian(s._coef[:, 0]))
-    # q = J^-1 v_{i+1} is known to eps |J^-1| |v_{i+1}|, which J carries into both sides.
-    q = np.einsum("nij,nj->ni", sizes(right_jacobian_inverse(s._coef[:, 0])), np.abs(v1))
-    # N's magnitudes from its split form (N_w = C q_w / 2, N_u = L q_u + n_0, recomputed
-    # here): |C| |q_w| / 2 and |L| |q_u| + |n_0|, with q's magnitudes; |N| alone is no
-    # bound on the rounding of its cancelling terms.
-    from simlie._kernels import Curvature
-
-    split = Curvature(s._coef[:, 0])
-    qt = np.ascontiguousarray(s._coef[:, 2].T)
-    c_w = split.rotation_jacobian(qt[3:6])
-    l_mat, n_0, _ = split.translation_affine(qt[3:], np.ascontiguousarray(v1[:, 3:].T))
-    n = np.zeros_like(qt)
-    n[3:6] = 0.5 * np.einsum("ijn,jn->in", np.abs(c_w), q.T[3:6])
-    n[:3] = np.einsum("ijn,jn->in", np.abs(l_mat), q.T[:3]) + np.abs(n_0)
-    n = n.T + np.abs(curvature(s._coef[:, 0], s._coef[:, 2]))
-    start = (6 * r / h + 4 * v + 2 * q) / h
-    end = (6 * r / h + 2 * v + 4 * q) / h
-    right_v = np.concatenate([v0[1:], [s.knot_velocities[-1]]])
-    scale_v = np.einsum("nij,nj->ni", aj, q) + np.abs(right_v)
-    # Interior knots (the end conditions: test_c2_is_c2_in_the_group).
-    right_a = a0[1:]
-    scale_a = (np.einsum("nij,nj->ni", aj, end) + n)[:-1] + start[1:]
-    for name, left, right, scale in (
-        ("velocity", v1, right_v, scale_v),
-        ("acceleration", a1[:-1], right_a, scale_a),
-    ):
-        jump = np.abs(left - right)
-        ratio = np.where(jump > 0, jump / np.where(scale > 0, scale, 1.0), 0.0).max(initial=0.0)
-        out[name] = float(ratio / EPS)
-        assert ratio <= 64 * EPS, (name, ratio / EPS)
-        for group in (slice(0, 3), slice(3, 7)):
-            size = np.abs(np.concatenate([left[:, group], right[:, group]])).max(initial=0.0)
-            rel = jump[:, group].max(initial=0.0) / size if size > 0 else 0.0
-            out[f"{name} vs max"] = max(out.get(f"{name} vs max", 0.0), float(rel / EPS))
+    out = {"keyframe": float(err.max())}
+    assert out["keyframe"] <= 1.0, err
+    chord = _norms(rel) / h
+    s_v = _norms(vel)
+    s_v[:-1] += chord
+    s_v[1:] = np.maximum(s_v[1:], _norms(vel[1:]) + chord)
+    jump_v = np.maximum(_norms(v0 - vel[:-1]) / s_v[:-1], _norms(v1 - vel[1:]) / s_v[1:])
+    out["velocity"] = float(jump_v.max() / EPS)
+    inner = slice(1, -1)
+    acc = np.maximum(_norms(a0[1:]), _norms(a1[:-1]))
+    s_a = acc + s_v[inner] * (1 / h[:-1] + 1 / h[1:]) + _norms(vel[inner, 3:]) * s_v[inner]
+    jump_a = _norms(a0[1:] - a1[:-1]) / s_a
+    out["acceleration"] = float(jump_a.max(initial=0.0) / EPS)
+    assert out["velocity"] <= 64, jump_v / EPS
+    assert out["acceleration"] <= 64, jump_a / EPS
     return out
 
 
@@ -672,7 +655,7 @@ def test_c2_fit_contract_on_the_domain(data: st.DataObject) -> None:
         warnings.simplefilter("ignore", HalfTurnWarning)
         s = SimSpline(keys, times, bc=bc, end_values=ends)  # type: ignore[arg-type]
     got = assert_contract(s)
-    reference.record_ratio("c2 keyframe error", "issue-16 domain", got["keyframe"], 1e-13)
+    reference.record_ratio("c2 keyframe error", "issue-16 domain", got["keyframe"], 1.0)
     reference.record_ratio("c2 velocity jump (eps)", "issue-16 domain", got["velocity"], 64)
     reference.record_ratio("c2 accel. jump (eps)", "issue-16 domain", got["acceleration"], 64)
 
@@ -827,30 +810,57 @@ def test_diagnostics_memory_is_linear() -> None:
     assert slope <= 10, slope
 
 
-def test_self_check_refuses_a_wrong_fit() -> None:
-    """The fit's own check can fail: a solve left one rounding step short (velocities
-    perturbed by 1e-9 relative) is refused with SplineConvergenceError naming a knot,
-    while the same check passes the fit as solved."""
+def _perturbed(s: SimSpline, seg: int, which: int, factor: float) -> SimSpline:
+    """A copy of the c2 spline s with one Hermite coefficient of piece seg scaled."""
+    import copy
+
+    out = copy.copy(s)
+    out._coef = s._coef.copy()
+    out._coef[seg, which] *= factor
+    out._coef_rows = np.ascontiguousarray(out._coef.reshape(s._h.size, -1).T)
+    return out
+
+
+@pytest.mark.parametrize(("which", "what"), [(1, "velocity"), (2, "velocity"), (0, "missed")])
+def test_self_check_refuses_a_wrong_fit(which: int, what: str) -> None:
+    """The fit's own check can fail: one piece's coefficient (its chart point, base or
+    far-end tangent) perturbed by 1e-9 relative is refused with SplineConvergenceError
+    naming the knot, while the same check passes the spline as fitted."""
     from simlie._c2check import check_c2_fit
-    from simlie._c2fit import c2_velocities
     from simlie.errors import SplineConvergenceError
 
     keys = random_keys(5, 1)
     s = SimSpline(keys)
-    h, ends = s._h, np.zeros((2, 7))
+    ends = np.zeros((2, 7))
+    check_c2_fit(s, keys, ends)
+    bad = _perturbed(s, 2, which, 1 + 1e-9)
+    with pytest.raises(SplineConvergenceError, match=rf"failed its own check.*{what}") as e:
+        check_c2_fit(bad, keys, ends)
+    assert e.value.knot in (2, 3)
 
-    def fit() -> tuple:
-        vel, q, _, terms = c2_velocities(s.logs, h, "natural", ends, 500)
-        return vel, q, terms
 
-    vel, q, terms = fit()
-    np.testing.assert_array_equal(vel, s.knot_velocities)
-    check_c2_fit(s._group, "natural", keys, (s.logs, vel, q), h, ends, terms)
-    vel, q, terms = fit()
-    vel[2, 3] *= 1 + 1e-9
-    with pytest.raises(SplineConvergenceError, match=r"failed its own check.*knot") as e:
-        check_c2_fit(s._group, "natural", keys, (s.logs, vel, q), h, ends, terms)
-    assert e.value.knot == 2
+@pytest.mark.parametrize("step", [30.0, 50.0])
+def test_self_check_refuses_charts_based_at_the_larger_keyframe(
+    step: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The silent defect of log-scale steps >= 30: with every piece based at its left
+    keyframe (as before simlie._c2fit.chart_orientation), the velocity jumped at the
+    knots after a falling step (1e-6 relative at 30, 100 % at 50) while the check, relative
+    to magnitudes e^|step| too large, passed.  The check now refuses that spline, naming
+    the knot; based at the smaller keyframes it passes."""
+    import simlie._c2fit as fit
+    from simlie.errors import SplineConvergenceError
+
+    xi = np.random.default_rng(0).normal(size=(5, 7))
+    xi[1::2, 6] += step
+    keys = simlie.exp(simlie.hat(xi))
+    for times in (None, [0, 1, 2.5, 3, 10]):
+        assert_contract(SimSpline(keys, times))
+    monkeypatch.setattr(fit, "chart_orientation", lambda rel: np.zeros(rel.shape[0], bool))
+    with pytest.raises(
+        SplineConvergenceError, match=r"failed its own check: (keyframe|.* knot) [24] "
+    ):
+        SimSpline(keys, [0, 1, 2.5, 3, 10])
 
 
 @pytest.mark.slow
@@ -877,17 +887,25 @@ def test_hermite_basis_is_the_generated_cubic() -> None:
     h = s._h[:, None]
     c2, c3 = hermite_cubic(h, r, v, q)
     seg = np.arange(5)
+    rev = s._reversed
+    assert 0 < rev.sum() < rev.size  # pieces based at either end
+    sign = np.where(rev, -1.0, 1.0)[:, None]  # a right-based piece runs in h - tau
     for frac in (0.0, 0.3, 0.7, 1.0):
         tau = frac * s._h
         p, dp, ddp = s._chart(seg, tau)
-        t = tau[:, None]
-        want = (v * t + c2 * t**2 + c3 * t**3, v + 2 * c2 * t + 3 * c3 * t**2, 2 * c2 + 6 * c3 * t)
+        t = np.where(rev, s._h - tau, tau)[:, None]
+        want = (
+            v * t + c2 * t**2 + c3 * t**3,
+            sign * (v + 2 * c2 * t + 3 * c3 * t**2),
+            2 * c2 + 6 * c3 * t,
+        )
         for got, ref in zip((p, dp, ddp), want, strict=True):
             assert np.abs(got - ref).max() <= 64 * EPS * np.abs(ref).max()
-    p, dp, _ = s._chart(seg, s._h)
+    far = np.where(rev, 0.0, s._h)
+    p, dp, _ = s._chart(seg, far)
     np.testing.assert_array_equal(p, r)
-    np.testing.assert_array_equal(dp, q)
-    np.testing.assert_array_equal(s._chart_rows(seg, s._h), r.T)
+    np.testing.assert_array_equal(dp, sign * q)
+    np.testing.assert_array_equal(s._chart_rows(seg, far), r.T)
     # The power form at h with |v| h = 1e20 |r| misses r by ~eps 1e20.
     big_v, big_q = 1e20 * np.abs(r).max() * np.sign(v), -1e20 * np.abs(r).max() * np.sign(v)
     c2b, c3b = hermite_cubic(h, r, big_v / h, big_q / h)

@@ -80,14 +80,17 @@ def test_far_extrapolation_is_a_result_overflow(method: str, what: str, t: float
 
 
 def test_in_range_overflow_does_not_blame_extrapolation() -> None:
-    # Keyframes alternating log-scale by 700 with clamped ends: the spline is returned
-    # (its knot check holds), but its value overflows inside [t_0, t_m]; the message said
-    # "far extrapolation beyond the keyframes".
+    # Keyframes alternating log-scale by 700 with a clamped end velocity that makes the
+    # log-scale overshoot ln(max) on the last piece: the spline is returned (its knot
+    # check holds), but its value overflows inside [t_0, t_m]; the message said "far
+    # extrapolation beyond the keyframes".
     xi = np.random.default_rng(0).normal(size=(5, 7)) * 0.5
     xi[1::2, 6] += 700
-    s = SimSpline(keys_from(xi), bc="clamped", end_values=np.ones((2, 7)))
+    ends = np.ones((2, 7))
+    ends[1, 6] = -3000.0
+    s = SimSpline(keys_from(xi), bc="clamped", end_values=ends)
     with pytest.raises(ResultOverflowError) as info:
-        s(4.0 - 1e-9)
+        s(3.5)
     assert "extrapolation" not in str(info.value)
     assert "segment 3" in str(info.value)
 
@@ -171,13 +174,13 @@ def _product_error(s: SimSpline, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     _, idx, tau = s._locate(t)
     p = s._chart_rows(idx, tau)
     with np.errstate(over="ignore", invalid="ignore"):
-        direct = compose(base_entries(s.keyframes[:-1])[:, idx], exp_entries(p))
+        direct = compose(base_entries(s._base)[:, idx], exp_entries(p))
     in_log_scale = ~(representable(direct, p[6], LOG_NORMAL) & np.isfinite(direct).all(axis=0))
     got = s(t)
     errors = []
     with mp.workdps(40):
         for k in range(t.size):
-            a = mp.matrix(s.keyframes[idx[k]].tolist())
+            a = mp.matrix(s._base[idx[k]].tolist())
             x = mp.expm(mp.matrix(simlie.hat(p[:, k]).tolist()))
             want = a * x
             big = max(abs(want[i, j]) for i in range(3) for j in range(3))
@@ -193,30 +196,32 @@ def _product_error(s: SimSpline, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 def test_c2_evaluates_inside_its_range_for_log_scale_steps_of_300() -> None:
     # Was a strict xfail: c(t) = A_i exp(P_i) overflowed in exp(P_i) (chart u ~ 1e235,
     # lam ~ 174: V u beyond float64) where the product, scaled by e^-300, is
-    # representable.  Now composed in log-scale there, to rounding like the direct
-    # product (both sides of the switch measured against mpmath).
+    # representable; then composed in log-scale there.  With every piece based at its
+    # smaller keyframe (simlie._c2fit.chart_orientation) the chart points stay moderate
+    # (|u| ~ 1e2): the direct product gives every point, to rounding (against mpmath).
     xi = np.random.default_rng(0).normal(size=(5, 7)) * 0.5
     xi[1::2, 6] -= 300
     s = SimSpline(keys_from(xi))
     assert np.isfinite(s(np.linspace(0, 4, 4001))).all()
     t = np.linspace(0, 4, 161)
     errors, in_log_scale = _product_error(s, t)
-    assert 0 < in_log_scale.sum() < t.size  # both ways are taken
-    for side in (in_log_scale, ~in_log_scale):
-        assert errors[side].max() <= 8 * EPS, errors[side].max(axis=0)
+    assert not in_log_scale.any()
+    assert errors.max() <= 8 * EPS, errors.max(axis=0)
 
 
 def test_c2_extrapolates_where_the_charts_scale_underflows() -> None:
-    # A scale falling from e^700 to 1, extrapolated: past t = 1.01 the chart's own e^lam
-    # is subnormal (lam < ln 2^-1022; the direct product lost up to 5e-5 relative at
-    # t = 1.05) and past t = 1.07 it underflows to 0, while A_0 exp(P), of scale
-    # e^(700 + lam), is representable: its block comes from the summed log-scales
-    # (within about (|lam_0 + lam| + 4) eps), its translation as in the direct product;
-    # where e^(700 + lam) itself underflows, the spline refuses as simlie.exp does.
+    # A scale rising from e^700 to e^705, extrapolated backwards: the piece is based at
+    # A_0 (scale e^700) and its chart's log-scale falls by 5 per unit of time, so past t =
+    # -141.7 the chart's own e^lam is subnormal (lam < ln 2^-1022; the direct product
+    # lost up to 5e-5 relative there) and past t = -149 it underflows to 0, while A_0
+    # exp(P), of scale e^(700 + lam), is representable: its block comes from the summed
+    # log-scales (within about (|lam_0 + lam| + 4) eps), its translation as in the direct
+    # product; where e^(700 + lam) itself underflows, the spline refuses as simlie.exp
+    # does.
     xi = np.random.default_rng(0).normal(size=(2, 7)) * 0.5
-    xi[0, 6], xi[1, 6] = 700.0, 0.0
+    xi[0, 6], xi[1, 6] = 700.0, 705.0
     s = SimSpline(keys_from(xi), extrapolate=True)
-    t = np.array([1.0, 1.05, 1.1, 1.3, 1.6])
+    t = np.array([0.0, -141.8, -150.0, -200.0, -250.0])
     _, idx, tau = s._locate(t)
     lam = s._chart_rows(idx, tau)[6]
     assert lam[0] > LOG_NORMAL > lam[1] > -745 > lam[2]  # direct, subnormal, underflow
@@ -225,7 +230,7 @@ def test_c2_extrapolates_where_the_charts_scale_underflows() -> None:
     assert (errors[:, 0] <= (total + 8) * EPS).all(), errors[:, 0]
     assert errors[:, 1].max() <= 8 * EPS, errors[:, 1]
     with pytest.raises(ResultOverflowError, match="underflows"):
-        s(2.2)
+        s(-300.0)
 
 
 @pytest.mark.parametrize("tol", [np.inf, np.nan, -1.0])
@@ -270,17 +275,28 @@ def test_keyframe_error_measure_near_the_float_maximum(lam: float) -> None:
     assert keyframe_errors(keys, keys, keys)[0] == 0.0
 
 
-def test_c2_names_the_segment_whose_step_overflows_its_system() -> None:
-    """Log-scale steps 0 -> 709 -> 0: the u system's curvature blocks overflow; the fit
-    raised a RuntimeWarning and an error naming no knot, now a ResultOverflowError
-    naming the segment (no warning: the suite runs with -W error).  A step of 700 fits."""
+@pytest.mark.parametrize("lam", [709.0, 709.78, -709.0])
+def test_c2_fits_log_scale_steps_up_to_the_float_maximum(lam: float) -> None:
+    """Log-scale steps 0 -> lam -> 0: at |lam| = 709 the u system's curvature blocks
+    overflowed (ResultOverflowError naming the segment; before that a RuntimeWarning).
+    Based at the smaller keyframe, the charts' Jacobians have rho_lam >= 0 and no
+    e^|lam| terms: every step whose relative transform e^|lam| is a float fits and
+    passes the self-check."""
     xi = np.zeros((3, 7))
     xi[1, 0], xi[2, 3] = 1.0, 0.5
-    xi[1, 6] = 709.0
-    with pytest.raises(ResultOverflowError, match=r"at segment 1 \(keyframes 1 and 2"):
+    xi[1, 6] = lam
+    s = SimSpline(simlie.exp(simlie.hat(xi)))
+    assert s._reversed.tolist() == ([False, True] if lam > 0 else [True, False])
+
+
+def test_c2_refuses_a_step_whose_relative_transform_overflows() -> None:
+    """A step of 720: e^720 is not a float, so A_1^-1 A_2 is not representable (the
+    largest step the chart's representation allows is ln(max) = 709.78)."""
+    xi = np.zeros((3, 7))
+    xi[1, 0], xi[2, 3] = 1.0, 0.5
+    xi[1, 6] = -720.0
+    with pytest.raises(ResultOverflowError, match="keyframes 1 and 2"):
         SimSpline(simlie.exp(simlie.hat(xi)))
-    xi[1, 6] = 700.0
-    SimSpline(simlie.exp(simlie.hat(xi)))
 
 
 def test_diagnostics_of_something_else_is_a_clear_error() -> None:

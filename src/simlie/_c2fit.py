@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import NoReturn
 
 import numpy as np
+from numpy.typing import NDArray
 
 from simlie._banded import (
     Factors,
@@ -85,14 +86,17 @@ class C2Weights:
         return cls(lower, diag, upper, prev, nxt, clamped)
 
     def blocks(
-        self, jac: FloatArray, jinv: FloatArray
+        self, jac: FloatArray, jinv: FloatArray, rev: NDArray[np.bool_]
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Blocks (lower, diag, upper), entry-major (k, k, m+1), of one diagonal block of
-        the system, from that block of J_r and of J_r^-1 at each segment (k, k, m)."""
+        the system, from that block of J_r and of J_r^-1 at each segment's chart point
+        (k, k, m): a segment based at its left keyframe couples ``J v_i`` into row i+1
+        and ``J^-1 v_{i+1}`` into row i, one based at its right keyframe (``rev``, see
+        :func:`chart_orientation`) ``J^-1 v_i`` and ``J v_{i+1}``."""
         k, m = jac.shape[0], self.lower.size
         lower, upper = np.zeros((k, k, m + 1)), np.zeros((k, k, m + 1))
-        lower[..., 1:] = jac * self.lower
-        upper[..., :-1] = jinv * self.upper
+        lower[..., 1:] = np.where(rev, jinv, jac) * self.lower
+        upper[..., :-1] = np.where(rev, jac, jinv) * self.upper
         return lower, np.eye(k)[:, :, None] * self.diag, upper
 
     def rhs(self, rel: FloatArray, ends: FloatArray) -> FloatArray:
@@ -161,11 +165,12 @@ class _RotationSystem:
     """The w rows of the knot velocities' system, ``F(v) = M v + N(J^-1 v) - b``.
 
     ``M`` is block tridiagonal (3x3 blocks: :meth:`C2Weights.blocks` of J_ww and its
-    inverse), ``N`` the w part of the curvature term on rows ``1..stop-1``, quadratic in
-    ``q = J_ww^-1 v`` (the end tangent of the row's previous segment).  ``N`` being
-    homogeneous of degree 2, ``N(q) = C(q) q / 2`` with ``C = dN/dq`` (Euler), so one
-    kernel call (:meth:`Curvature.rotation_jacobian`) gives N and F's Jacobian
-    ``M + diag(C J_ww^-1)``.
+    inverse), ``N`` the w part of the curvature terms: segment i's, quadratic in ``q_i =
+    J_ww^-1 v_e`` with ``e`` the knot where its chart point is ``rho_i``
+    (:class:`Orientation`), enters row e with the orientation's sign (not on a clamped
+    row).  ``N`` being homogeneous of degree 2, ``N(q) = C(q) q / 2`` with ``C = dN/dq``
+    (Euler), so one kernel call (:meth:`Curvature.rotation_jacobian`) gives N and F's
+    Jacobian ``M + diag(sign C J_ww^-1)``.
     """
 
     def __init__(
@@ -174,15 +179,15 @@ class _RotationSystem:
         weights: C2Weights,
         jb: dict[str, FloatArray],
         b: FloatArray,
-        stop: int,
+        orient: Orientation,
     ) -> None:
-        self.curvature, self.stop, self.b = curvature, stop, b
+        self.curvature, self.b, self.orient = curvature, b, orient
         self.weight = 1.0  # of N: < 1 in the continuation of _rotation_velocities
         # Clamped ends: rows "v = given", kept exact (the solves round them by the
         # couplings' eps, which their own rounding scale |v| would not allow).
         self.fixed = [0, b.shape[1] - 1] if weights.clamped else []
         self.jinv = jb["jww_inv"]
-        self.blocks = weights.blocks(jb["jww"], self.jinv)
+        self.blocks = weights.blocks(jb["jww"], self.jinv, orient.rev)
         # Rows over their diagonal weight (about 1/h_{k-1} + 1/h_k): all in velocity units.
         self.row_weight = 1.0 / np.abs(weights.diag)
 
@@ -194,20 +199,21 @@ class _RotationSystem:
     def evaluate(self, v: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Residual F (3, m+1), its rounding scale S (3, m+1) (the magnitudes its terms are
         computed from: :attr:`FitSettings.newton_tol`) and the Jacobian's diagonal
-        addition ``C J_ww^-1`` (3, 3, stop-1), at velocities v (3, m+1)."""
-        s = self.stop
+        additions ``sign C J_ww^-1`` (3, 3, m, one per segment, for its row e), at
+        velocities v (3, m+1)."""
+        o = self.orient
         with np.errstate(over="ignore", invalid="ignore"):
-            q = mv(self.jinv, v[:, 1:])
-            dn_dq = self.weight * self.curvature.rotation_jacobian(q)[..., : s - 1]
-            n_w = 0.5 * mv(dn_dq, q[:, : s - 1])
+            v_e = v[:, o.end]
+            q = mv(self.jinv, v_e)
+            dn_dq = (self.weight * o.sign) * self.curvature.rotation_jacobian(q)
             f = tridiagonal_product(self.blocks, v) - self.b
-            f[:, 1:s] += n_w
+            o.add_at_end(f, 0.5 * mv(dn_dq, q))
             scale = tridiagonal_product(tuple(np.abs(x) for x in self.blocks), np.abs(v))
             scale += np.abs(self.b)
             # N = C q / 2 with q = J^-1 v rounds relative to |C| |J^-1| |v|, not |N|.
-            q_size = mv(np.abs(self.jinv[..., : s - 1]), np.abs(v[:, 1:s]))
-            scale[:, 1:s] += 0.5 * mv(np.abs(dn_dq), q_size)
-            jac = mm(dn_dq, self.jinv[..., : s - 1])
+            q_size = mv(np.abs(self.jinv), np.abs(v_e))
+            o.add_at_end(scale, 0.5 * mv(np.abs(dn_dq), q_size))
+            jac = mm(dn_dq, self.jinv)
         return f, scale, jac
 
     def merit(self, f: FloatArray) -> float:
@@ -218,11 +224,68 @@ class _RotationSystem:
         return total if np.isfinite(total) else np.inf
 
     def direction(self, f: FloatArray, jac: FloatArray) -> FloatArray:
-        """The Newton direction ``-(M + diag(C J^-1))^-1 F`` (3, m+1)."""
+        """The Newton direction ``-(M + diag(sign C J^-1))^-1 F`` (3, m+1)."""
         lower, diag, upper = self.blocks
         full = diag.copy()
-        full[..., 1 : self.stop] += jac
+        self.orient.add_at_end(full, jac)
         return tridiagonal_solve(tridiagonal_factor(lower, full, upper), -f)
+
+
+@dataclass(frozen=True)
+class Orientation:
+    """Which keyframe each segment's chart is based at (see :func:`chart_orientation`).
+
+    Segment i is ``B_i exp(P_i(tau))``: based at ``A_i`` (``rev[i]`` False: ``P_i(0) =
+    0``, ``P_i(h_i) = rho_i = r_i``) or at ``A_{i+1}`` (True: ``P_i(h_i) = 0``, ``P_i(0)
+    = rho_i = -r_i``).  ``end`` (m,) is the knot where ``P_i = rho_i`` (i+1 or i): there
+    the body velocity is ``J_r(rho_i) q_i`` with the chart tangent ``q_i = J_r(rho_i)^-1
+    v_end`` (up to sign), and the curvature term ``N_i = (D J_r(rho_i)[q_i]) q_i`` enters
+    row ``end`` with ``sign`` (+1 on the left side of the knot, -1 on the right; 0 on a
+    clamped row, which carries no acceleration condition).
+    """
+
+    rev: NDArray[np.bool_]
+    end: NDArray[np.intp]
+    start: NDArray[np.intp]
+    sign: FloatArray
+    into_next: FloatArray
+    into_this: FloatArray
+
+    @classmethod
+    def of(cls, rel: FloatArray, clamped: bool) -> Orientation:
+        m = rel.shape[0]
+        rev = chart_orientation(rel)
+        seg = np.arange(m)
+        end = seg + 1 - rev
+        sign = np.where(rev, -1.0, 1.0)
+        if clamped:
+            sign[(end == 0) | (end == m)] = 0.0
+        # Segment i's end-row terms go to row i+1 (left-based) or row i (right-based).
+        into_next = np.where(rev, 0.0, 1.0)
+        return cls(rev, end, seg + rev, sign, into_next, 1.0 - into_next)
+
+    def add_at_end(self, out: FloatArray, terms: FloatArray) -> None:
+        """``out[..., end_i] += terms[..., i]`` for every segment i (out (..., m+1))."""
+        out[..., 1:] += terms * self.into_next
+        out[..., :-1] += terms * self.into_this
+
+
+def chart_orientation(rel: FloatArray) -> NDArray[np.bool_]:
+    """Which segments (m,) are based at their right keyframe: those whose relative log
+    ``r_i`` (m, 7) decreases the scale (``lam < 0``).
+
+    The chart is then always based at the segment's smaller keyframe.  Based at the
+    larger one, the value near the smaller end, ``w_b + M_b V(P) P_u``, would cancel the
+    base's translation and the body velocity ``J_r(r) q`` would cancel terms ``e^{|lam|}``
+    times larger than itself (``J_uu(r) ~ e^{-lam} / |lam|`` for ``lam < 0``): the
+    accuracy lost grows like ``e^{|lam|}`` (a log-scale step of 30 lost 6 digits, 50 all
+    of them).  Based at the smaller keyframe, ``J_r(rho)`` has ``rho_lam >= 0`` and no such
+    terms, and the smaller keyframe is hit exactly.  The rule is left-invariant (a left
+    factor shifts every log-scale alike) and symmetric in time (reversed keyframes give
+    the reversed spline).
+    """
+    rev: NDArray[np.bool_] = rel[:, 6] < 0
+    return rev
 
 
 def _worst_knot(f: FloatArray, scale: FloatArray) -> tuple[int, float]:
@@ -377,19 +440,6 @@ def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) ->
     return x
 
 
-@dataclass(frozen=True)
-class FitTerms:
-    """What the c2 fit computed at the relative logs that its check reuses: the
-    curvature evaluator (coefficients cached), the diagonal blocks of J_r and J_r^-1
-    (:meth:`Curvature.jacobian_blocks`), and ``L`` (3, 3, m), ``n_0`` (3, m) of
-    ``N_u = L q_u + n_0`` at the fitted (w, lam) tangents."""
-
-    curvature: Curvature
-    blocks: dict[str, FloatArray]
-    l_mat: FloatArray
-    n_0: FloatArray
-
-
 def c2_velocities(
     rel: FloatArray,
     h: FloatArray,
@@ -397,17 +447,23 @@ def c2_velocities(
     end_values: FloatArray,
     max_iter: int,
     settings: FitSettings = DEFAULT_SETTINGS,
-) -> tuple[FloatArray, FloatArray, int, FitTerms]:
-    """Knot body velocities (m+1, 7) making the body acceleration continuous, the end
-    tangents ``q_i`` (m, 7) of the pieces, the Newton iterations used and what the fit
-    computed that its self-check reuses (:class:`FitTerms`).
+) -> tuple[FloatArray, FloatArray, Orientation, int]:
+    """Knot body velocities (m+1, 7) making the body acceleration continuous, the chart
+    tangents ``q_i`` (m, 7) at the pieces' far ends, the pieces' orientation and the
+    Newton iterations used.
 
-    Piece i is the cubic Hermite ``p_i`` with ``p_i(0) = 0``, ``p_i'(0) = v_i``,
-    ``p_i(h_i) = r_i``, ``p_i'(h_i) = q_i = J_i^-1 v_{i+1}`` (so the body velocity is
-    continuous).  Body acceleration: ``p_i''(0)`` at the start, ``J_i p_i''(h_i) + N_i`` at
-    the end, with ``N_i = (D J_r(r_i)[q_i]) q_i``.  Equating them gives, at interior knot k,
-    ``2/h_{k-1} J_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k J_k^-1 v_{k+1}
-    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1}`` (``J r = r``).
+    Piece i is ``B_i exp(P_i)`` with ``P_i`` a cubic Hermite in its chart: based at the
+    segment's smaller keyframe (:func:`chart_orientation`), ``P_i`` is 0 there with
+    derivative the body velocity of that knot, and ``rho_i = +-r_i`` at the other knot e
+    (:class:`Orientation`), with derivative ``+-q_i``, ``q_i = J_i^-1 v_e`` (``J_i =
+    J_r(rho_i)``; so the body velocity is continuous).  Body acceleration: ``P_i''`` at
+    the base knot, ``J_i P_i'' + N_i`` at knot e, ``N_i = (D J_i[q_i]) q_i`` (even in
+    q).  Equating the two sides at interior knot k gives (the Hermite weights, generated
+    in ``derivations/hermite.py``, are symmetric under reversal)
+    ``2/h_{k-1} L_{k-1} v_{k-1} + (4/h_{k-1} + 4/h_k) v_k + 2/h_k U_k v_{k+1}
+    = 6 r_{k-1}/h_{k-1}^2 + 6 r_k/h_k^2 - N_{k-1} + N_k`` with ``L = J``, ``U = J^-1`` and
+    only ``N_{k-1}`` for a left-based piece, ``L = J^-1``, ``U = J`` and only ``N_k`` for a
+    right-based one (:meth:`C2Weights.blocks`, :class:`Orientation`; ``J r = r``).
 
     J_r is block triangular, ``[[J_uu, J_ur], [0, J_ww (+) 1]]``: the w rows involve w
     only, the lam rows lam only; N's w part depends on w' only and its lam part is 0.  So
@@ -420,16 +476,16 @@ def c2_velocities(
     (:meth:`Curvature.jacobian_blocks`, :meth:`Curvature.jacobian_ur`).
     """
     m = rel.shape[0]
-    # The right-hand side rows that carry N_{k-1}: knots 1..m (not the clamped last one).
-    stop = m if bc == "clamped" else m + 1
-    curvature = Curvature(rel)
+    orient = Orientation.of(rel, bc == "clamped")
+    rho = np.where(orient.rev[:, None], -rel, rel)
+    curvature = Curvature(rho)
     jb = curvature.jacobian_blocks()
     weights = C2Weights.of(h, bc)
     rhs0 = weights.rhs(rel, end_values)
     ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
-    vel_lam = _linear_solve(weights.blocks(ones, ones), rhs0[6:7], "scale")
-    system = _RotationSystem(curvature, weights, jb, rhs0[3:6], stop)
+    vel_lam = _linear_solve(weights.blocks(ones, ones, orient.rev), rhs0[6:7], "scale")
+    system = _RotationSystem(curvature, weights, jb, rhs0[3:6], orient)
     del jb["jww"]  # in the system's blocks now (memory)
     first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
     vel_w, iterations = _rotation_velocities(system, first, max_iter, settings)
@@ -438,11 +494,11 @@ def c2_velocities(
         vel_w[:, [0, -1]] = end_values[:, 3:6].T
         vel_lam[:, [0, -1]] = end_values[:, 6:].T
     vel_r = np.concatenate([vel_w, vel_lam])
-    vel_u, tangents, l_mat, n_0 = _c2_translation(
-        rhs0[:3], weights, stop, vel_r, (curvature, jb), settings.refinement_steps
+    vel_u, tangents = _c2_translation(
+        rhs0[:3], weights, orient, vel_r, (curvature, jb), settings.refinement_steps
     )
-    terms = FitTerms(curvature, jb, l_mat, n_0)
-    return np.concatenate([vel_u, vel_r]).T, tangents.T, iterations, terms
+    curvature.release()
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations
 
 
 def _log_sizes(blocks: FloatArray) -> FloatArray:
@@ -457,14 +513,15 @@ def _balanced_solve(
     blocks: tuple[FloatArray, ...], rhs: FloatArray, log_sizes: FloatArray, refinement_steps: int
 ) -> FloatArray:
     """The u velocities' block-tridiagonal solve, balanced (the blocks are scaled in
-    place): unknown k scaled by c_k and row k by 1/c_k, with ``c_k / c_{k-1} =
-    |det J_uu(r_{k-1})|^(1/3)`` (``log_sizes``, :func:`_log_sizes` of the J_uu blocks).
+    place): unknown k scaled by c_k and row k by 1/c_k, with ``c_k / c_{k-1} = |det
+    L_k|^(1/3)`` (``log_sizes``, :func:`_log_sizes` of the lower couplings' u blocks,
+    ``J_uu(rho_{k-1})`` or its inverse by the piece's orientation).
 
-    The couplings are ``J_uu(r_{k-1})`` (lower) and ``J_uu(r_k)^-1`` (upper), whose sizes
-    are ``e^{-lam}``-like: a log-scale step of 50 makes them 1e20 and 1e-20, and the u
-    velocities follow (the body frame shrinks or grows).  Unbalanced, the elimination's
-    rounding, relative to the largest velocities, swamps the small ones (acceleration
-    jumps up to 1e-6 relative at steps of 20); balanced, the couplings are near-normal
+    The couplings' sizes follow the pieces' log-scale steps (``J_uu(rho) ~ 1 / rho_lam``
+    for large ``rho_lam``, its inverse ``~ rho_lam``), and the u velocities differ
+    between knots by the keyframes' scales (a body velocity at a keyframe e^50 times
+    smaller is e^50 times larger).  Unbalanced, the elimination's rounding, relative
+    to the largest velocities, swamps the small ones; balanced, the couplings are
     blocks of size ~1 and the system is block diagonally dominant as the rotation one.
     """
     lower, diag, upper = blocks
@@ -508,39 +565,44 @@ def _require_finite_segments(terms: tuple[FloatArray, ...]) -> None:
 def _c2_translation(
     rhs0: FloatArray,
     weights: C2Weights,
-    stop: int,
+    orient: Orientation,
     vel_r: FloatArray,
     kernels: tuple[Curvature, dict[str, FloatArray]],
     refinement_steps: int,
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1), the end tangents
-    ``q_i = J_i^-1 v_{i+1}`` (7, m) and the ``L`` (3, 3, m), ``n_0`` (3, m) of
-    ``N_u = L q_u + n_0``: the u rows of the system of :func:`c2_velocities`
-    with ``N_u = L q_u + n_0`` are linear in the u velocities (3x3 blocks).
+) -> tuple[FloatArray, FloatArray]:
+    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1) and the chart
+    tangents ``q_i = J_i^-1 v_e`` (7, m): the u rows of the system of
+    :func:`c2_velocities` with ``N_u = L q_u + n_0`` are linear in the u velocities
+    (3x3 blocks).
 
     With ``J_i^-1 = [[J_uu^-1, -J_uu^-1 J_ur J_rr^-1], [0, J_rr^-1]]`` (block triangular),
-    ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r``; the (w, lam)
-    velocities enter the u rows through ``J_ur v_r`` (lower blocks) and ``c`` (upper
-    blocks and N); ``stop`` as in :func:`c2_velocities` (the rows 1..stop-1 carry N);
-    ``kernels`` the curvature evaluator at the relative logs and its Jacobian blocks."""
+    ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r`` (at knot e);
+    the (w, lam) velocities enter the u rows through ``J_ur v_r`` (at the base knot, in
+    the J coupling) and ``c`` (in the J^-1 coupling and N); ``kernels`` the curvature
+    evaluator at the chart points and its Jacobian blocks."""
     curvature, jb = kernels
+    o = orient
     juu, juu_inv = jb["juu"], jb["juu_inv"]
-    q_r = np.concatenate([mv(jb["jww_inv"], vel_r[:3, 1:]), vel_r[3:, 1:]])
-    l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, vel_r[:, 1:])
-    j_ur_v = curvature.jacobian_ur(vel_r[:, :-1])
+    v_e = vel_r[:, o.end]
+    q_r = np.concatenate([mv(jb["jww_inv"], v_e[:3]), v_e[3:]])
+    l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, v_e)
+    j_ur_v = curvature.jacobian_ur(vel_r[:, o.start])
     c = mv(juu_inv, j_ur_q)
     _require_finite_segments((l_mat, n_0, j_ur_v, c))
-    lower, diag, upper = weights.blocks(juu, juu_inv)
-    log_sizes = _log_sizes(juu)
+    lower, diag, upper = weights.blocks(juu, juu_inv, o.rev)
+    log_sizes = _log_sizes(np.where(o.rev, juu_inv, juu))
     del juu, jb["juu"]  # in the blocks now (memory: the fit's peak is in the solve)
     rhs = rhs0.copy()
-    rhs[:, 1:] -= weights.lower * j_ur_v  # (the clamped ends' weights are 0)
-    rhs[:, :-1] += weights.upper * c
-    # N_{k-1} = L_{k-1} (J_uu^-1 v_u,k - c_{k-1}) + n_0,{k-1} on the rows that carry it.
-    diag[..., 1:stop] += mm(l_mat, juu_inv)[..., : stop - 1]
-    rhs[:, 1:stop] -= (n_0 - mv(l_mat, c))[:, : stop - 1]
+    # J v_start into row e (weights 2/h: lower into row i+1, upper into row i), and
+    # J^-1 v_e into the base row (the clamped ends' weights are 0).
+    fwd, rev = o.into_next, o.into_this
+    rhs[:, 1:] -= weights.lower * (fwd * j_ur_v - rev * c)
+    rhs[:, :-1] -= weights.upper * (rev * j_ur_v - fwd * c)
+    # sign N_i = sign (L_i (J_uu^-1 v_u,e - c_i) + n_0,i) on row e.
+    o.add_at_end(diag, o.sign * mm(l_mat, juu_inv))
+    o.add_at_end(rhs, -o.sign * (n_0 - mv(l_mat, c)))
     vel_u = _balanced_solve((lower, diag, upper), rhs, log_sizes, refinement_steps)
     if weights.clamped:  # the given end velocities exactly (the solve rounds them)
         vel_u[:, [0, -1]] = rhs0[:, [0, -1]]
-    q_u = mv(juu_inv, vel_u[:, 1:]) - c
-    return vel_u, np.concatenate([q_u, q_r]), l_mat, n_0
+    q_u = mv(juu_inv, vel_u[:, o.end]) - c
+    return vel_u, np.concatenate([q_u, q_r])

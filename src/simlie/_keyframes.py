@@ -191,14 +191,35 @@ def safe_norm(x: FloatArray) -> FloatArray:
     return out
 
 
-def keyframe_errors(values: FloatArray, keys: FloatArray, other: FloatArray) -> FloatArray:
+def other_weights(lam_a: FloatArray, lam_b: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The weights (n,) of :func:`keyframe_errors` for the pairs of keyframes with
+    log-scales ``lam_a``, ``lam_b`` (n,): ``min(1, e^{lam_own - lam_other})`` for the
+    limits at a and at b.
+
+    A piece based at the smaller keyframe (the c2 spline's, or any chart there) hits it
+    exactly and the larger one within rounding of both translations, ``eps (|w_a| +
+    |w_b|)``; an object ``e^{|lam_a - lam_b|}`` times smaller than its neighbour is not
+    placed to the neighbour's translation's rounding (a chart at the larger keyframe
+    does that: its error at the smaller one is ``eps |w_large|``, which the unweighted
+    measure accepted, 1e5 on translations of size 1 at a log-scale step of 50).
+    """
+    with np.errstate(over="ignore"):
+        d = np.minimum(lam_a - lam_b, 0.0)
+        return np.exp(d), np.exp(np.minimum(lam_b - lam_a, 0.0))
+
+
+def keyframe_errors(
+    values: FloatArray, keys: FloatArray, other: FloatArray, weight: Any = 1.0
+) -> FloatArray:
     """How far one-sided limits ``values`` (n, 4, 4) miss the keyframes ``keys`` (n, 4, 4).
 
-    ``max(||M_c - M_i||_F / ||M_i||_F, |w_c - w_i| / max(|w_i|, |w_j|))`` with ``M`` the
+    ``max(||M_c - M_i||_F / ||M_i||_F, |w_c - w_i| / max(|w_i|, c |w_j|))`` with ``M`` the
     3x3 blocks, ``w`` the translations and ``w_j`` (from ``other``, (n, 4, 4)) the
     translation of the keyframe at the segment's other end: the limit's translation is
-    computed from both (``w_j + M_j t``), so their size is the scale of its rounding.  A
-    limit whose two translations are 0 is measured absolutely.
+    computed from both (``w_j + M_j t``), so their size is the scale of its rounding,
+    ``w_j``'s weighted by ``c = weight`` (scalar or (n,), in [0, 1]: :func:`other_weights`
+    says by how much for a smaller keyframe).  A limit whose two weighted translations are
+    0 is measured absolutely.
     """
     mv, mk = values[:, :3, :3].reshape(-1, 9), keys[:, :3, :3].reshape(-1, 9)
     wv, wk, wo = values[:, :3, 3], keys[:, :3, 3], other[:, :3, 3]
@@ -212,7 +233,8 @@ def keyframe_errors(values: FloatArray, keys: FloatArray, other: FloatArray) -> 
         du = np.linalg.norm(np.ldexp(wv, -e_w) - np.ldexp(wk, -e_w), axis=-1)
     em = em / np.linalg.norm(np.ldexp(mk, -e_m), axis=-1)
     scale = np.maximum(
-        np.linalg.norm(np.ldexp(wk, -e_w), axis=-1), np.linalg.norm(np.ldexp(wo, -e_w), axis=-1)
+        np.linalg.norm(np.ldexp(wk, -e_w), axis=-1),
+        weight * np.linalg.norm(np.ldexp(wo, -e_w), axis=-1),
     )
     out: FloatArray = np.maximum(em, du / np.where(scale > 0, scale, 1.0))
     return out

@@ -223,6 +223,7 @@ class SimSpline:
         self._arrival_logs: FloatArray | None = None
         self._knot_velocities: FloatArray | None = None  # c2: solved for; else when asked
         self._log_bases: LogScaleBases | None = None  # c2: when an evaluation needs them
+        self._reversed = np.zeros(keys.shape[0] - 1, dtype=bool)  # c2: chart bases
         h = np.diff(self.times)
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter)
@@ -270,15 +271,25 @@ class SimSpline:
     def _fit_c2(self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int) -> None:
         rel = relative_logs(keys, self._tol)
         warn_half_turns(keys, rel)
-        vel, tangents, self.iterations, terms = c2_velocities(rel, h, self.bc, ends, max_iter)
+        vel, tangents, orient, self.iterations = c2_velocities(rel, h, self.bc, ends, max_iter)
         self.logs, self._knot_velocities = rel, vel
-        # Hermite data per segment (r_i, v_i, q_i): see _chart.
-        self._coef = np.stack([rel, vel[:-1], tangents], axis=1)
-        self._base = keys[:-1]
+        # Hermite data per segment (rho_i, P'(base), P'(far end)) in the chart of the
+        # segment's smaller keyframe (simlie._c2fit.chart_orientation): see _chart.
+        rev = orient.rev[:, None]
+        self._reversed = orient.rev
+        self._coef = np.stack(
+            [
+                np.where(rev, -rel, rel),
+                np.where(rev, -vel[1:], vel[:-1]),
+                np.where(rev, -tangents, tangents),
+            ],
+            axis=1,
+        )
+        self._base = np.where(rev[:, :, None], keys[1:], keys[:-1])
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = base_entries(self._base)
-        check_c2_fit(self._group, self.bc, keys, (rel, vel, tangents), h, ends, terms)
+        check_c2_fit(self, keys, ends)
 
     # -- evaluation -------------------------------------------------------------------
 
@@ -314,13 +325,21 @@ class SimSpline:
         if self._base is None:
             return bernstein_jet(c, ta / hh, hh)
         r, v, q = c[..., 0, :], c[..., 1, :], c[..., 2, :]
+        rev = self._reversed[idx][..., None]
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
-            s = ta / hh
-            t = 1 - s
+            s, t = self._hermite_parameter(ta / hh, rev)
             p = hermite_value(r, v, q, s, t, hh)
             dp = 6 * s * t * (r / hh) + t * (1 - 3 * s) * v + s * (3 * s - 2) * q
             ddp = ((6 - 12 * s) * (r / hh) + (6 * s - 4) * v + (6 * s - 2) * q) / hh
-        return p, dp, ddp
+        return p, np.where(rev, -dp, dp), ddp
+
+    @staticmethod
+    def _hermite_parameter(s: FloatArray, rev: Any) -> tuple[FloatArray, FloatArray]:
+        """The Hermite parameter and its complement ``(s, 1 - s)`` of a c2 piece at ``s =
+        tau / h``, swapped on pieces based at their right keyframe (``rev``: the piece's
+        own time runs from that keyframe, ``h - tau``); each is 0 exactly at its end."""
+        t = 1 - s
+        return np.where(rev, t, s), np.where(rev, s, t)
 
     def _group(self, idx: Any, tau: FloatArray) -> FloatArray:
         """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks.
@@ -347,6 +366,7 @@ class SimSpline:
             b = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
             return bernstein_value(b[0], b[1], b[2], b[3], s, t)
         c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
+        s, t = self._hermite_parameter(s, np.take(self._reversed, idx))
         return hermite_value(c[0], c[1], c[2], s, t, hh)
 
     def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
@@ -385,7 +405,8 @@ class SimSpline:
     ) -> tuple[FloatArray, ...]:
         """``top`` with the points ``redo`` composed in log-scale (:func:`recompose`)."""
         if self._log_bases is None:
-            self._log_bases = LogScaleBases.of(self.keyframes[:-1])
+            assert self._base is not None  # c2: its pieces' chart bases
+            self._log_bases = LogScaleBases.of(self._base)
         where = np.flatnonzero(redo)
         again = recompose(
             self._log_bases,
