@@ -612,7 +612,7 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
     * at every knot k both one-sided body velocities equal the fitted v_k within 64 eps
       of ``S_k = |v_k| + max |r| / h`` over k's pieces (2-norms), and the two one-sided
       accelerations agree (interior knots) within 64 eps of ``|a_k| + S_k (1/h_{k-1} +
-      1/h_k) + |v_k,(w, lam)| S_k``.
+      1/h_k) + |v_k,(w, lam)| S_k``, times ``1 + max |r_lam| / 32`` over k's pieces.
 
     Returns the worst ratios (keyframe error over its allowance; jumps in eps of those
     scales)."""
@@ -640,7 +640,11 @@ def assert_contract(s: SimSpline) -> dict[str, float]:
     inner = slice(1, -1)
     acc = np.maximum(_norms(a0[1:]), _norms(a1[:-1]))
     s_a = acc + s_v[inner] * (1 / h[:-1] + 1 / h[1:]) + _norms(vel[inner, 3:]) * s_v[inner]
-    jump_a = _norms(a0[1:] - a1[:-1]) / s_a
+    # The allowance grows as 1 + |r_lam| / 32 with the knot's largest log-scale step
+    # (simlie._c2check.JUMP_ULPS: measured, up to 545 eps at steps of 650).
+    step = np.abs(rel[:, 6])
+    spread = 1 + np.maximum(step[:-1], step[1:]) / 32
+    jump_a = _norms(a0[1:] - a1[:-1]) / (s_a * spread)
     out["acceleration"] = float(jump_a.max(initial=0.0) / EPS)
     assert out["velocity"] <= 64, jump_v / EPS
     assert out["acceleration"] <= 64, jump_a / EPS
@@ -832,10 +836,10 @@ def test_self_check_refuses_a_wrong_fit(which: int, what: str) -> None:
     keys = random_keys(5, 1)
     s = SimSpline(keys)
     ends = np.zeros((2, 7))
-    check_c2_fit(s, keys, ends)
+    check_c2_fit(s, keys, ends, s.knot_velocities, s.logs)
     bad = _perturbed(s, 2, which, 1 + 1e-9)
     with pytest.raises(SplineConvergenceError, match=rf"failed its own check.*{what}") as e:
-        check_c2_fit(bad, keys, ends)
+        check_c2_fit(bad, keys, ends, s.knot_velocities, s.logs)
     assert e.value.knot in (2, 3)
 
 

@@ -36,8 +36,12 @@ KEYFRAME_TOL, LAM_ULPS = 1e-13, 2.0
 #: other piece, ``J_r(rho) q`` and ``J_r(rho) P'' + N`` with ``rho_lam >= 0`` (no terms
 #: larger than the knot's magnitudes, :func:`simlie._c2fit.chart_orientation`), whose
 #: kernels are accurate to a few ulps normwise, plus the solves' rounding (the Newton
-#: tolerance, 32 eps of the rows' magnitudes).
-JUMP_ULPS = 64
+#: tolerance, 32 eps of the rows' magnitudes).  The accelerations' allowance grows by
+#: ``1 + |rho_lam| / LAM_SPREAD`` with the largest log-scale step at the knot: measured,
+#: not derived (400 random cases, steps 0 to 650 and spacing ratios to 10^3: worst
+#: acceleration jumps 23, 47, 90 and 545 eps of the knot's magnitude at steps <= 50, 100,
+#: 300 and 650, against allowances 64 to 128, 264, 664 and 1364; velocities <= 3 eps).
+JUMP_ULPS, LAM_SPREAD = 64, 32.0
 
 
 def velocity_scales(vel: FloatArray, rel: FloatArray, h: FloatArray) -> FloatArray:
@@ -75,7 +79,9 @@ def _norm(x: FloatArray) -> FloatArray:
     return out
 
 
-def check_c2_fit(spline: SimSpline, keys: FloatArray, ends: FloatArray) -> None:
+def check_c2_fit(
+    spline: SimSpline, keys: FloatArray, ends: FloatArray, vel: FloatArray, rel: FloatArray
+) -> None:
     """The c2 fit's check of its own result, O(m), on the spline's own evaluation
     (:meth:`SimSpline._chart`, :meth:`SimSpline._group`: the one-sided limits a user
     gets); raises SplineConvergenceError naming the knot unless
@@ -95,8 +101,12 @@ def check_c2_fit(spline: SimSpline, keys: FloatArray, ends: FloatArray) -> None:
     of 50 between keyframes makes the body u velocities 1e20 times larger at one knot
     than at its neighbour, and a measure relative to the largest hides every jump at the
     smaller one.
+
+    ``keys``, ``ends``, the knot velocities ``vel`` (m+1, 7) and relative logs ``rel``
+    (m, 7) are those of the fit's world (:func:`simlie.interpolate.translation_unit`),
+    where the limits are evaluated.
     """
-    h, vel, rel = spline._h, spline.knot_velocities, spline.logs
+    h = spline._h
     m = h.size
     lam, _, rot = scale_and_rotation(keys)
     defect = np.abs(np.einsum("nij,njk->nik", rot, np.moveaxis(rot, -1, -2)) - np.eye(3))
@@ -128,7 +138,7 @@ def _limits(
     times ``tau``, as the spline evaluates them."""
     p, dp, ddp = spline._chart(seg, tau)
     v, a = body_jet(p, dp, ddp)
-    return spline._group(seg, tau), v, a
+    return spline._group(seg, tau, world=False), v, a
 
 
 def _check_accelerations(
@@ -164,7 +174,17 @@ def _compare_acc(
     acc = np.zeros(vel.shape[0])
     acc[knots] = np.maximum(_norm(left), _norm(right))
     scale = acceleration_scales(vel, rel, h, acc)[knots]
-    _check_jump("acceleration", left, right, scale, knots)
+    _check_jump("acceleration", left, right, scale * lam_spread(rel)[knots], knots)
+
+
+def lam_spread(rel: FloatArray) -> FloatArray:
+    """Per knot (m+1,), ``1 + max |r_lam| / LAM_SPREAD`` over its pieces (see
+    ``JUMP_ULPS``)."""
+    step = np.abs(rel[:, 6])
+    out = np.ones(rel.shape[0] + 1)
+    out[:-1] = np.maximum(out[:-1], 1 + step / LAM_SPREAD)
+    out[1:] = np.maximum(out[1:], 1 + step / LAM_SPREAD)
+    return out
 
 
 def _check_keys(

@@ -488,7 +488,10 @@ def c2_velocities(
     system = _RotationSystem(curvature, weights, jb, rhs0[3:6], orient)
     del jb["jww"]  # in the system's blocks now (memory)
     first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
-    vel_w, iterations = _rotation_velocities(system, first, max_iter, settings)
+    try:
+        vel_w, iterations = _rotation_velocities(system, first, max_iter, settings)
+    except SplineConvergenceError as exc:
+        raise _with_domain(exc, h, end_values if bc == "clamped" else None, rel) from None
     del system, first  # its blocks (memory: the fit's peak is in the u solve next)
     if bc == "clamped":  # the given end velocities exactly (the solves round them)
         vel_w[:, [0, -1]] = end_values[:, 3:6].T
@@ -499,6 +502,53 @@ def c2_velocities(
     )
     curvature.release()
     return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations
+
+
+#: The largest ratio of neighbouring knot spacings, and of a clamped end velocity's
+#: turn over its piece to the piece's own rotation, on which the fit is tested to
+#: converge (tests/test_interpolate.py's domain, tests/test_spline_domain.py).
+SUPPORTED_SPACING_RATIO, SUPPORTED_END_TURN = 1e3, 1e3
+
+
+def _with_domain(
+    exc: SplineConvergenceError, h: FloatArray, clamped: FloatArray | None, rel: FloatArray
+) -> SplineConvergenceError:
+    """``exc`` with what of the input lies outside the domain the fit is tested on, at
+    the knot it names: neighbouring spacings in a ratio above ``SUPPORTED_SPACING_RATIO``,
+    or clamped end velocities turning ``SUPPORTED_END_TURN`` times more over their piece
+    than the piece's rotation (the curvature term, quadratic in them, then dominates)."""
+    k, m = exc.knot if exc.knot is not None else 0, h.size
+    notes = []
+    near = h[max(k - 2, 0) : min(k + 2, m)]
+    ratio = float(near.max() / near.min())
+    if ratio > SUPPORTED_SPACING_RATIO:
+        notes.append(
+            f"the knot spacings near knot {k} differ by a ratio of {ratio:.3g} (from "
+            f"{near.min():.3g} to {near.max():.3g}); the c2 fit is tested to converge for "
+            f"neighbouring ratios up to {SUPPORTED_SPACING_RATIO:.0e}: insert keyframes to "
+            "make the spacing more gradual, or use method='paper'"
+        )
+    if clamped is not None:
+        for end, seg in ((0, 0), (1, m - 1)):
+            turn = float(np.abs(clamped[end, 3:6]).max() * h[seg])
+            own = max(float(np.linalg.norm(rel[seg, 3:6])), 1.0)
+            if turn > SUPPORTED_END_TURN * own:
+                notes.append(
+                    f"the clamped velocity at the {'first' if end == 0 else 'last'} knot "
+                    f"turns {turn:.3g} rad over its piece, whose keyframes differ by "
+                    f"{own:.3g} rad at most: give end velocities of the motion's size "
+                    "(|r| / h), or bc='natural'"
+                )
+    if not notes:
+        return exc
+    # Out of the domain, more iterations are not the remedy.
+    message = str(exc).replace("raise max_iter, or ", "")
+    return SplineConvergenceError(
+        f"{message}; outside the tested domain: {'; '.join(notes)}",
+        iterations=exc.iterations,
+        residual=exc.residual,
+        knot=exc.knot,
+    )
 
 
 def _log_sizes(blocks: FloatArray) -> FloatArray:

@@ -146,6 +146,26 @@ def recompose(
     return out
 
 
+#: Largest log-scale whose ``e^lam`` is a float (``ln max``): a chart point above it has
+#: an infinite block in ``exp(hat(P))`` and an infinite ``V u``.
+LOG_OVER = float(np.log(np.finfo(np.float64).max))
+
+
+def halved_product(
+    base: FloatArray, idx: NDArray[np.intp], p: FloatArray
+) -> tuple[FloatArray, ...]:
+    """The 12 entry rows of ``A_i exp(hat(p))`` as ``(A_i exp(hat(p / 2))) exp(hat(p /
+    2))`` (exact algebra: ``p / 2`` and ``p / 2`` commute), for chart points p (7, k) on
+    segments idx whose own ``e^lam`` overflows (``lam > LOG_OVER``) while the base's
+    scale brings the product back into range (``base`` the bases' entry rows (12, m)).
+    Each factor's block is ``e^{lam / 2}``-sized; two products round as one does
+    (a few eps); inf where the product is not representable even so."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        half = exp_entries(p / 2)  # p / 2 is exact (a power of two)
+        first = compose(np.take(base, idx, axis=1), half)
+        return compose(first, half)
+
+
 #: Smallest log-scale whose ``e^lam`` is a normal float (``ln 2^-1022``): a chart point
 #: below it has a subnormal block in ``exp(hat(P))``, fewer than 53 bits, which the
 #: base's scale would carry into the product.

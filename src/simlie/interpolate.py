@@ -38,10 +38,12 @@ from simlie._c2check import check_c2_fit
 from simlie._c2fit import c2_velocities, hermite_value
 from simlie._evaluate import (
     LOG_NORMAL,
+    LOG_OVER,
     LogScaleBases,
     base_entries,
     compose,
     exp_entries,
+    halved_product,
     recompose,
     representable,
 )
@@ -51,6 +53,7 @@ from simlie._keyframes import (
     check_keyframes,
     check_options,
     check_times,
+    other_weights,
     relative_logs,
     rotation_angles,
     safe_norm,
@@ -224,6 +227,7 @@ class SimSpline:
         self._knot_velocities: FloatArray | None = None  # c2: solved for; else when asked
         self._log_bases: LogScaleBases | None = None  # c2: when an evaluation needs them
         self._reversed = np.zeros(keys.shape[0] - 1, dtype=bool)  # c2: chart bases
+        self._unit = 0  # c2: the binary exponent its translations are fitted at
         h = np.diff(self.times)
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter)
@@ -269,10 +273,14 @@ class SimSpline:
         return self._arrival_logs
 
     def _fit_c2(self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int) -> None:
+        # Tiny translations: fitted in a world scaled by 2^unit (see translation_unit).
+        self._unit = translation_unit(keys)
+        keys, ends = scaled_translations(keys, ends, self._unit)
         rel = relative_logs(keys, self._tol)
         warn_half_turns(keys, rel)
         vel, tangents, orient, self.iterations = c2_velocities(rel, h, self.bc, ends, max_iter)
-        self.logs, self._knot_velocities = rel, vel
+        self.logs = _unscaled_u(rel, self._unit)
+        self._knot_velocities = _unscaled_u(vel, self._unit)
         # Hermite data per segment (rho_i, P'(base), P'(far end)) in the chart of the
         # segment's smaller keyframe (simlie._c2fit.chart_orientation): see _chart.
         rev = orient.rev[:, None]
@@ -289,7 +297,7 @@ class SimSpline:
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = base_entries(self._base)
-        check_c2_fit(self, keys, ends)
+        check_c2_fit(self, keys, ends, vel, rel)
 
     # -- evaluation -------------------------------------------------------------------
 
@@ -341,8 +349,9 @@ class SimSpline:
         t = 1 - s
         return np.where(rev, t, s), np.where(rev, s, t)
 
-    def _group(self, idx: Any, tau: FloatArray) -> FloatArray:
-        """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks.
+    def _group(self, idx: Any, tau: FloatArray, world: bool = True) -> FloatArray:
+        """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks (``world``
+        False: in the c2 fit's scaled world, see :func:`translation_unit`).
 
         The generated exp kernel is called directly on the chart points (which are finite
         7-vectors by construction, so the checks of :func:`simlie.exp` are not needed on
@@ -355,6 +364,8 @@ class SimSpline:
         for start in range(0, flat_tau.size, CHUNK):
             sl = slice(start, start + CHUNK)
             out[sl] = self._group_rows(flat_idx[sl], flat_tau[sl]).T
+        if world and self._unit:  # exact but for the one rounding of a subnormal result
+            out[:, [3, 7, 11]] = np.ldexp(out[:, [3, 7, 11]], -self._unit)
         return out.reshape(*tau.shape, 4, 4)
 
     def _chart_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
@@ -407,16 +418,26 @@ class SimSpline:
         if self._log_bases is None:
             assert self._base is not None  # c2: its pieces' chart bases
             self._log_bases = LogScaleBases.of(self._base)
-        where = np.flatnonzero(redo)
-        again = recompose(
-            self._log_bases,
-            [row[where] for row in top],
-            (idx[where], p[:, where]),
-            lambda k: self._where(idx[where[k]], tau[where[k]]),
-        )
         out = [np.array(row, dtype=np.float64) for row in top]
-        for row, value in zip(out, again, strict=True):
-            row[where] = value
+        # Chart points whose own e^lam overflows: the product in two halves.
+        halve = redo & (p[6] > LOG_OVER)
+        if halve.any():
+            assert self._base_rows is not None
+            where = np.flatnonzero(halve)
+            again = halved_product(self._base_rows, idx[where], p[:, where])
+            for row, value in zip(out, again, strict=True):
+                row[where] = value
+            redo = redo & ~(halve & all_finite(tuple(out)))
+        where = np.flatnonzero(redo)
+        if where.size:
+            again = recompose(
+                self._log_bases,
+                [row[where] for row in out],
+                (idx[where], p[:, where]),
+                lambda k: self._where(idx[where[k]], tau[where[k]]),
+            )
+            for row, value in zip(out, again, strict=True):
+                row[where] = value
         return tuple(out)
 
     def _where(self, seg: Any, tau: Any) -> str:
@@ -457,7 +478,7 @@ class SimSpline:
                     f"{int(flat_idx[sl][k])}, local time {float(flat_tau[sl][k]):g}"
                 )
             out[sl] = part
-        return out.reshape(*tau.shape, 7)
+        return _unscaled_u(out, self._unit).reshape(*tau.shape, 7)
 
     def _velocity_at(self, idx: Any, tau: FloatArray) -> FloatArray:
         """Body velocities (..., 7) on segments ``idx`` at local times ``tau``."""
@@ -506,6 +527,52 @@ class SimSpline:
         return self._jet(idx, tau, 2)
 
 
+def translation_unit(keys: FloatArray) -> int:
+    """The power of two (an exponent k) by which the c2 fit scales the keyframes'
+    translations: 0 unless all of them are below ``2^-960``, then so that the largest is
+    in ``[1/2, 1)``.
+
+    The c2 spline commutes with the conjugation ``A -> S A S^-1`` by ``S = diag(2^k, 2^k,
+    2^k, 1)`` (its relative logs, Jacobians and curvature terms are Ad_S-equivariant;
+    translations and u velocities scale by ``2^k``, everything else is unchanged), and
+    scaling by a power of two is exact.  Translations near the subnormal range would
+    carry fewer digits through the fit (|u| ~ 1e-310 missed keyframes by 1.9e-13); fitted
+    at ``2^k`` they keep 53 bits, and only the results, scaled back, round once."""
+    big = float(np.abs(keys[:, :3, 3]).max())
+    if big == 0.0 or big >= 2.0**-960:
+        return 0
+    return -int(np.frexp(big)[1])
+
+
+def scaled_translations(
+    keys: FloatArray, ends: FloatArray, k: int
+) -> tuple[FloatArray, FloatArray]:
+    """Keyframes (n, 4, 4) and end values (2, 7) with translations and u components
+    scaled by ``2^k`` (see :func:`translation_unit`); the same arrays when k = 0."""
+    if k == 0:
+        return keys, ends
+    keys = keys.copy()
+    keys[:, :3, 3] = np.ldexp(keys[:, :3, 3], k)
+    ends = ends.copy()
+    with np.errstate(over="ignore"):
+        ends[:, :3] = np.ldexp(ends[:, :3], k)
+    if not np.isfinite(ends).all():
+        raise ResultOverflowError(
+            "end_values' u components are too large for keyframes whose translations are "
+            f"all below 2^-960 (the fit scales both by 2^{k})"
+        )
+    return keys, ends
+
+
+def _unscaled_u(x: FloatArray, k: int) -> FloatArray:
+    """``x`` (..., 7) with its u components scaled back by ``2^-k``."""
+    if k == 0:
+        return x
+    out = x.copy()
+    out[..., :3] = np.ldexp(out[..., :3], -k)
+    return out
+
+
 # ---------------------------------------------------------------------------
 # Diagnostics
 
@@ -518,8 +585,10 @@ class SplineDiagnostics:
     ----------
     keyframe_error : ndarray, shape (m+1,)
         Over both one-sided limits ``c(t_i^+-)``, the larger of ``||M_c - M_i||_F /
-        ||M_i||_F`` (3x3 blocks) and ``|w_c - w_i| / max(|w_i|, |w_j|)`` (translations;
-        ``w_j`` that of the keyframe at the piece's other end), as
+        ||M_i||_F`` (3x3 blocks) and ``|w_c - w_i| / max(|w_i|, c |w_j|)`` (translations;
+        ``w_j`` that of the keyframe at the piece's other end, weighted by ``c = min(1,
+        e^{lam_i - lam_j})``: a keyframe e^50 times smaller than its neighbour is not
+        measured against the neighbour's translation), as
         ``simlie.interpolate.keyframe_errors`` measures it.
     velocity_jump, acceleration_jump : ndarray, shape (m-1,)
         ``||v(t_k^+) - v(t_k^-)||`` and the same for the body acceleration, at the
@@ -622,12 +691,13 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     h = np.diff(times)
     g0, v0, a0, g1, v1, a1 = spline._knot_limits()
     err = np.zeros(m + 1)
-    err[:-1] = keyframe_errors(g0, keys[:-1], keys[1:])
-    err[1:] = np.maximum(err[1:], keyframe_errors(g1, keys[1:], keys[:-1]))
+    lam, _, rot_inv = scale_and_rotation(keys)
+    w_right, w_left = other_weights(lam[:-1], lam[1:])
+    err[:-1] = keyframe_errors(g0, keys[:-1], keys[1:], w_right)
+    err[1:] = np.maximum(err[1:], keyframe_errors(g1, keys[1:], keys[:-1], w_left))
     vj = safe_norm(v0[1:] - v1[:-1])
     aj = safe_norm(a0[1:] - a1[:-1])
     x, w = _gauss(nodes)
-    _, _, rot_inv = scale_and_rotation(keys)
     rot_len, length, stray = np.empty(m), np.empty(m), np.empty(m)
     for sl in segment_chunks(m, nodes + 2):
         seg = np.arange(m)[sl]
