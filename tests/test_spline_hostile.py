@@ -305,3 +305,23 @@ def test_diagnostics_of_something_else_is_a_clear_error() -> None:
 
     with pytest.raises(ParameterError, match="measures a SimSpline, got ndarray"):
         simlie.diagnostics(np.eye(4)[None])
+
+
+def test_c2_evaluates_where_the_charts_own_scale_overflows() -> None:
+    """Keyframes alternating log-scale -20 and 689 (steps of 709): the natural spline's
+    chart log-scale overshoots to 724.7 > ln(max) inside the pieces, so exp(P) alone is
+    not a float (its V u overflowed: ResultOverflowError) while A_i exp(P), of scale
+    e^(-20 + 724.7), is.  Evaluated as (A_i exp(P/2)) exp(P/2): both ways (direct and
+    halved) within 8 eps of mpmath."""
+    from simlie._evaluate import LOG_OVER
+
+    xi = np.random.default_rng(0).normal(size=(5, 7)) * 0.5
+    xi[0::2, 6], xi[1::2, 6] = -20.0, 689.0
+    s = SimSpline(keys_from(xi))
+    t = np.linspace(0, 4, 161)
+    _, idx, tau = s._locate(t)
+    over = s._chart_rows(idx, tau)[6] > LOG_OVER
+    assert 0 < over.sum() < t.size
+    errors, _ = _product_error(s, t)
+    for side in (over, ~over):
+        assert errors[side].max() <= 8 * EPS, errors[side].max(axis=0)

@@ -5,8 +5,11 @@ Three methods, all interpolating keyframes ``A_0, ..., A_m`` at times ``t_0 < ..
 ``"c2"`` (default)
     ``c(t) = A_i exp(p_i(t - t_i))`` on ``[t_i, t_{i+1}]``, ``p_i`` a cubic in the local
     chart with ``p_i(0) = 0`` and ``p_i(h_i) = r_i = log(A_i^-1 A_{i+1})`` (principal: the
-    short way).  The knot body velocities are solved for so that body velocity *and* body
-    acceleration are continuous at every knot (the idea of scipy's ``RotationSpline``,
+    short way); where ``A_{i+1}`` has the smaller scale, the same in the chart at
+    ``A_{i+1}`` (``A_{i+1} exp(p_i)``, ``p_i`` from ``-r_i`` to 0), so that each piece
+    is based at its smaller keyframe (``simlie._c2fit.chart_orientation``).  The knot
+    body velocities are solved for so that body velocity *and* body acceleration are
+    continuous at every knot (the idea of scipy's ``RotationSpline``,
     carried over to sim(3) through the right Jacobian of exp).  Left-invariant:
     interpolating ``G A_i`` gives ``G c(t)``.
 ``"paper"``
@@ -152,8 +155,8 @@ class SimSpline:
         block-tridiagonal factorization and solve for the w velocities, and the line
         search's trial evaluations; the lam and u velocities follow from one linear
         solve each.  Before returning, the fit checks its result
-        (``simlie._c2check``): keyframes hit to 1e-13, velocity and acceleration
-        continuous to rounding.
+        (``simlie._c2check``): keyframes hit to 1e-13 + 2 eps |lam step|, velocity and
+        acceleration continuous to rounding at each knot's own magnitudes.
 
     Warns
     -----
@@ -176,7 +179,19 @@ class SimSpline:
     -----
     Every method stores, per segment ``i``, a cubic ``P_i(tau)`` (``tau = t - t_i``) and a
     base ``B_i``: ``c(t) = B_i exp(hat(P_i(t - t_i)))`` with ``B_i = I`` for the log-space
-    methods and ``B_i = A_i`` for ``"c2"``.  At a knot the right piece is used.  Body
+    methods and, for ``"c2"``, ``B_i`` the segment's keyframe of smaller scale (``P_i`` is
+    0 there; based at the larger one, the value and velocity near the smaller one would
+    cancel terms ``e^{|lam_i - lam_{i+1}|}`` times larger than themselves).
+
+    ``"c2"`` domain (tested): relative rotations up to ``pi - 1e-3``; log-scale steps up
+    to 650 between neighbours (up to ``ln(max) = 709.78`` fit; beyond, the relative
+    transform overflows: :class:`ResultOverflowError` naming the pair); translations of
+    any representable size (all below ``2^-960``: fitted scaled by an exact power of
+    two); neighbouring knot spacings in ratio up to ``1e3`` (beyond, a convergence
+    failure says so with the ratio; ``method="paper"`` has no such limit); clamped end
+    velocities of the motion's size.  Keyframe errors within ``1e-13 + 2 eps
+    |lam_i - lam_{i+1}|``, velocity and acceleration jumps within 64 eps of each knot's
+    own magnitudes (``simlie._c2check``).  At a knot the right piece is used.  Body
     velocity and acceleration are computed exactly (right Jacobian ``J_r = phi(-ad)`` and
     its Frechet derivative, :func:`right_jacobian`), not by differences.  Fitting is O(m)
     (tridiagonal / block-tridiagonal eliminations; for ``"c2"`` the divided differences of
