@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
-from simlie._kernels import body_jet, segment_chunks
+from simlie._banded import mv
+from simlie._kernels import Curvature, generated_jacobian, segment_chunks
 from simlie._keyframes import keyframe_errors, other_weights, scale_and_rotation
 from simlie._validate import FloatArray
 from simlie.errors import SplineConvergenceError
@@ -56,18 +57,18 @@ def velocity_scales(vel: FloatArray, rel: FloatArray, h: FloatArray) -> FloatArr
 
 
 def acceleration_scales(
-    vel: FloatArray, rel: FloatArray, h: FloatArray, acc: FloatArray
+    vel: FloatArray, rel: FloatArray, h: FloatArray, s_v: FloatArray
 ) -> FloatArray:
-    """Per knot (m+1,), the magnitude its body acceleration is computed at: ``|a_k| +
-    S_k (1/h_{k-1} + 1/h_k) + |v_k,(w, lam)| S_k`` with ``S_k`` of :func:`velocity_scales`
-    and ``acc`` (m+1,) the larger of the two limits' norms: P'' sums terms ``v / h`` and
-    ``r / h^2``, the curvature term is bilinear in the rotation-scale velocity and the
-    whole velocity."""
-    s = velocity_scales(vel, rel, h)
-    inv_h = np.zeros_like(s)
+    """Per knot (m+1,), the part of the magnitude its body acceleration is computed at
+    that the fit fixes, ``S_k (1/h_{k-1} + 1/h_k) + |v_k,(w, lam)| S_k`` with ``S_k`` of
+    :func:`velocity_scales` (``s_v``), times :func:`lam_spread`; the check adds the
+    limits' own norm ``|a_k|`` (times the spread): P'' sums terms ``v / h`` and ``r /
+    h^2``, the curvature term is bilinear in the rotation-scale velocity and the whole
+    velocity."""
+    inv_h = np.zeros_like(s_v)
     inv_h[:-1] += 1 / h
     inv_h[1:] += 1 / h
-    out: FloatArray = acc + s * inv_h + _norm(vel[:, 3:]) * s
+    out: FloatArray = (s_v * inv_h + _norm(vel[:, 3:]) * s_v) * lam_spread(rel)
     return out
 
 
@@ -80,7 +81,12 @@ def _norm(x: FloatArray) -> FloatArray:
 
 
 def check_c2_fit(
-    spline: SimSpline, keys: FloatArray, ends: FloatArray, vel: FloatArray, rel: FloatArray
+    spline: SimSpline,
+    keys: FloatArray,
+    ends: FloatArray,
+    vel: FloatArray,
+    rel: FloatArray,
+    curvature: Curvature | None = None,
 ) -> None:
     """The c2 fit's check of its own result, O(m), on the spline's own evaluation
     (:meth:`SimSpline._chart`, :meth:`SimSpline._group`: the one-sided limits a user
@@ -104,9 +110,14 @@ def check_c2_fit(
 
     ``keys``, ``ends``, the knot velocities ``vel`` (m+1, 7) and relative logs ``rel``
     (m, 7) are those of the fit's world (:func:`simlie.interpolate.translation_unit`),
-    where the limits are evaluated.
+    where the limits are evaluated.  At a piece's base the limits are P' and P''
+    (``J_r(0) = I``, ``N = 0``); at its far end ``J_r(rho) P'`` and ``J_r(rho) P'' + N``
+    with the generic J_r kernel and N from ``curvature`` (the fit's evaluator at the
+    chart points, whose coefficients it has computed: the generic contraction would
+    double the fit's time; built here if not given), at the spline's own P', P''.
     """
     h = spline._h
+    far_n = _far_curvature(spline, vel, curvature)
     m = h.size
     lam, _, rot = scale_and_rotation(keys)
     defect = np.abs(np.einsum("nij,njk->nik", rot, np.moveaxis(rot, -1, -2)) - np.eye(3))
@@ -116,10 +127,11 @@ def check_c2_fit(
             if not np.array_equal(vel[k], given):
                 _failed_check(f"the clamped velocity at knot {k} is not the one given", k, 1.0)
     s_v = velocity_scales(vel, rel, h)
+    acc_scales = (acceleration_scales(vel, rel, h, s_v), lam_spread(rel))
     for sl in segment_chunks(m, 4):
         seg = np.arange(sl.start, min(sl.stop + 1, m))  # and the next piece's start
-        start = _limits(spline, seg, np.zeros(seg.size))
-        end = _limits(spline, seg[: sl.stop - sl.start], h[sl])
+        start = _limits(spline, seg, np.zeros(seg.size), far_n)
+        end = _limits(spline, seg[: sl.stop - sl.start], h[sl], far_n)
         here, after = np.arange(sl.start, sl.stop), np.arange(sl.start + 1, sl.stop + 1)
         allowed = KEYFRAME_TOL + LAM_ULPS * _EPS * np.abs(rel[sl, 6])
         allowed += 2 * (defect[here] + defect[after])
@@ -128,16 +140,41 @@ def check_c2_fit(
         _check_keys(end[0], keys[after], keys[here], weights[1], allowed, after)
         _check_jump("velocity", start[1][: here.size], vel[here], s_v[here], here)
         _check_jump("velocity", end[1], vel[after], s_v[after], after)
-        _check_accelerations(spline, (start[2], end[2]), (here, after), ends, (vel, rel, h))
+        _check_accelerations(spline, (start[2], end[2]), (here, after), ends, acc_scales)
+
+
+def _far_curvature(spline: SimSpline, vel: FloatArray, curvature: Curvature | None) -> FloatArray:
+    """``N_i = (D J_r(rho_i)[q_i]) q_i`` (m, 7) at the far-end tangents ``q_i = P_i'`` there
+    (even in q): w part ``C q_w / 2``, u part ``L q_u + n_0`` (:class:`Curvature`'s split
+    kernels, with the body velocity ``J_r q``'s (w, lam) part, the fitted one at the far
+    knot, signed as q)."""
+    rev = spline._reversed
+    q = np.ascontiguousarray(spline._coef[:, 2].T)  # the far-end tangents as stored
+    if curvature is None:
+        curvature = Curvature(spline._coef[:, 0])
+    far_knot = np.arange(rev.size) + 1 - rev
+    body = vel[far_knot].T * np.where(rev, -1.0, 1.0)
+    n = np.zeros_like(q)
+    n[3:6] = 0.5 * mv(curvature.rotation_jacobian(q[3:6]), q[3:6])
+    l_mat, n_0, _ = curvature.translation_affine(q[3:], np.ascontiguousarray(body[3:]))
+    n[:3] = mv(l_mat, q[:3]) + n_0
+    curvature.release()
+    return np.ascontiguousarray(n.T)
 
 
 def _limits(
-    spline: SimSpline, seg: NDArray[np.intp], tau: FloatArray
+    spline: SimSpline, seg: NDArray[np.intp], tau: FloatArray, far_n: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Value (n, 4, 4), body velocity and acceleration (n, 7) of pieces ``seg`` at local
-    times ``tau``, as the spline evaluates them."""
+    times ``tau`` (0 or h), from the spline's own chart jet: P' and P'' at the piece's
+    base, ``J_r(rho) P'`` and ``J_r(rho) P'' + N`` (``far_n``, (m, 7)) at its far end."""
     p, dp, ddp = spline._chart(seg, tau)
-    v, a = body_jet(p, dp, ddp)
+    far = (tau > 0) != spline._reversed[seg]
+    v, a = dp.copy(), ddp.copy()
+    if far.any():
+        jac = generated_jacobian(p[far], inverse=False)
+        v[far] = np.einsum("nij,nj->ni", jac, dp[far])
+        a[far] = np.einsum("nij,nj->ni", jac, ddp[far]) + far_n[seg[far]]
     return spline._group(seg, tau, world=False), v, a
 
 
@@ -146,35 +183,35 @@ def _check_accelerations(
     acc: tuple[FloatArray, FloatArray],
     knots: tuple[NDArray[np.intp], NDArray[np.intp]],
     ends: FloatArray,
-    fit: tuple[FloatArray, FloatArray, FloatArray],
+    scales: tuple[FloatArray, FloatArray],
 ) -> None:
     """The acceleration bullet of :func:`check_c2_fit` at the knots after the pieces
     ``knots[0]`` (their right-limit accelerations ``acc[0]``, one piece more when there
     is one) and at the first knot."""
     right, left = acc
     here, after = knots
-    m, n = fit[2].size, after.size
+    m, n = scales[0].size - 1, after.size
     natural = spline.bc != "clamped"
     if here[0] == 0 and natural:  # the first knot's end condition
-        _compare_acc(right[:1], ends[:1], np.zeros(1, dtype=np.intp), fit)
+        _compare_acc(right[:1], ends[:1], np.zeros(1, dtype=np.intp), scales)
     inner = n if right.shape[0] > n else n - 1  # knots with a right limit in this chunk
     if inner:
-        _compare_acc(left[:inner], right[1 : inner + 1], after[:inner], fit)
+        _compare_acc(left[:inner], right[1 : inner + 1], after[:inner], scales)
     if after[-1] == m and natural:
-        _compare_acc(left[-1:], ends[1:], after[-1:], fit)
+        _compare_acc(left[-1:], ends[1:], after[-1:], scales)
 
 
 def _compare_acc(
     left: FloatArray,
     right: FloatArray,
     knots: NDArray[np.intp],
-    fit: tuple[FloatArray, FloatArray, FloatArray],
+    scales: tuple[FloatArray, FloatArray],
 ) -> None:
-    vel, rel, h = fit
-    acc = np.zeros(vel.shape[0])
-    acc[knots] = np.maximum(_norm(left), _norm(right))
-    scale = acceleration_scales(vel, rel, h, acc)[knots]
-    _check_jump("acceleration", left, right, scale * lam_spread(rel)[knots], knots)
+    """The acceleration jump check at ``knots`` (``scales``: :func:`acceleration_scales`
+    and :func:`lam_spread` at every knot)."""
+    fixed, spread = scales
+    acc = np.maximum(_norm(left), _norm(right))
+    _check_jump("acceleration", left, right, fixed[knots] + acc * spread[knots], knots)
 
 
 def lam_spread(rel: FloatArray) -> FloatArray:

@@ -447,10 +447,11 @@ def c2_velocities(
     end_values: FloatArray,
     max_iter: int,
     settings: FitSettings = DEFAULT_SETTINGS,
-) -> tuple[FloatArray, FloatArray, Orientation, int]:
+) -> tuple[FloatArray, FloatArray, Orientation, int, Curvature]:
     """Knot body velocities (m+1, 7) making the body acceleration continuous, the chart
-    tangents ``q_i`` (m, 7) at the pieces' far ends, the pieces' orientation and the
-    Newton iterations used.
+    tangents ``q_i`` (m, 7) at the pieces' far ends, the pieces' orientation, the
+    Newton iterations used and the curvature evaluator at the chart points (its
+    coefficients computed: the self-check reuses them).
 
     Piece i is ``B_i exp(P_i)`` with ``P_i`` a cubic Hermite in its chart: based at the
     segment's smaller keyframe (:func:`chart_orientation`), ``P_i`` is 0 there with
@@ -500,8 +501,7 @@ def c2_velocities(
     vel_u, tangents = _c2_translation(
         rhs0[:3], weights, orient, vel_r, (curvature, jb), settings.refinement_steps
     )
-    curvature.release()
-    return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations, curvature
 
 
 #: The largest ratio of neighbouring knot spacings, and of a clamped end velocity's

@@ -293,7 +293,8 @@ class SimSpline:
         keys, ends = scaled_translations(keys, ends, self._unit)
         rel = relative_logs(keys, self._tol)
         warn_half_turns(keys, rel)
-        vel, tangents, orient, self.iterations = c2_velocities(rel, h, self.bc, ends, max_iter)
+        fit = c2_velocities(rel, h, self.bc, ends, max_iter)
+        vel, tangents, orient, self.iterations, curvature = fit
         self.logs = _unscaled_u(rel, self._unit)
         self._knot_velocities = _unscaled_u(vel, self._unit)
         # Hermite data per segment (rho_i, P'(base), P'(far end)) in the chart of the
@@ -312,7 +313,7 @@ class SimSpline:
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = base_entries(self._base)
-        check_c2_fit(self, keys, ends, vel, rel)
+        check_c2_fit(self, keys, ends, vel, rel, curvature)
 
     # -- evaluation -------------------------------------------------------------------
 
