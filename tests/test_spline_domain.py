@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from test_interpolate import assert_contract
 
 import simlie
-from simlie.errors import HalfTurnWarning, ResultOverflowError
+from simlie.errors import HalfTurnWarning, ResultOverflowError, SplineConvergenceError
 from simlie.interpolate import SimSpline
 
 THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
@@ -134,3 +134,26 @@ def test_huge_clamped_end_velocities_get_the_right_advice() -> None:
     with pytest.raises(SplineConvergenceError, match=r"turns 1e\+150 rad.*motion's size") as e:
         SimSpline(keys, bc="clamped", end_values=np.full((2, 7), 1e150))
     assert "raise max_iter" not in str(e.value)
+
+
+@pytest.mark.xfail(strict=True, raises=SplineConvergenceError, reason="known: see docstring")
+def test_mixed_orientation_fold_on_uneven_knots() -> None:
+    """Known limitation (issue 16): with pieces based at their smaller keyframe, a row of
+    the rotation system can carry two curvature terms of opposite signs (a knot that is a
+    local maximum of the scale) or none; on some uneven-knot motions the continuation
+    folds (here at s = 0.313; every piece based at its left keyframe converges, but that
+    spline is wrong at large log-scale steps).  The fit raises, never returns."""
+    rng = np.random.default_rng(177)
+    m = int(rng.integers(1, 13))
+    rng.choice(STEPS), rng.choice(["alternate", "random-sign", "one"])  # as drawn
+    xi = rng.normal(size=(m + 1, 7))
+    lam = np.zeros(m + 1)
+    for k in range(1, m + 1):
+        d = 50.0 * rng.choice([-1.0, 1.0])
+        lam[k] = lam[k - 1] + (d if abs(lam[k - 1] + d) <= 650 else -d)
+    xi[:, 6] += lam
+    rng.random()
+    times = np.concatenate([[0.0], np.cumsum(10.0 ** rng.uniform(-1.5, 1.5, m))])
+    rng.choice(["natural", "clamped", "acceleration"])
+    ends = rng.normal(size=(2, 7))
+    SimSpline(simlie.exp(simlie.hat(xi)), times, bc="acceleration", end_values=ends)
