@@ -120,7 +120,7 @@ def test_knot_spacings_outside_the_tested_ratio_say_so() -> None:
     keys = simlie.exp(simlie.hat(np.random.default_rng(0).normal(size=(6, 7))))
     times = np.cumsum([0, 1, 1e-8, 1, 1, 1e5])
     with pytest.raises(SplineConvergenceError, match=r"ratio of 1e\+0[58].*up to 1e\+03") as e:
-        SimSpline(keys, times)
+        SimSpline(keys, times, max_iter=60)
     assert "raise max_iter" not in str(e.value)
 
 
@@ -157,3 +157,18 @@ def test_mixed_orientation_fold_on_uneven_knots() -> None:
     rng.choice(["natural", "clamped", "acceleration"])
     ends = rng.normal(size=(2, 7))
     SimSpline(simlie.exp(simlie.hat(xi)), times, bc="acceleration", end_values=ends)
+
+
+def test_subnormal_translations_with_large_end_velocities_say_why() -> None:
+    """Clamped u end velocities of 1 with translations ~1e-310: the translations need
+    scaling by 2^1029 to be fitted to 1e-13 (unscaled, a keyframe was missed by
+    1.85e-13), and the end velocities scaled alike would overflow: refused, saying why
+    and what to do."""
+    rng = np.random.default_rng(0)
+    xi = rng.normal(size=(5, 7))
+    xi[:, :3] *= 1e-310
+    keys = simlie.exp(simlie.hat(xi))
+    with pytest.raises(ResultOverflowError, match=r"below 2\^-960.*scale the translations"):
+        SimSpline(keys, bc="clamped", end_values=np.ones((2, 7)))
+    ends = np.full((2, 7), 1e-310)  # of the motion's size: fitted scaled
+    assert SimSpline(keys, bc="clamped", end_values=ends)._unit > 1000

@@ -569,14 +569,16 @@ def scaled_translations(
         return keys, ends
     keys = keys.copy()
     keys[:, :3, 3] = np.ldexp(keys[:, :3, 3], k)
-    ends = ends.copy()
-    with np.errstate(over="ignore"):
-        ends[:, :3] = np.ldexp(ends[:, :3], k)
-    if not np.isfinite(ends).all():
+    if np.abs(ends[:, :3]).max() >= 2.0 ** (960 - k):
         raise ResultOverflowError(
-            "end_values' u components are too large for keyframes whose translations are "
-            f"all below 2^-960 (the fit scales both by 2^{k})"
+            "the keyframes' translations are all below 2^-960 (subnormal or nearly: too "
+            "few digits to fit them as they are), so the fit scales them by 2^"
+            f"{k}, but end_values' u components scaled alike would overflow float64: "
+            "scale the translations and the end values' u components up together "
+            "(the spline commutes with that scaling)"
         )
+    ends = ends.copy()
+    ends[:, :3] = np.ldexp(ends[:, :3], k)
     return keys, ends
 
 
