@@ -155,7 +155,7 @@ class SimSpline:
         block-tridiagonal factorization and solve for the w velocities, and the line
         search's trial evaluations; the lam and u velocities follow from one linear
         solve each.  Before returning, the fit checks its result
-        (``simlie._c2check``): keyframes hit to 1e-13 + 2 eps |lam step|, velocity and
+        (``simlie._c2check``): keyframes hit to ``1e-13 + 2 eps |lam_{i+1} - lam_i|``, velocity and
         acceleration continuous to rounding at each knot's own magnitudes.
 
     Warns
