@@ -136,27 +136,46 @@ def test_huge_clamped_end_velocities_get_the_right_advice() -> None:
     assert "raise max_iter" not in str(e.value)
 
 
-@pytest.mark.xfail(strict=True, raises=SplineConvergenceError, reason="known: see docstring")
-def test_mixed_orientation_fold_on_uneven_knots() -> None:
-    """Known limitation (issue 16): with pieces based at their smaller keyframe, a row of
-    the rotation system can carry two curvature terms of opposite signs (a knot that is a
-    local maximum of the scale) or none; on some uneven-knot motions the continuation
-    folds (here at s = 0.313; every piece based at its left keyframe converges, but that
-    spline is wrong at large log-scale steps).  The fit raises, never returns."""
+def _fold_case(step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Keyframes, times and end values of a drawn motion (seed 177) whose smaller-keyframe
+    rotation system folds on its uneven knots, with log-scale steps of +-step."""
     rng = np.random.default_rng(177)
     m = int(rng.integers(1, 13))
     rng.choice(STEPS), rng.choice(["alternate", "random-sign", "one"])  # as drawn
     xi = rng.normal(size=(m + 1, 7))
     lam = np.zeros(m + 1)
     for k in range(1, m + 1):
-        d = 50.0 * rng.choice([-1.0, 1.0])
+        d = step * rng.choice([-1.0, 1.0])
         lam[k] = lam[k - 1] + (d if abs(lam[k - 1] + d) <= 650 else -d)
     xi[:, 6] += lam
     rng.random()
     times = np.concatenate([[0.0], np.cumsum(10.0 ** rng.uniform(-1.5, 1.5, m))])
     rng.choice(["natural", "clamped", "acceleration"])
-    ends = rng.normal(size=(2, 7))
-    SimSpline(simlie.exp(simlie.hat(xi)), times, bc="acceleration", end_values=ends)
+    return simlie.exp(simlie.hat(xi)), times, rng.normal(size=(2, 7))
+
+
+def test_mixed_orientation_fold_is_refused_at_large_steps() -> None:
+    """Known limitation (issue 16): with pieces based at their smaller keyframe, a row of
+    the rotation system can carry two curvature terms of opposite signs (a knot that is a
+    local maximum of the scale) or none; on some uneven-knot motions the continuation
+    folds (here at s = 0.313).  The fit then retries with every piece based at its left
+    keyframe; at log-scale steps of 50 that spline is wrong (keyframe 8 missed by 1.3e4),
+    its self-check refuses it, and the fold is what the error reports."""
+    keys, times, ends = _fold_case(50.0)
+    with pytest.raises(SplineConvergenceError, match="did not converge") as e:
+        SimSpline(keys, times, bc="acceleration", end_values=ends)
+    assert "failed its own check" not in str(e.value)
+
+
+def test_mixed_orientation_fold_is_recovered_at_small_steps() -> None:
+    """The same motion with log-scale steps of 5 (and 8, 10) folds in the mixed
+    orientation too; the all-left retry is right there and passes the self-check and the
+    independent contract (continuity and keyframes at the knots' own magnitudes)."""
+    keys, times, ends = _fold_case(5.0)
+    s = SimSpline(keys, times, bc="acceleration", end_values=ends)
+    rel = np.diff(np.asarray([simlie.vee(simlie.log(k))[6] for k in keys]))
+    assert (rel < 0).any() and not s._reversed.any()  # it was the retry that returned
+    assert_contract(s)
 
 
 def test_subnormal_translations_with_large_end_velocities_say_why() -> None:

@@ -11,6 +11,7 @@ its own result is in :mod:`simlie._c2check`.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import NoReturn
 
@@ -250,11 +251,16 @@ class Orientation:
     sign: FloatArray
     into_next: FloatArray
     into_this: FloatArray
+    #: Set when this is the all-left retry after the smaller-keyframe orientation folded:
+    #: that failure, raised if the retry's spline fails its self-check.
+    folded: SplineConvergenceError | None = None
 
     @classmethod
-    def of(cls, rel: FloatArray, clamped: bool) -> Orientation:
+    def of(
+        cls, rel: FloatArray, clamped: bool, rev: NDArray[np.bool_] | None = None
+    ) -> Orientation:
         m = rel.shape[0]
-        rev = chart_orientation(rel)
+        rev = chart_orientation(rel) if rev is None else rev
         seg = np.arange(m)
         end = seg + 1 - rev
         sign = np.where(rev, -1.0, 1.0)
@@ -476,8 +482,36 @@ def c2_velocities(
     diagonal blocks and J_ur times the (w, lam) velocities
     (:meth:`Curvature.jacobian_blocks`, :meth:`Curvature.jacobian_ur`).
     """
-    m = rel.shape[0]
     orient = Orientation.of(rel, bc == "clamped")
+    try:
+        return _oriented_velocities(orient, rel, h, bc, end_values, max_iter, settings)
+    except SplineConvergenceError as exc:
+        if not orient.rev.any():
+            raise
+        folded = exc
+    # The mixed orientation's rotation system can fold on uneven knots (a knot that is a
+    # local maximum of the scale carries two curvature terms of opposite sign): retry with
+    # every piece based at its left keyframe, whose spline the self-check (_c2check) then
+    # accepts only where the scale steps are small enough for it to be right.
+    left = Orientation.of(rel, bc == "clamped", np.zeros(rel.shape[0], dtype=bool))
+    left = dataclasses.replace(left, folded=folded)
+    try:
+        return _oriented_velocities(left, rel, h, bc, end_values, max_iter, settings)
+    except SplineConvergenceError:
+        raise folded from None
+
+
+def _oriented_velocities(
+    orient: Orientation,
+    rel: FloatArray,
+    h: FloatArray,
+    bc: str,
+    end_values: FloatArray,
+    max_iter: int,
+    settings: FitSettings,
+) -> tuple[FloatArray, FloatArray, Orientation, int, Curvature]:
+    """:func:`c2_velocities` with the pieces' orientation given."""
+    m = rel.shape[0]
     rho = np.where(orient.rev[:, None], -rel, rel)
     curvature = Curvature(rho)
     jb = curvature.jacobian_blocks()

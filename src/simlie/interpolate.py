@@ -313,7 +313,12 @@ class SimSpline:
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = base_entries(self._base)
-        check_c2_fit(self, keys, ends, vel, rel, curvature)
+        try:
+            check_c2_fit(self, keys, ends, vel, rel, curvature)
+        except SplineConvergenceError:
+            if orient.folded is not None:  # the all-left retry was wrong too: say why
+                raise orient.folded from None
+            raise
 
     # -- evaluation -------------------------------------------------------------------
 
