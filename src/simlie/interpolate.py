@@ -5,8 +5,11 @@ Three methods, all interpolating keyframes ``A_0, ..., A_m`` at times ``t_0 < ..
 ``"c2"`` (default)
     ``c(t) = A_i exp(p_i(t - t_i))`` on ``[t_i, t_{i+1}]``, ``p_i`` a cubic in the local
     chart with ``p_i(0) = 0`` and ``p_i(h_i) = r_i = log(A_i^-1 A_{i+1})`` (principal: the
-    short way).  The knot body velocities are solved for so that body velocity *and* body
-    acceleration are continuous at every knot (the idea of scipy's ``RotationSpline``,
+    short way); where ``A_{i+1}`` has the smaller scale, the same in the chart at
+    ``A_{i+1}`` (``A_{i+1} exp(p_i)``, ``p_i`` from ``-r_i`` to 0), so that each piece
+    is based at its smaller keyframe (``simlie._c2fit.chart_orientation``).  The knot
+    body velocities are solved for so that body velocity *and* body acceleration are
+    continuous at every knot (the idea of scipy's ``RotationSpline``,
     carried over to sim(3) through the right Jacobian of exp).  Left-invariant:
     interpolating ``G A_i`` gives ``G c(t)``.
 ``"paper"``
@@ -38,10 +41,12 @@ from simlie._c2check import check_c2_fit
 from simlie._c2fit import c2_velocities, hermite_value
 from simlie._evaluate import (
     LOG_NORMAL,
+    LOG_OVER,
     LogScaleBases,
     base_entries,
     compose,
     exp_entries,
+    halved_product,
     recompose,
     representable,
 )
@@ -51,6 +56,7 @@ from simlie._keyframes import (
     check_keyframes,
     check_options,
     check_times,
+    other_weights,
     relative_logs,
     rotation_angles,
     safe_norm,
@@ -149,8 +155,8 @@ class SimSpline:
         block-tridiagonal factorization and solve for the w velocities, and the line
         search's trial evaluations; the lam and u velocities follow from one linear
         solve each.  Before returning, the fit checks its result
-        (``simlie._c2check``): keyframes hit to 1e-13, velocity and acceleration
-        continuous to rounding.
+        (``simlie._c2check``): keyframes hit to ``1e-13 + 2 eps |lam_{i+1} - lam_i|``, velocity and
+        acceleration continuous to rounding at each knot's own magnitudes.
 
     Warns
     -----
@@ -173,7 +179,19 @@ class SimSpline:
     -----
     Every method stores, per segment ``i``, a cubic ``P_i(tau)`` (``tau = t - t_i``) and a
     base ``B_i``: ``c(t) = B_i exp(hat(P_i(t - t_i)))`` with ``B_i = I`` for the log-space
-    methods and ``B_i = A_i`` for ``"c2"``.  At a knot the right piece is used.  Body
+    methods and, for ``"c2"``, ``B_i`` the segment's keyframe of smaller scale (``P_i`` is
+    0 there; based at the larger one, the value and velocity near the smaller one would
+    cancel terms ``e^{|lam_i - lam_{i+1}|}`` times larger than themselves).
+
+    ``"c2"`` domain (tested): relative rotations up to ``pi - 1e-3``; log-scale steps up
+    to 650 between neighbours (up to ``ln(max) = 709.78`` fit; beyond, the relative
+    transform overflows: :class:`ResultOverflowError` naming the pair); translations of
+    any representable size (all below ``2^-960``: fitted scaled by an exact power of
+    two); neighbouring knot spacings in ratio up to ``1e3`` (beyond, a convergence
+    failure says so with the ratio; ``method="paper"`` has no such limit); clamped end
+    velocities of the motion's size.  Keyframe errors within ``1e-13 + 2 eps
+    |lam_i - lam_{i+1}|``, velocity and acceleration jumps within 64 eps of each knot's
+    own magnitudes (``simlie._c2check``).  At a knot the right piece is used.  Body
     velocity and acceleration are computed exactly (right Jacobian ``J_r = phi(-ad)`` and
     its Frechet derivative, :func:`right_jacobian`), not by differences.  Fitting is O(m)
     (tridiagonal / block-tridiagonal eliminations; for ``"c2"`` the divided differences of
@@ -223,6 +241,8 @@ class SimSpline:
         self._arrival_logs: FloatArray | None = None
         self._knot_velocities: FloatArray | None = None  # c2: solved for; else when asked
         self._log_bases: LogScaleBases | None = None  # c2: when an evaluation needs them
+        self._reversed = np.zeros(keys.shape[0] - 1, dtype=bool)  # c2: chart bases
+        self._unit = 0  # c2: the binary exponent its translations are fitted at
         h = np.diff(self.times)
         if method == "c2":
             self._fit_c2(keys, h, ends, max_iter)
@@ -268,17 +288,37 @@ class SimSpline:
         return self._arrival_logs
 
     def _fit_c2(self, keys: FloatArray, h: FloatArray, ends: FloatArray, max_iter: int) -> None:
+        # Tiny translations: fitted in a world scaled by 2^unit (see translation_unit).
+        self._unit = translation_unit(keys)
+        keys, ends = scaled_translations(keys, ends, self._unit)
         rel = relative_logs(keys, self._tol)
         warn_half_turns(keys, rel)
-        vel, tangents, self.iterations, terms = c2_velocities(rel, h, self.bc, ends, max_iter)
-        self.logs, self._knot_velocities = rel, vel
-        # Hermite data per segment (r_i, v_i, q_i): see _chart.
-        self._coef = np.stack([rel, vel[:-1], tangents], axis=1)
-        self._base = keys[:-1]
+        fit = c2_velocities(rel, h, self.bc, ends, max_iter)
+        vel, tangents, orient, self.iterations, curvature = fit
+        self.logs = _unscaled_u(rel, self._unit)
+        self._knot_velocities = _unscaled_u(vel, self._unit)
+        # Hermite data per segment (rho_i, P'(base), P'(far end)) in the chart of the
+        # segment's smaller keyframe (simlie._c2fit.chart_orientation): see _chart.
+        rev = orient.rev[:, None]
+        self._reversed = orient.rev
+        self._coef = np.stack(
+            [
+                np.where(rev, -rel, rel),
+                np.where(rev, -vel[1:], vel[:-1]),
+                np.where(rev, -tangents, tangents),
+            ],
+            axis=1,
+        )
+        self._base = np.where(rev[:, :, None], keys[1:], keys[:-1])
         self._h = h
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = base_entries(self._base)
-        check_c2_fit(self._group, self.bc, keys, (rel, vel, tangents), h, ends, terms)
+        try:
+            check_c2_fit(self, keys, ends, vel, rel, curvature)
+        except SplineConvergenceError:
+            if orient.folded is not None:  # the all-left retry was wrong too: say why
+                raise orient.folded from None
+            raise
 
     # -- evaluation -------------------------------------------------------------------
 
@@ -314,16 +354,25 @@ class SimSpline:
         if self._base is None:
             return bernstein_jet(c, ta / hh, hh)
         r, v, q = c[..., 0, :], c[..., 1, :], c[..., 2, :]
+        rev = self._reversed[idx][..., None]
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
-            s = ta / hh
-            t = 1 - s
+            s, t = self._hermite_parameter(ta / hh, rev)
             p = hermite_value(r, v, q, s, t, hh)
             dp = 6 * s * t * (r / hh) + t * (1 - 3 * s) * v + s * (3 * s - 2) * q
             ddp = ((6 - 12 * s) * (r / hh) + (6 * s - 4) * v + (6 * s - 2) * q) / hh
-        return p, dp, ddp
+        return p, np.where(rev, -dp, dp), ddp
 
-    def _group(self, idx: Any, tau: FloatArray) -> FloatArray:
-        """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks.
+    @staticmethod
+    def _hermite_parameter(s: FloatArray, rev: Any) -> tuple[FloatArray, FloatArray]:
+        """The Hermite parameter and its complement ``(s, 1 - s)`` of a c2 piece at ``s =
+        tau / h``, swapped on pieces based at their right keyframe (``rev``: the piece's
+        own time runs from that keyframe, ``h - tau``); each is 0 exactly at its end."""
+        t = 1 - s
+        return np.where(rev, t, s), np.where(rev, s, t)
+
+    def _group(self, idx: Any, tau: FloatArray, world: bool = True) -> FloatArray:
+        """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks (``world``
+        False: in the c2 fit's scaled world, see :func:`translation_unit`).
 
         The generated exp kernel is called directly on the chart points (which are finite
         7-vectors by construction, so the checks of :func:`simlie.exp` are not needed on
@@ -336,6 +385,8 @@ class SimSpline:
         for start in range(0, flat_tau.size, CHUNK):
             sl = slice(start, start + CHUNK)
             out[sl] = self._group_rows(flat_idx[sl], flat_tau[sl]).T
+        if world and self._unit:  # exact but for the one rounding of a subnormal result
+            out[:, [3, 7, 11]] = np.ldexp(out[:, [3, 7, 11]], -self._unit)
         return out.reshape(*tau.shape, 4, 4)
 
     def _chart_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
@@ -347,6 +398,7 @@ class SimSpline:
             b = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
             return bernstein_value(b[0], b[1], b[2], b[3], s, t)
         c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
+        s, t = self._hermite_parameter(s, np.take(self._reversed, idx))
         return hermite_value(c[0], c[1], c[2], s, t, hh)
 
     def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
@@ -385,17 +437,28 @@ class SimSpline:
     ) -> tuple[FloatArray, ...]:
         """``top`` with the points ``redo`` composed in log-scale (:func:`recompose`)."""
         if self._log_bases is None:
-            self._log_bases = LogScaleBases.of(self.keyframes[:-1])
-        where = np.flatnonzero(redo)
-        again = recompose(
-            self._log_bases,
-            [row[where] for row in top],
-            (idx[where], p[:, where]),
-            lambda k: self._where(idx[where[k]], tau[where[k]]),
-        )
+            assert self._base is not None  # c2: its pieces' chart bases
+            self._log_bases = LogScaleBases.of(self._base)
         out = [np.array(row, dtype=np.float64) for row in top]
-        for row, value in zip(out, again, strict=True):
-            row[where] = value
+        # Chart points whose own e^lam overflows: the product in two halves.
+        halve = redo & (p[6] > LOG_OVER)
+        if halve.any():
+            assert self._base_rows is not None
+            where = np.flatnonzero(halve)
+            again = halved_product(self._base_rows, idx[where], p[:, where])
+            for row, value in zip(out, again, strict=True):
+                row[where] = value
+            redo = redo & ~(halve & all_finite(tuple(out)))
+        where = np.flatnonzero(redo)
+        if where.size:
+            again = recompose(
+                self._log_bases,
+                [row[where] for row in out],
+                (idx[where], p[:, where]),
+                lambda k: self._where(idx[where[k]], tau[where[k]]),
+            )
+            for row, value in zip(out, again, strict=True):
+                row[where] = value
         return tuple(out)
 
     def _where(self, seg: Any, tau: Any) -> str:
@@ -436,7 +499,7 @@ class SimSpline:
                     f"{int(flat_idx[sl][k])}, local time {float(flat_tau[sl][k]):g}"
                 )
             out[sl] = part
-        return out.reshape(*tau.shape, 7)
+        return _unscaled_u(out, self._unit).reshape(*tau.shape, 7)
 
     def _velocity_at(self, idx: Any, tau: FloatArray) -> FloatArray:
         """Body velocities (..., 7) on segments ``idx`` at local times ``tau``."""
@@ -485,6 +548,54 @@ class SimSpline:
         return self._jet(idx, tau, 2)
 
 
+def translation_unit(keys: FloatArray) -> int:
+    """The power of two (an exponent k) by which the c2 fit scales the keyframes'
+    translations: 0 unless all of them are below ``2^-960``, then so that the largest is
+    in ``[1/2, 1)``.
+
+    The c2 spline commutes with the conjugation ``A -> S A S^-1`` by ``S = diag(2^k, 2^k,
+    2^k, 1)`` (its relative logs, Jacobians and curvature terms are Ad_S-equivariant;
+    translations and u velocities scale by ``2^k``, everything else is unchanged), and
+    scaling by a power of two is exact.  Translations near the subnormal range would
+    carry fewer digits through the fit (|u| ~ 1e-310 missed keyframes by 1.9e-13); fitted
+    at ``2^k`` they keep 53 bits, and only the results, scaled back, round once."""
+    big = float(np.abs(keys[:, :3, 3]).max())
+    if big == 0.0 or big >= 2.0**-960:
+        return 0
+    return -int(np.frexp(big)[1])
+
+
+def scaled_translations(
+    keys: FloatArray, ends: FloatArray, k: int
+) -> tuple[FloatArray, FloatArray]:
+    """Keyframes (n, 4, 4) and end values (2, 7) with translations and u components
+    scaled by ``2^k`` (see :func:`translation_unit`); the same arrays when k = 0."""
+    if k == 0:
+        return keys, ends
+    keys = keys.copy()
+    keys[:, :3, 3] = np.ldexp(keys[:, :3, 3], k)
+    if np.abs(ends[:, :3]).max() >= 2.0 ** (960 - k):
+        raise ResultOverflowError(
+            "the keyframes' translations are all below 2^-960 (subnormal or nearly: too "
+            "few digits to fit them as they are), so the fit scales them by 2^"
+            f"{k}, but end_values' u components scaled alike would overflow float64: "
+            "scale the translations and the end values' u components up together "
+            "(the spline commutes with that scaling)"
+        )
+    ends = ends.copy()
+    ends[:, :3] = np.ldexp(ends[:, :3], k)
+    return keys, ends
+
+
+def _unscaled_u(x: FloatArray, k: int) -> FloatArray:
+    """``x`` (..., 7) with its u components scaled back by ``2^-k``."""
+    if k == 0:
+        return x
+    out = x.copy()
+    out[..., :3] = np.ldexp(out[..., :3], -k)
+    return out
+
+
 # ---------------------------------------------------------------------------
 # Diagnostics
 
@@ -497,8 +608,10 @@ class SplineDiagnostics:
     ----------
     keyframe_error : ndarray, shape (m+1,)
         Over both one-sided limits ``c(t_i^+-)``, the larger of ``||M_c - M_i||_F /
-        ||M_i||_F`` (3x3 blocks) and ``|w_c - w_i| / max(|w_i|, |w_j|)`` (translations;
-        ``w_j`` that of the keyframe at the piece's other end), as
+        ||M_i||_F`` (3x3 blocks) and ``|w_c - w_i| / max(|w_i|, c |w_j|)`` (translations;
+        ``w_j`` that of the keyframe at the piece's other end, weighted by ``c = min(1,
+        e^{lam_i - lam_j})``: a keyframe e^50 times smaller than its neighbour is not
+        measured against the neighbour's translation), as
         ``simlie.interpolate.keyframe_errors`` measures it.
     velocity_jump, acceleration_jump : ndarray, shape (m-1,)
         ``||v(t_k^+) - v(t_k^-)||`` and the same for the body acceleration, at the
@@ -601,12 +714,13 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     h = np.diff(times)
     g0, v0, a0, g1, v1, a1 = spline._knot_limits()
     err = np.zeros(m + 1)
-    err[:-1] = keyframe_errors(g0, keys[:-1], keys[1:])
-    err[1:] = np.maximum(err[1:], keyframe_errors(g1, keys[1:], keys[:-1]))
+    lam, _, rot_inv = scale_and_rotation(keys)
+    w_right, w_left = other_weights(lam[:-1], lam[1:])
+    err[:-1] = keyframe_errors(g0, keys[:-1], keys[1:], w_right)
+    err[1:] = np.maximum(err[1:], keyframe_errors(g1, keys[1:], keys[:-1], w_left))
     vj = safe_norm(v0[1:] - v1[:-1])
     aj = safe_norm(a0[1:] - a1[:-1])
     x, w = _gauss(nodes)
-    _, _, rot_inv = scale_and_rotation(keys)
     rot_len, length, stray = np.empty(m), np.empty(m), np.empty(m)
     for sl in segment_chunks(m, nodes + 2):
         seg = np.arange(m)[sl]
