@@ -5,6 +5,7 @@ MODULES = (
     "rodrigues",
     "theorem43",
     "v_inverse",
+    "log_scale",
     "invertibility",
     "theorem52",
     "paper_series",

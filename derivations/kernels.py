@@ -32,7 +32,7 @@ import mpmath as mp
 import sympy as sp
 from sympy.codegen.cfunctions import expm1
 
-from derivations import angle_reduction, kernel_series, theorem43
+from derivations import angle_reduction, kernel_series, log_scale, theorem43
 from derivations._report import Check
 from derivations.codegen.ir import Branch, Kernel, Step, hypot, quotient
 from derivations.common import hat3
@@ -311,24 +311,56 @@ def exp_kernel() -> Kernel:
 @functools.cache
 def log_kernel() -> Kernel:
     """(u, omega, lambda) from the unit quaternion q (qw >= 0), lambda = ln s and w = V u."""
-    qw, (lam,), qv, w = _syms("qw")[0], _syms("lam"), _syms("qx qy qz"), _syms("w0:3")
+    qw, (lam, lam_lo), qv, w = _syms("qw")[0], _syms("lam lam_lo"), _syms("qx qy qz"), _syms("w0:3")
     steps, vnorm, n = _unit_axis(qv, "n")
     th = sp.Symbol("theta", real=True)
     # |q_v| = sin(theta/2), qw = cos(theta/2): atan2 is accurate at both ends of [0, pi].
     steps += [(th, 2 * sp.atan2(vnorm, qw))]
-    psi_steps, (g0, gr, gi) = _phi_steps(lam, th, psi, "psi")
-    steps += psi_steps
+    steps += _psi_lam_lo_steps(lam, lam_lo, th)
+    g0, gr, gi = sp.symbols("psi_axis psi_re psi_im")
     u = _spectral_apply(g0, gr, gi, n, w)
     outputs = [*u, *(th * ni for ni in n), lam]
+    switch = sp.Symbol("LAM_LO_SWITCH")
     return Kernel(
         name="sim3_log",
-        summary="(u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).",
+        summary=(
+            "(u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz), "
+            "lam + lam_lo the log-scale as a double-double (lam_lo used for |lam| >= "
+            f"{switch})."
+        ),
         source="derivations.kernels.log_kernel (Theorem 5.2, V^-1 in spectral form)",
-        inputs=(qw, *qv, lam, *w),
+        inputs=(qw, *qv, lam, lam_lo, *w),
         steps=tuple(steps),
         outputs=tuple(outputs),
         output_names=("u0", "u1", "u2", "w0", "w1", "w2", "lam"),
+        constants=log_scale.generated_constants(),
+        constants_source="derivations.log_scale",
     )
+
+
+def _psi_lam_lo_steps(lam: sp.Symbol, lam_lo: sp.Symbol, th: sp.Symbol) -> list[Step]:
+    """psi(lam), Re psi(z), Im psi(z) at the double-double lam + lam_lo: psi(z) (1 + lam_lo
+    g(z)), g = psi'/psi (:mod:`derivations.log_scale`), for |lam| >= LAM_LO_SWITCH; below
+    it psi at lam itself (the neglected term is under 2^-53 |u|)."""
+    zz = lam + sp.I * th
+    f0, fz, c0, cz = sp.symbols("psi_axis0 psi_z0 psi_axis psi_z")
+    fr, fi = sp.symbols("psi_re psi_im")
+    switch = sp.Symbol("LAM_LO_SWITCH")
+    return [
+        (f0, psi(lam)),
+        (fz, psi(zz)),
+        Branch(
+            cond=sp.Ge(sp.Abs(lam), switch),
+            targets=(c0, cz),
+            then_exprs=(
+                f0 + f0 * (lam_lo * log_scale.g_of_psi(lam, f0, quotient)),
+                fz + fz * (lam_lo * log_scale.g_of_psi(zz, fz, quotient)),
+            ),
+            else_exprs=(f0, fz),
+        ),
+        (fr, sp.re(cz)),
+        (fi, sp.im(cz)),
+    ]
 
 
 def _v_kernel(name: str, fn: sp.Function, summary: str) -> Kernel:
@@ -378,6 +410,7 @@ def all_kernels() -> tuple[Kernel, ...]:
 def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
     """Run a kernel in 50-digit arithmetic, with phi and psi from their definitions."""
     env: dict[sp.Basic, object] = dict(values)
+    env.update({sp.Symbol(name): mp.mpf(v) for name, v in kernel.constants.items()})
     impl = {
         "phi": lambda x: mp.mpf(1) if x == 0 else mp.expm1(x) / x,
         "psi": lambda x: mp.mpf(1) if x == 0 else x / mp.expm1(x),
@@ -451,7 +484,7 @@ def _check_log_inverts_exp() -> tuple[str, mp.mpf]:
             )
             e = mp.expm(x)
             kernel = log_kernel()
-            args = [*q, lm, e[0, 3], e[1, 3], e[2, 3]]
+            args = [*q, lm, 0, e[0, 3], e[1, 3], e[2, 3]]
             got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
             worst = max(worst, max(abs(g - h) for g, h in zip(got, [*u, *w, lm], strict=True)))
     assert worst < mp.mpf(10) ** -40, worst

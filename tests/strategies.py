@@ -479,3 +479,49 @@ def sim3_group(draw: st.DrawFn, regime: str = "generic", shape=None) -> np.ndarr
     for idx in np.ndindex(*shape):
         out[idx] = group_element(draw(group_params(regime)))
     return out
+
+
+#: The largest finite float's natural log: e^lam of a finite scale is at most this.
+LOG_MAX_FLOAT = math.log(1.7976931348623157e308)
+
+
+@st.composite
+def arbitrary_scales(draw: st.DrawFn, min_exponent: int = -1020) -> float:
+    """alpha, an arbitrary float64 (exponent and all 52 mantissa bits drawn), ln alpha in
+    [-707, 709.78]; also the largest float and its neighbours (the overflow edge) and
+    |lam| on both sides of the log's lam_lo switch (2)."""
+    edge = draw(st.integers(0, 7))
+    if edge == 0:
+        top = 1.7976931348623157e308
+        return float(np.nextafter(top, 0.0)) if draw(st.booleans()) else top
+    if edge == 1:  # alpha in [2^-4, 2^-2) or [4, 16): |lam| in [1.39, 2.77]
+        e = draw(st.sampled_from([-4, -3, 2, 3]))
+        return math.ldexp(1 + draw(st.integers(0, 2**52 - 1)) / 2**52, e)
+    mantissa = 1 + draw(st.integers(0, 2**52 - 1)) / 2**52
+    return math.ldexp(mantissa, draw(st.integers(min_exponent, 1023)))
+
+
+@st.composite
+def arbitrary_scale_group(draw: st.DrawFn) -> np.ndarray:
+    """A SIM(3) element fl(alpha R) with an arbitrary float alpha (:func:`arbitrary_scales`)
+    and |w| chosen so that |u| = |V^-1 w| is 1e2..1e6 times |lam| (as far as |w| stays
+    finite): the translation dominates ||log A||_F, so the normwise bound sees u's error.
+
+    The matrix holds alpha exactly only up to the rounding of alpha R; the reference takes
+    ln of the nearest similarity's scale of the float matrix itself (never a float lam).
+    """
+    alpha = draw(arbitrary_scales())
+    lam = math.log(alpha)
+    q0 = draw(st.floats(-1.0, 1.0))
+    qv = tuple(draw(st.floats(-1.0, 1.0)) for _ in range(3))
+    if abs(q0) + sum(abs(v) for v in qv) < 1e-3:
+        q0 = 1.0  # a quaternion too short to normalise accurately
+    a = np.eye(4)
+    a[:3, :3] = alpha * rotation_from_quaternion(q0, qv)
+    # log10 |psi(lam)| ~ log10 |lam| - lam / ln 10 (lam >> 1), log10 |lam| (lam << -1).
+    log_psi = math.log10(max(abs(lam), 1.0)) - (max(lam, 0.0) / math.log(10))
+    k = draw(st.floats(2.0, 6.0))
+    log_w = min(k + math.log10(max(abs(lam), 1.0)) - log_psi, 306.0)
+    axis = draw(unit_axes())
+    a[:3, 3] = [10**log_w * c for c in axis]
+    return a

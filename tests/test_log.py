@@ -8,9 +8,10 @@ Blockwise claims (``test_log_blocks``; the normwise bound cannot see a block tha
 small next to the other one, e.g. a tiny Omega next to |u| = 1e300):
 * the 3x3 block G_hat = lam I + Omega within 4 ulps of ||G_ref||_F;
 * u_hat = V(G_hat)^-1 w to 4 ulps of ||V(G_hat)^-1||_F ||w||, i.e. the translation
-  consistent with the returned block. (Against u_ref it can differ by hundreds of
-  ulps of |u| when |lam| ~ 690: the rounding of lam itself, 0.5 ulp(690) ~ 6e-14,
-  enters V^-1 ~ e^-lam; normwise this is invisible next to |lam|.)
+  consistent with the returned block.  Against u_ref as well (``test_log_arbitrary_scale``,
+  where |u| dominates): the kernel takes lam as a double-double, so the rounding of lam
+  itself (0.5 ulp(690) ~ 6e-14, which V^-1 ~ e^-lam would turn into hundreds of ulps of
+  |u|) does not enter u (derivations/log_scale.py).
 The round trips are derived from these claims and exp's (test_exp_blocks).
 
 Near theta = pi (``test_log_near_pi``) the principal log is discontinuous: the
@@ -36,6 +37,7 @@ from hypothesis import strategies as st
 from reference import (
     DPS,
     EPS,
+    HAS_CC,
     UNDERFLOW,
     block_exp_singular_values,
     check_close,
@@ -54,6 +56,7 @@ from reference import (
 )
 from strategies import (
     GROUP_REGIMES,
+    arbitrary_scale_group,
     batch_shapes,
     group_matrix,
     hat_np,
@@ -63,6 +66,8 @@ from strategies import (
 from test_exp import switch_point_tangent
 
 import simlie
+from simlie import backend
+from simlie._generated import sim3 as _k3
 
 BOUND = 4 * EPS
 FLIP_WINDOW = 32 * EPS
@@ -104,16 +109,24 @@ def _assert_log_structure(lg: np.ndarray, where: str) -> None:
     assert theta <= mp.pi * (1 + 4 * EPS), f"{where}: theta = {theta} > pi"
 
 
-def _v_pair(lg: np.ndarray) -> tuple[mp.matrix, mp.matrix]:
-    """V(G_hat) and V(G_hat)^-1 at the exact float block of a returned log (50 digits)."""
+def _v_pair(lg: np.ndarray, lam: mp.mpf | None = None) -> tuple[mp.matrix, mp.matrix]:
+    """V(G_hat) and V(G_hat)^-1 at the exact float block of a returned log (50 digits);
+    with ``lam``, at that block with its diagonal replaced by ``lam``."""
     with mp.workdps(DPS):
-        v = v_from_gamma_mp(gamma_of(lg))
+        g = gamma_of(lg)
+        if lam is not None:
+            for i in range(3):
+                g[i, i] = lam
+        v = v_from_gamma_mp(g)
         return v, mp.inverse(v)
 
 
 def _assert_translation_consistent(lg: np.ndarray, a: np.ndarray, regime: str) -> None:
-    """u_hat = V(G_hat)^-1 w within 4 eps ||V(G_hat)^-1||_F ||w|| + UNDERFLOW."""
-    _, v_inv = _v_pair(lg)
+    """u_hat = V(G_hat')^-1 w within 4 eps ||V(G_hat')^-1||_F ||w|| + UNDERFLOW, G_hat'
+    the returned block with the exact log-scale ln s of ``a`` (the kernel takes lam as a
+    double-double: u is that of ln s, not of the double nearest it)."""
+    lam = ref_log_details(a, axis_hint=_omega(lg)).lam
+    _, v_inv = _v_pair(lg, lam)
     with mp.workdps(DPS):
         w = to_mp(a[:3, 3])
         scale = fro(v_inv) * fro(w)
@@ -455,3 +468,52 @@ def test_log_of_coordinate_half_turns(i: int, lam: float) -> None:
     ok, err = check_close(lg, ref.L)
     assert ok, _msg(f"half-turn e_{i}", (), a, err)
     _assert_exp_of_log(a, lg, strict_call(simlie.exp, lg), ref, "coordinate half-turn")
+
+
+def _assert_log_of_arbitrary_scale(a: np.ndarray) -> None:
+    """log(A) within the contract of the exact log (lam = ln of the matrix's own scale),
+    and u within the same bound of the exact u (it dominates ||log A||_F here)."""
+    lg = strict_call(simlie.log, a)
+    ref = ref_log_details(a, axis_hint=_omega(lg))  # a drawn half-turn: either sign
+    ok, err = check_close(lg, ref.L)
+    record_error("log normwise", "arbitrary_scale", err)
+    assert ok, _msg("arbitrary_scale", (), a, err)
+    ok, err = check_close(lg[:3, 3], ref.u)
+    assert ok, _msg("arbitrary_scale", (), a, err, "log translation vs the exact u")
+
+
+@given(a=arbitrary_scale_group())
+def test_log_arbitrary_scale(a: np.ndarray) -> None:
+    """alpha an arbitrary double (ln alpha to 709.78): u = V^-1(ln alpha) w must carry the
+    digits of ln alpha beyond the double nearest it (before the double-double lam: 12
+    units of 2^-52 at lam ~ 30, ~475 at 700)."""
+    _assert_log_of_arbitrary_scale(a)
+
+
+@pytest.mark.skipif(not HAS_CC, reason="no C compiler: the C backend is untested here")
+@given(a=arbitrary_scale_group())
+def test_log_arbitrary_scale_c_backend(a: np.ndarray) -> None:
+    """The same on the C backend (its kernel is generated from the same IR)."""
+    backend.set_backend("c")
+    try:
+        assert backend.get_backend() == "c"
+        _assert_log_of_arbitrary_scale(a)
+    finally:
+        backend.set_backend("numpy")
+
+
+@pytest.mark.parametrize("lam", [-2.0, 2.0, 30.0, -700.0, 709.5])
+def test_log_kernel_uses_lam_lo_from_the_switch(lam: float) -> None:
+    """At and beyond LAM_LO_SWITCH the kernel corrects psi for lam_lo; just below it
+    lam_lo is ignored (the neglected term is under 2^-53 |u|, derivations/log_scale.py)."""
+    switch = _k3.LAM_LO_SWITCH
+    q = [np.array([v]) for v in (math.cos(0.6), math.sin(0.6) * 0.6, math.sin(0.6) * 0.8, 0.0)]
+    w = [np.array([v]) for v in (1.0, -2.0, 0.5)]
+
+    def u_of(hi: float, lo: float) -> np.ndarray:
+        return np.array(_k3.sim3_log(*q, np.array([hi]), np.array([lo]), *w)[:3])
+
+    # A lam_lo far larger than ulp(lam) / 2, so that taking it shows in every digit.
+    assert not np.array_equal(u_of(lam, 1e-10), u_of(lam, 0.0))
+    below = math.copysign(float(np.nextafter(switch, 0.0)), lam)
+    assert np.array_equal(u_of(below, 1e-10), u_of(below, 0.0))

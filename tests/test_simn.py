@@ -25,9 +25,10 @@ import mpmath as mp
 import numpy as np
 import pytest
 import simn_helpers as H
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from reference import record_error
+from strategies import arbitrary_scales
 
 from simlie import simn
 from simlie.errors import (
@@ -269,3 +270,33 @@ def test_v_invertibility_prop_5_1() -> None:
     assert simn.v_condition(np.zeros((1, 1)), 0.0) == 1.0
     with pytest.raises(NotInAlgebraError):
         simn.v_condition(np.ones((3, 3)), 0.0)
+
+
+@pytest.mark.parametrize("n", [1, 2, 4])
+@settings(max_examples=25)
+@given(data=st.data())
+def test_log_arbitrary_scale(n: int, data: st.DataObject) -> None:
+    """alpha an arbitrary double (ln alpha to 709.78), |u| >> |lam|: u = V^-1 w at the exact
+    ln alpha (lam as a double-double), not at the double nearest it (before: ~100 units of
+    2^-52 at lam ~ 300 in u), within the bound of ``test_log_against_mpmath``."""
+    alpha = data.draw(arbitrary_scales(), label="alpha")
+    q = data.draw(H.orthogonal(n), label="Q")
+    lam = math.log(alpha)
+    log_psi = math.log10(max(abs(lam), 1.0)) - max(lam, 0.0) / math.log(10)
+    log_w = min(data.draw(st.floats(2.0, 6.0)) + math.log10(max(abs(lam), 1.0)) - log_psi, 306.0)
+    direction = np.array([data.draw(st.floats(-1.0, 1.0)) for _ in range(n)])
+    assume(np.abs(direction).max() > 1e-3)
+    a = np.eye(n + 1)
+    a[:n, :n] = alpha * q
+    a[:n, n] = 10**log_w * direction / np.abs(direction).max()
+    lg = simn.log(a)
+    assume(not H.has_ambiguous_half_turns(a))
+    ref = H.ref_log(a)
+    kappa = H.log_condition(a) if n >= 4 else 1.0
+    err = H.rel_err(lg, ref)
+    record_error(f"simn log n={n}", "arbitrary_scale", err / kappa)
+    assert err <= BOUND[n] * kappa, (
+        f"forward {err / EPS:.3g} ulps, kappa {kappa:.3g}; A={a.tolist()}"
+    )
+    err_u = H.rel_err(lg[:n, n:], ref[0:n, n : n + 1])
+    assert err_u <= BOUND[n] * kappa, f"u: {err_u / EPS:.3g} ulps; A={a.tolist()}"

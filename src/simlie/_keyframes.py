@@ -21,7 +21,7 @@ from simlie.errors import (
     ShapeError,
     SimlieError,
 )
-from simlie.sim3 import PSI_LAM_MAX, _log_rows, require_in_group, vee
+from simlie.sim3 import _log_rows, require_in_group, vee
 
 _EPS = float(np.finfo(np.float64).eps)
 
@@ -250,7 +250,7 @@ def relative_logs(keys: FloatArray, tol: float) -> FloatArray:
     """
     rel = relative_transforms(keys)
     fast = backend.c_log(rel, tol)  # None unless the C backend is on and accepted all
-    if fast is not None and (fast[:, 0, 0] <= PSI_LAM_MAX).all():
+    if fast is not None:
         return vee(fast)
     flat = rel.reshape(-1, 16)
     out = np.empty_like(flat)

@@ -18,9 +18,18 @@ from fractions import Fraction
 import numpy as np
 
 from simlie._generated import angle as _angle
+from simlie._generated import sim3 as _k3
 from simlie._validate import FloatArray
 
-__all__ = ["angle_parts", "log_mean_diag", "norm3", "reduce_angle", "two_product", "two_sum"]
+__all__ = [
+    "angle_parts",
+    "log_mean_diag",
+    "log_scale",
+    "norm3",
+    "reduce_angle",
+    "two_product",
+    "two_sum",
+]
 
 _SPLIT = 134217729.0  # 2^27 + 1, Dekker's splitting constant
 
@@ -236,3 +245,15 @@ def log_mean_diag(r: list[FloatArray], m: list[FloatArray]) -> FloatArray:
     with np.errstate(divide="ignore"):
         out: FloatArray = np.where(near, np.log1p(rho), np.log(far))
     return out
+
+
+def log_scale(expo: FloatArray, rest: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """lam = expo ln 2 + rest as a double-double (hi, lo), |lo| <= ulp(hi) / 2.
+
+    ``expo`` is an integer array (|expo| <= 1100), ``rest`` the log of the scaled block
+    (:func:`log_mean_diag`).  ``expo * LN2_HI`` is exact (LN2_HI has 32 significant bits,
+    ``derivations/log_scale.py``), so the only rounding left is that of ``rest`` and of
+    the tiny ``expo * LN2_LO``: hi + lo carries the digits that rounding lam to one double
+    would lose (up to 2^-44 at lam ~ 700).
+    """
+    return _two_sum(expo * _k3.LN2_HI, expo * _k3.LN2_LO + rest)

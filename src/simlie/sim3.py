@@ -35,7 +35,7 @@ from simlie._layout import (
     group_rows,
 )
 from simlie._layout import CHUNK as CHUNK  # sim3.CHUNK: the pass length, read per call
-from simlie._precise import angle_parts, log_mean_diag
+from simlie._precise import angle_parts, log_mean_diag, log_scale
 from simlie._rotation import (
     nearest_rotation,
     orthogonality_defect,
@@ -65,17 +65,6 @@ __all__ = ["DEFAULT_TOL", "exp", "hat", "log", "v_inverse", "v_matrix", "vee"]
 
 #: Default tolerance for membership tests (per block; docs' conventions page).
 DEFAULT_TOL = 1e-6
-
-# No limit: psi(z) = z / (e^z - 1), a complex division whose intermediate overflows for
-# lam > ln(max / sqrt 2) ~ 709.436, is evaluated beyond that as e^-z psi(-z)
-# (derivations.kernel_series.large_switch), so V^-1 w is computed for every scale a finite
-# matrix has (lam <= ln(max) ~ 709.78) and beyond.  Kept for the checks that compare with it.
-PSI_LAM_MAX = float("inf")
-#: The message where the log-scale is beyond :data:`PSI_LAM_MAX`.
-PSI_LIMIT_MESSAGE = (
-    "{what}{{where}} is not computed: lam = ln(alpha) > {limit:.6f} (alpha > 2^1023.5), "
-    "where psi(z) = z/(e^z - 1) of V^-1 overflows inside its complex division"
-)
 
 
 def hat(xi: Any) -> FloatArray:
@@ -372,12 +361,6 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     # orthogonality defect of the scaled block); on a refusal NumPy raises the error.
     fast = backend.c_log(arr, tol)  # None unless the C backend is on and accepted all
     if fast is not None:
-        # The C kernel's psi has the same complex division: the same limit on lam.
-        require(
-            fast[..., 0, 0] <= PSI_LAM_MAX,
-            ResultOverflowError,
-            PSI_LIMIT_MESSAGE.format(what="log(A)", limit=PSI_LAM_MAX),
-        )
         return fast
     note = precision_note(dtype, tol, "A")
     return _by_chunks(_log_rows, arr, tol, note)
@@ -444,15 +427,10 @@ def _log_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     worst = float(defect.max()) if defect.size else 0.0
     r = nearest_rotation(m1, s1, polar_iterations(worst))
     # lam = ln s, s = tr(R^T M)/3 the scale of the nearest similarity.
-    lam = expo * np.log(2.0) + log_mean_diag(r, m1)
-    rows.require(
-        lam <= PSI_LAM_MAX,
-        ResultOverflowError,
-        PSI_LIMIT_MESSAGE.format(what="log(A)", limit=PSI_LAM_MAX),
-    )
+    lam, lam_lo = log_scale(expo, log_mean_diag(r, m1))
     qw, qx, qy, qz = rotation_to_quaternion(r)
     with np.errstate(over="ignore", invalid="ignore"):
-        parts = _k.sim3_log(qw, qx, qy, qz, lam, e[3], e[7], e[11])
+        parts = _k.sim3_log(qw, qx, qy, qz, lam, lam_lo, e[3], e[7], e[11])
     rows.require(
         all_finite(parts),
         ResultOverflowError,
@@ -555,11 +533,6 @@ def v_inverse(omega: Any, lam: Any) -> FloatArray:
     """
     args, batch = _v_args(omega, lam)
     lm = args[-1].reshape(batch)
-    require(
-        lm <= PSI_LAM_MAX,
-        ResultOverflowError,
-        PSI_LIMIT_MESSAGE.format(what="V^-1", limit=PSI_LAM_MAX),
-    )
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         out = np.stack(_k.sim3_v_inv(*args), axis=-1).reshape(*batch, 3, 3)
     ok = np.isfinite(out.reshape(*batch, 9)).all(axis=-1)

@@ -46,7 +46,7 @@ from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._layout import LOG_MAX, flat
 from simlie._log_branch import log_branch
-from simlie._precise import log_mean_diag, two_product, two_sum
+from simlie._precise import log_mean_diag, log_scale, two_product, two_sum
 from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
 from simlie._v_invertibility import is_v_invertible, v_condition, v_eigenvalues
 from simlie._validate import (
@@ -77,7 +77,6 @@ __all__ = [
 ]
 
 DEFAULT_TOL = sim3.DEFAULT_TOL
-_LN2 = math.log(2.0)
 
 
 # --- input ------------------------------------------------------------------------------
@@ -315,6 +314,23 @@ def _log_scale_n(r: FloatArray, m: FloatArray, n: int) -> FloatArray:
     return log_mean_diag(list(flat_r), list(flat_m))
 
 
+def _lam_lo_factor(z: Any, lam_lo: FloatArray) -> Any:
+    """1 + lam_lo g(z), g = psi'/psi = (1 - psi)/z - 1: psi(z + lam_lo) / psi(z) to first
+    order, where |Re z| >= LAM_LO_SWITCH; 1 below it (derivations/log_scale.py).
+
+    psi evaluated at the double lam_hi loses the digits of lam_lo (up to 2^-44 at lam ~
+    700, as many relative in u = V^-1 w); V^-1 is a function of lam I + Omega, so each
+    of its eigenvalues psi(z) takes this factor.  1-D arrays of one length.
+    """
+    out = np.ones(z.shape, dtype=np.result_type(z, complex))
+    big = np.abs(np.real(z)) >= _k3.LAM_LO_SWITCH
+    if big.any():
+        zb = z[big]
+        f = _k3.psi(zb)
+        out[big] = 1 + lam_lo[big] * ((1 - f) / zb - 1)
+    return out
+
+
 def _no_select(re: float, im: float) -> int:  # pragma: no cover - never called (no sort)
     return 0
 
@@ -405,16 +421,6 @@ def _polar_newton(m: FloatArray) -> FloatArray:
     return out
 
 
-def _require_psi_range(lam: FloatArray) -> None:
-    """Refuse log-scales beyond :data:`simlie.sim3.PSI_LAM_MAX`, where psi(z) of V^-1
-    overflows inside its complex division and returns a wrong value."""
-    require(
-        lam <= sim3.PSI_LAM_MAX,
-        ResultOverflowError,
-        sim3.PSI_LIMIT_MESSAGE.format(what="log(A)", limit=sim3.PSI_LAM_MAX),
-    )
-
-
 def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
     """(lam, Omega, u) for n >= 4: polar factor by Newton, planes by real Schur, u = V^-1 w.
 
@@ -423,8 +429,7 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     """
     batch = m1.shape[:-2]
     r = _polar_newton(m1).reshape(-1, n, n)
-    lam = (e * _LN2 + _log_scale_n(r.reshape(m1.shape), m1, n)).reshape(-1)
-    _require_psi_range(lam.reshape(batch))
+    lam, lam_lo = (x.reshape(-1) for x in log_scale(e, _log_scale_n(r.reshape(m1.shape), m1, n)))
     t, z = _real_schur(r)
     elem, i_, j_, th = _schur_planes(t, batch)
     w = w.reshape(-1, n)
@@ -445,9 +450,11 @@ def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[
     omega = z @ d @ zt
     omega = (omega - np.swapaxes(omega, -1, -2)) / 2
     # V^-1 in the Schur basis: psi(lam) on the kernel, Re psi(z) I + Im psi(z) J per plane.
-    g = _k3.psi(flat(lam[bi] + 1j * th)) if th.size else np.zeros(0, complex)
+    zp = flat(lam[bi] + 1j * th)
+    g = _k3.psi(zp) * _lam_lo_factor(zp, lam_lo[bi]) if th.size else np.zeros(0, complex)
     vinv = np.zeros_like(d)
-    vinv[..., np.arange(n), np.arange(n)] = _k3.psi(flat(lam)).reshape(lam.shape)[..., None]
+    axis = _k3.psi(flat(lam)) * _lam_lo_factor(flat(lam), lam_lo).real
+    vinv[..., np.arange(n), np.arange(n)] = axis.reshape(lam.shape)[..., None]
     vinv[(*bi, i_, i_)] = g.real
     vinv[(*bi, j_, j_)] = g.real
     vinv[(*bi, j_, i_)] = g.imag
@@ -486,8 +493,7 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         every n, e.g. ``alpha < 0`` for n = 1), a singular block, a shear or non-uniform
         scaling, or a wrong bottom row.
     ResultOverflowError
-        If ``u = V^-1 w`` overflows float64, or (n >= 2) the scale is beyond
-        ``e^PSI_LAM_MAX`` as in :func:`simlie.sim3.log`.
+        If ``u = V^-1 w`` overflows float64.
     ShapeError, DTypeError, NonFiniteError
         For malformed input.
     ParameterError
@@ -528,20 +534,23 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     out = np.zeros(arr.shape)
     with np.errstate(over="ignore", invalid="ignore"):
         if n == 1:
-            lam = e * _LN2 + np.log(m1[..., 0, 0])
-            out[..., 0, 1] = _k2.sim1_log(flat(lam), flat(w[..., 0])).reshape(batch)
-            out[..., 0, 0] = lam
+            lam, lam_lo = (flat(x) for x in log_scale(e, np.log(m1[..., 0, 0])))
+            u1 = _k2.sim1_log(lam, flat(w[..., 0])) * _lam_lo_factor(lam, lam_lo).real
+            out[..., 0, 1] = u1.reshape(batch)
+            out[..., 0, 0] = lam.reshape(batch)
         elif n == 2:
             p, pl = two_sum(m1[..., 0, 0], m1[..., 1, 1])
             q, ql = two_sum(m1[..., 1, 0], -m1[..., 0, 1])
             theta = np.arctan2(q, p)
             theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
-            lam = e * _LN2 + _log_scale_2(p, q, pl, ql)
-            _require_psi_range(lam)
-            u = _k2.sim2_log(flat(theta), flat(lam), flat(w[..., 0]), flat(w[..., 1]))
-            out[..., 0, 0] = out[..., 1, 1] = lam
+            lam, lam_lo = (flat(x) for x in log_scale(e, _log_scale_2(p, q, pl, ql)))
+            u0, u1 = _k2.sim2_log(flat(theta), lam, flat(w[..., 0]), flat(w[..., 1]))
+            # (I + lam_lo G) u, G = Re g I + Im g J (J the rotation generator).
+            f = _lam_lo_factor(lam + 1j * flat(theta), lam_lo)
+            u0, u1 = f.real * u0 - f.imag * u1, f.real * u1 + f.imag * u0
+            out[..., 0, 0] = out[..., 1, 1] = lam.reshape(batch)
             out[..., 1, 0], out[..., 0, 1] = theta, -theta
-            out[..., :2, 2] = np.stack(u, axis=-1).reshape(*batch, 2)
+            out[..., :2, 2] = np.stack([u0, u1], axis=-1).reshape(*batch, 2)
         else:
             lam, omega, u = _log_general(m1, e, w, n)
             out[..., :n, :n] = omega + lam[..., None, None] * np.eye(n)

@@ -10,8 +10,14 @@ from typing import Any
 
 import numpy
 
+#: derived in derivations.log_scale
+LAM_LO_SWITCH = 2.0
 #: derived in derivations.kernel_series
 LARGE_RE_SWITCH = 709.4361393031021
+#: derived in derivations.log_scale
+LN2_HI = 0.6931471806019545
+#: derived in derivations.log_scale
+LN2_LO = -4.2009150726810846e-11
 #: derived in derivations.kernel_series
 PHI_SERIES_RADIUS = 1.1949162354279288
 #: derived in derivations.kernel_series
@@ -769,8 +775,10 @@ SIM3_EXP_OUTPUTS = (
 )
 
 
-def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2: Any) -> Any:
-    """(u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).
+def sim3_log(
+    qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, lam_lo: Any, w0: Any, w1: Any, w2: Any
+) -> Any:
+    """(u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz), lam + lam_lo the log-scale as a double-double (lam_lo used for |lam| >= LAM_LO_SWITCH).
 
     From ``derivations.kernels.log_kernel (Theorem 5.2, V^-1 in spectral form)``.
     Arguments are 1-D arrays of one length (complex where the math is complex);
@@ -783,6 +791,7 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
         qy.dtype,
         qz.dtype,
         lam.dtype,
+        lam_lo.dtype,
         w0.dtype,
         w1.dtype,
         w2.dtype,
@@ -807,15 +816,47 @@ def sim3_log(qw: Any, qx: Any, qy: Any, qz: Any, lam: Any, w0: Any, w1: Any, w2:
         n_safe[_mask1] = _v1t0
     if _f1:
         n_safe[_not1] = _v1f0
-    _s10_0 = 2 * numpy.arctan2(n_norm, qw)
-    _s10_1 = psi(1j * _s10_0 + lam)
+    _s8_0 = 2 * numpy.arctan2(n_norm, qw)
     n0 = (qx) / (n_safe)
     n1 = (qy) / (n_safe)
     n2 = (qz) / (n_safe)
-    theta = _s10_0
-    psi_axis = psi(lam)
-    psi_re = numpy.real(_s10_1)
-    psi_im = numpy.imag(_s10_1)
+    theta = _s8_0
+    psi_axis0 = psi(lam)
+    psi_z0 = psi(1j * _s8_0 + lam)
+    _mask8 = numpy.greater_equal(numpy.abs(lam), LAM_LO_SWITCH)
+    _n8 = numpy.count_nonzero(_mask8)
+    _t8 = _known is None or _n8 > 0
+    _f8 = _known is None or _n8 < _mask8.size
+    if _t8:
+        _lam_t8 = lam[_mask8]
+        _lam_lo_t8 = lam_lo[_mask8]
+        _psi_axis0_t8 = psi_axis0[_mask8]
+        _psi_z0_t8 = psi_z0[_mask8]
+        _theta_t8 = theta[_mask8]
+        _v8t0 = _lam_lo_t8 * _psi_axis0_t8 * (((1 - _psi_axis0_t8) / (_lam_t8)) - 1) + _psi_axis0_t8
+        _v8t1 = (
+            _lam_lo_t8 * _psi_z0_t8 * (((1 - _psi_z0_t8) / (_lam_t8 + 1j * _theta_t8)) - 1)
+            + _psi_z0_t8
+        )
+    if _f8:
+        _not8 = ~_mask8
+        _psi_axis0_f8 = psi_axis0[_not8]
+        _psi_z0_f8 = psi_z0[_not8]
+        _v8f0 = _psi_axis0_f8
+        _v8f1 = _psi_z0_f8
+    if _known is None:
+        _dtypes["psi_axis"] = numpy.result_type(_v8t0, _v8f0)
+        _dtypes["psi_z"] = numpy.result_type(_v8t1, _v8f1)
+    psi_axis = numpy.empty(_mask8.shape, dtype=_dtypes["psi_axis"])
+    psi_z = numpy.empty(_mask8.shape, dtype=_dtypes["psi_z"])
+    if _t8:
+        psi_axis[_mask8] = _v8t0
+        psi_z[_mask8] = _v8t1
+    if _f8:
+        psi_axis[_not8] = _v8f0
+        psi_z[_not8] = _v8f1
+    psi_re = numpy.real(psi_z)
+    psi_im = numpy.imag(psi_z)
     _x0 = n0 * w0 + n1 * w1 + n2 * w2
     _x1 = _x0 * n0
     _x2 = _x0 * n1

@@ -64,8 +64,14 @@ static double complex simlie_cdiv(double complex a, double complex b)
 
 /* ---- the kernels, printed from derivations.kernels --------------------------------- */
 
+/* derived in derivations.log_scale */
+static const double LAM_LO_SWITCH = 2.0;
 /* derived in derivations.kernel_series */
 static const double LARGE_RE_SWITCH = 709.4361393031021;
+/* derived in derivations.log_scale */
+static const double LN2_HI = 0.6931471806019545;
+/* derived in derivations.log_scale */
+static const double LN2_LO = -4.2009150726810846e-11;
 /* derived in derivations.kernel_series */
 static const double PHI_SERIES_RADIUS = 1.1949162354279288;
 /* derived in derivations.kernel_series */
@@ -349,10 +355,10 @@ static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double
     out[11] = _x9*phi_axis + phi_im*(n0*u1 - n1*u0) + phi_re*(-_x9 + u2);
 }
 
-/* (u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).
+/* (u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz), lam + lam_lo the log-scale as a double-double (lam_lo used for |lam| >= LAM_LO_SWITCH).
  * From derivations.kernels.log_kernel (Theorem 5.2, V^-1 in spectral form).
  * out = (u0, u1, u2, w0, w1, w2, lam). */
-static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double lam, double w0, double w1, double w2, double out[7])
+static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double lam, double lam_lo, double w0, double w1, double w2, double out[7])
 {
     const double n_norm = hypot(hypot(qx, qy), qz);
     double n_safe;
@@ -361,15 +367,24 @@ static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double
     } else {
         n_safe = 1;
     }
-    const double _s10_0 = 2*atan2(n_norm, qw);
-    const double complex _s10_1 = simlie_psi_c(I*_s10_0 + lam);
+    const double _s8_0 = 2*atan2(n_norm, qw);
     const double n0 = ((qx)/(n_safe));
     const double n1 = ((qy)/(n_safe));
     const double n2 = ((qz)/(n_safe));
-    const double theta = _s10_0;
-    const double psi_axis = simlie_psi_r(lam);
-    const double psi_re = creal(_s10_1);
-    const double psi_im = cimag(_s10_1);
+    const double theta = _s8_0;
+    const double psi_axis0 = simlie_psi_r(lam);
+    const double complex psi_z0 = simlie_psi_c(I*_s8_0 + lam);
+    double psi_axis;
+    double complex psi_z;
+    if (fabs(lam) >= LAM_LO_SWITCH) {
+        psi_axis = lam_lo*psi_axis0*(((1 - psi_axis0)/(lam)) - 1) + psi_axis0;
+        psi_z = lam_lo*psi_z0*(simlie_cdiv(1 - psi_z0, lam + I*theta) - 1) + psi_z0;
+    } else {
+        psi_axis = psi_axis0;
+        psi_z = psi_z0;
+    }
+    const double psi_re = creal(psi_z);
+    const double psi_im = cimag(psi_z);
     const double _x0 = n0*w0 + n1*w1 + n2*w2;
     const double _x1 = _x0*n0;
     const double _x2 = _x0*n1;
@@ -3195,7 +3210,7 @@ int simlie_sim3_exp_xi(const double xi[7], double a[16])
 
 int simlie_sim3_log_xi(const double a[16], double xi[7], double tol)
 {
-    double m[9], m1[9], r[9], q[4], parts[7], size = 0, expo, defect, det, s, lam;
+    double m[9], m1[9], r[9], q[4], parts[7], size = 0, expo, defect, det, s, lam, lam_lo;
     int k;
     if (!simlie_all_finite(a, 16)) {
         return SIMLIE_E_NONFINITE;
@@ -3223,9 +3238,10 @@ int simlie_sim3_log_xi(const double a[16], double xi[7], double tol)
     /* The Newton step count follows from this element's defect (NumPy: the batch's
      * largest), so a batch element may take fewer steps than in simlie.log. */
     simlie_nearest_rotation(m1, s, simlie_polar_iterations(defect), r);
-    lam = expo * log(2.0) + simlie_log_mean_diag(r, m1);
+    /* lam = ln s as a double-double (expo * LN2_HI is exact): u = V^-1 w takes lam_lo. */
+    simlie_two_sum(expo * LN2_HI, expo * LN2_LO + simlie_log_mean_diag(r, m1), &lam, &lam_lo);
     simlie_rotation_to_quaternion(r, q);
-    simlie_k_sim3_log(q[0], q[1], q[2], q[3], lam, a[3], a[7], a[11], parts);
+    simlie_k_sim3_log(q[0], q[1], q[2], q[3], lam, lam_lo, a[3], a[7], a[11], parts);
     if (!simlie_all_finite(parts, 7)) {
         return SIMLIE_E_OVERFLOW;
     }
