@@ -517,7 +517,10 @@ def arbitrary_scale_group(draw: st.DrawFn) -> np.ndarray:
     if abs(q0) + sum(abs(v) for v in qv) < 1e-3:
         q0 = 1.0  # a quaternion too short to normalise accurately
     a = np.eye(4)
-    a[:3, :3] = alpha * rotation_from_quaternion(q0, qv)
+    r = rotation_from_quaternion(q0, qv)
+    # Entries may round to 1 + 2^-52: scaled below 1 (the scale is alpha's), so that
+    # alpha = DBL_MAX does not overflow.
+    a[:3, :3] = alpha * (r / max(1.0, float(np.abs(r).max())))
     # log10 |psi(lam)| ~ log10 |lam| - lam / ln 10 (lam >> 1), log10 |lam| (lam << -1).
     log_psi = math.log10(max(abs(lam), 1.0)) - (max(lam, 0.0) / math.log(10))
     k = draw(st.floats(2.0, 6.0))

@@ -28,8 +28,9 @@ import simn_helpers as H
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from reference import record_error
-from strategies import arbitrary_scales
+from strategies import arbitrary_scale_group, arbitrary_scales
 
+import simlie
 from simlie import simn
 from simlie.errors import (
     DTypeError,
@@ -38,6 +39,7 @@ from simlie.errors import (
     NotInGroupError,
     ResultOverflowError,
     ShapeError,
+    SingularVError,
 )
 
 EPS = H.EPS
@@ -300,3 +302,65 @@ def test_log_arbitrary_scale(n: int, data: st.DataObject) -> None:
     )
     err_u = H.rel_err(lg[:n, n:], ref[0:n, n : n + 1])
     assert err_u <= BOUND[n] * kappa, f"u: {err_u / EPS:.3g} ulps; A={a.tolist()}"
+
+
+def _rotation_about_z(alpha: float, theta: float, w: list[float]) -> np.ndarray:
+    a = np.eye(4)
+    c, s = math.cos(theta), math.sin(theta)
+    a[:3, :3] = alpha * np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    a[:3, 3] = w
+    return a
+
+
+_EDGE = [
+    _rotation_about_z(alpha, 0.5, [1e306, 0.0, 1e305])
+    for alpha in (1.7976931348623157e308, math.exp(709.7), math.exp(709.5))
+]
+
+
+@pytest.mark.parametrize("a", _EDGE, ids=["DBL_MAX", "e^709.7", "e^709.5"])
+@pytest.mark.parametrize("k", [-1, 1])
+def test_log_branch_at_the_overflow_edge(a: np.ndarray, k: int) -> None:
+    """Before: u_k = 0 (e^z0 overflowed inside psi_k), exp(log_1(A)) 100% off in w."""
+    _check_log_branch(a, k)
+
+
+@settings(max_examples=30)
+@given(a=arbitrary_scale_group(), k=st.sampled_from([-3, -1, 1, 2]))
+def test_log_branch_arbitrary_scale(a: np.ndarray, k: int) -> None:
+    """As :func:`test_log_branch_at_the_overflow_edge`, alpha an arbitrary double."""
+    _check_log_branch(a, k)
+
+
+def _check_log_branch(a: np.ndarray, k: int) -> None:
+    """log_branch with k != 0 up to the largest scale: psi_k = z_k / (e^z0 - 1) is taken as
+    psi(z0) z_k / z0, so e^z0 cannot overflow into psi_k = 0 (before: exp(log_1(A)) off by
+    1e-3 relative at lam = 709.7).  exp(log_k(A)) reproduces the nearest similarity to the
+    bound of tests/test_branches.py, 4 * 2^-52 (1 + ||L_k||_F) cond_k."""
+    x0 = simlie.log(a)
+    if x0[0, 0] == 0 and not x0[:3, :3].any():
+        with pytest.raises(SingularVError):  # lam = 0, R = I: V_k singular (Prop. 5.1)
+            simn.log_branch(a, k)
+        return
+    try:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+    except SingularVError:
+        # Justified only by the documented rule cond_2(V_k) >= 2^52: V_k's eigenvalues
+        # phi(lam) and (e^z0 - 1)/z_k at the principal log's lam and theta (50 digits).
+        w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
+        with mp.workdps(H.DPS):
+            lam = mp.mpf(float(x0[0, 0]))
+            theta = mp.sqrt(mp.fsum(mp.mpf(float(v)) ** 2 for v in w0))
+            z0 = mp.mpc(lam, theta)
+            eig = [abs(mp.expm1(lam) / lam) if lam else mp.mpf(1)]
+            eig.append(abs(mp.expm1(z0) / (z0 + 2j * mp.pi * k)))
+            cond = max(eig) / min(eig)
+        assert cond >= 2**52 * (1 - 1e-6), f"SingularVError at cond {mp.nstr(cond, 3)}"
+        return
+    with mp.workdps(H.DPS):
+        sim, _, _ = H.nearest_similarity(a)
+        err = float(H.fro(H.expm_mp(H.to_mp(x)) - sim) / H.fro(sim))
+    big = float(np.abs(x).max())
+    scale = (1 + big * float(np.linalg.norm(x / big))) * float(cond)
+    record_error("simn log_branch exp(log_k)", "arbitrary_scale", err / scale)
+    assert err <= 4 * EPS * scale, f"k={k}: {err / EPS:.3g} ulps, cond {cond:.3g}; A={a.tolist()}"

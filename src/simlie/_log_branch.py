@@ -157,8 +157,10 @@ def log_branch(
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         z0 = lam + 1j * theta
         zk = lam + 1j * theta_k
-        d = np.expm1(z0)
-        psi_k = np.where(kk == 0, _k3.psi(flat(z0)).reshape(batch), zk / np.where(d != 0, d, 1))
+        # psi_k = z_k / (e^z0 - 1) = psi(z0) z_k / z0: psi(z0) has no overflowing
+        # intermediate (e^z0 overflows beyond lam ~ 709.78), and z0 != 0 (refused above).
+        psi_0 = _k3.psi(flat(z0)).reshape(batch)
+        psi_k = np.where(kk == 0, psi_0, psi_0 * (zk / np.where(z0 != 0, z0, 1)))
         psi_ax = _k3.psi(flat(lam)).reshape(batch)
         along = np.einsum("...i,...i->...", n, w)
         u = (
@@ -167,13 +169,12 @@ def log_branch(
             + psi_k.imag[..., None] * np.cross(n, w)
         )
         u = np.where((kk == 0)[..., None], x0[..., :3, 3], u)
-        eig_plane = np.where(
-            kk == 0, np.abs(_k3.phi(flat(z0)).reshape(batch)), np.abs(d) / np.abs(zk)
-        )
-        eig_axis = np.abs(_k3.phi(flat(lam)).reshape(batch))
+        # The eigenvalues of V_k^-1 (V_k's reciprocals): no e^lam, which overflows.
+        eig_plane, eig_axis = np.abs(psi_k), np.abs(psi_ax)
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
     # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
-    # whether or not u_k happens to be finite.
+    # whether or not u_k happens to be finite; a psi_k that overflows (z_0 tiny) or is 0
+    # gives cond = inf or nan and is refused here.
     require(
         cond < 2**52,
         SingularVError,
