@@ -369,8 +369,8 @@ def test_v_eigenvalues_that_overflow_raise() -> None:
     om = np.array([[0.0, -1.0], [1.0, 0.0]])
     with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
         strict_call(lambda: simn.v_eigenvalues(om, [0.0, 800.0]))
-    with pytest.raises(simlie.ResultOverflowError, match=r"batch element \(1,\)"):
-        strict_call(lambda: simn.v_condition(om, [0.0, 800.0]))
+    # The condition number is a ratio in which e^lam cancels: finite (test_simn).
+    assert np.isfinite(strict_call(lambda: simn.v_condition(om, [0.0, 800.0]))).all()
     with pytest.raises(simlie.ResultOverflowError):
         strict_call(lambda: simn.v_eigenvalues(np.zeros((5, 5)), 1e300))
     # Just representable: phi(709.78) = (e^709.78 - 1) / 709.78 ~ 2.5e305.

@@ -260,6 +260,33 @@ def test_v_condition_against_mpmath(n: int, data: st.DataObject) -> None:
     assert abs(got - float(want)) <= 1e-12 * float(want)
 
 
+def _v_condition_mp(om: np.ndarray, lam: float) -> float:
+    """cond_2(V) from the 50-digit singular values of V = expm([[Gamma, I], [0, 0]])_12."""
+    n = om.shape[0]
+    with mp.workdps(H.DPS):
+        big = mp.matrix(2 * n, 2 * n)
+        for i in range(n):
+            for j in range(n):
+                big[i, j] = mp.mpf(float(om[i, j])) + (mp.mpf(lam) if i == j else 0)
+            big[i, n + i] = 1
+        sv = mp.svd_r(mp.expm(big)[0:n, n : 2 * n], compute_uv=False)
+        return float(max(sv) / min(sv))
+
+
+@pytest.mark.parametrize("n", (2, 3, 4))
+@pytest.mark.parametrize("lam", (709.0, 709.9, 800.0, -800.0, 5000.0))
+def test_v_condition_where_the_eigenvalues_overflow(n: int, lam: float) -> None:
+    """Before: ResultOverflowError from phi(lam + i mu) ~ e^lam beyond lam ~ 709.78 at
+    lam = 800, although cond_2(V) (a ratio, e^lam cancels) is ~1."""
+    om = np.zeros((n, n))
+    om[0, 1], om[1, 0] = -2.5, 2.5
+    if n == 4:
+        om[2, 3], om[3, 2] = -0.5, 0.5
+    got = float(simn.v_condition(om, lam))
+    want = _v_condition_mp(om, lam)
+    assert abs(got - want) <= 1e-12 * want, (got, want)
+
+
 def test_v_invertibility_prop_5_1() -> None:
     """V is singular for lam = 0 and an angle in 2 pi Z \\ {0}, in every n >= 2."""
     for n in (2, 3, 4, 6):

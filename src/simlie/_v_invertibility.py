@@ -103,7 +103,7 @@ def v_eigenvalues(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> Any:
     ------
     ResultOverflowError
         Where an eigenvalue overflows float64 (``lam`` beyond about 709.78 plus
-        ``ln |lam + i mu|``); :func:`v_condition` raises likewise.
+        ``ln |lam + i mu|``); :func:`v_condition` does not (``e^lam`` cancels there).
     NotInAlgebraError, ShapeError, DTypeError, NonFiniteError, ParameterError
         For a non-skew ``omega`` or malformed input.
 
@@ -147,7 +147,9 @@ def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray
     Returns
     -------
     cond : ndarray, shape (...)
-        ``>= 1``; ``inf`` where an eigenvalue is exactly 0 or the ratio overflows.
+        ``>= 1``; ``inf`` where an eigenvalue is exactly 0 or the ratio overflows.  Finite
+        for every log-scale, also where the eigenvalues themselves overflow (``lam`` beyond
+        about 709.78): the common factor ``e^lam`` cancels in the ratio.
 
     Examples
     --------
@@ -157,7 +159,14 @@ def v_condition(omega: Any, lam: Any, *, tol: float = DEFAULT_TOL) -> FloatArray
     >>> float(simn.v_condition(om, 0.0)) > 1.0
     True
     """
-    mag = np.abs(v_eigenvalues(omega, lam, tol=tol))
+    om, lm, n = _skew_input(omega, lam, tol)
+    mu = _angles(om, lm, n)
+    zz = np.broadcast_to(lm[..., None], mu.shape) + 1j * mu
+    # phi(z) = e^z phi(-z), and every z_j has the same real part lam: the factor e^lam
+    # cancels in the ratio, so for lam > 0 the moduli |phi(-z_j)| give cond without the
+    # overflow of phi(z_j) (lam beyond ~709.78).
+    zz = np.where(np.real(zz) > 0, -zz, zz)
+    mag = np.abs(_k3.phi(flat(zz)).reshape(mu.shape))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         cond = mag.max(axis=-1) / mag.min(axis=-1)
     out: FloatArray = np.where(mag.min(axis=-1) > 0, cond, np.inf)
