@@ -413,9 +413,72 @@ def test_right_jacobian_raises_exactly_where_it_overflows() -> None:
         right_jacobian(xi)
 
 
+def _minus_ad_mp(xi: np.ndarray) -> mp.matrix:
+    """-ad_xi from the 4x4 bracket (as :func:`_series_mp_cached`)."""
+
+    def hat(v: list) -> mp.matrix:
+        u0, u1, u2, w0, w1, w2, lm = v
+        return mp.matrix([[lm, -w2, w1, u0], [w2, lm, -w0, u1], [-w1, w0, lm, u2], [0, 0, 0, 0]])
+
+    x = hat([mp.mpf(float(v)) for v in xi])
+    cols = []
+    for k in range(7):
+        e = hat([mp.mpf(int(i == k)) for i in range(7)])
+        b = x * e - e * x
+        cols.append([b[0, 3], b[1, 3], b[2, 3], b[2, 1], b[0, 2], b[1, 0], b[0, 0]])
+    return mp.matrix([[-cols[j][i] for j in range(7)] for i in range(7)])
+
+
+def _inverse_mp_large_lam(xi: np.ndarray) -> mp.matrix:
+    """J_r^-1 = phi(M)^-1, phi(M) the upper right block of expm([[M, I], [0, 0]]) (the
+    series needs ~e^|lam| terms); digits for cond(phi(M)) ~ e^|lam| on top of 60."""
+    with mp.workdps(int(60 + abs(float(xi[6])) / 2.3)):
+        m = _minus_ad_mp(xi)
+        big = mp.zeros(14, 14)
+        for i in range(7):
+            big[i, 7 + i] = 1
+            for j in range(7):
+                big[i, j] = m[i, j]
+        e = mp.expm(big)
+        return mp.inverse(mp.matrix([[e[i, 7 + j] for j in range(7)] for i in range(7)]))
+
+
+_SWITCH = float(simlie._generated.sim3.LARGE_RE_SWITCH)
+
+
+@pytest.mark.parametrize(
+    "lam",
+    [
+        -float(np.nextafter(_SWITCH, 0)),
+        -_SWITCH,
+        -float(np.nextafter(_SWITCH, 1e3)),
+        -720.0,
+        -800.0,
+    ],
+    ids=["above-switch", "at-switch", "below-switch", "-720", "-800"],
+)
+def test_right_jacobian_inverse_at_large_negative_lam(kernel_backend: str, lam: float) -> None:
+    """Before: ResultOverflowError below lam ~ -709.78 (e^-lam overflows inside the
+    kernel's phi divided differences) although J_r^-1 ~ psi(-ad) is representable.  Below
+    -LARGE_RE_SWITCH it comes from the overflow-free spectral form (jacobians.py); both
+    sides of that switch held to the normwise 4 * 2^-52 against phi(M)^-1 in mpmath."""
+    xi = np.array([[0.3, -1.2, 0.7, 0.4, 0.5, -0.6, lam], [1e3, 2.0, -5.0, 2.0, 0.0, 1.0, lam]])
+    got = right_jacobian_inverse(xi)
+    for k in range(2):
+        ref = _inverse_mp_large_lam(xi[k])
+        with mp.workdps(50):
+            err = mp.mnorm(mp.matrix(got[k].tolist()) - ref, "F") / mp.mnorm(ref, "F")
+        assert float(err) <= 4 * EPS, (lam, k, float(err) / EPS)
+
+
 def test_right_jacobian_inverse_refuses_what_it_cannot_compute() -> None:
-    xi = np.zeros((2, 7))
-    xi[1, 6] = -800.0
+    """Where J_r^-1 itself overflows (theta = fl(2 pi), next to the pole of psi(-i theta):
+    |psi| ~ 2.6e16, times |u| = 1e300 in the (u, w) block) it is refused, naming the
+    element; lam = -800 beside it is computed."""
+    xi = np.zeros((3, 7))
+    xi[1] = [1e300, 0.0, 0.0, 0.0, 0.0, 2 * np.pi, -800.0]
+    xi[2, 6] = -800.0
+    assert np.isfinite(right_jacobian_inverse(xi[[0, 2]])).all()
     with pytest.raises(ResultOverflowError, match=r"inverse\(xi\) at batch element \(1,\)"):
         right_jacobian_inverse(xi)
 

@@ -12,7 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from simlie._generated import sim3 as _k3
 from simlie._kernels import generated_jacobian
+from simlie._precise import norm3
 from simlie._validate import FloatArray, as_float_array, require
 from simlie.errors import ResultOverflowError
 from simlie.sim3 import hat3
@@ -93,9 +95,11 @@ def right_jacobian(xi: Any) -> FloatArray:
 def right_jacobian_inverse(xi: Any) -> FloatArray:
     """``J_r(xi)^-1 = psi(-ad_xi)``, shape (..., 7, 7), in closed form (generated).
 
-    Raises the errors of :func:`right_jacobian`; ``ResultOverflowError`` also where the
-    kernel's float64 intermediates overflow although the result may be representable
-    (``lam`` below about -709.78, where ``e^-lam`` does).
+    Raises the errors of :func:`right_jacobian`; ``ResultOverflowError`` only where an
+    entry of ``J_r^-1`` itself overflows (e.g. ``theta`` next to ``2 pi k`` with a huge
+    ``u``).  Below ``lam = -LARGE_RE_SWITCH`` (about -709.44), where ``e^-lam`` overflows
+    inside the generated form, an overflow-free spectral form is used instead
+    (:func:`_inverse_at_large_negative_lam`).
 
     Examples
     --------
@@ -109,10 +113,65 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
 
 def _checked(xi: Any, inverse: bool) -> FloatArray:
     """The generated J_r or J_r^-1 of validated input, refused where not finite (the
-    kernels' float64 intermediates overflow exactly where the result does)."""
+    kernels' float64 intermediates overflow exactly where the result does, except J_r^-1
+    at lam < -LARGE_RE_SWITCH, computed by :func:`_inverse_at_large_negative_lam`)."""
     v = as_float_array(xi, (7,), "xi")
     out = generated_jacobian(v, inverse=inverse)
+    if inverse:
+        low = v[..., 6] < -_k3.LARGE_RE_SWITCH
+        if low.any():
+            out[low] = _inverse_at_large_negative_lam(v[low])
     name = "right_jacobian_inverse" if inverse else "right_jacobian"
     finite = np.isfinite(out).all(axis=(-2, -1))
     require(finite, ResultOverflowError, name + "(xi){where} overflows float64")
+    return out
+
+
+def _inverse_at_large_negative_lam(v: FloatArray) -> FloatArray:
+    """J_r^-1 = psi(M), M = -ad_xi, for lam < -LARGE_RE_SWITCH, shape (k, 7, 7).
+
+    The generated form multiplies psi(a) (~ -a e^-a... tiny) by divided differences of phi
+    at a = -lam - i s theta, which overflow with e^-lam although the products do not.  In
+    the same spectral basis (derivations/right_jacobian.py), psi(a) phi[a, d] psi(d) =
+    psi(d) - psi(a) over a - d, i.e. -psi[a, d], and psi(a) g(a) = (1 - psi(a)) / a, so
+
+        J_r^-1 = [[sum psi(a_s) P_s, sum psi[a_s, d_t] P_s B P_t, sum (psi(a_s) - 1)/a_s P_s u],
+                  [0, sum psi(d_t) P_t, 0], [0, 0, 1]],   B = -[u],
+
+    with P_0 = n n^T, P_+- = (I - n n^T -+ i [n]) / 2, a_s = -lam - i s theta, d_t = -i t
+    theta.  Here |Re(a_s - d_t)| = |lam| > 709: no divided difference cancels.
+    """
+    u, w, lam = v[:, :3], v[:, 3:6], v[:, 6]
+    theta = norm3(w[:, 0], w[:, 1], w[:, 2])[0]
+    safe = np.where(theta > 0, theta, 1.0)
+    # At theta = 0 every axis gives the same matrices (A and D are multiples of I).
+    n = np.where((theta > 0)[:, None], w / safe[:, None], np.array([0.0, 0.0, 1.0]))
+    nn = n[:, :, None] * n[:, None, :]
+    hn = hat3(n)
+    eye = np.eye(3)
+    proj = [nn + 0j, (eye - nn - 1j * hn) / 2, (eye - nn + 1j * hn) / 2]
+    signs = (0, 1, -1)
+    a = [-lam - 1j * s * theta for s in signs]
+    d = [-1j * t * theta + 0 * lam for t in signs]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        psi_a = [_k3.psi(z) for z in a]
+        psi_d = [_k3.psi(z) for z in d]
+        b = -hat3(u)
+        block_a = sum(pa[:, None, None] * p for pa, p in zip(psi_a, proj, strict=True))
+        block_d = sum(pd[:, None, None] * p for pd, p in zip(psi_d, proj, strict=True))
+        block_x = sum(
+            ((psi_a[i] - psi_d[j]) / (a[i] - d[j]))[:, None, None] * (proj[i] @ b @ proj[j])
+            for i in range(3)
+            for j in range(3)
+        )
+        col = sum(
+            ((psi_a[i] - 1) / a[i])[:, None] * np.einsum("kij,kj->ki", proj[i], u + 0j)
+            for i in range(3)
+        )
+    out = np.zeros((v.shape[0], 7, 7))
+    out[:, :3, :3] = np.real(block_a)
+    out[:, :3, 3:6] = np.real(block_x)
+    out[:, 3:6, 3:6] = np.real(block_d)
+    out[:, :3, 6] = np.real(col)
+    out[:, 6, 6] = 1.0
     return out
