@@ -186,7 +186,25 @@ LOG_REGIMES: dict[str, tuple[str, Callable[[Rng], np.ndarray]]] = {
         "lambda in [709, ln(max float)], both sides of psi's large-Re-z switch; theta in [0, 3]",
         lambda g: _group(g.uniform(0, 3), g.uniform(709.0, LOG_MAX), g.normal(size=3), g),
     ),
+    "arbitrary_scale": (
+        "alpha an arbitrary double (ln alpha in [-707, 709.78]), |u| = 1e2..1e6 |lambda|",
+        lambda g: _arbitrary_scale(g),
+    ),
 }
+
+
+def _arbitrary_scale(rng: Rng) -> np.ndarray:
+    """fl(alpha R), alpha with random exponent and 52 mantissa bits (not e^(float lam)),
+    and |w| such that u = V^-1 w dominates ||log A||_F (where |w| stays finite)."""
+    alpha = math.ldexp(1 + int(rng.integers(0, 2**52)) / 2**52, int(rng.integers(-1020, 1024)))
+    lam = math.log(alpha)
+    r = _quat_rotation(rng.uniform(0, 3), _axis(rng), None)
+    a = np.eye(4)
+    a[:3, :3] = alpha * (r / max(1.0, float(np.abs(r).max())))
+    log_psi = math.log10(max(abs(lam), 1.0)) - max(lam, 0.0) / math.log(10)
+    log_w = min(rng.uniform(2, 6) + math.log10(max(abs(lam), 1.0)) - log_psi, 306.0)
+    a[:3, 3] = _axis(rng) * 10**log_w
+    return a
 
 
 # --- errors -------------------------------------------------------------------------------

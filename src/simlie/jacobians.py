@@ -101,6 +101,13 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
     inside the generated form, an overflow-free spectral form is used instead
     (:func:`_inverse_at_large_negative_lam`).
 
+    Accuracy: normwise within ``4 * 2^-52 * cond(J_r)`` (``cond = |J_r|_F |J_r^-1|_F / 7``,
+    ``tests/test_jacobians.py``).  The kernels take the unreduced angle: ``psi(-i theta) =
+    -i theta / (e^(-i theta) - 1)`` depends on theta itself, not only on theta mod 2 pi, and
+    the rounding of theta (``ulp(theta) / 2``) enters ``e^(-i theta)``, so the error grows
+    like theta; cond grows likewise, and the measured error stays below ``1.06 * cond``
+    units of 2^-52 up to theta = 2e15 (``benchmarks/results/jacobian_huge_theta.json``).
+
     Examples
     --------
     >>> import numpy as np, simlie

@@ -344,7 +344,9 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     principal log of ``R`` (angle ``theta = 2 atan2(|q_v|, q_w)`` from the quaternion, which
     is accurate up to and at ``theta = pi``), and ``u = V^-1 w`` with
     ``V^-1 = psi(lam) n n^T + Re psi(z) (I - n n^T) + Im psi(z) [n]``,
-    ``psi(z) = z/(e^z - 1)``.  At ``theta = pi`` exactly the axis sign is ambiguous; the
+    ``psi(z) = z/(e^z - 1)``, taken at ``lam`` as a double-double (``V^-1`` moves by about
+    one relative per unit of ``lam``, so the rounding of ``lam`` to one double would enter
+    ``u``; ``derivations/log_scale.py``).  At ``theta = pi`` exactly the axis sign is ambiguous; the
     sign making the largest-magnitude component of the axis positive (the first on ties)
     is taken.  At ``theta = 0`` the rotation part is zero.
 
