@@ -9,7 +9,7 @@ claim, report another status.  A mutated derivation fails early, so all but one 
 the default profile (about a minute on two shared cores); the ODE check of eq. (17), ten
 seconds, runs under ``SIMLIE_PROFILE=thorough``.
 
-Covered: every check of ``integrals``, ``rodrigues``, ``theorem43``, ``v_inverse``,
+Covered: every check of ``integrals``, ``rodrigues``, ``theorem43``, ``v_inverse``, ``log_scale``,
 ``invertibility``, ``theorem52``, ``paper_series``, ``paper_claims``, ``interp_claims``,
 ``hermite``, ``kernel_series``, ``sim2`` and ``kernels`` (with the angle reduction's
 checks, which ``kernels`` reports), except those in :data:`NOT_MUTATED`, each with the
@@ -38,6 +38,7 @@ from derivations import (
     invertibility,
     kernel_series,
     kernels,
+    log_scale,
     paper_claims,
     paper_series,
     rodrigues,
@@ -126,6 +127,7 @@ def _clear_kernel_caches() -> None:
         fn.cache_clear()
     for fn in (sim2.sim2_exp_kernel, sim2.sim2_log_kernel, sim2.generated_kernels):
         fn.cache_clear()
+    log_scale.ln2_split.cache_clear()
 
 
 def _sign_flipped_im(f_axis: Any, f_re: Any, f_im: Any, along: Any, whole: Any, normal: Any) -> Any:
@@ -343,6 +345,31 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
                 lambda: (2 * sp.sin(theta) / theta, (1 - sp.cos(theta)) / theta**2),
             ),
             rodrigues._check_in_so3(),
+        ),
+    ),
+    # log_scale: ln 2 split with too many bits; g's sign flipped; the switch set so high
+    # that the kernel never takes lam_lo
+    "log-scale-ln2": (
+        False,
+        lambda m: (
+            _set(m, log_scale, "LN2_BITS", 45),
+            log_scale.ln2_split.cache_clear(),
+            log_scale.checks(),
+        ),
+    ),
+    "log-scale-derivative": (
+        False,
+        lambda m: (
+            _set(m, log_scale, "g_of_psi", lambda z, f, div=None: (1 - f) / z + 1),
+            log_scale.checks(),
+        ),
+    ),
+    "log-scale-switch": (
+        False,
+        lambda m: (
+            _set(m, log_scale, "lam_lo_switch", lambda: 1024.0),
+            kernels.log_kernel.cache_clear(),
+            log_scale.checks(),
         ),
     ),
     # v_inverse: q's sign flipped; psi = z/(e^z + 1)
