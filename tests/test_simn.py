@@ -27,7 +27,7 @@ import pytest
 import simn_helpers as H
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from reference import record_error
+from reference import gamma_of, record_error, ref_log_details, v_from_gamma_mp
 from strategies import arbitrary_scale_group, arbitrary_scales
 
 import simlie
@@ -391,3 +391,31 @@ def _check_log_branch(a: np.ndarray, k: int) -> None:
     scale = (1 + big * float(np.linalg.norm(x / big))) * float(cond)
     record_error("simn log_branch exp(log_k)", "arbitrary_scale", err / scale)
     assert err <= 4 * EPS * scale, f"k={k}: {err / EPS:.3g} ulps, cond {cond:.3g}; A={a.tolist()}"
+
+
+@settings(max_examples=30)
+@given(a=arbitrary_scale_group(), k=st.sampled_from([-1, 1, 2]))
+def test_log_branch_translation_at_the_exact_scale(a: np.ndarray, k: int) -> None:
+    """u_k = V_k^-1 w at the exact ln s, not at the double nearest it (log_branch starts
+    from log's rounded lam and adds lam_lo's first-order term): within 8 * 2^-52 cond_k of
+    V(G')^-1 w, G' the returned block with its diagonal replaced by the exact ln s.  8: the
+    principal log's 4 for psi and the spectral sum, plus psi_k = psi(z0) z_k / z0's complex
+    quotient and product (each within sqrt(5) 2^-53, rounded up to 2 units each); measured
+    5.4 in 150 draws.  Before: 390 units at lam = 614 (cond ~ 1), and u_k = 0 at DBL_MAX."""
+    x0 = simlie.log(a)
+    assume(not (x0[0, 0] == 0 and not x0[:3, :3].any()))
+    try:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+    except SingularVError:
+        assume(False)  # justified in test_log_branch_arbitrary_scale
+    lam = ref_log_details(a, axis_hint=np.array([x0[2, 1], x0[0, 2], x0[1, 0]])).lam
+    with mp.workdps(H.DPS):
+        g = gamma_of(x)
+        for i in range(3):
+            g[i, i] = lam
+        u_ref = mp.lu_solve(v_from_gamma_mp(g), H.to_mp(a[:3, 3:4]))
+        err = float(H.fro(H.to_mp(x[:3, 3:4]) - u_ref) / H.fro(u_ref))
+    record_error("simn log_branch u_k", "arbitrary_scale", err / float(cond))
+    assert err <= 8 * EPS * float(cond), (
+        f"k={k}: {err / EPS:.3g} ulps, cond {cond:.3g}; A={a.tolist()}"
+    )

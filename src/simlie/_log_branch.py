@@ -162,6 +162,16 @@ def log_branch(
         psi_0 = _k3.psi(flat(z0)).reshape(batch)
         psi_k = np.where(kk == 0, psi_0, psi_0 * (zk / np.where(z0 != 0, z0, 1)))
         psi_ax = _k3.psi(flat(lam)).reshape(batch)
+        # The exact log-scale is lam + lam_lo (sim3.log rounds it): psi(z + lam_lo) =
+        # psi(z) (1 + lam_lo g(z)), g = (1 - psi)/z - 1 also for psi_k = z_k/(e^z0 - 1)
+        # (derivations/log_scale.py), where |lam| >= LAM_LO_SWITCH.
+        hi, lo = sim3.log_scale_parts(arr, tol)
+        lam_lo = np.where(np.abs(lam) >= _k3.LAM_LO_SWITCH, (hi - lam) + lo, 0.0)
+        big = lam_lo != 0
+        safe_lam = np.where(big, lam, 1.0)
+        safe_zk = np.where(big, zk, 1.0)
+        psi_ax = psi_ax * (1 + lam_lo * ((1 - psi_ax) / safe_lam - 1))
+        psi_k = psi_k * (1 + lam_lo * ((1 - psi_k) / safe_zk - 1))
         along = np.einsum("...i,...i->...", n, w)
         u = (
             (psi_ax * along)[..., None] * n

@@ -422,6 +422,20 @@ def require_in_group(a: FloatArray, tol: float, note: str = "") -> None:
         _member_rows(e, tol, rows, note)
 
 
+def log_scale_parts(arr: FloatArray, tol: float) -> tuple[FloatArray, FloatArray]:
+    """(hi, lo), shape (...): lam = ln s of each element of ``arr`` (..., 4, 4), float64,
+    as the double-double :func:`log` takes (for ``log_branch``, which starts from
+    :func:`log`'s result; the membership checks raise as there)."""
+    batch = arr.shape[:-2]
+    hi, lo = np.empty(int(np.prod(batch))), np.empty(int(np.prod(batch)))
+    for run, e, rows in entry_runs(arr, CHUNK):
+        expo, m1, defect, s1 = _member_rows(e, tol, rows, "")
+        worst = float(defect.max()) if defect.size else 0.0
+        r = nearest_rotation(m1, s1, polar_iterations(worst))
+        hi[run], lo[run] = log_scale(expo, log_mean_diag(r, m1))
+    return hi.reshape(batch), lo.reshape(batch)
+
+
 def _log_rows(e: FloatArray, tol: float, rows: Rows, note: str) -> FloatArray:
     """:func:`log` on entry rows (16, k)."""
     expo, m1, defect, s1 = _member_rows(e, tol, rows, note)
