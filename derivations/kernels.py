@@ -641,7 +641,7 @@ def checks() -> list[Check]:
                 "u = V^-1 w (kernel outputs u0..u2)": _tex(
                     sp.Eq(sp.Symbol("u"), sp.Matrix(lk.outputs[:3]), evaluate=False)
                 ),
-                "with": _steps(lk, ("theta", "psi_axis", "psi_z")),
+                "with": _steps(lk, ("theta", "psi_axis0", "psi_z0")),
                 "measured, log of exp, 2 points": _deviation(
                     log_worst, sp.log(sp.exp(sp.Symbol("x"))), sp.Symbol("x")
                 ),
