@@ -99,7 +99,7 @@ def right_jacobian_inverse(xi: Any) -> FloatArray:
     entry of ``J_r^-1`` itself overflows (e.g. ``theta`` next to ``2 pi k`` with a huge
     ``u``).  Below ``lam = -LARGE_RE_SWITCH`` (about -709.44), where ``e^-lam`` overflows
     inside the generated form, an overflow-free spectral form is used instead
-    (:func:`_inverse_at_large_negative_lam`).
+    (``_inverse_at_large_negative_lam`` in ``simlie/jacobians.py``).
 
     Accuracy: normwise within ``4 * 2^-52 * cond(J_r)`` (``cond = |J_r|_F |J_r^-1|_F / 7``,
     ``tests/test_jacobians.py``).  The kernels take the unreduced angle: ``psi(-i theta) =
