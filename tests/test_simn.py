@@ -25,10 +25,12 @@ import mpmath as mp
 import numpy as np
 import pytest
 import simn_helpers as H
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from reference import record_error
+from reference import gamma_of, record_error, ref_log_details, v_from_gamma_mp
+from strategies import arbitrary_scale_group, arbitrary_scales
 
+import simlie
 from simlie import simn
 from simlie.errors import (
     DTypeError,
@@ -37,6 +39,7 @@ from simlie.errors import (
     NotInGroupError,
     ResultOverflowError,
     ShapeError,
+    SingularVError,
 )
 
 EPS = H.EPS
@@ -257,6 +260,33 @@ def test_v_condition_against_mpmath(n: int, data: st.DataObject) -> None:
     assert abs(got - float(want)) <= 1e-12 * float(want)
 
 
+def _v_condition_mp(om: np.ndarray, lam: float) -> float:
+    """cond_2(V) from the 50-digit singular values of V = expm([[Gamma, I], [0, 0]])_12."""
+    n = om.shape[0]
+    with mp.workdps(H.DPS):
+        big = mp.matrix(2 * n, 2 * n)
+        for i in range(n):
+            for j in range(n):
+                big[i, j] = mp.mpf(float(om[i, j])) + (mp.mpf(lam) if i == j else 0)
+            big[i, n + i] = 1
+        sv = mp.svd_r(mp.expm(big)[0:n, n : 2 * n], compute_uv=False)
+        return float(max(sv) / min(sv))
+
+
+@pytest.mark.parametrize("n", (2, 3, 4))
+@pytest.mark.parametrize("lam", (709.0, 709.9, 800.0, -800.0, 5000.0))
+def test_v_condition_where_the_eigenvalues_overflow(n: int, lam: float) -> None:
+    """Before: ResultOverflowError from phi(lam + i mu) ~ e^lam beyond lam ~ 709.78 at
+    lam = 800, although cond_2(V) (a ratio, e^lam cancels) is ~1."""
+    om = np.zeros((n, n))
+    om[0, 1], om[1, 0] = -2.5, 2.5
+    if n == 4:
+        om[2, 3], om[3, 2] = -0.5, 0.5
+    got = float(simn.v_condition(om, lam))
+    want = _v_condition_mp(om, lam)
+    assert abs(got - want) <= 1e-12 * want, (got, want)
+
+
 def test_v_invertibility_prop_5_1() -> None:
     """V is singular for lam = 0 and an angle in 2 pi Z \\ {0}, in every n >= 2."""
     for n in (2, 3, 4, 6):
@@ -269,3 +299,123 @@ def test_v_invertibility_prop_5_1() -> None:
     assert simn.v_condition(np.zeros((1, 1)), 0.0) == 1.0
     with pytest.raises(NotInAlgebraError):
         simn.v_condition(np.ones((3, 3)), 0.0)
+
+
+@pytest.mark.parametrize("n", [1, 2, 4])
+@settings(max_examples=25)
+@given(data=st.data())
+def test_log_arbitrary_scale(n: int, data: st.DataObject) -> None:
+    """alpha an arbitrary double (ln alpha to 709.78), |u| >> |lam|: u = V^-1 w at the exact
+    ln alpha (lam as a double-double), not at the double nearest it (before: ~100 units of
+    2^-52 at lam ~ 300 in u), within the bound of ``test_log_against_mpmath``."""
+    alpha = data.draw(arbitrary_scales(), label="alpha")
+    q = data.draw(H.orthogonal(n), label="Q")
+    lam = math.log(alpha)
+    log_psi = math.log10(max(abs(lam), 1.0)) - max(lam, 0.0) / math.log(10)
+    log_w = min(data.draw(st.floats(2.0, 6.0)) + math.log10(max(abs(lam), 1.0)) - log_psi, 306.0)
+    direction = np.array([data.draw(st.floats(-1.0, 1.0)) for _ in range(n)])
+    assume(np.abs(direction).max() > 1e-3)
+    a = np.eye(n + 1)
+    a[:n, :n] = alpha * q
+    a[:n, n] = 10**log_w * direction / np.abs(direction).max()
+    lg = simn.log(a)
+    assume(not H.has_ambiguous_half_turns(a))
+    ref = H.ref_log(a)
+    kappa = H.log_condition(a) if n >= 4 else 1.0
+    err = H.rel_err(lg, ref)
+    record_error(f"simn log n={n}", "arbitrary_scale", err / kappa)
+    assert err <= BOUND[n] * kappa, (
+        f"forward {err / EPS:.3g} ulps, kappa {kappa:.3g}; A={a.tolist()}"
+    )
+    err_u = H.rel_err(lg[:n, n:], ref[0:n, n : n + 1])
+    assert err_u <= BOUND[n] * kappa, f"u: {err_u / EPS:.3g} ulps; A={a.tolist()}"
+
+
+def _rotation_about_z(alpha: float, theta: float, w: list[float]) -> np.ndarray:
+    a = np.eye(4)
+    c, s = math.cos(theta), math.sin(theta)
+    a[:3, :3] = alpha * np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    a[:3, 3] = w
+    return a
+
+
+_EDGE = [
+    _rotation_about_z(alpha, 0.5, [1e306, 0.0, 1e305])
+    for alpha in (1.7976931348623157e308, math.exp(709.7), math.exp(709.5))
+]
+
+
+@pytest.mark.parametrize("a", _EDGE, ids=["DBL_MAX", "e^709.7", "e^709.5"])
+@pytest.mark.parametrize("k", [-1, 1])
+def test_log_branch_at_the_overflow_edge(a: np.ndarray, k: int) -> None:
+    """Before: u_k = 0 (e^z0 overflowed inside psi_k), exp(log_1(A)) 100% off in w."""
+    _check_log_branch(a, k)
+
+
+@settings(max_examples=30)
+@given(a=arbitrary_scale_group(), k=st.sampled_from([-3, -1, 1, 2]))
+def test_log_branch_arbitrary_scale(a: np.ndarray, k: int) -> None:
+    """As :func:`test_log_branch_at_the_overflow_edge`, alpha an arbitrary double."""
+    _check_log_branch(a, k)
+
+
+def _check_log_branch(a: np.ndarray, k: int) -> None:
+    """log_branch with k != 0 up to the largest scale: psi_k = z_k / (e^z0 - 1) is taken as
+    psi(z0) z_k / z0, so e^z0 cannot overflow into psi_k = 0 (before: exp(log_1(A)) off by
+    1e-3 relative at lam = 709.7).  exp(log_k(A)) reproduces the nearest similarity to the
+    bound of tests/test_branches.py, 4 * 2^-52 (1 + ||L_k||_F) cond_k."""
+    x0 = simlie.log(a)
+    if x0[0, 0] == 0 and not x0[:3, :3].any():
+        with pytest.raises(SingularVError):  # lam = 0, R = I: V_k singular (Prop. 5.1)
+            simn.log_branch(a, k)
+        return
+    try:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+    except SingularVError:
+        # Justified only by the documented rule cond_2(V_k) >= 2^52: V_k's eigenvalues
+        # phi(lam) and (e^z0 - 1)/z_k at the principal log's lam and theta (50 digits).
+        w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
+        with mp.workdps(H.DPS):
+            lam = mp.mpf(float(x0[0, 0]))
+            theta = mp.sqrt(mp.fsum(mp.mpf(float(v)) ** 2 for v in w0))
+            z0 = mp.mpc(lam, theta)
+            eig = [abs(mp.expm1(lam) / lam) if lam else mp.mpf(1)]
+            eig.append(abs(mp.expm1(z0) / (z0 + 2j * mp.pi * k)))
+            cond = max(eig) / min(eig)
+        assert cond >= 2**52 * (1 - 1e-6), f"SingularVError at cond {mp.nstr(cond, 3)}"
+        return
+    with mp.workdps(H.DPS):
+        sim, _, _ = H.nearest_similarity(a)
+        err = float(H.fro(H.expm_mp(H.to_mp(x)) - sim) / H.fro(sim))
+    big = float(np.abs(x).max())
+    scale = (1 + big * float(np.linalg.norm(x / big))) * float(cond)
+    record_error("simn log_branch exp(log_k)", "arbitrary_scale", err / scale)
+    assert err <= 4 * EPS * scale, f"k={k}: {err / EPS:.3g} ulps, cond {cond:.3g}; A={a.tolist()}"
+
+
+@settings(max_examples=30)
+@given(a=arbitrary_scale_group(), k=st.sampled_from([-1, 1, 2]))
+def test_log_branch_translation_at_the_exact_scale(a: np.ndarray, k: int) -> None:
+    """u_k = V_k^-1 w at the exact ln s, not at the double nearest it (log_branch starts
+    from log's rounded lam and adds lam_lo's first-order term): within 8 * 2^-52 cond_k of
+    V(G')^-1 w, G' the returned block with its diagonal replaced by the exact ln s.  8: the
+    principal log's 4 for psi and the spectral sum, plus psi_k = psi(z0) z_k / z0's complex
+    quotient and product (each within sqrt(5) 2^-53, rounded up to 2 units each); measured
+    5.4 in 150 draws.  Before: 390 units at lam = 614 (cond ~ 1), and u_k = 0 at DBL_MAX."""
+    x0 = simlie.log(a)
+    assume(not (x0[0, 0] == 0 and not x0[:3, :3].any()))
+    try:
+        x, cond = simn.log_branch(a, k, return_condition=True)
+    except SingularVError:
+        assume(False)  # justified in test_log_branch_arbitrary_scale
+    lam = ref_log_details(a, axis_hint=np.array([x0[2, 1], x0[0, 2], x0[1, 0]])).lam
+    with mp.workdps(H.DPS):
+        g = gamma_of(x)
+        for i in range(3):
+            g[i, i] = lam
+        u_ref = mp.lu_solve(v_from_gamma_mp(g), H.to_mp(a[:3, 3:4]))
+        err = float(H.fro(H.to_mp(x[:3, 3:4]) - u_ref) / H.fro(u_ref))
+    record_error("simn log_branch u_k", "arbitrary_scale", err / float(cond))
+    assert err <= 8 * EPS * float(cond), (
+        f"k={k}: {err / EPS:.3g} ulps, cond {cond:.3g}; A={a.tolist()}"
+    )

@@ -157,9 +157,21 @@ def log_branch(
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         z0 = lam + 1j * theta
         zk = lam + 1j * theta_k
-        d = np.expm1(z0)
-        psi_k = np.where(kk == 0, _k3.psi(flat(z0)).reshape(batch), zk / np.where(d != 0, d, 1))
+        # psi_k = z_k / (e^z0 - 1) = psi(z0) z_k / z0: psi(z0) has no overflowing
+        # intermediate (e^z0 overflows beyond lam ~ 709.78), and z0 != 0 (refused above).
+        psi_0 = _k3.psi(flat(z0)).reshape(batch)
+        psi_k = np.where(kk == 0, psi_0, psi_0 * (zk / np.where(z0 != 0, z0, 1)))
         psi_ax = _k3.psi(flat(lam)).reshape(batch)
+        # The exact log-scale is lam + lam_lo (sim3.log rounds it): psi(z + lam_lo) =
+        # psi(z) (1 + lam_lo g(z)), g = (1 - psi)/z - 1 also for psi_k = z_k/(e^z0 - 1)
+        # (derivations/log_scale.py), where |lam| >= LAM_LO_SWITCH.
+        hi, lo = sim3.log_scale_parts(arr, tol)
+        lam_lo = np.where(np.abs(lam) >= _k3.LAM_LO_SWITCH, (hi - lam) + lo, 0.0)
+        big = lam_lo != 0
+        safe_lam = np.where(big, lam, 1.0)
+        safe_zk = np.where(big, zk, 1.0)
+        psi_ax = psi_ax * (1 + lam_lo * ((1 - psi_ax) / safe_lam - 1))
+        psi_k = psi_k * (1 + lam_lo * ((1 - psi_k) / safe_zk - 1))
         along = np.einsum("...i,...i->...", n, w)
         u = (
             (psi_ax * along)[..., None] * n
@@ -167,13 +179,12 @@ def log_branch(
             + psi_k.imag[..., None] * np.cross(n, w)
         )
         u = np.where((kk == 0)[..., None], x0[..., :3, 3], u)
-        eig_plane = np.where(
-            kk == 0, np.abs(_k3.phi(flat(z0)).reshape(batch)), np.abs(d) / np.abs(zk)
-        )
-        eig_axis = np.abs(_k3.phi(flat(lam)).reshape(batch))
+        # The eigenvalues of V_k^-1 (V_k's reciprocals): no e^lam, which overflows.
+        eig_plane, eig_axis = np.abs(psi_k), np.abs(psi_ax)
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
     # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
-    # whether or not u_k happens to be finite.
+    # whether or not u_k happens to be finite; a psi_k that overflows (z_0 tiny) or is 0
+    # gives cond = inf or nan and is refused here.
     require(
         cond < 2**52,
         SingularVError,
