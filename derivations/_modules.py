@@ -15,5 +15,6 @@ MODULES = (
     "jacobians",
     "sim2",
     "kernels",
+    "real_forms",
     "adjoint",
 )

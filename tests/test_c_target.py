@@ -447,6 +447,20 @@ BAD_INPUTS: dict[str, tuple[str, Any, Any, int]] = {
     "exp inf": ("exp", _with({(1, 2): math.inf}, ZERO), simlie.exp, NONFINITE),
     "exp bottom row": ("exp", _with({(3, 3): 1.0}, ZERO), simlie.exp, NOT_IN_ALGEBRA),
     "exp symmetric part": ("exp", _with({(0, 1): 1.0}, ZERO), simlie.exp, NOT_IN_ALGEBRA),
+    # Within tol of max|X| (the translation 1e9), 1e3 times tol beyond the block's scale:
+    # the tolerance is relative to the 3x3 block, as in simlie.exp.
+    "exp symmetric part, large translation": (
+        "exp",
+        _with({(0, 0): 1.0, (1, 1): 1.0, (2, 2): 1.0, (0, 1): 1e-3, (0, 3): 1e9}, ZERO),
+        simlie.exp,
+        NOT_IN_ALGEBRA,
+    ),
+    "exp bottom row, large translation": (
+        "exp",
+        _with({(0, 0): 1.0, (1, 1): 1.0, (2, 2): 1.0, (3, 1): 1e-3, (1, 3): 1e9}, ZERO),
+        simlie.exp,
+        NOT_IN_ALGEBRA,
+    ),
     "exp unequal diagonal": (
         "exp",
         _with({(0, 0): 1.0, (1, 1): 2.0}, ZERO),

@@ -70,6 +70,10 @@ static const double LARGE_RE_SWITCH = 709.4361393031021;
 static const double PHI_SERIES_RADIUS = 1.1949162354279288;
 /* derived in derivations.kernel_series */
 static const double PSI_SERIES_RADIUS = 1.1948319670920824;
+/* derived in derivations.real_forms */
+static const double PHI_SERIES_RADIUS_SQ = 1.4278248096892532;
+/* derived in derivations.real_forms */
+static const double PSI_SERIES_RADIUS_SQ = 1.4276234295851349;
 /* derived in derivations.divided2 */
 static const double PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300025300924;
 /* derived in derivations.divided2 */
@@ -214,94 +218,10 @@ static double complex simlie_psi_c(double complex z)
     return f;
 }
 
-/* phi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PHI_SERIES_RADIUS, the large form for Re z > LARGE_RE_SWITCH.
- * From derivations.kernel_series, derivations.angle_reduction.
- * Returns f. */
-static double complex simlie_phi_reduced_c(double complex z, double complex zr)
-{
-    double complex phi_num;
-    double complex scale;
-    double complex add;
-    if (creal(z) > LARGE_RE_SWITCH) {
-        const double complex _c0t0 = cexp((0.5)*zr);
-        phi_num = _c0t0;
-        scale = _c0t0;
-        add = -simlie_cdiv(1, z);
-    } else {
-        phi_num = simlie_cexpm1(zr);
-        scale = 1;
-        add = 0;
-    }
-    double complex f;
-    if (cabs(z) <= PHI_SERIES_RADIUS) {
-        f = zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*(zr*((4.110317623312165e-19)*zr + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
-    } else {
-        f = add + scale*simlie_cdiv(phi_num, z);
-    }
-    return f;
-}
-
-/* psi(z) with e^z taken at zr (z - zr in 2 pi i Z), the derived series branch for |z| <= PSI_SERIES_RADIUS, the large form for Re z > LARGE_RE_SWITCH.
- * From derivations.kernel_series, derivations.angle_reduction.
- * Returns f. */
-static double complex simlie_psi_reduced_c(double complex z, double complex zr)
-{
-    double complex psi_num;
-    double complex psi_den;
-    double complex scale;
-    if (creal(z) > LARGE_RE_SWITCH) {
-        const double complex _c0t0 = cexp(-0.5*zr);
-        psi_num = -_c0t0*z;
-        psi_den = simlie_cexpm1(-zr);
-        scale = _c0t0;
-    } else {
-        psi_num = z;
-        psi_den = simlie_cexpm1(zr);
-        scale = 1;
-    }
-    double complex f;
-    if (cabs(z) <= PSI_SERIES_RADIUS) {
-        const double complex _c1t0 = simlie_sq_c(zr);
-        f = zr*(zr*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(_c1t0*(5.5090028283602295e-18 - 1.3954464685812522e-19*_c1t0) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
-    } else {
-        f = scale*simlie_cdiv(psi_num, psi_den);
-    }
-    return f;
-}
-
-/* the first-order correction of phi in the low parts rho_lo, theta_lo (divided by i), the derived series branch for |z| <= PHI_SERIES_RADIUS.
- * From derivations.kernel_series, derivations.angle_reduction.
- * Returns f. */
-static double complex simlie_dphi_reduced_c(double complex z, double complex f_z, double complex rho_lo, double complex theta_lo)
-{
-    double complex f;
-    if (cabs(z) <= PHI_SERIES_RADIUS) {
-        f = rho_lo*(z*(z*(z*((0.006944444444444444)*z + 0.03333333333333333) + 0.125) + 0.3333333333333333) + 0.5);
-    } else {
-        f = f_z*rho_lo + simlie_cdiv((-f_z*theta_lo + rho_lo), z);
-    }
-    return f;
-}
-
-/* the first-order correction of psi in the low parts rho_lo, theta_lo (divided by i), the derived series branch for |z| <= PSI_SERIES_RADIUS.
- * From derivations.kernel_series, derivations.angle_reduction.
- * Returns f. */
-static double complex simlie_dpsi_reduced_c(double complex z, double complex f_z, double complex rho_lo, double complex theta_lo)
-{
-    double complex f;
-    if (cabs(z) <= PSI_SERIES_RADIUS) {
-        f = rho_lo*(z*(0.16666666666666666 - 0.005555555555555556*simlie_sq_c(z)) - 0.5);
-    } else {
-        const double complex _c0f0 = f_z*rho_lo;
-        f = -_c0f0 + (-_c0f0 + theta_lo)*simlie_cdiv(f_z, z);
-    }
-    return f;
-}
-
 /* Top 3x4 block of exp(hat(u, w, lam)): e^lam R (row major) and V u; theta + theta_lo = |w| and rho + rho_lo = |w| mod 2 pi in double-double.
- * From derivations.kernels.exp_kernel (Theorem 4.3, Rodrigues (15), Prop. 5.1).
+ * From derivations.kernels.exp_kernel (Theorem 4.3, Rodrigues (15), Prop. 5.1); in real arithmetic (derivations.real_forms).
  * out = (a00, a01, a02, a10, a11, a12, a20, a21, a22, t0, t1, t2). */
-static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[12])
+static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[12])
 {
     double n_safe;
     if (theta > 0) {
@@ -309,50 +229,162 @@ static void simlie_k_sim3_exp(double u0, double u1, double u2, double w0, double
     } else {
         n_safe = 1;
     }
-    const double _s13_0 = sin(rho);
-    const double _s13_1 = _s13_0*rho_lo;
-    const double _s13_2 = cos(rho);
-    const double complex _s13_3 = lam + I*theta;
-    const double complex _s13_4 = simlie_phi_reduced_c(_s13_3, lam + I*rho);
-    const double complex _s13_5 = simlie_dphi_reduced_c(_s13_3, _s13_4, rho_lo, theta_lo);
     const double n0 = ((w0)/(n_safe));
     const double n1 = ((w1)/(n_safe));
     const double n2 = ((w2)/(n_safe));
-    const double cos_t = -_s13_1 + _s13_2;
-    const double sin_t = _s13_0 + _s13_2*rho_lo;
-    const double vers_t = _s13_1 + 2*simlie_sq_r(sin((0.5)*rho));
-    const double scale = exp(lam);
-    const double phi_axis = simlie_phi_r(lam);
-    const double phi_re = creal(_s13_4) - cimag(_s13_5);
-    const double phi_im = creal(_s13_5) + cimag(_s13_4);
-    const double _x0 = n2*sin_t;
-    const double _x1 = n0*vers_t;
-    const double _x2 = _x1*n1;
-    const double _x3 = n1*sin_t;
-    const double _x4 = _x1*n2;
-    const double _x5 = n0*sin_t;
-    const double _x6 = n0*u0 + n1*u1 + n2*u2;
-    const double _x7 = _x6*n0;
-    const double _x8 = _x6*n1;
-    const double _x9 = _x6*n2;
+    const double _libm0 = sin(rho);
+    const double _libm1 = cos(rho);
+    const double cos_t = -_libm0*rho_lo + _libm1;
+    const double sin_t = _libm0 + _libm1*rho_lo;
+    const double _libm2 = sin((0.5)*rho);
+    const double vers_t = _libm0*rho_lo + 2*simlie_sq_r(_libm2);
+    const double _libm3 = exp(lam);
+    const double scale = _libm3;
+    const double _libm4 = expm1(lam);
+    double _phi1_phi_num;
+    double _phi1_scale;
+    double _phi1_add;
+    if (lam > LARGE_RE_SWITCH) {
+        _phi1_phi_num = exp((0.5)*lam);
+        _phi1_scale = exp((0.5)*lam);
+        _phi1_add = -1/lam;
+    } else {
+        _phi1_phi_num = _libm4;
+        _phi1_scale = 1;
+        _phi1_add = 0;
+    }
+    double _phi1_f;
+    if (fabs(lam) <= PHI_SERIES_RADIUS) {
+        _phi1_f = lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*((4.110317623312165e-19)*lam + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
+    } else {
+        _phi1_f = _phi1_add + _phi1_scale*((_phi1_phi_num)/(lam));
+    }
+    double _phi_reduced2_phi_num_re;
+    double _phi_reduced2_phi_num_im;
+    double _phi_reduced2_scale_re;
+    double _phi_reduced2_scale_im;
+    double _phi_reduced2_add_re;
+    double _phi_reduced2_add_im;
+    if (lam > LARGE_RE_SWITCH) {
+        const double _r1 = (0.5)*lam;
+        const double _r2 = (0.5)*rho;
+        const double _r3 = (0.5)*lam;
+        const double _r4 = (0.5)*rho;
+        const double _r5 = fabs(lam) >= fabs(theta);
+        const double _r6 = (_r5 ? lam : theta);
+        const double _r7 = (_r5 ? theta : lam);
+        const double _r8 = _r7/_r6;
+        const double _r9 = ((1)/(_r6 + _r7*_r8));
+        _phi_reduced2_phi_num_re = exp(_r1)*cos(_r2);
+        _phi_reduced2_phi_num_im = exp(_r1)*sin(_r2);
+        _phi_reduced2_scale_re = exp(_r3)*cos(_r4);
+        _phi_reduced2_scale_im = exp(_r3)*sin(_r4);
+        _phi_reduced2_add_re = _r9*(_r5 ? -1 : -_r8);
+        _phi_reduced2_add_im = _r9*(_r5 ? _r8 : 1);
+    } else {
+        _phi_reduced2_phi_num_re = _libm1*_libm4 - 2*simlie_sq_r(_libm2);
+        _phi_reduced2_phi_num_im = _libm0*_libm3;
+        _phi_reduced2_scale_re = 1;
+        _phi_reduced2_scale_im = 0;
+        _phi_reduced2_add_re = 0;
+        _phi_reduced2_add_im = 0;
+    }
+    double _phi_reduced2_f_re;
+    double _phi_reduced2_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
+        const double _r10 = (4.110317623312165e-19)*lam + 8.22063524662433e-18;
+        const double _r11 = (4.110317623312165e-19)*rho;
+        const double _r12 = _r10*lam - _r11*rho + 1.5619206968586225e-16;
+        const double _r13 = _r10*rho + _r11*lam;
+        const double _r14 = _r12*lam - _r13*rho + 2.8114572543455206e-15;
+        const double _r15 = _r12*rho + _r13*lam;
+        const double _r16 = _r14*lam - _r15*rho + 4.779477332387385e-14;
+        const double _r17 = _r14*rho + _r15*lam;
+        const double _r18 = _r16*lam - _r17*rho + 7.647163731819816e-13;
+        const double _r19 = _r16*rho + _r17*lam;
+        const double _r20 = _r18*lam - _r19*rho + 1.1470745597729725e-11;
+        const double _r21 = _r18*rho + _r19*lam;
+        const double _r22 = _r20*lam - _r21*rho + 1.6059043836821613e-10;
+        const double _r23 = _r20*rho + _r21*lam;
+        const double _r24 = _r22*lam - _r23*rho + 2.08767569878681e-09;
+        const double _r25 = _r22*rho + _r23*lam;
+        const double _r26 = _r24*lam - _r25*rho + 2.505210838544172e-08;
+        const double _r27 = _r24*rho + _r25*lam;
+        const double _r28 = _r26*lam - _r27*rho + 2.755731922398589e-07;
+        const double _r29 = _r26*rho + _r27*lam;
+        const double _r30 = _r28*lam - _r29*rho + 2.7557319223985893e-06;
+        const double _r31 = _r28*rho + _r29*lam;
+        const double _r32 = _r30*lam - _r31*rho + 2.48015873015873e-05;
+        const double _r33 = _r30*rho + _r31*lam;
+        const double _r34 = _r32*lam - _r33*rho + 0.0001984126984126984;
+        const double _r35 = _r32*rho + _r33*lam;
+        const double _r36 = _r34*lam - _r35*rho + 0.001388888888888889;
+        const double _r37 = _r34*rho + _r35*lam;
+        const double _r38 = _r36*lam - _r37*rho + 0.008333333333333333;
+        const double _r39 = _r36*rho + _r37*lam;
+        const double _r40 = _r38*lam - _r39*rho + 0.041666666666666664;
+        const double _r41 = _r38*rho + _r39*lam;
+        const double _r42 = _r40*lam - _r41*rho + 0.16666666666666666;
+        const double _r43 = _r40*rho + _r41*lam;
+        const double _r44 = _r42*lam - _r43*rho + 0.5;
+        const double _r45 = _r42*rho + _r43*lam;
+        _phi_reduced2_f_re = _r44*lam - _r45*rho + 1;
+        _phi_reduced2_f_im = _r44*rho + _r45*lam;
+    } else {
+        const double _r46 = fabs(lam) >= fabs(theta);
+        const double _r47 = (_r46 ? lam : theta);
+        const double _r48 = (_r46 ? theta : lam);
+        const double _r49 = _r48/_r47;
+        const double _r50 = ((1)/(_r47 + _r48*_r49));
+        const double _r51 = _r50*(_r46 ? _phi_reduced2_phi_num_im*_r49 + _phi_reduced2_phi_num_re : _phi_reduced2_phi_num_im + _phi_reduced2_phi_num_re*_r49);
+        const double _r52 = _r50*(_r46 ? _phi_reduced2_phi_num_im - _phi_reduced2_phi_num_re*_r49 : _phi_reduced2_phi_num_im*_r49 - _phi_reduced2_phi_num_re);
+        _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
+        _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
+    }
+    double _dphi_reduced3_f_re;
+    double _dphi_reduced3_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
+        const double _r53 = (0.006944444444444444)*lam + 0.03333333333333333;
+        const double _r54 = (0.006944444444444444)*theta;
+        const double _r55 = _r53*lam - _r54*theta + 0.125;
+        const double _r56 = _r53*theta + _r54*lam;
+        const double _r57 = _r55*lam - _r56*theta + 0.3333333333333333;
+        const double _r58 = _r55*theta + _r56*lam;
+        const double _r59 = _r57*lam - _r58*theta + 0.5;
+        const double _r60 = _r57*theta + _r58*lam;
+        _dphi_reduced3_f_re = _r59*rho_lo;
+        _dphi_reduced3_f_im = _r60*rho_lo;
+    } else {
+        const double _r61 = -_phi_reduced2_f_re*theta_lo + rho_lo;
+        const double _r62 = -_phi_reduced2_f_im*theta_lo;
+        const double _r63 = fabs(lam) >= fabs(theta);
+        const double _r64 = (_r63 ? lam : theta);
+        const double _r65 = (_r63 ? theta : lam);
+        const double _r66 = _r65/_r64;
+        const double _r67 = ((1)/(_r64 + _r65*_r66));
+        _dphi_reduced3_f_re = _phi_reduced2_f_re*rho_lo + _r67*(_r63 ? _r61 + _r62*_r66 : _r61*_r66 + _r62);
+        _dphi_reduced3_f_im = _phi_reduced2_f_im*rho_lo + _r67*(_r63 ? -_r61*_r66 + _r62 : -_r61 + _r62*_r66);
+    }
+    const double phi_z_re = -_dphi_reduced3_f_im + _phi_reduced2_f_re;
+    const double phi_z_im = _dphi_reduced3_f_re + _phi_reduced2_f_im;
     out[0] = scale*(cos_t + simlie_sq_r(n0)*vers_t);
-    out[1] = scale*(-_x0 + _x2);
-    out[2] = scale*(_x3 + _x4);
-    out[3] = scale*(_x0 + _x2);
+    out[1] = scale*(n0*n1*vers_t - n2*sin_t);
+    out[2] = scale*(n0*n2*vers_t + n1*sin_t);
+    out[3] = scale*(n0*n1*vers_t + n2*sin_t);
     out[4] = scale*(cos_t + simlie_sq_r(n1)*vers_t);
-    out[5] = scale*(-_x5 + n1*n2*vers_t);
-    out[6] = scale*(-_x3 + _x4);
-    out[7] = scale*(_x5 + n1*n2*vers_t);
+    out[5] = scale*(-n0*sin_t + n1*n2*vers_t);
+    out[6] = scale*(n0*n2*vers_t - n1*sin_t);
+    out[7] = scale*(n0*sin_t + n1*n2*vers_t);
     out[8] = scale*(cos_t + simlie_sq_r(n2)*vers_t);
-    out[9] = _x7*phi_axis + phi_im*(n1*u2 - n2*u1) + phi_re*(-_x7 + u0);
-    out[10] = _x8*phi_axis + phi_im*(-n0*u2 + n2*u0) + phi_re*(-_x8 + u1);
-    out[11] = _x9*phi_axis + phi_im*(n0*u1 - n1*u0) + phi_re*(-_x9 + u2);
+    out[9] = _phi1_f*n0*(n0*u0 + n1*u1 + n2*u2) + phi_z_im*(n1*u2 - n2*u1) + phi_z_re*(-n0*(n0*u0 + n1*u1 + n2*u2) + u0);
+    out[10] = _phi1_f*n1*(n0*u0 + n1*u1 + n2*u2) + phi_z_im*(-n0*u2 + n2*u0) + phi_z_re*(-n1*(n0*u0 + n1*u1 + n2*u2) + u1);
+    out[11] = _phi1_f*n2*(n0*u0 + n1*u1 + n2*u2) + phi_z_im*(n0*u1 - n1*u0) + phi_z_re*(-n2*(n0*u0 + n1*u1 + n2*u2) + u2);
 }
 
 /* (u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).
- * From derivations.kernels.log_kernel (Theorem 5.2, V^-1 in spectral form).
+ * From derivations.kernels.log_kernel (Theorem 5.2, V^-1 in spectral form); in real arithmetic (derivations.real_forms).
  * out = (u0, u1, u2, w0, w1, w2, lam). */
-static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double lam, double w0, double w1, double w2, double out[7])
+static inline void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double lam, double w0, double w1, double w2, double out[7])
 {
     const double n_norm = hypot(hypot(qx, qy), qz);
     double n_safe;
@@ -361,22 +393,123 @@ static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double
     } else {
         n_safe = 1;
     }
-    const double _s10_0 = 2*atan2(n_norm, qw);
-    const double complex _s10_1 = simlie_psi_c(I*_s10_0 + lam);
     const double n0 = ((qx)/(n_safe));
     const double n1 = ((qy)/(n_safe));
     const double n2 = ((qz)/(n_safe));
-    const double theta = _s10_0;
-    const double psi_axis = simlie_psi_r(lam);
-    const double psi_re = creal(_s10_1);
-    const double psi_im = cimag(_s10_1);
-    const double _x0 = n0*w0 + n1*w1 + n2*w2;
-    const double _x1 = _x0*n0;
-    const double _x2 = _x0*n1;
-    const double _x3 = _x0*n2;
-    out[0] = _x1*psi_axis + psi_im*(n1*w2 - n2*w1) + psi_re*(-_x1 + w0);
-    out[1] = _x2*psi_axis + psi_im*(-n0*w2 + n2*w0) + psi_re*(-_x2 + w1);
-    out[2] = _x3*psi_axis + psi_im*(n0*w1 - n1*w0) + psi_re*(-_x3 + w2);
+    const double theta = 2*atan2(n_norm, qw);
+    const double _libm0 = expm1(lam);
+    double _psi1_psi_num;
+    double _psi1_psi_den;
+    double _psi1_scale;
+    if (lam > LARGE_RE_SWITCH) {
+        _psi1_psi_num = -lam*exp(-0.5*lam);
+        _psi1_psi_den = expm1(-lam);
+        _psi1_scale = exp(-0.5*lam);
+    } else {
+        _psi1_psi_num = lam;
+        _psi1_psi_den = _libm0;
+        _psi1_scale = 1;
+    }
+    double _psi1_f;
+    if (fabs(lam) <= PSI_SERIES_RADIUS) {
+        _psi1_f = lam*(lam*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(5.5090028283602295e-18 - 1.3954464685812522e-19*simlie_sq_r(lam)) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
+    } else {
+        _psi1_f = _psi1_scale*((_psi1_psi_num)/(_psi1_psi_den));
+    }
+    double _psi2_psi_num_re;
+    double _psi2_psi_num_im;
+    double _psi2_psi_den_re;
+    double _psi2_psi_den_im;
+    double _psi2_scale_re;
+    double _psi2_scale_im;
+    if (lam > LARGE_RE_SWITCH) {
+        const double _r1 = -0.5*lam;
+        const double _r2 = -0.5*theta;
+        const double _r3 = exp(_r1)*cos(_r2);
+        const double _r4 = exp(_r1)*sin(_r2);
+        const double _r5 = -lam;
+        const double _r6 = -theta;
+        const double _r7 = -0.5*lam;
+        const double _r8 = -0.5*theta;
+        _psi2_psi_num_re = -_r3*lam + _r4*theta;
+        _psi2_psi_num_im = -_r3*theta - _r4*lam;
+        _psi2_psi_den_re = -2*simlie_sq_r(sin((0.5)*_r6)) + cos(_r6)*expm1(_r5);
+        _psi2_psi_den_im = exp(_r5)*sin(_r6);
+        _psi2_scale_re = exp(_r7)*cos(_r8);
+        _psi2_scale_im = exp(_r7)*sin(_r8);
+    } else {
+        _psi2_psi_num_re = lam;
+        _psi2_psi_num_im = theta;
+        _psi2_psi_den_re = _libm0*cos(theta) - 2*simlie_sq_r(sin((0.5)*theta));
+        _psi2_psi_den_im = exp(lam)*sin(theta);
+        _psi2_scale_re = 1;
+        _psi2_scale_im = 0;
+    }
+    double _psi2_f_re;
+    double _psi2_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PSI_SERIES_RADIUS_SQ) {
+        const double _r9 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r10 = 2*lam*theta;
+        const double _r11 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r12 = 2*lam*theta;
+        const double _r13 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r14 = 2*lam*theta;
+        const double _r15 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r16 = 2*lam*theta;
+        const double _r17 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r18 = 2*lam*theta;
+        const double _r19 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r20 = 2*lam*theta;
+        const double _r21 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r22 = 2*lam*theta;
+        const double _r23 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r24 = 2*lam*theta;
+        const double _r25 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r26 = 2*lam*theta;
+        const double _r27 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r28 = 2*lam*theta;
+        const double _r29 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r30 = 2*lam*theta;
+        const double _r31 = 5.5090028283602295e-18 - 1.3954464685812522e-19*_r29;
+        const double _r32 = -1.3954464685812522e-19*_r30;
+        const double _r33 = _r27*_r31 - _r28*_r32 - 2.174868698558062e-16;
+        const double _r34 = _r27*_r32 + _r28*_r31;
+        const double _r35 = _r25*_r33 - _r26*_r34 + 8.586062056277845e-15;
+        const double _r36 = _r25*_r34 + _r26*_r33;
+        const double _r37 = _r23*_r35 - _r24*_r36 - 3.3896802963225827e-13;
+        const double _r38 = _r23*_r36 + _r24*_r35;
+        const double _r39 = _r21*_r37 - _r22*_r38 + 1.3382536530684679e-11;
+        const double _r40 = _r21*_r38 + _r22*_r37;
+        const double _r41 = _r19*_r39 - _r20*_r40 - 5.284190138687493e-10;
+        const double _r42 = _r19*_r40 + _r20*_r39;
+        const double _r43 = _r17*_r41 - _r18*_r42 + 2.08767569878681e-08;
+        const double _r44 = _r17*_r42 + _r18*_r41;
+        const double _r45 = _r15*_r43 - _r16*_r44 - 8.267195767195768e-07;
+        const double _r46 = _r15*_r44 + _r16*_r43;
+        const double _r47 = _r13*_r45 - _r14*_r46 + 3.306878306878307e-05;
+        const double _r48 = _r13*_r46 + _r14*_r45;
+        const double _r49 = _r11*_r47 - _r12*_r48 - 0.001388888888888889;
+        const double _r50 = _r11*_r48 + _r12*_r47;
+        const double _r51 = -_r10*_r50 + _r49*_r9 + 0.08333333333333333;
+        const double _r52 = _r10*_r49 + _r50*_r9;
+        const double _r53 = _r51*lam - _r52*theta - 0.5;
+        const double _r54 = _r51*theta + _r52*lam;
+        _psi2_f_re = _r53*lam - _r54*theta + 1;
+        _psi2_f_im = _r53*theta + _r54*lam;
+    } else {
+        const double _r55 = fabs(_psi2_psi_den_re) >= fabs(_psi2_psi_den_im);
+        const double _r56 = (_r55 ? _psi2_psi_den_re : _psi2_psi_den_im);
+        const double _r57 = (_r55 ? _psi2_psi_den_im : _psi2_psi_den_re);
+        const double _r58 = _r57/_r56;
+        const double _r59 = ((1)/(_r56 + _r57*_r58));
+        const double _r60 = _r59*(_r55 ? _psi2_psi_num_im*_r58 + _psi2_psi_num_re : _psi2_psi_num_im + _psi2_psi_num_re*_r58);
+        const double _r61 = _r59*(_r55 ? _psi2_psi_num_im - _psi2_psi_num_re*_r58 : _psi2_psi_num_im*_r58 - _psi2_psi_num_re);
+        _psi2_f_re = -_psi2_scale_im*_r61 + _psi2_scale_re*_r60;
+        _psi2_f_im = _psi2_scale_im*_r60 + _psi2_scale_re*_r61;
+    }
+    out[0] = _psi1_f*n0*(n0*w0 + n1*w1 + n2*w2) + _psi2_f_im*(n1*w2 - n2*w1) + _psi2_f_re*(-n0*(n0*w0 + n1*w1 + n2*w2) + w0);
+    out[1] = _psi1_f*n1*(n0*w0 + n1*w1 + n2*w2) + _psi2_f_im*(-n0*w2 + n2*w0) + _psi2_f_re*(-n1*(n0*w0 + n1*w1 + n2*w2) + w1);
+    out[2] = _psi1_f*n2*(n0*w0 + n1*w1 + n2*w2) + _psi2_f_im*(n0*w1 - n1*w0) + _psi2_f_re*(-n2*(n0*w0 + n1*w1 + n2*w2) + w2);
     out[3] = n0*theta;
     out[4] = n1*theta;
     out[5] = n2*theta;
@@ -384,9 +517,9 @@ static void simlie_k_sim3_log(double qw, double qx, double qy, double qz, double
 }
 
 /* V(omega, lam) of Theorem 4.3, row major; theta, rho as for sim3_exp.
- * From derivations.kernels (Theorem 4.3, spectral form).
+ * From derivations.kernels (Theorem 4.3, spectral form); in real arithmetic (derivations.real_forms).
  * out = (m00, m01, m02, m10, m11, m12, m20, m21, m22). */
-static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[9])
+static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[9])
 {
     double n_safe;
     if (theta > 0) {
@@ -394,42 +527,151 @@ static void simlie_k_sim3_v(double w0, double w1, double w2, double theta, doubl
     } else {
         n_safe = 1;
     }
-    const double complex _s9_0 = lam + I*theta;
-    const double complex _s9_1 = simlie_phi_reduced_c(_s9_0, lam + I*rho);
-    const double complex _s9_2 = simlie_dphi_reduced_c(_s9_0, _s9_1, rho_lo, theta_lo);
     const double n0 = ((w0)/(n_safe));
     const double n1 = ((w1)/(n_safe));
     const double n2 = ((w2)/(n_safe));
-    const double v_axis = simlie_phi_r(lam);
-    const double v_re = creal(_s9_1) - cimag(_s9_2);
-    const double v_im = creal(_s9_2) + cimag(_s9_1);
-    const double _x0 = simlie_sq_r(n0);
-    const double _x1 = n2*v_im;
-    const double _x2 = n0*n1;
-    const double _x3 = _x2*v_re;
-    const double _x4 = n1*v_im;
-    const double _x5 = n0*n2;
-    const double _x6 = _x5*v_re;
-    const double _x7 = simlie_sq_r(n1);
-    const double _x8 = n0*v_im;
-    const double _x9 = n1*n2;
-    const double _x10 = _x9*v_re;
-    const double _x11 = simlie_sq_r(n2);
-    out[0] = _x0*v_axis + v_re*(1 - _x0);
-    out[1] = -_x1 - _x3 + n0*n1*v_axis;
-    out[2] = _x4 + _x5*v_axis - _x6;
-    out[3] = _x1 + _x2*v_axis - _x3;
-    out[4] = _x7*v_axis + v_re*(1 - _x7);
-    out[5] = -_x10 - _x8 + n1*n2*v_axis;
-    out[6] = -_x4 - _x6 + n0*n2*v_axis;
-    out[7] = -_x10 + _x8 + _x9*v_axis;
-    out[8] = _x11*v_axis + v_re*(1 - _x11);
+    const double _libm0 = expm1(lam);
+    double _phi1_phi_num;
+    double _phi1_scale;
+    double _phi1_add;
+    if (lam > LARGE_RE_SWITCH) {
+        _phi1_phi_num = exp((0.5)*lam);
+        _phi1_scale = exp((0.5)*lam);
+        _phi1_add = -1/lam;
+    } else {
+        _phi1_phi_num = _libm0;
+        _phi1_scale = 1;
+        _phi1_add = 0;
+    }
+    double _phi1_f;
+    if (fabs(lam) <= PHI_SERIES_RADIUS) {
+        _phi1_f = lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*(lam*((4.110317623312165e-19)*lam + 8.22063524662433e-18) + 1.5619206968586225e-16) + 2.8114572543455206e-15) + 4.779477332387385e-14) + 7.647163731819816e-13) + 1.1470745597729725e-11) + 1.6059043836821613e-10) + 2.08767569878681e-09) + 2.505210838544172e-08) + 2.755731922398589e-07) + 2.7557319223985893e-06) + 2.48015873015873e-05) + 0.0001984126984126984) + 0.001388888888888889) + 0.008333333333333333) + 0.041666666666666664) + 0.16666666666666666) + 0.5) + 1;
+    } else {
+        _phi1_f = _phi1_add + _phi1_scale*((_phi1_phi_num)/(lam));
+    }
+    double _phi_reduced2_phi_num_re;
+    double _phi_reduced2_phi_num_im;
+    double _phi_reduced2_scale_re;
+    double _phi_reduced2_scale_im;
+    double _phi_reduced2_add_re;
+    double _phi_reduced2_add_im;
+    if (lam > LARGE_RE_SWITCH) {
+        const double _r1 = (0.5)*lam;
+        const double _r2 = (0.5)*rho;
+        const double _r3 = (0.5)*lam;
+        const double _r4 = (0.5)*rho;
+        const double _r5 = fabs(lam) >= fabs(theta);
+        const double _r6 = (_r5 ? lam : theta);
+        const double _r7 = (_r5 ? theta : lam);
+        const double _r8 = _r7/_r6;
+        const double _r9 = ((1)/(_r6 + _r7*_r8));
+        _phi_reduced2_phi_num_re = exp(_r1)*cos(_r2);
+        _phi_reduced2_phi_num_im = exp(_r1)*sin(_r2);
+        _phi_reduced2_scale_re = exp(_r3)*cos(_r4);
+        _phi_reduced2_scale_im = exp(_r3)*sin(_r4);
+        _phi_reduced2_add_re = _r9*(_r5 ? -1 : -_r8);
+        _phi_reduced2_add_im = _r9*(_r5 ? _r8 : 1);
+    } else {
+        _phi_reduced2_phi_num_re = _libm0*cos(rho) - 2*simlie_sq_r(sin((0.5)*rho));
+        _phi_reduced2_phi_num_im = exp(lam)*sin(rho);
+        _phi_reduced2_scale_re = 1;
+        _phi_reduced2_scale_im = 0;
+        _phi_reduced2_add_re = 0;
+        _phi_reduced2_add_im = 0;
+    }
+    double _phi_reduced2_f_re;
+    double _phi_reduced2_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
+        const double _r10 = (4.110317623312165e-19)*lam + 8.22063524662433e-18;
+        const double _r11 = (4.110317623312165e-19)*rho;
+        const double _r12 = _r10*lam - _r11*rho + 1.5619206968586225e-16;
+        const double _r13 = _r10*rho + _r11*lam;
+        const double _r14 = _r12*lam - _r13*rho + 2.8114572543455206e-15;
+        const double _r15 = _r12*rho + _r13*lam;
+        const double _r16 = _r14*lam - _r15*rho + 4.779477332387385e-14;
+        const double _r17 = _r14*rho + _r15*lam;
+        const double _r18 = _r16*lam - _r17*rho + 7.647163731819816e-13;
+        const double _r19 = _r16*rho + _r17*lam;
+        const double _r20 = _r18*lam - _r19*rho + 1.1470745597729725e-11;
+        const double _r21 = _r18*rho + _r19*lam;
+        const double _r22 = _r20*lam - _r21*rho + 1.6059043836821613e-10;
+        const double _r23 = _r20*rho + _r21*lam;
+        const double _r24 = _r22*lam - _r23*rho + 2.08767569878681e-09;
+        const double _r25 = _r22*rho + _r23*lam;
+        const double _r26 = _r24*lam - _r25*rho + 2.505210838544172e-08;
+        const double _r27 = _r24*rho + _r25*lam;
+        const double _r28 = _r26*lam - _r27*rho + 2.755731922398589e-07;
+        const double _r29 = _r26*rho + _r27*lam;
+        const double _r30 = _r28*lam - _r29*rho + 2.7557319223985893e-06;
+        const double _r31 = _r28*rho + _r29*lam;
+        const double _r32 = _r30*lam - _r31*rho + 2.48015873015873e-05;
+        const double _r33 = _r30*rho + _r31*lam;
+        const double _r34 = _r32*lam - _r33*rho + 0.0001984126984126984;
+        const double _r35 = _r32*rho + _r33*lam;
+        const double _r36 = _r34*lam - _r35*rho + 0.001388888888888889;
+        const double _r37 = _r34*rho + _r35*lam;
+        const double _r38 = _r36*lam - _r37*rho + 0.008333333333333333;
+        const double _r39 = _r36*rho + _r37*lam;
+        const double _r40 = _r38*lam - _r39*rho + 0.041666666666666664;
+        const double _r41 = _r38*rho + _r39*lam;
+        const double _r42 = _r40*lam - _r41*rho + 0.16666666666666666;
+        const double _r43 = _r40*rho + _r41*lam;
+        const double _r44 = _r42*lam - _r43*rho + 0.5;
+        const double _r45 = _r42*rho + _r43*lam;
+        _phi_reduced2_f_re = _r44*lam - _r45*rho + 1;
+        _phi_reduced2_f_im = _r44*rho + _r45*lam;
+    } else {
+        const double _r46 = fabs(lam) >= fabs(theta);
+        const double _r47 = (_r46 ? lam : theta);
+        const double _r48 = (_r46 ? theta : lam);
+        const double _r49 = _r48/_r47;
+        const double _r50 = ((1)/(_r47 + _r48*_r49));
+        const double _r51 = _r50*(_r46 ? _phi_reduced2_phi_num_im*_r49 + _phi_reduced2_phi_num_re : _phi_reduced2_phi_num_im + _phi_reduced2_phi_num_re*_r49);
+        const double _r52 = _r50*(_r46 ? _phi_reduced2_phi_num_im - _phi_reduced2_phi_num_re*_r49 : _phi_reduced2_phi_num_im*_r49 - _phi_reduced2_phi_num_re);
+        _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
+        _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
+    }
+    double _dphi_reduced3_f_re;
+    double _dphi_reduced3_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
+        const double _r53 = (0.006944444444444444)*lam + 0.03333333333333333;
+        const double _r54 = (0.006944444444444444)*theta;
+        const double _r55 = _r53*lam - _r54*theta + 0.125;
+        const double _r56 = _r53*theta + _r54*lam;
+        const double _r57 = _r55*lam - _r56*theta + 0.3333333333333333;
+        const double _r58 = _r55*theta + _r56*lam;
+        const double _r59 = _r57*lam - _r58*theta + 0.5;
+        const double _r60 = _r57*theta + _r58*lam;
+        _dphi_reduced3_f_re = _r59*rho_lo;
+        _dphi_reduced3_f_im = _r60*rho_lo;
+    } else {
+        const double _r61 = -_phi_reduced2_f_re*theta_lo + rho_lo;
+        const double _r62 = -_phi_reduced2_f_im*theta_lo;
+        const double _r63 = fabs(lam) >= fabs(theta);
+        const double _r64 = (_r63 ? lam : theta);
+        const double _r65 = (_r63 ? theta : lam);
+        const double _r66 = _r65/_r64;
+        const double _r67 = ((1)/(_r64 + _r65*_r66));
+        _dphi_reduced3_f_re = _phi_reduced2_f_re*rho_lo + _r67*(_r63 ? _r61 + _r62*_r66 : _r61*_r66 + _r62);
+        _dphi_reduced3_f_im = _phi_reduced2_f_im*rho_lo + _r67*(_r63 ? -_r61*_r66 + _r62 : -_r61 + _r62*_r66);
+    }
+    const double v_z_re = -_dphi_reduced3_f_im + _phi_reduced2_f_re;
+    const double v_z_im = _dphi_reduced3_f_re + _phi_reduced2_f_im;
+    out[0] = _phi1_f*simlie_sq_r(n0) + v_z_re*(1 - simlie_sq_r(n0));
+    out[1] = _phi1_f*n0*n1 - n0*n1*v_z_re - n2*v_z_im;
+    out[2] = _phi1_f*n0*n2 - n0*n2*v_z_re + n1*v_z_im;
+    out[3] = _phi1_f*n0*n1 - n0*n1*v_z_re + n2*v_z_im;
+    out[4] = _phi1_f*simlie_sq_r(n1) + v_z_re*(1 - simlie_sq_r(n1));
+    out[5] = _phi1_f*n1*n2 - n0*v_z_im - n1*n2*v_z_re;
+    out[6] = _phi1_f*n0*n2 - n0*n2*v_z_re - n1*v_z_im;
+    out[7] = _phi1_f*n1*n2 + n0*v_z_im - n1*n2*v_z_re;
+    out[8] = _phi1_f*simlie_sq_r(n2) + v_z_re*(1 - simlie_sq_r(n2));
 }
 
 /* V(omega, lam)^-1, row major; theta, rho as for sim3_exp.
- * From derivations.kernels (V^-1, spectral form).
+ * From derivations.kernels (V^-1, spectral form); in real arithmetic (derivations.real_forms).
  * out = (m00, m01, m02, m10, m11, m12, m20, m21, m22). */
-static void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[9])
+static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, double theta_lo, double rho, double rho_lo, double lam, double out[9])
 {
     double n_safe;
     if (theta > 0) {
@@ -437,36 +679,154 @@ static void simlie_k_sim3_v_inv(double w0, double w1, double w2, double theta, d
     } else {
         n_safe = 1;
     }
-    const double complex _s9_0 = lam + I*theta;
-    const double complex _s9_1 = simlie_psi_reduced_c(_s9_0, lam + I*rho);
-    const double complex _s9_2 = simlie_dpsi_reduced_c(_s9_0, _s9_1, rho_lo, theta_lo);
     const double n0 = ((w0)/(n_safe));
     const double n1 = ((w1)/(n_safe));
     const double n2 = ((w2)/(n_safe));
-    const double v_inv_axis = simlie_psi_r(lam);
-    const double v_inv_re = creal(_s9_1) - cimag(_s9_2);
-    const double v_inv_im = creal(_s9_2) + cimag(_s9_1);
-    const double _x0 = simlie_sq_r(n0);
-    const double _x1 = n2*v_inv_im;
-    const double _x2 = n0*n1;
-    const double _x3 = _x2*v_inv_re;
-    const double _x4 = n1*v_inv_im;
-    const double _x5 = n0*n2;
-    const double _x6 = _x5*v_inv_re;
-    const double _x7 = simlie_sq_r(n1);
-    const double _x8 = n0*v_inv_im;
-    const double _x9 = n1*n2;
-    const double _x10 = _x9*v_inv_re;
-    const double _x11 = simlie_sq_r(n2);
-    out[0] = _x0*v_inv_axis + v_inv_re*(1 - _x0);
-    out[1] = -_x1 - _x3 + n0*n1*v_inv_axis;
-    out[2] = _x4 + _x5*v_inv_axis - _x6;
-    out[3] = _x1 + _x2*v_inv_axis - _x3;
-    out[4] = _x7*v_inv_axis + v_inv_re*(1 - _x7);
-    out[5] = -_x10 - _x8 + n1*n2*v_inv_axis;
-    out[6] = -_x4 - _x6 + n0*n2*v_inv_axis;
-    out[7] = -_x10 + _x8 + _x9*v_inv_axis;
-    out[8] = _x11*v_inv_axis + v_inv_re*(1 - _x11);
+    const double _libm0 = expm1(lam);
+    double _psi1_psi_num;
+    double _psi1_psi_den;
+    double _psi1_scale;
+    if (lam > LARGE_RE_SWITCH) {
+        _psi1_psi_num = -lam*exp(-0.5*lam);
+        _psi1_psi_den = expm1(-lam);
+        _psi1_scale = exp(-0.5*lam);
+    } else {
+        _psi1_psi_num = lam;
+        _psi1_psi_den = _libm0;
+        _psi1_scale = 1;
+    }
+    double _psi1_f;
+    if (fabs(lam) <= PSI_SERIES_RADIUS) {
+        _psi1_f = lam*(lam*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(simlie_sq_r(lam)*(5.5090028283602295e-18 - 1.3954464685812522e-19*simlie_sq_r(lam)) - 2.174868698558062e-16) + 8.586062056277845e-15) - 3.3896802963225827e-13) + 1.3382536530684679e-11) - 5.284190138687493e-10) + 2.08767569878681e-08) - 8.267195767195768e-07) + 3.306878306878307e-05) - 0.001388888888888889) + 0.08333333333333333) - 0.5) + 1;
+    } else {
+        _psi1_f = _psi1_scale*((_psi1_psi_num)/(_psi1_psi_den));
+    }
+    double _psi_reduced2_psi_num_re;
+    double _psi_reduced2_psi_num_im;
+    double _psi_reduced2_psi_den_re;
+    double _psi_reduced2_psi_den_im;
+    double _psi_reduced2_scale_re;
+    double _psi_reduced2_scale_im;
+    if (lam > LARGE_RE_SWITCH) {
+        const double _r1 = -0.5*lam;
+        const double _r2 = -0.5*rho;
+        const double _r3 = exp(_r1)*cos(_r2);
+        const double _r4 = exp(_r1)*sin(_r2);
+        const double _r5 = -lam;
+        const double _r6 = -rho;
+        const double _r7 = -0.5*lam;
+        const double _r8 = -0.5*rho;
+        _psi_reduced2_psi_num_re = -_r3*lam + _r4*theta;
+        _psi_reduced2_psi_num_im = -_r3*theta - _r4*lam;
+        _psi_reduced2_psi_den_re = -2*simlie_sq_r(sin((0.5)*_r6)) + cos(_r6)*expm1(_r5);
+        _psi_reduced2_psi_den_im = exp(_r5)*sin(_r6);
+        _psi_reduced2_scale_re = exp(_r7)*cos(_r8);
+        _psi_reduced2_scale_im = exp(_r7)*sin(_r8);
+    } else {
+        _psi_reduced2_psi_num_re = lam;
+        _psi_reduced2_psi_num_im = theta;
+        _psi_reduced2_psi_den_re = _libm0*cos(rho) - 2*simlie_sq_r(sin((0.5)*rho));
+        _psi_reduced2_psi_den_im = exp(lam)*sin(rho);
+        _psi_reduced2_scale_re = 1;
+        _psi_reduced2_scale_im = 0;
+    }
+    double _psi_reduced2_f_re;
+    double _psi_reduced2_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PSI_SERIES_RADIUS_SQ) {
+        const double _r9 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r10 = 2*lam*rho;
+        const double _r11 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r12 = 2*lam*rho;
+        const double _r13 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r14 = 2*lam*rho;
+        const double _r15 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r16 = 2*lam*rho;
+        const double _r17 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r18 = 2*lam*rho;
+        const double _r19 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r20 = 2*lam*rho;
+        const double _r21 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r22 = 2*lam*rho;
+        const double _r23 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r24 = 2*lam*rho;
+        const double _r25 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r26 = 2*lam*rho;
+        const double _r27 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r28 = 2*lam*rho;
+        const double _r29 = simlie_sq_r(lam) - simlie_sq_r(rho);
+        const double _r30 = 2*lam*rho;
+        const double _r31 = 5.5090028283602295e-18 - 1.3954464685812522e-19*_r29;
+        const double _r32 = -1.3954464685812522e-19*_r30;
+        const double _r33 = _r27*_r31 - _r28*_r32 - 2.174868698558062e-16;
+        const double _r34 = _r27*_r32 + _r28*_r31;
+        const double _r35 = _r25*_r33 - _r26*_r34 + 8.586062056277845e-15;
+        const double _r36 = _r25*_r34 + _r26*_r33;
+        const double _r37 = _r23*_r35 - _r24*_r36 - 3.3896802963225827e-13;
+        const double _r38 = _r23*_r36 + _r24*_r35;
+        const double _r39 = _r21*_r37 - _r22*_r38 + 1.3382536530684679e-11;
+        const double _r40 = _r21*_r38 + _r22*_r37;
+        const double _r41 = _r19*_r39 - _r20*_r40 - 5.284190138687493e-10;
+        const double _r42 = _r19*_r40 + _r20*_r39;
+        const double _r43 = _r17*_r41 - _r18*_r42 + 2.08767569878681e-08;
+        const double _r44 = _r17*_r42 + _r18*_r41;
+        const double _r45 = _r15*_r43 - _r16*_r44 - 8.267195767195768e-07;
+        const double _r46 = _r15*_r44 + _r16*_r43;
+        const double _r47 = _r13*_r45 - _r14*_r46 + 3.306878306878307e-05;
+        const double _r48 = _r13*_r46 + _r14*_r45;
+        const double _r49 = _r11*_r47 - _r12*_r48 - 0.001388888888888889;
+        const double _r50 = _r11*_r48 + _r12*_r47;
+        const double _r51 = -_r10*_r50 + _r49*_r9 + 0.08333333333333333;
+        const double _r52 = _r10*_r49 + _r50*_r9;
+        const double _r53 = _r51*lam - _r52*rho - 0.5;
+        const double _r54 = _r51*rho + _r52*lam;
+        _psi_reduced2_f_re = _r53*lam - _r54*rho + 1;
+        _psi_reduced2_f_im = _r53*rho + _r54*lam;
+    } else {
+        const double _r55 = fabs(_psi_reduced2_psi_den_re) >= fabs(_psi_reduced2_psi_den_im);
+        const double _r56 = (_r55 ? _psi_reduced2_psi_den_re : _psi_reduced2_psi_den_im);
+        const double _r57 = (_r55 ? _psi_reduced2_psi_den_im : _psi_reduced2_psi_den_re);
+        const double _r58 = _r57/_r56;
+        const double _r59 = ((1)/(_r56 + _r57*_r58));
+        const double _r60 = _r59*(_r55 ? _psi_reduced2_psi_num_im*_r58 + _psi_reduced2_psi_num_re : _psi_reduced2_psi_num_im + _psi_reduced2_psi_num_re*_r58);
+        const double _r61 = _r59*(_r55 ? _psi_reduced2_psi_num_im - _psi_reduced2_psi_num_re*_r58 : _psi_reduced2_psi_num_im*_r58 - _psi_reduced2_psi_num_re);
+        _psi_reduced2_f_re = -_psi_reduced2_scale_im*_r61 + _psi_reduced2_scale_re*_r60;
+        _psi_reduced2_f_im = _psi_reduced2_scale_im*_r60 + _psi_reduced2_scale_re*_r61;
+    }
+    double _dpsi_reduced3_f_re;
+    double _dpsi_reduced3_f_im;
+    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PSI_SERIES_RADIUS_SQ) {
+        const double _r62 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r63 = 2*lam*theta;
+        const double _r64 = 0.16666666666666666 - 0.005555555555555556*_r62;
+        const double _r65 = -0.005555555555555556*_r63;
+        const double _r66 = _r64*lam - _r65*theta - 0.5;
+        const double _r67 = _r64*theta + _r65*lam;
+        _dpsi_reduced3_f_re = _r66*rho_lo;
+        _dpsi_reduced3_f_im = _r67*rho_lo;
+    } else {
+        const double _r68 = -_psi_reduced2_f_re*rho_lo + theta_lo;
+        const double _r69 = -_psi_reduced2_f_im*rho_lo;
+        const double _r70 = fabs(lam) >= fabs(theta);
+        const double _r71 = (_r70 ? lam : theta);
+        const double _r72 = (_r70 ? theta : lam);
+        const double _r73 = _r72/_r71;
+        const double _r74 = ((1)/(_r71 + _r72*_r73));
+        const double _r75 = _r74*(_r70 ? _psi_reduced2_f_im*_r73 + _psi_reduced2_f_re : _psi_reduced2_f_im + _psi_reduced2_f_re*_r73);
+        const double _r76 = _r74*(_r70 ? _psi_reduced2_f_im - _psi_reduced2_f_re*_r73 : _psi_reduced2_f_im*_r73 - _psi_reduced2_f_re);
+        _dpsi_reduced3_f_re = -_psi_reduced2_f_re*rho_lo + _r68*_r75 - _r69*_r76;
+        _dpsi_reduced3_f_im = -_psi_reduced2_f_im*rho_lo + _r68*_r76 + _r69*_r75;
+    }
+    const double v_inv_z_re = -_dpsi_reduced3_f_im + _psi_reduced2_f_re;
+    const double v_inv_z_im = _dpsi_reduced3_f_re + _psi_reduced2_f_im;
+    out[0] = _psi1_f*simlie_sq_r(n0) + v_inv_z_re*(1 - simlie_sq_r(n0));
+    out[1] = _psi1_f*n0*n1 - n0*n1*v_inv_z_re - n2*v_inv_z_im;
+    out[2] = _psi1_f*n0*n2 - n0*n2*v_inv_z_re + n1*v_inv_z_im;
+    out[3] = _psi1_f*n0*n1 - n0*n1*v_inv_z_re + n2*v_inv_z_im;
+    out[4] = _psi1_f*simlie_sq_r(n1) + v_inv_z_re*(1 - simlie_sq_r(n1));
+    out[5] = _psi1_f*n1*n2 - n0*v_inv_z_im - n1*n2*v_inv_z_re;
+    out[6] = _psi1_f*n0*n2 - n0*n2*v_inv_z_re - n1*v_inv_z_im;
+    out[7] = _psi1_f*n1*n2 + n0*v_inv_z_im - n1*n2*v_inv_z_re;
+    out[8] = _psi1_f*simlie_sq_r(n2) + v_inv_z_re*(1 - simlie_sq_r(n2));
 }
 
 /* g(z) = (e^z - 1 - z)/z^2, series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
@@ -2873,12 +3233,21 @@ static double simlie_max(double a, double b)
 static void simlie_norm3(double x, double y, double z, double *hi, double *lo)
 {
     const double m = simlie_max(simlie_max(fabs(x), fabs(y)), fabs(z));
-    int e;
+    int e = 0;
     double px, ex, py, ey, pz, ez, s, err, err2, lo_sum, h, p, pe, l;
-    (void)frexp(m > 0 ? m : 1.0, &e);
-    simlie_two_square(ldexp(x, -e), &px, &ex);
-    simlie_two_square(ldexp(y, -e), &py, &ey);
-    simlie_two_square(ldexp(z, -e), &pz, &ez);
+    /* Scaling by 2^-e is exact and changes nothing where no square or error term of the
+     * significant components (down to 2^-110 m) leaves the normal range: skipped there. */
+    if (!(m >= 0x1p-300 && m <= 0x1p300)) {
+        (void)frexp(m > 0 ? m : 1.0, &e);
+    }
+    if (e != 0) {
+        x = ldexp(x, -e);
+        y = ldexp(y, -e);
+        z = ldexp(z, -e);
+    }
+    simlie_two_square(x, &px, &ex);
+    simlie_two_square(y, &py, &ey);
+    simlie_two_square(z, &pz, &ez);
     simlie_two_sum(px, py, &s, &err);
     simlie_two_sum(s, pz, &s, &err2);
     lo_sum = err + err2 + ex + ey + ez;
@@ -2888,8 +3257,8 @@ static void simlie_norm3(double x, double y, double z, double *hi, double *lo)
     l = h > 0 ? ((s - p) - pe + lo_sum) / (2 * h) : 0.0;
     s = h + l; /* normalized (Dekker's fast two-sum), as norm3 */
     l = l - (s - h);
-    *hi = ldexp(s, e);
-    *lo = ldexp(l, e);
+    *hi = e == 0 ? s : ldexp(s, e);
+    *lo = e == 0 ? l : ldexp(l, e);
 }
 
 /* (a - b) / 2 without overflow (a/2 - b/2 beyond 2^1022; the half_sum of sim3.py). */
@@ -3117,7 +3486,9 @@ const char *simlie_status_name(int status)
 }
 
 /* xi of the nearest sim(3) element, after checking that the symmetric traceless part of
- * the 3x3 block and the bottom row are within tol * max|x| (_algebra_parts). */
+ * the 3x3 block and the bottom row are within tol times the block's largest entry (the
+ * rule of _algebra_parts in simlie/sim3.py; where a difference overflows, the element is
+ * refused, and simlie.exp's NumPy path decides). */
 static int simlie_algebra_parts(const double e[16], double tol, double xi[7])
 {
     /* Exact when the three diagonal entries are equal (the plain mean is not). */
@@ -3132,8 +3503,10 @@ static int simlie_algebra_parts(const double e[16], double tol, double xi[7])
     for (k = 0; k < 9; ++k) {
         off = simlie_max(off, fabs(resid[k]));
     }
-    for (k = 0; k < 16; ++k) {
-        size = simlie_max(size, fabs(e[k]));
+    for (k = 0; k < 11; ++k) {
+        if (k % 4 != 3) { /* the 3x3 block: the translation column is not compared */
+            size = simlie_max(size, fabs(e[k]));
+        }
     }
     if (!(off <= tol * size)) {
         return SIMLIE_E_NOT_IN_ALGEBRA;

@@ -75,8 +75,9 @@ enum simlie_status {
 const char *simlie_status_name(int status);
 
 /* exp: sim(3) -> SIM(3) (Theorem 4.3), a = exp(x), as simlie.exp(x, tol=tol).
- * x off the algebra by at most tol * max|x| (symmetric traceless part of the 3x3 block,
- * bottom row) is replaced by its nearest element.  Errors: SIMLIE_E_NONFINITE,
+ * x off the algebra by at most tol times the largest entry of its 3x3 block (symmetric
+ * traceless part of the 3x3 block, bottom row; the translation column is not compared)
+ * is replaced by its nearest element.  Errors: SIMLIE_E_NONFINITE,
  * SIMLIE_E_NOT_IN_ALGEBRA, SIMLIE_E_OVERFLOW (e^lam or V u overflows, e^lam underflows,
  * or |w| overflows), SIMLIE_E_ANGLE_RANGE (|w| > SIMLIE_ANGLE_DD_LIMIT). */
 int simlie_sim3_exp(const double x[16], double a[16], double tol);
