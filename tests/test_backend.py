@@ -211,6 +211,17 @@ def _bad_inputs() -> dict[str, tuple[Any, np.ndarray]]:
     bad = np.broadcast_to(x, (2, 3, 4, 4)).copy()
     bad[0, 1, :3, :3] += 800 * np.eye(3)  # e^lam overflows
     cases["exp: overflow"] = (simlie.exp, bad)
+    bad = np.broadcast_to(x, (2, 3, 4, 4)).copy()
+    bad[0, 2, :3, 3] = 1e12  # a translation far larger than the block ...
+    bad[0, 2, 1, 0] += 1e-3  # ... does not widen the block's tolerance
+    cases["exp: not in sim(3), large translation"] = (simlie.exp, bad)
+    bad = np.broadcast_to(x, (2, 3, 4, 4)).copy()
+    bad[1, 0, 3, 2] = 1e-3
+    bad[1, 0, :3, 3] = 1e12
+    cases["exp: bottom row, large translation"] = (simlie.exp, bad)
+    bad = np.broadcast_to(x, (2, 3, 4, 4)).copy()
+    bad[1, 2, 2, 3] = np.inf
+    cases["exp: infinity"] = (simlie.exp, bad)
     bad = np.broadcast_to(a, (2, 3, 4, 4)).copy()
     bad[1, 0, 0, :3] *= -1  # reflection
     cases["log: reflection"] = (simlie.log, bad)
@@ -310,3 +321,24 @@ def test_c_backend_relative_logs(c_backend: None) -> None:
     got = relative_logs(keys, simlie.DEFAULT_TOL)
     backend.set_backend("numpy")
     np.testing.assert_array_equal(got, relative_logs(keys, simlie.DEFAULT_TOL))
+
+
+def test_finite_check_with_an_overflowing_sum() -> None:
+    """float_input's one-sum finiteness test: finite entries whose sum overflows are
+    accepted (checked entry by entry), a NaN or infinity among them is refused."""
+    from simlie._validate import float_input
+
+    huge = np.full((3, 4, 4), 1e308)
+    arr, _ = strict_call(float_input, huge, (4, 4), "X")
+    assert arr is huge
+    for value in (np.nan, np.inf, -np.inf):
+        bad = huge.copy()
+        bad[2, 1, 3] = value
+        with pytest.raises(
+            simlie.NonFiniteError, match=r"X at batch element \(2,\) holds NaN or infinity"
+        ):
+            strict_call(float_input, bad, (4, 4), "X")
+    mixed = np.zeros((2, 4, 4))
+    mixed[1, 0, 0], mixed[1, 0, 1] = np.inf, -np.inf  # the sum is NaN
+    with pytest.raises(simlie.NonFiniteError, match=r"X at batch element \(1,\)"):
+        strict_call(float_input, mixed, (4, 4), "X")

@@ -90,6 +90,14 @@ def no_hint(shape: tuple[int, ...]) -> str:
     return ""
 
 
+def _all_finite(arr: FloatArray) -> bool:
+    """Whether every entry of a float64 array is finite, by one summation: a NaN or an
+    infinity makes the sum NaN or infinite, so a finite sum proves every entry finite (a
+    sum that overflows answers False, and the caller checks entry by entry)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return bool(np.isfinite(np.add.reduce(arr, axis=None)))
+
+
 def float_input(
     x: Any,
     trailing: tuple[int, ...],
@@ -123,6 +131,8 @@ def float_input(
         where = per_element(np.ma.getmaskarray(x))
         raise NonFiniteError(f"{name}{where} has masked (missing) entries")
     dtype = arr.dtype
+    if dtype == np.float64 and _all_finite(arr):
+        return arr, dtype
     finite_in = np.isfinite(arr)
     with np.errstate(over="ignore"):  # long double beyond float64: inf, reported below
         arr = arr.astype(np.float64, copy=False)

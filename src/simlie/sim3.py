@@ -284,10 +284,8 @@ def exp(x: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     tol = check_tol(tol)
     arr, dtype = float_input(x, (4, 4), "X", vector_hint)
     note = precision_note(dtype, tol, "X")
-    if backend.get_backend() == "c":
-        # The C kernel's own check is the looser one of the past (relative to max|X|,
-        # translation included): the per-block rule is applied here first.
-        require_in_algebra(arr, tol, note)
+    # The C kernel checks membership by the same per-block rule; on a refusal (or an
+    # element it leaves to NumPy) the NumPy path runs and raises the precise error.
     fast = backend.c_exp(arr, tol)  # None unless the C backend is on and accepted all
     return fast if fast is not None else _by_chunks(_exp_rows, arr, tol, note)
 
