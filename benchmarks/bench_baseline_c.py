@@ -1,13 +1,16 @@
 """simlie's C kernel against the paper's printed formulas in plain C, same flags.
 
-Builds ``src/simlie/_generated/c/simlie_sim3.c`` and ``benchmarks/baseline_c/paper_sim3.c``
-(Eq. (20), Rodrigues (15), the log of Section VI with a Cramer solve) with each set of
-flags, then times exp, log, V and V^-1 per element on the same random inputs
-(theta <= 3.5 rad, |lam| <= 2), the two libraries alternated, best of ``--repeats``.
-It also times the end-to-end ``simlie.exp`` / ``simlie.log`` with the C backend against
-the raw kernel call.  Results go to stdout and, with ``--json``, to a file.
+Builds ``src/simlie/_generated/c/simlie_sim3.c`` (and, with ``--old``, an earlier version
+of it) and ``benchmarks/baseline_c/paper_sim3.c`` (Eq. (20), Rodrigues (15), the log of
+Section VI with a Cramer solve) with each set of flags, then times exp, log, V and V^-1
+per element on the same random inputs (theta <= 3.5 rad, |lam| <= 2), the libraries
+alternated ``--repeats`` times (min and median of the runs), next to simlie's NumPy
+backend on the same inputs.  It also times the end-to-end ``simlie.exp`` / ``simlie.log``
+with the C backend against the raw kernel call.  Results go to stdout and, with
+``--json``, to a file.
 
     python benchmarks/bench_baseline_c.py [--sizes 1000 100000 1000000] [--json PATH]
+        [--old OLD_simlie_sim3.c] [--flags backend O3-native ...]
 """
 
 from __future__ import annotations
@@ -32,10 +35,19 @@ from simlie import backend
 ROOT = Path(__file__).resolve().parent.parent
 SIMLIE_C = ROOT / "src" / "simlie" / "_generated" / "c" / "simlie_sim3.c"
 BASELINE_C = ROOT / "benchmarks" / "baseline_c" / "paper_sim3.c"
+#: The backend's flags (simlie.backend.CFLAGS without the shared-library ones) and the
+#: alternatives measured to choose them.
 FLAG_SETS = {
-    "backend": ("-std=c99", "-O2", "-ffp-contract=off"),
+    "backend": tuple(f for f in backend.CFLAGS if f not in ("-fPIC", "-shared")),
+    "O2": ("-std=c99", "-O2", "-ffp-contract=off"),
+    "O2-native": ("-std=c99", "-O2", "-march=native", "-ffp-contract=off"),
+    "O3": ("-std=c99", "-O3", "-ffp-contract=off"),
     "O3-native": ("-std=c99", "-O3", "-march=native", "-ffp-contract=off"),
-}
+    "O2-no-errno": ("-std=c99", "-O2", "-fno-math-errno", "-ffp-contract=off"),
+    "O3-native-no-errno": (
+        "-std=c99", "-O3", "-march=native", "-fno-math-errno", "-ffp-contract=off",
+    ),
+}  # fmt: skip
 _P = ctypes.POINTER(ctypes.c_double)
 _SIZE_P = ctypes.POINTER(ctypes.c_size_t)
 
@@ -131,41 +143,60 @@ def agreement(dll: ctypes.CDLL, data: dict[str, np.ndarray]) -> float:
     return float(max(errors))
 
 
-def alternate(first: object, second: object, repeats: int) -> tuple[float, float]:
-    """Best time of each callable, the two run in turn ``repeats`` times."""
-    t1, t2 = [], []
+def alternate(calls: dict[str, object], repeats: int) -> dict[str, tuple[float, float]]:
+    """(min, median) time of each callable, all run in turn ``repeats`` times."""
+    times: dict[str, list[float]] = {name: [] for name in calls}
     for _ in range(repeats):
-        t1.append(best(first, 1))  # type: ignore[arg-type]
-        t2.append(best(second, 1))  # type: ignore[arg-type]
-    return min(t1), min(t2)
+        for name, fn in calls.items():
+            times[name].append(best(fn, 1))  # type: ignore[arg-type]
+    return {name: (min(t), float(np.median(t))) for name, t in times.items()}
 
 
-def kernel_table(sizes: list[int], repeats: int, tmp: Path) -> list[dict[str, object]]:
+def numpy_calls(data: dict[str, np.ndarray]) -> dict[str, object]:
+    """simlie's NumPy backend on the same inputs."""
+    return {
+        "exp": lambda: simlie.exp(data["x"]),
+        "log": lambda: simlie.log(data["a"]),
+        "V": lambda: simlie.v_matrix(data["w"], data["lam"]),
+        "V^-1": lambda: simlie.v_inverse(data["w"], data["lam"]),
+    }
+
+
+def kernel_table(
+    sizes: list[int], repeats: int, tmp: Path, flag_names: list[str], old: Path | None
+) -> list[dict[str, object]]:
     rows = []
-    for flag_name, flags in FLAG_SETS.items():
-        lib_s = compile_library(SIMLIE_C, flags, tmp / f"simlie_{flag_name}.so")
+    for flag_name in flag_names:
+        flags = FLAG_SETS[flag_name]
+        libs = {"simlie": compile_library(SIMLIE_C, flags, tmp / f"simlie_{flag_name}.so")}
+        if old is not None:
+            libs["simlie_old"] = compile_library(old, flags, tmp / f"old_{flag_name}.so")
         lib_b = compile_library(BASELINE_C, flags, tmp / f"paper_{flag_name}.so")
         for n in sizes:
             data = inputs(n)
             gap = agreement(lib_b, data)
             if not gap < 1e-9:
                 raise SystemExit(f"baseline disagrees with simlie by {gap:.3g} (n = {n})")
-            s_calls, b_calls = simlie_calls(lib_s, data), baseline_calls(lib_b, data)
-            for op in s_calls:
-                t_s, t_b = alternate(s_calls[op], b_calls[op], repeats)
-                rows.append(
-                    {
-                        "flags": flag_name,
-                        "n": n,
-                        "op": op,
-                        "simlie_ns": 1e9 * t_s / n,
-                        "baseline_ns": 1e9 * t_b / n,
-                        "ratio": t_s / t_b,
-                    }
-                )
+            calls = {name: simlie_calls(lib, data) for name, lib in libs.items()}
+            calls["baseline"] = baseline_calls(lib_b, data)
+            calls["numpy"] = numpy_calls(data)
+            for op in calls["simlie"]:
+                t = alternate({name: c[op] for name, c in calls.items()}, repeats)
+                row: dict[str, object] = {"flags": flag_name, "n": n, "op": op}
+                for name, (t_min, t_med) in t.items():
+                    row[f"{name}_ns"] = [1e9 * t_min / n, 1e9 * t_med / n]
+                row["ratio"] = [
+                    t["simlie"][0] / t["baseline"][0],
+                    t["simlie"][1] / t["baseline"][1],
+                ]
+                rows.append(row)
                 print(
-                    f"{flag_name:>10} {n:>8} {op:>5} simlie {1e9 * t_s / n:8.1f} ns  "
-                    f"baseline {1e9 * t_b / n:8.1f} ns  ratio {t_s / t_b:5.2f}",
+                    f"{flag_name:>18} {n:>8} {op:>5} "
+                    + "  ".join(
+                        f"{name} {1e9 * a / n:6.1f}-{1e9 * b / n:6.1f}"
+                        for name, (a, b) in t.items()
+                    )
+                    + f"  ratio {t['simlie'][0] / t['baseline'][0]:5.2f}",
                     flush=True,
                 )
     return rows
@@ -181,19 +212,20 @@ def end_to_end(n: int, repeats: int, tmp: Path) -> list[dict[str, object]]:
     rows = []
     try:
         for op, fn, arg in (("exp", simlie.exp, data["x"]), ("log", simlie.log, data["a"])):
-            t_py, t_raw = alternate(lambda fn=fn, arg=arg: fn(arg), raw[op], repeats)
+            t = alternate({"python": lambda fn=fn, arg=arg: fn(arg), "raw": raw[op]}, repeats)
             rows.append(
                 {
                     "n": n,
                     "op": op,
-                    "python_ns": 1e9 * t_py / n,
-                    "raw_ns": 1e9 * t_raw / n,
-                    "ratio": t_py / t_raw,
+                    "python_ns": [1e9 * v / n for v in t["python"]],
+                    "raw_ns": [1e9 * v / n for v in t["raw"]],
+                    "ratio": [t["python"][0] / t["raw"][0], t["python"][1] / t["raw"][1]],
                 }
             )
             print(
-                f"end-to-end {n:>8} {op:>5} simlie.{op} {1e9 * t_py / n:8.1f} ns  "
-                f"raw {1e9 * t_raw / n:8.1f} ns  ratio {t_py / t_raw:5.2f}",
+                f"end-to-end {n:>8} {op:>5} simlie.{op} {1e9 * t['python'][0] / n:8.1f} ns  "
+                f"raw {1e9 * t['raw'][0] / n:8.1f} ns  ratio {t['python'][0] / t['raw'][0]:5.2f}"
+                f" (median {t['python'][1] / t['raw'][1]:5.2f})",
                 flush=True,
             )
     finally:
@@ -206,12 +238,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1_000, 100_000, 1_000_000])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--old", type=Path, default=None, help="an earlier simlie_sim3.c")
+    parser.add_argument(
+        "--flags", nargs="+", default=["backend", "O3-native"], choices=list(FLAG_SETS)
+    )
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        kernels = kernel_table(args.sizes, args.repeats, Path(tmp))
+        kernels = kernel_table(args.sizes, args.repeats, Path(tmp), args.flags, args.old)
         e2e = end_to_end(100_000, args.repeats, Path(tmp))
     if args.json is not None:
-        record = {"machine": machine(), "kernels": kernels, "end_to_end": e2e}
+        record = {
+            "machine": machine(),
+            "flags": {name: " ".join(FLAG_SETS[name]) for name in args.flags},
+            "times": "per element, ns, [min, median] of the alternated runs",
+            "kernels": kernels,
+            "end_to_end": e2e,
+        }
         args.json.write_text(json.dumps(record, indent=1) + "\n")
     sys.stdout.flush()
     return 0
