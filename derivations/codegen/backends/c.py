@@ -914,7 +914,13 @@ def emit_real_kernel(real: RealKernel, used: set[str], cname: str) -> str:
             body.append("    }")
         else:
             body.append(f"    const double {step[0].name} = {printer.doprint(step[1])};")
-    body += [f"    out[{k}] = {printer.doprint(e)};" for k, e in enumerate(real.outputs)]
+    # The outputs share their subexpressions as in the NumPy module (the same factor
+    # order, so the same roundings: a*b*c is (a*b)*c in both).
+    replacements, reduced = sp.cse(
+        list(real.outputs), symbols=sp.numbered_symbols("_x"), order="canonical"
+    )
+    body += [f"    const double {t.name} = {printer.doprint(e)};" for t, e in replacements]
+    body += [f"    out[{k}] = {printer.doprint(e)};" for k, e in enumerate(reduced)]
     args = [f"double {s.name}" for s in kernel.inputs] + [f"double out[{len(real.outputs)}]"]
     doc = [
         f"/* {kernel.summary}",

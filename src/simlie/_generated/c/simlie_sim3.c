@@ -367,18 +367,28 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
     }
     const double phi_z_re = -_dphi_reduced3_f_im + _phi_reduced2_f_re;
     const double phi_z_im = _dphi_reduced3_f_re + _phi_reduced2_f_im;
+    const double _x0 = n2*sin_t;
+    const double _x1 = n0*vers_t;
+    const double _x2 = _x1*n1;
+    const double _x3 = n1*sin_t;
+    const double _x4 = _x1*n2;
+    const double _x5 = n0*sin_t;
+    const double _x6 = n0*u0 + n1*u1 + n2*u2;
+    const double _x7 = _x6*n0;
+    const double _x8 = _x6*n1;
+    const double _x9 = _x6*n2;
     out[0] = scale*(cos_t + simlie_sq_r(n0)*vers_t);
-    out[1] = scale*(n0*n1*vers_t - n2*sin_t);
-    out[2] = scale*(n0*n2*vers_t + n1*sin_t);
-    out[3] = scale*(n0*n1*vers_t + n2*sin_t);
+    out[1] = scale*(-_x0 + _x2);
+    out[2] = scale*(_x3 + _x4);
+    out[3] = scale*(_x0 + _x2);
     out[4] = scale*(cos_t + simlie_sq_r(n1)*vers_t);
-    out[5] = scale*(-n0*sin_t + n1*n2*vers_t);
-    out[6] = scale*(n0*n2*vers_t - n1*sin_t);
-    out[7] = scale*(n0*sin_t + n1*n2*vers_t);
+    out[5] = scale*(-_x5 + n1*n2*vers_t);
+    out[6] = scale*(-_x3 + _x4);
+    out[7] = scale*(_x5 + n1*n2*vers_t);
     out[8] = scale*(cos_t + simlie_sq_r(n2)*vers_t);
-    out[9] = _phi1_f*n0*(n0*u0 + n1*u1 + n2*u2) + phi_z_im*(n1*u2 - n2*u1) + phi_z_re*(-n0*(n0*u0 + n1*u1 + n2*u2) + u0);
-    out[10] = _phi1_f*n1*(n0*u0 + n1*u1 + n2*u2) + phi_z_im*(-n0*u2 + n2*u0) + phi_z_re*(-n1*(n0*u0 + n1*u1 + n2*u2) + u1);
-    out[11] = _phi1_f*n2*(n0*u0 + n1*u1 + n2*u2) + phi_z_im*(n0*u1 - n1*u0) + phi_z_re*(-n2*(n0*u0 + n1*u1 + n2*u2) + u2);
+    out[9] = _phi1_f*_x7 + phi_z_im*(n1*u2 - n2*u1) + phi_z_re*(-_x7 + u0);
+    out[10] = _phi1_f*_x8 + phi_z_im*(-n0*u2 + n2*u0) + phi_z_re*(-_x8 + u1);
+    out[11] = _phi1_f*_x9 + phi_z_im*(n0*u1 - n1*u0) + phi_z_re*(-_x9 + u2);
 }
 
 /* (u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).
@@ -507,9 +517,13 @@ static inline void simlie_k_sim3_log(double qw, double qx, double qy, double qz,
         _psi2_f_re = -_psi2_scale_im*_r61 + _psi2_scale_re*_r60;
         _psi2_f_im = _psi2_scale_im*_r60 + _psi2_scale_re*_r61;
     }
-    out[0] = _psi1_f*n0*(n0*w0 + n1*w1 + n2*w2) + _psi2_f_im*(n1*w2 - n2*w1) + _psi2_f_re*(-n0*(n0*w0 + n1*w1 + n2*w2) + w0);
-    out[1] = _psi1_f*n1*(n0*w0 + n1*w1 + n2*w2) + _psi2_f_im*(-n0*w2 + n2*w0) + _psi2_f_re*(-n1*(n0*w0 + n1*w1 + n2*w2) + w1);
-    out[2] = _psi1_f*n2*(n0*w0 + n1*w1 + n2*w2) + _psi2_f_im*(n0*w1 - n1*w0) + _psi2_f_re*(-n2*(n0*w0 + n1*w1 + n2*w2) + w2);
+    const double _x0 = n0*w0 + n1*w1 + n2*w2;
+    const double _x1 = _x0*n0;
+    const double _x2 = _x0*n1;
+    const double _x3 = _x0*n2;
+    out[0] = _psi1_f*_x1 + _psi2_f_im*(n1*w2 - n2*w1) + _psi2_f_re*(-_x1 + w0);
+    out[1] = _psi1_f*_x2 + _psi2_f_im*(-n0*w2 + n2*w0) + _psi2_f_re*(-_x2 + w1);
+    out[2] = _psi1_f*_x3 + _psi2_f_im*(n0*w1 - n1*w0) + _psi2_f_re*(-_x3 + w2);
     out[3] = n0*theta;
     out[4] = n1*theta;
     out[5] = n2*theta;
@@ -657,15 +671,27 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
     }
     const double v_z_re = -_dphi_reduced3_f_im + _phi_reduced2_f_re;
     const double v_z_im = _dphi_reduced3_f_re + _phi_reduced2_f_im;
-    out[0] = _phi1_f*simlie_sq_r(n0) + v_z_re*(1 - simlie_sq_r(n0));
-    out[1] = _phi1_f*n0*n1 - n0*n1*v_z_re - n2*v_z_im;
-    out[2] = _phi1_f*n0*n2 - n0*n2*v_z_re + n1*v_z_im;
-    out[3] = _phi1_f*n0*n1 - n0*n1*v_z_re + n2*v_z_im;
-    out[4] = _phi1_f*simlie_sq_r(n1) + v_z_re*(1 - simlie_sq_r(n1));
-    out[5] = _phi1_f*n1*n2 - n0*v_z_im - n1*n2*v_z_re;
-    out[6] = _phi1_f*n0*n2 - n0*n2*v_z_re - n1*v_z_im;
-    out[7] = _phi1_f*n1*n2 + n0*v_z_im - n1*n2*v_z_re;
-    out[8] = _phi1_f*simlie_sq_r(n2) + v_z_re*(1 - simlie_sq_r(n2));
+    const double _x0 = simlie_sq_r(n0);
+    const double _x1 = n2*v_z_im;
+    const double _x2 = n0*n1;
+    const double _x3 = _x2*v_z_re;
+    const double _x4 = n1*v_z_im;
+    const double _x5 = n0*n2;
+    const double _x6 = _x5*v_z_re;
+    const double _x7 = simlie_sq_r(n1);
+    const double _x8 = n0*v_z_im;
+    const double _x9 = n1*n2;
+    const double _x10 = _x9*v_z_re;
+    const double _x11 = simlie_sq_r(n2);
+    out[0] = _phi1_f*_x0 + v_z_re*(1 - _x0);
+    out[1] = _phi1_f*n0*n1 - _x1 - _x3;
+    out[2] = _phi1_f*_x5 + _x4 - _x6;
+    out[3] = _phi1_f*_x2 + _x1 - _x3;
+    out[4] = _phi1_f*_x7 + v_z_re*(1 - _x7);
+    out[5] = _phi1_f*n1*n2 - _x10 - _x8;
+    out[6] = _phi1_f*n0*n2 - _x4 - _x6;
+    out[7] = _phi1_f*_x9 - _x10 + _x8;
+    out[8] = _phi1_f*_x11 + v_z_re*(1 - _x11);
 }
 
 /* V(omega, lam)^-1, row major; theta, rho as for sim3_exp.
@@ -818,15 +844,27 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
     }
     const double v_inv_z_re = -_dpsi_reduced3_f_im + _psi_reduced2_f_re;
     const double v_inv_z_im = _dpsi_reduced3_f_re + _psi_reduced2_f_im;
-    out[0] = _psi1_f*simlie_sq_r(n0) + v_inv_z_re*(1 - simlie_sq_r(n0));
-    out[1] = _psi1_f*n0*n1 - n0*n1*v_inv_z_re - n2*v_inv_z_im;
-    out[2] = _psi1_f*n0*n2 - n0*n2*v_inv_z_re + n1*v_inv_z_im;
-    out[3] = _psi1_f*n0*n1 - n0*n1*v_inv_z_re + n2*v_inv_z_im;
-    out[4] = _psi1_f*simlie_sq_r(n1) + v_inv_z_re*(1 - simlie_sq_r(n1));
-    out[5] = _psi1_f*n1*n2 - n0*v_inv_z_im - n1*n2*v_inv_z_re;
-    out[6] = _psi1_f*n0*n2 - n0*n2*v_inv_z_re - n1*v_inv_z_im;
-    out[7] = _psi1_f*n1*n2 + n0*v_inv_z_im - n1*n2*v_inv_z_re;
-    out[8] = _psi1_f*simlie_sq_r(n2) + v_inv_z_re*(1 - simlie_sq_r(n2));
+    const double _x0 = simlie_sq_r(n0);
+    const double _x1 = n2*v_inv_z_im;
+    const double _x2 = n0*n1;
+    const double _x3 = _x2*v_inv_z_re;
+    const double _x4 = n1*v_inv_z_im;
+    const double _x5 = n0*n2;
+    const double _x6 = _x5*v_inv_z_re;
+    const double _x7 = simlie_sq_r(n1);
+    const double _x8 = n0*v_inv_z_im;
+    const double _x9 = n1*n2;
+    const double _x10 = _x9*v_inv_z_re;
+    const double _x11 = simlie_sq_r(n2);
+    out[0] = _psi1_f*_x0 + v_inv_z_re*(1 - _x0);
+    out[1] = _psi1_f*n0*n1 - _x1 - _x3;
+    out[2] = _psi1_f*_x5 + _x4 - _x6;
+    out[3] = _psi1_f*_x2 + _x1 - _x3;
+    out[4] = _psi1_f*_x7 + v_inv_z_re*(1 - _x7);
+    out[5] = _psi1_f*n1*n2 - _x10 - _x8;
+    out[6] = _psi1_f*n0*n2 - _x4 - _x6;
+    out[7] = _psi1_f*_x9 - _x10 + _x8;
+    out[8] = _psi1_f*_x11 + v_inv_z_re*(1 - _x11);
 }
 
 /* g(z) = (e^z - 1 - z)/z^2, series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
