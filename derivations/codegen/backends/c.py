@@ -783,12 +783,14 @@ def _map_step(step: _RealStep, fn: Callable[[sp.Basic], sp.Basic]) -> _RealStep:
 def _propagate_copies(
     steps: list[_RealStep], outputs: tuple[sp.Expr, ...]
 ) -> tuple[list[_RealStep], tuple[sp.Expr, ...]]:
-    """Assignments of a symbol or a number substituted into the later steps."""
+    """Generated names (``_...``) assigned a symbol or a number substituted into the
+    later steps; the kernel's own names stay (SymPy orders a sum's terms by name, and
+    that order is the order of the floating-point additions, as in the NumPy module)."""
     alias: dict[sp.Basic, sp.Basic] = {}
     out: list[_RealStep] = []
     for step in steps:
         step = _map_step(step, lambda e: e.xreplace(alias))
-        if not isinstance(step, _RealBranch) and step[1].is_Atom:
+        if not isinstance(step, _RealBranch) and step[1].is_Atom and step[0].name.startswith("_"):
             alias[step[0]] = step[1]
             continue
         out.append(step)

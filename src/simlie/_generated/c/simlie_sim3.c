@@ -259,6 +259,7 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
     } else {
         _phi1_f = _phi1_add + _phi1_scale*((_phi1_phi_num)/(lam));
     }
+    const double phi_axis = _phi1_f;
     double _phi_reduced2_phi_num_re;
     double _phi_reduced2_phi_num_im;
     double _phi_reduced2_scale_re;
@@ -341,6 +342,8 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
         _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
         _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
     }
+    const double phi_z0_re = _phi_reduced2_f_re;
+    const double phi_z0_im = _phi_reduced2_f_im;
     double _dphi_reduced3_f_re;
     double _dphi_reduced3_f_im;
     if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
@@ -355,18 +358,20 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
         _dphi_reduced3_f_re = _r59*rho_lo;
         _dphi_reduced3_f_im = _r60*rho_lo;
     } else {
-        const double _r61 = -_phi_reduced2_f_re*theta_lo + rho_lo;
-        const double _r62 = -_phi_reduced2_f_im*theta_lo;
+        const double _r61 = -phi_z0_re*theta_lo + rho_lo;
+        const double _r62 = -phi_z0_im*theta_lo;
         const double _r63 = fabs(lam) >= fabs(theta);
         const double _r64 = (_r63 ? lam : theta);
         const double _r65 = (_r63 ? theta : lam);
         const double _r66 = _r65/_r64;
         const double _r67 = ((1)/(_r64 + _r65*_r66));
-        _dphi_reduced3_f_re = _phi_reduced2_f_re*rho_lo + _r67*(_r63 ? _r61 + _r62*_r66 : _r61*_r66 + _r62);
-        _dphi_reduced3_f_im = _phi_reduced2_f_im*rho_lo + _r67*(_r63 ? -_r61*_r66 + _r62 : -_r61 + _r62*_r66);
+        _dphi_reduced3_f_re = _r67*(_r63 ? _r61 + _r62*_r66 : _r61*_r66 + _r62) + phi_z0_re*rho_lo;
+        _dphi_reduced3_f_im = _r67*(_r63 ? -_r61*_r66 + _r62 : -_r61 + _r62*_r66) + phi_z0_im*rho_lo;
     }
-    const double phi_z_re = -_dphi_reduced3_f_im + _phi_reduced2_f_re;
-    const double phi_z_im = _dphi_reduced3_f_re + _phi_reduced2_f_im;
+    const double phi_z_re = -_dphi_reduced3_f_im + phi_z0_re;
+    const double phi_z_im = _dphi_reduced3_f_re + phi_z0_im;
+    const double phi_re = phi_z_re;
+    const double phi_im = phi_z_im;
     const double _x0 = n2*sin_t;
     const double _x1 = n0*vers_t;
     const double _x2 = _x1*n1;
@@ -386,9 +391,9 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
     out[6] = scale*(-_x3 + _x4);
     out[7] = scale*(_x5 + n1*n2*vers_t);
     out[8] = scale*(cos_t + simlie_sq_r(n2)*vers_t);
-    out[9] = _phi1_f*_x7 + phi_z_im*(n1*u2 - n2*u1) + phi_z_re*(-_x7 + u0);
-    out[10] = _phi1_f*_x8 + phi_z_im*(-n0*u2 + n2*u0) + phi_z_re*(-_x8 + u1);
-    out[11] = _phi1_f*_x9 + phi_z_im*(n0*u1 - n1*u0) + phi_z_re*(-_x9 + u2);
+    out[9] = _x7*phi_axis + phi_im*(n1*u2 - n2*u1) + phi_re*(-_x7 + u0);
+    out[10] = _x8*phi_axis + phi_im*(-n0*u2 + n2*u0) + phi_re*(-_x8 + u1);
+    out[11] = _x9*phi_axis + phi_im*(n0*u1 - n1*u0) + phi_re*(-_x9 + u2);
 }
 
 /* (u, omega, lam) of the log of [[e^lam R(q), w], [0, 1]], q = (qw, qx, qy, qz).
@@ -426,6 +431,7 @@ static inline void simlie_k_sim3_log(double qw, double qx, double qy, double qz,
     } else {
         _psi1_f = _psi1_scale*((_psi1_psi_num)/(_psi1_psi_den));
     }
+    const double psi_axis = _psi1_f;
     double _psi2_psi_num_re;
     double _psi2_psi_num_im;
     double _psi2_psi_den_re;
@@ -517,13 +523,17 @@ static inline void simlie_k_sim3_log(double qw, double qx, double qy, double qz,
         _psi2_f_re = -_psi2_scale_im*_r61 + _psi2_scale_re*_r60;
         _psi2_f_im = _psi2_scale_im*_r60 + _psi2_scale_re*_r61;
     }
+    const double psi_z_re = _psi2_f_re;
+    const double psi_z_im = _psi2_f_im;
+    const double psi_re = psi_z_re;
+    const double psi_im = psi_z_im;
     const double _x0 = n0*w0 + n1*w1 + n2*w2;
     const double _x1 = _x0*n0;
     const double _x2 = _x0*n1;
     const double _x3 = _x0*n2;
-    out[0] = _psi1_f*_x1 + _psi2_f_im*(n1*w2 - n2*w1) + _psi2_f_re*(-_x1 + w0);
-    out[1] = _psi1_f*_x2 + _psi2_f_im*(-n0*w2 + n2*w0) + _psi2_f_re*(-_x2 + w1);
-    out[2] = _psi1_f*_x3 + _psi2_f_im*(n0*w1 - n1*w0) + _psi2_f_re*(-_x3 + w2);
+    out[0] = _x1*psi_axis + psi_im*(n1*w2 - n2*w1) + psi_re*(-_x1 + w0);
+    out[1] = _x2*psi_axis + psi_im*(-n0*w2 + n2*w0) + psi_re*(-_x2 + w1);
+    out[2] = _x3*psi_axis + psi_im*(n0*w1 - n1*w0) + psi_re*(-_x3 + w2);
     out[3] = n0*theta;
     out[4] = n1*theta;
     out[5] = n2*theta;
@@ -563,6 +573,7 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
     } else {
         _phi1_f = _phi1_add + _phi1_scale*((_phi1_phi_num)/(lam));
     }
+    const double v_axis = _phi1_f;
     double _phi_reduced2_phi_num_re;
     double _phi_reduced2_phi_num_im;
     double _phi_reduced2_scale_re;
@@ -645,6 +656,8 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
         _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
         _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
     }
+    const double v_z0_re = _phi_reduced2_f_re;
+    const double v_z0_im = _phi_reduced2_f_im;
     double _dphi_reduced3_f_re;
     double _dphi_reduced3_f_im;
     if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
@@ -659,39 +672,41 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
         _dphi_reduced3_f_re = _r59*rho_lo;
         _dphi_reduced3_f_im = _r60*rho_lo;
     } else {
-        const double _r61 = -_phi_reduced2_f_re*theta_lo + rho_lo;
-        const double _r62 = -_phi_reduced2_f_im*theta_lo;
+        const double _r61 = rho_lo - theta_lo*v_z0_re;
+        const double _r62 = -theta_lo*v_z0_im;
         const double _r63 = fabs(lam) >= fabs(theta);
         const double _r64 = (_r63 ? lam : theta);
         const double _r65 = (_r63 ? theta : lam);
         const double _r66 = _r65/_r64;
         const double _r67 = ((1)/(_r64 + _r65*_r66));
-        _dphi_reduced3_f_re = _phi_reduced2_f_re*rho_lo + _r67*(_r63 ? _r61 + _r62*_r66 : _r61*_r66 + _r62);
-        _dphi_reduced3_f_im = _phi_reduced2_f_im*rho_lo + _r67*(_r63 ? -_r61*_r66 + _r62 : -_r61 + _r62*_r66);
+        _dphi_reduced3_f_re = _r67*(_r63 ? _r61 + _r62*_r66 : _r61*_r66 + _r62) + rho_lo*v_z0_re;
+        _dphi_reduced3_f_im = _r67*(_r63 ? -_r61*_r66 + _r62 : -_r61 + _r62*_r66) + rho_lo*v_z0_im;
     }
-    const double v_z_re = -_dphi_reduced3_f_im + _phi_reduced2_f_re;
-    const double v_z_im = _dphi_reduced3_f_re + _phi_reduced2_f_im;
+    const double v_z_re = -_dphi_reduced3_f_im + v_z0_re;
+    const double v_z_im = _dphi_reduced3_f_re + v_z0_im;
+    const double v_re = v_z_re;
+    const double v_im = v_z_im;
     const double _x0 = simlie_sq_r(n0);
-    const double _x1 = n2*v_z_im;
+    const double _x1 = n2*v_im;
     const double _x2 = n0*n1;
-    const double _x3 = _x2*v_z_re;
-    const double _x4 = n1*v_z_im;
+    const double _x3 = _x2*v_re;
+    const double _x4 = n1*v_im;
     const double _x5 = n0*n2;
-    const double _x6 = _x5*v_z_re;
+    const double _x6 = _x5*v_re;
     const double _x7 = simlie_sq_r(n1);
-    const double _x8 = n0*v_z_im;
+    const double _x8 = n0*v_im;
     const double _x9 = n1*n2;
-    const double _x10 = _x9*v_z_re;
+    const double _x10 = _x9*v_re;
     const double _x11 = simlie_sq_r(n2);
-    out[0] = _phi1_f*_x0 + v_z_re*(1 - _x0);
-    out[1] = _phi1_f*n0*n1 - _x1 - _x3;
-    out[2] = _phi1_f*_x5 + _x4 - _x6;
-    out[3] = _phi1_f*_x2 + _x1 - _x3;
-    out[4] = _phi1_f*_x7 + v_z_re*(1 - _x7);
-    out[5] = _phi1_f*n1*n2 - _x10 - _x8;
-    out[6] = _phi1_f*n0*n2 - _x4 - _x6;
-    out[7] = _phi1_f*_x9 - _x10 + _x8;
-    out[8] = _phi1_f*_x11 + v_z_re*(1 - _x11);
+    out[0] = _x0*v_axis + v_re*(1 - _x0);
+    out[1] = -_x1 - _x3 + n0*n1*v_axis;
+    out[2] = _x4 + _x5*v_axis - _x6;
+    out[3] = _x1 + _x2*v_axis - _x3;
+    out[4] = _x7*v_axis + v_re*(1 - _x7);
+    out[5] = -_x10 - _x8 + n1*n2*v_axis;
+    out[6] = -_x4 - _x6 + n0*n2*v_axis;
+    out[7] = -_x10 + _x8 + _x9*v_axis;
+    out[8] = _x11*v_axis + v_re*(1 - _x11);
 }
 
 /* V(omega, lam)^-1, row major; theta, rho as for sim3_exp.
@@ -727,6 +742,7 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
     } else {
         _psi1_f = _psi1_scale*((_psi1_psi_num)/(_psi1_psi_den));
     }
+    const double v_inv_axis = _psi1_f;
     double _psi_reduced2_psi_num_re;
     double _psi_reduced2_psi_num_im;
     double _psi_reduced2_psi_den_re;
@@ -818,6 +834,8 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
         _psi_reduced2_f_re = -_psi_reduced2_scale_im*_r61 + _psi_reduced2_scale_re*_r60;
         _psi_reduced2_f_im = _psi_reduced2_scale_im*_r60 + _psi_reduced2_scale_re*_r61;
     }
+    const double v_inv_z0_re = _psi_reduced2_f_re;
+    const double v_inv_z0_im = _psi_reduced2_f_im;
     double _dpsi_reduced3_f_re;
     double _dpsi_reduced3_f_im;
     if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PSI_SERIES_RADIUS_SQ) {
@@ -830,41 +848,43 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
         _dpsi_reduced3_f_re = _r66*rho_lo;
         _dpsi_reduced3_f_im = _r67*rho_lo;
     } else {
-        const double _r68 = -_psi_reduced2_f_re*rho_lo + theta_lo;
-        const double _r69 = -_psi_reduced2_f_im*rho_lo;
+        const double _r68 = -rho_lo*v_inv_z0_re + theta_lo;
+        const double _r69 = -rho_lo*v_inv_z0_im;
         const double _r70 = fabs(lam) >= fabs(theta);
         const double _r71 = (_r70 ? lam : theta);
         const double _r72 = (_r70 ? theta : lam);
         const double _r73 = _r72/_r71;
         const double _r74 = ((1)/(_r71 + _r72*_r73));
-        const double _r75 = _r74*(_r70 ? _psi_reduced2_f_im*_r73 + _psi_reduced2_f_re : _psi_reduced2_f_im + _psi_reduced2_f_re*_r73);
-        const double _r76 = _r74*(_r70 ? _psi_reduced2_f_im - _psi_reduced2_f_re*_r73 : _psi_reduced2_f_im*_r73 - _psi_reduced2_f_re);
-        _dpsi_reduced3_f_re = -_psi_reduced2_f_re*rho_lo + _r68*_r75 - _r69*_r76;
-        _dpsi_reduced3_f_im = -_psi_reduced2_f_im*rho_lo + _r68*_r76 + _r69*_r75;
+        const double _r75 = _r74*(_r70 ? _r73*v_inv_z0_im + v_inv_z0_re : _r73*v_inv_z0_re + v_inv_z0_im);
+        const double _r76 = _r74*(_r70 ? -_r73*v_inv_z0_re + v_inv_z0_im : _r73*v_inv_z0_im - v_inv_z0_re);
+        _dpsi_reduced3_f_re = _r68*_r75 - _r69*_r76 - rho_lo*v_inv_z0_re;
+        _dpsi_reduced3_f_im = _r68*_r76 + _r69*_r75 - rho_lo*v_inv_z0_im;
     }
-    const double v_inv_z_re = -_dpsi_reduced3_f_im + _psi_reduced2_f_re;
-    const double v_inv_z_im = _dpsi_reduced3_f_re + _psi_reduced2_f_im;
+    const double v_inv_z_re = -_dpsi_reduced3_f_im + v_inv_z0_re;
+    const double v_inv_z_im = _dpsi_reduced3_f_re + v_inv_z0_im;
+    const double v_inv_re = v_inv_z_re;
+    const double v_inv_im = v_inv_z_im;
     const double _x0 = simlie_sq_r(n0);
-    const double _x1 = n2*v_inv_z_im;
+    const double _x1 = n2*v_inv_im;
     const double _x2 = n0*n1;
-    const double _x3 = _x2*v_inv_z_re;
-    const double _x4 = n1*v_inv_z_im;
+    const double _x3 = _x2*v_inv_re;
+    const double _x4 = n1*v_inv_im;
     const double _x5 = n0*n2;
-    const double _x6 = _x5*v_inv_z_re;
+    const double _x6 = _x5*v_inv_re;
     const double _x7 = simlie_sq_r(n1);
-    const double _x8 = n0*v_inv_z_im;
+    const double _x8 = n0*v_inv_im;
     const double _x9 = n1*n2;
-    const double _x10 = _x9*v_inv_z_re;
+    const double _x10 = _x9*v_inv_re;
     const double _x11 = simlie_sq_r(n2);
-    out[0] = _psi1_f*_x0 + v_inv_z_re*(1 - _x0);
-    out[1] = _psi1_f*n0*n1 - _x1 - _x3;
-    out[2] = _psi1_f*_x5 + _x4 - _x6;
-    out[3] = _psi1_f*_x2 + _x1 - _x3;
-    out[4] = _psi1_f*_x7 + v_inv_z_re*(1 - _x7);
-    out[5] = _psi1_f*n1*n2 - _x10 - _x8;
-    out[6] = _psi1_f*n0*n2 - _x4 - _x6;
-    out[7] = _psi1_f*_x9 - _x10 + _x8;
-    out[8] = _psi1_f*_x11 + v_inv_z_re*(1 - _x11);
+    out[0] = _x0*v_inv_axis + v_inv_re*(1 - _x0);
+    out[1] = -_x1 - _x3 + n0*n1*v_inv_axis;
+    out[2] = _x4 + _x5*v_inv_axis - _x6;
+    out[3] = _x1 + _x2*v_inv_axis - _x3;
+    out[4] = _x7*v_inv_axis + v_inv_re*(1 - _x7);
+    out[5] = -_x10 - _x8 + n1*n2*v_inv_axis;
+    out[6] = -_x4 - _x6 + n0*n2*v_inv_axis;
+    out[7] = -_x10 + _x8 + _x9*v_inv_axis;
+    out[8] = _x11*v_inv_axis + v_inv_re*(1 - _x11);
 }
 
 /* g(z) = (e^z - 1 - z)/z^2, series for |z| <= PHI_DIVIDED_SERIES_RADIUS.
