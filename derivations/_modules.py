@@ -16,6 +16,7 @@ MODULES = (
     "jacobians",
     "sim2",
     "kernels",
+    "real_forms",
     "adjoint",
     "group_jacobians",
     "align",
