@@ -17,9 +17,11 @@ here, each checked symbolically against the complex operation it replaces:
 * e^(x + iy) - 1 = (expm1(x) cos y - 2 sin^2(y/2)) + i e^x sin y, cancellation-free;
 * e^(x + iy) = e^x cos y + i e^x sin y;
 * the series test |z| <= R as x^2 + y^2 <= R_SQ, without the square root: R_SQ is the
-  float below R^2, and the test is shown to switch within a relative 2^-50 of R, where
-  the series still meets half an ulp and the closed form still loses at most
-  kernel_series.LOSS_BITS bits (the switch radii are re-derived for the squared test).
+  largest float below (R / (1 + SLACK))^2, so that every z the float test sends to the
+  series has |z| <= R, where the series meets half an ulp (R is the largest float that
+  does, :func:`derivations.common.largest_radius`), and the closed form, taken from
+  sqrt(R_SQ) (1 - SLACK) up, still loses at most kernel_series.LOSS_BITS bits (the
+  switch radii are re-derived for the squared test).
 """
 
 from __future__ import annotations
@@ -34,10 +36,11 @@ from sympy.codegen.cfunctions import expm1
 from derivations import kernel_series
 from derivations._report import Check
 
-#: The relative distance from R within which the float test x*x + y*y <= R_SQ switches:
-#: three roundings of at most 2^-53 each (two squares and the sum, on the squared scale)
-#: and the rounding of R_SQ below R^2, halved by the square root, with a margin.
-SQUARED_TEST_SLACK = 2.0**-50
+#: The relative distance from sqrt(R_SQ) within which the float test x*x + y*y <= R_SQ
+#: switches: the computed x*x + y*y is within (1 + 2^-53)^2 of |z|^2 (two squares and
+#: the sum, no contraction), so within about 2^-53 of |z| after the square root; 2^-51
+#: leaves a factor 4.
+SQUARED_TEST_SLACK = 2.0**-51
 
 Pair = tuple[sp.Expr, sp.Expr]
 
@@ -108,10 +111,10 @@ def check_forms() -> str:
 
 
 def squared_radius(radius: float) -> float:
-    """R_SQ for the series radius R: the largest float <= R^2 (the squared test then
-    never takes the series beyond R (1 + 2^-50), :func:`check_squared_radii`)."""
+    """R_SQ for the series radius R: the largest float <= (R / (1 + SLACK))^2 (the squared
+    test then never takes the series beyond R, :func:`check_squared_radii`)."""
     with mp.workdps(50):
-        exact = mp.mpf(radius) ** 2
+        exact = (mp.mpf(radius) / (1 + mp.mpf(SQUARED_TEST_SLACK))) ** 2
         value = float(exact)
         if mp.mpf(value) > exact:
             value = float(mp.mpf(value) * (1 - mp.mpf(2) ** -52))
@@ -128,9 +131,9 @@ def squared_radii() -> dict[str, float]:
 
 
 def check_squared_radii() -> str:
-    """The squared test switches on both sides of R safely: the series remainder stays
-    below half an ulp out to R (1 + SLACK) and the closed form's cancellation within
-    2^LOSS_BITS down to R (1 - SLACK)."""
+    """The squared test switches on both sides of R safely: the series is taken out to
+    sqrt(R_SQ) (1 + SLACK) <= R at most, where its remainder stays below half an ulp, and
+    the closed form's cancellation stays within 2^LOSS_BITS down to sqrt(R_SQ) (1 - SLACK)."""
     lines = []
     branches = {
         "phi": (kernel_series.phi_branch(), kernel_series._phi_abs, kernel_series._kappa_phi),
@@ -142,8 +145,8 @@ def check_squared_radii() -> str:
     for name, (branch, majorant, kappa) in branches.items():
         r_sq = squared_radii()[f"{name.upper()}_SERIES_RADIUS_SQ"]
         with mp.workdps(50):
-            assert mp.mpf(r_sq) <= mp.mpf(branch.radius) ** 2
             outer = mp.sqrt(mp.mpf(r_sq)) * (1 + mp.mpf(SQUARED_TEST_SLACK))
+            assert outer <= mp.mpf(branch.radius), (name, outer)
             inner = mp.sqrt(mp.mpf(r_sq)) * (1 - mp.mpf(SQUARED_TEST_SLACK))
             remainder = kernel_series._relative_remainder(
                 majorant, functions[name], branch.order, outer
@@ -152,8 +155,8 @@ def check_squared_radii() -> str:
         assert remainder <= kernel_series.HALF_ULP, (name, remainder)
         assert loss <= mp.mpf(2) ** kernel_series.LOSS_BITS, (name, loss)
         lines.append(
-            f"{name}: R_SQ = {r_sq!r}, remainder {float(remainder):.2e} at R (1 + 2^-50), "
-            f"cancellation {float(loss):.3g} at R (1 - 2^-50)"
+            f"{name}: R_SQ = {r_sq!r}, remainder {float(remainder):.2e} at "
+            f"sqrt(R_SQ) (1 + 2^-51), cancellation {float(loss):.3g} at sqrt(R_SQ) (1 - 2^-51)"
         )
     return "; ".join(lines)
 

@@ -77,9 +77,9 @@ static const double PHI_SERIES_RADIUS = 1.1949162354279288;
 /* derived in derivations.kernel_series */
 static const double PSI_SERIES_RADIUS = 1.1948319670920824;
 /* derived in derivations.real_forms */
-static const double PHI_SERIES_RADIUS_SQ = 1.4278248096892532;
+static const double PHI_SERIES_RADIUS_SQ = 1.427824809689252;
 /* derived in derivations.real_forms */
-static const double PSI_SERIES_RADIUS_SQ = 1.4276234295851349;
+static const double PSI_SERIES_RADIUS_SQ = 1.4276234295851338;
 /* derived in derivations.divided2 */
 static const double PHI_DIVIDED2_LOW_ORDER_RADIUS = 0.7074300040994381;
 /* derived in derivations.divided2 */
