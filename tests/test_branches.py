@@ -10,6 +10,7 @@ the translation part (u_k = V_k^-1 w).  Where V_k is singular, SingularVError.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mpmath as mp
 import numpy as np
@@ -60,14 +61,24 @@ def test_branch_log_reexponentiates(regime: str, data: st.DataObject, k: int) ->
 
 
 def _assert_singular_justified(x0: np.ndarray, k: int) -> None:
-    """A SingularVError on branch k of the principal log x0 is justified only by Prop. 5.1
-    at float64 precision: lam = 0 and the branch angle theta + 2 k pi within rtol of
-    2 k pi (e.g. theta subnormal; cond_2(V_k) >= 2^52 lies inside that set)."""
+    """A SingularVError on branch k of the principal log x0 is justified only by the
+    documented rule, cond_2(V_k) >= 2^52, recomputed here in mpmath from V_k's eigenvalues
+    phi(lam) and phi(lam +- i theta_k) (Prop. 5.1's singular set lam = 0, theta_k in
+    2 pi Z \\ {0}, and its float64 neighbourhood: e.g. lam = 2e-32 with theta = 2.4e-16
+    gives cond 2.6e16); a factor 2 allows for the float computation of cond."""
     w0 = np.array([x0[2, 1], x0[0, 2], x0[1, 0]])
     theta = float(np.hypot(np.hypot(w0[0], w0[1]), w0[2]))
-    wk = (theta + 2 * math.pi * k) * (w0 / theta)
-    assert k != 0 and x0[0, 0] == 0, "SingularVError where V_k is regular"
-    assert not simn.is_v_invertible(simlie.sim3.hat3(wk), 0.0), (theta, k)
+    assert k != 0, "SingularVError on the principal branch"
+    with mp.workdps(50):
+        lam = mp.mpf(float(x0[0, 0]))
+        theta_k = mp.mpf(theta) + 2 * mp.pi * k
+
+        def phi(z: Any) -> Any:
+            return mp.expm1(z) / z if z != 0 else mp.mpf(1)
+
+        axis, plane = abs(phi(lam)), abs(phi(mp.mpc(lam, theta_k)))
+        cond = max(axis, plane) / min(axis, plane)
+    assert cond >= mp.mpf(2) ** 51, f"SingularVError where V_k is regular (cond {cond})"
 
 
 def test_k0_is_the_principal_log() -> None:

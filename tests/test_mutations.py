@@ -32,6 +32,7 @@ the large symbolic real forms, run under ``SIMLIE_PROFILE=thorough``.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Callable
 from functools import cache
@@ -55,6 +56,7 @@ from derivations import (
     log_scale,
     paper_claims,
     paper_series,
+    real_forms,
     right_jacobian,
     rodrigues,
     sim2,
@@ -145,6 +147,7 @@ def _clear_kernel_caches() -> None:
         fn.cache_clear()
     right_jacobian.kernels.cache_clear()
     log_scale.ln2_split.cache_clear()
+    real_forms.squared_radii.cache_clear()
 
 
 def _sign_flipped_im(f_axis: Any, f_re: Any, f_im: Any, along: Any, whole: Any, normal: Any) -> Any:
@@ -194,7 +197,31 @@ def _with_coefficient(name: str, k: int, factor: int) -> Callable[[int], sp.Rati
 
 
 # key -> (thorough only?, the check run with its claim mutated)
+def _wrong_product(x: Any, y: Any) -> tuple[Any, Any]:
+    """(x_re + i x_im)(y_re + i y_im) with the sign of x_im y_im flipped."""
+    return x[0] * y[0] + x[1] * y[1], x[0] * y[1] + x[1] * y[0]
+
+
+def _unslacked_squared_radius(radius: float) -> float:
+    """R_SQ as the largest float <= R^2, with no room for the float test's rounding."""
+    value = float(mp.mpf(radius) ** 2)
+    return value if mp.mpf(value) <= mp.mpf(radius) ** 2 else math.nextafter(value, 0)
+
+
 MUTATIONS: dict[str, tuple[bool, Run]] = {
+    # real_forms
+    "real-forms": (
+        False,
+        lambda m: (_set(m, real_forms, "product", _wrong_product), real_forms.check_forms()),
+    ),
+    "real-forms-squared-radii": (
+        False,
+        lambda m: (
+            _set(m, real_forms, "squared_radius", _unslacked_squared_radius),
+            real_forms.squared_radii.cache_clear(),
+            real_forms.check_squared_radii(),
+        ),
+    ),
     # paper_claims
     "eq39-inner-product": (
         False,
@@ -600,6 +627,8 @@ def _run_unmutated(key: str) -> None:
     """The same entry points without a mutation pass (so the failure is the mutation's);
     the slow ones' unmutated runs are test_derivations' (the same functions, via checks())."""
     by_key = {
+        "real-forms": real_forms.check_forms,
+        "real-forms-squared-radii": real_forms.check_squared_radii,
         "eq39-inner-product": paper_claims.check_inner_product,
         "sec6-example": paper_claims.check_example_34_38,
         "eq42-second-log": paper_claims.check_eq42,

@@ -106,6 +106,22 @@ HEADINGS: dict[str, str] = {
     # adjoint
     "adjoint-sim3": r"The Adjoint :math:`\mathrm{Ad}(A)` of SIM(3)",
     "adjoint-jacobians": "Jacobians of compose, inverse and act",
+    # group_jacobians
+    "group-jacobian-kernels": "The generated Jacobians of compose, inverse and act",
+    "left-jacobian-exp": r":math:`J_l(\xi) = J_r(-\xi)`",
+    # log_scale
+    "log-scale-ln2": r":math:`e \ln 2` as an exact product plus a small rest",
+    "log-scale-derivative": r"The derivative of :math:`V^{-1} w` in :math:`\lambda`",
+    "log-scale-switch": r"Where the low part of :math:`\lambda` corrects :math:`u`",
+    # align
+    "align-translation-scale": "Alignment: the optimal translation and scale",
+    "align-horn-form": "Alignment: Horn's quaternion matrix",
+    "align-uniqueness": "Alignment: when the rotation is unique",
+    "align-perturbation": "Alignment: how far the rotation moves",
+    "align-examples": "Alignment: exact rational examples",
+    # real_forms
+    "real-forms": "Real-arithmetic forms of the complex operations (C target)",
+    "real-forms-squared-radii": "The series switch as a squared-modulus test (C target)",
 }
 
 
