@@ -31,6 +31,7 @@ Velocities are *body* velocities, the 7-vector of ``c(t)^-1 dc/dt`` (in sim(3), 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -41,26 +42,19 @@ from simlie._c2check import check_c2_fit
 from simlie._c2fit import c2_velocities, hermite_value
 from simlie._evaluate import (
     LOG_NORMAL,
-    LOG_OVER,
     LogScaleBases,
     base_entries,
     compose,
     exp_entries,
-    halved_product,
-    recompose,
     representable,
 )
-from simlie._kernels import body_jet, jacobian_times, segment_chunks
+from simlie._kernels import body_jet, jacobian_times
 from simlie._keyframes import (
     check_end_values,
     check_keyframes,
     check_options,
     check_times,
-    other_weights,
     relative_logs,
-    rotation_angles,
-    safe_norm,
-    scale_and_rotation,
     warn_half_turns,
 )
 from simlie._keyframes import keyframe_errors as keyframe_errors
@@ -68,10 +62,22 @@ from simlie._layout import CHUNK, LOG_UNDER, all_finite, group_rows
 from simlie._paper_spline import bernstein_jet, bernstein_value, bezier_from_de_boor
 from simlie._paper_spline import choose_logs as choose_logs
 from simlie._paper_spline import de_boor_points as de_boor_points
-from simlie._validate import FloatArray, as_float_array, first_index
+from simlie._spline_eval import (
+    hermite_jet,
+    hermite_parameter,
+    locate,
+    log_scale_rows,
+    point_text,
+    refuse_chart,
+)
+from simlie._spline_measure import MAX_NODES as MAX_NODES
+from simlie._spline_measure import measure
+from simlie._spline_units import scaled_translations, unscaled_u
+from simlie._spline_units import translation_unit as translation_unit
+from simlie._validate import FloatArray
 from simlie.errors import HalfTurnWarning as HalfTurnWarning
 from simlie.errors import KnotError as KnotError
-from simlie.errors import OutOfRangeError, ParameterError, ResultOverflowError, SimlieError
+from simlie.errors import ParameterError, ResultOverflowError, SimlieError
 from simlie.errors import ShapeError as ShapeError
 from simlie.errors import SplineConvergenceError as SplineConvergenceError
 from simlie.jacobians import ad_matrix, right_jacobian, right_jacobian_inverse
@@ -295,8 +301,8 @@ class SimSpline:
         warn_half_turns(keys, rel)
         fit = c2_velocities(rel, h, self.bc, ends, max_iter)
         vel, tangents, orient, self.iterations, curvature = fit
-        self.logs = _unscaled_u(rel, self._unit)
-        self._knot_velocities = _unscaled_u(vel, self._unit)
+        self.logs = unscaled_u(rel, self._unit)
+        self._knot_velocities = unscaled_u(vel, self._unit)
         # Hermite data per segment (rho_i, P'(base), P'(far end)) in the chart of the
         # segment's smaller keyframe (simlie._c2fit.chart_orientation): see _chart.
         rev = orient.rev[:, None]
@@ -323,18 +329,7 @@ class SimSpline:
     # -- evaluation -------------------------------------------------------------------
 
     def _locate(self, t: Any) -> tuple[FloatArray, Any, FloatArray]:
-        tt = as_float_array(t, (), "t")
-        lo, hi = self.times[0], self.times[-1]
-        outside = (tt < lo) | (tt > hi)
-        if not self.extrapolate and outside.any():
-            where = first_index(outside)
-            value = float(tt[np.unravel_index(int(np.argmax(outside)), tt.shape)])
-            raise OutOfRangeError(
-                f"t{where} = {value:g} is outside [{lo:g}, {hi:g}] (pass extrapolate=True "
-                "to continue the end pieces)"
-            )
-        idx = np.clip(np.searchsorted(self.times, tt, side="right") - 1, 0, len(self.times) - 2)
-        return tt, idx, tt - self.times[idx]
+        return locate(self.times, t, self.extrapolate)
 
     def _chart(self, idx: Any, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """P, P', P'' (..., 7) of the segments ``idx`` at local times ``tau``.
@@ -356,19 +351,9 @@ class SimSpline:
         r, v, q = c[..., 0, :], c[..., 1, :], c[..., 2, :]
         rev = self._reversed[idx][..., None]
         with np.errstate(over="ignore", invalid="ignore"):  # far extrapolation
-            s, t = self._hermite_parameter(ta / hh, rev)
-            p = hermite_value(r, v, q, s, t, hh)
-            dp = 6 * s * t * (r / hh) + t * (1 - 3 * s) * v + s * (3 * s - 2) * q
-            ddp = ((6 - 12 * s) * (r / hh) + (6 * s - 4) * v + (6 * s - 2) * q) / hh
+            s, t = hermite_parameter(ta / hh, rev)
+            p, dp, ddp = hermite_jet(r, v, q, s, t, hh)
         return p, np.where(rev, -dp, dp), ddp
-
-    @staticmethod
-    def _hermite_parameter(s: FloatArray, rev: Any) -> tuple[FloatArray, FloatArray]:
-        """The Hermite parameter and its complement ``(s, 1 - s)`` of a c2 piece at ``s =
-        tau / h``, swapped on pieces based at their right keyframe (``rev``: the piece's
-        own time runs from that keyframe, ``h - tau``); each is 0 exactly at its end."""
-        t = 1 - s
-        return np.where(rev, t, s), np.where(rev, s, t)
 
     def _group(self, idx: Any, tau: FloatArray, world: bool = True) -> FloatArray:
         """``B_i exp(hat(P_i(tau)))``, shape ``tau.shape + (4, 4)``, in chunks (``world``
@@ -398,7 +383,7 @@ class SimSpline:
             b = np.take(self._coef_rows, idx, axis=1).reshape(4, 7, -1)
             return bernstein_value(b[0], b[1], b[2], b[3], s, t)
         c = np.take(self._coef_rows, idx, axis=1).reshape(3, 7, -1)
-        s, t = self._hermite_parameter(s, np.take(self._reversed, idx))
+        s, t = hermite_parameter(s, np.take(self._reversed, idx))
         return hermite_value(c[0], c[1], c[2], s, t, hh)
 
     def _group_rows(self, idx: NDArray[np.intp], tau: FloatArray) -> FloatArray:
@@ -414,7 +399,7 @@ class SimSpline:
         # c2: a subnormal block of exp(P) would lose bits that the base scales back up.
         ok = representable(top, p[6], LOG_UNDER if self._base_rows is None else LOG_NORMAL)
         if not ok.all():
-            self._refuse_chart(p, idx, tau)
+            refuse_chart(p, self._namer(idx, tau))
             if self._base_rows is None:
                 # simlie.exp raises what it raises for this finite chart point
                 # (ResultOverflowError); the kernel alone would return inf, nan or 0.
@@ -423,59 +408,22 @@ class SimSpline:
             with np.errstate(over="ignore", invalid="ignore"):
                 top = compose(np.take(self._base_rows, idx, axis=1), top)
             ok = np.logical_and(ok, all_finite(top))
-            if not ok.all():
-                top = self._log_scale_rows(top, ~ok, idx, tau, p)
+            if not ok.all():  # those points in log-scale (:func:`log_scale_rows`)
+                bases = (self._base_rows, self._bases_in_log_scale())
+                top = log_scale_rows(top, ~ok, bases, (idx, p), self._namer(idx, tau))
         return group_rows(top)
 
-    def _log_scale_rows(
-        self,
-        top: tuple[FloatArray, ...],
-        redo: NDArray[np.bool_],
-        idx: NDArray[np.intp],
-        tau: FloatArray,
-        p: FloatArray,
-    ) -> tuple[FloatArray, ...]:
-        """``top`` with the points ``redo`` composed in log-scale (:func:`recompose`)."""
+    def _bases_in_log_scale(self) -> LogScaleBases:
+        """The c2 pieces' chart bases in log-scale form (computed on first use)."""
         if self._log_bases is None:
             assert self._base is not None  # c2: its pieces' chart bases
             self._log_bases = LogScaleBases.of(self._base)
-        out = [np.array(row, dtype=np.float64) for row in top]
-        # Chart points whose own e^lam overflows: the product in two halves.
-        halve = redo & (p[6] > LOG_OVER)
-        if halve.any():
-            assert self._base_rows is not None
-            where = np.flatnonzero(halve)
-            again = halved_product(self._base_rows, idx[where], p[:, where])
-            for row, value in zip(out, again, strict=True):
-                row[where] = value
-            redo = redo & ~(halve & all_finite(tuple(out)))
-        where = np.flatnonzero(redo)
-        if where.size:
-            again = recompose(
-                self._log_bases,
-                [row[where] for row in out],
-                (idx[where], p[:, where]),
-                lambda k: self._where(idx[where[k]], tau[where[k]]),
-            )
-            for row, value in zip(out, again, strict=True):
-                row[where] = value
-        return tuple(out)
+        return self._log_bases
 
-    def _where(self, seg: Any, tau: Any) -> str:
-        """'segment i, local time tau', and whether that is an extrapolation."""
-        seg, tau = int(seg), float(tau)
-        outside = tau < 0 or tau > self._h[seg]
-        return f"segment {seg}, local time {tau:g}" + (" (extrapolated)" if outside else "")
-
-    def _refuse_chart(self, p: FloatArray, idx: NDArray[np.intp], tau: FloatArray) -> None:
-        """Raise for the first chart point of ``p`` (7, k) whose exp is not a finite
-        similarity: ResultOverflowError where the chart itself overflows (far
-        extrapolation: the caller's t is finite), else what :func:`simlie.exp` raises."""
-        k = int(np.argmin(np.isfinite(p).all(axis=0)))
-        if not np.isfinite(p[:, k]).all():
-            raise ResultOverflowError(
-                f"the spline's chart overflows float64 at {self._where(idx[k], tau[k])}"
-            )
+    def _namer(self, idx: NDArray[np.intp], tau: FloatArray) -> Callable[[int], str]:
+        """Point j of segments ``idx`` at local times ``tau`` named in errors
+        (:func:`point_text`)."""
+        return lambda j: point_text(self._h, idx[j], tau[j])
 
     def _jet(self, idx: Any, tau: FloatArray, order: int) -> FloatArray:
         """Body velocity (order 1) or acceleration (order 2), shape ``tau.shape + (7,)``,
@@ -499,7 +447,7 @@ class SimSpline:
                     f"{int(flat_idx[sl][k])}, local time {float(flat_tau[sl][k]):g}"
                 )
             out[sl] = part
-        return _unscaled_u(out, self._unit).reshape(*tau.shape, 7)
+        return unscaled_u(out, self._unit).reshape(*tau.shape, 7)
 
     def _velocity_at(self, idx: Any, tau: FloatArray) -> FloatArray:
         """Body velocities (..., 7) on segments ``idx`` at local times ``tau``."""
@@ -546,54 +494,6 @@ class SimSpline:
         :meth:`velocity`)."""
         _, idx, tau = self._locate(t)
         return self._jet(idx, tau, 2)
-
-
-def translation_unit(keys: FloatArray) -> int:
-    """The power of two (an exponent k) by which the c2 fit scales the keyframes'
-    translations: 0 unless all of them are below ``2^-960``, then so that the largest is
-    in ``[1/2, 1)``.
-
-    The c2 spline commutes with the conjugation ``A -> S A S^-1`` by ``S = diag(2^k, 2^k,
-    2^k, 1)`` (its relative logs, Jacobians and curvature terms are Ad_S-equivariant;
-    translations and u velocities scale by ``2^k``, everything else is unchanged), and
-    scaling by a power of two is exact.  Translations near the subnormal range would
-    carry fewer digits through the fit (|u| ~ 1e-310 missed keyframes by 1.9e-13); fitted
-    at ``2^k`` they keep 53 bits, and only the results, scaled back, round once."""
-    big = float(np.abs(keys[:, :3, 3]).max())
-    if big == 0.0 or big >= 2.0**-960:
-        return 0
-    return -int(np.frexp(big)[1])
-
-
-def scaled_translations(
-    keys: FloatArray, ends: FloatArray, k: int
-) -> tuple[FloatArray, FloatArray]:
-    """Keyframes (n, 4, 4) and end values (2, 7) with translations and u components
-    scaled by ``2^k`` (see :func:`translation_unit`); the same arrays when k = 0."""
-    if k == 0:
-        return keys, ends
-    keys = keys.copy()
-    keys[:, :3, 3] = np.ldexp(keys[:, :3, 3], k)
-    if np.abs(ends[:, :3]).max() >= 2.0 ** (960 - k):
-        raise ResultOverflowError(
-            "the keyframes' translations are all below 2^-960 (subnormal or nearly: too "
-            "few digits to fit them as they are), so the fit scales them by 2^"
-            f"{k}, but end_values' u components scaled alike would overflow float64: "
-            "scale the translations and the end values' u components up together "
-            "(the spline commutes with that scaling)"
-        )
-    ends = ends.copy()
-    ends[:, :3] = np.ldexp(ends[:, :3], k)
-    return keys, ends
-
-
-def _unscaled_u(x: FloatArray, k: int) -> FloatArray:
-    """``x`` (..., 7) with its u components scaled back by ``2^-k``."""
-    if k == 0:
-        return x
-    out = x.copy()
-    out[..., :3] = np.ldexp(out[..., :3], -k)
-    return out
 
 
 # ---------------------------------------------------------------------------
@@ -649,16 +549,6 @@ class SplineDiagnostics:
     rotation_stray: FloatArray
 
 
-#: Largest ``nodes`` of :func:`diagnostics` (Gauss-Legendre nodes per segment: the rule
-#: is exact for polynomials of degree 2 nodes - 1; finding its nodes costs O(nodes^3)).
-MAX_NODES = 100
-
-
-def _gauss(nodes: int) -> tuple[FloatArray, FloatArray]:
-    x, w = np.polynomial.legendre.leggauss(nodes)
-    return (x + 1) / 2, w / 2
-
-
 def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
     """Measure a spline: keyframe errors, velocity/acceleration jumps, length, stray.
 
@@ -709,31 +599,4 @@ def diagnostics(spline: SimSpline, *, nodes: int = 16) -> SplineDiagnostics:
         raise SimlieError(f"nodes must be an integer, got {nodes!r}")
     if not 1 <= nodes <= MAX_NODES:
         raise SimlieError(f"nodes must be in [1, {MAX_NODES}], got {nodes}")
-    times, keys = spline.times, spline.keyframes
-    m = len(times) - 1
-    h = np.diff(times)
-    g0, v0, a0, g1, v1, a1 = spline._knot_limits()
-    err = np.zeros(m + 1)
-    lam, _, rot_inv = scale_and_rotation(keys)
-    w_right, w_left = other_weights(lam[:-1], lam[1:])
-    err[:-1] = keyframe_errors(g0, keys[:-1], keys[1:], w_right)
-    err[1:] = np.maximum(err[1:], keyframe_errors(g1, keys[1:], keys[:-1], w_left))
-    vj = safe_norm(v0[1:] - v1[:-1])
-    aj = safe_norm(a0[1:] - a1[:-1])
-    x, w = _gauss(nodes)
-    rot_len, length, stray = np.empty(m), np.empty(m), np.empty(m)
-    for sl in segment_chunks(m, nodes + 2):
-        seg = np.arange(m)[sl]
-        tau = np.concatenate([np.zeros((seg.size, 1)), h[sl, None] * x, h[sl, None]], axis=1)
-        idx = np.broadcast_to(seg[:, None], tau.shape)
-        v = spline._velocity_at(idx[:, 1:-1], tau[:, 1:-1])
-        rot_len[sl] = h[sl] * (safe_norm(v[..., 3:6]) @ w)
-        length[sl] = h[sl] * (safe_norm(v) @ w)
-        _, rg, _ = scale_and_rotation(spline._group(idx, tau).reshape(-1, 4, 4))
-        rg = rg.reshape(*tau.shape, 3, 3)
-        near0 = rotation_angles((rot_inv[sl, None] @ rg).reshape(-1, 3, 3))
-        near1 = rotation_angles((rot_inv[1:][sl, None] @ rg).reshape(-1, 3, 3))
-        stray[sl] = np.minimum(near0, near1).reshape(tau.shape).max(axis=1)
-    vs = float(safe_norm(np.concatenate([v0, v1])).max())
-    acs = float(safe_norm(np.concatenate([a0, a1])).max())
-    return SplineDiagnostics(err, vj, aj, vs, acs, rot_len, length, stray)
+    return SplineDiagnostics(*measure(spline, nodes))
