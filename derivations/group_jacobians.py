@@ -89,16 +89,6 @@ KERNELS = {
         "compose_a_right",
         "b",
     ),
-    "sim3_inverse_right_jacobian": (
-        "d inverse(a) / d a under right perturbations: -Ad(A)",
-        "inverse_right",
-        "a",
-    ),
-    "sim3_inverse_left_jacobian": (
-        "d inverse(a) / d a under left perturbations: -Ad(A^-1) from a's parts",
-        "inverse_left",
-        "a",
-    ),
     "sim3_act_right_jacobian": (
         "d act(a, p) / d a under right perturbations: m [I, -hat3(p), p] (3 x 7)",
         "act_right",
@@ -110,6 +100,10 @@ KERNELS = {
         "a",
     ),
 }
+
+
+#: The kernel of Ad(A^-1) from A's parts (compose's right Jacobian in a reads it at b).
+KERNEL_AD_INVERSE = "sim3_compose_right_jacobian_a"
 
 
 @cache
@@ -124,8 +118,6 @@ def kernel_formulas() -> dict[str, tuple[tuple[sp.Symbol, ...], sp.Matrix]]:
     return {
         "sim3_adjoint": (flat(m, r, t), adjoint_formula(m, r, t)),
         "sim3_compose_right_jacobian_a": (flat(n, r, t), adjoint_of_inverse_formula(n, r, t)),
-        "sim3_inverse_right_jacobian": (flat(m, r, t), -adjoint_formula(m, r, t)),
-        "sim3_inverse_left_jacobian": (flat(n, r, t), -adjoint_of_inverse_formula(n, r, t)),
         "sim3_act_right_jacobian": (flat(m, p), act_right_formula(m, p)),
         "sim3_act_left_jacobian": (flat(q), act_left_formula(q)),
     }
@@ -176,6 +168,11 @@ def check_kernels() -> Check:
         assert _zero(out.xreplace(_substitution(element)) - derived[source]), name
     m = _block("m")
     assert _zero(m.xreplace(_substitution("a")) - derived["act_point"])
+    # inverse's Jacobians are the negated Adjoint kernels on a's parts (negation is exact,
+    # so simlie.inverse_jacobian negates those kernels instead of generating copies).
+    ad_a, ad_a_inv = (kernel_formulas()[k][1] for k in ("sim3_adjoint", KERNEL_AD_INVERSE))
+    assert _zero(-ad_a.xreplace(_substitution("a")) - derived["inverse_right"])
+    assert _zero(-ad_a_inv.xreplace(_substitution("a")) - derived["inverse_left"])
     assert _zero(derived["compose_b_right"] - sp.eye(7))
     assert _zero(derived["compose_a_left"] - sp.eye(7))
     n, t = sp.MatrixSymbol("n", 3, 3), sp.MatrixSymbol("t", 3, 1)
@@ -194,8 +191,9 @@ def check_kernels() -> Check:
         "each kernel of simlie/_generated/sim3_group.py, with m = alpha R, n = R^T/alpha, "
         "r = R, t, p and q = A p of a symbolic element (rational rotation), equals the "
         "Jacobian derived from its definition in derivations/adjoint.py (exact rational "
-        "identities); compose's right Jacobian in b and left one in a are I, act's in "
-        "the point is m",
+        "identities); inverse's right and left Jacobians are the negated Ad(A) and "
+        "Ad(A^-1) kernels; compose's right Jacobian in b and left one in a are I, act's "
+        "in the point is m",
         latex={
             "adjoint of the inverse": r"\mathrm{Ad}(A^{-1}) = "
             + tex(shown).replace(r"\mathbb{I}", "1")

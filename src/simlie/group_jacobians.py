@@ -175,10 +175,11 @@ def inverse_jacobian(a: Any, *, side: str = "right", tol: float = DEFAULT_TOL) -
     side, tol = _side(side), check_tol(tol)
     arr = _element(a, "A", tol)
     by_m, by_n = _scaled_parts(arr, tol)
+    # -Ad(A) and -Ad(A^-1) (derivations/group_jacobians.py): the Adjoint kernels negated.
     if side == "right":
-        j = _kernel(_kg.sim3_inverse_right_jacobian, by_m, (7, 7))
+        j = -_kernel(_kg.sim3_adjoint, by_m, (7, 7))
     else:
-        j = _kernel(_kg.sim3_inverse_left_jacobian, by_n, (7, 7))
+        j = -_kernel(_kg.sim3_compose_right_jacobian_a, by_n, (7, 7))
     return _finite(j.reshape(*arr.shape[:-2], 7, 7), 2, "inverse_jacobian(A)")
 
 
