@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: verify verify-fresh clean-cache test test-thorough lint generate bench bench-peers results docs docs-overflow clean-venv
+.PHONY: verify verify-fresh clean-cache test test-thorough test-stacks lint generate bench bench-peers results docs docs-overflow clean-venv
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -73,6 +73,23 @@ $(BENCH_STAMP): pyproject.toml
 
 bench-peers: $(BENCH_STAMP)
 	$(BENCH_PY) benchmarks/bench_peers.py
+
+## test-stacks: the tests of the PyTorch, JAX and Dask targets and of the peer converters
+## (tests/test_stack_*.py), in their own venv .venv-stacks with the `stacks` extra; torch
+## 2.13.0 (CPU) first, as for bench-peers.  SIMLIE_REQUIRE_STACKS=1 turns a missing import
+## into a failure: in this job nothing may skip for want of a package.
+STACKS_VENV := .venv-stacks
+STACKS_PY := $(STACKS_VENV)/bin/python
+STACKS_STAMP := $(STACKS_VENV)/.installed
+
+$(STACKS_STAMP): pyproject.toml
+	test -x $(STACKS_PY) || $(PYTHON) -m venv $(STACKS_VENV)
+	$(STACKS_PY) -m pip install --quiet torch==2.13.0
+	$(STACKS_PY) -m pip install --quiet -e '.[stacks]' torch==2.13.0
+	touch $(STACKS_STAMP)
+
+test-stacks: $(STACKS_STAMP)
+	SIMLIE_REQUIRE_STACKS=1 $(STACKS_PY) -m pytest -W error -n auto tests/test_stack_*.py
 
 ## docs: build the site into docs/_build/html (warnings are errors, nitpicky, offline).
 docs: $(STAMP)
