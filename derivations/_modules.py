@@ -15,7 +15,7 @@ MODULES = (
     "kernel_series",
     "jacobians",
     "sim2",
-    "kernels",
+    "kernel_checks",
     "real_forms",
     "adjoint",
     "group_jacobians",

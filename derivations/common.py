@@ -8,6 +8,8 @@ from typing import Any
 import mpmath as mp
 import sympy as sp
 
+from derivations.codegen.ir import Branch, Step, hypot, quotient
+
 # Rotation vector omega = (a, b, c) as in eq. (14) of the paper, the scale
 # logarithm lambda, the angle theta = |omega| and the time variable t.
 a, b, c = sp.symbols("a b c", real=True)
@@ -15,6 +17,11 @@ lam = sp.Symbol("lambda", real=True)
 theta = sp.Symbol("theta", positive=True)
 t = sp.Symbol("t", real=True)
 u1, u2, u3 = sp.symbols("u1 u2 u3", real=True)
+
+
+def real_symbols(names: str) -> tuple[sp.Symbol, ...]:
+    """Real symbols named by ``names`` (SymPy's range syntax, ``"u0:3"``), always a tuple."""
+    return tuple(sp.symbols(names, real=True, seq=True))
 
 
 def hat3(v: sp.Matrix | tuple[sp.Expr, sp.Expr, sp.Expr]) -> sp.Matrix:
@@ -36,6 +43,32 @@ def unit_axis_hat() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
     """
     n = sp.symbols("n1 n2 n3", real=True)
     return hat3(n), n
+
+
+def unit_axis_omega() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
+    """(Omega, n) with Omega = theta hat3(n) for a unit axis n (:func:`unit_axis_hat`)."""
+    nhat, n = unit_axis_hat()
+    return theta * nhat, n
+
+
+def unit_axis_steps(
+    vec: tuple[sp.Symbol, ...], names: str, norm: sp.Symbol | None = None
+) -> tuple[list[Step], sp.Symbol, tuple[sp.Symbol, ...]]:
+    """Kernel steps computing |vec| (unless ``norm`` is given) and the unit axis vec/|vec|.
+
+    The axis is 0 where vec = 0 (a safe divisor 1 there, so no branch divides by 0); the
+    kernels' formulas are independent of the axis at that point.  Returns the steps, the
+    norm's symbol and the axis symbols ``<names>0:3``.
+    """
+    steps: list[Step] = []
+    if norm is None:
+        norm = sp.Symbol(f"{names}_norm", real=True)
+        steps.append((norm, hypot(hypot(vec[0], vec[1]), vec[2])))
+    safe = sp.Symbol(f"{names}_safe", real=True)
+    axis = real_symbols(f"{names}0:3")
+    steps.append(Branch(sp.Gt(norm, 0), (safe,), (norm,), (sp.Integer(1),)))
+    steps += [(axis[i], quotient(vec[i], safe)) for i in range(3)]
+    return steps, norm, axis
 
 
 def unit_axis_subs(expr: sp.Expr, n: tuple[sp.Symbol, ...]) -> sp.Expr:

@@ -16,9 +16,8 @@ from typing import Any
 
 import sympy as sp
 
-from derivations import kernels as K
 from derivations.codegen.ir import Branch, Kernel, Step, step_expressions
-from derivations.common import hat3
+from derivations.common import hat3, real_symbols, unit_axis_steps
 from derivations.curvature_fit import (
     fit_coefficient_steps,
     fit_jacobian_outputs,
@@ -95,7 +94,7 @@ def _rotation_real_form(terms: CurvatureTerms) -> tuple[list[Any], list[sp.Expr]
     env: dict[Any, Any] = {}
     for target, expr in vecs.steps:
         env[target] = expr.xreplace(env)
-    axis = dict(zip(K._syms("n0:3"), (0, 0, 1), strict=True))
+    axis = dict(zip(real_symbols("n0:3"), (0, 0, 1), strict=True))
     at_e3 = [sp.expand(sp.re(sp.expand(c.xreplace(env).xreplace(axis)))) for c in chain]
     b0, b1, b2 = terms.e[3:6]
     k1 = -at_e3[0].coeff(b1).coeff(b2)
@@ -109,7 +108,7 @@ def _rotation_real_form(terms: CurvatureTerms) -> tuple[list[Any], list[sp.Expr]
     ]
     assert all(sp.expand(f - c) == 0 for f, c in zip(form, at_e3, strict=True))
     ks = sp.symbols("k1:5", real=True)
-    n, b = sp.Matrix(K._syms("n0:3")), sp.Matrix(terms.e[3:6])
+    n, b = sp.Matrix(real_symbols("n0:3")), sp.Matrix(terms.e[3:6])
     nb, bb = sp.symbols("nb bb", real=True)
     steps += [*zip(ks, (k1, k2, k3, k4), strict=True), (nb, n.dot(b)), (bb, b.dot(b))]
     out = ks[0] * nb * n.cross(b) + (ks[1] * nb**2 + ks[3] * bb) * n + ks[2] * nb * b
@@ -124,7 +123,7 @@ def _rotation_jacobian(
     N_w(b + d) - N_w(b - d) = 2 (d N_w / d b) d exactly; checked in
     jacobian-curvature-split).  The fit's chord iteration preconditions with it."""
     nb, bb = sp.symbols("nb bb", real=True)
-    n, b = sp.Matrix(K._syms("n0:3")), sp.Matrix(terms.e[3:6])
+    n, b = sp.Matrix(real_symbols("n0:3")), sp.Matrix(terms.e[3:6])
     sub = {nb: n.dot(b), bb: b.dot(b)}
     out = [sp.diff(c.xreplace(sub), bj) for c in rot for bj in terms.e[3:6]]
     kept = [st for st in steps if isinstance(st, Branch) or st[0] not in sub]
@@ -230,7 +229,7 @@ def curvature_kernels() -> tuple[Kernel, ...]:
     ur_steps, ur, direction = jacobian_ur_times(terms, fit)
     fit_steps = fit_coefficient_steps(fit, terms.lam, th)
     fit_parts = (*fit_value_symbols(), *(p for pair in fit.parts.values() for p in pair))
-    jac_steps, _, axis = K._unit_axis(w, "n", norm=th)
+    jac_steps, _, axis = unit_axis_steps(w, "n", norm=th)
     jac_out, jac_names = fit_jacobian_outputs(axis)
     w_part = ((*w, th), e[3:6])
     return (

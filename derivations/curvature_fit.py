@@ -37,8 +37,9 @@ from typing import Any
 import sympy as sp
 
 from derivations import kernels as K
+from derivations import theorem43
 from derivations.codegen.ir import Assignment, Step
-from derivations.common import hat3
+from derivations.common import hat3, real_symbols
 from derivations.curvature_terms import Coefficients, CurvatureTerms, Vectors, chain
 from derivations.right_jacobian import cmul
 
@@ -57,11 +58,12 @@ def _d_real_form(
             + Re c_pp (1 - n.n) [q],
 
     S(f) = f_0 n n^T + Re f_+ (I - n n^T) + Im f_+ [n], m = n x q, c_pp = phi[o_+, o_+],
-    c_0p = phi[o_0, o_+].  At theta = 0 the axis n is 0 (as :func:`K._unit_axis` makes it),
-    all points coincide and the last term gives phi'(lam) [q].  phi[o_+, o_-] does not
-    enter.  With ``left`` (:class:`_LeftWeighted`) each coefficient is the product w_s c
-    for s the term's leftmost projector P_s: the form of S(w) D.  Asserted equal to the
-    spectral sum (:func:`check_real_forms`).
+    c_0p = phi[o_0, o_+].  At theta = 0 the axis n is 0 (as
+    :func:`derivations.common.unit_axis_steps` makes it), all points coincide and the last
+    term gives phi'(lam) [q].  phi[o_+, o_-] does not enter.  With ``left``
+    (:class:`_LeftWeighted`) each coefficient is the product w_s c for s the term's
+    leftmost projector P_s: the form of S(w) D.  Asserted equal to the spectral sum
+    (:func:`check_real_forms`).
     """
     nv, q = sp.Matrix(n), sp.Matrix(e[3:6])
     cf = left or (lambda s, key, real=False: coef.get(key))
@@ -73,7 +75,7 @@ def _d_real_form(
     m, qp = nv.cross(q), q - nq * nv
     plane = sp.eye(3) - nv * nv.T
     return (
-        e[6] * K._spectral_matrix(c00, pr, pi, n)
+        e[6] * theorem43.spectral_matrix(c00, pr, pi, n)
         + nq * (-pi * plane + pr * hat3(n))
         + nv * (zr0 * m + zi0 * qp).T
         + (zip_ * qp - zrp * m) * nv.T
@@ -180,7 +182,7 @@ def check_real_forms(terms: CurvatureTerms) -> None:
     left-weighted forms (:class:`_LeftWeighted`) equal S(w) times the sums, for free
     weights (equal and real at n = 0)."""
     coef = Coefficients(terms.lam, terms.th)
-    n_syms = K._syms("n0:3")
+    n_syms = real_symbols("n0:3")
     vecs = Vectors(n_syms)
     big_e = ("E", terms.e[6] * sp.eye(3) + hat3(terms.e[3:6]))
     pairs = lambda s, t: (("o", s), ("o", t))  # noqa: E731
@@ -194,7 +196,7 @@ def check_real_forms(terms: CurvatureTerms) -> None:
     # The left-weighted forms against S(w) times the sums, weights free.
     w0, w_re, w_im = sp.symbols("w0 w_re w_im", real=True)
     left = _LeftWeighted(coef, w0, w_re, w_im)
-    s_w = K._spectral_matrix(w0, w_re, w_im, n_syms)
+    s_w = theorem43.spectral_matrix(w0, w_re, w_im, n_syms)
     d_left = _d_real_form(coef, n_syms, terms.e, left) * sp.eye(3)
     k_left = _k_structured(coef, n_syms, terms.e, terms.u, left)
     products = dict(left.steps)
@@ -249,8 +251,8 @@ def translation_affine(
     well) and the body-velocity inputs of the fit's translation kernel (see above); its
     coefficients go to ``coef``."""
     steps, _ = terms.start()
-    e, n = terms.e, sp.Matrix(K._syms("n0:3"))
-    b = K._syms("b3:7")
+    e, n = terms.e, sp.Matrix(real_symbols("n0:3"))
+    b = real_symbols("b3:7")
     ex, ct, st = sp.symbols("exp_mlam cos_theta sin_theta", real=True)
     steps += [(ex, sp.exp(-terms.lam)), (ct, sp.cos(terms.th)), (st, sp.sin(terms.th))]
     axis = tuple(n)
@@ -264,7 +266,7 @@ def translation_affine(
     d_syms = sp.symbols("d0:9", real=True)
     steps += list(zip(d_syms, d_mat, strict=True))
     d_mat = sp.Matrix(3, 3, d_syms)
-    j_uu = K._spectral_matrix(*_PHI_A, axis)
+    j_uu = theorem43.spectral_matrix(*_PHI_A, axis)
     omega_eta = b[3] * sp.eye(3) + hat3(b[:3])
     l_mat = 2 * d_mat - omega_eta * j_uu
     j_ur_e = d_mat * sp.Matrix(terms.u)  # J_ur (w', lam') (see jacobian_ur_times)
@@ -300,7 +302,7 @@ def fit_jacobian_outputs(axis: tuple[Any, ...]) -> tuple[list[Any], list[str]]:
     """The diagonal blocks J_uu, J_uu^-1, J_ww, J_ww^-1 (row major) and their names."""
     outputs, names = [], []
     for block, (name, _) in _DIAGONAL_BLOCKS.items():
-        mat = K._spectral_matrix(*_spectral_values(name), axis)
+        mat = theorem43.spectral_matrix(*_spectral_values(name), axis)
         outputs += list(mat)
         names += [f"{block}{i}{j}" for i in range(3) for j in range(3)]
     return outputs, names
@@ -313,8 +315,8 @@ def jacobian_ur_times(
     a = (a_w, a_lam): from the 4x4 form (above), the u part of the body velocity along
     xi + t a is M^-1 D phi(Omega)[a_lam I + [a_w]] u (the u' part is J_uu u')."""
     steps, _ = terms.start()
-    axis = K._syms("n0:3")
-    a = K._syms("a3:7")
+    axis = real_symbols("n0:3")
+    a = real_symbols("a3:7")
     ex, ct, st = sp.symbols("exp_mlam cos_theta sin_theta", real=True)
     steps += [(ex, sp.exp(-terms.lam)), (ct, sp.cos(terms.th)), (st, sp.sin(terms.th))]
     direction = (sp.Integer(0),) * 3 + a

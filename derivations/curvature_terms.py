@@ -27,9 +27,8 @@ from typing import Any
 
 import sympy as sp
 
-from derivations import kernels as K
 from derivations.codegen.ir import Assignment, Branch, Step
-from derivations.common import hat3
+from derivations.common import hat3, real_symbols, unit_axis_steps
 from derivations.divided import phi_confluent, phi_divided
 from derivations.divided2 import SIGNS, phi_confluent2, phi_divided2
 
@@ -143,13 +142,13 @@ class CurvatureTerms:
     unit-axis and intermediate-vector steps."""
 
     def __init__(self) -> None:
-        self.u, self.w = K._syms("u0:3"), K._syms("w0:3")
-        (self.lam,), (self.th,) = K._syms("lam"), K._syms("theta")
-        self.e = K._syms("e0:7")
+        self.u, self.w = real_symbols("u0:3"), real_symbols("w0:3")
+        (self.lam,), (self.th,) = real_symbols("lam"), real_symbols("theta")
+        self.e = real_symbols("e0:7")
         self.coef = Coefficients(self.lam, self.th)
 
     def start(self) -> tuple[list[Any], Vectors]:
-        steps, _, n = K._unit_axis(self.w, "n", norm=self.th)
+        steps, _, n = unit_axis_steps(self.w, "n", norm=self.th)
         return list(steps), Vectors(n)
 
     def operators(self) -> dict[str, tuple[str, sp.Matrix]]:

@@ -25,6 +25,7 @@ from derivations import kernels as K
 from derivations._report import Check
 from derivations.codegen.ir import Branch, Kernel, quotient
 from derivations.common import lam as LAMBDA
+from derivations.common import real_symbols
 from derivations.curvature import curvature_kernels
 from derivations.curvature_fit import check_real_forms
 from derivations.curvature_terms import CurvatureTerms
@@ -129,7 +130,7 @@ def _check_against_series(
 
 def _as_printed(expr: sp.Basic) -> sp.Basic:
     """The kernels' symbol lam shown as lambda, the module docstring's and the paper's name."""
-    return expr.subs(K._syms("lam")[0], LAMBDA)
+    return expr.subs(real_symbols("lam")[0], LAMBDA)
 
 
 def _jacobian_latex(kj: Kernel, ki: Kernel, worst: mp.mpf, points: int) -> dict[str, str]:
@@ -137,7 +138,7 @@ def _jacobian_latex(kj: Kernel, ki: Kernel, worst: mp.mpf, points: int) -> dict[
     the axis n = e_3 (the general axis only rotates the blocks; all 49 are checked)."""
     xi, k = sp.Symbol("xi", commutative=False), sp.Symbol("k", integer=True, nonnegative=True)
     m, jr = sp.Symbol("M", commutative=False), sp.Function("J_r")
-    axis = dict(zip(K._syms("n0:3"), (0, 0, 1), strict=True))
+    axis = dict(zip(real_symbols("n0:3"), (0, 0, 1), strict=True))
     names: tuple[str, ...] = ("phi_a0", "phi_ap", "phi_dp", "psi_a0", "psi_ap", "psi_dp")
     names += ("c00", "c10", "c01", "c11", "c1m")
     coefs = {

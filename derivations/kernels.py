@@ -21,21 +21,19 @@ the first-order correction in their low parts.
 
 In the spectral form the only removable singularity left is z = 0 (in phi and psi); the
 axis n is undefined at theta = 0, where every formula above is independent of n, so n = 0
-is used there.
+is used there.  The checks that the kernels compute what the paper defines are in
+:mod:`derivations.kernel_checks`.
 """
 
 from __future__ import annotations
 
 import functools
 
-import mpmath as mp
 import sympy as sp
-from sympy.codegen.cfunctions import expm1
 
-from derivations import angle_reduction, kernel_series, log_scale, theorem43
-from derivations._report import Check
-from derivations.codegen.ir import Branch, Kernel, Step, hypot, quotient
-from derivations.common import hat3
+from derivations import kernel_series, log_scale, theorem43
+from derivations.codegen.ir import Branch, Kernel, Step, quotient
+from derivations.common import hat3, real_symbols, unit_axis_steps
 
 phi = sp.Function("phi")
 psi = sp.Function("psi")
@@ -46,11 +44,8 @@ psi_reduced = sp.Function("psi_reduced")
 dphi_reduced = sp.Function("dphi_reduced")
 dpsi_reduced = sp.Function("dpsi_reduced")
 REDUCED = {phi: (phi_reduced, dphi_reduced), psi: (psi_reduced, dpsi_reduced)}
-
-
-def _syms(names: str) -> tuple[sp.Symbol, ...]:
-    out = sp.symbols(names, real=True, seq=True)
-    return tuple(out)
+#: Three symbols: the values of a function at lam, Re and Im at z, or cos, sin, vers.
+Symbols3 = tuple[sp.Symbol, sp.Symbol, sp.Symbol]
 
 
 #: The derivatives multiply theta's rounding error (<= 2^-53 theta), so this many correct
@@ -202,37 +197,9 @@ def _correction_kernel(name: str, branch: kernel_series.SeriesBranch, inverse: b
     )
 
 
-def _unit_axis(
-    vec: tuple[sp.Symbol, ...], names: str, norm: sp.Symbol | None = None
-) -> tuple[list[Step], sp.Symbol, tuple]:
-    """Steps computing |vec| (unless given) and the unit axis (0 where vec = 0)."""
-    steps: list[Step] = []
-    if norm is None:
-        norm = sp.Symbol(f"{names}_norm", real=True)
-        steps.append((norm, hypot(hypot(vec[0], vec[1]), vec[2])))
-    safe = sp.Symbol(f"{names}_safe", real=True)
-    axis = _syms(f"{names}0:3")
-    steps += [Branch(sp.Gt(norm, 0), (safe,), (norm,), (sp.Integer(1),))]
-    steps += [(axis[i], quotient(vec[i], safe)) for i in range(3)]
-    return steps, norm, axis
-
-
-def _spectral_apply(
-    f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple, x: tuple
-) -> list[sp.Expr]:
-    """f(Gamma) x from f's values (V u for f = phi, V^-1 w for psi): the spectral form
-    derived from V's definition, :func:`derivations.theorem43.spectral_apply`."""
-    return theorem43.spectral_apply(f_axis, f_re, f_im, n, x)
-
-
-def _spectral_matrix(f_axis: sp.Expr, f_re: sp.Expr, f_im: sp.Expr, n: tuple) -> sp.Matrix:
-    """f(Gamma) from f's values: :func:`derivations.theorem43.spectral_matrix`."""
-    return theorem43.spectral_matrix(f_axis, f_re, f_im, n)
-
-
 def _phi_steps(
-    lam: sp.Symbol, th: sp.Symbol, fn: sp.Function, tag: str, low: tuple | None = None
-) -> tuple[list, tuple]:
+    lam: sp.Symbol, th: sp.Symbol, fn: sp.Function, tag: str, low: Symbols3 | None = None
+) -> tuple[list[Step], Symbols3]:
     """f(lam), Re f(z), Im f(z) for z = lam + i theta.
 
     ``low = (theta_lo, rho, rho_lo)``: theta is the high part of a double-double and rho
@@ -256,7 +223,7 @@ def _phi_steps(
     return steps, (f0, fr, fi)
 
 
-def _theta_precise_steps(rho: sp.Symbol, rho_lo: sp.Symbol) -> tuple[list[Step], tuple]:
+def _theta_precise_steps(rho: sp.Symbol, rho_lo: sp.Symbol) -> tuple[list[Step], Symbols3]:
     """cos, sin and 1 - cos of theta from its reduced angle rho + rho_lo = theta - 2 pi k.
 
     rho is a double-double within 2^-58 of theta mod 2 pi (``simlie._precise.reduce_angle``,
@@ -281,9 +248,9 @@ def _theta_precise_steps(rho: sp.Symbol, rho_lo: sp.Symbol) -> tuple[list[Step],
 @functools.cache
 def exp_kernel() -> Kernel:
     """exp of hat(u, omega, lambda): the 3x4 top block [e^lambda R, V u] (Theorem 4.3)."""
-    u, w, (lam,) = _syms("u0:3"), _syms("w0:3"), _syms("lam")
-    th, th_lo, rho, rho_lo = _syms("theta theta_lo rho rho_lo")
-    steps, _, n = _unit_axis(w, "n", norm=th)
+    u, w, (lam,) = real_symbols("u0:3"), real_symbols("w0:3"), real_symbols("lam")
+    th, th_lo, rho, rho_lo = real_symbols("theta theta_lo rho rho_lo")
+    steps, _, n = unit_axis_steps(w, "n", norm=th)
     trig, (cth, sth, vers) = _theta_precise_steps(rho, rho_lo)
     scale = sp.Symbol("scale", real=True)
     steps += [*trig, (scale, sp.exp(lam))]
@@ -291,7 +258,7 @@ def exp_kernel() -> Kernel:
     steps += phi_steps
     nv = sp.Matrix(n)
     rot = cth * sp.eye(3) + vers * nv * nv.T + sth * hat3(n)
-    vu = _spectral_apply(f0, fr, fi, n, u)
+    vu = theorem43.spectral_apply(f0, fr, fi, n, u)
     outputs = [scale * rot[i, j] for i in range(3) for j in range(3)] + vu
     names = [f"a{i}{j}" for i in range(3) for j in range(3)] + ["t0", "t1", "t2"]
     return Kernel(
@@ -311,14 +278,15 @@ def exp_kernel() -> Kernel:
 @functools.cache
 def log_kernel() -> Kernel:
     """(u, omega, lambda) from the unit quaternion q (qw >= 0), lambda = ln s and w = V u."""
-    qw, (lam, lam_lo), qv, w = _syms("qw")[0], _syms("lam lam_lo"), _syms("qx qy qz"), _syms("w0:3")
-    steps, vnorm, n = _unit_axis(qv, "n")
+    (qw,), (lam, lam_lo) = real_symbols("qw"), real_symbols("lam lam_lo")
+    qv, w = real_symbols("qx qy qz"), real_symbols("w0:3")
+    steps, vnorm, n = unit_axis_steps(qv, "n")
     th = sp.Symbol("theta", real=True)
     # |q_v| = sin(theta/2), qw = cos(theta/2): atan2 is accurate at both ends of [0, pi].
     steps += [(th, 2 * sp.atan2(vnorm, qw))]
     steps += _psi_lam_lo_steps(lam, lam_lo, th)
     g0, gr, gi = sp.symbols("psi_axis psi_re psi_im")
-    u = _spectral_apply(g0, gr, gi, n, w)
+    u = theorem43.spectral_apply(g0, gr, gi, n, w)
     outputs = [*u, *(th * ni for ni in n), lam]
     switch = sp.Symbol("LAM_LO_SWITCH")
     return Kernel(
@@ -363,13 +331,15 @@ def _psi_lam_lo_steps(lam: sp.Symbol, lam_lo: sp.Symbol, th: sp.Symbol) -> list[
     ]
 
 
-def _v_kernel(name: str, fn: sp.Function, summary: str) -> Kernel:
-    w, (lam,) = _syms("w0:3"), _syms("lam")
-    th, th_lo, rho, rho_lo = _syms("theta theta_lo rho rho_lo")
-    steps, _, n = _unit_axis(w, "n", norm=th)
+def v_kernel(name: str, fn: sp.Function, summary: str) -> Kernel:
+    """``sim3_<name>``: f(Gamma) as a 3x3 matrix, row major, for f = phi (V) or psi
+    (V^-1), in the spectral form with e^z at the reduced angle (:func:`_phi_steps`)."""
+    w, (lam,) = real_symbols("w0:3"), real_symbols("lam")
+    th, th_lo, rho, rho_lo = real_symbols("theta theta_lo rho rho_lo")
+    steps, _, n = unit_axis_steps(w, "n", norm=th)
     f_steps, (f0, fr, fi) = _phi_steps(lam, th, fn, name, (th_lo, rho, rho_lo))
     steps += f_steps
-    mat = _spectral_matrix(f0, fr, fi, n)
+    mat = theorem43.spectral_matrix(f0, fr, fi, n)
     return Kernel(
         name=f"sim3_{name}",
         summary=summary,
@@ -399,252 +369,6 @@ def all_kernels() -> tuple[Kernel, ...]:
         _correction_kernel("dpsi_reduced", psi_b, inverse=True),
         exp_kernel(),
         log_kernel(),
-        _v_kernel("v", phi, "V(omega, lam) of Theorem 4.3, row major; theta, rho as for sim3_exp."),
-        _v_kernel("v_inv", psi, "V(omega, lam)^-1, row major; theta, rho as for sim3_exp."),
+        v_kernel("v", phi, "V(omega, lam) of Theorem 4.3, row major; theta, rho as for sim3_exp."),
+        v_kernel("v_inv", psi, "V(omega, lam)^-1, row major; theta, rho as for sim3_exp."),
     )
-
-
-# --- checks -----------------------------------------------------------------------------
-
-
-def _evaluate(kernel: Kernel, values: dict[sp.Symbol, mp.mpf]) -> list[mp.mpc]:
-    """Run a kernel in 50-digit arithmetic, with phi and psi from their definitions."""
-    env: dict[sp.Basic, object] = dict(values)
-    env.update({sp.Symbol(name): mp.mpf(v) for name, v in kernel.constants.items()})
-    impl = {
-        "phi": lambda x: mp.mpf(1) if x == 0 else mp.expm1(x) / x,
-        "psi": lambda x: mp.mpf(1) if x == 0 else x / mp.expm1(x),
-        "phi_reduced": lambda x, xr: mp.mpf(1) if x == 0 else mp.expm1(xr) / x,
-        "psi_reduced": lambda x, xr: mp.mpf(1) if x == 0 else x / mp.expm1(xr),
-        # The low parts are 0 in these checks (the inputs are exact): no correction.
-        "dphi_reduced": lambda x, _f, r_lo, t_lo: r_lo + t_lo,
-        "dpsi_reduced": lambda x, _f, r_lo, t_lo: r_lo + t_lo,
-        "hypot": mp.hypot,
-        "quotient": lambda a, b: a / b,
-        "re": mp.re,
-        "im": mp.im,
-    }
-
-    def ev(expr: sp.Expr) -> mp.mpc:
-        f = sp.lambdify(list(env), expr, modules=[impl, "mpmath"])
-        return f(*env.values())
-
-    for step in kernel.steps:
-        if isinstance(step, Branch):
-            side = step.then_exprs if ev(step.cond) else step.else_exprs
-            for target, expr in zip(step.targets, side, strict=True):
-                env[target] = ev(expr)
-        else:
-            env[step[0]] = ev(step[1])
-    return [ev(out) for out in kernel.outputs]
-
-
-def _check_exp_against_expm() -> tuple[str, mp.mpf]:
-    """exp kernel == 50-digit matrix exponential of the 4x4 algebra element."""
-    kernel = exp_kernel()
-    worst = mp.mpf(0)
-    rng = [
-        (0.3, -0.7, 1.1, 0.5, -1.3, 2.2, 0.4),
-        (1, 2, 3, 0, 0, 0, 0),
-        (1, 2, 3, 2.9, 1, -3, -2),
-        (1, 2, 3, 12.5, -9, 7, 0.3),  # theta = 17, reduced by 2 pi k, k = 3
-    ]
-    with mp.workdps(50):
-        for vals in rng:
-            u0, u1, u2, w0, w1, w2, lm = (mp.mpf(v) for v in vals)
-            x = mp.matrix([[lm, -w2, w1, u0], [w2, lm, -w0, u1], [-w1, w0, lm, u2], [0, 0, 0, 0]])
-            ref = mp.expm(x)
-            th = mp.sqrt(w0**2 + w1**2 + w2**2)
-            rho = th - 2 * mp.pi * mp.nint(th / (2 * mp.pi))
-            args = (u0, u1, u2, w0, w1, w2, th, mp.mpf(0), rho, mp.mpf(0), lm)
-            got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
-            want = [ref[i, j] for i in range(3) for j in range(3)] + [ref[i, 3] for i in range(3)]
-            worst = max(worst, max(abs(g - h) for g, h in zip(got, want, strict=True)))
-    assert worst < mp.mpf(10) ** -40, worst
-    return f"max deviation from 50-digit expm {mp.nstr(worst, 3)}", worst
-
-
-def _check_log_inverts_exp() -> tuple[str, mp.mpf]:
-    """log kernel applied to exp's output returns the input (theta < pi)."""
-    worst = mp.mpf(0)
-    with mp.workdps(50):
-        for vals in [(0.3, -0.7, 1.1, 0.5, -1.3, 2.2, 0.4), (1, -2, 0.5, 0.1, 0.2, -0.3, -1.5)]:
-            u = [mp.mpf(v) for v in vals[:3]]
-            w = [mp.mpf(v) for v in vals[3:6]]
-            lm = mp.mpf(vals[6])
-            th = mp.sqrt(sum(x**2 for x in w))
-            q = [mp.cos(th / 2)] + [mp.sin(th / 2) * x / th for x in w]
-            x = mp.matrix(
-                [
-                    [lm, -w[2], w[1], u[0]],
-                    [w[2], lm, -w[0], u[1]],
-                    [-w[1], w[0], lm, u[2]],
-                    [0, 0, 0, 0],
-                ]
-            )
-            e = mp.expm(x)
-            kernel = log_kernel()
-            args = [*q, lm, 0, e[0, 3], e[1, 3], e[2, 3]]
-            got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
-            worst = max(worst, max(abs(g - h) for g, h in zip(got, [*u, *w, lm], strict=True)))
-    assert worst < mp.mpf(10) ** -40, worst
-    return f"max deviation {mp.nstr(worst, 3)}", worst
-
-
-def _kernel_by_name(name: str) -> Kernel:
-    return next(k for k in all_kernels() if k.name == name)
-
-
-def _check_spectral_v_symbolic() -> tuple[str, sp.Matrix]:
-    """The V and V^-1 kernels' outputs, with their phi / psi values replaced by the
-    derived coordinates (:func:`derivations.theorem43.spectral_v_parts`,
-    :func:`derivations.v_inverse.spectral_inverse_parts`), are (20) and its inverse."""
-    from derivations.theorem43 import paper_v_coefficients, spectral_v_parts, v_from_coefficients
-    from derivations.v_inverse import spectral_inverse_parts, v_inverse_coefficients
-
-    th = sp.Symbol("theta", positive=True)
-    n = _syms("n0:3")
-    residuals = []
-    for name, fn, parts, coefs in (
-        ("v", phi, spectral_v_parts(), paper_v_coefficients()),
-        ("v_inv", psi, spectral_inverse_parts(), v_inverse_coefficients()),
-    ):
-        values = dict(zip(sp.symbols(f"{name}_axis {name}_re {name}_im"), parts, strict=True))
-        # all_kernels()' V kernels, built without deriving the series branches.
-        kernel = _v_kernel(name, fn, "")
-        got = sp.Matrix(3, 3, [out.xreplace(values) for out in kernel.outputs])
-        want = v_from_coefficients(coefs, th * hat3(n))
-        residual = (got - want).applyfunc(lambda x: theorem43.reduced(x, n))
-        assert residual == sp.zeros(3, 3), (name, residual)
-        residuals.append(residual)
-    return "the V and V^-1 kernels equal (20) and its inverse (symbolic, |n| = 1)", residuals[0]
-
-
-def _check_corrections() -> str:
-    """The first-order corrections of phi_reduced and psi_reduced (the else sides of
-    dphi_reduced, dpsi_reduced) are the derivative of the closed form:
-    f(z + i eps theta_lo, zr + i eps rho_lo) = f + i eps * correction + O(eps^2)."""
-    zz, zr, fv, eps = sp.symbols("z zr f_z epsilon")
-    r_lo, t_lo = sp.Symbol("rho_lo"), sp.Symbol("theta_lo")
-    for inverse in (False, True):
-        closed = (kernel_series.psi_closed if inverse else kernel_series.phi_closed)(zz, zr)
-        moved = closed.subs({zz: zz + sp.I * eps * t_lo, zr: zr + sp.I * eps * r_lo})
-        slope = sp.diff(moved, eps).subs(eps, 0) / sp.I
-        # e^zr - 1 in terms of f = f(z, zr): z f (phi) or z / f (psi).
-        em1 = zz / fv if inverse else zz * fv
-        slope = slope.subs({sp.exp(zr): 1 + em1, expm1(zr): em1})
-        # What _correction_kernel puts on the branch's closed side.
-        typed = (psi_correction if inverse else phi_correction)(zz, fv, r_lo, t_lo).replace(
-            lambda e: isinstance(e, quotient), lambda e: e.args[0] / e.args[1]
-        )
-        # Rational in z, f, rho_lo, theta_lo once e^zr is eliminated: cancel decides.
-        assert sp.cancel(slope - typed) == 0, (inverse, slope, typed)
-    return "dphi_reduced, dpsi_reduced: the closed forms' first-order terms (symbolic)"
-
-
-def _tex(expr: sp.Basic) -> str:
-    return sp.latex(expr, mat_delim="(", symbol_names={sp.Symbol("lam", real=True): r"\lambda"})
-
-
-def _steps(kernel: Kernel, names: tuple[str, ...]) -> str:
-    """Some assignments of a kernel, as equations."""
-    found = {str(s[0]): s[1] for s in kernel.steps if not isinstance(s, Branch)}
-    return r",\quad ".join(_tex(sp.Eq(sp.Symbol(n), found[n])) for n in names)
-
-
-def _spectral_statement(fn: sp.Function) -> sp.Expr:
-    """f(lam) n n^T + Re f(z) (I - n n^T) + Im f(z) hat(n), for the report."""
-    n_col, n_row, eye, nhat = sp.symbols(r"n n^T I \hat{n}", commutative=False)
-    lm, zz = sp.Symbol("lambda"), sp.Symbol("z")
-    return theorem43.spectral_form(fn(lm), sp.re(fn(zz)), sp.im(fn(zz)), n_col * n_row, eye, nhat)
-
-
-def _deviation(worst: mp.mpf, got: sp.Expr, want: sp.Expr) -> str:
-    f = sp.Function(r"\max")
-    return _tex(sp.Eq(f(sp.Abs(got - want)), sp.Float(worst, 3), evaluate=False))
-
-
-def checks() -> list[Check]:
-    """The generated kernels compute what the paper's formulas define (and the angle
-    reduction's constants and switch point, :mod:`derivations.angle_reduction`)."""
-    spectral, residual = _check_spectral_v_symbolic()
-    corrections = _check_corrections()
-    exp_detail, exp_worst = _check_exp_against_expm()
-    log_detail, log_worst = _check_log_inverts_exp()
-    vs, om_s, eye = sp.Symbol("V"), sp.Symbol(r"\Omega"), sp.Symbol("I")
-    abc = sp.symbols("a b c")
-    ek, lk = exp_kernel(), log_kernel()
-    rot = sp.Matrix(3, 3, ek.outputs[:9])
-    # The angle reduction the kernels rely on (rho, rho_lo) is derived beside them.
-    return [
-        *angle_reduction.checks(),
-        Check(
-            "kernel-spectral-v",
-            "the V and V^-1 kernels == (20) and its inverse",
-            "derived",
-            spectral,
-            latex={
-                "spectral V (theorem43.spectral_form, the kernels)": _tex(
-                    sp.Eq(vs, _spectral_statement(phi))
-                ),
-                "paper (20)": _tex(sp.Eq(vs, abc[0] * eye + abc[1] * om_s + abc[2] * om_s**2)),
-                "difference, |n| = 1, simplified": _tex(
-                    sp.Eq(sp.Symbol("V_spectral") - sp.Symbol("V_20"), residual, evaluate=False)
-                ),
-            },
-        ),
-        Check(
-            "kernel-corrections",
-            "first-order corrections of phi_reduced, psi_reduced == their derivatives",
-            "derived",
-            corrections,
-            latex={
-                kernel.name: _tex(
-                    sp.Eq(sp.Symbol("f_{lo}"), kernel.steps[0].else_exprs[0], evaluate=False)
-                )
-                for kernel in map(_kernel_by_name, ("dphi_reduced", "dpsi_reduced"))
-                if isinstance(kernel.steps[0], Branch)
-            },
-        ),
-        Check(
-            "kernel-exp",
-            "exp kernel == expm",
-            "derived",
-            exp_detail,
-            latex={
-                "e^lam R (kernel outputs a00..a22)": _tex(
-                    sp.Eq(
-                        sp.exp(sp.Symbol("lambda")) * sp.Symbol("R", commutative=False),
-                        rot,
-                        evaluate=False,
-                    )
-                ),
-                "V u (kernel outputs t0..t2)": _tex(
-                    sp.Eq(
-                        sp.Symbol("V", commutative=False) * sp.Symbol("u", commutative=False),
-                        sp.Matrix(ek.outputs[9:]),
-                        evaluate=False,
-                    )
-                ),
-                "with": _steps(ek, ("vers_t", "phi_z", "phi_re", "phi_im")),
-                "measured against the 50-digit expm, 4 points": _deviation(
-                    exp_worst, sp.Symbol("E"), sp.Function(r"\operatorname{expm}")(sp.Symbol("B"))
-                ),
-            },
-        ),
-        Check(
-            "kernel-log",
-            "log kernel inverts exp",
-            "derived",
-            log_detail,
-            latex={
-                "u = V^-1 w (kernel outputs u0..u2)": _tex(
-                    sp.Eq(sp.Symbol("u"), sp.Matrix(lk.outputs[:3]), evaluate=False)
-                ),
-                "with": _steps(lk, ("theta", "psi_axis0", "psi_z0")),
-                "measured, log of exp, 2 points": _deviation(
-                    log_worst, sp.log(sp.exp(sp.Symbol("x"))), sp.Symbol("x")
-                ),
-            },
-        ),
-    ]

@@ -175,7 +175,8 @@ def generated_constants() -> dict[str, float]:
 
 def _check_kernel() -> str:
     """The log kernel with (lam_hi, lam_lo) == the 50-digit log at lam_hi + lam_lo."""
-    from derivations.kernels import _evaluate, log_kernel
+    from derivations.kernel_checks import evaluate
+    from derivations.kernels import log_kernel
 
     kernel = log_kernel()
     worst = mp.mpf(0)
@@ -187,7 +188,7 @@ def _check_kernel() -> str:
             q = [mp.cos(th / 2), mp.sin(th / 2), mp.mpf(0), mp.mpf(0)]
             omega = [th, mp.mpf(0), mp.mpf(0)]
             args = [*q, mp.mpf(hi), mp.mpf(lo), *w]
-            got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
+            got = evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
             v = _v_from_definition(lam_exact, omega)
             want = mp.lu_solve(v, mp.matrix(w))
             rel = max(abs(got[k] - want[k]) for k in range(3)) / mp.norm(want)

@@ -37,8 +37,9 @@ from typing import Any
 import sympy as sp
 
 from derivations import kernels as K
+from derivations import theorem43
 from derivations.codegen.ir import Kernel, Step
-from derivations.common import hat3
+from derivations.common import hat3, real_symbols, unit_axis_steps
 from derivations.divided import g_phi, phi_divided
 
 
@@ -110,13 +111,13 @@ def _coefficient_steps(
 
 
 def _spectral(parts: tuple[Any, ...], axis: sp.Expr, n: tuple[Any, ...]) -> sp.Matrix:
-    return K._spectral_matrix(axis, parts[0], parts[1], n)
+    return theorem43.spectral_matrix(axis, parts[0], parts[1], n)
 
 
 def _jacobian_blocks(inverse: bool) -> tuple[tuple[Any, ...], list[Any], sp.Matrix]:
-    u, w, (lam,) = K._syms("u0:3"), K._syms("w0:3"), K._syms("lam")
-    (th,) = K._syms("theta")
-    steps, _, n = K._unit_axis(w, "n", norm=th)
+    u, w, (lam,) = real_symbols("u0:3"), real_symbols("w0:3"), real_symbols("lam")
+    (th,) = real_symbols("theta")
+    steps, _, n = unit_axis_steps(w, "n", norm=th)
     coef_steps, p = _coefficient_steps(lam, th, inverse)
     steps += coef_steps
     one = (sp.Integer(1), sp.Integer(0))
@@ -125,7 +126,7 @@ def _jacobian_blocks(inverse: bool) -> tuple[tuple[Any, ...], list[Any], sp.Matr
     if not inverse:
         a_blk = _spectral(p["phi_ap"], p["phi_a0"][0], n)
         d_blk = _spectral(p["phi_dp"], sp.Integer(1), n)
-        lam_col = K._spectral_apply(p["c00"][0], *p["c10"], n, u)
+        lam_col = theorem43.spectral_apply(p["c00"][0], *p["c10"], n, u)
         x_blk = _divided_operator(c, n, u)
     else:
         a_blk = _spectral(p["psi_ap"], p["psi_a0"][0], n)
@@ -139,7 +140,7 @@ def _jacobian_blocks(inverse: bool) -> tuple[tuple[Any, ...], list[Any], sp.Matr
         }
         x_blk = _divided_operator(cc, n, u)
         ag = cmul(p["psi_ap"], p["c10"])
-        lam_col = [-v for v in K._spectral_apply(p["psi_a0"][0] * p["c00"][0], *ag, n, u)]
+        lam_col = [-v for v in theorem43.spectral_apply(p["psi_a0"][0] * p["c00"][0], *ag, n, u)]
     jac = sp.zeros(7, 7)
     jac[:3, :3] = a_blk
     jac[:3, 3:6] = x_blk

@@ -13,7 +13,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
-from derivations.common import a, b, c, omega_matrix, theta, unit_axis_hat
+from derivations.common import a, b, c, omega_matrix, theta, unit_axis_omega
 
 _m = sp.Symbol("m", integer=True, nonnegative=True)
 
@@ -39,12 +39,6 @@ def rodrigues_coefficients() -> tuple[sp.Expr, sp.Expr]:
     big_a = sp.summation((-1) ** _m * theta ** (2 * _m) / sp.factorial(2 * _m + 1), (_m, 0, sp.oo))
     big_b = sp.summation((-1) ** _m * theta ** (2 * _m) / sp.factorial(2 * _m + 2), (_m, 0, sp.oo))
     return sp.simplify(big_a), sp.simplify(big_b)
-
-
-def _unit_axis() -> tuple[sp.Matrix, tuple[sp.Symbol, sp.Symbol, sp.Symbol]]:
-    """(theta hat3(n), n) with a unit axis n (:func:`derivations.common.unit_axis_hat`)."""
-    nhat, n = unit_axis_hat()
-    return theta * nhat, n
 
 
 def rodrigues_matrix(om: sp.Matrix, ang: sp.Expr = theta) -> sp.Matrix:
@@ -73,7 +67,7 @@ def _printed_matrix(om: sp.Matrix, ang: sp.Expr) -> sp.Matrix:
 def _check_cube() -> None:
     """Omega^3 = -theta^2 Omega, and the folding rule on powers 3..6 (unit axis)."""
     assert cube_identity_holds()
-    om, n = _unit_axis()
+    om, n = unit_axis_omega()
     for k in range(3, 7):
         j = (k - 1) // 2
         folded = (-(theta**2)) ** j * (om if k % 2 else om**2)
@@ -87,7 +81,7 @@ def _check_eq15() -> None:
     printed_a, printed_b = printed_eq15()
     assert sp.simplify(big_a - printed_a) == 0
     assert sp.simplify(big_b - printed_b) == 0
-    om, n = _unit_axis()
+    om, n = unit_axis_omega()
     s = sp.Symbol("s", real=True)
     e_s = _printed_matrix(s * om, s * theta)
     assert matrix_is_zero(e_s.diff(s) - om * e_s, axis=n, trig_arg=s * theta)
@@ -96,7 +90,7 @@ def _check_eq15() -> None:
 
 def _check_in_so3() -> tuple[sp.Matrix, sp.Expr]:
     """The printed (15) is a rotation: R^T R = I, det R = 1 (reduced forms returned)."""
-    om, n = _unit_axis()
+    om, n = unit_axis_omega()
     rot = _printed_matrix(om, theta)
     assert matrix_is_zero(rot.T * rot - sp.eye(3), axis=n)
     assert is_zero(rot.det() - 1, axis=n)

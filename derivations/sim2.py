@@ -29,8 +29,9 @@ import sympy as sp
 
 from derivations._report import Check, Status
 from derivations.codegen.ir import Branch, Kernel
-from derivations.common import tex
-from derivations.kernels import _evaluate, phi, psi
+from derivations.common import real_symbols, tex
+from derivations.kernel_checks import evaluate
+from derivations.kernels import phi, psi
 
 #: Source lines of the generated file: phi and psi come from the SIM(3) kernels.
 
@@ -38,10 +39,6 @@ J = sp.Matrix([[0, -1], [1, 0]])
 lam = sp.Symbol("lam", real=True)
 theta = sp.Symbol("theta", real=True)
 t = sp.Symbol("t", real=True)
-
-
-def _syms(names: str) -> tuple[sp.Symbol, ...]:
-    return tuple(sp.symbols(names, real=True, seq=True))
 
 
 def rotation2(angle: sp.Expr) -> sp.Matrix:
@@ -243,7 +240,7 @@ def _phi_parts(fn: sp.Function, lam_s: sp.Symbol, th: sp.Symbol, tag: str) -> tu
 @functools.cache
 def sim2_exp_kernel() -> Kernel:
     """exp of [[lam I + theta J, u], [0, 0]]: the 2x3 top block [e^lam R(theta), V u]."""
-    (u0, u1), (th, lm) = _syms("u0:2"), _syms("theta lam")
+    (u0, u1), (th, lm) = real_symbols("u0:2"), real_symbols("theta lam")
     cth, sth, scale = sp.symbols("cos_t sin_t scale", real=True)
     steps: list[Any] = [(cth, sp.cos(th)), (sth, sp.sin(th)), (scale, sp.exp(lm))]
     phi_steps, fr, fi = _phi_parts(phi, lm, th, "phi")
@@ -263,7 +260,7 @@ def sim2_exp_kernel() -> Kernel:
 @functools.cache
 def sim2_log_kernel() -> Kernel:
     """u = V^-1 w for the log of [[e^lam R(theta), w], [0, 1]] (Theorem 5.2, n = 2)."""
-    (th, lm), (w0, w1) = _syms("theta lam"), _syms("w0:2")
+    (th, lm), (w0, w1) = real_symbols("theta lam"), real_symbols("w0:2")
     steps, gr, gi = _phi_parts(psi, lm, th, "psi")
     return Kernel(
         name="sim2_log",
@@ -277,7 +274,7 @@ def sim2_log_kernel() -> Kernel:
 
 
 def _sim2_v_kernel(name: str, fn: sp.Function) -> Kernel:
-    th, lm = _syms("theta lam")
+    th, lm = real_symbols("theta lam")
     steps, fr, fi = _phi_parts(fn, lm, th, name)
     what = "V" if fn is phi else "V^-1"
     return Kernel(
@@ -294,7 +291,7 @@ def _sim2_v_kernel(name: str, fn: sp.Function) -> Kernel:
 @functools.cache
 def sim1_exp_kernel() -> Kernel:
     """exp of [[lam, u], [0, 0]] = [[e^lam, phi(lam) u], [0, 1]]."""
-    u, lm = _syms("u lam")
+    u, lm = real_symbols("u lam")
     return Kernel(
         name="sim1_exp",
         summary="(e^lam, phi(lam) u): the top row of exp([[lam, u], [0, 0]]).",
@@ -309,7 +306,7 @@ def sim1_exp_kernel() -> Kernel:
 @functools.cache
 def sim1_log_kernel() -> Kernel:
     """u = psi(lam) w for the log of [[e^lam, w], [0, 1]]."""
-    lm, w = _syms("lam w")
+    lm, w = real_symbols("lam w")
     return Kernel(
         name="sim1_log",
         summary="u = psi(lam) w, the translation part of the SIM(1) log.",
@@ -343,20 +340,20 @@ def _check_kernels_against_expm() -> tuple[str, Latex]:
             x = mp.matrix([[args[3], -args[2], args[0]], [args[2], args[3], args[1]], [0, 0, 0]])
             ref = mp.expm(x)
             kernel = sim2_exp_kernel()
-            got = _evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
+            got = evaluate(kernel, dict(zip(kernel.inputs, args, strict=True)))
             want = [ref[0, 0], ref[0, 1], ref[1, 0], ref[1, 1], ref[0, 2], ref[1, 2]]
             worst = max(worst, max(abs(g - h) for g, h in zip(got, want, strict=True)))
             back = sim2_log_kernel()
-            u = _evaluate(
+            u = evaluate(
                 back, dict(zip(back.inputs, [args[2], args[3], ref[0, 2], ref[1, 2]], strict=True))
             )
             worst = max(worst, abs(u[0] - args[0]), abs(u[1] - args[1]))
             one = sim1_exp_kernel()
-            a, tr = _evaluate(one, {one.inputs[0]: args[0], one.inputs[1]: args[3]})
+            a, tr = evaluate(one, {one.inputs[0]: args[0], one.inputs[1]: args[3]})
             ref1 = mp.expm(mp.matrix([[args[3], args[0]], [0, 0]]))
             worst = max(worst, abs(a - ref1[0, 0]), abs(tr - ref1[0, 1]))
             inv = sim1_log_kernel()
-            (u,) = _evaluate(inv, {inv.inputs[0]: args[3], inv.inputs[1]: ref1[0, 1]})
+            (u,) = evaluate(inv, {inv.inputs[0]: args[3], inv.inputs[1]: ref1[0, 1]})
             worst = max(worst, abs(u - args[0]))
     assert worst < mp.mpf(10) ** -40, worst
     exp2, log2 = sim2_exp_kernel(), sim2_log_kernel()

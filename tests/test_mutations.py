@@ -11,10 +11,11 @@ seconds, runs under ``SIMLIE_PROFILE=thorough``.
 
 Covered: every check of ``integrals``, ``rodrigues``, ``theorem43``, ``v_inverse``, ``log_scale``,
 ``invertibility``, ``theorem52``, ``paper_series``, ``paper_claims``, ``interp_claims``,
-``hermite``, ``kernel_series``, ``jacobians``, ``sim2`` and ``kernels`` (with the angle
-reduction's checks, which ``kernels`` reports), except those in :data:`NOT_MUTATED`, each
-with the reason; tests/test_derivations.py's ``test_mutations_cover_the_checks`` keeps the
-two lists complete, on the checks it runs anyway.  The ``noted`` slips are not checks and
+``hermite``, ``kernel_series``, ``jacobians``, ``sim2`` and ``kernel_checks`` (with the
+angle reduction's checks, which ``kernel_checks`` reports), except those in
+:data:`NOT_MUTATED`, each with the reason; tests/test_derivations.py's
+``test_mutations_cover_the_checks`` keeps the two lists complete, on the checks it runs
+anyway.  The ``noted`` slips are not checks and
 are not mutated.
 
 The Jacobian checks (``jacobians`` reports those of ``divided``, ``divided2``,
@@ -51,6 +52,7 @@ from derivations import (
     integrals,
     interp_claims,
     invertibility,
+    kernel_checks,
     kernel_series,
     kernels,
     log_scale,
@@ -544,7 +546,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
             sim2._check_kernels_against_expm(),
         ),
     ),
-    # kernels (and the angle reduction they report)
+    # kernel_checks (and the angle reduction they report)
     "angle-constants": (
         False,
         lambda m: (
@@ -571,7 +573,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         lambda m: (
             _set(m, theorem43, "spectral_form", _sign_flipped_im),
             _clear_kernel_caches(),
-            kernels._check_spectral_v_symbolic(),
+            kernel_checks.check_spectral_v(),
         ),
     ),
     "kernel-corrections": (
@@ -584,7 +586,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
                 lambda zz, fv, r_lo, t_lo: r_lo * fv - (r_lo - t_lo * fv) / zz,
             ),
             _clear_kernel_caches(),
-            kernels._check_corrections(),
+            kernel_checks.check_corrections(),
         ),
     ),
     "kernel-exp": (
@@ -592,7 +594,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         lambda m: (
             _set(m, kernels, "hat3", lambda v: -theorem43.hat3(v)),
             _clear_kernel_caches(),
-            kernels._check_exp_against_expm(),
+            kernel_checks.check_exp_against_expm(),
         ),
     ),
     "kernel-log": (
@@ -600,7 +602,7 @@ MUTATIONS: dict[str, tuple[bool, Run]] = {
         lambda m: (
             _set(m, kernels, "psi", kernels.phi),
             _clear_kernel_caches(),
-            kernels._check_log_inverts_exp(),
+            kernel_checks.check_log_inverts_exp(),
         ),
     ),
     # jacobians: the first mutation of each check (the others: JACOBIAN_MORE)
@@ -653,7 +655,7 @@ def _run_unmutated(key: str) -> None:
         "sim2-v-inverse": sim2._check_v_inverse,
         "angle-constants": angle_reduction._check_constants,
         "angle-integer": angle_reduction._check_integer_reduction,
-        "kernel-corrections": kernels._check_corrections,
+        "kernel-corrections": kernel_checks.check_corrections,
         "jacobian-divided-identity": divided.check_identity,
         "jacobian-divided-series": _unmutated_divided_series,
         "jacobian-divided2-series": _unmutated_divided2_series,

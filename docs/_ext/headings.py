@@ -57,7 +57,7 @@ HEADINGS: dict[str, str] = {
     "kernel-series-phi": r"The series branch of :math:`\varphi(z)`",
     "kernel-series-psi": r"The series branch of :math:`\psi(z)`",
     "kernel-large-re-z": r":math:`\varphi` and :math:`\psi` for large :math:`\operatorname{Re} z`",
-    # spectral (kernels, angle reduction)
+    # spectral (kernel_checks, angle reduction)
     "angle-constants": r":math:`2\pi` as a fixed-point integer and a triple-double",
     "angle-dd-limit": "Double-double reduction: the switch point",
     "angle-integer": "Exact reduction up to the largest float",
