@@ -52,7 +52,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero
 from derivations._report import Check
-from derivations.common import lam, phi_mp, psi_mp, theta
+from derivations.common import lam, largest_radius, phi_mp, psi_mp, theta
 from derivations.series_rows import (
     A_ATOM,
     Row,
@@ -79,26 +79,18 @@ def _expm1(z: Any) -> Any:
         return +(mp.exp(z) - 1)
 
 
-def _phi_mp(z: Any) -> Any:
-    return phi_mp(z, _expm1)
-
-
-def _psi_mp(z: Any) -> Any:
-    return psi_mp(z, _expm1)
-
-
 def reference_value(function: str, lv: Any, tv: Any) -> Any:
     """f(lam, theta) at the working precision, from the spectral forms (theta > 0)."""
     z = mp.mpc(lv, tv)
     table: dict[str, Callable[[], Any]] = {
         "A": lambda: mp.sin(tv) / tv,
         "B": lambda: 2 * (mp.sin(tv / 2) / tv) ** 2,
-        "a": lambda: _phi_mp(lv),
-        "p": lambda: _psi_mp(lv),
-        "b": lambda: _phi_mp(z).imag / tv,
-        "c": lambda: (_phi_mp(lv) - _phi_mp(z).real) / tv**2,
-        "q": lambda: _psi_mp(z).imag / tv,
-        "r": lambda: (_psi_mp(lv) - _psi_mp(z).real) / tv**2,
+        "a": lambda: phi_mp(lv, _expm1),
+        "p": lambda: psi_mp(lv, _expm1),
+        "b": lambda: phi_mp(z, _expm1).imag / tv,
+        "c": lambda: (phi_mp(lv, _expm1) - phi_mp(z, _expm1).real) / tv**2,
+        "q": lambda: psi_mp(z, _expm1).imag / tv,
+        "r": lambda: (psi_mp(lv, _expm1) - psi_mp(z, _expm1).real) / tv**2,
     }
     return table[function]()
 
@@ -166,11 +158,11 @@ def kappa_at(row: Row, r: Any) -> Any:
     canc = _cancellation_cached(row.function, row.singularity)
     # 50 digits, plus what the cancellation itself eats at small r (and 1e-6 rad off axis).
     with mp.workdps(62 + max(0, int(-4 * mp.log10(r)))):
-        vals = [canc.kappa(lv, tv, _phi_mp(lv)) for lv, tv in _points(row.geometry, r)]
+        vals = [canc.kappa(lv, tv, phi_mp(lv, _expm1)) for lv, tv in _points(row.geometry, r)]
         if row.geometry == "joint":
             # The last two points sit 1e-6 rad off the lam axis; compare 1e-4 rad off.
             near = [
-                canc.kappa(r * mp.cos(al), r * mp.sin(al), _phi_mp(r * mp.cos(al)))
+                canc.kappa(r * mp.cos(al), r * mp.sin(al), phi_mp(r * mp.cos(al), _expm1))
                 for al in (mp.mpf("1e-4"), mp.pi - mp.mpf("1e-4"))
             ]
             if max(vals[-2:]) > 100 * max(near):
@@ -232,21 +224,25 @@ def _fmin(row: Row, r: Any) -> Any:
 
 
 def switch_radius(row: Row, n: int) -> Any:
-    """r*(n): the largest r on which the n-term tail is <= half an ulp of |f| (bisection)."""
+    """r*(n): the largest float r on which the n-term tail is <= half an ulp of |f|.
 
-    def ok(r: Any) -> bool:
-        tail = row.bound(n, r)
-        return bool(tail <= HALF_ULP) if row.relative else bool(tail <= HALF_ULP * _fmin(row, r))
+    ``rmax`` if the bound holds there, 0 if it fails already at 1e-30; in between the
+    shared bisection over the floats (:func:`derivations.common.largest_radius`), the
+    bound being monotone in r (the tail grows with r, the lower bound on |f| does not).
+    """
 
-    lo, hi = mp.mpf("1e-30"), mp.mpf(row.rmax)
+    def ok(r: float) -> bool:
+        tail = row.bound(n, mp.mpf(r))
+        if row.relative:
+            return bool(tail <= HALF_ULP)
+        return bool(tail <= HALF_ULP * _fmin(row, mp.mpf(r)))
+
+    lo, hi = 1e-30, float(row.rmax)
     if ok(hi):
-        return hi
+        return mp.mpf(hi)
     if not ok(lo):
         return mp.mpf(0)
-    for _ in range(80):  # geometric bisection; ok() is monotone in r
-        mid = mp.sqrt(lo * hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return lo
+    return mp.mpf(largest_radius(ok, lo, hi))
 
 
 def _nonzero_terms(row: Row, n: int) -> int:
