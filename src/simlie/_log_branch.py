@@ -131,21 +131,10 @@ def log_branch(
     arr, dtype = float_input(a, (4, 4), "A")
     batch = arr.shape[:-2]
     kk = check_integers(k, batch, "k")
-    nvec = as_float_array(axis, (3,), "axis")
-    if nvec.ndim != 1 or not np.any(nvec):
-        raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
-    # Scaled by its largest entry first: the squared norm of (1e308, 1e308, 0) overflows,
-    # that of (5e-324, 0, 0) underflows.
-    nvec = nvec / np.abs(nvec).max()
-    nvec = nvec / np.linalg.norm(nvec)
+    nvec = _unit_axis(axis)
     # sim3.log sees the input dtype, for the precision note of its membership errors.
     x0 = sim3.log(a if dtype != np.float64 else arr, tol=tol)
-    lam = x0[..., 0, 0]
-    omega0 = np.stack([x0[..., 2, 1], x0[..., 0, 2], x0[..., 1, 0]], axis=-1)
-    # Scaled norm: squares of angles below 1e-154 would underflow in numpy.linalg.norm.
-    theta = norm3(*(flat(omega0[..., i]) for i in range(3)))[0].reshape(batch)
-    safe = np.where(theta > 0, theta, 1.0)
-    n = np.where((theta > 0)[..., None], omega0 / safe[..., None], nvec)
+    lam, theta, n = _principal_angle_axis(x0, nvec)
     require(
         ~((lam == 0) & (theta == 0) & (kk != 0)),
         SingularVError,
@@ -153,7 +142,61 @@ def log_branch(
         "(Prop. 5.1)",
     )
     theta_k = theta + 2 * np.pi * kk
-    w = arr[..., :3, 3]
+    psi_ax, psi_k = _branch_eigenvalues(arr, tol, lam, theta, theta_k, kk)
+    u, cond = _branch_translation(x0, arr[..., :3, 3], n, kk, psi_ax, psi_k)
+    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
+    # whether or not u_k happens to be finite; a psi_k that overflows (z_0 tiny) or is 0
+    # gives cond = inf or nan and is refused here.
+    require(
+        cond < 2**52,
+        SingularVError,
+        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
+    )
+    finite = np.isfinite(u).all(axis=-1)
+    require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")
+    xi = np.concatenate([u, theta_k[..., None] * n, lam[..., None]], axis=-1)
+    out = sim3.hat(xi)
+    return (out, cond) if return_condition else out
+
+
+def _unit_axis(axis: Any) -> FloatArray:
+    """The fallback rotation axis (3,) of :func:`log_branch`, checked and normalised."""
+    nvec = as_float_array(axis, (3,), "axis")
+    if nvec.ndim != 1 or not np.any(nvec):
+        raise ShapeError(f"axis must be one nonzero 3-vector, got shape {nvec.shape}")
+    # Scaled by its largest entry first: the squared norm of (1e308, 1e308, 0) overflows,
+    # that of (5e-324, 0, 0) underflows.
+    nvec = nvec / np.abs(nvec).max()
+    out: FloatArray = nvec / np.linalg.norm(nvec)
+    return out
+
+
+def _principal_angle_axis(
+    x0: FloatArray, nvec: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(lam, theta, n) of principal logs ``x0`` (..., 4, 4): the log-scale, the angle in
+    [0, pi] and the unit axis (``nvec`` where theta = 0)."""
+    batch = x0.shape[:-2]
+    lam = x0[..., 0, 0]
+    omega0 = np.stack([x0[..., 2, 1], x0[..., 0, 2], x0[..., 1, 0]], axis=-1)
+    # Scaled norm: squares of angles below 1e-154 would underflow in numpy.linalg.norm.
+    theta = norm3(*(flat(omega0[..., i]) for i in range(3)))[0].reshape(batch)
+    safe = np.where(theta > 0, theta, 1.0)
+    n = np.where((theta > 0)[..., None], omega0 / safe[..., None], nvec)
+    return lam, theta, n
+
+
+def _branch_eigenvalues(
+    arr: FloatArray,
+    tol: float,
+    lam: FloatArray,
+    theta: FloatArray,
+    theta_k: FloatArray,
+    kk: Any,
+) -> tuple[Any, Any]:
+    """(psi(lam), psi_k): the eigenvalues of V_k^-1 on the axis and on the rotation plane,
+    corrected for the low part of the exact log-scale."""
+    batch = arr.shape[:-2]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         z0 = lam + 1j * theta
         zk = lam + 1j * theta_k
@@ -172,6 +215,15 @@ def log_branch(
         safe_zk = np.where(big, zk, 1.0)
         psi_ax = psi_ax * (1 + lam_lo * ((1 - psi_ax) / safe_lam - 1))
         psi_k = psi_k * (1 + lam_lo * ((1 - psi_k) / safe_zk - 1))
+    return psi_ax, psi_k
+
+
+def _branch_translation(
+    x0: FloatArray, w: FloatArray, n: FloatArray, kk: Any, psi_ax: Any, psi_k: Any
+) -> tuple[FloatArray, FloatArray]:
+    """(u_k, cond): ``V_k^-1 w`` (the principal log's own u where k = 0) and the
+    2-norm condition number of V_k, from its eigenvalues' reciprocals."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         along = np.einsum("...i,...i->...", n, w)
         u = (
             (psi_ax * along)[..., None] * n
@@ -182,16 +234,4 @@ def log_branch(
         # The eigenvalues of V_k^-1 (V_k's reciprocals): no e^lam, which overflows.
         eig_plane, eig_axis = np.abs(psi_k), np.abs(psi_ax)
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
-    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
-    # whether or not u_k happens to be finite; a psi_k that overflows (z_0 tiny) or is 0
-    # gives cond = inf or nan and is refused here.
-    require(
-        cond < 2**52,
-        SingularVError,
-        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
-    )
-    finite = np.isfinite(u).all(axis=-1)
-    require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")
-    xi = np.concatenate([u, theta_k[..., None] * n, lam[..., None]], axis=-1)
-    out = sim3.hat(xi)
-    return (out, cond) if return_condition else out
+    return u, cond

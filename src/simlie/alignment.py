@@ -451,6 +451,17 @@ def align(P: Any, Q: Any, weights: Any = None, *, scale: bool = True) -> Alignme
     if not isinstance(scale, (bool, np.bool_)):
         raise ParameterError(f"scale must be True or False, got {scale!r}")
     p, q, w, batch = _inputs(P, Q, weights)
+    transform, residual, condition = _solve_in_chunks(p, q, w, bool(scale), batch)
+    return Alignment(
+        transform.reshape(*batch, 4, 4), residual.reshape(batch), condition.reshape(batch)
+    )
+
+
+def _solve_in_chunks(
+    p: FloatArray, q: FloatArray, w: FloatArray, scale: bool, batch: tuple[int, ...]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_solve` over the K problems (K, N, 3), about ``_CHUNK_POINTS`` points at a
+    time (the pairwise sums' memory): transform (K, 4, 4), residual (K,), condition (K,)."""
     k, n = w.shape
     transform = np.empty((k, 4, 4))
     residual, condition = np.empty(k), np.empty(k)
@@ -458,8 +469,6 @@ def align(P: Any, Q: Any, weights: Any = None, *, scale: bool = True) -> Alignme
     for start in range(0, k, step):
         run = slice(start, min(k, start + step))
         transform[run], residual[run], condition[run] = _solve(
-            p[run], q[run], w[run], bool(scale), batch, start
+            p[run], q[run], w[run], scale, batch, start
         )
-    return Alignment(
-        transform.reshape(*batch, 4, 4), residual.reshape(batch), condition.reshape(batch)
-    )
+    return transform, residual, condition
