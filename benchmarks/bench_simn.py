@@ -1,16 +1,19 @@
-"""simlie.simn: per-element exp/log times, and the SIM(n >= 4) log against its old loop.
+"""simlie.simn: per-element exp/log times, and the SIM(n >= 4) log against its old routes.
 
     python benchmarks/bench_simn.py [--sizes 1000 10000] [--dims 4 5 6 8] [--repeat 5]
-                                    [--baseline REV] [--table BATCH] [--no-write]
+                                    [--baseline REV] [--schur-baseline REV]
+                                    [--table BATCH] [--no-write]
 
-The log for n >= 4 is timed against a baseline in this process: ``src/simlie/simn.py`` as it
-was at git revision ``--baseline`` (default 30b15dd, before the batch was vectorized:
-``scipy.linalg.schur`` and a Python loop over the Schur blocks per element), loaded from
-git as a module beside the current one.  Both run on the same inputs, alternating, best of
-``--repeat``; their outputs are compared (largest absolute difference), and the time of the
-per-element real Schur decomposition alone (the floor) is recorded beside them.  Figures go
-to ``benchmarks/results/simn.json``.  ``--table`` prints the older per-element exp/log
-table for n = 2, 3, 4, 6.
+The log for n >= 4 is timed against two baselines in this process, each
+``src/simlie/simn.py`` as it was at a git revision, loaded from git as a module beside the
+current one: ``--baseline`` (default 30b15dd: ``scipy.linalg.schur`` and a Python loop over
+the Schur blocks per element, the route issue 15 measured) and ``--schur-baseline``
+(default a511c37: LAPACK's ``dgees`` per element, everything after it batched).  All run
+on the same inputs, alternating, best of ``--repeat``; the outputs are compared (largest
+absolute difference), and the time of the batched ``numpy.linalg.eigh`` of the symmetric
+parts alone is recorded beside them, with the fraction of elements that the current route
+hands to the per-element Schur form.  Figures go to ``benchmarks/results/simn.json``.
+``--table`` prints the older per-element exp/log table for n = 2, 3, 4, 6.
 
 Inputs: random sim(n) elements (skew part from N(0, 1) entries, lam in [-1, 1],
 u ~ N(0, 1)); log is timed on exp of them.
@@ -32,7 +35,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from simlie import simn
+from simlie import _simn_log, simn
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _machine import machine
@@ -66,48 +69,74 @@ def baseline_module(rev: str) -> types.ModuleType:
         text=True,
         check=True,
     ).stdout
+    # The exceptions moved from the private simlie._errors to simlie.errors since.
+    src = src.replace("from simlie._errors import", "from simlie.errors import")
     mod = types.ModuleType(f"simn_at_{rev}")
     exec(compile(src, f"simn.py@{rev}", "exec"), mod.__dict__)
     return mod
 
 
-def schur_floor(a: np.ndarray, n: int) -> float:
-    """Time of the per-element real Schur decompositions alone on the polar factors."""
+def rotations(a: np.ndarray, n: int) -> np.ndarray:
+    """The polar factors (k, n, n) that simn.log computes for ``a``."""
     m1, _ = simn._group_block(a, n, simn.DEFAULT_TOL, "")
-    r = simn._polar_newton(m1).reshape(-1, n, n)
+    return _simn_log.polar_newton(m1).reshape(-1, n, n)
+
+
+def eigh_floor(r: np.ndarray) -> float:
+    """Time of the batched symmetric eigendecomposition alone."""
     t0 = time.perf_counter()
-    simn._real_schur(r)
+    np.linalg.eigh((r + np.swapaxes(r, -1, -2)) / 2)
     return time.perf_counter() - t0
 
 
-def compare(sizes: list[int], dims: list[int], repeat: int, rev: str) -> list[dict[str, Any]]:
-    old = baseline_module(rev)
+def schur_fraction(r: np.ndarray) -> float:
+    """Fraction of the elements that the batched route leaves to the real Schur form."""
+    k = r.shape[0]
+    zero = np.zeros(k)
+    planar = _simn_log._log_by_eigh(r, zero, zero, np.zeros(r.shape[:-1]))[2]
+    return float(1 - planar.mean()) if k else 0.0
+
+
+def compare(
+    sizes: list[int], dims: list[int], repeat: int, rev: str, schur_rev: str
+) -> list[dict[str, Any]]:
+    old, schur = baseline_module(rev), baseline_module(schur_rev)
     rng = np.random.default_rng(0)
     rows = []
     for n in dims:
         for batch in sizes:
             a = simn.exp(algebra(n, batch, rng))
-            new_t, old_t, floor = [], [], []
-            for _ in range(repeat):  # alternating, so that load changes hit both alike
+            r = rotations(a, n)
+            new_t, old_t, schur_t, floor = [], [], [], []
+            for _ in range(repeat):  # alternating, so that load changes hit all alike
                 new_t.append(best(simn.log, a, runs=1))
                 old_t.append(best(old.log, a, runs=1))
-                floor.append(schur_floor(a, n))
-            diff = float(np.abs(simn.log(a) - old.log(a)).max())
+                schur_t.append(best(schur.log, a, runs=1))
+                floor.append(eigh_floor(r))
+            new = simn.log(a)
             row = {
                 "n": n,
                 "batch": batch,
                 "new_us_per_element": min(new_t) / batch * 1e6,
                 "old_us_per_element": min(old_t) / batch * 1e6,
-                "schur_us_per_element": min(floor) / batch * 1e6,
+                "schur_route_us_per_element": min(schur_t) / batch * 1e6,
+                "eigh_us_per_element": min(floor) / batch * 1e6,
                 "old_over_new": min(old_t) / min(new_t),
-                "max_abs_difference": diff,
+                "schur_route_over_new": min(schur_t) / min(new_t),
+                "fraction_by_schur": schur_fraction(r),
+                "max_abs_difference_old": float(np.abs(new - old.log(a)).max()),
+                "max_abs_difference_schur_route": float(np.abs(new - schur.log(a)).max()),
             }
             rows.append(row)
             print(
                 f"n = {n}, batch {batch:>6}: new {row['new_us_per_element']:7.2f} us  "
-                f"old {row['old_us_per_element']:7.2f} us  ratio {row['old_over_new']:5.2f}  "
-                f"(Schur alone {row['schur_us_per_element']:6.2f} us; outputs differ by "
-                f"{diff:.2g})"
+                f"old {row['old_us_per_element']:7.2f} us (x{row['old_over_new']:5.2f})  "
+                f"schur route {row['schur_route_us_per_element']:7.2f} us "
+                f"(x{row['schur_route_over_new']:5.2f})  eigh alone "
+                f"{row['eigh_us_per_element']:6.2f} us; by Schur "
+                f"{row['fraction_by_schur']:.3g}; differences "
+                f"{row['max_abs_difference_old']:.2g} / "
+                f"{row['max_abs_difference_schur_route']:.2g}"
             )
     return rows
 
@@ -128,6 +157,7 @@ def main() -> None:
     p.add_argument("--dims", type=int, nargs="+", default=[4, 5, 6, 8])
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--baseline", default="30b15dd")
+    p.add_argument("--schur-baseline", default="a511c37")
     p.add_argument("--table", type=int, default=0, metavar="BATCH")
     p.add_argument("--no-write", action="store_true")
     args = p.parse_args()
@@ -135,9 +165,15 @@ def main() -> None:
         table(args.table)
         return
     start = machine()
-    rows = compare(args.sizes, args.dims, args.repeat, args.baseline)
+    rows = compare(args.sizes, args.dims, args.repeat, args.baseline, args.schur_baseline)
     start["load_average_end"] = machine()["load_average"]
-    out = {"machine": start, "baseline": args.baseline, "repeat": args.repeat, "rows": rows}
+    out = {
+        "machine": start,
+        "baseline": args.baseline,
+        "schur_baseline": args.schur_baseline,
+        "repeat": args.repeat,
+        "rows": rows,
+    }
     if not args.no_write:
         RESULTS.write_text(json.dumps(out, indent=1) + "\n")
         print(f"wrote {RESULTS.relative_to(ROOT)}")

@@ -1031,7 +1031,10 @@ def test_the_import_blocker_works(tmp_path: Path) -> None:
 
 
 def test_log_without_scipy_names_the_simn_extra(tmp_path: Path) -> None:
-    src = save(tmp_path / "x.json", simlie.exp(sim_n(4)))
+    # A half-turn pair takes the real Schur form (scipy); generic SIM(4) elements need none.
+    half_turn = np.eye(5)
+    half_turn[0, 0] = half_turn[1, 1] = -1.0
+    src = save(tmp_path / "x.json", np.concatenate([simlie.exp(sim_n(4)), half_turn[None]]))
     out = tmp_path / "out.json"
     proc = simlie_proc(["log", str(src), "-o", str(out)], env=without("scipy", tmp_path))
     err = proc.stderr.decode()

@@ -20,13 +20,15 @@ How each n is computed
   ``Omega`` it is ``phi(lam)``.  Both functions are entire, so eigenvectors mixed inside a
   cluster of (nearly) equal angles do not matter.  For ``log`` the principal branch
   has its cut at the eigenvalue -1 of ``R``, where the conjugate eigenvectors of a
-  near-half-turn plane must not be mixed; the real Schur form ``R = Z T Z^T``
-  (LAPACK's ``dgees`` through ``scipy.linalg.lapack``, one call per element; orthogonal
-  ``Z``, 2x2 rotation blocks and 1x1 blocks +-1) keeps every plane real; the blocks are
-  read, and ``Omega`` and ``V^-1 w`` assembled, in array operations over the whole batch.
-  NumPy has no real Schur decomposition; ``eigh`` of ``i Omega`` or of
-  ``-Omega^2`` either mixes those conjugate eigenvectors (no real log) or squares small
-  angles away.  scipy is imported only there (never for n <= 3).
+  near-half-turn plane must not be mixed, so ``eigh`` of ``i Omega`` (unknown yet) or of
+  ``-Omega^2`` will not do.  The symmetric part ``S`` of ``R`` has the rotation planes as
+  eigenspaces (eigenvalues ``cos theta_j``, real, ``numpy.linalg.eigh``, batched); the
+  skew part gives each plane's sine and orientation, ``Omega = g(S) K`` with ``g = theta /
+  sin theta`` for angles up to 2 pi / 3 and the planes paired explicitly beyond
+  (:mod:`simlie._simn_log`).  Elements whose planes cannot be told apart that way (two
+  angles beyond 2 pi / 3 within rounding, an exact half-turn) take the real Schur form
+  ``R = Z T Z^T`` instead (LAPACK's ``dgees`` through ``scipy.linalg.lapack``, one call
+  per such element; scipy is imported only then, never for n <= 3).
 
 The branch logs of SIM(3) (:func:`log_branch`) and the invertibility of V
 (:func:`v_eigenvalues`, :func:`v_condition`, :func:`is_v_invertible`) are exported here;
@@ -35,7 +37,6 @@ they are defined in ``simlie._log_branch`` and ``simlie._v_invertibility``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -46,8 +47,8 @@ from simlie._generated import sim2 as _k2
 from simlie._generated import sim3 as _k3
 from simlie._layout import LOG_MAX, flat
 from simlie._log_branch import log_branch
-from simlie._precise import log_mean_diag, log_scale, two_product, two_sum
-from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
+from simlie._precise import log_scale, two_product, two_sum
+from simlie._simn_log import lam_lo_factor, log_general, polar_newton
 from simlie._v_invertibility import is_v_invertible, v_condition, v_eigenvalues
 from simlie._validate import (
     FloatArray,
@@ -77,6 +78,8 @@ __all__ = [
 ]
 
 DEFAULT_TOL = sim3.DEFAULT_TOL
+#: The polar factor by Newton's iteration, under the name ``simlie._group_n`` imports.
+_polar_newton = polar_newton
 
 
 # --- input ------------------------------------------------------------------------------
@@ -307,164 +310,6 @@ def _log_scale_2(p: FloatArray, q: FloatArray, pl: FloatArray, ql: FloatArray) -
     return out
 
 
-def _log_scale_n(r: FloatArray, m: FloatArray, n: int) -> FloatArray:
-    """ln(tr(R*^T M) / n), R* the exact polar factor (``_precise.log_mean_diag``)."""
-    flat_r = np.moveaxis(r.reshape(*r.shape[:-2], n * n), -1, 0)
-    flat_m = np.moveaxis(m.reshape(*m.shape[:-2], n * n), -1, 0)
-    return log_mean_diag(list(flat_r), list(flat_m))
-
-
-def _lam_lo_factor(z: Any, lam_lo: FloatArray) -> Any:
-    """1 + lam_lo g(z), g = psi'/psi = (1 - psi)/z - 1: psi(z + lam_lo) / psi(z) to first
-    order, where |Re z| >= LAM_LO_SWITCH; 1 below it (derivations/log_scale.py).
-
-    psi evaluated at the double lam_hi loses the digits of lam_lo (up to 2^-44 at lam ~
-    700, as many relative in u = V^-1 w); V^-1 is a function of lam I + Omega, so each
-    of its eigenvalues psi(z) takes this factor.  1-D arrays of one length.
-    """
-    out = np.ones(z.shape, dtype=np.result_type(z, complex))
-    big = np.abs(np.real(z)) >= _k3.LAM_LO_SWITCH
-    if big.any():
-        zb = z[big]
-        f = _k3.psi(zb)
-        out[big] = 1 + lam_lo[big] * ((1 - f) / zb - 1)
-    return out
-
-
-def _no_select(re: float, im: float) -> int:  # pragma: no cover - never called (no sort)
-    return 0
-
-
-def _real_schur(r: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Real Schur forms ``R = Z T Z^T`` of each R (k, n, n): (T, Z), both (k, n, n).
-
-    LAPACK's ``dgees``, one call per element (NumPy has no batched real Schur), called
-    directly: ``scipy.linalg.schur`` runs the same routine after a workspace query and
-    checks of its own, at about four times the cost per small matrix.  ``lwork = 3 n`` is
-    the minimum ``dgees`` accepts, enough for the unblocked code that small n takes.
-    """
-    try:
-        from scipy.linalg import lapack
-    except ImportError as exc:  # pragma: no cover - scipy is a test dependency
-        raise ImportError(
-            "simlie.simn.log for n >= 4 needs scipy (scipy.linalg.lapack.dgees): "
-            "pip install 'simlie[simn]'"
-        ) from exc
-    gees = lapack.dgees
-    t, z = np.empty_like(r), np.empty_like(r)
-    # Each R as a Fortran-ordered matrix (the transpose of a C-ordered R^T) that dgees may
-    # overwrite, so that the wrapper makes no copy.
-    work = np.ascontiguousarray(np.swapaxes(r, -1, -2))
-    for b in range(r.shape[0]):
-        t[b], _, _, _, z[b], _, info = gees(_no_select, work[b].T, overwrite_a=1)
-        if info != 0:  # pragma: no cover - the QR iteration failed (not seen on rotations)
-            raise NotInGroupError(f"the real Schur form of element {b} did not converge")
-    return t, z
-
-
-def _schur_planes(
-    t: FloatArray, batch: tuple[int, ...]
-) -> tuple[Any, FloatArray, FloatArray, FloatArray]:
-    """Rotation planes of real Schur forms ``T`` (k, n, n) of rotations, as flat lists.
-
-    Returns ``(elem, i, j, theta)`` (P,) each: the element each plane belongs to, index
-    pairs ``(i, j)`` in the Schur basis such that ``log R = sum theta (z_j z_i^T - z_i
-    z_j^T)``, angles in (0, pi].  A standardised 2x2 block ``[[a, x], [y, a]]`` (``x y < 0``,
-    LAPACK's form: no two consecutive nonzero subdiagonal entries) has eigenvalues
-    ``a +- i sqrt(-x y)``; the 1x1 blocks ``-1`` (half-turns, an even number per element
-    since det R > 0) are paired in the order the Schur form lists them.  ``batch`` locates a
-    bad element in errors.
-    """
-    k, n = t.shape[0], t.shape[-1]
-    lower = np.arange(1, n), np.arange(n - 1)
-    starts = t[:, lower[0], lower[1]] != 0  # (k, n - 1): a 2x2 block starts at i
-    covered = np.zeros((k, n), dtype=bool)
-    covered[:, :-1] |= starts
-    covered[:, 1:] |= starts
-    halfturn = ~covered & (np.diagonal(t, axis1=-2, axis2=-1) < 0)
-    odd = (halfturn.sum(axis=-1) % 2 == 1).reshape(batch)
-    require(~odd, NotInGroupError, "A{where} is not in SIM(n): an odd number of eigenvalues -1")
-    be, bi = np.nonzero(starts)
-    x, y = t[be, bi, bi + 1], t[be, bi + 1, bi]
-    sin_t = np.sqrt(np.maximum(-x * y, 0.0))
-    angle = np.arctan2(sin_t, 0.5 * (t[be, bi, bi] + t[be, bi + 1, bi + 1]))
-    he, hi = np.nonzero(halfturn)  # row-major: each element's half-turns in order, even
-    elem = np.concatenate([be, he[0::2]])
-    i_ = np.concatenate([np.where(y > 0, bi, bi + 1), hi[0::2]])
-    j_ = np.concatenate([np.where(y > 0, bi + 1, bi), hi[1::2]])
-    theta = np.concatenate([angle, np.full(he.size // 2, math.pi)])
-    used = theta > 0  # a block whose sine underflows to 0 is no rotation
-    return elem[used], i_[used], j_[used], theta[used]
-
-
-def _polar_newton(m: FloatArray) -> FloatArray:
-    """Orthogonal polar factor of each M (det > 0, small defect) by Newton's iteration.
-
-    Unlike R = U V^T from an SVD, the iteration X <- (X + X^-T)/2 keeps a symmetric M
-    symmetric to rounding, so the skew part of R (which carries the small angles) keeps
-    the digits of M's skew part.  Step count as in ``_rotation.polar_iterations``.
-    """
-    n = m.shape[-1]
-    gram = np.swapaxes(m, -1, -2) @ m
-    s = np.sqrt(np.trace(gram, axis1=-2, axis2=-1) / n)
-    x = m / s[..., None, None]
-    defect = np.abs(np.swapaxes(x, -1, -2) @ x - np.eye(n)).max(initial=0.0)
-    steps = polar_iterations(float(defect))
-    for _ in range(MAX_POLAR_STEPS if steps is None else steps):
-        new = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
-        done = steps is None and newton_converged(x, new)
-        x = new
-        if done:  # one more step settles rounding
-            x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
-            break
-    out: FloatArray = x
-    return out
-
-
-def _log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
-    """(lam, Omega, u) for n >= 4: polar factor by Newton, planes by real Schur, u = V^-1 w.
-
-    Everything after the per-element Schur decomposition is one array pass over all the
-    planes of the batch (``elem``, ``i_``, ``j_``, ``th`` flat over them).
-    """
-    batch = m1.shape[:-2]
-    r = _polar_newton(m1).reshape(-1, n, n)
-    lam, lam_lo = (x.reshape(-1) for x in log_scale(e, _log_scale_n(r.reshape(m1.shape), m1, n)))
-    t, z = _real_schur(r)
-    elem, i_, j_, th = _schur_planes(t, batch)
-    w = w.reshape(-1, n)
-    bi = (elem,)
-    # The Schur block gives sin(theta) with an absolute error of an ulp of R, which is
-    # all the relative accuracy lost for small angles.  The skew part (R - R^T)/2 holds
-    # sin(theta) z_j z_i^T - ... with the digits of the small entries of R, so take the
-    # sine from its projection on each plane (cos from the Schur angle: its error is
-    # second order where the angle is small); the orientation of a half-turn pair follows.
-    zt = np.swapaxes(z, -1, -2)
-    skew = zt @ ((r - np.swapaxes(r, -1, -2)) / 2) @ z
-    th = np.arctan2(skew[(*bi, j_, i_)], np.cos(th))
-    flip = th < 0
-    i_, j_, th = np.where(flip, j_, i_), np.where(flip, i_, j_), np.abs(th)
-    d = np.zeros((lam.shape[0], n, n))
-    d[(*bi, j_, i_)] = th
-    d[(*bi, i_, j_)] = -th
-    omega = z @ d @ zt
-    omega = (omega - np.swapaxes(omega, -1, -2)) / 2
-    # V^-1 in the Schur basis: psi(lam) on the kernel, Re psi(z) I + Im psi(z) J per plane.
-    zp = flat(lam[bi] + 1j * th)
-    g = _k3.psi(zp) * _lam_lo_factor(zp, lam_lo[bi]) if th.size else np.zeros(0, complex)
-    vinv = np.zeros_like(d)
-    axis = _k3.psi(flat(lam)) * _lam_lo_factor(flat(lam), lam_lo).real
-    vinv[..., np.arange(n), np.arange(n)] = axis.reshape(lam.shape)[..., None]
-    vinv[(*bi, i_, i_)] = g.real
-    vinv[(*bi, j_, j_)] = g.real
-    vinv[(*bi, j_, i_)] = g.imag
-    vinv[(*bi, i_, j_)] = -g.imag
-    # Matrix products rather than einsum: NumPy's einsum is several times slower on
-    # stacks of small matrices.
-    u = (z @ (vinv @ (zt @ w[..., None])))[..., 0]
-    return lam.reshape(batch), omega.reshape(*batch, n, n), u.reshape(*batch, n)
-
-
 def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     """Principal logarithm SIM(n) -> sim(n), any n >= 1 (Theorem 5.2 made constructive).
 
@@ -509,11 +354,13 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     * n = 1: ``lam = ln M``.  n = 2: ``R`` is the rotation by ``theta = atan2(c - b, a + d)``
       (``M = [[a, b], [c, d]]``), in ``(-pi, pi]`` (``theta = pi`` for a half-turn).
     * n = 3: :func:`simlie.sim3.log`.
-    * n >= 4: ``R`` by Newton's polar iteration on ``M``; the planes and angles from the
-      real Schur form (module docstring).  Where ``R`` has the eigenvalue -1 (half-turns, in
-      any even multiplicity) the principal log is not unique: the -1 eigenvectors that the
-      Schur form returns are paired in order into half-turn planes, each of angle pi.
-      Repeated angles need no special treatment: each 2x2 Schur block is one plane.
+    * n >= 4: ``R`` by Newton's polar iteration on ``M``; the planes from the
+      eigenvectors of ``(R + R^T)/2``, the angles with the sines of ``(R - R^T)/2``
+      (module docstring).  Where ``R`` has the eigenvalue -1 (half-turns, in any even
+      multiplicity) the principal log is not unique: such elements go through the real
+      Schur form, whose -1 eigenvectors are paired in order into half-turn planes, each
+      of angle pi.  Repeated angles need no special treatment below 2 pi / 3; beyond, the
+      Schur form's 2x2 blocks separate them.
 
     Examples
     --------
@@ -528,31 +375,16 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     arr, n, dtype = _square_input(a, "A")
     if n == 3:
         return sim3.log(a if dtype != np.float64 else arr, tol=tol)
-    batch = arr.shape[:-2]
     m1, e = _group_block(arr, n, tol, precision_note(dtype, tol, "A") + _sim2_note(n, "group"))
     w = arr[..., :n, n]
     out = np.zeros(arr.shape)
     with np.errstate(over="ignore", invalid="ignore"):
         if n == 1:
-            lam, lam_lo = (flat(x) for x in log_scale(e, np.log(m1[..., 0, 0])))
-            u1 = _k2.sim1_log(lam, flat(w[..., 0])) * _lam_lo_factor(lam, lam_lo).real
-            out[..., 0, 1] = u1.reshape(batch)
-            out[..., 0, 0] = lam.reshape(batch)
+            _log_sim1(m1, e, w, out)
         elif n == 2:
-            p, pl = two_sum(m1[..., 0, 0], m1[..., 1, 1])
-            q, ql = two_sum(m1[..., 1, 0], -m1[..., 0, 1])
-            theta = np.arctan2(q, p)
-            theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
-            lam, lam_lo = (flat(x) for x in log_scale(e, _log_scale_2(p, q, pl, ql)))
-            u0, u1 = _k2.sim2_log(flat(theta), lam, flat(w[..., 0]), flat(w[..., 1]))
-            # (I + lam_lo G) u, G = Re g I + Im g J (J the rotation generator).
-            f = _lam_lo_factor(lam + 1j * flat(theta), lam_lo)
-            u0, u1 = f.real * u0 - f.imag * u1, f.real * u1 + f.imag * u0
-            out[..., 0, 0] = out[..., 1, 1] = lam.reshape(batch)
-            out[..., 1, 0], out[..., 0, 1] = theta, -theta
-            out[..., :2, 2] = np.stack([u0, u1], axis=-1).reshape(*batch, 2)
+            _log_sim2(m1, e, w, out)
         else:
-            lam, omega, u = _log_general(m1, e, w, n)
+            lam, omega, u = log_general(m1, e, w, n)
             out[..., :n, :n] = omega + lam[..., None, None] * np.eye(n)
             out[..., :n, n] = u
     require(
@@ -561,3 +393,30 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
         "log(A){where} overflows float64 (u = V^-1 w)",
     )
     return out
+
+
+def _log_sim1(m1: FloatArray, e: FloatArray, w: FloatArray, out: FloatArray) -> None:
+    """Write the log of SIM(1) elements into ``out`` (..., 2, 2): lam = ln M, u = V^-1 w."""
+    batch = m1.shape[:-2]
+    lam, lam_lo = (flat(x) for x in log_scale(e, np.log(m1[..., 0, 0])))
+    u1 = _k2.sim1_log(lam, flat(w[..., 0])) * lam_lo_factor(lam, lam_lo).real
+    out[..., 0, 1] = u1.reshape(batch)
+    out[..., 0, 0] = lam.reshape(batch)
+
+
+def _log_sim2(m1: FloatArray, e: FloatArray, w: FloatArray, out: FloatArray) -> None:
+    """Write the log of SIM(2) elements into ``out`` (..., 3, 3): the angle atan2(c - b,
+    a + d) in (-pi, pi], the log-scale from ``_log_scale_2``, u = V^-1 w."""
+    batch = m1.shape[:-2]
+    p, pl = two_sum(m1[..., 0, 0], m1[..., 1, 1])
+    q, ql = two_sum(m1[..., 1, 0], -m1[..., 0, 1])
+    theta = np.arctan2(q, p)
+    theta = np.where(theta == -np.pi, np.pi, theta)  # Q = -0: the half-turn is +pi
+    lam, lam_lo = (flat(x) for x in log_scale(e, _log_scale_2(p, q, pl, ql)))
+    u0, u1 = _k2.sim2_log(flat(theta), lam, flat(w[..., 0]), flat(w[..., 1]))
+    # (I + lam_lo G) u, G = Re g I + Im g J (J the rotation generator).
+    f = lam_lo_factor(lam + 1j * flat(theta), lam_lo)
+    u0, u1 = f.real * u0 - f.imag * u1, f.real * u1 + f.imag * u0
+    out[..., 0, 0] = out[..., 1, 1] = lam.reshape(batch)
+    out[..., 1, 0], out[..., 0, 1] = theta, -theta
+    out[..., :2, 2] = np.stack([u0, u1], axis=-1).reshape(*batch, 2)

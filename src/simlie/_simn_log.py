@@ -1,0 +1,342 @@
+"""The principal log of SIM(n) for n >= 4, batched: the part of :func:`simlie.simn.log`
+after the membership checks.
+
+Route (module docstring of :mod:`simlie.simn` for the conventions):
+
+1. ``R``, the orthogonal polar factor of the scaled block, by Newton's iteration (batched).
+2. The symmetric and skew parts ``S = (R + R^T)/2`` and ``K = (R - R^T)/2`` commute; on a
+   rotation plane of angle ``theta`` they are ``cos(theta) I`` and ``sin(theta) J``.  The
+   eigenvectors ``Q`` of ``S`` (``numpy.linalg.eigh``, batched) split R^n into those planes
+   wherever their cosines differ; in that basis ``K~ = Q^T K Q`` is block diagonal.
+3. Each eigenvector ``q_i`` gets its angle ``theta_i = atan2(|K q_i|, c_i)`` (the sine from
+   the skew part keeps the digits of small angles).  Where ``c_i >= FAR_COS`` the log is
+   the matrix function ``Omega = g(S) K``, ``g = theta / sin(theta)``, symmetrised: ``g``
+   and the functions of V^-1 below are even in ``theta``, hence smooth in ``c``, so
+   eigenvectors mixed inside a cluster of (nearly) equal angles do not matter.
+4. Below ``FAR_COS`` (angles beyond 2 pi / 3) ``g`` grows to ``pi / delta`` at
+   ``theta = pi - delta`` and would amplify the rounding of ``K``: there the eigenvectors,
+   sorted by ``c``, are taken in pairs as planes, their coupling to the rest (rounding
+   only, checked) is dropped, and the angle is ``atan2(|K~_ba|, c)`` with the orientation
+   of ``K~_ba``.
+5. ``u = V^-1 w`` in the same basis: ``V^-1 = Re psi(z) I + Im psi(z) / theta Omega`` on a
+   plane, ``z = lam + i theta``, ``psi(z) = z / (e^z - 1)`` (one array call for all).
+
+Where step 4 cannot tell the planes apart (two angles beyond 2 pi / 3 within rounding of
+each other, a half-turn whose orientation is rounding: an exact half-turn in particular),
+the element is done by the previous route instead: LAPACK's real Schur form, one call per
+element (:func:`log_by_schur`), so that such elements keep that route's results, and its
+choice of half-turn planes, exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from simlie._generated import sim3 as _k3
+from simlie._layout import flat
+from simlie._precise import log_mean_diag, log_scale
+from simlie._rotation import MAX_POLAR_STEPS, newton_converged, polar_iterations
+from simlie._validate import FloatArray, require
+from simlie.errors import NotInGroupError
+
+__all__ = ["lam_lo_factor", "log_by_schur", "log_general", "polar_newton"]
+
+_EPS = float(np.finfo(np.float64).eps)
+#: Eigenvectors of S with cos(theta) below this are paired into planes (step 4): g(c)
+#: = theta / sin(theta) <= 2.42 above it, the factor by which step 3 may amplify rounding.
+FAR_COS = -0.5
+#: Angles below this take V^-1's plane coefficients at this angle: Im psi(lam + i theta)
+#: / theta changes by O(theta^2) from theta = 0, and no intermediate underflows.
+_TINY_ANGLE = 2.0**-500
+
+
+def polar_newton(m: FloatArray) -> FloatArray:
+    """Orthogonal polar factor of each M (det > 0, small defect) by Newton's iteration.
+
+    Unlike R = U V^T from an SVD, the iteration X <- (X + X^-T)/2 keeps a symmetric M
+    symmetric to rounding, so the skew part of R (which carries the small angles) keeps
+    the digits of M's skew part.  Step count as in ``_rotation.polar_iterations``.
+    """
+    n = m.shape[-1]
+    gram = np.swapaxes(m, -1, -2) @ m
+    s = np.sqrt(np.trace(gram, axis1=-2, axis2=-1) / n)
+    x = m / s[..., None, None]
+    defect = np.abs(np.swapaxes(x, -1, -2) @ x - np.eye(n)).max(initial=0.0)
+    steps = polar_iterations(float(defect))
+    for _ in range(MAX_POLAR_STEPS if steps is None else steps):
+        new = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+        done = steps is None and newton_converged(x, new)
+        x = new
+        if done:  # one more step settles rounding
+            x = (x + np.swapaxes(np.linalg.inv(x), -1, -2)) / 2
+            break
+    out: FloatArray = x
+    return out
+
+
+def _log_scale_n(r: FloatArray, m: FloatArray, n: int) -> FloatArray:
+    """ln(tr(R*^T M) / n), R* the exact polar factor (``_precise.log_mean_diag``)."""
+    flat_r = np.moveaxis(r.reshape(*r.shape[:-2], n * n), -1, 0)
+    flat_m = np.moveaxis(m.reshape(*m.shape[:-2], n * n), -1, 0)
+    return log_mean_diag(list(flat_r), list(flat_m))
+
+
+def lam_lo_factor(z: Any, lam_lo: FloatArray) -> Any:
+    """1 + lam_lo g(z), g = psi'/psi = (1 - psi)/z - 1: psi(z + lam_lo) / psi(z) to first
+    order, where |Re z| >= LAM_LO_SWITCH; 1 below it (derivations/log_scale.py).
+
+    psi evaluated at the double lam_hi loses the digits of lam_lo (up to 2^-44 at lam ~
+    700, as many relative in u = V^-1 w); V^-1 is a function of lam I + Omega, so each
+    of its eigenvalues psi(z) takes this factor.  1-D arrays of one length.
+    """
+    out = np.ones(z.shape, dtype=np.result_type(z, complex))
+    big = np.abs(np.real(z)) >= _k3.LAM_LO_SWITCH
+    if big.any():
+        zb = z[big]
+        f = _k3.psi(zb)
+        out[big] = 1 + lam_lo[big] * ((1 - f) / zb - 1)
+    return out
+
+
+def log_general(m1: FloatArray, e: FloatArray, w: FloatArray, n: int) -> tuple[Any, Any, Any]:
+    """(lam, Omega, u) for n >= 4 from the scaled blocks ``m1`` (..., n, n), their
+    exponents ``e`` (...) and the translations ``w`` (..., n): module docstring."""
+    batch = m1.shape[:-2]
+    r = polar_newton(m1).reshape(-1, n, n)
+    lam, lam_lo = (x.reshape(-1) for x in log_scale(e, _log_scale_n(r.reshape(m1.shape), m1, n)))
+    w = w.reshape(-1, n)
+    omega, u, planar = _log_by_eigh(r, lam, lam_lo, w)
+    rest = np.flatnonzero(~planar)
+    if rest.size:
+        omega[rest], u[rest] = log_by_schur(r[rest], lam[rest], lam_lo[rest], w[rest], rest, batch)
+    return lam.reshape(batch), omega.reshape(*batch, n, n), u.reshape(*batch, n)
+
+
+# --- the batched route: eigenvectors of the symmetric part ------------------------------
+
+
+def _row_norms(a: FloatArray) -> FloatArray:
+    """Euclidean norms of the rows of each a (k, n, n), |a| <= 1.  Matrices whose largest
+    entry is below 2^-400 are scaled by a power of two first, so that the squares of
+    entries down to 5e-324 do not underflow."""
+    out: FloatArray = np.sqrt(np.einsum("kij,kij->ki", a, a))
+    big = np.abs(a).max(axis=(-2, -1))
+    small = np.flatnonzero((big < 2.0**-400) & (big > 0))
+    if small.size:
+        ex = np.frexp(big[small])[1]
+        scaled = np.ldexp(a[small], -ex[:, None, None])
+        out[small] = np.ldexp(np.sqrt(np.einsum("kij,kij->ki", scaled, scaled)), ex[:, None])
+    return out
+
+
+def _pair_planes(c: FloatArray, kt: FloatArray) -> tuple[FloatArray, FloatArray, Any]:
+    """Planes from the eigenvectors with cos below ``FAR_COS``, taken in pairs (step 4).
+
+    ``c`` (k, n) ascending, ``kt`` (k, n, n) the skew part in that basis.  Returns
+    ``(theta_far, ratio, planar)``: per direction the angle of its pair and the factor
+    ``theta / |K~_ba|`` that turns the pair's entry of ``K~`` into ``Omega~`` (both 0 where
+    the direction is not far), and per element whether every far direction sits in a
+    clean pair.
+    """
+    k, n = c.shape
+    far = c < FAR_COS
+    # Rounding of S, K and of their eigenvectors: what a pair's cosines may differ by, and
+    # the largest coupling to the rest (or the smallest in-plane sine) taken as rounding.
+    noise = 32 * n * _EPS
+    theta_far = np.zeros((k, n))
+    ratio = np.zeros((k, n))
+    planar = far.sum(axis=-1) % 2 == 0
+    for a in range(0, n - 1, 2):
+        on = far[:, a + 1]  # far directions come first (c ascending): a is far too
+        if not on.any():
+            break
+        sine = kt[:, a + 1, a]
+        rest = kt[:, a : a + 2].copy()
+        rest[:, [0, 1], [a + 1, a]] = 0.0
+        coupling = np.abs(rest).max(axis=(-2, -1))
+        clean = (c[:, a + 1] - c[:, a] <= noise) & (np.abs(sine) > noise) & (coupling <= noise)
+        planar &= ~on | clean
+        theta = np.where(on, np.arctan2(np.abs(sine), (c[:, a] + c[:, a + 1]) / 2), 0.0)
+        theta_far[:, a] = theta_far[:, a + 1] = theta
+        ratio[:, a] = ratio[:, a + 1] = theta / np.where(on & clean, np.abs(sine), 1.0)
+    return theta_far, ratio, planar
+
+
+def _plane_functions(
+    theta: FloatArray, lam: FloatArray, lam_lo: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """(Re f, Im f / theta) per direction (k, n): f = psi(z) (1 + lam_lo g(z)), z = lam +
+    i theta, the eigenvalue of V^-1 on that direction's plane (``theta`` 0 on the axis)."""
+    th = np.maximum(theta, _TINY_ANGLE)
+    lam_n = np.broadcast_to(lam[:, None], th.shape)
+    z = flat(lam_n + 1j * th)
+    f = _k3.psi(z) * lam_lo_factor(z, flat(np.broadcast_to(lam_lo[:, None], th.shape)))
+    f = f.reshape(th.shape)
+    return f.real, f.imag / th
+
+
+def _log_by_eigh(
+    r: FloatArray, lam: FloatArray, lam_lo: FloatArray, w: FloatArray
+) -> tuple[FloatArray, FloatArray, Any]:
+    """(Omega, u, planar) for rotations r (k, n, n): steps 2-5 of the module docstring.
+    Elements with ``planar`` false are left to :func:`log_by_schur` (their values here are
+    finite but not to be used)."""
+    rt = np.swapaxes(r, -1, -2)
+    skew = (r - rt) / 2
+    c, q = np.linalg.eigh((r + rt) / 2)
+    qt = np.swapaxes(q, -1, -2)
+    kt = qt @ skew @ q
+    kt = (kt - np.swapaxes(kt, -1, -2)) / 2
+    s = _row_norms(kt)
+    theta = np.arctan2(s, c)
+    g = np.where(s > 0, theta / np.where(s > 0, s, 1.0), 1.0)
+    theta_far, ratio, planar = _pair_planes(c, kt)
+    far = c < FAR_COS
+    # A far direction couples only to its pair partner (the rest of its row is rounding).
+    gain = np.where(far[:, :, None] | far[:, None, :], 0.0, (g[:, :, None] + g[:, None, :]) / 2)
+    n = c.shape[-1]
+    for a in range(0, n - 1, 2):
+        pair = np.where(far[:, a + 1], ratio[:, a], gain[:, a, a + 1])
+        gain[:, a, a + 1] = gain[:, a + 1, a] = pair
+    theta = np.where(far, theta_far, theta)
+    omega_t = gain * kt
+    # Omega = K + Q (Omega~ - K~) Q^T: small angles keep the digits of K itself.
+    omega = skew + q @ ((gain - 1) * kt) @ qt
+    omega = (omega - np.swapaxes(omega, -1, -2)) / 2
+    re_f, im_f = _plane_functions(theta, lam, lam_lo)
+    vinv = (im_f[:, :, None] + im_f[:, None, :]) / 2 * omega_t
+    idx = np.arange(r.shape[-1])
+    vinv[:, idx, idx] = re_f
+    # w scaled by a power of two first, so that no partial sum overflows.
+    big = np.abs(w).max(axis=-1)
+    ex = np.frexp(np.where(big > 0, big, 1.0))[1]
+    ws = np.ldexp(w, -ex[:, None])
+    u = np.ldexp((q @ (vinv @ (qt @ ws[..., None])))[..., 0], ex[:, None])
+    return omega, u, planar
+
+
+# --- the per-element route: real Schur forms --------------------------------------------
+
+
+def _no_select(re: float, im: float) -> int:  # pragma: no cover - never called (no sort)
+    return 0
+
+
+def _real_schur(r: FloatArray, index: Any) -> tuple[FloatArray, FloatArray]:
+    """Real Schur forms ``R = Z T Z^T`` of each R (k, n, n): (T, Z), both (k, n, n).
+
+    LAPACK's ``dgees``, one call per element (NumPy has no batched real Schur), called
+    directly: ``scipy.linalg.schur`` runs the same routine after a workspace query and
+    checks of its own, at about four times the cost per small matrix.  ``lwork = 3 n`` is
+    the minimum ``dgees`` accepts, enough for the unblocked code that small n takes.
+    ``index`` (k,) numbers the elements in the caller's flat batch, for errors.
+    """
+    try:
+        from scipy.linalg import lapack
+    except ImportError as exc:  # pragma: no cover - scipy is a test dependency
+        raise ImportError(
+            "simlie.simn.log for n >= 4 needs scipy (scipy.linalg.lapack.dgees): "
+            "pip install 'simlie[simn]'"
+        ) from exc
+    gees = lapack.dgees
+    t, z = np.empty_like(r), np.empty_like(r)
+    # Each R as a Fortran-ordered matrix (the transpose of a C-ordered R^T) that dgees may
+    # overwrite, so that the wrapper makes no copy.
+    work = np.ascontiguousarray(np.swapaxes(r, -1, -2))
+    for b in range(r.shape[0]):
+        t[b], _, _, _, z[b], _, info = gees(_no_select, work[b].T, overwrite_a=1)
+        if info != 0:  # pragma: no cover - the QR iteration failed (not seen on rotations)
+            raise NotInGroupError(f"the real Schur form of element {index[b]} did not converge")
+    return t, z
+
+
+def _schur_planes(
+    t: FloatArray, index: Any, batch: tuple[int, ...]
+) -> tuple[Any, FloatArray, FloatArray, FloatArray]:
+    """Rotation planes of real Schur forms ``T`` (k, n, n) of rotations, as flat lists.
+
+    Returns ``(elem, i, j, theta)`` (P,) each: the element each plane belongs to, index
+    pairs ``(i, j)`` in the Schur basis such that ``log R = sum theta (z_j z_i^T - z_i
+    z_j^T)``, angles in (0, pi].  A standardised 2x2 block ``[[a, x], [y, a]]`` (``x y < 0``,
+    LAPACK's form: no two consecutive nonzero subdiagonal entries) has eigenvalues
+    ``a +- i sqrt(-x y)``; the 1x1 blocks ``-1`` (half-turns, an even number per element
+    since det R > 0) are paired in the order the Schur form lists them.  ``index`` (k,)
+    places the elements in the caller's flat ``batch``, to locate a bad one in errors.
+    """
+    k, n = t.shape[0], t.shape[-1]
+    lower = np.arange(1, n), np.arange(n - 1)
+    starts = t[:, lower[0], lower[1]] != 0  # (k, n - 1): a 2x2 block starts at i
+    covered = np.zeros((k, n), dtype=bool)
+    covered[:, :-1] |= starts
+    covered[:, 1:] |= starts
+    halfturn = ~covered & (np.diagonal(t, axis1=-2, axis2=-1) < 0)
+    odd = np.zeros(math.prod(batch), dtype=bool)
+    odd[index] = halfturn.sum(axis=-1) % 2 == 1
+    require(
+        ~odd.reshape(batch),
+        NotInGroupError,
+        "A{where} is not in SIM(n): an odd number of eigenvalues -1",
+    )
+    be, bi = np.nonzero(starts)
+    x, y = t[be, bi, bi + 1], t[be, bi + 1, bi]
+    sin_t = np.sqrt(np.maximum(-x * y, 0.0))
+    angle = np.arctan2(sin_t, 0.5 * (t[be, bi, bi] + t[be, bi + 1, bi + 1]))
+    he, hi = np.nonzero(halfturn)  # row-major: each element's half-turns in order, even
+    elem = np.concatenate([be, he[0::2]])
+    i_ = np.concatenate([np.where(y > 0, bi, bi + 1), hi[0::2]])
+    j_ = np.concatenate([np.where(y > 0, bi + 1, bi), hi[1::2]])
+    theta = np.concatenate([angle, np.full(he.size // 2, math.pi)])
+    used = theta > 0  # a block whose sine underflows to 0 is no rotation
+    return elem[used], i_[used], j_[used], theta[used]
+
+
+def log_by_schur(
+    r: FloatArray,
+    lam: FloatArray,
+    lam_lo: FloatArray,
+    w: FloatArray,
+    index: Any,
+    batch: tuple[int, ...],
+) -> tuple[FloatArray, FloatArray]:
+    """(Omega, u) (k, n, n), (k, n) for rotations r (k, n, n) by their real Schur forms.
+
+    Everything after the per-element Schur decomposition is one array pass over all the
+    planes (``elem``, ``i_``, ``j_``, ``th`` flat over them).  ``index`` and ``batch``
+    locate the elements in the caller's batch for errors.
+    """
+    n = r.shape[-1]
+    t, z = _real_schur(r, index)
+    elem, i_, j_, th = _schur_planes(t, index, batch)
+    bi = (elem,)
+    # The Schur block gives sin(theta) with an absolute error of an ulp of R, which is
+    # all the relative accuracy lost for small angles.  The skew part (R - R^T)/2 holds
+    # sin(theta) z_j z_i^T - ... with the digits of the small entries of R, so take the
+    # sine from its projection on each plane (cos from the Schur angle: its error is
+    # second order where the angle is small); the orientation of a half-turn pair follows.
+    zt = np.swapaxes(z, -1, -2)
+    skew = zt @ ((r - np.swapaxes(r, -1, -2)) / 2) @ z
+    th = np.arctan2(skew[(*bi, j_, i_)], np.cos(th))
+    flip = th < 0
+    i_, j_, th = np.where(flip, j_, i_), np.where(flip, i_, j_), np.abs(th)
+    d = np.zeros((lam.shape[0], n, n))
+    d[(*bi, j_, i_)] = th
+    d[(*bi, i_, j_)] = -th
+    omega = z @ d @ zt
+    omega = (omega - np.swapaxes(omega, -1, -2)) / 2
+    # V^-1 in the Schur basis: psi(lam) on the kernel, Re psi(z) I + Im psi(z) J per plane.
+    zp = flat(lam[bi] + 1j * th)
+    g = _k3.psi(zp) * lam_lo_factor(zp, lam_lo[bi]) if th.size else np.zeros(0, complex)
+    vinv = np.zeros_like(d)
+    axis = _k3.psi(flat(lam)) * lam_lo_factor(flat(lam), lam_lo).real
+    vinv[..., np.arange(n), np.arange(n)] = axis.reshape(lam.shape)[..., None]
+    vinv[(*bi, i_, i_)] = g.real
+    vinv[(*bi, j_, j_)] = g.real
+    vinv[(*bi, j_, i_)] = g.imag
+    vinv[(*bi, i_, j_)] = -g.imag
+    # Matrix products rather than einsum: NumPy's einsum is several times slower on
+    # stacks of small matrices.
+    u = (z @ (vinv @ (zt @ w[..., None])))[..., 0]
+    return omega, u
