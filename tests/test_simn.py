@@ -20,6 +20,7 @@ Bounds (normwise relative, ||.||_F):
 from __future__ import annotations
 
 import math
+import os
 
 import mpmath as mp
 import numpy as np
@@ -31,7 +32,8 @@ from reference import gamma_of, record_error, ref_log_details, v_from_gamma_mp
 from strategies import arbitrary_scale_group, arbitrary_scales
 
 import simlie
-from simlie import simn
+from simlie import _simn_log, simn
+from simlie._precise import log_scale
 from simlie.errors import (
     DTypeError,
     NonFiniteError,
@@ -419,3 +421,130 @@ def test_log_branch_translation_at_the_exact_scale(a: np.ndarray, k: int) -> Non
     assert err <= 8 * EPS * float(cond), (
         f"k={k}: {err / EPS:.3g} ulps, cond {cond:.3g}; A={a.tolist()}"
     )
+
+
+# --- log for n >= 4: the batched route, and the elements it leaves to the Schur form -------
+
+THOROUGH = os.environ.get("SIMLIE_PROFILE") == "thorough"
+#: Many examples only in the thorough profile: the default suite is at its time budget.
+ROUTE = settings(max_examples=60 if THOROUGH else 4)
+#: The angle beyond which simlie._simn_log pairs eigenvectors into planes (2 pi / 3).
+FAR_ANGLE = math.acos(_simn_log.FAR_COS)
+
+
+def _planes(
+    n: int, thetas: list[float], seed: int, lam: float = 0.3, w_scale: float = 1.0
+) -> np.ndarray:
+    """[[e^lam Q blockdiag(R(theta_j)) Q^T, w], [0, 1]] with a seeded random rotation Q."""
+    rng = np.random.default_rng(seed)
+    q, r = np.linalg.qr(rng.normal(size=(n, n)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    rot = np.eye(n)
+    for j, t in enumerate(thetas):
+        rot[2 * j : 2 * j + 2, 2 * j : 2 * j + 2] = H.rotation_block(t)
+    a = np.eye(n + 1)
+    a[:n, :n] = math.exp(lam) * (q @ rot @ q.T)
+    a[:n, n] = rng.normal(size=n) * w_scale
+    return a
+
+
+def _polar_parts(a: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(R, lam, lam_lo, w), flat over the batch, as simn.log computes them for a."""
+    n = a.shape[-1] - 1
+    m1, e = simn._group_block(a, n, simn.DEFAULT_TOL, "")
+    r = _simn_log.polar_newton(m1).reshape(-1, n, n)
+    lam, lam_lo = log_scale(e, _simn_log._log_scale_n(r.reshape(m1.shape), m1, n))
+    return r, lam.reshape(-1), lam_lo.reshape(-1), a[..., :n, n].reshape(-1, n)
+
+
+def _by_eigh(a: np.ndarray) -> np.ndarray:
+    """Per element of a (k, n+1, n+1): whether simn.log keeps it on the batched route."""
+    r, lam, lam_lo, w = _polar_parts(a)
+    return np.asarray(_simn_log._log_by_eigh(r, lam, lam_lo, w)[2])
+
+
+def _check_log(a: np.ndarray, label: str) -> None:
+    """The backward and (where the log is well defined) forward checks of
+    test_log_against_mpmath, for one element."""
+    n = a.shape[0] - 1
+    lg = simn.log(a)
+    with mp.workdps(H.DPS):
+        sim, _, _ = H.nearest_similarity(a)
+        back = float(H.fro(H.expm_mp(H.to_mp(lg)) - sim) / H.fro(sim))
+    size = math.hypot(*lg.ravel())  # no overflow with |u| ~ 1e300
+    record_error(f"simn log-backward n={n}", label, back / (1 + size))
+    assert back <= BOUND[n] * (1 + size), f"backward {back / EPS:.3g} ulps; A={a.tolist()}"
+    assert _max_angle(lg) <= math.pi * (1 + 8 * n * EPS), a.tolist()
+    if not H.has_ambiguous_half_turns(a):
+        err, kappa = H.rel_err(lg, H.ref_log(a)), H.log_condition(a)
+        record_error(f"simn log n={n}", label, err / kappa)
+        assert err <= BOUND[n] * kappa, f"forward {err / EPS:.3g} ulps, kappa {kappa:.3g}"
+
+
+@pytest.mark.parametrize("n", (4, 6))
+@pytest.mark.parametrize("offset", (-1e-3, -1e-9, 1e-9, 1e-3))
+def test_log_on_both_sides_of_the_pairing_switch(n: int, offset: float) -> None:
+    """Angles just below 2 pi / 3 (matrix function g(S) K) and just above (paired)."""
+    a = _planes(n, [FAR_ANGLE + offset, 1.0, 0.25][: n // 2], seed=n)
+    assert _by_eigh(a[None]).all()
+    _check_log(a, "pairing switch")
+
+
+@pytest.mark.parametrize("n", (4, 5))
+@pytest.mark.parametrize("lam", (-700.0, 0.0, 690.0))
+@pytest.mark.parametrize("w_scale", (1e-300, 1e300))
+def test_log_batched_route_at_the_extremes(n: int, lam: float, w_scale: float) -> None:
+    """A far and a near plane with log-scales near the float limits, tiny and huge w."""
+    a = _planes(n, [2.9, 0.3], seed=7, lam=lam, w_scale=w_scale)
+    assert _by_eigh(a[None]).all()
+    _check_log(a, "extremes")
+
+
+#: Rotation angles per case, whether the batched route keeps the element (seeded Q).
+_ROUTE_CASES = {
+    "generic": ([1.0, 2.0], True),
+    "zero": ([0.0, 0.0], True),
+    "tiny repeated": ([1e-9, 1e-9], True),
+    "repeated": ([1.5, 1.5], True),
+    "near pi": ([math.pi - 1e-8, 1.0], True),
+    "far apart near pi": ([math.pi - 1e-8, 2.2], True),
+    "repeated far": ([2.5, 2.5], False),
+    "half-turn": ([math.pi, 1.0], False),
+    "two half-turns": ([math.pi, math.pi], False),
+}
+
+
+@pytest.mark.parametrize("n", (4, 5, 6))
+def test_log_leaves_only_merged_planes_to_the_schur_form(n: int) -> None:
+    """Half-turns and repeated far angles keep the Schur route's result bit for bit (its
+    choice of half-turn planes); every other element stays on the batched route."""
+    a = np.stack([_planes(n, th, seed=i) for i, (th, _) in enumerate(_ROUTE_CASES.values())])
+    expected = np.array([keep for _, keep in _ROUTE_CASES.values()])
+    by_eigh = _by_eigh(a)
+    routes = dict(zip(_ROUTE_CASES, by_eigh.tolist(), strict=True))
+    assert by_eigh.tolist() == expected.tolist(), routes
+    r, lam, lam_lo, w = _polar_parts(a)
+    rest = np.flatnonzero(~expected)
+    omega, u = _simn_log.log_by_schur(r[rest], lam[rest], lam_lo[rest], w[rest], rest, (len(a),))
+    lg = simn.log(a)
+    np.testing.assert_array_equal(lg[rest, :n, :n], omega + lam[rest, None, None] * np.eye(n))
+    np.testing.assert_array_equal(lg[rest, :n, n], u)
+    back = simn.exp(lg)
+    assert np.abs(back - a).max() <= 64 * EPS * (1 + np.abs(lg).max()), np.abs(back - a).max()
+
+
+_FAR_OR_SWITCH = st.one_of(
+    st.floats(0.0, math.pi),
+    st.sampled_from([FAR_ANGLE + s * 10.0**-j for s in (-1, 1) for j in (2, 6, 12)]),
+    st.sampled_from([math.pi - 10.0**-j for j in (1, 3, 6, 9, 12, 14)]),
+)
+
+
+@pytest.mark.parametrize("n", (4, 5, 6))
+@ROUTE
+@given(thetas=st.lists(_FAR_OR_SWITCH, min_size=3, max_size=3), seed=st.integers(0, 2**32 - 1))
+def test_log_route_property(n: int, thetas: list[float], seed: int) -> None:
+    """Angles around the pairing switch and pi, on either route, against mpmath."""
+    _check_log(_planes(n, thetas[: n // 2], seed=seed), "route property")

@@ -286,8 +286,10 @@ def _simn() -> list[str]:
             _num(r["new_us_per_element"], ".1f"),
             _num(r["old_us_per_element"], ".1f"),
             _num(r["old_over_new"], ".2f"),
-            _num(r["schur_us_per_element"], ".1f"),
-            _num(r["max_abs_difference"], ".2g"),
+            _num(r["schur_route_us_per_element"], ".1f"),
+            _num(r["schur_route_over_new"], ".2f"),
+            _num(r["eigh_us_per_element"], ".1f"),
+            _num(r["max_abs_difference_schur_route"], ".2g"),
         ]
         for r in res["rows"]
     ]
@@ -297,13 +299,17 @@ def _simn() -> list[str]:
         "µs/element",
         f"at {res['baseline']} µs/element",
         "speed-up",
-        "of which Schur form µs",
-        "largest difference",
+        f"at {res['schur_baseline']} µs/element",
+        "speed-up",
+        "of which eigh µs",
+        f"largest difference to {res['schur_baseline']}",
     ]
     return [
         *_section("The log of SIM(n), n ≥ 4", "simn.json"),
         f"``benchmarks/bench_simn.py``: :func:`simlie.log` for :math:`n \\ge 4` against the "
-        f"same function at commit ``{res['baseline']}``, best of {res['repeat']}.",
+        f"same function at commit ``{res['baseline']}`` (a Python loop per element) and at "
+        f"``{res['schur_baseline']}`` (a real Schur form per element), best of "
+        f"{res['repeat']}.",
         "",
         *_table(header, rows),
         _machine(res["machine"]),

@@ -144,16 +144,7 @@ def log_branch(
     theta_k = theta + 2 * np.pi * kk
     psi_ax, psi_k = _branch_eigenvalues(arr, tol, lam, theta, theta_k, kk)
     u, cond = _branch_translation(x0, arr[..., :3, 3], n, kk, psi_ax, psi_k)
-    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
-    # whether or not u_k happens to be finite; a psi_k that overflows (z_0 tiny) or is 0
-    # gives cond = inf or nan and is refused here.
-    require(
-        cond < 2**52,
-        SingularVError,
-        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
-    )
-    finite = np.isfinite(u).all(axis=-1)
-    require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")
+    _require_regular(u, cond)
     xi = np.concatenate([u, theta_k[..., None] * n, lam[..., None]], axis=-1)
     out = sim3.hat(xi)
     return (out, cond) if return_condition else out
@@ -235,3 +226,17 @@ def _branch_translation(
         eig_plane, eig_axis = np.abs(psi_k), np.abs(psi_ax)
         cond = np.maximum(eig_plane, eig_axis) / np.minimum(eig_plane, eig_axis)
     return u, cond
+
+
+def _require_regular(u: FloatArray, cond: FloatArray) -> None:
+    """Refuse a V_k singular to float64 precision, then a u_k that overflows."""
+    # The documented rule: cond >= 2^52 (or not a number) is singular to float64 precision,
+    # whether or not u_k happens to be finite; a psi_k that overflows (z_0 tiny) or is 0
+    # gives cond = inf or nan and is refused here.
+    require(
+        cond < 2**52,
+        SingularVError,
+        "V{where} is singular to float64 precision on this branch (cond_2(V_k) >= 2^52)",
+    )
+    finite = np.isfinite(u).all(axis=-1)
+    require(finite, ResultOverflowError, "log_branch(A){where} overflows float64 (u = V^-1 w)")

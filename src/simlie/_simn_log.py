@@ -21,8 +21,9 @@ Route (module docstring of :mod:`simlie.simn` for the conventions):
 5. ``u = V^-1 w`` in the same basis: ``V^-1 = Re psi(z) I + Im psi(z) / theta Omega`` on a
    plane, ``z = lam + i theta``, ``psi(z) = z / (e^z - 1)`` (one array call for all).
 
-Where step 4 cannot tell the planes apart (two angles beyond 2 pi / 3 within rounding of
-each other, a half-turn whose orientation is rounding: an exact half-turn in particular),
+Where step 4 cannot tell the planes apart (two angles beyond 2 pi / 3 whose cosines differ
+by less than ``1 / SEPARATION`` of their difference, as near pi; a half-turn whose
+orientation is rounding, an exact half-turn in particular),
 the element is done by the previous route instead: LAPACK's real Schur form, one call per
 element (:func:`log_by_schur`), so that such elements keep that route's results, and its
 choice of half-turn planes, exactly.
@@ -48,6 +49,9 @@ _EPS = float(np.finfo(np.float64).eps)
 #: Eigenvectors of S with cos(theta) below this are paired into planes (step 4): g(c)
 #: = theta / sin(theta) <= 2.42 above it, the factor by which step 3 may amplify rounding.
 FAR_COS = -0.5
+#: How much faster than their cosines two neighbouring angles beyond FAR_COS may differ
+#: (1 / sin of an angle 0.25 from pi): closer to pi the element goes to the Schur form.
+SEPARATION = 4.0
 #: Angles below this take V^-1's plane coefficients at this angle: Im psi(lam + i theta)
 #: / theta changes by O(theta^2) from theta = 0, and no intermediate underflows.
 _TINY_ANGLE = 2.0**-500
@@ -132,10 +136,18 @@ def _row_norms(a: FloatArray) -> FloatArray:
     return out
 
 
-def _pair_planes(c: FloatArray, kt: FloatArray) -> tuple[FloatArray, FloatArray, Any]:
+def _pair_planes(
+    c: FloatArray, kt: FloatArray, theta: FloatArray
+) -> tuple[FloatArray, FloatArray, Any]:
     """Planes from the eigenvectors with cos below ``FAR_COS``, taken in pairs (step 4).
 
-    ``c`` (k, n) ascending, ``kt`` (k, n, n) the skew part in that basis.  Returns
+    ``c`` (k, n) ascending, ``kt`` (k, n, n) the skew part in that basis, ``theta`` (k, n)
+    each direction's angle.  A pair is clean if its cosines agree, its sine is not
+    rounding, it couples to no other direction beyond rounding, and the cosine of each
+    neighbouring direction differs by at least ``1 / SEPARATION`` of their angles'
+    difference (an eigenvector of S is mixed with its neighbour's by about
+    ``eps / |c_i - c_j|``, which moves Omega by that times ``|theta_i - theta_j|``).
+    Returns
     ``(theta_far, ratio, planar)``: per direction the angle of its pair and the factor
     ``theta / |K~_ba|`` that turns the pair's entry of ``K~`` into ``Omega~`` (both 0 where
     the direction is not far), and per element whether every far direction sits in a
@@ -158,10 +170,13 @@ def _pair_planes(c: FloatArray, kt: FloatArray) -> tuple[FloatArray, FloatArray,
         rest[:, [0, 1], [a + 1, a]] = 0.0
         coupling = np.abs(rest).max(axis=(-2, -1))
         clean = (c[:, a + 1] - c[:, a] <= noise) & (np.abs(sine) > noise) & (coupling <= noise)
+        angle = np.where(on, np.arctan2(np.abs(sine), (c[:, a] + c[:, a + 1]) / 2), 0.0)
+        for j, i in ((a - 1, a), (a + 2, a + 1)):
+            if 0 <= j < n:
+                clean &= np.abs(angle - theta[:, j]) <= SEPARATION * np.abs(c[:, i] - c[:, j])
         planar &= ~on | clean
-        theta = np.where(on, np.arctan2(np.abs(sine), (c[:, a] + c[:, a + 1]) / 2), 0.0)
-        theta_far[:, a] = theta_far[:, a + 1] = theta
-        ratio[:, a] = ratio[:, a + 1] = theta / np.where(on & clean, np.abs(sine), 1.0)
+        theta_far[:, a] = theta_far[:, a + 1] = angle
+        ratio[:, a] = ratio[:, a + 1] = angle / np.where(on & clean, np.abs(sine), 1.0)
     return theta_far, ratio, planar
 
 
@@ -193,7 +208,7 @@ def _log_by_eigh(
     s = _row_norms(kt)
     theta = np.arctan2(s, c)
     g = np.where(s > 0, theta / np.where(s > 0, s, 1.0), 1.0)
-    theta_far, ratio, planar = _pair_planes(c, kt)
+    theta_far, ratio, planar = _pair_planes(c, kt, theta)
     far = c < FAR_COS
     # A far direction couples only to its pair partner (the rest of its row is rounding).
     gain = np.where(far[:, :, None] | far[:, None, :], 0.0, (g[:, :, None] + g[:, None, :]) / 2)
