@@ -52,6 +52,9 @@ FAR_COS = -0.5
 #: How much faster than their cosines two neighbouring angles beyond FAR_COS may differ
 #: (1 / sin of an angle 0.25 from pi): closer to pi the element goes to the Schur form.
 SEPARATION = 4.0
+#: The largest coupling (units of 2^-52) of a far pair to the other directions that is
+#: dropped as rounding; a larger one (eigenvectors of two planes mixed) goes to Schur.
+COUPLING_ULPS = 4.0
 #: Angles below this take V^-1's plane coefficients at this angle: Im psi(lam + i theta)
 #: / theta changes by O(theta^2) from theta = 0, and no intermediate underflows.
 _TINY_ANGLE = 2.0**-500
@@ -155,9 +158,11 @@ def _pair_planes(
     """
     k, n = c.shape
     far = c < FAR_COS
-    # Rounding of S, K and of their eigenvectors: what a pair's cosines may differ by, and
-    # the largest coupling to the rest (or the smallest in-plane sine) taken as rounding.
+    # Rounding of S, K and of their eigenvectors: what a pair's cosines may differ by, or
+    # the smallest in-plane sine taken as rounding.  The coupling to the rest is dropped,
+    # which moves Omega by as much: it must be rounding of R's entries itself.
     noise = 32 * n * _EPS
+    coupling_tol = COUPLING_ULPS * _EPS
     theta_far = np.zeros((k, n))
     ratio = np.zeros((k, n))
     planar = far.sum(axis=-1) % 2 == 0
@@ -169,7 +174,8 @@ def _pair_planes(
         rest = kt[:, a : a + 2].copy()
         rest[:, [0, 1], [a + 1, a]] = 0.0
         coupling = np.abs(rest).max(axis=(-2, -1))
-        clean = (c[:, a + 1] - c[:, a] <= noise) & (np.abs(sine) > noise) & (coupling <= noise)
+        clean = (c[:, a + 1] - c[:, a] <= noise) & (np.abs(sine) > noise)
+        clean &= coupling <= coupling_tol
         angle = np.where(on, np.arctan2(np.abs(sine), (c[:, a] + c[:, a + 1]) / 2), 0.0)
         for j, i in ((a - 1, a), (a + 2, a + 1)):
             if 0 <= j < n:
