@@ -548,3 +548,12 @@ _FAR_OR_SWITCH = st.one_of(
 def test_log_route_property(n: int, thetas: list[float], seed: int) -> None:
     """Angles around the pairing switch and pi, on either route, against mpmath."""
     _check_log(_planes(n, thetas[: n // 2], seed=seed), "route property")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_log_two_close_far_planes(seed: int) -> None:
+    """Planes at 2.7277 and 2.7373: the eigenvectors of S mix across them by ~1e-13, a
+    coupling that is no rounding (dropping it cost ~70 units of 2^-52): Schur form."""
+    a = _planes(6, [2.7277, 2.7373, 0.41], seed=seed)
+    assert not _by_eigh(a[None])[0]
+    _check_log(a, "close far planes")
