@@ -9,6 +9,7 @@ acceleration continuous at every knot, each knot measured at its own magnitudes.
 from __future__ import annotations
 
 import os
+import re
 import warnings
 
 import numpy as np
@@ -165,6 +166,29 @@ def test_mixed_orientation_fold_is_refused_at_large_steps() -> None:
     with pytest.raises(SplineConvergenceError, match="did not converge") as e:
         SimSpline(keys, times, bc="acceleration", end_values=ends)
     assert "failed its own check" not in str(e.value)
+    # The error names the cause at its knot: rotations near pi on uneven spacings, and
+    # the retry's loss at the log-scale step there.
+    assert re.search(
+        r"the cause: near knot 3 the relative rotations reach 2\.87 rad .* ratio of 339"
+        r".*left keyframe failed too .* log-scale step is 52\.8",
+        str(e.value),
+    )
+
+
+def test_a_fold_fits_with_the_halfway_keyframes_its_error_advises() -> None:
+    """The fold's advice holds: a keyframe halfway (in the chart) in every segment
+    halves the relative rotations, and that motion fits and keeps the contract
+    (benchmarks/results/spline_domain.json: every measured fold fitted so)."""
+    keys, times, ends = _fold_case(50.0)
+    rel = simlie.vee(simlie.log(np.linalg.inv(keys[:-1]) @ keys[1:]))
+    mid = keys[:-1] @ simlie.exp(simlie.hat(rel / 2))
+    k2 = np.empty((2 * keys.shape[0] - 1, 4, 4))
+    k2[::2], k2[1::2] = keys, mid
+    t2 = np.empty(2 * times.size - 1)
+    t2[::2], t2[1::2] = times, (times[1:] + times[:-1]) / 2
+    s = SimSpline(k2, t2, bc="acceleration", end_values=ends)
+    assert s._reversed.any()  # the smaller-keyframe orientation, not the retry
+    assert_contract(s)
 
 
 def test_mixed_orientation_fold_is_recovered_at_small_steps() -> None:

@@ -274,8 +274,8 @@ def c2_velocities(
         return _oriented_velocities(orient, rel, h, bc, end_values, max_iter, settings)
     except SplineConvergenceError as exc:
         if not orient.rev.any():
-            raise
-        folded = exc
+            raise _fold_cause(exc, h, rel, retried=False) from None
+        folded = _fold_cause(exc, h, rel, retried=True)
     # The mixed orientation's rotation system can fold on uneven knots (a knot that is a
     # local maximum of the scale carries two curvature terms of opposite sign): retry with
     # every piece based at its left keyframe, whose spline the self-check (_c2check) then
@@ -323,6 +323,41 @@ def _oriented_velocities(
         rhs0[:3], weights, orient, vel_r, (curvature, jb), settings.refinement_steps
     )
     return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations, curvature
+
+
+def _fold_cause(
+    exc: SplineConvergenceError, h: FloatArray, rel: FloatArray, retried: bool
+) -> SplineConvergenceError:
+    """``exc`` (the rotation system's Newton and continuation stalled) with what of the
+    input near its knot causes that: the system's solution branch folds (its Jacobian
+    turns singular on the way from the linear system, in the curvature term's weight
+    and in the motion's size alike: benchmarks/bench_spline_domain.py), so no C^2
+    spline of this form through these keyframes was found, and measured, the folds come
+    from relative rotations near pi on neighbouring spacings in a large ratio; halving
+    the rotations (a keyframe halfway) fitted every fold measured.  ``retried``: the
+    all-left charts were tried too (:func:`c2_velocities`)."""
+    if exc.knot is None or "did not converge" not in str(exc):
+        return exc
+    k, m = exc.knot, h.size
+    near = slice(max(k - 2, 0), min(k + 2, m))
+    angle = float(np.linalg.norm(rel[near, 3:6], axis=1).max())
+    ratio = float(h[near].max() / h[near].min())
+    step = float(np.abs(rel[near, 6]).max())
+    cause = (
+        f"the cause: near knot {k} the relative rotations reach {angle:.3g} rad (pi is "
+        f"{np.pi:.4g}) on knot spacings in a ratio of {ratio:.3g}, where the system's "
+        "solution branch folds (no C2 spline with these pieces was found)"
+    )
+    if retried:
+        cause += (
+            "; the retry with every piece based at its left keyframe failed too (such "
+            f"pieces lose a factor e^|step| of accuracy: the log-scale step is {step:.3g} "
+            "there)"
+        )
+    cause += f"; a keyframe inserted halfway between knots {max(k - 1, 0)} and {k + 1} halves them"
+    return SplineConvergenceError(
+        f"{exc}; {cause}", iterations=exc.iterations, residual=exc.residual, knot=exc.knot
+    )
 
 
 #: The largest ratio of neighbouring knot spacings, and of a clamped end velocity's
