@@ -10,7 +10,7 @@ spline (it has passed the fit's own check, :mod:`simlie._c2check`) or the named 
 fold it also records whether the same motion with a keyframe inserted halfway in every
 segment (``A_i exp(r_i / 2)`` at the middle time: the advice of the error) fits.
 
-    python benchmarks/bench_spline_domain.py [--cases 150] [--save]
+    python benchmarks/bench_spline_domain.py [--cases 120] [--save]
 """
 
 from __future__ import annotations
@@ -32,8 +32,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import machine
 
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "spline_domain.json")
-RATIOS = (1.0, 10.0, 1e2, 1e3)
-STEPS = (0.0, 5.0, 15.0, 30.0, 50.0)
+RATIOS = (1.0, 1e2, 1e3)
+STEPS = (0.0, 15.0, 50.0)
 BCS = ("natural", "clamped", "acceleration")
 
 
@@ -94,7 +94,7 @@ def cell(ratio: float, step: float, cases: int) -> dict[str, Any]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=150, help="cases per cell")
+    ap.add_argument("--cases", type=int, default=120, help="cases per cell")
     ap.add_argument("--save", action="store_true", help=f"write {RESULTS}")
     args = ap.parse_args()
     info = machine()

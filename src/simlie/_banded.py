@@ -101,25 +101,86 @@ def block_cr_factor(lower: FloatArray, diag: FloatArray, upper: FloatArray) -> l
     """
     lo, dg, up = lower, diag, upper
     levels: list[Level] = []
-    while True:
-        n = dg.shape[-1]
-        if dg.shape[0] * n <= CR_DENSE_ROWS:
-            empty = np.zeros((*dg.shape[:2], 0))
-            levels.append((_dense_inverse(lo, dg, up), empty, empty, empty, empty))
-            return levels
-        ne = (n + 1) // 2  # even rows 2j: neighbours 2j - 1 and 2j + 1, odd rows j - 1, j
-        dinv = inverse_blocks(dg[..., 1::2])
-        lo_odd, up_odd = lo[..., 1::2], up[..., 1::2]
-        dinv_p, lo_p, up_p = pad(dinv), pad(lo_odd), pad(up_odd)
-        alpha = mm(lo[..., ::2], dinv_p[..., :ne])
-        gamma = mm(up[..., ::2], dinv_p[..., 1 : ne + 1])
-        new_dg = dg[..., ::2] - mm(alpha, up_p[..., :ne])
-        new_dg -= mm(gamma, lo_p[..., 1 : ne + 1])
-        lo, up = mm(alpha, lo_p[..., :ne]), mm(gamma, up_p[..., 1 : ne + 1])
-        np.negative(lo, out=lo)
-        np.negative(up, out=up)
-        levels.append((dinv, lo_odd, up_odd, alpha, gamma))
-        dg = new_dg
+    while dg.shape[0] * dg.shape[-1] > CR_DENSE_ROWS:
+        level, (lo, dg, up) = _reduce(lo, dg, up)
+        levels.append(level)
+    empty = np.zeros((*dg.shape[:2], 0))
+    levels.append((_dense_inverse(lo, dg, up), empty, empty, empty, empty))
+    return levels
+
+
+def _reduce(
+    lo: FloatArray, dg: FloatArray, up: FloatArray
+) -> tuple[Level, tuple[FloatArray, FloatArray, FloatArray]]:
+    """One level of :func:`block_cr_factor`: its factors and the even rows' system."""
+    ne = (dg.shape[-1] + 1) // 2  # even rows 2j: neighbours 2j - 1 and 2j + 1, odd j - 1, j
+    dinv = inverse_blocks(dg[..., 1::2])
+    lo_odd, up_odd = lo[..., 1::2], up[..., 1::2]
+    dinv_p, lo_p, up_p = pad(dinv), pad(lo_odd), pad(up_odd)
+    alpha = mm(lo[..., ::2], dinv_p[..., :ne])
+    gamma = mm(up[..., ::2], dinv_p[..., 1 : ne + 1])
+    new_dg = dg[..., ::2] - mm(alpha, up_p[..., :ne])
+    new_dg -= mm(gamma, lo_p[..., 1 : ne + 1])
+    new_lo, new_up = mm(alpha, lo_p[..., :ne]), mm(gamma, up_p[..., 1 : ne + 1])
+    np.negative(new_lo, out=new_lo)
+    np.negative(new_up, out=new_up)
+    return (dinv, lo_odd, up_odd, alpha, gamma), (new_lo, new_dg, new_up)
+
+
+def _forward(level: Level, b: FloatArray) -> FloatArray:
+    """The even rows' right-hand side after one level's elimination."""
+    alpha, gamma = level[3], level[4]
+    ne = alpha.shape[-1]
+    bo = pad(b[:, 1::2])
+    out: FloatArray = b[:, ::2] - mv(alpha, bo[:, :ne]) - mv(gamma, bo[:, 1 : ne + 1])
+    return out
+
+
+def _dense_level(level: Level, b: FloatArray) -> FloatArray:
+    """The last level's solution: the rows of b in sets of the block size (one set for
+    3x3 blocks and 3 rows, one per row for scalar blocks), times the dense inverse."""
+    k, n = b.shape
+    size = level[1].shape[0]
+    sets = b.reshape(-1, size, n).transpose(0, 2, 1).reshape(-1, n * size)
+    x: FloatArray = (sets @ level[0].T).reshape(-1, n, size).transpose(0, 2, 1).reshape(k, n)
+    return x
+
+
+def _back(level: Level, bfull: FloatArray, x: FloatArray) -> FloatArray:
+    """The solution of one level's rows from its even rows' solution ``x``."""
+    dinv, lo_odd, up_odd = level[0], level[1], level[2]
+    no = dinv.shape[-1]
+    full = np.empty_like(bfull)
+    full[:, ::2] = x
+    xp = pad(x)[:, 1:]  # x of even row 2j at xp[:, j], a zero past the end
+    full[:, 1::2] = mv(
+        dinv, bfull[:, 1::2] - mv(lo_odd, xp[:, :no]) - mv(up_odd, xp[:, 1 : no + 1])
+    )
+    return full
+
+
+def block_cr_factor_solve(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray
+) -> FloatArray:
+    """:func:`block_cr_solve` of :func:`block_cr_factor` in one pass, for one use of the
+    factors: each level's multipliers are applied to the right-hand side as they are
+    formed and not kept (the memory of two blocks per odd row; the same operations, so
+    the same result to the bit)."""
+    lo, dg, up = lower, diag, upper
+    kept: list[tuple[Level, FloatArray]] = []
+    b = rhs
+    while dg.shape[0] * dg.shape[-1] > CR_DENSE_ROWS:
+        level, (lo, dg, up) = _reduce(lo, dg, up)
+        b_next = _forward(level, b)
+        empty = np.zeros((*dg.shape[:2], 0))
+        kept.append(((level[0], level[1], level[2], empty, empty), b))
+        del level
+        b = b_next
+    empty = np.zeros((*dg.shape[:2], 0))
+    x = _dense_level((_dense_inverse(lo, dg, up), empty, empty, empty, empty), b)
+    for level, bfull in kept[::-1]:
+        x = _back(level, bfull, x)
+    return x
 
 
 #: Scalar rows left to the dense last level of the block reduction (16 blocks of 3x3).  The
@@ -157,26 +218,12 @@ def block_cr_solve(levels: list[Level], rhs: FloatArray) -> FloatArray:
     scalar blocks, each of any number of rows is a right-hand side)."""
     stack = []
     b = rhs
-    for _, _, _, alpha, gamma in levels[:-1]:
-        ne = alpha.shape[-1]
-        bo = pad(b[:, 1::2])
+    for level in levels[:-1]:
         stack.append(b)
-        b = b[:, ::2] - mv(alpha, bo[:, :ne]) - mv(gamma, bo[:, 1 : ne + 1])
-    # The dense last level, rows ordered block by block: the rows of b in sets of the
-    # block size (one set for 3x3 blocks and 3 rows, one per row for scalar blocks).
-    k, n = b.shape
-    size = levels[-1][1].shape[0]
-    sets = b.reshape(-1, size, n).transpose(0, 2, 1).reshape(-1, n * size)
-    x = (sets @ levels[-1][0].T).reshape(-1, n, size).transpose(0, 2, 1).reshape(k, n)
-    for (dinv, lo_odd, up_odd, _, _), bfull in zip(levels[-2::-1], stack[::-1], strict=True):
-        no = dinv.shape[-1]
-        full = np.empty_like(bfull)
-        full[:, ::2] = x
-        xp = pad(x)[:, 1:]  # x of even row 2j at xp[:, j], a zero past the end
-        full[:, 1::2] = mv(
-            dinv, bfull[:, 1::2] - mv(lo_odd, xp[:, :no]) - mv(up_odd, xp[:, 1 : no + 1])
-        )
-        x = full
+        b = _forward(level, b)
+    x = _dense_level(levels[-1], b)
+    for level, bfull in zip(levels[-2::-1], stack[::-1], strict=True):
+        x = _back(level, bfull, x)
     return x
 
 
@@ -200,6 +247,17 @@ def tridiagonal_solve(factors: Factors, rhs: FloatArray) -> FloatArray:
     if isinstance(factors, _backend.CBlockFactors):
         return _backend.c_block_solve(factors, rhs)
     return block_cr_solve(factors, rhs)
+
+
+def tridiagonal_solve_once(
+    lower: FloatArray, diag: FloatArray, upper: FloatArray, rhs: FloatArray
+) -> FloatArray:
+    """:func:`tridiagonal_solve` of :func:`tridiagonal_factor` for one right-hand side
+    (NumPy: :func:`block_cr_factor_solve`, which keeps no multipliers)."""
+    factors = _backend.c_block_factor(lower, diag, upper)
+    if factors is None:
+        return block_cr_factor_solve(lower, diag, upper, rhs)
+    return _backend.c_block_solve(factors, rhs)
 
 
 def tridiagonal_product(blocks: tuple[FloatArray, ...], v: FloatArray) -> FloatArray:

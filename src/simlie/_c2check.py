@@ -86,7 +86,7 @@ def check_c2_fit(
     ends: FloatArray,
     vel: FloatArray,
     rel: FloatArray,
-    curvature: Curvature | None = None,
+    far_n: FloatArray | None = None,
 ) -> None:
     """The c2 fit's check of its own result, O(m), on the spline's own evaluation
     (:meth:`SimSpline._chart`, :meth:`SimSpline._group`: the one-sided limits a user
@@ -112,12 +112,15 @@ def check_c2_fit(
     (m, 7) are those of the fit's world (:func:`simlie.interpolate.translation_unit`),
     where the limits are evaluated.  At a piece's base the limits are P' and P''
     (``J_r(0) = I``, ``N = 0``); at its far end ``J_r(rho) P'`` and ``J_r(rho) P'' + N``
-    with the generic J_r kernel and N from ``curvature`` (the fit's evaluator at the
-    chart points, whose coefficients it has computed: the generic contraction would
-    double the fit's time; built here if not given), at the spline's own P', P''.
+    with the generic J_r kernel at the spline's own P', P'', and ``N`` (m, 7) the fit's
+    curvature terms at the far-end tangents (:func:`simlie._c2fit.c2_velocities`: their
+    kernels' coefficients are the fit's, and the generic contraction would double the
+    fit's time; when not given, computed here from the stored tangents by
+    :func:`_far_curvature`).
     """
     h = spline._h
-    far_n = _far_curvature(spline, vel, curvature)
+    if far_n is None:
+        far_n = _far_curvature(spline, vel)
     m = h.size
     lam, _, rot = scale_and_rotation(keys)
     defect = np.abs(np.einsum("nij,njk->nik", rot, np.moveaxis(rot, -1, -2)) - np.eye(3))
@@ -143,15 +146,14 @@ def check_c2_fit(
         _check_accelerations(spline, (start[2], end[2]), (here, after), ends, acc_scales)
 
 
-def _far_curvature(spline: SimSpline, vel: FloatArray, curvature: Curvature | None) -> FloatArray:
+def _far_curvature(spline: SimSpline, vel: FloatArray) -> FloatArray:
     """``N_i = (D J_r(rho_i)[q_i]) q_i`` (m, 7) at the far-end tangents ``q_i = P_i'`` there
     (even in q): w part ``C q_w / 2``, u part ``L q_u + n_0`` (:class:`Curvature`'s split
     kernels, with the body velocity ``J_r q``'s (w, lam) part, the fitted one at the far
     knot, signed as q)."""
     rev = spline._reversed
     q = np.ascontiguousarray(spline._coef[:, 2].T)  # the far-end tangents as stored
-    if curvature is None:
-        curvature = Curvature(spline._coef[:, 0])
+    curvature = Curvature(spline._coef[:, 0])
     far_knot = np.arange(rev.size) + 1 - rev
     body = vel[far_knot].T * np.where(rev, -1.0, 1.0)
     n = np.zeros_like(q)

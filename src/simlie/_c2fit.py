@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from simlie._banded import tridiagonal_factor, tridiagonal_solve
+from simlie._banded import tridiagonal_solve_once
 from simlie._c2rotation import RotationSystem, rotation_velocities
 from simlie._c2translation import c2_translation
 from simlie._generated import hermite as _kh
@@ -220,7 +220,8 @@ def chart_orientation(rel: FloatArray) -> NDArray[np.bool_]:
 def _linear_solve(blocks: tuple[FloatArray, ...], rhs: FloatArray, what: str) -> FloatArray:
     """A linear block-tridiagonal solve of the fit, its failures as SplineConvergenceError."""
     try:
-        x = tridiagonal_solve(tridiagonal_factor(*blocks), rhs)
+        lower, diag, upper = blocks
+        x = tridiagonal_solve_once(lower, diag, upper, rhs)
     except SimlieError as exc:
         raise SplineConvergenceError(
             f"the {what} knot velocities' linear system is singular ({exc}); insert "
@@ -239,11 +240,12 @@ def c2_velocities(
     end_values: FloatArray,
     max_iter: int,
     settings: FitSettings = DEFAULT_SETTINGS,
-) -> tuple[FloatArray, FloatArray, Orientation, int, Curvature]:
+) -> tuple[FloatArray, FloatArray, Orientation, int, FloatArray]:
     """Knot body velocities (m+1, 7) making the body acceleration continuous, the chart
     tangents ``q_i`` (m, 7) at the pieces' far ends, the pieces' orientation, the
-    Newton iterations used and the curvature evaluator at the chart points (its
-    coefficients computed: the self-check reuses them).
+    Newton iterations used and the curvature terms ``N_i`` (m, 7) at the far ends (the
+    self-check's far-end accelerations take them: recomputing them there would need
+    the curvature coefficients kept through the u solve, the fit's memory peak).
 
     Piece i is ``B_i exp(P_i)`` with ``P_i`` a cubic Hermite in its chart: based at the
     segment's smaller keyframe (:func:`chart_orientation`), ``P_i`` is 0 there with
@@ -296,20 +298,21 @@ def _oriented_velocities(
     end_values: FloatArray,
     max_iter: int,
     settings: FitSettings,
-) -> tuple[FloatArray, FloatArray, Orientation, int, Curvature]:
+) -> tuple[FloatArray, FloatArray, Orientation, int, FloatArray]:
     """:func:`c2_velocities` with the pieces' orientation given."""
     m = rel.shape[0]
-    rho = np.where(orient.rev[:, None], -rel, rel)
-    curvature = Curvature(rho)
+    curvature = Curvature(np.where(orient.rev[:, None], -rel, rel))  # it copies rho
     jb = curvature.jacobian_blocks()
     weights = C2Weights.of(h, bc)
     rhs0 = weights.rhs(rel, end_values)
+    rhs_u, rhs_w, rhs_lam = (rhs0[rows].copy() for rows in (slice(0, 3), slice(3, 6), [6]))
+    del rhs0  # (memory)
     ones = np.ones((1, 1, m))
     # lam: N has no lam part and the lam rows involve lam only, a linear solve.
-    vel_lam = _linear_solve(weights.blocks(ones, ones, orient.rev), rhs0[6:7], "scale")
-    system = RotationSystem(curvature, weights, jb, rhs0[3:6], orient)
+    vel_lam = _linear_solve(weights.blocks(ones, ones, orient.rev), rhs_lam, "scale")
+    system = RotationSystem(curvature, weights, jb, rhs_w, orient)
     del jb["jww"]  # in the system's blocks now (memory)
-    first = _linear_solve(system.blocks, rhs0[3:6], "rotation")  # N = 0
+    first = _linear_solve(system.blocks, rhs_w, "rotation")  # N = 0
     try:
         vel_w, iterations = rotation_velocities(system, first, max_iter, settings)
     except SplineConvergenceError as exc:
@@ -319,10 +322,11 @@ def _oriented_velocities(
         vel_w[:, [0, -1]] = end_values[:, 3:6].T
         vel_lam[:, [0, -1]] = end_values[:, 6:].T
     vel_r = np.concatenate([vel_w, vel_lam])
-    vel_u, tangents = c2_translation(
-        rhs0[:3], weights, orient, vel_r, (curvature, jb), settings.refinement_steps
+    del vel_w, vel_lam  # (memory)
+    vel_u, tangents, far_n = c2_translation(
+        rhs_u, weights, orient, vel_r, (curvature, jb), settings.refinement_steps
     )
-    return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations, curvature
+    return np.concatenate([vel_u, vel_r]).T, tangents.T, orient, iterations, far_n.T
 
 
 def _fold_cause(

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
-from simlie._banded import mm, mv, tridiagonal_factor, tridiagonal_product, tridiagonal_solve
+from simlie._banded import mm, mv, tridiagonal_product, tridiagonal_solve_once
 from simlie._kernels import Curvature
 from simlie._keyframes import safe_norm
 from simlie._validate import FloatArray
@@ -57,22 +57,35 @@ class RotationSystem:
     def evaluate(self, v: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Residual F (3, m+1), its rounding scale S (3, m+1) (the magnitudes its terms are
         computed from: :attr:`FitSettings.newton_tol`) and the Jacobian's diagonal
-        additions ``sign C J_ww^-1`` (3, 3, m, one per segment, for its row e), at
+        blocks (3, 3, m+1: M's plus ``sign C J_ww^-1`` of each segment at its row e), at
         velocities v (3, m+1)."""
         o = self.orient
         with np.errstate(over="ignore", invalid="ignore"):
             v_e = v[:, o.end]
             q = mv(self.jinv, v_e)
-            dn_dq = (self.weight * o.sign) * self.curvature.rotation_jacobian(q)
+            dn_dq = self.curvature.rotation_jacobian(q)
+            dn_dq *= self.weight * o.sign
             f = tridiagonal_product(self.blocks, v) - self.b
             o.add_at_end(f, 0.5 * mv(dn_dq, q))
-            scale = tridiagonal_product(tuple(np.abs(x) for x in self.blocks), np.abs(v))
+            scale = self._abs_product(np.abs(v))
             scale += np.abs(self.b)
             # N = C q / 2 with q = J^-1 v rounds relative to |C| |J^-1| |v|, not |N|.
             q_size = mv(np.abs(self.jinv), np.abs(v_e))
             o.add_at_end(scale, 0.5 * mv(np.abs(dn_dq), q_size))
-            jac = mm(dn_dq, self.jinv)
-        return f, scale, jac
+            terms = mm(dn_dq, self.jinv)
+            del dn_dq  # (memory: these are the Newton iteration's largest temporaries)
+            full = self.blocks[1].copy()
+            o.add_at_end(full, terms)
+        return f, scale, full
+
+    def _abs_product(self, av: FloatArray) -> FloatArray:
+        """``|M| av`` (:func:`tridiagonal_product` of the blocks' absolute values), one
+        block's absolute values at a time (memory)."""
+        lower, diag, upper = self.blocks
+        out = mv(np.abs(diag), av)
+        out[:, 1:] += mv(np.abs(lower[..., 1:]), av[:, :-1])
+        out[:, :-1] += mv(np.abs(upper[..., :-1]), av[:, 1:])
+        return out
 
     def merit(self, f: FloatArray) -> float:
         """``||W F||_2`` (W the fixed row weights; scaled, so no overflow in the squares);
@@ -81,12 +94,12 @@ class RotationSystem:
             total = float(safe_norm((f * self.row_weight).reshape(1, -1))[0])
         return total if np.isfinite(total) else np.inf
 
-    def direction(self, f: FloatArray, jac: FloatArray) -> FloatArray:
-        """The Newton direction ``-(M + diag(sign C J^-1))^-1 F`` (3, m+1)."""
-        lower, diag, upper = self.blocks
-        full = diag.copy()
-        self.orient.add_at_end(full, jac)
-        return tridiagonal_solve(tridiagonal_factor(lower, full, upper), -f)
+    def direction(self, f: FloatArray, full: FloatArray) -> FloatArray:
+        """The Newton direction ``-(M + diag(sign C J^-1))^-1 F`` (3, m+1), from the
+        Jacobian's diagonal blocks ``full`` of :meth:`evaluate` (one solve per
+        factorization: its multipliers are not kept)."""
+        lower, _, upper = self.blocks
+        return tridiagonal_solve_once(lower, full, upper, -f)
 
 
 def _worst_knot(f: FloatArray, scale: FloatArray) -> tuple[int, float]:
@@ -150,6 +163,7 @@ def _newton(
             step = system.direction(f, jac)
         except SimlieError:
             raise _Stalled("the Newton matrix is singular", f, scale, iteration) from None
+        del jac  # not needed in the line search (memory: its evaluations' peak)
         if not np.isfinite(step).all():
             raise _Stalled("the Newton step overflows", f, scale, iteration)
         t = 1.0
@@ -162,7 +176,8 @@ def _newton(
             t /= 2
             if t < settings.min_step:
                 raise _Stalled("no step decreases the residual", f, scale, iteration + 1)
-        v, f, scale, jac, phi = trial, f_t, scale_t, jac_t, phi_t
+        # jac is read by the next iteration's direction (ruff misreads the del above).
+        v, f, scale, jac, phi = trial, f_t, scale_t, jac_t, phi_t  # noqa: F841
     raise _Stalled(f"the cap max_iter={max_iter} was reached", f, scale, max_iter)
 
 

@@ -104,25 +104,31 @@ def c2_translation(
     vel_r: FloatArray,
     kernels: tuple[Curvature, dict[str, FloatArray]],
     refinement_steps: int,
-) -> tuple[FloatArray, FloatArray]:
-    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1) and the chart
-    tangents ``q_i = J_i^-1 v_e`` (7, m): the u rows of the system of
-    :func:`c2_velocities` with ``N_u = L q_u + n_0`` are linear in the u velocities
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The u knot velocities (3, m+1) from the (w, lam) ones (4, m+1), the chart
+    tangents ``q_i = J_i^-1 v_e`` (7, m) and the curvature terms ``N_i = (D J_i[q_i])
+    q_i`` (7, m; w part ``C q_w / 2``, u part ``L q_u + n_0``, lam part 0): the u rows
+    of the system of :func:`c2_velocities` with ``N_u = L q_u + n_0`` are linear in the u velocities
     (3x3 blocks).
 
     With ``J_i^-1 = [[J_uu^-1, -J_uu^-1 J_ur J_rr^-1], [0, J_rr^-1]]`` (block triangular),
     ``q_r = J_rr^-1 v_r`` and ``q_u = J_uu^-1 (v_u - c)``, ``c = J_ur q_r`` (at knot e);
     the (w, lam) velocities enter the u rows through ``J_ur v_r`` (at the base knot, in
     the J coupling) and ``c`` (in the J^-1 coupling and N); ``kernels`` the curvature
-    evaluator at the chart points and its Jacobian blocks."""
+    evaluator at the chart points and its Jacobian blocks; its coefficients are
+    released before the solve (memory)."""
     curvature, jb = kernels
     o = orient
     juu, juu_inv = jb["juu"], jb["juu_inv"]
     v_e = vel_r[:, o.end]
-    q_r = np.concatenate([mv(jb["jww_inv"], v_e[:3]), v_e[3:]])
+    q_r = np.concatenate([mv(jb.pop("jww_inv"), v_e[:3]), v_e[3:]])
+    n_w = 0.5 * mv(curvature.rotation_jacobian(q_r[:3]), q_r[:3])
     l_mat, n_0, j_ur_q = curvature.translation_affine(q_r, v_e)
     j_ur_v = curvature.jacobian_ur(vel_r[:, o.start])
+    curvature.release()  # its coefficients (memory: the peak is in the solve below)
+    del v_e
     c = mv(juu_inv, j_ur_q)
+    del j_ur_q
     _require_finite_segments((l_mat, n_0, j_ur_v, c))
     lower, diag, upper = weights.blocks(juu, juu_inv, o.rev)
     log_sizes = _log_sizes(np.where(o.rev, juu_inv, juu))
@@ -140,4 +146,6 @@ def c2_translation(
     if weights.clamped:  # the given end velocities exactly (the solve rounds them)
         vel_u[:, [0, -1]] = rhs0[:, [0, -1]]
     q_u = mv(juu_inv, vel_u[:, o.end]) - c
-    return vel_u, np.concatenate([q_u, q_r])
+    far_n = np.zeros((7, q_u.shape[1]))
+    far_n[:3], far_n[3:6] = mv(l_mat, q_u) + n_0, n_w
+    return vel_u, np.concatenate([q_u, q_r]), far_n

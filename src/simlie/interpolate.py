@@ -194,8 +194,18 @@ class SimSpline:
     transform overflows: :class:`ResultOverflowError` naming the pair); translations of
     any representable size (all below ``2^-960``: fitted scaled by an exact power of
     two); neighbouring knot spacings in ratio up to ``1e3`` (beyond, a convergence
-    failure says so with the ratio; ``method="paper"`` has no such limit); clamped end
-    velocities of the motion's size.  Keyframe errors within ``1e-13 + 2 eps
+    failure says so with the ratio, e.g. spacings ``(1, 1e-8, 1, 1, 1e5)``;
+    ``method="paper"`` has no such limit); clamped end velocities of the motion's size
+    (end values turning ``1e3`` times more over their piece than its rotation, e.g.
+    ``1e150``, are refused saying so).  Inside this domain, relative rotations near pi
+    on unevenly spaced knots can fold the rotation system (its Jacobian turns singular:
+    no spline of this form was found; 2 of 1080 random cases at spacing ratio 1e3 and
+    log-scale steps 15 or 50, none at ratios up to 1e2, in
+    ``benchmarks/results/spline_domain.json``): small log-scale steps then fit with
+    every piece based at its left keyframe; larger ones raise
+    :class:`SplineConvergenceError` naming the rotations, the spacing ratio and the
+    step at the knot, and a keyframe inserted halfway, which halves the rotations, fits
+    them (every measured fold).  Keyframe errors within ``1e-13 + 2 eps
     |lam_i - lam_{i+1}|``, velocity and acceleration jumps within 64 eps of each knot's
     own magnitudes (``simlie._c2check``).  At a knot the right piece is used.  Body
     velocity and acceleration are computed exactly (right Jacobian ``J_r = phi(-ad)`` and
@@ -300,7 +310,7 @@ class SimSpline:
         rel = relative_logs(keys, self._tol)
         warn_half_turns(keys, rel)
         fit = c2_velocities(rel, h, self.bc, ends, max_iter)
-        vel, tangents, orient, self.iterations, curvature = fit
+        vel, tangents, orient, self.iterations, far_n = fit
         self.logs = unscaled_u(rel, self._unit)
         self._knot_velocities = unscaled_u(vel, self._unit)
         # Hermite data per segment (rho_i, P'(base), P'(far end)) in the chart of the
@@ -320,7 +330,7 @@ class SimSpline:
         self._coef_rows = np.ascontiguousarray(self._coef.reshape(h.size, -1).T)
         self._base_rows = base_entries(self._base)
         try:
-            check_c2_fit(self, keys, ends, vel, rel, curvature)
+            check_c2_fit(self, keys, ends, vel, rel, far_n)
         except SplineConvergenceError:
             if orient.folded is not None:  # the all-left retry was wrong too: say why
                 raise orient.folded from None
