@@ -492,7 +492,7 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
     """The c2 fit's block eliminations against a dense solve of the same block-tridiagonal
     system (blocks near 4 I, like the fit's), to rounding relative to the solution: all
     dense (k n <= 48 = CR_DENSE_ROWS), one reduction level or several."""
-    from simlie._banded import block_cr_factor, block_cr_solve
+    from simlie._banded import block_cr_factor, block_cr_factor_solve, block_cr_solve
 
     rng = np.random.default_rng(10 * k + n)
     lower, upper = rng.normal(size=(2, n, k, k))
@@ -510,6 +510,10 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
     got = block_cr_solve(block_cr_factor(*em), np.ascontiguousarray(rhs.T)).T
     cond = np.linalg.cond(dense)
     assert np.abs(got - want).max() <= 16 * EPS * cond * np.abs(want).max()
+    # The one-use solve (the Newton directions') keeps no multipliers but does the same
+    # operations: the same solution to the bit.
+    once = block_cr_factor_solve(*em, np.ascontiguousarray(rhs.T)).T
+    np.testing.assert_array_equal(once, got)
 
 
 @pytest.mark.parametrize(
@@ -518,7 +522,7 @@ def test_block_cyclic_reduction_solves_the_system(k: int, n: int) -> None:
 def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> None:
     """A singular system raises, naming the block of the reduction level or the dense
     last level where the elimination met it."""
-    from simlie._banded import CR_DENSE_ROWS, block_cr_factor
+    from simlie._banded import CR_DENSE_ROWS, block_cr_factor, block_cr_factor_solve
 
     assert (3 * n <= CR_DENSE_ROWS) == ("last" in where)
     diag = np.tile(np.eye(3)[:, :, None], (1, 1, n))
@@ -526,6 +530,8 @@ def test_block_cyclic_reduction_names_a_singular_block(n: int, where: str) -> No
     zeros = np.zeros((3, 3, n))
     with pytest.raises(simlie.SimlieError, match=f"singular in its elimination \\({where}"):
         block_cr_factor(zeros, diag, zeros)
+    with pytest.raises(simlie.SimlieError, match=f"singular in its elimination \\({where}"):
+        block_cr_factor_solve(zeros, diag, zeros, np.ones((3, n)))
 
 
 # ---------------------------------------------------------------------------
@@ -915,3 +921,25 @@ def test_hermite_basis_is_the_generated_cubic() -> None:
     c2b, c3b = hermite_cubic(h, r, big_v / h, big_q / h)
     power = big_v + c2b * h**2 + c3b * h**3
     assert np.abs(power - r).max() > 1e-6 * np.abs(r).max()
+
+
+@pytest.mark.parametrize("bc", ["natural", "clamped"])
+def test_the_fits_far_end_curvature_terms_are_the_checks(bc: str) -> None:
+    """The fit hands the self-check its curvature terms at the far ends (so that the
+    curvature coefficients are freed before the u solve): they equal, to the bit, what
+    the check computes on its own from the spline's stored tangents and velocities (N
+    is even in the tangent: the right-based pieces store it negated)."""
+    from simlie._c2check import _far_curvature
+    from simlie._c2fit import c2_velocities
+    from simlie._keyframes import relative_logs
+
+    rng = np.random.default_rng(7)
+    xi = rng.normal(size=(7, 7))
+    xi[1::2, 6] += 20.0  # pieces based at both ends
+    keys = simlie.exp(simlie.hat(xi))
+    ends = rng.normal(size=(2, 7)) if bc == "clamped" else np.zeros((2, 7))
+    s = SimSpline(keys, bc=bc, end_values=ends if bc == "clamped" else None)
+    assert s._reversed.any() and not s._reversed.all()
+    rel = relative_logs(keys, 1e-9)
+    vel, _, _, _, far_n = c2_velocities(rel, s._h, bc, ends, 500)
+    np.testing.assert_array_equal(far_n, _far_curvature(s, vel))
