@@ -6,11 +6,14 @@ steps of +-step with random signs, the scale kept within +-650; spacings
 ``10^U(-e, e)`` with ``10^(2e)`` the ratio; end conditions natural, clamped and
 acceleration in turn, end values standard normal) and counts what happened: a returned
 spline (it has passed the fit's own check, :mod:`simlie._c2check`) or the named error
-(a fold of the rotation system, a failed self-check, another SimlieError).  For every
-fold it also records whether the same motion with a keyframe inserted halfway in every
-segment (``A_i exp(r_i / 2)`` at the middle time: the advice of the error) fits.
+(a fold of the rotation system, a failed self-check, another SimlieError).  A seed draws
+the same rotations and spacing pattern in every cell (only the log-scale steps and the
+spacings' spread change), so the fold seeds say whether one motion folds at several
+steps.  For every fold it also records whether the same motion with a keyframe
+inserted halfway in every segment (``A_i exp(r_i / 2)`` at the middle time: the advice
+of the error) fits.
 
-    python benchmarks/bench_spline_domain.py [--cases 120] [--save]
+    python benchmarks/bench_spline_domain.py [--cases 200] [--save]
 """
 
 from __future__ import annotations
@@ -32,8 +35,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import machine
 
 RESULTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "spline_domain.json")
-RATIOS = (1.0, 1e2, 1e3)
-STEPS = (0.0, 15.0, 50.0)
+RATIOS = (1.0, 10.0, 1e2, 1e3)
+STEPS = (0.0, 5.0, 15.0, 30.0, 50.0)
 BCS = ("natural", "clamped", "acceleration")
 
 
@@ -80,21 +83,23 @@ def outcome(keys: Any, times: Any, bc: str, ends: Any) -> str:
 
 def cell(ratio: float, step: float, cases: int) -> dict[str, Any]:
     counts: dict[str, int] = {}
-    rescued = folds = 0
+    rescued, folds = 0, []
     for seed in range(cases):
         keys, times, bc, ends = motion(seed, ratio, step)
         what = outcome(keys, times, bc, ends)
         counts[what] = counts.get(what, 0) + 1
         if what == "fold":
-            folds += 1
+            folds.append(seed)
             rescued += outcome(*halfway(keys, times), bc, ends) == "fitted"
+    # The same seed draws the same rotations and spacing pattern in every cell.
     return {"spacing_ratio": ratio, "log_scale_step": step, "cases": cases, "outcomes": counts,
-            "folds_fitted_with_halfway_keyframes": f"{rescued}/{folds}"}  # fmt: skip
+            "fold_seeds": folds,
+            "folds_fitted_with_halfway_keyframes": f"{rescued}/{len(folds)}"}  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", type=int, default=120, help="cases per cell")
+    ap.add_argument("--cases", type=int, default=200, help="cases per cell")
     ap.add_argument("--save", action="store_true", help=f"write {RESULTS}")
     args = ap.parse_args()
     info = machine()

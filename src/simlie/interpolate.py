@@ -199,10 +199,10 @@ class SimSpline:
     (end values turning ``1e3`` times more over their piece than its rotation, e.g.
     ``1e150``, are refused saying so).  Inside this domain, relative rotations near pi
     on unevenly spaced knots can fold the rotation system (its Jacobian turns singular:
-    no spline of this form was found; 2 of 1080 random cases at spacing ratio 1e3 and
-    log-scale steps 15 or 50, none at ratios up to 1e2, in
-    ``benchmarks/results/spline_domain.json``): small log-scale steps then fit with
-    every piece based at its left keyframe; larger ones raise
+    no spline of this form was found; in ``benchmarks/results/spline_domain.json``, one
+    motion of 200 at spacing ratio 1e3, none of 200 at ratios up to 1e2, each at
+    log-scale steps 0 to 50): small log-scale steps then fit with every piece based at
+    its left keyframe (that motion at steps 0 and 5); larger ones (15 to 50) raise
     :class:`SplineConvergenceError` naming the rotations, the spacing ratio and the
     step at the knot, and a keyframe inserted halfway, which halves the rotations, fits
     them (every measured fold).  Keyframe errors within ``1e-13 + 2 eps
