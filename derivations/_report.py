@@ -6,6 +6,9 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 Status = Literal["verified", "erratum", "derived", "noted"]
+#: How a caption of ``Check.latex`` starts when it shows what the paper prints ("paper (24)",
+#: "paper, Prop. 4.1"; not "paper's method", a measurement of simlie's reconstruction).
+PRINTED = ("paper (", "paper, ")
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,12 @@ class Check:
     when the printed statement is wrong; then ``erratum`` says how.  ``"noted"``
     records a slip of the text (``note`` says which); it is not a check and the
     report does not count it as one.
+
+    ``latex`` holds the check's objects as LaTeX (``sympy.latex``), by caption.  A
+    caption that starts with ``"paper"`` ("paper (24)", "paper (Sec. V, Prop. 5.1)") holds
+    what the paper prints, built from the module's printed-form function that the check
+    compares with (never retyped): :attr:`printed`; the others what was derived or
+    computed: :attr:`derived`.  The docs set the two side by side.
     """
 
     key: str
@@ -80,3 +89,13 @@ class Check:
     erratum: Erratum | None = field(default=None, compare=False)
     note: Noted | None = field(default=None, compare=False)
     latex: dict[str, str] = field(default_factory=dict, compare=False)
+
+    @property
+    def printed(self) -> dict[str, str]:
+        """The entries of :attr:`latex` that show what the paper prints."""
+        return {k: v for k, v in self.latex.items() if k.startswith(PRINTED)}
+
+    @property
+    def derived(self) -> dict[str, str]:
+        """The entries of :attr:`latex` that show what was derived or computed."""
+        return {k: v for k, v in self.latex.items() if not k.startswith(PRINTED)}

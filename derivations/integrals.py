@@ -13,6 +13,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero
 from derivations._report import Check
+from derivations._shape import paper_shape, printed_latex
 from derivations.common import lam, t, theta
 
 _Z = sp.Symbol("z", nonzero=True)
@@ -68,6 +69,11 @@ def paper_cos_integral() -> sp.Expr:
     return (lam * (el * sp.cos(theta) - 1) + el * theta * sp.sin(theta)) / (lam**2 + theta**2)
 
 
+def _integral(integrand: sp.Expr) -> sp.Integral:
+    """int_0^1 integrand dt, unevaluated (the left side of (23)-(25))."""
+    return sp.Integral(integrand, (t, 0, 1))
+
+
 def _direct(kernel: sp.Expr) -> sp.Expr:
     # conds="none": theta > 0 already excludes lam^2 + theta^2 = 0.
     return sp.integrate(sp.exp(lam * t) * kernel, (t, 0, 1), conds="none")
@@ -84,26 +90,38 @@ def checks() -> list[Check]:
     ):
         assert is_zero(derived - printed), (derived, printed)
         assert is_zero(_direct(kernel) - printed)
+    sin_kernel = sp.exp(lam * t) * sp.sin(theta * t)
+    cos_kernel = sp.exp(lam * t) * sp.cos(theta * t)
+    sin_derived, cos_derived = (paper_shape(sp.together(f())) for f in (sin_integral, cos_integral))
     return [
         Check(
             "eq23-complex-primitive",
             "Eq. (23): int_0^1 e^{(lam + i theta) t} dt = (e^{lam + i theta} - 1)/(lam + i theta)",
             "verified",
             "SymPy integration in a generic z != 0, then z = lam + i theta",
-            latex={"eq23": sp.latex(sp.Eq(sp.Integral(sp.exp(z * t), (t, 0, 1)), prim))},
+            latex={
+                "paper (23)": sp.latex(sp.Eq(_integral(sp.exp(z * t)), paper_eq23(z))),
+                "eq23": sp.latex(sp.Eq(_integral(sp.exp(z * t)), prim)),
+            },
         ),
         Check(
             "eq24-sin-integral",
             "Eq. (24): int_0^1 e^{lam t} sin(theta t) dt",
             "verified",
             "Im of (23) equals the printed form; direct real integration agrees",
-            latex={"eq24": sp.latex(paper_sin_integral())},
+            latex={
+                "paper (24)": printed_latex(sp.Eq(_integral(sin_kernel), paper_sin_integral())),
+                "eq24": sp.latex(sp.Eq(_integral(sin_kernel), sin_derived)),
+            },
         ),
         Check(
             "eq25-cos-integral",
             "Eq. (25): int_0^1 e^{lam t} cos(theta t) dt",
             "verified",
             "Re of (23) equals the printed form; direct real integration agrees",
-            latex={"eq25": sp.latex(paper_cos_integral())},
+            latex={
+                "paper (25)": printed_latex(sp.Eq(_integral(cos_kernel), paper_cos_integral())),
+                "eq25": sp.latex(sp.Eq(_integral(cos_kernel), cos_derived)),
+            },
         ),
     ]

@@ -35,6 +35,7 @@ import mpmath as mp
 import sympy as sp
 
 from derivations._report import Check
+from derivations._shape import series_latex
 from derivations.common import largest_radius, phi_mp, psi_mp
 
 #: The closed form may lose at most this many bits to cancellation where it is used.
@@ -354,7 +355,9 @@ def checks() -> list[Check]:
                     f"closed-form cancellation there {branch.kappa_at_radius:.3g})"
                 ),
                 latex={
-                    "series": sp.latex(sum(c * z**k for k, c in enumerate(branch.coefficients))),
+                    "series": series_latex(
+                        sum(c * z**k for k, c in enumerate(branch.coefficients))
+                    ),
                     "closed": sp.latex(closed),
                 },
             )

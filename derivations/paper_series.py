@@ -52,6 +52,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero
 from derivations._report import Check
+from derivations._shape import series_latex
 from derivations.common import lam, phi_mp, psi_mp, theta
 from derivations.series_rows import (
     A_ATOM,
@@ -498,7 +499,7 @@ def _row_check(row: Row, entry: dict[str, Any]) -> Check:
         detail += f". Note: {row.note}"
     latex = {
         "closed": sp.latex(row.closed),
-        "series": sp.latex(truncation(row, min(n or N_MAX, row.first + 4))),
+        "series": series_latex(truncation(row, min(n or N_MAX, row.first + 4))),
     }
     r_star, kappa = sp.Symbol("r^*"), sp.Function("kappa")
     if n is not None:

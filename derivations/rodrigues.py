@@ -13,6 +13,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
+from derivations._shape import combination_latex
 from derivations.common import a, b, c, omega_matrix, theta, unit_axis_hat
 
 _m = sp.Symbol("m", integer=True, nonnegative=True)
@@ -112,12 +113,19 @@ def checks() -> list[Check]:
     om_abc = omega_matrix()
     cube = (om_abc**3).applyfunc(sp.factor)
     big_a, big_b = rodrigues_coefficients()
-    om_sym, eye = sp.Symbol(r"\Omega"), sp.Symbol("I")
-    om_mat, mat_r, mat_n = (sp.MatrixSymbol(x, 3, 3) for x in (r"\Omega", "R", r"\hat{n}"))
+    printed_a, printed_b = printed_eq15()
+    om_sym = sp.Symbol(r"\Omega")
+    om_mat, mat_r = (sp.MatrixSymbol(x, 3, 3) for x in (r"\Omega", "R"))
     fold = sp.Symbol("m", integer=True, nonnegative=True)
     # R = e^{theta hat(n)} of (15): the coefficients of hat(n), hat(n)^2 are A theta, B theta^2.
-    rot_form = sp.Identity(3) + sp.simplify(big_a * theta) * mat_n
-    rot_form += sp.simplify(big_b * theta**2) * mat_n**2
+    rot_form = combination_latex(
+        "R",
+        [
+            (sp.Integer(1), "I"),
+            (sp.simplify(printed_a * theta), r"\hat{n}"),
+            (sp.simplify(printed_b * theta**2), r"\hat{n}^{2}"),
+        ],
+    )
     return [
         Check(
             "omega-cube",
@@ -143,9 +151,17 @@ def checks() -> list[Check]:
             "series folded by Omega^3 = -theta^2 Omega and summed: A = sin(theta)/theta, "
             "B = (1 - cos theta)/theta^2; E(s) solves E' = Omega E, E(0) = I",
             latex={
+                "paper (15)": combination_latex(
+                    r"e^{\Omega}",
+                    [(sp.Integer(1), "I"), (printed_a, r"\Omega"), (printed_b, r"\Omega^{2}")],
+                ),
                 "A": sp.latex(big_a),
                 "B": sp.latex(big_b),
-                "eq15": sp.latex(sp.Eq(sp.exp(om_sym), eye + big_a * om_sym + big_b * om_sym**2)),
+                "eq15": combination_latex(
+                    r"e^{\Omega}",
+                    [(sp.Integer(1), "I"), (big_a, r"\Omega"), (big_b, r"\Omega^{2}")],
+                    sp.latex,
+                ),
             },
         ),
         Check(
@@ -154,7 +170,7 @@ def checks() -> list[Check]:
             "verified",
             "R^T R = I and det R = 1 modulo sin^2 + cos^2 = 1, |n| = 1",
             latex={
-                "R of (15), unit axis n (Omega = theta hat(n))": sp.latex(sp.Eq(mat_r, rot_form)),
+                "paper (15), unit axis n (Omega = theta hat(n))": rot_form,
                 "R^T R - I, reduced": sp.latex(
                     sp.Eq(mat_r.T * mat_r - sp.Identity(3), orth), mat_delim="("
                 ),

@@ -24,6 +24,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
+from derivations._shape import combination_latex, paper_shape
 from derivations.common import hat3, lam, t, theta, unit_axis_hat
 from derivations.integrals import cos_integral, primitive, sin_integral
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
@@ -325,20 +326,25 @@ def _eq6_check(b_gen: sp.Matrix, big2: sp.Matrix) -> Check:
     )
 
 
+def _v_printed(coefs: Coefficients) -> str:
+    """V = a I + b Omega + c Omega^2 as the paper sets it, from the printed coefficients."""
+    return combination_latex("V", [*zip(coefs, ("I", r"\Omega", r"\Omega^{2}"), strict=True)])
+
+
 def _eq20_check() -> Check:
-    coef_a, coef_b, coef_c = paper_v_coefficients()
+    printed = paper_v_coefficients()
+    derived = tuple(paper_shape(sp.factor(x)) for x in derived_v_coefficients())
     return Check(
         "thm43-eq20",
         "Theorem 4.3, clause 4 / eq. (20) (= eq. (26)): V = a I + b Omega + c Omega^2",
         "verified",
         "Rodrigues (15) integrated coefficientwise in t equals the printed a, b, c",
         latex={
-            "a": sp.latex(coef_a),
-            "b": sp.latex(coef_b),
-            "c": sp.latex(coef_c),
-            "eq20": sp.latex(
-                sp.Eq(sp.Symbol("V"), coef_a * _EYE + coef_b * _OMEGA + coef_c * _OMEGA**2)
-            ),
+            "paper (20)": _v_printed(printed),
+            **{
+                f"{name}, integrated": sp.latex(sp.Eq(sp.Symbol(name), x))
+                for name, x in zip("abc", derived, strict=True)
+            },
         },
     )
 
@@ -350,17 +356,10 @@ def _cases_check(cases: dict[str, sp.Eq]) -> Check:
         "verified",
         "each clause integrated from the definition of V in its case",
         latex={
-            "clause 2 (theta = 0), derived": sp.latex(cases["clause2"]),
-            "clause 3 (lam = 0), b derived": sp.latex(cases["b3"]),
-            "clause 3 (lam = 0), c derived": sp.latex(cases["c3"]),
-            "eq19": sp.latex(
-                sp.Eq(
-                    sp.Symbol("V"),
-                    _EYE
-                    + paper_eq19_coefficients()[1] * _OMEGA
-                    + paper_eq19_coefficients()[2] * _OMEGA**2,
-                )
-            ),
+            "clause 2 (theta = 0), derived": sp.latex(paper_shape(cases["clause2"])),
+            "clause 3 (lam = 0), b derived": sp.latex(paper_shape(cases["b3"])),
+            "clause 3 (lam = 0), c derived": sp.latex(paper_shape(cases["c3"])),
+            "paper (19)": _v_printed(paper_eq19_coefficients()),
         },
     )
 
@@ -373,8 +372,13 @@ def _clause3_check(lims: Coefficients) -> Check:
         "verified",
         "sp.limit(lam -> 0) of each coefficient of (20) equals (19)",
         latex={
-            f"{name} of (20) at lam -> 0": sp.latex(sp.Eq(sp.Limit(coef, lam, 0), sp.factor(lim)))
-            for name, coef, lim in zip("abc", (coef_a, coef_b, coef_c), lims, strict=True)
+            "paper (19)": _v_printed(paper_eq19_coefficients()),
+            **{
+                f"{name} of (20) at lam -> 0": sp.latex(
+                    sp.Eq(sp.Limit(coef, lam, 0), paper_shape(sp.factor(lim)))
+                )
+                for name, coef, lim in zip("abc", (coef_a, coef_b, coef_c), lims, strict=True)
+            },
         },
     )
 

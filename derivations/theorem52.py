@@ -30,6 +30,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero
 from derivations._report import Check
+from derivations._shape import paper_shape
 from derivations.common import hat3, lam, theta
 from derivations.rodrigues import rodrigues_matrix
 from derivations.sim2 import rotation2, v2_spectral
@@ -242,7 +243,7 @@ def checks() -> list[Check]:
                         sp.Symbol(r"n \times (V u - w)"), -sp.Symbol(r"n \times w"), evaluate=False
                     )
                 ),
-                "statement": sp.latex(sp.Eq(sp.exp(sp.log(big_a)), big_a, evaluate=False)),
+                "paper (Thm. 5.2)": sp.latex(sp.Eq(sp.exp(sp.log(big_a)), big_a, evaluate=False)),
             },
         ),
         Check(
@@ -255,8 +256,9 @@ def checks() -> list[Check]:
             latex={
                 "R": sp.latex(s2["R"], mat_delim="("),
                 "V": sp.latex(s2["V"], mat_delim="("),
-                "det V": sp.latex(s2["det"]),
+                "det V": sp.latex(paper_shape(s2["det"])),
                 "lam = 0, theta = 2 pi": sp.latex(s2["V_sing"], mat_delim="("),
+                "paper (Thm. 5.2)": sp.latex(sp.Eq(sp.exp(sp.log(big_a)), big_a, evaluate=False)),
             },
         ),
     ]

@@ -616,12 +616,12 @@ def test_derivation_headings_are_words_or_math(manifest: dict[str, Any]) -> None
 
 
 def test_every_public_name_has_an_api_section() -> None:
-    """The API page files each public name under its topic (docs/_ext/simlie_docs.py's
+    """The API page files each public name under its topic (docs/_ext/api_sections.py's
     API_SECTIONS); a module split or a new public module must be placed there, not left to
     the catch-all "Other names"."""
-    import simlie_docs
+    import api_page
 
-    sections = dict(simlie_docs.api_sections())
+    sections = dict(api_page.api_sections())
     placed = sorted(n for names in sections.values() for n in names)
     assert placed == sorted(simlie.__all__)
     assert "Other names" not in sections, sections.get("Other names")

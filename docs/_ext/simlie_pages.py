@@ -12,7 +12,7 @@ committed benchmark results):
 ``.. simlie-benchmarks::``
     The tables of ``benchmarks/results/*.json`` with the machine each was measured on.
 
-The checks are those :mod:`simlie_docs` loaded at ``builder-inited``.
+The checks are those ``derivation_data.py`` loaded at ``builder-inited``.
 """
 
 from __future__ import annotations
@@ -22,9 +22,10 @@ import re
 from pathlib import Path
 from typing import Any
 
+from derivation_data import CHECKS
 from docutils import nodes
 from paper_numbering import ALIASES, EQUATIONS, STATEMENTS, Numbered
-from simlie_docs import _CHECKS, ROOT, _GeneratedDirective, _table, rst_escape
+from rst_blocks import ROOT, GeneratedDirective, rst_escape, table
 from sphinx.application import Sphinx
 
 RESULTS = ROOT / "benchmarks" / "results"
@@ -62,7 +63,7 @@ def check_text(check: Any) -> str:
 
 def index_rows() -> list[tuple[Numbered, list[str], list[Any]]]:
     """(item, verdicts, checks) for every numbered item of the paper."""
-    checks = [c for cs in _CHECKS.values() for c in cs]
+    checks = [c for cs in CHECKS.values() for c in cs]
     named = [(c, references(check_text(c))) for c in checks]
     rows = []
     for item in (*EQUATIONS, *STATEMENTS):
@@ -86,7 +87,7 @@ def _checks_cell(checks: list[Any]) -> str:
     return ", ".join(links) or "--"
 
 
-class EquationIndexDirective(_GeneratedDirective):
+class EquationIndexDirective(GeneratedDirective):
     def run(self) -> list[nodes.Node]:
         self.depend_on_derivations()
         rows = index_rows()
@@ -103,7 +104,7 @@ class EquationIndexDirective(_GeneratedDirective):
             "are definitions, or steps of a proof whose result is checked).  Each check "
             "links to its section on a derivation page; an erratum also to the errata page.",
             "",
-            *_table(
+            *table(
                 ["paper", "section", "states", "verdict", "checks"],
                 body,
                 "10 12 38 14 26",
@@ -179,7 +180,7 @@ def _sim3() -> list[str]:
         f"simlie faster; *same passes*: the baseline run in simlie's passes of "
         f"{res['chunk']} elements).",
         "",
-        *_table(header, rows),
+        *table(header, rows),
         _machine(res["machine"]),
         "",
     ]
@@ -223,7 +224,7 @@ def _interpolate() -> list[str]:
         f"{_count(res['samples'])} samples; ``c2/C`` is ``c2`` with the C backend "
         "(:func:`simlie.backend.set_backend`).  A ratio below 1: simlie faster.",
         "",
-        *_table(header, rows),
+        *table(header, rows),
         _machine(res["machine"]),
         "",
         *_targets(res["rows"]),
@@ -305,7 +306,7 @@ def _simn() -> list[str]:
         f"``benchmarks/bench_simn.py``: :func:`simlie.log` for :math:`n \\ge 4` against the "
         f"same function at commit ``{res['baseline']}``, best of {res['repeat']}.",
         "",
-        *_table(header, rows),
+        *table(header, rows),
         _machine(res["machine"]),
         "",
     ]
@@ -336,11 +337,11 @@ def _huge_theta() -> list[str]:
         "(``huge_theta_accuracy_before.json``) and after the exact reduction of the angle mod "
         r":math:`2\pi`.",
         "",
-        *_table(header, rows),
+        *table(header, rows),
     ]
 
 
-class BenchmarksDirective(_GeneratedDirective):
+class BenchmarksDirective(GeneratedDirective):
     def run(self) -> list[nodes.Node]:
         for path in sorted(RESULTS.glob("*.json")):
             self.env.note_dependency(str(path))
