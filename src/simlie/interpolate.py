@@ -485,13 +485,55 @@ class SimSpline:
 
         Raises what evaluating ``c(t)`` raises where that fails, and
         :class:`ResultOverflowError` where only the velocity overflows.
+
+        Examples
+        --------
+        Keyframes ``exp(k xi)`` at ``t = k`` lie on a one-parameter subgroup; the spline
+        follows it, at the constant body velocity ``xi``:
+
+        >>> import numpy as np, simlie
+        >>> xi = np.array([1.0, 0.0, 0.5, 0.0, 0.0, 0.8, 0.1])  # (u, omega, lambda)
+        >>> spline = simlie.SimSpline(simlie.exp(simlie.hat(np.outer(np.arange(4.0), xi))))
+        >>> v = spline.velocity(np.array([0.5, 2.25]))
+        >>> v.shape
+        (2, 7)
+        >>> bool(np.allclose(v, xi))
+        True
+
+        On any spline it is the derivative of ``c``, read in the body frame:
+
+        >>> keys = simlie.exp(simlie.hat(np.random.default_rng(1).normal(size=(4, 7))))
+        >>> spline, t, h = simlie.SimSpline(keys), 1.3, 1e-6
+        >>> c0, c1 = spline(np.array([t, t + h]))
+        >>> step = simlie.vee(simlie.log(simlie.inverse(c0) @ c1)) / h
+        >>> bool(np.allclose(step, spline.velocity(t), atol=1e-5))
+        True
         """
         _, idx, tau = self._locate(t)
         return self._jet(idx, tau, 1)
 
     def acceleration(self, t: Any) -> FloatArray:
         """Body acceleration ``d/dt vee(c(t)^-1 dc/dt)``, shape ``S + (7,)`` (raises as
-        :meth:`velocity`)."""
+        :meth:`velocity`).
+
+        Examples
+        --------
+        Zero along a one-parameter subgroup (constant body velocity ``xi``):
+
+        >>> import numpy as np, simlie
+        >>> xi = np.array([1.0, 0.0, 0.5, 0.0, 0.0, 0.8, 0.1])
+        >>> spline = simlie.SimSpline(simlie.exp(simlie.hat(np.outer(np.arange(4.0), xi))))
+        >>> bool(np.allclose(spline.acceleration(np.array([0.5, 2.25])), 0.0))
+        True
+
+        On any spline, the derivative of :meth:`velocity`:
+
+        >>> keys = simlie.exp(simlie.hat(np.random.default_rng(1).normal(size=(4, 7))))
+        >>> spline, t, h = simlie.SimSpline(keys), 1.3, 1e-5
+        >>> v0, v1 = spline.velocity(np.array([t - h, t + h]))
+        >>> bool(np.allclose((v1 - v0) / (2 * h), spline.acceleration(t), atol=1e-6))
+        True
+        """
         _, idx, tau = self._locate(t)
         return self._jet(idx, tau, 2)
 
