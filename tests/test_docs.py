@@ -94,6 +94,62 @@ def test_derivation_pages_show_their_equations(site: Path, manifest: dict[str, A
             assert block, f"{check['page']}: LaTeX {name!r} of {check['key']} not rendered"
 
 
+def _section(text: str, key: str) -> str:
+    """The HTML of check ``key``'s section, up to the next check's."""
+    start = text.index(f'id="{make_id("check-" + key)}"')
+    end = text.find('id="check-', start + 1)
+    return text[start : end if end > 0 else len(text)]
+
+
+def _math_at(section: str, shown: str) -> int:
+    block = re.search(
+        rf"<div {MATH}[^>]*>\s*\\\[\s*{re.escape(html.escape(shown, quote=False))}", section
+    )
+    assert block, shown[:80]
+    return block.start()
+
+
+def test_checks_show_the_printed_form_then_the_derived(
+    site: Path, manifest: dict[str, Any]
+) -> None:
+    """Every verified check shows what the paper prints; on the page the printed forms
+    come first (under "The paper prints"), then the verdict, then the derived forms."""
+    from derivations._report import PRINTED
+
+    for check in manifest["checks"]:
+        printed = {k: v for k, v in check["display"].items() if k.startswith(PRINTED)}
+        derived = {k: v for k, v in check["display"].items() if k not in printed}
+        assert set(check["printed"]) == set(printed), check["key"]
+        if check["status"] == "verified":
+            assert printed, f"{check['key']}: verified, but shows nothing the paper prints"
+        if not printed:
+            continue
+        section = _section(_page(site, check["page"]), check["key"])
+        head = section.index("The paper prints")
+        verdict = section.index(f"<strong>{check['status']}</strong>: ", head)
+        assert all(head < _math_at(section, tex) < verdict for tex in printed.values())
+        if derived:
+            below = section.index("Derived here")
+            assert verdict < below
+            assert all(below < _math_at(section, tex) for tex in derived.values())
+
+
+def test_checks_link_to_their_source_line(site: Path, manifest: dict[str, Any]) -> None:
+    """Each check's section links ``[source]`` to a page of the site showing the line of
+    its derivation module that names the check (or that module's ``checks()``)."""
+    link = re.compile(r'href="((?:\.\./)*_modules/derivations/(\w+)\.html)#line-(\d+)"')
+    for check in manifest["checks"]:
+        page = site / check["page"]
+        found = link.search(_section(page.with_suffix(".html").read_text(), check["key"]))
+        assert found, f"{check['key']}: no [source] link"
+        target = (page.parent / found.group(1)).resolve()
+        line = int(found.group(3))
+        assert f'id="line-{line}"' in target.read_text(encoding="utf-8"), found.group(0)
+        source = (ROOT / "derivations" / f"{found.group(2)}.py").read_text().splitlines()
+        named = f'"{check["key"]}"' in source[line - 1]
+        assert named or source[line - 1].startswith("def checks("), (check["key"], line)
+
+
 def _squeeze(tex: str) -> str:
     return re.sub(r"\s+", "", tex)
 

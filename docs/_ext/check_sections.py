@@ -47,7 +47,7 @@ VERDICT = {
     "verified": "**verified**: derived from the definitions, and equal to the printed form:",
     "erratum": "**erratum**: what is derived differs from the printed form:",
     "noted": "**noted**: read by eye against the paper:",
-    "derived": "**derived**: from the printed statements above:",
+    "derived": "**derived**: not printed in the paper; derived from the statements above:",
 }
 
 
@@ -83,12 +83,11 @@ def comparison_lines(check: Any) -> list[str]:
     return lines
 
 
-def source_link(module: str, check: Any, docname: str) -> str:
-    """``[source]``: the line of ``derivations/MODULE.py`` that builds the check."""
-    page = module_source.page_name(module)
-    line = module_source.line_of(module, check.key)
-    rel = os.path.relpath(page, os.path.dirname(docname) or ".")
-    return f"`[source] <{rel}.html#line-{line}>`__"
+def check_field(module: str, check: Any, docname: str) -> str:
+    """The check's key, the module that builds it and a ``[source]`` link to the line."""
+    name, line = module_source.locate(module, check.key)
+    rel = os.path.relpath(module_source.page_name(name), os.path.dirname(docname) or ".")
+    return f"``{check.key}`` in ``derivations/{name}.py`` `[source] <{rel}.html#line-{line}>`__"
 
 
 def check_lines(module: str, check: Any, docname: str) -> list[str]:
@@ -97,8 +96,7 @@ def check_lines(module: str, check: Any, docname: str) -> list[str]:
     lines = [f".. _check-{check.key}:", "", title, "-" * max(len(title), 4), ""]
     lines += [
         f":Status: {STATUS[check.status]}",
-        f":Check: ``{check.key}`` in ``derivations/{module}.py`` "
-        f"{source_link(module, check, docname)}",
+        f":Check: {check_field(module, check, docname)}",
         "",
         *comparison_lines(check),
     ]
