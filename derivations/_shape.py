@@ -12,10 +12,11 @@ from __future__ import annotations
 from typing import Any
 
 import sympy as sp
+from sympy.printing.latex import LatexPrinter
 
 
 def _leads_with_minus(add: sp.Expr) -> bool:
-    return bool(sp.latex(add).startswith("-"))
+    return printed_latex(add).startswith("-")
 
 
 def _unsigned(expr: sp.Expr) -> sp.Expr:
@@ -49,17 +50,29 @@ def series_latex(expr: sp.Expr) -> str:
     return str(sp.latex(expr, order="rev-grlex"))
 
 
-def _misreadings(latex: str) -> int:
-    """How often a LaTeX string opens a sum with a minus or a bare -1 (as the paper never
-    does)."""
-    return latex.count(r"\left(- ") + latex.count("{- ") + latex.count("-1 + ")
+class _PaperPrinter(LatexPrinter):  # type: ignore[misc]
+    """SymPy's LaTeX, each sum with its positive terms first (``e^lam - 1``, not
+    ``-1 + e^lam``), the others after, each group in SymPy's order."""
+
+    def _as_ordered_terms(self, expr: sp.Expr, order: Any = None) -> list[sp.Expr]:
+        terms = list(super()._as_ordered_terms(expr, order=order))
+        if not isinstance(expr, sp.Add):
+            return terms
+        minus = [t.could_extract_minus_sign() for t in terms]
+        return [t for t, m in zip(terms, minus, strict=True) if not m] + [
+            t for t, m in zip(terms, minus, strict=True) if m
+        ]
 
 
 def printed_latex(expr: sp.Expr) -> str:
-    """LaTeX of a printed form as the paper writes it: in the order its function builds it
-    (``order="none"``) or SymPy's, whichever opens fewer sums with a minus."""
-    forms = [str(sp.latex(expr, order="none")), str(sp.latex(expr))]
-    return min(forms, key=_misreadings)
+    """LaTeX of a formula as the paper sets it: every sum opens with a positive term."""
+    return str(_PaperPrinter().doprint(expr))
+
+
+def shaped_latex(expr: sp.Expr) -> str:
+    """LaTeX of a derived formula in the paper's shape (:func:`paper_shape`,
+    :func:`printed_latex`)."""
+    return printed_latex(paper_shape(expr))
 
 
 def combination_latex(lhs: str, terms: list[tuple[sp.Expr, str]], printer: Any = None) -> str:

@@ -13,7 +13,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero
 from derivations._report import Check
-from derivations._shape import paper_shape, printed_latex
+from derivations._shape import printed_latex, shaped_latex
 from derivations.common import lam, t, theta
 
 _Z = sp.Symbol("z", nonzero=True)
@@ -92,7 +92,7 @@ def checks() -> list[Check]:
         assert is_zero(_direct(kernel) - printed)
     sin_kernel = sp.exp(lam * t) * sp.sin(theta * t)
     cos_kernel = sp.exp(lam * t) * sp.cos(theta * t)
-    sin_derived, cos_derived = (paper_shape(sp.together(f())) for f in (sin_integral, cos_integral))
+    sin_derived, cos_derived = (sp.together(f()) for f in (sin_integral, cos_integral))
     return [
         Check(
             "eq23-complex-primitive",
@@ -111,7 +111,7 @@ def checks() -> list[Check]:
             "Im of (23) equals the printed form; direct real integration agrees",
             latex={
                 "paper (24)": printed_latex(sp.Eq(_integral(sin_kernel), paper_sin_integral())),
-                "eq24": sp.latex(sp.Eq(_integral(sin_kernel), sin_derived)),
+                "eq24": shaped_latex(sp.Eq(_integral(sin_kernel), sin_derived)),
             },
         ),
         Check(
@@ -121,7 +121,7 @@ def checks() -> list[Check]:
             "Re of (23) equals the printed form; direct real integration agrees",
             latex={
                 "paper (25)": printed_latex(sp.Eq(_integral(cos_kernel), paper_cos_integral())),
-                "eq25": sp.latex(sp.Eq(_integral(cos_kernel), cos_derived)),
+                "eq25": shaped_latex(sp.Eq(_integral(cos_kernel), cos_derived)),
             },
         ),
     ]

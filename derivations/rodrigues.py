@@ -13,7 +13,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
-from derivations._shape import combination_latex
+from derivations._shape import combination_latex, shaped_latex
 from derivations.common import a, b, c, omega_matrix, theta, unit_axis_hat
 
 _m = sp.Symbol("m", integer=True, nonnegative=True)
@@ -160,7 +160,7 @@ def checks() -> list[Check]:
                 "eq15": combination_latex(
                     r"e^{\Omega}",
                     [(sp.Integer(1), "I"), (big_a, r"\Omega"), (big_b, r"\Omega^{2}")],
-                    sp.latex,
+                    shaped_latex,
                 ),
             },
         ),

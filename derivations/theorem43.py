@@ -24,7 +24,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero, reduce_relations, to_polynomial_vars
 from derivations._report import Check
-from derivations._shape import combination_latex, paper_shape
+from derivations._shape import combination_latex, shaped_latex
 from derivations.common import hat3, lam, t, theta, unit_axis_hat
 from derivations.integrals import cos_integral, primitive, sin_integral
 from derivations.rodrigues import rodrigues_coefficients, rodrigues_matrix
@@ -333,7 +333,7 @@ def _v_printed(coefs: Coefficients) -> str:
 
 def _eq20_check() -> Check:
     printed = paper_v_coefficients()
-    derived = tuple(paper_shape(sp.factor(x)) for x in derived_v_coefficients())
+    derived = tuple(sp.factor(x) for x in derived_v_coefficients())
     return Check(
         "thm43-eq20",
         "Theorem 4.3, clause 4 / eq. (20) (= eq. (26)): V = a I + b Omega + c Omega^2",
@@ -342,7 +342,7 @@ def _eq20_check() -> Check:
         latex={
             "paper (20)": _v_printed(printed),
             **{
-                f"{name}, integrated": sp.latex(sp.Eq(sp.Symbol(name), x))
+                f"{name}, integrated": shaped_latex(sp.Eq(sp.Symbol(name), x))
                 for name, x in zip("abc", derived, strict=True)
             },
         },
@@ -356,9 +356,9 @@ def _cases_check(cases: dict[str, sp.Eq]) -> Check:
         "verified",
         "each clause integrated from the definition of V in its case",
         latex={
-            "clause 2 (theta = 0), derived": sp.latex(paper_shape(cases["clause2"])),
-            "clause 3 (lam = 0), b derived": sp.latex(paper_shape(cases["b3"])),
-            "clause 3 (lam = 0), c derived": sp.latex(paper_shape(cases["c3"])),
+            "clause 2 (theta = 0), derived": shaped_latex(cases["clause2"]),
+            "clause 3 (lam = 0), b derived": shaped_latex(cases["b3"]),
+            "clause 3 (lam = 0), c derived": shaped_latex(cases["c3"]),
             "paper (19)": _v_printed(paper_eq19_coefficients()),
         },
     )
@@ -374,8 +374,8 @@ def _clause3_check(lims: Coefficients) -> Check:
         latex={
             "paper (19)": _v_printed(paper_eq19_coefficients()),
             **{
-                f"{name} of (20) at lam -> 0": sp.latex(
-                    sp.Eq(sp.Limit(coef, lam, 0), paper_shape(sp.factor(lim)))
+                f"{name} of (20) at lam -> 0": shaped_latex(
+                    sp.Eq(sp.Limit(coef, lam, 0), sp.factor(lim))
                 )
                 for name, coef, lim in zip("abc", (coef_a, coef_b, coef_c), lims, strict=True)
             },

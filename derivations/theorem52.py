@@ -30,7 +30,7 @@ import sympy as sp
 
 from derivations._algebra import is_zero, matrix_is_zero
 from derivations._report import Check
-from derivations._shape import paper_shape
+from derivations._shape import shaped_latex
 from derivations.common import hat3, lam, theta
 from derivations.rodrigues import rodrigues_matrix
 from derivations.sim2 import rotation2, v2_spectral
@@ -205,6 +205,10 @@ def sim2_statement(
     return {"R": r, "V": v, "det": det, "V_sing": v_sing}
 
 
+#: log as a symbol: SymPy would fold exp(log(A)) of a symbol A into A.
+_LOG = sp.Function(r"\log")
+
+
 def checks() -> list[Check]:
     """Theorem 5.2 for SIM(3) and SIM(2)."""
     s3, s2 = sim3_statement(), sim2_statement()
@@ -243,7 +247,7 @@ def checks() -> list[Check]:
                         sp.Symbol(r"n \times (V u - w)"), -sp.Symbol(r"n \times w"), evaluate=False
                     )
                 ),
-                "paper (Thm. 5.2)": sp.latex(sp.Eq(sp.exp(sp.log(big_a)), big_a, evaluate=False)),
+                "paper (Thm. 5.2)": sp.latex(sp.Eq(sp.exp(_LOG(big_a)), big_a, evaluate=False)),
             },
         ),
         Check(
@@ -256,9 +260,9 @@ def checks() -> list[Check]:
             latex={
                 "R": sp.latex(s2["R"], mat_delim="("),
                 "V": sp.latex(s2["V"], mat_delim="("),
-                "det V": sp.latex(paper_shape(s2["det"])),
+                "det V": shaped_latex(s2["det"]),
                 "lam = 0, theta = 2 pi": sp.latex(s2["V_sing"], mat_delim="("),
-                "paper (Thm. 5.2)": sp.latex(sp.Eq(sp.exp(sp.log(big_a)), big_a, evaluate=False)),
+                "paper (Thm. 5.2)": sp.latex(sp.Eq(sp.exp(_LOG(big_a)), big_a, evaluate=False)),
             },
         ),
     ]

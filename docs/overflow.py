@@ -171,8 +171,9 @@ def find_browser() -> tuple[str, str] | str:
 
 
 def site_pages(site: Path) -> list[str]:
-    """The built pages, relative to the site (not the search index or static files)."""
-    skip = {"_static", "_sources", "_images", "_simlie", "_downloads"}
+    """The built pages, relative to the site (not the search index, static files or the
+    derivations' source listings, whose code boxes scroll sideways)."""
+    skip = {"_static", "_sources", "_images", "_simlie", "_downloads", "_modules"}
     pages = [
         p.relative_to(site).as_posix()
         for p in sorted(site.rglob("*.html"))

@@ -20,6 +20,8 @@ from headings import heading
 from rst_blocks import GeneratedDirective, math_block, rst_escape
 from tex_layout import layout
 
+from derivations._report import PRINTED
+
 #: What a Check.latex key shows, when the key alone does not say it.
 CAPTIONS = {
     "closed": "Closed form:",
@@ -56,6 +58,9 @@ def caption(key: str, side: str = ", as derived") -> str:
     an equation's number when no rubric above says which side it is."""
     if key in CAPTIONS:
         return CAPTIONS[key]
+    if key.startswith(PRINTED):  # "paper (20)" -> "Eq. (20)", "paper, Prop. 4.1" -> "Prop. 4.1"
+        key = re.sub(r"^\((\d+)\)", r"Eq. (\1)", key.removeprefix("paper").lstrip(", "))
+        return re.sub(r"^[(](.*)[)]$", r"\1", key) + ":"
     m = re.fullmatch(r"eq(\d+)", key)
     if m:
         return f"Eq. ({m.group(1)}){side}:"
@@ -78,8 +83,8 @@ def comparison_lines(check: Any) -> list[str]:
         return formula_lines(check.latex)
     lines = [".. rubric:: The paper prints", "", *formula_lines(check.printed, "")]
     lines += [VERDICT[check.status], ""]
-    if check.latex:
-        lines += [".. rubric:: Derived here", "", *formula_lines(check.latex, "")]
+    if check.derived:
+        lines += [".. rubric:: Derived here", "", *formula_lines(check.derived, "")]
     return lines
 
 

@@ -27,7 +27,7 @@ class SwitchTableDirective(GeneratedDirective):
 
         self.depend_on_derivations()
         rows = []
-        for e in _cache.switchtable():
+        for e in _cache.switch_table():
             rows.append(
                 [
                     f"``{e['function']}``",
