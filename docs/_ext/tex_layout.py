@@ -23,10 +23,11 @@ from __future__ import annotations
 
 import re
 
-#: The column is 736 px; MathJax's em at furo's 16 px body text is about 18.5 px (TeX's
-#: 10 pt font scaled to the surrounding text's ex height).  A margin for the estimate's
-#: error: its worst case against the measured widths is about 10 %.
-BUDGET_EM = 33.0
+#: The narrowest column measured: 568 px in furo's narrow layout at a 600 px viewport (736
+#: px at 900 px and wider).  MathJax's em at furo's 16 px body text is about 18.5 px (TeX's
+#: 10 pt font scaled to the surrounding text's ex height), so 30.7 em, less a margin for
+#: the estimate's error (its worst case against the widths measured at 600 px: ~15 %).
+BUDGET_EM = 26.5
 
 #: Between the lines of a broken equation: a little space, so that fractions do not touch.
 ROW = r" \\[4pt] "
