@@ -101,12 +101,10 @@ def _section(text: str, key: str) -> str:
     return text[start : end if end > 0 else len(text)]
 
 
-def _math_at(section: str, shown: str) -> int:
-    block = re.search(
-        rf"<div {MATH}[^>]*>\s*\\\[\s*{re.escape(html.escape(shown, quote=False))}", section
-    )
-    assert block, shown[:80]
-    return block.start()
+def _has_math(part: str, shown: str) -> bool:
+    """Whether a math block of ``part`` of a page shows the LaTeX ``shown``."""
+    escaped = re.escape(html.escape(shown, quote=False))
+    return re.search(rf"<div {MATH}[^>]*>\s*\\\[\s*{escaped}", part) is not None
 
 
 def test_checks_show_the_printed_form_then_the_derived(
@@ -127,11 +125,13 @@ def test_checks_show_the_printed_form_then_the_derived(
         section = _section(_page(site, check["page"]), check["key"])
         head = section.index("The paper prints")
         verdict = section.index(f"<strong>{check['status']}</strong>: ", head)
-        assert all(head < _math_at(section, tex) < verdict for tex in printed.values())
+        for tex in printed.values():
+            assert _has_math(section[head:verdict], tex), (check["key"], tex[:80])
         if derived:
             below = section.index("Derived here")
             assert verdict < below
-            assert all(below < _math_at(section, tex) for tex in derived.values())
+            for tex in derived.values():
+                assert _has_math(section[below:], tex), (check["key"], tex[:80])
 
 
 def test_checks_link_to_their_source_line(site: Path, manifest: dict[str, Any]) -> None:
