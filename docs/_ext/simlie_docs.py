@@ -511,7 +511,7 @@ API_SECTIONS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
         ("right_jacobian", "right_jacobian_inverse", "left_jacobian", "left_jacobian_inverse"),
     ),
     ("Splines", ("simlie.interpolate",), ("SimSpline", "diagnostics")),
-    ("Backends", ("simlie.backend",), ()),
+    ("Backends", ("simlie.backend", "simlie.chunked"), ()),
     ("Exceptions and warnings", ("simlie.errors",), ("SimlieError",)),
 )
 #: Names placed by hand where their defining module would put them elsewhere.

@@ -1,6 +1,6 @@
 """simlie's NumPy kernels over chunked Dask arrays: exp and log of data larger than memory.
 
-Each function here builds a lazy :mod:`dask.array` graph that applies the NumPy function
+Each function here builds a lazy ``dask.array`` graph that applies the NumPy function
 of the same name (:func:`simlie.exp`, :func:`simlie.log`, ...) block by block
 (``map_blocks``); ``.compute()`` runs it on Dask's local schedulers or, unchanged, on a
 distributed cluster.  The data never has to fit in memory at once: each task holds one
@@ -84,7 +84,7 @@ _LOCATION = re.compile(r" at batch element \((\d+),\)")
 
 
 def _dask_array() -> Any:
-    """The module :mod:`dask.array`, or an ImportError that says how to install it."""
+    """The module ``dask.array``, or an ImportError that says how to install it."""
     try:
         return importlib.import_module("dask.array")
     except ImportError as exc:
