@@ -77,10 +77,15 @@ bench-peers: $(BENCH_STAMP)
 ## test-stacks: the tests of the PyTorch, JAX and Dask targets and of the peer converters
 ## (tests/test_stack_*.py), in their own venv .venv-stacks with the `stacks` extra; torch
 ## 2.13.0 (CPU) first, as for bench-peers.  SIMLIE_REQUIRE_STACKS=1 turns a missing import
-## into a failure: in this job nothing may skip for want of a package.
+## into a failure: in this job nothing may skip for want of a package.  A failed pip
+## install fails the target and leaves no stamp, so the next run installs again.
+## STACKS_WORKERS: pytest-xdist workers; 0 (in-process) while the stack tests are a few
+## files, where two workers cost twice the CPU for no gain in wall time
+## (benchmarks/results/ci_times.md); `make test-stacks STACKS_WORKERS=auto` to compare.
 STACKS_VENV := .venv-stacks
 STACKS_PY := $(STACKS_VENV)/bin/python
 STACKS_STAMP := $(STACKS_VENV)/.installed
+STACKS_WORKERS ?= 0
 
 $(STACKS_STAMP): pyproject.toml
 	test -x $(STACKS_PY) || $(PYTHON) -m venv $(STACKS_VENV)
@@ -89,7 +94,7 @@ $(STACKS_STAMP): pyproject.toml
 	touch $(STACKS_STAMP)
 
 test-stacks: $(STACKS_STAMP)
-	SIMLIE_REQUIRE_STACKS=1 $(STACKS_PY) -m pytest -W error -n auto tests/test_stack_*.py
+	SIMLIE_REQUIRE_STACKS=1 $(STACKS_PY) -m pytest -W error -n $(STACKS_WORKERS) tests/test_stack_*.py
 
 ## docs: build the site into docs/_build/html (warnings are errors, nitpicky, offline).
 docs: $(STAMP)

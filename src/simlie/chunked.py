@@ -192,9 +192,12 @@ def map_elements(func: Callable[..., FloatArray], x: Any, core_ndim: int, **kwar
     --------
     >>> import dask.array as da, numpy as np, simlie
     >>> from simlie import chunked
-    >>> A = chunked.exp(da.zeros((10, 4, 4), chunks=(4, 4, 4)))
-    >>> chunked.map_elements(simlie.log_branch, A, 2, k=1).shape
+    >>> A = chunked.exp(chunked.hat(da.full((10, 7), 0.5, chunks=(4, 7))))
+    >>> X = chunked.map_elements(simlie.log_branch, A, 2, k=1)  # angle theta + 2 pi
+    >>> X.shape
     (10, 4, 4)
+    >>> bool(np.allclose(simlie.exp(X.compute()), A.compute(), rtol=0, atol=1e-14))
+    True
     """
     da = _dask_array()
     x = x if isinstance(x, da.Array) else da.asarray(x)
