@@ -644,6 +644,8 @@ def _resolve_reexport(app: Sphinx, env: Any, node: Any, contnode: Any) -> Any:
         # A bare name from a submodule's docstring: the one documented simlie object of
         # that name, if there is exactly one.
         found = [n for n in domain.objects if n.startswith("simlie.") and n.endswith(f".{target}")]
+        # simlie.chunked.hat beside simlie.hat: the package's own name is meant.
+        found = [f"simlie.{target}"] if f"simlie.{target}" in found else found
         if len(found) != 1:
             return None
         return domain.resolve_xref(
