@@ -50,6 +50,7 @@ API_SECTIONS: list[tuple[str, str]] = [
     ("simlie.group_jacobians", JACOBIANS),
     ("simlie.interpolate", SPLINES),
     ("simlie.backend", BACKENDS),
+    ("simlie.chunked", BACKENDS),
     ("simlie.errors", ERRORS),
 ]
 
