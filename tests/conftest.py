@@ -55,21 +55,30 @@ def pytest_configure(config: pytest.Config) -> None:
 #: xdist groups (``--dist loadgroup``) that run longest, longest first: they are handed
 #: out first so that the short files fill the other worker's time around them.  A test
 #: without an ``xdist_group`` mark is grouped with its file (as ``--dist loadfile`` does:
-#: module fixtures such as the docs build run once).
+#: module fixtures such as the docs build run once), or with the files of :data:`JOINED`.
 LONG_GROUPS = (
     "derivations-then-docs",
     "test_cli",
-    "test_mutations",
-    "test_generated",
+    "kernel-builds",
     "test_c_target",
     "test_interpolate",
 )
 
 
+#: Files joined into one group, so that one process builds what both need once (the
+#: derivations' ``functools.cache``): test_generated's rendering builds the curvature
+#: kernels (about 14 s of CPU) that test_mutations' Jacobian mutations then edit.
+JOINED = {"test_generated": "kernel-builds", "test_mutations": "kernel-builds"}
+
+
+def _file_group(item: pytest.Item) -> str:
+    return JOINED.get(item.path.stem, item.path.stem)
+
+
 def _group(item: pytest.Item) -> str:
     mark = item.get_closest_marker("xdist_group")
     if mark is None:
-        return item.path.stem
+        return _file_group(item)
     return str(mark.args[0] if mark.args else mark.kwargs.get("name", "default"))
 
 
@@ -77,7 +86,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     """Group each test with its file unless marked, and put the long groups first."""
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(item.path.stem))
+            item.add_marker(pytest.mark.xdist_group(_file_group(item)))
     rank = {name: i for i, name in enumerate(LONG_GROUPS)}
     items.sort(key=lambda item: rank.get(_group(item), len(rank)))  # stable: file order kept
 
