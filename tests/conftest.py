@@ -5,8 +5,9 @@ Profiles (select with the environment variable ``SIMLIE_PROFILE``):
 * ``default``: few examples per test, derandomized (a fixed seed per test) and
   without shrinking, so the default suite is fast and gives the same result on
   every run and in CI.
-* ``thorough``: ten times more examples, random seeds, shrinking, failures printed
-  with the reproduction blob. ``SIMLIE_PROFILE=thorough pytest -W error tests``.
+* ``thorough``: twenty times more examples (:data:`THOROUGH_EXAMPLES`), random seeds,
+  shrinking, failures printed with the reproduction blob.
+  ``SIMLIE_PROFILE=thorough pytest -W error tests``.
 
 At the end of a session the largest error measured per quantity and regime is
 printed: in units of 2^-52 for the 4-ulp bounds (``reference.record_error``), as a
@@ -21,7 +22,12 @@ import pytest
 import reference
 from hypothesis import HealthCheck, Phase, settings
 
-DEFAULT_EXAMPLES = 20
+#: Examples per property test (and per regime, where a test is parametrized by regime) in
+#: the default suite: every property runs on every regime, with few examples, so that the
+#: suite fits CI's time; the many examples are the thorough profile's.
+DEFAULT_EXAMPLES = 10
+#: The thorough profile's count (the default's was 20, the thorough's 200: unchanged).
+THOROUGH_EXAMPLES = 200
 
 settings.register_profile(
     "default",
@@ -37,7 +43,7 @@ settings.register_profile(
 )
 settings.register_profile(
     "thorough",
-    max_examples=10 * DEFAULT_EXAMPLES,
+    max_examples=THOROUGH_EXAMPLES,
     deadline=None,
     derandomize=False,
     print_blob=True,
@@ -89,6 +95,19 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.xdist_group(_file_group(item)))
     rank = {name: i for i, name in enumerate(LONG_GROUPS)}
     items.sort(key=lambda item: rank.get(_group(item), len(rank)))  # stable: file order kept
+
+
+@pytest.fixture(scope="session")
+def c_kernel_cache(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """One ``SIMLIE_CACHE_DIR`` for the C backend's compiled kernel, shared by the run's
+    workers (xdist's per-worker temporary folders have a common parent): the kernel is
+    compiled once per run instead of once per test file and worker.  tests/test_backend.py
+    keeps a fresh folder of its own, where the build itself is tested."""
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    path = root / "c-kernel-cache"
+    path.mkdir(exist_ok=True)
+    return str(path)
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:

@@ -395,9 +395,7 @@ def test_passes_do_not_change_results(fname: str) -> None:
 
 
 @pytest.fixture(params=["numpy", "c"])
-def each_backend(
-    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory, monkeypatch
-) -> str:
+def each_backend(request: pytest.FixtureRequest, c_kernel_cache: str, monkeypatch) -> str:
     """Both backends of SIM(3) exp/log (the C one where a compiler exists)."""
     from reference import HAS_CC
 
@@ -406,7 +404,7 @@ def each_backend(
     if request.param == "c":
         if not HAS_CC:
             pytest.skip("no C compiler: the C backend is untested here")
-        monkeypatch.setenv("SIMLIE_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "c"))
+        monkeypatch.setenv("SIMLIE_CACHE_DIR", c_kernel_cache)
     backend.set_backend(request.param, reload=request.param == "c")
     yield request.param
     backend.set_backend("numpy")

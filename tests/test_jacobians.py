@@ -49,8 +49,8 @@ BOUND = 4.0
 
 
 @pytest.fixture(scope="module")
-def _c_cache(tmp_path_factory: pytest.TempPathFactory) -> str:
-    return str(tmp_path_factory.mktemp("c_cache"))
+def _c_cache(c_kernel_cache: str) -> str:
+    return c_kernel_cache
 
 
 @pytest.fixture(params=["numpy", "c"], autouse=True)
