@@ -64,8 +64,8 @@ def pytest_configure(config: pytest.Config) -> None:
 #: module fixtures such as the docs build run once), or with the files of :data:`JOINED`.
 LONG_GROUPS = (
     "derivations-then-docs",
-    "test_cli",
     "kernel-builds",
+    "test_cli",
     "test_c_target",
     "test_interpolate",
 )
