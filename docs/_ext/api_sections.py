@@ -45,6 +45,7 @@ API_SECTIONS: list[tuple[str, str]] = [
     ("simlie._group_ops", GROUP),
     ("simlie._group_parts", GROUP),
     ("simlie._group_adjoint", GROUP),
+    ("simlie.conventions", GROUP),
     ("simlie.alignment", ALIGN),
     ("simlie.jacobians", JACOBIANS),
     ("simlie.group_jacobians", JACOBIANS),
