@@ -35,6 +35,18 @@ def render_numpy() -> dict[str, str]:
     return out
 
 
+def render_xp() -> dict[str, str]:
+    """The array-API target's module: name -> formatted text (in ``OUT_DIR``)."""
+    from derivations.codegen import registry
+    from derivations.codegen.backends import numpy as numpy_backend
+    from derivations.codegen.backends import xp
+
+    module = registry.XP
+    text = ruff_format(xp.render_module(module.title, module.source, module.kernels()), module.name)
+    numpy_backend.check_function_lengths(text, module.name)
+    return {module.name: text}
+
+
 def render_c() -> dict[str, str]:
     """The C99 target's files: name -> text."""
     from derivations.codegen import registry
@@ -46,6 +58,7 @@ def render_c() -> dict[str, str]:
 def render_all() -> dict[str, str]:
     """Every generated file: name -> formatted text (the C99 kernel under ``c/``)."""
     out = render_numpy()
+    out.update(render_xp())
     out.update({f"{C_DIR}/{name}": text for name, text in render_c().items()})
     return out
 

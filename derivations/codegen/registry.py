@@ -100,6 +100,23 @@ MODULES: tuple[Module, ...] = (
     ),
 )
 
+
+def xp_kernels() -> tuple[Kernel, ...]:
+    """The array-API module's kernels: the SIM(3) kernels of ``sim3.py`` and the right
+    Jacobian and its inverse with the divided differences they call, callees first."""
+    g, first, _confluent = divided.kernels()
+    wide = divided2.kernels()[0]
+    return (*sim3.generated_kernels(), g, first, wide, *right_jacobian.kernels())
+
+
+#: The array-API target (:mod:`derivations.codegen.backends.xp`): one module, its kernels
+#: taking the namespace ``xp`` first.
+XP = Module(
+    "xp_sim3.py",
+    "SIM(3) kernels for any array-API namespace: exp, log, V, V^-1, J_r, J_r^-1.",
+    xp_kernels,
+)
+
 ANGLE = Constants(
     "angle.py",
     "Constants of the reduction of the rotation angle mod 2 pi.",
