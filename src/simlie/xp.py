@@ -204,13 +204,16 @@ def exp(xi: Any) -> Any:
         lam = host[..., 6]
         require(lam <= log_max, ResultOverflowError, "exp(xi){where} overflows: e^lam too large")
         require(lam >= log_under, ResultOverflowError, "exp(xi){where}: e^lam underflows to 0")
+    batch = tuple(xi.shape[:-1])
+    flat = xp.reshape(xi, (-1, 7))  # 1-D kernel arguments (NumPy makes 0-d ones scalars)
     module = type(xi).__module__
     if module.startswith("torch"):
-        out = grad.torch_exp(xi)
+        out = grad.torch_exp(flat)
     elif module.startswith("jax"):
-        out = grad.jax_exp(xi)
+        out = grad.jax_exp(flat)
     else:
-        out = core.exp_matrix(xp, xi)
+        out = core.exp_matrix(xp, flat)
+    out = xp.reshape(out, (*batch, 4, 4))
     if host is not None:
         _check_result(out, 2, "exp(xi)")
     return out
@@ -307,13 +310,16 @@ def log(a: Any, *, tol: float = DEFAULT_TOL) -> Any:
     if host is not None:
         _log_checks(host, float(tol))
     steps = polar_iterations(float(tol))
+    batch = tuple(a.shape[:-2])
+    flat = xp.reshape(a, (-1, 4, 4))
     module = type(a).__module__
     if module.startswith("torch"):
-        out = grad.torch_log(a, steps)
+        out = grad.torch_log(flat, steps)
     elif module.startswith("jax"):
-        out = grad.jax_log(a, steps)
+        out = grad.jax_log(flat, steps)
     else:
-        out = core.log_vector(xp, a, steps)[0]
+        out = core.log_vector(xp, flat, steps)[0]
+    out = xp.reshape(out, (*batch, 7))
     if host is not None:
         _check_result(out, 1, "log(A)")
     return out
@@ -380,7 +386,8 @@ def _jacobian(xi: Any, inverse: bool) -> Any:
     host = _host(xi)
     if host is not None:
         _require_finite(host, 1, "xi")
-    out = core.jacobian(xp, xi, inverse)
+    flat = xp.reshape(xi, (-1, 7))
+    out = xp.reshape(core.jacobian(xp, flat, inverse), (*xi.shape[:-1], 7, 7))
     if host is not None:
         name = "right_jacobian_inverse" if inverse else "right_jacobian"
         _check_result(out, 2, name + "(xi)")

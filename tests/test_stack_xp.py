@@ -1,0 +1,220 @@
+"""simlie.xp's values against the 50-digit mpmath reference, per namespace and regime.
+
+Bounds (derived from simlie's own, tests/test_exp.py and tests/test_log.py):
+
+* exp, blockwise (the e^Gamma block on its norm, the translation on ||V||_F ||u||):
+  ``(4 + 2 theta) * 2^-52``.  The 4 is simlie.exp's bound (same kernel, same order of
+  operations); simlie.xp rounds the angle theta = |w| to one float (two hypot calls, each
+  within 1 ulp: |d theta| <= 2 theta 2^-52) where simlie keeps a double-double, and
+  ||d e^Gamma||_F = sqrt(2) e^lam |d theta| <= ||e^Gamma||_F |d theta|,
+  ||dV/dtheta|| <= phi(lam) <= ||V||_F (V n = phi(lam) n), so theta adds 2 theta ulps.
+* log, normwise: ``8 * 2^-52`` (simlie.log's 4, plus 4 for the polar factor: Newton
+  steps by cofactors in place of simlie's iteration, each step's rounding a few ulps
+  of R that the quadratic convergence does not remove in the last step).  The regimes
+  near theta = pi with an ambiguous axis (exact_pi, noisy_near_pi) are tested in
+  tests/test_log.py for simlie.log; here the axis-sign window is excluded.
+
+The regimes are those of simlie's tests (tests/strategies.py), theta up to 50
+(``huge_theta`` is out of simlie.xp's stated range: the angle is not a double-double).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
+from reference import (
+    DPS,
+    EPS,
+    check_close,
+    fro,
+    record_error,
+    ref_exp_mp,
+    ref_log_details,
+    ref_v_matrix_mp,
+    to_mp,
+)
+from strategies import ALGEBRA_REGIMES, GROUP_REGIMES, hat_np, sim3_group, sim3_tangent
+from xp_namespaces import jax_namespace, torch_namespace, value_namespaces
+
+import simlie
+import simlie.errors as errors
+import simlie.xp
+from tests.stacks import require
+
+EXP_REGIMES = tuple(r for r in ALGEBRA_REGIMES if r != "huge_theta")
+LOG_REGIMES = tuple(r for r in GROUP_REGIMES if r not in ("exact_pi", "noisy_near_pi"))
+#: simlie.log's axis-sign window at theta = pi (tests/test_log.py FLIP_WINDOW).
+FLIP_WINDOW = 32 * EPS
+
+
+def _namespaces(which: str) -> list:
+    if which == "torch":
+        return [torch_namespace()]
+    if which == "jax":
+        return [jax_namespace()]
+    return value_namespaces()
+
+
+STACKS = ("values", "torch", "jax")
+
+
+def exp_bound(xi: np.ndarray) -> float:
+    """The blockwise bound of the module docstring, in units of 2^-52."""
+    return 4 + 2 * float(np.linalg.norm(xi[3:6]))
+
+
+def _check_exp(e: np.ndarray, xi: np.ndarray, where: str) -> None:
+    x = hat_np(xi)
+    ref = ref_exp_mp(x)
+    bound = exp_bound(xi)
+    ok, err = check_close(e[:3, :3], ref[0:3, 0:3], ulps=bound)
+    assert ok, f"{where}: e^Gamma block {err / EPS:.3g} ulps > {bound:.3g}; xi = {xi.tolist()}"
+    with mp.workdps(DPS):
+        scale = fro(ref_v_matrix_mp(list(xi[3:6]), xi[6])) * fro(to_mp(xi[:3]))
+    ok2, err2 = check_close(e[:3, 3], ref[0:3, 3], scale=scale, ulps=bound)
+    assert ok2, f"{where}: translation {err2 / EPS:.3g} ulps > {bound:.3g}; xi = {xi.tolist()}"
+    assert np.array_equal(e[3], [0.0, 0.0, 0.0, 1.0]), e[3]
+    record_error(f"xp exp blocks ({where.split(':')[0]})", where.split(":")[1], max(err, err2))
+
+
+@pytest.mark.parametrize("stack", STACKS)
+@pytest.mark.parametrize("regime", EXP_REGIMES)
+@given(data=st.data())
+def test_exp_accuracy(stack: str, regime: str, data: st.DataObject) -> None:
+    spaces = _namespaces(stack)
+    xi = data.draw(sim3_tangent(regime, shape=(2,), max_theta=50.0), label="xi")
+    for name, to_array, to_numpy in spaces:
+        e = to_numpy(simlie.xp.exp(to_array(xi)))
+        assert e.shape == (2, 4, 4) and e.dtype == np.float64, (name, e.shape, e.dtype)
+        for i in range(2):
+            _check_exp(e[i], xi[i], f"{name}:{regime}")
+
+
+def _check_log(lg: np.ndarray, a: np.ndarray, where: str) -> float:
+    details = ref_log_details(a)
+    ok, err = check_close(hat_np(lg), details.L, ulps=8)
+    assert ok, f"{where}: log {err / EPS:.3g} ulps > 8; A = {a.tolist()}"
+    return err
+
+
+@pytest.mark.parametrize("stack", STACKS)
+@pytest.mark.parametrize("regime", LOG_REGIMES)
+@given(data=st.data())
+def test_log_accuracy(stack: str, regime: str, data: st.DataObject) -> None:
+    spaces = _namespaces(stack)
+    a = data.draw(sim3_group(regime, shape=()), label="A")
+    ref_theta = float(np.linalg.norm(simlie.vee(simlie.log(a))[3:6]))
+    assume(abs(ref_theta - math.pi) > FLIP_WINDOW)
+    for name, to_array, to_numpy in spaces:
+        lg = to_numpy(simlie.xp.log(to_array(a)))
+        assert lg.shape == (7,) and lg.dtype == np.float64, (name, lg.shape)
+        err = _check_log(lg, a, f"{name}:{regime}")
+        record_error(f"xp log normwise ({name})", regime, err)
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (3, 1, 2), (0,)])
+def test_batch_shapes_and_zero(shape: tuple[int, ...]) -> None:
+    for name, to_array, to_numpy in value_namespaces():
+        xi = np.zeros((*shape, 7))
+        e = to_numpy(simlie.xp.exp(to_array(xi)))
+        assert e.shape == (*shape, 4, 4), name
+        assert np.array_equal(e, np.broadcast_to(np.eye(4), e.shape)), name
+        lg = to_numpy(simlie.xp.log(to_array(e)))
+        assert lg.shape == (*shape, 7) and np.array_equal(lg, xi), name
+
+
+def test_hat_vee_round_trip() -> None:
+    rng = np.random.default_rng(1)
+    xi = rng.normal(size=(3, 2, 7))
+    for name, to_array, to_numpy in value_namespaces():
+        x = to_numpy(simlie.xp.hat(to_array(xi)))
+        assert np.array_equal(x, simlie.hat(xi)), name
+        assert np.array_equal(to_numpy(simlie.xp.vee(to_array(x))), xi), name
+
+
+def test_float32_is_float32_and_accurate() -> None:
+    """float32 in, float32 out, within the float64 bounds counted in units of 2^-23:
+    the kernels' cancellation factors are dimensionless and the series truncation
+    (below 2^-53) is far below float32's rounding (docs/xp.rst)."""
+    rng = np.random.default_rng(2)
+    xi = np.concatenate([rng.normal(size=(64, 7)), np.zeros((1, 7))])
+    xi[:16, 3:6] *= 1e-4  # the series side of phi
+    xi[16:24, 6] = rng.uniform(80.0, 88.0, 8)  # beyond float32's large-Re switch
+    x32 = xi.astype(np.float32)
+    for name, to_array, to_numpy in value_namespaces():
+        e = to_numpy(simlie.xp.exp(to_array(x32)))
+        assert e.dtype == np.float32, name
+        for i in range(len(xi)):
+            ref = ref_exp_mp(hat_np(x32[i].astype(np.float64)))
+            bound = (4 + 2 * float(np.linalg.norm(x32[i, 3:6]))) * 2.0**-23
+            with mp.workdps(DPS):
+                err = float(fro(to_mp(e[i].astype(np.float64)) - ref) / fro(ref))
+            assert err <= bound, (name, i, err / 2.0**-23)
+
+
+def test_two_pi_parts() -> None:
+    """The three-part 2 pi of the angle reduction (simlie._xp_core)."""
+    from simlie import _xp_core as core
+
+    with mp.workdps(60):
+        total = mp.mpf(core.TWO_PI_1) + mp.mpf(core.TWO_PI_2) + mp.mpf(core.TWO_PI_3)
+        assert abs(total - 2 * mp.pi) < mp.mpf(2) ** -120
+    for part in (core.TWO_PI_1, core.TWO_PI_2):
+        m, _ = math.frexp(part)
+        assert (m * 2**33).is_integer(), part  # 33 bits: k * part exact for k < 2^20
+
+
+def test_errors_on_concrete_input() -> None:
+    xp_mod = simlie.xp
+    require("array_api_compat")
+    with pytest.raises(errors.ShapeError, match=r"shape \(\.\.\., 7\)"):
+        xp_mod.exp(np.zeros((2, 6)))
+    with pytest.raises(errors.DTypeError, match="float32 or float64"):
+        xp_mod.exp(np.zeros((2, 7), dtype=np.int64))
+    with pytest.raises(errors.DTypeError, match="array-API namespace"):
+        xp_mod.exp([0.0] * 7)
+    bad = np.zeros((3, 7))
+    bad[1, 2] = np.nan
+    with pytest.raises(errors.NonFiniteError, match=r"batch element \(1,\)"):
+        xp_mod.exp(bad)
+    big = np.zeros((2, 7))
+    big[1, 6] = 710.0
+    with pytest.raises(errors.ResultOverflowError, match=r"batch element \(1,\)"):
+        xp_mod.exp(big)
+    a = np.broadcast_to(np.eye(4), (2, 4, 4)).copy()
+    a[1, 0, 0] = -1.0  # a reflection
+    with pytest.raises(errors.NotInGroupError, match=r"batch element \(1,\) .* det"):
+        xp_mod.log(a)
+    a[1] = np.eye(4)
+    a[1, 0, 1] = 1e-3  # a shear
+    with pytest.raises(errors.NotInGroupError, match="orthogonality defect"):
+        xp_mod.log(a)
+    a[1] = np.eye(4)
+    a[1, 3, 0] = 1e-3
+    with pytest.raises(errors.NotInGroupError, match="bottom row"):
+        xp_mod.log(a)
+    with pytest.raises(errors.ParameterError):
+        xp_mod.log(np.eye(4), tol=-1.0)
+
+
+def test_jit_traces_without_checks() -> None:
+    """Under jax.jit no value is known: invalid input gives non-finite output, no error
+    (simlie.xp's documented behaviour), and valid input the eager values."""
+    jax = require("jax")
+    jax_namespace()
+    import jax.numpy as jnp
+
+    rng = np.random.default_rng(3)
+    xi = rng.normal(size=(5, 7))
+    eager = np.asarray(simlie.xp.exp(jnp.asarray(xi)))
+    traced = np.asarray(jax.jit(simlie.xp.exp)(jnp.asarray(xi)))
+    assert np.array_equal(eager, traced) or np.abs(eager - traced).max() <= 8 * EPS * 10
+    bad = xi.copy()
+    bad[0, 6] = np.nan
+    out = np.asarray(jax.jit(simlie.xp.exp)(jnp.asarray(bad)))
+    assert not np.isfinite(out[0]).all() and np.isfinite(out[1:]).all()
