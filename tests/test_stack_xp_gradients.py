@@ -36,7 +36,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from reference import DPS, EPS, record_ratio, to_mp
 from strategies import hat_np, sim3_tangent
-from xp_namespaces import jax_namespace, torch_namespace
+from xp_namespaces import jax_namespace
 
 import simlie.xp
 from simlie._generated import xp_sim3
@@ -270,3 +270,18 @@ def test_gradients_are_finite_at_the_singular_points() -> None:
     a = torch.asarray(np.asarray(simlie.exp(hat_np(points))), requires_grad=True)
     simlie.xp.log(a).sum().backward()
     assert torch.isfinite(a.grad).all()
+
+
+def test_docs_examples() -> None:
+    """The PyTorch and JAX gradient steps of docs/xp.rst, run as a doctest."""
+    import doctest
+    from pathlib import Path
+
+    require("torch")
+    require("jax")
+    path = Path(__file__).resolve().parent.parent / "docs" / "xp.rst"
+    test = doctest.DocTestParser().get_doctest(path.read_text(), {}, "xp.rst", str(path), 0)
+    assert len(test.examples) > 10
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    runner.run(test)
+    assert runner.failures == 0, f"{runner.failures} failing examples in docs/xp.rst"

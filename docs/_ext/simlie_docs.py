@@ -512,6 +512,7 @@ API_SECTIONS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ),
     ("Splines", ("simlie.interpolate",), ("SimSpline", "diagnostics")),
     ("Backends", ("simlie.backend",), ()),
+    ("The array-API target", ("simlie.xp",), ()),
     ("Exceptions and warnings", ("simlie.errors",), ("SimlieError",)),
 )
 #: Names placed by hand where their defining module would put them elsewhere.
