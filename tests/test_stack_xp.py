@@ -218,3 +218,89 @@ def test_jit_traces_without_checks() -> None:
     bad[0, 6] = np.nan
     out = np.asarray(jax.jit(simlie.xp.exp)(jnp.asarray(bad)))
     assert not np.isfinite(out[0]).all() and np.isfinite(out[1:]).all()
+
+
+def test_an_unreduced_angle_fails_the_exp_check(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The exp check can fail: with 2 pi's second part dropped from the reduction, an
+    angle of a few turns is off by k * 2.4e-10, far beyond (4 + 2 theta) ulps."""
+    from simlie import _xp_core as core
+
+    xi = np.array([0.3, -0.2, 0.1, 0.0, 0.0, 3 * 2 * math.pi + 0.5, 0.1])
+    _check_exp(np.asarray(simlie.xp.exp(xi)), xi, "numpy:mutation")
+    monkeypatch.setattr(core, "TWO_PI_2", 0.0)
+    with pytest.raises(AssertionError, match="ulps"):
+        _check_exp(np.asarray(simlie.xp.exp(xi)), xi, "numpy:mutation")
+
+
+def _kernel_arguments(name: str, count: int, size: int) -> list[np.ndarray]:
+    """Arguments spanning every switch (0, tiny, around each radius, large), complex for
+    the functions of complex variables, as tests/test_generated.py draws them."""
+    rng = np.random.default_rng(sum(map(ord, name)))
+    magnitudes = np.array([0.0, 1e-9, 1e-3, 0.05, 0.3, 0.7, 1.2, 2.0, 3.1, 5.0, 12.0, 720.0])
+    complex_names = ("phi", "psi", "dphi", "dpsi", "g_phi", "phi_divided")
+    if name.startswith("sim3_right_jacobian"):
+        # Beyond |lam| ~ 709 J_r's own (taken) large forms overflow in their derivatives:
+        # simlie.xp never differentiates J_r (it is the derivative), so not checked here.
+        magnitudes = magnitudes[:-1]
+    out = []
+    for _ in range(count):
+        re = rng.choice(magnitudes, size) * rng.choice([-1.0, 1.0], size)
+        if name.startswith(complex_names):
+            out.append(re + 1j * rng.choice(magnitudes, size) * rng.choice([-1.0, 1.0], size))
+        else:
+            out.append(np.abs(re) if rng.random() < 0.5 else re)
+    if name in ("phi_reduced", "psi_reduced"):
+        out[1] = out[0]  # e^z taken at zr, z - zr in 2 pi i Z: here zr = z
+    return out
+
+
+def test_discarded_sides_leave_autodiff_finite() -> None:
+    """Autodiff (JAX) straight through every generated kernel, no custom rule: wherever
+    an output is finite its gradient is, i.e. no discarded branch side computed a NaN or
+    inf (whose zero cotangent would make 0 * inf = NaN)."""
+    import inspect
+
+    jax = require("jax")
+    jax_namespace()
+    import jax.numpy as jnp
+
+    from simlie._generated import xp_sim3
+
+    kernels = [
+        fn
+        for name, fn in vars(xp_sim3).items()
+        if inspect.isfunction(fn) and fn.__module__ == xp_sim3.__name__
+        if name != "precision_constants"
+    ]
+    assert len(kernels) >= 15
+    for fn in kernels:
+        count = len(inspect.signature(fn).parameters) - 1
+        names = list(inspect.signature(fn).parameters)[1:]
+        raw = dict(zip(names, _kernel_arguments(fn.__name__, count, 256), strict=True))
+        if "theta" in raw:  # the angle arguments as simlie.xp computes them from w
+            raw["theta"] = np.sqrt(raw["w0"] ** 2 + raw["w1"] ** 2 + raw["w2"] ** 2)
+            from simlie import _xp_core as core
+
+            rho, rho_lo = core.reduce_angle(np, raw["theta"])
+            for key, value in (("theta_lo", 0 * rho), ("rho", rho), ("rho_lo", rho_lo)):
+                if key in raw:
+                    raw[key] = value
+        args = [jnp.asarray(raw[n]) for n in names]
+        outs, pullback = jax.vjp(lambda *a, fn=fn: fn(jnp, *a), *args)
+        single = not isinstance(outs, tuple)
+        outs = (outs,) if single else outs
+        for k, out in enumerate(outs):
+            if jnp.ndim(out) == 0:
+                continue  # a constant output
+            ok = jnp.isfinite(out)
+            if fn.__name__ == "sim3_log":
+                # hypot(hypot(qx, qy), qz): the inner hypot at (0, 0) is not
+                # differentiable, on the kernel's own (taken) path, which is one reason
+                # log carries a custom derivative (simlie._xp_grad).
+                ok &= (args[1] != 0) | (args[2] != 0)
+            cot = [jnp.zeros_like(o) if jnp.ndim(o) else o * 0 for o in outs]
+            cot[k] = jnp.where(ok, jnp.ones_like(out), jnp.zeros_like(out))
+            grads = pullback(cot[0] if single else tuple(cot))
+            for g in grads:
+                bad = ~jnp.isfinite(g) & ok
+                assert not bool(bad.any()), (fn.__name__, k, int(bad.sum()))

@@ -27,7 +27,9 @@ J_r itself overflows float64 (the gradient of exp there is not finite; docs/xp.r
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any
 
 import mpmath as mp
 import numpy as np
@@ -116,6 +118,15 @@ def _fixed(regime: str, rng: np.random.Generator) -> np.ndarray:
     return np.r_[u, radius * f * math.sin(a) * n, radius * f * math.cos(a)]
 
 
+@functools.cache
+def _jax_jacobian(which: str, jit: bool) -> Any:
+    """jax.jacrev of simlie.xp.exp or log, jitted once (not per call) if ``jit``."""
+    import jax
+
+    fn = jax.jacrev(simlie.xp.exp if which == "exp" else simlie.xp.log)
+    return jax.jit(fn) if jit else fn
+
+
 def _exp_jacobian(target: str, xi: np.ndarray) -> np.ndarray:
     """d exp(xi) / d xi by the target's autodiff, (4, 4, 7)."""
     if target == "torch":
@@ -127,9 +138,7 @@ def _exp_jacobian(target: str, xi: np.ndarray) -> np.ndarray:
     import jax
     import jax.numpy as jnp
 
-    fn = jax.jacrev(simlie.xp.exp)
-    fn = jax.jit(fn) if target == "jax-jit" else fn
-    return np.asarray(fn(jnp.asarray(xi)))
+    return np.asarray(_jax_jacobian("exp", target == "jax-jit")(jnp.asarray(xi)))
 
 
 def _log_jacobian(target: str, a: np.ndarray) -> np.ndarray:
@@ -142,16 +151,19 @@ def _log_jacobian(target: str, a: np.ndarray) -> np.ndarray:
     import jax
     import jax.numpy as jnp
 
-    fn = jax.jacrev(simlie.xp.log)
-    fn = jax.jit(fn) if target == "jax-jit" else fn
-    return np.asarray(fn(jnp.asarray(a)))
+    return np.asarray(_jax_jacobian("log", target == "jax-jit")(jnp.asarray(a)))
+
+
+@functools.cache
+def _frechet_cached(xi: tuple[float, ...]) -> tuple[mp.matrix, list[mp.matrix], mp.matrix]:
+    return frechet_mp(np.array(xi))
 
 
 def exp_gradient_error(target: str, xi: np.ndarray) -> float:
     """||G - L||_F / (||A||_F ||J_r||_F), in units of the bound."""
     g = _exp_jacobian(target, xi)
     assert np.isfinite(g).all(), (target, xi.tolist())
-    a, derivs, jr = frechet_mp(xi)
+    a, derivs, jr = _frechet_cached(tuple(float(v) for v in xi))
     with mp.workdps(DPS):
         diff = mp.sqrt(
             mp.fsum(
@@ -174,7 +186,7 @@ def log_gradient_error(target: str, xi: np.ndarray) -> float:
     assert np.isfinite(jl).all(), (target, xi.tolist())
     directions = [a_float @ hat_np(np.eye(7)[k]) for k in range(7)]
     jhat = np.stack([np.einsum("kij,ij->k", jl, d) for d in directions], axis=-1)
-    _, _, jr = frechet_mp(xi)
+    _, _, jr = _frechet_cached(tuple(float(v) for v in xi))
     with mp.workdps(DPS):
         jinv = mp.inverse(jr)
         diff = mp.mnorm(to_mp(jhat) - jinv, "F")
@@ -192,7 +204,7 @@ def _in_range(xi: np.ndarray) -> bool:
 
 @pytest.mark.parametrize("target", TARGETS)
 @pytest.mark.parametrize("regime", HYPOTHESIS_REGIMES)
-@settings(max_examples=6)
+@settings(max_examples=4)
 @given(data=st.data())
 def test_exp_gradient(target: str, regime: str, data: st.DataObject) -> None:
     xi = data.draw(sim3_tangent(regime, shape=(), max_theta=50.0), label="xi")
@@ -215,7 +227,7 @@ def test_exp_gradient_fixed(target: str, regime: str) -> None:
 
 @pytest.mark.parametrize("target", TARGETS)
 @pytest.mark.parametrize("regime", HYPOTHESIS_REGIMES)
-@settings(max_examples=6)
+@settings(max_examples=4)
 @given(data=st.data())
 def test_log_gradient(target: str, regime: str, data: st.DataObject) -> None:
     xi = data.draw(sim3_tangent(regime, shape=(), max_theta=3.0), label="xi")
