@@ -135,7 +135,6 @@ def _exp_jacobian(target: str, xi: np.ndarray) -> np.ndarray:
         jac = torch.autograd.functional.jacobian(simlie.xp.exp, t)
         return np.asarray(jac.detach().numpy())
     jax_namespace()
-    import jax
     import jax.numpy as jnp
 
     return np.asarray(_jax_jacobian("exp", target == "jax-jit")(jnp.asarray(xi)))
@@ -148,7 +147,6 @@ def _log_jacobian(target: str, a: np.ndarray) -> np.ndarray:
         jac = torch.autograd.functional.jacobian(simlie.xp.log, torch.asarray(a))
         return np.asarray(jac.detach().numpy())
     jax_namespace()
-    import jax
     import jax.numpy as jnp
 
     return np.asarray(_jax_jacobian("log", target == "jax-jit")(jnp.asarray(a)))
