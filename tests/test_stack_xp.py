@@ -98,9 +98,11 @@ def test_exp_accuracy(stack: str, regime: str, data: st.DataObject) -> None:
 
 
 def _subnormal_involved(xi: np.ndarray) -> bool:
-    """A subnormal input entry, or e^lam below the smallest normal float64."""
-    tiny = np.finfo(np.float64).tiny
-    return bool(((xi != 0) & (np.abs(xi) < tiny)).any()) or float(xi[6]) < math.log(tiny)
+    """An entry within 2^53 of the subnormals (a product with it may be subnormal), or
+    e^lam within e^40 of them (its block's entries e^lam sin(.) may be)."""
+    near = np.finfo(np.float64).tiny * 2.0**53
+    small = bool(((xi != 0) & (np.abs(xi) < near)).any())
+    return small or float(xi[6]) < math.log(np.finfo(np.float64).tiny) + 40
 
 
 def _check_log(lg: np.ndarray, a: np.ndarray, where: str) -> float:
