@@ -75,8 +75,9 @@ def _vee_mp(m: mp.matrix) -> list:
     return [m[0, 3], m[1, 3], m[2, 3], m[2, 1], m[0, 2], m[1, 0], (m[0, 0] + m[1, 1] + m[2, 2]) / 3]
 
 
-def frechet_mp(xi: np.ndarray) -> tuple[mp.matrix, list[mp.matrix], mp.matrix]:
-    """(expm(X), [L_k], J_r) at 50+ digits, X = hat(xi)."""
+def frechet_mp(xi: np.ndarray) -> tuple[mp.matrix, list[mp.matrix], mp.matrix, mp.matrix]:
+    """(expm(X), [L_k], J_r, J_r^-1) at 50+ digits, X = hat(xi) (digits added for the
+    condition of J_r, which grows like e^|lam|)."""
     digits = DPS + 10 + int(abs(float(xi[6])) / 2.3) + int(math.log10(1 + np.abs(xi).max()))
     with mp.workdps(digits):
         x = _hat_mp([mp.mpf(float(v)) for v in xi])
@@ -94,7 +95,7 @@ def frechet_mp(xi: np.ndarray) -> tuple[mp.matrix, list[mp.matrix], mp.matrix]:
         ainv = mp.inverse(a)
         cols = [_vee_mp(ainv * d) for d in derivs]
         jr = mp.matrix([[cols[k][i] for k in range(7)] for i in range(7)])
-        return a, derivs, jr
+        return a, derivs, jr, mp.inverse(jr)
 
 
 def _fixed(regime: str, rng: np.random.Generator) -> np.ndarray:
@@ -153,7 +154,9 @@ def _log_jacobian(target: str, a: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def _frechet_cached(xi: tuple[float, ...]) -> tuple[mp.matrix, list[mp.matrix], mp.matrix]:
+def _frechet_cached(
+    xi: tuple[float, ...],
+) -> tuple[mp.matrix, list[mp.matrix], mp.matrix, mp.matrix]:
     return frechet_mp(np.array(xi))
 
 
@@ -161,7 +164,7 @@ def exp_gradient_error(target: str, xi: np.ndarray) -> float:
     """||G - L||_F / (||A||_F ||J_r||_F), in units of the bound."""
     g = _exp_jacobian(target, xi)
     assert np.isfinite(g).all(), (target, xi.tolist())
-    a, derivs, jr = _frechet_cached(tuple(float(v) for v in xi))
+    a, derivs, jr, _ = _frechet_cached(tuple(float(v) for v in xi))
     with mp.workdps(DPS):
         diff = mp.sqrt(
             mp.fsum(
@@ -184,9 +187,8 @@ def log_gradient_error(target: str, xi: np.ndarray) -> float:
     assert np.isfinite(jl).all(), (target, xi.tolist())
     directions = [a_float @ hat_np(np.eye(7)[k]) for k in range(7)]
     jhat = np.stack([np.einsum("kij,ij->k", jl, d) for d in directions], axis=-1)
-    _, _, jr = _frechet_cached(tuple(float(v) for v in xi))
+    _, _, jr, jinv = _frechet_cached(tuple(float(v) for v in xi))
     with mp.workdps(DPS):
-        jinv = mp.inverse(jr)
         diff = mp.mnorm(to_mp(jhat) - jinv, "F")
         cond = mp.mnorm(jr, "F") * mp.mnorm(jinv, "F") / 7
         theta = float(np.linalg.norm(xi[3:6]))
@@ -228,7 +230,8 @@ def test_exp_gradient_fixed(target: str, regime: str) -> None:
 @settings(max_examples=4)
 @given(data=st.data())
 def test_log_gradient(target: str, regime: str, data: st.DataObject) -> None:
-    xi = data.draw(sim3_tangent(regime, shape=(), max_theta=3.0), label="xi")
+    cap = math.pi if regime == "near_pi" else 3.0  # near_pi draws below its cap only
+    xi = data.draw(sim3_tangent(regime, shape=(), max_theta=cap), label="xi")
     theta = float(np.linalg.norm(xi[3:6]))
     assume(_in_range(xi) and theta < math.pi - 1e-6)
     ratio = log_gradient_error(target, xi)
