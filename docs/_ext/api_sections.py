@@ -52,6 +52,7 @@ API_SECTIONS: list[tuple[str, str]] = [
     ("simlie.interpolate", SPLINES),
     ("simlie.backend", BACKENDS),
     ("simlie.chunked", BACKENDS),
+    ("simlie.xp", BACKENDS),
     ("simlie.errors", ERRORS),
 ]
 
