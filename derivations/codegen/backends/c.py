@@ -517,11 +517,14 @@ def emit_real_kernel(real: RealKernel, used: set[str], cname: str) -> str:
             body.append(f"    if ({printer.doprint(step.cond)}) {{")
             for k, side in enumerate(step.sides):
                 body += [
-                    f"        const double {t.name} = {printer.doprint(e)};" for t, e in side.steps
+                    f"        {'' if t in step.targets else 'const double '}{t.name} = "
+                    f"{printer.doprint(e)};"
+                    for t, e in side.steps
                 ]
                 body += [
                     f"        {t.name} = {printer.doprint(v)};"
                     for t, v in zip(step.targets, side.values, strict=True)
+                    if v != t
                 ]
                 if k == 0:
                     body.append("    } else {")

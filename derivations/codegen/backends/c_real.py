@@ -47,7 +47,9 @@ _SHARED_CALLS: tuple[type, ...] = (sp.sin, sp.cos, sp.exp, expm1, hypot)
 
 @dataclass(frozen=True)
 class Side:
-    """One side of a lowered branch: its own assignments, then the targets' values."""
+    """One side of a lowered branch: its own assignments (a step named as one of the
+    branch's targets sets that target), then the targets' values (a target's own symbol:
+    already set)."""
 
     steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
     values: tuple[sp.Expr, ...]
@@ -349,6 +351,55 @@ def _hoist_shared_calls(steps: list[RealStep], inputs: tuple[sp.Symbol, ...]) ->
     return out
 
 
+def _merge_same_conditions(steps: list[RealStep]) -> list[RealStep]:
+    """Two branches on the same condition, with only assignments between them, as one
+    branch (the inlined phi and its derivative correction both test the series switch).
+
+    Each side computes the first branch's values, the assignments between, then the
+    second branch's steps, in that order: the same operations as before,
+    so the same roundings, but the choice is made once and the compiler sees both
+    sides' shared arithmetic (the Smith divisor of lam + i theta) in one block.
+    """
+    out: list[RealStep] = []
+    i = 0
+    while i < len(steps):
+        step = steps[i]
+        j = i + 1
+        while j < len(steps) and not isinstance(steps[j], RealBranch):
+            j += 1
+        second = steps[j] if j < len(steps) else None
+        if not (
+            isinstance(step, RealBranch)
+            and isinstance(second, RealBranch)
+            and second.cond == step.cond
+        ):
+            out.append(step)
+            i += 1
+            continue
+        between = [s for s in steps[i + 1 : j] if not isinstance(s, RealBranch)]
+        merged = _merged_branch(step, between, second)
+        steps = [*steps[:i], merged, *steps[j + 1 :]]  # the merged one may merge again
+    return out
+
+
+def _merged_branch(
+    first: RealBranch, between: list[tuple[sp.Symbol, sp.Expr]], second: RealBranch
+) -> RealBranch:
+    """The branch of :func:`_merge_same_conditions`: the targets of ``first``,
+    ``between`` and ``second``; each side assigns the first two groups as it goes (a side
+    step whose name is a target sets it: the names stay, so sums print in the same term
+    order) and the second branch's values last."""
+    earlier = (*first.targets, *(t for t, _ in between))
+    sides = []
+    for k in range(2):
+        body = list(first.sides[k].steps)
+        body += list(zip(first.targets, first.sides[k].values, strict=True))
+        body += between
+        body += list(second.sides[k].steps)
+        sides.append(Side(tuple(body), (*earlier, *second.sides[k].values)))
+    return RealBranch(first.cond, (*earlier, *second.targets), (sides[0], sides[1]))
+
+
 def _free_constants(expr: sp.Basic) -> set[sp.Basic]:
     """The upper-case named constants an expression reads (switch radii)."""
     return {s for s in expr.free_symbols if str(s).isupper()}
@@ -407,5 +458,5 @@ def real_kernel(kernel: Kernel, callees: dict[str, Kernel]) -> RealKernel:
         raise NotImplementedError(f"complex arithmetic in the outputs of {kernel.name}")
     constants.update(lowering.constants)
     lowered, real_outputs = _propagate_copies(lowered, real_outputs)
-    lowered = _hoist_shared_calls(lowered, kernel.inputs)
+    lowered = _merge_same_conditions(_hoist_shared_calls(lowered, kernel.inputs))
     return RealKernel(kernel, tuple(_drop_unused(lowered, real_outputs)), real_outputs, constants)

@@ -298,6 +298,10 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
     }
     double _phi_reduced2_f_re;
     double _phi_reduced2_f_im;
+    double phi_z0_re;
+    double phi_z0_im;
+    double _dphi_reduced3_f_re;
+    double _dphi_reduced3_f_im;
     if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
         const double _r10 = (4.110317623312165e-19)*lam + 8.22063524662433e-18;
         const double _r11 = (4.110317623312165e-19)*rho;
@@ -337,22 +341,8 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
         const double _r45 = _r42*rho + _r43*lam;
         _phi_reduced2_f_re = _r44*lam - _r45*rho + 1;
         _phi_reduced2_f_im = _r44*rho + _r45*lam;
-    } else {
-        const double _r46 = fabs(lam) >= fabs(theta);
-        const double _r47 = (_r46 ? lam : theta);
-        const double _r48 = (_r46 ? theta : lam);
-        const double _r49 = _r48/_r47;
-        const double _r50 = ((1)/(_r47 + _r48*_r49));
-        const double _r51 = _r50*(_r46 ? _phi_reduced2_phi_num_im*_r49 + _phi_reduced2_phi_num_re : _phi_reduced2_phi_num_im + _phi_reduced2_phi_num_re*_r49);
-        const double _r52 = _r50*(_r46 ? _phi_reduced2_phi_num_im - _phi_reduced2_phi_num_re*_r49 : _phi_reduced2_phi_num_im*_r49 - _phi_reduced2_phi_num_re);
-        _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
-        _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
-    }
-    const double phi_z0_re = _phi_reduced2_f_re;
-    const double phi_z0_im = _phi_reduced2_f_im;
-    double _dphi_reduced3_f_re;
-    double _dphi_reduced3_f_im;
-    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
+        phi_z0_re = _phi_reduced2_f_re;
+        phi_z0_im = _phi_reduced2_f_im;
         const double _r53 = (0.006944444444444444)*lam + 0.03333333333333333;
         const double _r54 = (0.006944444444444444)*theta;
         const double _r55 = _r53*lam - _r54*theta + 0.125;
@@ -364,6 +354,17 @@ static inline void simlie_k_sim3_exp(double u0, double u1, double u2, double w0,
         _dphi_reduced3_f_re = _r59*rho_lo;
         _dphi_reduced3_f_im = _r60*rho_lo;
     } else {
+        const double _r46 = fabs(lam) >= fabs(theta);
+        const double _r47 = (_r46 ? lam : theta);
+        const double _r48 = (_r46 ? theta : lam);
+        const double _r49 = _r48/_r47;
+        const double _r50 = ((1)/(_r47 + _r48*_r49));
+        const double _r51 = _r50*(_r46 ? _phi_reduced2_phi_num_im*_r49 + _phi_reduced2_phi_num_re : _phi_reduced2_phi_num_im + _phi_reduced2_phi_num_re*_r49);
+        const double _r52 = _r50*(_r46 ? _phi_reduced2_phi_num_im - _phi_reduced2_phi_num_re*_r49 : _phi_reduced2_phi_num_im*_r49 - _phi_reduced2_phi_num_re);
+        _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
+        _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
+        phi_z0_re = _phi_reduced2_f_re;
+        phi_z0_im = _phi_reduced2_f_im;
         const double _r61 = -phi_z0_re*theta_lo + rho_lo;
         const double _r62 = -phi_z0_im*theta_lo;
         const double _r63 = fabs(lam) >= fabs(theta);
@@ -633,6 +634,10 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
     }
     double _phi_reduced2_f_re;
     double _phi_reduced2_f_im;
+    double v_z0_re;
+    double v_z0_im;
+    double _dphi_reduced3_f_re;
+    double _dphi_reduced3_f_im;
     if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
         const double _r10 = (4.110317623312165e-19)*lam + 8.22063524662433e-18;
         const double _r11 = (4.110317623312165e-19)*rho;
@@ -672,22 +677,8 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
         const double _r45 = _r42*rho + _r43*lam;
         _phi_reduced2_f_re = _r44*lam - _r45*rho + 1;
         _phi_reduced2_f_im = _r44*rho + _r45*lam;
-    } else {
-        const double _r46 = fabs(lam) >= fabs(theta);
-        const double _r47 = (_r46 ? lam : theta);
-        const double _r48 = (_r46 ? theta : lam);
-        const double _r49 = _r48/_r47;
-        const double _r50 = ((1)/(_r47 + _r48*_r49));
-        const double _r51 = _r50*(_r46 ? _phi_reduced2_phi_num_im*_r49 + _phi_reduced2_phi_num_re : _phi_reduced2_phi_num_im + _phi_reduced2_phi_num_re*_r49);
-        const double _r52 = _r50*(_r46 ? _phi_reduced2_phi_num_im - _phi_reduced2_phi_num_re*_r49 : _phi_reduced2_phi_num_im*_r49 - _phi_reduced2_phi_num_re);
-        _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
-        _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
-    }
-    const double v_z0_re = _phi_reduced2_f_re;
-    const double v_z0_im = _phi_reduced2_f_im;
-    double _dphi_reduced3_f_re;
-    double _dphi_reduced3_f_im;
-    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PHI_SERIES_RADIUS_SQ) {
+        v_z0_re = _phi_reduced2_f_re;
+        v_z0_im = _phi_reduced2_f_im;
         const double _r53 = (0.006944444444444444)*lam + 0.03333333333333333;
         const double _r54 = (0.006944444444444444)*theta;
         const double _r55 = _r53*lam - _r54*theta + 0.125;
@@ -699,6 +690,17 @@ static inline void simlie_k_sim3_v(double w0, double w1, double w2, double theta
         _dphi_reduced3_f_re = _r59*rho_lo;
         _dphi_reduced3_f_im = _r60*rho_lo;
     } else {
+        const double _r46 = fabs(lam) >= fabs(theta);
+        const double _r47 = (_r46 ? lam : theta);
+        const double _r48 = (_r46 ? theta : lam);
+        const double _r49 = _r48/_r47;
+        const double _r50 = ((1)/(_r47 + _r48*_r49));
+        const double _r51 = _r50*(_r46 ? _phi_reduced2_phi_num_im*_r49 + _phi_reduced2_phi_num_re : _phi_reduced2_phi_num_im + _phi_reduced2_phi_num_re*_r49);
+        const double _r52 = _r50*(_r46 ? _phi_reduced2_phi_num_im - _phi_reduced2_phi_num_re*_r49 : _phi_reduced2_phi_num_im*_r49 - _phi_reduced2_phi_num_re);
+        _phi_reduced2_f_re = _phi_reduced2_add_re - _phi_reduced2_scale_im*_r52 + _phi_reduced2_scale_re*_r51;
+        _phi_reduced2_f_im = _phi_reduced2_add_im + _phi_reduced2_scale_im*_r51 + _phi_reduced2_scale_re*_r52;
+        v_z0_re = _phi_reduced2_f_re;
+        v_z0_im = _phi_reduced2_f_im;
         const double _r61 = rho_lo - theta_lo*v_z0_re;
         const double _r62 = -theta_lo*v_z0_im;
         const double _r63 = fabs(lam) >= fabs(theta);
@@ -801,6 +803,10 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
     }
     double _psi_reduced2_f_re;
     double _psi_reduced2_f_im;
+    double v_inv_z0_re;
+    double v_inv_z0_im;
+    double _dpsi_reduced3_f_re;
+    double _dpsi_reduced3_f_im;
     if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PSI_SERIES_RADIUS_SQ) {
         const double _r9 = simlie_sq_r(lam) - simlie_sq_r(rho);
         const double _r10 = 2*lam*rho;
@@ -850,6 +856,16 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
         const double _r54 = _r51*rho + _r52*lam;
         _psi_reduced2_f_re = _r53*lam - _r54*rho + 1;
         _psi_reduced2_f_im = _r53*rho + _r54*lam;
+        v_inv_z0_re = _psi_reduced2_f_re;
+        v_inv_z0_im = _psi_reduced2_f_im;
+        const double _r62 = simlie_sq_r(lam) - simlie_sq_r(theta);
+        const double _r63 = 2*lam*theta;
+        const double _r64 = 0.16666666666666666 - 0.005555555555555556*_r62;
+        const double _r65 = -0.005555555555555556*_r63;
+        const double _r66 = _r64*lam - _r65*theta - 0.5;
+        const double _r67 = _r64*theta + _r65*lam;
+        _dpsi_reduced3_f_re = _r66*rho_lo;
+        _dpsi_reduced3_f_im = _r67*rho_lo;
     } else {
         const double _r55 = fabs(_psi_reduced2_psi_den_re) >= fabs(_psi_reduced2_psi_den_im);
         const double _r56 = (_r55 ? _psi_reduced2_psi_den_re : _psi_reduced2_psi_den_im);
@@ -860,21 +876,8 @@ static inline void simlie_k_sim3_v_inv(double w0, double w1, double w2, double t
         const double _r61 = _r59*(_r55 ? _psi_reduced2_psi_num_im - _psi_reduced2_psi_num_re*_r58 : _psi_reduced2_psi_num_im*_r58 - _psi_reduced2_psi_num_re);
         _psi_reduced2_f_re = -_psi_reduced2_scale_im*_r61 + _psi_reduced2_scale_re*_r60;
         _psi_reduced2_f_im = _psi_reduced2_scale_im*_r60 + _psi_reduced2_scale_re*_r61;
-    }
-    const double v_inv_z0_re = _psi_reduced2_f_re;
-    const double v_inv_z0_im = _psi_reduced2_f_im;
-    double _dpsi_reduced3_f_re;
-    double _dpsi_reduced3_f_im;
-    if (simlie_sq_r(lam) + simlie_sq_r(theta) <= PSI_SERIES_RADIUS_SQ) {
-        const double _r62 = simlie_sq_r(lam) - simlie_sq_r(theta);
-        const double _r63 = 2*lam*theta;
-        const double _r64 = 0.16666666666666666 - 0.005555555555555556*_r62;
-        const double _r65 = -0.005555555555555556*_r63;
-        const double _r66 = _r64*lam - _r65*theta - 0.5;
-        const double _r67 = _r64*theta + _r65*lam;
-        _dpsi_reduced3_f_re = _r66*rho_lo;
-        _dpsi_reduced3_f_im = _r67*rho_lo;
-    } else {
+        v_inv_z0_re = _psi_reduced2_f_re;
+        v_inv_z0_im = _psi_reduced2_f_im;
         const double _r68 = -rho_lo*v_inv_z0_re + theta_lo;
         const double _r69 = -rho_lo*v_inv_z0_im;
         const double _r70 = fabs(lam) >= fabs(theta);
@@ -3307,10 +3310,8 @@ static void simlie_two_sum(double a, double b, double *s, double *e)
 /* The larger of a and b, NaN if either is (numpy.maximum). */
 static double simlie_max(double a, double b)
 {
-    if (a != a || b != b) {
-        return a + b;
-    }
-    return a > b ? a : b;
+    /* One selection, no branch: a if a > b or a is NaN, else b (NaN if b is). */
+    return (a > b || a != a) ? a : b;
 }
 
 /* (hi, lo), hi + lo = sqrt(x^2 + y^2 + z^2) to 61 * 2^-106 relative, normalized (norm3;
@@ -3537,13 +3538,13 @@ static const double SIMLIE_LOG_UNDER = -745.13;
 
 static int simlie_all_finite(const double *v, int n)
 {
+    /* No branch per element: x - x is +0 for finite x, NaN for inf and NaN. */
+    double acc = 0;
     int k;
     for (k = 0; k < n; ++k) {
-        if (!isfinite(v[k])) {
-            return 0;
-        }
+        acc += v[k] - v[k];
     }
-    return 1;
+    return acc == 0;
 }
 
 const char *simlie_status_name(int status)
@@ -3588,10 +3589,9 @@ static int simlie_algebra_parts(const double e[16], double tol, double xi[7])
     for (k = 0; k < 9; ++k) {
         off = simlie_max(off, fabs(resid[k]));
     }
-    for (k = 0; k < 11; ++k) {
-        if (k % 4 != 3) { /* the 3x3 block: the translation column is not compared */
-            size = simlie_max(size, fabs(e[k]));
-        }
+    for (k = 0; k < 11; k += 4) { /* the 3x3 block's rows, not the translation column */
+        const double row = simlie_max(simlie_max(fabs(e[k]), fabs(e[k + 1])), fabs(e[k + 2]));
+        size = simlie_max(size, row);
     }
     if (!(off <= tol * size)) {
         return SIMLIE_E_NOT_IN_ALGEBRA;
@@ -3671,8 +3671,15 @@ int simlie_sim3_log_xi(const double a[16], double xi[7], double tol)
     }
     /* Scale by a power of two (exact) near 1/size, so log-scales near 0 stay exact. */
     expo = rint(log2(size));
-    for (k = 0; k < 9; ++k) {
-        m1[k] = ldexp(m[k], -(int)expo);
+    if (fabs(expo) <= 1022) { /* 2^-expo normal: one product, rounded as ldexp rounds */
+        const double scale = ldexp(1.0, -(int)expo);
+        for (k = 0; k < 9; ++k) {
+            m1[k] = m[k] * scale;
+        }
+    } else {
+        for (k = 0; k < 9; ++k) {
+            m1[k] = ldexp(m[k], -(int)expo);
+        }
     }
     simlie_orthogonality_defect(m1, &defect, &det, &s);
     if (!(det > 0) || !(defect <= tol)) {
