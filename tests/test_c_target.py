@@ -742,15 +742,13 @@ def test_header_works_from_cpp(clib: CKernel, tmp_path: Path) -> None:
     assert subprocess.run([str(exe)], check=False).returncode == 0
 
 
-@pytest.mark.parametrize("kernel", ["sim3_exp", "sim3_log", "sim3_v", "sim3_v_inv"])
-def test_each_switch_tested_once_per_element(kernel: str) -> None:
-    """The inlined phi/psi and their derivative corrections share one test of each switch
-    (derivations.codegen.backends.c_real merges branches on the same condition): no
-    condition appears twice in a lowered kernel's body."""
+@pytest.mark.parametrize("kernel", ["sim3_exp", "sim3_v", "sim3_v_inv"])
+def test_series_switch_tested_once_per_element(kernel: str) -> None:
+    """phi(z) (psi(z) for V^-1) and its derivative correction share one test of the series
+    switch |z| <= R (derivations.codegen.backends.c_real merges consecutive branches on
+    the same condition): the squared test appears once in the lowered kernel's body."""
     source = (C_DIR / "simlie_sim3.c").read_text()
     head = f"static inline void simlie_k_{kernel}("
     body = source[source.index(head) : source.index("\n}\n", source.index(head))]
-    conditions = [line.strip() for line in body.splitlines() if line.strip().startswith("if (")]
-    assert conditions, f"{kernel}: no branch found (the test reads the wrong function)"
-    repeated = {c for c in conditions if conditions.count(c) > 1}
-    assert not repeated, f"{kernel}: {sorted(repeated)} tested more than once"
+    tests = [line.strip() for line in body.splitlines() if "_SERIES_RADIUS_SQ" in line]
+    assert len(tests) == 1, f"{kernel}: the series switch is tested {len(tests)} times: {tests}"

@@ -3310,8 +3310,10 @@ static void simlie_two_sum(double a, double b, double *s, double *e)
 /* The larger of a and b, NaN if either is (numpy.maximum). */
 static double simlie_max(double a, double b)
 {
-    /* One selection, no branch: a if a > b or a is NaN, else b (NaN if b is). */
-    return (a > b || a != a) ? a : b;
+    if (a != a || b != b) {
+        return a + b;
+    }
+    return a > b ? a : b;
 }
 
 /* (hi, lo), hi + lo = sqrt(x^2 + y^2 + z^2) to 61 * 2^-106 relative, normalized (norm3;
@@ -3538,13 +3540,13 @@ static const double SIMLIE_LOG_UNDER = -745.13;
 
 static int simlie_all_finite(const double *v, int n)
 {
-    /* No branch per element: x - x is +0 for finite x, NaN for inf and NaN. */
-    double acc = 0;
     int k;
     for (k = 0; k < n; ++k) {
-        acc += v[k] - v[k];
+        if (!isfinite(v[k])) {
+            return 0;
+        }
     }
-    return acc == 0;
+    return 1;
 }
 
 const char *simlie_status_name(int status)
