@@ -65,7 +65,7 @@ def pytest_configure(config: pytest.Config) -> None:
 LONG_GROUPS = (
     "derivations-then-docs",
     "kernel-builds",
-    "test_cli",
+    "test_cli_data_loss",  # the command line's subprocesses: the longest part of test_cli
     "test_c_target",
     "test_interpolate",
 )

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from test_cli import default_signals
+from cli_helpers import default_signals
 
 import simlie
 from simlie import cli
