@@ -67,6 +67,7 @@ LONG_GROUPS = (
     "kernel-builds",
     "test_cli_data_loss",  # the command line's subprocesses: the longest part of test_cli
     "test_c_target",
+    "test_interpolate_fit",
     "test_interpolate",
 )
 

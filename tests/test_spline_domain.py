@@ -2,7 +2,7 @@
 step by up to the largest the representation allows, both signs, on knots whose
 neighbouring spacings differ by up to 10^3, every end condition.
 
-The contract is test_interpolate.assert_contract's: keyframes hit, body velocity and
+The contract is spline_helpers.assert_contract's: keyframes hit, body velocity and
 acceleration continuous at every knot, each knot measured at its own magnitudes.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_interpolate import assert_contract
+from spline_helpers import assert_contract
 
 import simlie
 from simlie.errors import HalfTurnWarning, ResultOverflowError, SplineConvergenceError

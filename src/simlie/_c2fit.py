@@ -366,7 +366,7 @@ def _fold_cause(
 
 #: The largest ratio of neighbouring knot spacings, and of a clamped end velocity's
 #: turn over its piece to the piece's own rotation, on which the fit is tested to
-#: converge (tests/test_interpolate.py's domain, tests/test_spline_domain.py).
+#: converge (tests/test_interpolate_fit.py's domain, tests/test_spline_domain.py).
 SUPPORTED_SPACING_RATIO, SUPPORTED_END_TURN = 1e3, 1e3
 
 
