@@ -112,21 +112,8 @@ def _check_log(lg: np.ndarray, a: np.ndarray, where: str) -> float:
     return err
 
 
-#: Known defect (measured 1.25e5 ulps at theta = 1.1e-6, 5e13 at theta ~ 1e-14): the
-#: polar factor by cofactor Newton steps has an absolute, not relative, error of a few
-#: 2^-52 in its skew part, so omega of a tiny rotation is only absolutely accurate.
-SMALL_ANGLE_DEFECT = pytest.mark.xfail(
-    reason="simlie.xp's polar factor: omega absolutely (not relatively) accurate at tiny "
-    "angles; simlie.log is not affected",
-    strict=False,
-)
-LOG_CASES = [
-    pytest.param(r, marks=SMALL_ANGLE_DEFECT) if r in ("tiny", "noisy") else r for r in LOG_REGIMES
-]
-
-
 @pytest.mark.parametrize("stack", STACKS)
-@pytest.mark.parametrize("regime", LOG_CASES)
+@pytest.mark.parametrize("regime", LOG_REGIMES)
 @given(data=st.data())
 def test_log_accuracy(stack: str, regime: str, data: st.DataObject) -> None:
     spaces = _namespaces(stack)
@@ -138,6 +125,44 @@ def test_log_accuracy(stack: str, regime: str, data: st.DataObject) -> None:
         assert lg.shape == (7,) and lg.dtype == np.float64, (name, lg.shape)
         err = _check_log(lg, a, f"{name}:{regime}")
         record_error(f"xp log normwise ({name})", regime, err)
+
+
+def _rotation(axis: list[float], theta: float) -> np.ndarray:
+    """The rotation by theta about ``axis`` (Rodrigues; float64)."""
+    n = np.asarray(axis) / np.linalg.norm(axis)
+    k = np.array([[0, -n[2], n[1]], [n[2], 0, -n[0]], [-n[1], n[0], 0]])
+    return np.eye(3) + math.sin(theta) * k + (1 - math.cos(theta)) * (k @ k)
+
+
+@pytest.mark.parametrize("stack", STACKS)
+@pytest.mark.parametrize(
+    "case",
+    [
+        # I + hat(omega): orthogonal to rounding, ln s ~ theta^2 / 3 (a float trace rounds
+        # it to 0: 1.4e6 ulps normwise before the double-double trace).
+        "skew_tiny",
+        # tr(R^T x) / 3 of the power-of-two-scaled block x beyond and inside the log1p
+        # switch (|tr - 3| < 3/2): max |R_ij| = 0.694 and s max |R_ij| = 1.4 (not scaled)
+        # give a scaled scale 2.02; s = 1.3 gives 1.3.
+        "far_branch",
+        "near_branch",
+    ],
+)
+def test_log_scale_both_sides(stack: str, case: str) -> None:
+    a = np.eye(4)
+    if case == "skew_tiny":
+        t = 8.947181566229185e-10
+        a[1, 2], a[2, 1] = -t, t
+    else:
+        r = _rotation([1.0, 1.0, 1.0], 1.0)
+        s = 1.4 / float(np.abs(r).max()) if case == "far_branch" else 1.3
+        a[:3, :3] = s * r
+        a[:3, 3] = [0.3, -0.2, 0.1]
+        x = a[:3, :3] / 2.0 ** round(math.log2(float(np.abs(a[:3, :3]).max())))
+        near = abs(np.trace(r.T @ x) - 3) < 1.5
+        assert near == (case == "near_branch"), (case, np.trace(r.T @ x))
+    for name, to_array, to_numpy in _namespaces(stack):
+        _check_log(to_numpy(simlie.xp.log(to_array(a))), a, f"{name}:{case}")
 
 
 @pytest.mark.parametrize("shape", [(), (1,), (3, 1, 2), (0,)])

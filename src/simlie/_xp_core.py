@@ -182,18 +182,68 @@ def quaternion(xp: Any, r: Any) -> list[Any]:
     return [c * sign for c in q]
 
 
+def split(xp: Any, a: Any) -> tuple[Any, Any]:
+    """a = hi + lo with hi of at most half the significand's bits (Dekker; 2^27 + 1 for
+    float64, 2^12 + 1 for float32), for moderate |a|."""
+    c = 134217729.0 if xp.finfo(a.dtype).eps < 2.0**-30 else 4097.0
+    t = c * a
+    hi = t - (t - a)
+    return hi, a - hi
+
+
+def product_error(xp: Any, a: Any, b: Any, p: Any) -> Any:
+    """a * b - p exactly for p = fl(a * b) (Dekker's two-product), for moderate |a|, |b|."""
+    (ah, al), (bh, bl) = split(xp, a), split(xp, b)
+    return ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+def trace_sums(xp: Any, r: Any, x: Any) -> tuple[Any, Any, Any, Any]:
+    """(t_hi, t_lo, q_hi, q_lo): tr(r^T x) and tr(r^T r) of blocks (..., 3, 3) as
+    double-doubles, each product exact."""
+    rs = components(xp.reshape(r, (*r.shape[:-2], 9)), 9)
+    xs = components(xp.reshape(x, (*x.shape[:-2], 9)), 9)
+    t_hi = t_lo = q_hi = q_lo = xp.zeros_like(rs[0])
+    for rk, xk in zip(rs, xs, strict=True):
+        p = rk * xk
+        t_hi, err = two_sum(t_hi, p)
+        t_lo = t_lo + err + product_error(xp, rk, xk, p)
+        p = rk * rk
+        q_hi, err = two_sum(q_hi, p)
+        q_lo = q_lo + err + product_error(xp, rk, rk, p)
+    t_hi, t_lo = two_sum(t_hi, t_lo)
+    q_hi, q_lo = two_sum(q_hi, q_lo)
+    return t_hi, t_lo, q_hi, q_lo
+
+
+def log_mean_diag(xp: Any, r: Any, x: Any) -> Any:
+    """ln(tr(R*^T x) / 3), R* the exact polar factor of x and r its float iterate (as
+    simlie._precise.log_mean_diag): with r^T r = I + 2S, R* = r (I - S) to first order,
+    so tr(R*^T x) = tr(r^T x) - (s / 2) tr(r^T r - I); both traces in double-double keep
+    tr / 3 - 1 to full relative accuracy, and ``log1p`` keeps ln s near 0 (the block
+    I + hat(omega) has ln s ~ theta^2 / 3, which a float trace rounds to 0)."""
+    t_hi, t_lo, q_hi, q_lo = trace_sums(xp, r, x)
+    near = xp.abs(t_hi - 3) < 1.5
+    # t_hi - 3 and q_hi - 3 are exact there (Sterbenz).
+    a = (t_hi - 3) + t_lo
+    b = (q_hi - 3) + q_lo
+    zero, one = xp.zeros_like(a), xp.ones_like(a)
+    rho = xp.where(near, a / 3 - (1 + a / 3) * b / 6, zero)
+    far = xp.where(near, one, (t_hi - t_hi * b / 6) / 3)
+    return xp.where(near, xp.log1p(rho), xp.log(far))
+
+
 def polar_parts(xp: Any, a: Any, iterations: int) -> tuple[Any, Any, tuple[Any, Any]]:
     """(R, s, (lam, lam_lo)) of blocks M = a[..., :3, :3]: R the polar rotation, s =
     tr(R^T M) / 3 the scale of the nearest similarity, and lam = ln s as a double-double
-    (M scaled by a power of two 2^-e first, exactly; e ln 2 split as in
-    derivations/log_scale.py)."""
+    (M scaled by a power of two 2^-e first, exactly; ln of the scaled block's s by
+    :func:`log_mean_diag`; e ln 2 split as in derivations/log_scale.py)."""
     m = a[..., :3, :3]
     e, inv = block_scale(xp, m)
     x = m * inv[..., None, None]
     s2 = xp.sum(xp.sum(x * x, axis=-1), axis=-1) / 3
     r = polar_rotation(xp, x / xp.sqrt(s2)[..., None, None], iterations)
     s = xp.sum(xp.sum(r * x, axis=-1), axis=-1) / 3
-    hi, lo = two_sum(e * LN2_HI, xp.log(s) + e * LN2_LO)
+    hi, lo = two_sum(e * LN2_HI, log_mean_diag(xp, r, x) + e * LN2_LO)
     return r, s / inv, (hi, lo)
 
 
