@@ -105,6 +105,13 @@ def _subnormal_involved(xi: np.ndarray) -> bool:
     return small or float(xi[6]) < math.log(np.finfo(np.float64).tiny) + 40
 
 
+def _near_subnormal(a: np.ndarray) -> bool:
+    """An entry of A within 2^53 of the subnormals: a product or quotient with it (the
+    quaternion's, the kernel's) may be subnormal."""
+    near = np.finfo(np.float64).tiny * 2.0**53
+    return bool(((a != 0) & (np.abs(a) < near)).any())
+
+
 def _check_log(lg: np.ndarray, a: np.ndarray, where: str) -> float:
     details = ref_log_details(a)
     ok, err = check_close(hat_np(lg), details.L, ulps=8)
@@ -123,6 +130,8 @@ def test_log_accuracy(stack: str, regime: str, data: st.DataObject) -> None:
     for name, to_array, to_numpy in spaces:
         lg = to_numpy(simlie.xp.log(to_array(a)))
         assert lg.shape == (7,) and lg.dtype == np.float64, (name, lg.shape)
+        if name == "jax" and _near_subnormal(a):
+            continue  # XLA on CPU flushes subnormals to zero (docs/xp.rst, Limits)
         err = _check_log(lg, a, f"{name}:{regime}")
         record_error(f"xp log normwise ({name})", regime, err)
 
