@@ -9,6 +9,7 @@ import pytest
 import simlie._log_branch
 import simlie._v_invertibility
 import simlie.backend
+import simlie.conventions
 import simlie.errors
 import simlie.interpolate
 import simlie.jacobians
@@ -23,6 +24,7 @@ MODULES = [
     simlie.interpolate,
     simlie.jacobians,
     simlie.backend,
+    simlie.conventions,
     simlie.errors,
 ]
 

@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from simlie._group_parts import from_parts, rotation, scale, to_quaternion_xyzw, translation
-from simlie._validate import FloatArray, float_input
-from simlie.errors import NotInGroupError
+from simlie._validate import FloatArray, float_input, require
+from simlie.errors import NotInGroupError, ResultOverflowError
 from simlie.sim3 import DEFAULT_TOL
 
 __all__ = [
@@ -56,6 +56,12 @@ def to_gtsam_tangent(xi: Any) -> FloatArray:
     -------
     xi_gtsam : ndarray, shape (..., 7)
         The same numbers reordered (no arithmetic).
+
+    Examples
+    --------
+    >>> from simlie.conventions import to_gtsam_tangent
+    >>> to_gtsam_tangent([1.0, 2, 3, 4, 5, 6, 7])
+    array([4., 5., 6., 1., 2., 3., 7.])
     """
     arr = float_input(xi, (7,), "xi")[0]
     return arr[..., _GTSAM_ORDER]
@@ -72,6 +78,12 @@ def from_gtsam_tangent(xi_gtsam: Any) -> FloatArray:
     Returns
     -------
     xi : ndarray, shape (..., 7)
+
+    Examples
+    --------
+    >>> from simlie.conventions import from_gtsam_tangent
+    >>> from_gtsam_tangent([4.0, 5, 6, 1, 2, 3, 7])
+    array([1., 2., 3., 4., 5., 6., 7.])
     """
     arr = float_input(xi_gtsam, (7,), "xi_gtsam")[0]
     return arr[..., _GTSAM_ORDER]
@@ -95,10 +107,29 @@ def to_gtsam(a: Any, *, tol: float = DEFAULT_TOL) -> tuple[FloatArray, FloatArra
         ``t / alpha``: GTSAM's ``translation()``, not simlie's ``t``.
     s : ndarray, shape (...)
         The scale ``alpha``.
+
+    Raises
+    ------
+    ResultOverflowError
+        Where ``t / alpha`` overflows float64 (a large translation and a tiny scale).
+
+    Examples
+    --------
+    >>> import numpy as np, simlie
+    >>> from simlie.conventions import to_gtsam
+    >>> a = simlie.from_parts(translation=[1.0, 2, 3], scale=2.0)
+    >>> r, t_g, s = to_gtsam(a)
+    >>> t_g, s
+    (array([0.5, 1. , 1.5]), array(2.))
     """
     s = scale(a, tol=tol)
     with np.errstate(over="ignore", under="ignore"):
         t_g = translation(a, tol=tol) / s[..., None]
+    require(
+        np.isfinite(t_g).all(axis=-1),
+        ResultOverflowError,
+        "to_gtsam(A){where}: t / alpha overflows float64 (GTSAM stores t over the scale)",
+    )
     return rotation(a, tol=tol), t_g, s
 
 
@@ -125,6 +156,16 @@ def from_gtsam(
     ------
     NotInGroupError, ResultOverflowError, ShapeError
         As :func:`simlie.from_parts` (``s t_g`` overflowing included).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from simlie.conventions import from_gtsam
+    >>> from_gtsam(np.eye(3), [0.5, 1.0, 1.5], 2.0)
+    array([[2., 0., 0., 1.],
+           [0., 2., 0., 2.],
+           [0., 0., 2., 3.],
+           [0., 0., 0., 1.]])
     """
     s = float_input(scale, (), "scale")[0]
     t_g = float_input(translation, (3,), "translation")[0]
@@ -147,6 +188,13 @@ def to_pypose(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     -------
     data : ndarray, shape (..., 8)
         ``pypose.Sim3(torch.from_numpy(data))`` is the same similarity.
+
+    Examples
+    --------
+    >>> import simlie
+    >>> from simlie.conventions import to_pypose
+    >>> to_pypose(simlie.from_parts(translation=[1.0, 2, 3], scale=2.0))
+    array([1., 2., 3., 0., 0., 0., 1., 2.])
     """
     parts = (translation(a, tol=tol), to_quaternion_xyzw(a, tol=tol), scale(a, tol=tol)[..., None])
     return np.concatenate(parts, axis=-1)
@@ -165,6 +213,15 @@ def from_pypose(data: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     Returns
     -------
     A : ndarray, shape (..., 4, 4)
+
+    Examples
+    --------
+    >>> from simlie.conventions import from_pypose
+    >>> from_pypose([1.0, 2, 3, 0, 0, 0, 1, 2])
+    array([[2., 0., 0., 1.],
+           [0., 2., 0., 2.],
+           [0., 0., 2., 3.],
+           [0., 0., 0., 1.]])
     """
     arr = float_input(data, (8,), "data")[0]
     return from_parts(
@@ -186,6 +243,13 @@ def to_sophus_parameters(a: Any, *, tol: float = DEFAULT_TOL) -> FloatArray:
     -------
     params : ndarray, shape (..., 7)
         The unit quaternion scaled by ``sqrt(s)``, then the translation.
+
+    Examples
+    --------
+    >>> import simlie
+    >>> from simlie.conventions import to_sophus_parameters
+    >>> to_sophus_parameters(simlie.from_parts(translation=[1.0, 2, 3], scale=4.0))
+    array([0., 0., 0., 2., 1., 2., 3.])
     """
     q = to_quaternion_xyzw(a, tol=tol) * np.sqrt(scale(a, tol=tol))[..., None]
     return np.concatenate((q, translation(a, tol=tol)), axis=-1)
@@ -209,6 +273,15 @@ def from_sophus_parameters(params: Any, *, tol: float = DEFAULT_TOL) -> FloatArr
     ------
     NotInGroupError
         For a zero quaternion (scale 0), and as :func:`simlie.from_parts`.
+
+    Examples
+    --------
+    >>> from simlie.conventions import from_sophus_parameters
+    >>> from_sophus_parameters([0.0, 0, 0, 2, 1, 2, 3])
+    array([[4., 0., 0., 1.],
+           [0., 4., 0., 2.],
+           [0., 0., 4., 3.],
+           [0., 0., 0., 1.]])
     """
     arr = float_input(params, (7,), "params")[0]
     q = arr[..., :4]
