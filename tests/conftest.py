@@ -5,7 +5,7 @@ Profiles (select with the environment variable ``SIMLIE_PROFILE``):
 * ``default``: few examples per test, derandomized (a fixed seed per test) and
   without shrinking, so the default suite is fast and gives the same result on
   every run and in CI.
-* ``thorough``: twenty times more examples (:data:`THOROUGH_EXAMPLES`), random seeds,
+* ``thorough``: ten times more examples (:data:`THOROUGH_EXAMPLES`), random seeds,
   shrinking, failures printed with the reproduction blob.
   ``SIMLIE_PROFILE=thorough pytest -W error tests``.
 
@@ -25,8 +25,8 @@ from hypothesis import HealthCheck, Phase, settings
 #: Examples per property test (and per regime, where a test is parametrized by regime) in
 #: the default suite: every property runs on every regime, with few examples, so that the
 #: suite fits CI's time; the many examples are the thorough profile's.
-DEFAULT_EXAMPLES = 10
-#: The thorough profile's count (the default's was 20, the thorough's 200: unchanged).
+DEFAULT_EXAMPLES = 20
+#: The thorough profile's count.
 THOROUGH_EXAMPLES = 200
 
 settings.register_profile(

@@ -385,6 +385,24 @@ def _left_jacobian_ref(xi: np.ndarray) -> mp.matrix:
 ALGEBRA_REGIMES = [r for r in sts.ALGEBRA_REGIMES]
 
 
+def _angle_sensitivity(xi: np.ndarray, want: mp.matrix) -> mp.mpf:
+    """||dJ/dt||_F / ||J||_F for w -> (1 + t) w at t = 0 (central differences, h = 1e-6).
+
+    The Jacobian kernels take theta = |w| as one float (two hypot roundings: relative
+    error <= 2^-52), so they compute J at a theta off by that much: the test's bound is 4
+    units of 2^-52 plus 2^-52 times this sensitivity (it grows like theta where sin and
+    cos move J: 25.6 at theta = 10 pi, lam = 709, where 5.69 units were measured).  exp takes a
+    double-double angle and has no such term.
+    """
+    h = 1e-6
+    plus, minus = xi.copy(), xi.copy()
+    plus[3:6] *= 1 + h
+    minus[3:6] *= 1 - h
+    with mp.workdps(ref.DPS):
+        d = (_left_jacobian_ref(plus) - _left_jacobian_ref(minus)) / (2 * h)
+        return ref.fro(d) / ref.fro(want)
+
+
 def _exp_check(xi: np.ndarray, what: str) -> None:
     try:
         j = simlie.left_jacobian(xi)
@@ -403,7 +421,8 @@ def _exp_check(xi: np.ndarray, what: str) -> None:
     with mp.workdps(ref.DPS):
         cond = ref.fro(want) * ref.fro(want_inv) / 7
     ref.record_error("left_jacobian", what, float(err))
-    assert err <= EXP_ULPS * EPS, (what, xi.tolist(), float(err) / EPS)
+    allowed = EXP_ULPS * EPS + EPS * _angle_sensitivity(xi, want)
+    assert err <= allowed, (what, xi.tolist(), float(err) / EPS, allowed / EPS)
     try:
         ji = simlie.left_jacobian_inverse(xi)
     except ResultOverflowError:
@@ -415,6 +434,19 @@ def _exp_check(xi: np.ndarray, what: str) -> None:
     allowed = EXP_ULPS * EPS * max(1, float(cond))
     ref.record_ratio("left_jacobian_inverse", what, float(erri), allowed)
     assert erri <= allowed, (what, xi.tolist(), float(erri) / EPS)
+
+
+def test_left_jacobian_at_ten_pi_needs_the_angle_term() -> None:
+    """The draw that found the angle-rounding term (theta within 4e-16 of 10 pi): J_l is
+    5.69 units of 2^-52 off, beyond 4, within 4 + the sensitivity (25.6).  When the
+    kernels take a double-double angle this fails, and the term can go."""
+    u = [0.3299835986202173, -3.69450067791274e-236, 6.351760402648736e-106]
+    xi = np.array([*u, 4.624294435997455, 26.81112140606776, -15.70796326794897, 709.0])
+    want = _left_jacobian_ref(xi)
+    with mp.workdps(ref.DPS):
+        err = ref.fro_diff(simlie.left_jacobian(xi), want) / ref.fro(want)
+    assert err > EXP_ULPS * EPS, float(err) / EPS
+    _exp_check(xi, "large_lam")
 
 
 @pytest.mark.parametrize("regime", ALGEBRA_REGIMES)

@@ -280,6 +280,7 @@ def test_jit_traces_without_checks() -> None:
 def test_an_unreduced_angle_fails_the_exp_check(monkeypatch: pytest.MonkeyPatch) -> None:
     """The exp check can fail: with 2 pi's second part dropped from the reduction, an
     angle of a few turns is off by k * 2.4e-10, far beyond (4 + 2 theta) ulps."""
+    require("array_api_compat")
     from simlie import _xp_core as core
 
     xi = np.array([0.3, -0.2, 0.1, 0.0, 0.0, 3 * 2 * math.pi + 0.5, 0.1])

@@ -82,6 +82,14 @@ def right_jacobian(xi: Any) -> FloatArray:
         An entry of ``J`` is beyond the float64 range (e.g. ``lam <= -717``, where
         ``phi(-lam) = (e^-lam - 1) / -lam`` exceeds 1.8e308), naming the batch element.
 
+    Notes
+    -----
+    Accuracy: normwise within ``4 * 2^-52`` plus ``2^-52`` times the sensitivity
+    ``|dJ/dt|_F / |J|_F`` of ``J`` to ``w -> (1 + t) w``: the kernel takes ``theta = |w|``
+    as one float (``exp`` takes a double-double angle and has no such term), so at large
+    angles the error grows with ``theta``; measured 5.69 units at ``theta`` next to
+    ``10 pi`` and ``lam = 709`` (``tests/test_group_jacobians.py``).
+
     Examples
     --------
     >>> import numpy as np, simlie

@@ -25,7 +25,7 @@ How each n is computed
   eigenspaces (eigenvalues ``cos theta_j``, real, ``numpy.linalg.eigh``, batched); the
   skew part gives each plane's sine and orientation, ``Omega = g(S) K`` with ``g = theta /
   sin theta`` for angles up to 2 pi / 3 and the planes paired explicitly beyond
-  (:mod:`simlie._simn_log`).  Elements whose planes cannot be told apart that way (two
+  (``simlie._simn_log``).  Elements whose planes cannot be told apart that way (two
   angles beyond 2 pi / 3 with too close cosines, a half-turn) take the real Schur form
   ``R = Z T Z^T`` instead (LAPACK's ``dgees`` through ``scipy.linalg.lapack``, one call
   per such element; scipy is imported only then, never for n <= 3).
