@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -37,7 +38,10 @@ from simlie import conventions as cv
 from tests.stacks import require
 
 gtsam = require("gtsam")
-pp = require("pypose")
+with warnings.catch_warnings():
+    # pypose 0.9.5 decorates with torch.jit.script, which torch 2.13 deprecates (at import)
+    warnings.filterwarnings("ignore", "`torch.jit.script` is deprecated", DeprecationWarning)
+    pp = require("pypose")
 torch = require("torch")
 
 EPS = 2.0**-52
