@@ -11,6 +11,7 @@ Internal: :mod:`simlie.xp` and :mod:`simlie._xp_grad` are its callers.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from simlie._generated import xp_sim3 as _k
@@ -183,9 +184,11 @@ def quaternion(xp: Any, r: Any) -> list[Any]:
 
 
 def split(xp: Any, a: Any) -> tuple[Any, Any]:
-    """a = hi + lo with hi of at most half the significand's bits (Dekker; 2^27 + 1 for
-    float64, 2^12 + 1 for float32), for moderate |a|."""
-    c = 134217729.0 if xp.finfo(a.dtype).eps < 2.0**-30 else 4097.0
+    """a = hi + lo with hi of at most half the significand's bits (Dekker's constant
+    2^ceil(p/2) + 1 from the dtype's precision p: 2^27 + 1 for float64, 2^12 + 1 for
+    float32), for moderate |a|."""
+    p = 1 - round(math.log2(float(xp.finfo(a.dtype).eps)))
+    c = 2.0 ** ((p + 1) // 2) + 1
     t = c * a
     hi = t - (t - a)
     return hi, a - hi
